@@ -1,0 +1,122 @@
+"""Locating and reading the YAML configuration files, with validation helpers.
+
+The YAML files under ``config/`` are the single source of parameter defaults. They are
+found, in order: ``$IPMC_MOTOR_CONFIG_DIR``; the installed share directory
+(``share/ipmc_motor_ros/config`` next to the package on a colcon or pip install); the
+source tree's ``config/`` (running from a clone). No ROS import: the share directory is
+located from this file's path, not through ``ament_index_python``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from .errors import ConfigError
+
+PACKAGE = 'ipmc_motor_ros'
+
+
+def config_dir() -> Path:
+    """Return the directory holding the package's YAML configuration files."""
+    env = os.environ.get('IPMC_MOTOR_CONFIG_DIR')
+    if env:
+        return Path(env)
+    here = Path(__file__).resolve()
+    candidates = [here.parents[2] / 'config']  # source tree: <repo>/config
+    # installed: <prefix>/lib/pythonX.Y/site-packages/ipmc_motor_ros/model/config.py
+    for parent in here.parents:
+        candidates.append(parent / 'share' / PACKAGE / 'config')
+    candidates.append(Path(sys.prefix) / 'share' / PACKAGE / 'config')
+    for cand in candidates:
+        if (cand / 'models').is_dir():
+            return cand
+    raise ConfigError(
+        'cannot find the ipmc_motor_ros config directory (looked in: '
+        + ', '.join(str(c) for c in candidates[:3]) + ', ...); set IPMC_MOTOR_CONFIG_DIR')
+
+
+def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read a YAML mapping from ``path``; a missing, unreadable or non-mapping file is a ConfigError."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f'config file not found: {p}')
+    try:
+        with p.open('r', encoding='utf-8') as fh:
+            data = yaml.safe_load(fh)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f'cannot read config file {p}: {exc}') from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f'config file {p} must hold a mapping, not {type(data).__name__}')
+    return data
+
+
+def require_mapping(data: Mapping[str, Any], key: str, where: str) -> Mapping[str, Any]:
+    """Return ``data[key]`` which must be a mapping; ``where`` names the context in errors."""
+    if key not in data:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise ConfigError(f'{where}.{key}: expected a mapping, got {type(value).__name__}')
+    return value
+
+
+def require_float(
+    data: Mapping[str, Any],
+    key: str,
+    where: str,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_inclusive: bool = True,
+) -> float:
+    """Return ``data[key]`` as a finite float inside [low, high] (or (low, high]).
+
+    A missing key, a non-number (YAML reads ``1e9`` without a dot or sign as a string),
+    NaN/inf or a value out of range raises ConfigError naming key, value and range.
+    """
+    if key not in data:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    value = data[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(
+            f'{where}.{key}: expected a number, got {value!r} ({type(value).__name__});'
+            ' note YAML reads 1e9 as a string, write 1.0e+9')
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(f'{where}.{key}: must be finite, got {value!r}')
+    lo_ok = low is None or (x >= low if low_inclusive else x > low)
+    hi_ok = high is None or x <= high
+    if not (lo_ok and hi_ok):
+        lo = '-inf' if low is None else repr(low)
+        hi = 'inf' if high is None else repr(high)
+        bracket = '[' if low_inclusive else '('
+        raise ConfigError(f'{where}.{key} = {value!r} is out of range {bracket}{lo}, {hi}]')
+    return x
+
+
+def require_int(
+    data: Mapping[str, Any], key: str, where: str, *, low: int | None = None,
+    high: int | None = None,
+) -> int:
+    """Return ``data[key]`` as an int inside [low, high]; otherwise a ConfigError."""
+    if key not in data:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    value = data[key]
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(f'{where}.{key}: expected an integer, got {value!r}')
+    if (low is not None and value < low) or (high is not None and value > high):
+        raise ConfigError(f'{where}.{key} = {value!r} is out of range [{low}, {high}]')
+    return value
+
+
+def reject_unknown(data: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    """Raise ConfigError if ``data`` has keys outside ``allowed`` (catches typos)."""
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ConfigError(f'{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
