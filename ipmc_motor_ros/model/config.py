@@ -42,7 +42,7 @@ def config_dir() -> Path:
 
 
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Read a YAML mapping from ``path``; a missing, unreadable or non-mapping file is a ConfigError."""
+    """Read a YAML mapping from ``path``; missing, unreadable or not a mapping: ConfigError."""
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f'config file not found: {p}')

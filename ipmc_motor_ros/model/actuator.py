@@ -1,0 +1,670 @@
+"""The IPMC actuator: nonlinear electrochemical circuit (eqs 1, 2, 4, 6) and bending (3, 5, 8).
+
+States per actuator: the polymer potential ``V`` (V) and the curvature ``y`` (1/m).
+
+Readings of the paper's typos (see ``MODEL_NOTES.md``; each is pinned by a test):
+
+* Eq (4): ``Gamma(V) = (b/a^2) (x - ln x - 1)`` with ``x = a|V| / (exp(a|V|) - 1)``,
+  ``a = F/(R T)``, ``b = F^2 C^- / (kappa_e R T)``. The printed ``ln(aV/(aV - 1))`` is
+  read as ``ln x``; this is the first integral of Poisson-Boltzmann, so the field at the
+  electrode is ``E_b = sign(V) sqrt(2 Gamma(|V|))`` and ``Gamma ~ b V^2/8`` for small V.
+* ``C1(V) = dQ1/dV`` with ``Q1 = W L kappa_e E_b``: the differential capacitance, so that
+  charge is conserved. It is ``W L kappa_e sqrt(b)/2`` at V = 0, where the closed form is
+  0/0; a series in ``u = a|V|`` is used below ``u = 0.1``.
+* ``Ca(V) = W L q1 a s/(1 + s)^2`` with ``s = K1 C_H+ exp(a|V|)`` (Langmuir adsorption
+  pseudocapacitance). It is evaluated at ``|V|`` so that the whole model is odd in V, like
+  eqs (2)-(4): input -U gives exactly the mirrored response. With Table 1's q1 it is about
+  0.2 uF against C1's 43 mF, so this choice changes no result beyond 1e-5.
+* Eq (2): ``Y(V) = sign(V) (Y1 |V| + Y2 V^2 + Y3 |V|^3)`` (odd; Y2 in A/V^2, Y3 in A/V^3).
+* Eq (1): ``dV/dt = [(U - V)/R - Y(V)] / (C1(V) + Ca(V))`` with ``R = Ra + Rc``; eq (6):
+  ``I = (U - V)/R``, the only reading consistent with (1).
+* Eq (3): ``M = W alpha0 kappa_e (2h E_b(V) - V)``, h the HALF thickness (90 um).
+* Eq (5): ``Tm dy/dt + y = M/(Ye J)`` with ``J = (2/3) W h^3`` (the second moment of area
+  of the 2h-thick strip).
+* Eq (8): ``y = 2d/(L^2 + d^2)`` (the printed ``d/(L^2 + d)`` is not even dimensionally
+  right): the curvature of the circle through the clamp, tangent there, that passes through
+  the tip at horizontal distance L and deflection d. Its inverse is
+  :func:`deflection_from_curvature_eq8`. The simulator reports the tip deflection of a strip
+  of *arc length* L bent to curvature k, ``d = (1 - cos kL)/k``
+  (:func:`tip_deflection_from_curvature`); the two differ by ``O((kL)^2)``.
+
+The scalar kernels are compiled with numba: ``@vectorize`` ufuncs (callable with arrays
+from Python and with scalars from compiled code) and one RK4 step shared by the per-step
+simulator, the batch runner and, later, the motor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from numba import njit, vectorize
+
+from .config import (
+    config_dir,
+    load_yaml,
+    reject_unknown,
+    require_float,
+    require_int,
+    require_mapping,
+)
+from .errors import ConfigError, SimulationError
+
+_SERIES_U = 0.1  # below this u = a|V| the double-layer functions use their Taylor series
+
+# ---------------------------------------------------------------------------------------
+# Parameters
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ActuatorConstants:
+    """Paper Table 1, in SI units."""
+
+    faraday_c_per_mol: float = 96487.0
+    gas_constant_j_per_mol_k: float = 8.3143
+    temperature_k: float = 300.0
+    electrode_resistance_ohm: float = 15.0
+    diffusion_resistance_ohm: float = 20.0
+    leakage_y1_a_per_v: float = 2.0e-5
+    leakage_y2_a_per_v2: float = 1.0e-4
+    leakage_y3_a_per_v3: float = 5.0e-4
+    anion_concentration_mol_per_m3: float = 1091.0
+    dielectric_permittivity_f_per_m: float = 5.36e-5
+    proton_concentration_mol_per_m3: float = 1.0e-6
+    adsorption_constant_m3_per_mol: float = 8.0e5
+    coupling_constant_j_per_c: float = 0.1419
+    youngs_modulus_pa: float = 6.2e8
+    adsorption_charge_c_per_m2: float = 1.05e-4
+    mechanical_time_constant_s: float = 0.6
+
+
+# (key, low, low_inclusive): what each constant may be. Resistances and everything that
+# defines a capacitance must be strictly positive; the leakage and adsorption terms may be
+# switched off with 0 (the RC limit); the time constant may be 0 (no lag).
+_CONSTANT_RANGES: dict[str, tuple[float, bool]] = {
+    'faraday_c_per_mol': (0.0, False),
+    'gas_constant_j_per_mol_k': (0.0, False),
+    'temperature_k': (0.0, False),
+    'electrode_resistance_ohm': (0.0, False),
+    'diffusion_resistance_ohm': (0.0, False),
+    'leakage_y1_a_per_v': (0.0, True),
+    'leakage_y2_a_per_v2': (0.0, True),
+    'leakage_y3_a_per_v3': (0.0, True),
+    'anion_concentration_mol_per_m3': (0.0, False),
+    'dielectric_permittivity_f_per_m': (0.0, False),
+    'proton_concentration_mol_per_m3': (0.0, True),
+    'adsorption_constant_m3_per_mol': (0.0, True),
+    'coupling_constant_j_per_c': (0.0, True),
+    'youngs_modulus_pa': (0.0, False),
+    'adsorption_charge_c_per_m2': (0.0, True),
+    'mechanical_time_constant_s': (0.0, True),
+}
+
+
+@dataclass(frozen=True)
+class SampleGeometry:
+    """Paper Table 2: one IPMC strip (length along the strip, width, full thickness)."""
+
+    sample_id: int = 1
+    length_m: float = 0.037
+    width_m: float = 0.005
+    thickness_m: float = 180e-6
+
+    @property
+    def half_thickness_m(self) -> float:
+        """Return h of eqs (3), (5): half the strip thickness."""
+        return 0.5 * self.thickness_m
+
+    @property
+    def area_m2(self) -> float:
+        """Return the electrode area W L that scales C1 and Ca."""
+        return self.width_m * self.length_m
+
+
+@dataclass(frozen=True)
+class ActuatorParams:
+    """Everything one actuator needs: Table 1 constants, a Table 2 sample, the time step.
+
+    ``linear_capacitance_f`` replaces C1(V) by a constant (None: the nonlinear
+    double-layer capacitance); it exists for the analytic RC limit and for studies.
+    """
+
+    constants: ActuatorConstants = field(default_factory=ActuatorConstants)
+    geometry: SampleGeometry = field(default_factory=SampleGeometry)
+    time_step_s: float = 1e-3
+    linear_capacitance_f: float | None = None
+
+    # -- derived quantities (SI) -------------------------------------------------------
+    @property
+    def a_per_v(self) -> float:
+        """Return a = F/(R T) (1/V)."""
+        c = self.constants
+        return c.faraday_c_per_mol / (c.gas_constant_j_per_mol_k * c.temperature_k)
+
+    @property
+    def b_per_m2(self) -> float:
+        """Return b = F^2 C^- / (kappa_e R T) (1/m^2), the inverse Debye length squared."""
+        c = self.constants
+        return (c.faraday_c_per_mol ** 2 * c.anion_concentration_mol_per_m3
+                / (c.dielectric_permittivity_f_per_m * c.gas_constant_j_per_mol_k
+                   * c.temperature_k))
+
+    @property
+    def resistance_ohm(self) -> float:
+        """Return R = Ra + Rc, the series resistance of eqs (1) and (6)."""
+        c = self.constants
+        return c.electrode_resistance_ohm + c.diffusion_resistance_ohm
+
+    @property
+    def second_moment_m4(self) -> float:
+        """Return J = (2/3) W h^3, the second moment of area of the strip."""
+        g = self.geometry
+        return 2.0 / 3.0 * g.width_m * g.half_thickness_m ** 3
+
+    @property
+    def bending_stiffness_nm2(self) -> float:
+        """Return Ye J (N m^2)."""
+        return self.constants.youngs_modulus_pa * self.second_moment_m4
+
+    @property
+    def capacitance_at_zero_f(self) -> float:
+        """Return C1(0) = W L kappa_e sqrt(b)/2 (the double layer's linear capacitance)."""
+        if self.linear_capacitance_f is not None:
+            return self.linear_capacitance_f
+        c = self.constants
+        return self.geometry.area_m2 * c.dielectric_permittivity_f_per_m * math.sqrt(
+            self.b_per_m2) / 2.0
+
+    def with_sample(self, geometry: SampleGeometry) -> 'ActuatorParams':
+        """Return a copy for another sample (only W, L, h change)."""
+        return replace(self, geometry=geometry)
+
+    def coefficients(self) -> np.ndarray:
+        """Pack the parameters for the compiled kernels (layout: the ``_P_*`` indices)."""
+        c = self.constants
+        g = self.geometry
+        p = np.zeros(_P_SIZE)
+        p[_P_A] = self.a_per_v
+        p[_P_SQRT_B] = math.sqrt(self.b_per_m2)
+        p[_P_C1_SCALE] = g.area_m2 * c.dielectric_permittivity_f_per_m
+        p[_P_CA_SCALE] = g.area_m2 * c.adsorption_charge_c_per_m2 * self.a_per_v
+        p[_P_K1C] = c.adsorption_constant_m3_per_mol * c.proton_concentration_mol_per_m3
+        p[_P_Y1] = c.leakage_y1_a_per_v
+        p[_P_Y2] = c.leakage_y2_a_per_v2
+        p[_P_Y3] = c.leakage_y3_a_per_v3
+        p[_P_INV_R] = 1.0 / self.resistance_ohm
+        p[_P_M_SCALE] = g.width_m * c.coupling_constant_j_per_c * (
+            c.dielectric_permittivity_f_per_m)
+        p[_P_TWO_H] = g.thickness_m
+        p[_P_INV_YEJ] = 1.0 / self.bending_stiffness_nm2
+        p[_P_TM] = c.mechanical_time_constant_s
+        p[_P_LINEAR_C] = -1.0 if self.linear_capacitance_f is None else (
+            self.linear_capacitance_f)
+        return p
+
+
+_P_A, _P_SQRT_B, _P_C1_SCALE, _P_CA_SCALE, _P_K1C, _P_Y1, _P_Y2, _P_Y3 = range(8)
+_P_INV_R, _P_M_SCALE, _P_TWO_H, _P_INV_YEJ, _P_TM, _P_LINEAR_C = range(8, 14)
+_P_SIZE = 14
+
+
+def default_config_path() -> Path:
+    """Return the path of the shipped actuator YAML (``config/models/actuator.yaml``)."""
+    return config_dir() / 'models' / 'actuator.yaml'
+
+
+def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
+                        where: str = 'actuator') -> ActuatorParams:
+    """Build validated :class:`ActuatorParams` from a parsed YAML mapping.
+
+    A missing key, a wrong type, NaN/inf, a non-positive resistance or capacitance
+    constant, or an unknown sample raises :class:`ConfigError` naming key, value and range.
+    """
+    reject_unknown(data, {'constants', 'samples', 'default_sample', 'integrator'}, where)
+    cdata = require_mapping(data, 'constants', where)
+    reject_unknown(cdata, set(_CONSTANT_RANGES), f'{where}.constants')
+    values = {
+        key: require_float(cdata, key, f'{where}.constants', low=low, low_inclusive=incl)
+        for key, (low, incl) in _CONSTANT_RANGES.items()
+    }
+    constants = ActuatorConstants(**values)
+    samples = require_mapping(data, 'samples', where)
+    if sample is None:
+        sample = require_int(data, 'default_sample', where, low=1)
+    if sample not in samples:
+        raise ConfigError(
+            f'{where}: unknown sample {sample!r}; allowed: {sorted(samples)}')
+    sdata = require_mapping(samples, sample, f'{where}.samples')
+    swhere = f'{where}.samples.{sample}'
+    reject_unknown(sdata, {'length_m', 'width_m', 'thickness_m'}, swhere)
+    geometry = SampleGeometry(
+        sample_id=int(sample),
+        length_m=require_float(sdata, 'length_m', swhere, low=0.0, high=1.0,
+                               low_inclusive=False),
+        width_m=require_float(sdata, 'width_m', swhere, low=0.0, high=1.0,
+                              low_inclusive=False),
+        thickness_m=require_float(sdata, 'thickness_m', swhere, low=0.0, high=0.01,
+                                  low_inclusive=False),
+    )
+    idata = require_mapping(data, 'integrator', where)
+    reject_unknown(idata, {'time_step_s'}, f'{where}.integrator')
+    dt = require_float(idata, 'time_step_s', f'{where}.integrator', low=0.0, high=0.05,
+                       low_inclusive=False)
+    return ActuatorParams(constants=constants, geometry=geometry, time_step_s=dt)
+
+
+def load_actuator_params(path: str | Path | None = None,
+                         sample: int | None = None) -> ActuatorParams:
+    """Load :class:`ActuatorParams` from YAML (default: the shipped actuator.yaml)."""
+    p = Path(path) if path is not None else default_config_path()
+    return params_from_mapping(load_yaml(p), sample=sample, where=p.name)
+
+
+def available_samples(path: str | Path | None = None) -> list[int]:
+    """Return the sample numbers defined in the actuator YAML."""
+    p = Path(path) if path is not None else default_config_path()
+    return sorted(require_mapping(load_yaml(p), 'samples', p.name))
+
+
+# ---------------------------------------------------------------------------------------
+# Compiled scalar kernels
+# ---------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _double_layer(u: float) -> tuple[float, float]:
+    """Return (G(u), G'(u)) with G = sqrt(2 (x - ln x - 1)), x = u/(e^u - 1), u >= 0.
+
+    ``E_b = sign(V) sqrt(b)/a G(a|V|)`` and ``dE_b/dV = sqrt(b) G'(a|V|)``.
+    """
+    if u < _SERIES_U:
+        u2 = u * u
+        g = u * (0.5 + u2 * (-1.0 / 288.0 + u2 * (1.0 / 15360.0 - u2 * 109.0 / 77414400.0)))
+        gp = 0.5 + u2 * (-1.0 / 96.0 + u2 * (1.0 / 3072.0 - u2 * 109.0 / 11059200.0))
+        return g, gp
+    q = math.exp(-u)
+    one_q = -math.expm1(-u)                   # 1 - e^-u, accurate for all u > 0
+    x = u * q / one_q                         # u/(e^u - 1) without overflow
+    ln_x = math.log(u) - u - math.log1p(-q)   # ln x
+    f = x - ln_x - 1.0
+    dx = q * (one_q - u) / (one_q * one_q)    # dx/du
+    df = (1.0 - 1.0 / x) * dx
+    g = math.sqrt(2.0 * f)
+    return g, df / g
+
+
+@njit(cache=True)
+def _leakage(v: float, p: np.ndarray) -> float:
+    av = abs(v)
+    return v * (p[_P_Y1] + av * (p[_P_Y2] + av * p[_P_Y3]))
+
+
+@njit(cache=True)
+def _adsorption_capacitance(v: float, p: np.ndarray) -> float:
+    s = p[_P_K1C] * math.exp(min(p[_P_A] * abs(v), 700.0))
+    return p[_P_CA_SCALE] * s / ((1.0 + s) * (1.0 + s))
+
+
+@njit(cache=True)
+def _derivatives(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float, float]:
+    """Return (dV/dt, dy/dt) of eqs (1) and (5) for one actuator."""
+    g, gp = _double_layer(p[_P_A] * abs(v))
+    if p[_P_LINEAR_C] >= 0.0:
+        c1 = p[_P_LINEAR_C]
+    else:
+        c1 = p[_P_C1_SCALE] * p[_P_SQRT_B] * gp
+    cap = c1 + _adsorption_capacitance(v, p)
+    dv = ((u_in - v) * p[_P_INV_R] - _leakage(v, p)) / cap
+    field_v = math.copysign(p[_P_SQRT_B] / p[_P_A] * g, v)
+    y_static = p[_P_M_SCALE] * (p[_P_TWO_H] * field_v - v) * p[_P_INV_YEJ]
+    if p[_P_TM] > 0.0:
+        dy = (y_static - y) / p[_P_TM]
+    else:
+        dy = 0.0
+    return dv, dy
+
+
+@njit(cache=True)
+def _static_curvature(v: float, p: np.ndarray) -> float:
+    g, _ = _double_layer(p[_P_A] * abs(v))
+    field_v = math.copysign(p[_P_SQRT_B] / p[_P_A] * g, v)
+    return p[_P_M_SCALE] * (p[_P_TWO_H] * field_v - v) * p[_P_INV_YEJ]
+
+
+@njit(cache=True)
+def rk4_step(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, h: float,
+             p: np.ndarray) -> None:
+    """Advance every actuator one classic RK4 step of length ``h``, in place.
+
+    The input is held over the step (zero-order hold). With ``Tm = 0`` the curvature
+    follows its static value M/(Ye J) instantly.
+    """
+    for i in range(v.shape[0]):
+        v0 = v[i]
+        y0 = y[i]
+        ui = u_in[i]
+        k1v, k1y = _derivatives(v0, y0, ui, p)
+        k2v, k2y = _derivatives(v0 + 0.5 * h * k1v, y0 + 0.5 * h * k1y, ui, p)
+        k3v, k3y = _derivatives(v0 + 0.5 * h * k2v, y0 + 0.5 * h * k2y, ui, p)
+        k4v, k4y = _derivatives(v0 + h * k3v, y0 + h * k3y, ui, p)
+        v[i] = v0 + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        if p[_P_TM] > 0.0:
+            y[i] = y0 + h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+        else:
+            y[i] = _static_curvature(v[i], p)
+
+
+@njit(cache=True)
+def _run(v: np.ndarray, y: np.ndarray, u_series: np.ndarray, h: float, p: np.ndarray,
+         v_out: np.ndarray, y_out: np.ndarray) -> None:
+    """Step through ``u_series`` (n_steps, N) and record V, y after each step."""
+    for k in range(u_series.shape[0]):
+        rk4_step(v, y, u_series[k], h, p)
+        v_out[k] = v
+        y_out[k] = y
+
+
+@njit(cache=True)
+def _rhs_only(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, p: np.ndarray,
+              dv: np.ndarray, dy: np.ndarray) -> None:
+    for i in range(v.shape[0]):
+        dv[i], dy[i] = _derivatives(v[i], y[i], u_in[i], p)
+
+
+# Public, vectorised (numpy-broadcasting) forms of the model functions.
+
+
+@vectorize(['float64(float64, float64, float64)'], cache=True)
+def _gamma_u(v: float, a: float, sqrt_b: float) -> float:
+    g, _ = _double_layer(a * abs(v))
+    return 0.5 * (sqrt_b / a * g) ** 2
+
+
+@vectorize(['float64(float64, float64, float64)'], cache=True)
+def _field_u(v: float, a: float, sqrt_b: float) -> float:
+    g, _ = _double_layer(a * abs(v))
+    return math.copysign(sqrt_b / a * g, v)
+
+
+@vectorize(['float64(float64, float64, float64)'], cache=True)
+def _dfield_u(v: float, a: float, sqrt_b: float) -> float:
+    _, gp = _double_layer(a * abs(v))
+    return sqrt_b * gp
+
+
+def _arr(x: Any) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64)
+
+
+def gamma_v2pm2(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return Gamma(|V|) of eq (4), in V^2/m^2."""
+    return _gamma_u(_arr(v), params.a_per_v, math.sqrt(params.b_per_m2))
+
+
+def electrode_field_v_per_m(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return E_b(V) = sign(V) sqrt(2 Gamma(|V|)), the field at the electrode (V/m)."""
+    return _field_u(_arr(v), params.a_per_v, math.sqrt(params.b_per_m2))
+
+
+def double_layer_charge_c(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return Q1(V) = W L kappa_e E_b(V) (C); or C V for a linear capacitance."""
+    if params.linear_capacitance_f is not None:
+        return params.linear_capacitance_f * _arr(v)
+    c = params.constants
+    return params.geometry.area_m2 * c.dielectric_permittivity_f_per_m * (
+        electrode_field_v_per_m(v, params))
+
+
+def double_layer_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return C1(V) = dQ1/dV (F), finite and smooth at V = 0."""
+    if params.linear_capacitance_f is not None:
+        return np.full_like(_arr(v), params.linear_capacitance_f)
+    c = params.constants
+    return params.geometry.area_m2 * c.dielectric_permittivity_f_per_m * _dfield_u(
+        _arr(v), params.a_per_v, math.sqrt(params.b_per_m2))
+
+
+def adsorption_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return Ca(V), the adsorption pseudocapacitance (F), evaluated at |V|."""
+    p = params.coefficients()
+    v = _arr(v)
+    s = p[_P_K1C] * np.exp(np.minimum(p[_P_A] * np.abs(v), 700.0))
+    return p[_P_CA_SCALE] * s / (1.0 + s) ** 2
+
+
+def adsorption_charge_c(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return Qa(V) with dQa/dV = Ca(V), Qa(0) = 0 (odd in V)."""
+    p = params.coefficients()
+    v = _arr(v)
+    s = p[_P_K1C] * np.exp(np.minimum(p[_P_A] * np.abs(v), 700.0))
+    s0 = p[_P_K1C]
+    q = params.geometry.area_m2 * params.constants.adsorption_charge_c_per_m2 * (
+        s / (1.0 + s) - s0 / (1.0 + s0))
+    return np.sign(v) * q
+
+
+def leakage_current_a(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return Y(V) of eq (2), the polymer's nonlinear DC leakage current (A)."""
+    c = params.constants
+    v = _arr(v)
+    av = np.abs(v)
+    return v * (c.leakage_y1_a_per_v + av * (c.leakage_y2_a_per_v2
+                                             + av * c.leakage_y3_a_per_v3))
+
+
+def bending_moment_nm(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return M(V) of eq (3), N m."""
+    c = params.constants
+    g = params.geometry
+    return g.width_m * c.coupling_constant_j_per_c * c.dielectric_permittivity_f_per_m * (
+        g.thickness_m * electrode_field_v_per_m(v, params) - _arr(v))
+
+
+def static_curvature_1pm(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return M(V)/(Ye J), the curvature eq (5) settles to at constant V (1/m)."""
+    return bending_moment_nm(v, params) / params.bending_stiffness_nm2
+
+
+def input_current_a(u: Any, v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return eq (6): I = (U - V)/R with R = Ra + Rc (A)."""
+    return (_arr(u) - _arr(v)) / params.resistance_ohm
+
+
+def steady_polymer_voltage_v(u: float, params: ActuatorParams) -> float:
+    """Solve (U - V)/R = Y(V) for the DC steady state V_ss (Fig 4)."""
+    from scipy.optimize import brentq
+
+    if u == 0.0:
+        return 0.0
+    r = params.resistance_ohm
+    lo, hi = sorted((0.0, float(u)))
+    return float(brentq(lambda v: (u - v) / r - float(leakage_current_a(v, params)),
+                        lo, hi, xtol=1e-15, rtol=1e-14))
+
+
+def stored_energy_j(v: Any, params: ActuatorParams) -> np.ndarray:
+    """Return the energy stored in C1 and Ca at potential V: the integral of v dQ (J).
+
+    Integrated by parts, ``E = V Q(V) - int_0^V Q dv``, with the charge integral done by
+    Gauss-Legendre quadrature (the integrand is smooth).
+    """
+    v = np.atleast_1d(_arr(v))
+    nodes, weights = np.polynomial.legendre.leggauss(64)
+    out = np.empty_like(v)
+    for i, vi in enumerate(v):
+        t = 0.5 * vi * (nodes + 1.0)
+        q = double_layer_charge_c(t, params) + adsorption_charge_c(t, params)
+        qv = double_layer_charge_c(vi, params) + adsorption_charge_c(vi, params)
+        out[i] = vi * qv - 0.5 * vi * np.dot(weights, q)
+    return out
+
+
+def actuator_rhs(t: float, x: np.ndarray, u: np.ndarray,
+                 params: ActuatorParams) -> np.ndarray:
+    """Return dx/dt for x = [V_1..V_N, y_1..y_N] at input u (N,): python-control style.
+
+    Pure function of its arguments (``t`` is unused: the model is time-invariant).
+    """
+    x = _arr(x)
+    n = x.shape[0] // 2
+    u = np.broadcast_to(_arr(u), (n,))
+    dv = np.empty(n)
+    dy = np.empty(n)
+    _rhs_only(np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:]),
+              np.ascontiguousarray(u), params.coefficients(), dv, dy)
+    return np.concatenate([dv, dy])
+
+
+# ---------------------------------------------------------------------------------------
+# Geometry of the bent strip (eq 8)
+# ---------------------------------------------------------------------------------------
+
+
+def curvature_from_deflection_eq8(d_m: Any, length_m: float) -> np.ndarray:
+    """Return eq (8), y = 2d/(L^2 + d^2): curvature from tip deflection at distance L."""
+    d = _arr(d_m)
+    return 2.0 * d / (length_m ** 2 + d * d)
+
+
+def deflection_from_curvature_eq8(k_1pm: Any, length_m: float) -> np.ndarray:
+    """Invert eq (8): the deflection d at horizontal distance L on a circle of curvature k.
+
+    ``d = (1 - sqrt(1 - (kL)^2))/k`` (the branch through d = 0), valid for |kL| <= 1.
+    """
+    k = _arr(k_1pm)
+    kl2 = (k * length_m) ** 2
+    if np.any(kl2 > 1.0):
+        raise SimulationError(f'eq (8) has no solution for |k L| > 1 (L = {length_m} m)')
+    # (1 - sqrt(1 - s))/k = k L^2 / (1 + sqrt(1 - s)) avoids 0/0 at k = 0
+    return k * length_m ** 2 / (1.0 + np.sqrt(1.0 - kl2))
+
+
+def tip_position_from_curvature(k_1pm: Any, length_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Return (x, d) of the tip of a strip of arc length L bent to a uniform curvature k.
+
+    ``x = sin(kL)/k`` along the undeformed strip, ``d = (1 - cos kL)/k`` across it.
+    """
+    k = _arr(k_1pm)
+    theta = k * length_m
+    x = length_m * np.sinc(theta / np.pi)
+    half = 0.5 * theta
+    d = length_m * half * np.sinc(half / np.pi) ** 2
+    return x, d
+
+
+def tip_deflection_from_curvature(k_1pm: Any, length_m: float) -> np.ndarray:
+    """Return d = (1 - cos kL)/k, the tip deflection of an arc of length L (m)."""
+    return tip_position_from_curvature(k_1pm, length_m)[1]
+
+
+# ---------------------------------------------------------------------------------------
+# Simulator
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ActuatorState:
+    """A snapshot of N actuators (arrays of length N), SI units."""
+
+    time_s: float
+    input_voltage_v: np.ndarray
+    polymer_voltage_v: np.ndarray
+    current_a: np.ndarray
+    curvature_1pm: np.ndarray
+    tip_deflection_m: np.ndarray
+
+
+class ActuatorSimulator:
+    """N identical actuators stepped by the fixed-step RK4 integrator, deterministic.
+
+    ``step(dt_s, input_voltage_v)`` holds the input over the step; no wall clock is read.
+    """
+
+    def __init__(self, params: ActuatorParams, n_actuators: int = 1):
+        if n_actuators < 1:
+            raise ConfigError(f'n_actuators = {n_actuators} must be >= 1')
+        self.params = params
+        self.n_actuators = int(n_actuators)
+        self._p = params.coefficients()
+        self.reset()
+
+    def reset(self) -> None:
+        """Return to rest: V = 0, y = 0, t = 0."""
+        self.time_s = 0.0
+        self._steps = 0
+        self.polymer_voltage_v = np.zeros(self.n_actuators)
+        self.curvature_1pm = np.zeros(self.n_actuators)
+        self.input_voltage_v = np.zeros(self.n_actuators)
+
+    def _check_input(self, u: Any) -> np.ndarray:
+        arr = np.asarray(u, dtype=np.float64)
+        if arr.ndim == 0:
+            arr = np.full(self.n_actuators, float(arr))
+        if arr.shape != (self.n_actuators,):
+            raise SimulationError(
+                f'input voltage has shape {arr.shape}, expected ({self.n_actuators},)')
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(f'input voltage must be finite, got {arr.tolist()}')
+        return arr
+
+    def step(self, dt_s: float, input_voltage_v: Any) -> ActuatorState:
+        """Advance by ``dt_s`` with the input held; return the state at the end."""
+        if not (dt_s > 0.0 and math.isfinite(dt_s)):
+            raise SimulationError(f'dt_s = {dt_s!r} must be a positive finite number')
+        u = self._check_input(input_voltage_v)
+        rk4_step(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p)
+        self.input_voltage_v = u
+        self._steps += 1
+        self.time_s += dt_s
+        return self.state
+
+    @property
+    def state(self) -> ActuatorState:
+        """Return a copy of the current state."""
+        v = self.polymer_voltage_v.copy()
+        k = self.curvature_1pm.copy()
+        u = self.input_voltage_v.copy()
+        return ActuatorState(
+            time_s=self.time_s, input_voltage_v=u, polymer_voltage_v=v,
+            current_a=input_current_a(u, v, self.params), curvature_1pm=k,
+            tip_deflection_m=tip_deflection_from_curvature(k, self.params.geometry.length_m))
+
+    def run(self, input_series_v: np.ndarray, dt_s: float | None = None
+            ) -> dict[str, np.ndarray]:
+        """Step through a (n_steps, N) input series in compiled code; return the trace.
+
+        The trace holds ``time_s`` (n_steps,) and (n_steps, N) arrays ``input_voltage_v``,
+        ``polymer_voltage_v``, ``current_a``, ``curvature_1pm``, ``tip_deflection_m``, each
+        sampled at the END of each step (the current uses that step's held input).
+        """
+        h = self.params.time_step_s if dt_s is None else float(dt_s)
+        u = np.ascontiguousarray(input_series_v, dtype=np.float64)
+        if u.ndim == 1:
+            u = np.repeat(u[:, None], self.n_actuators, axis=1)
+        if u.ndim != 2 or u.shape[1] != self.n_actuators:
+            raise SimulationError(
+                f'input series has shape {u.shape}, expected (n_steps, {self.n_actuators})')
+        if not np.all(np.isfinite(u)):
+            raise SimulationError('input series contains NaN or inf')
+        n = u.shape[0]
+        v_out = np.empty_like(u)
+        y_out = np.empty_like(u)
+        _run(self.polymer_voltage_v, self.curvature_1pm, u, h, self._p, v_out, y_out)
+        t = self.time_s + h * np.arange(1, n + 1)
+        self.time_s = float(t[-1]) if n else self.time_s
+        self._steps += n
+        if n:
+            self.input_voltage_v = u[-1].copy()
+        return {
+            'time_s': t,
+            'input_voltage_v': u,
+            'polymer_voltage_v': v_out,
+            'current_a': input_current_a(u, v_out, self.params),
+            'curvature_1pm': y_out,
+            'tip_deflection_m': tip_deflection_from_curvature(
+                y_out, self.params.geometry.length_m),
+        }
