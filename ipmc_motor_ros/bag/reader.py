@@ -132,9 +132,9 @@ class _McapFile:
         self.library = header.library
         try:
             summary = self.reader.get_summary()
-        except READ_ERRORS as exc:
-            raise BagReadError(f'{self.path}: truncated or unfinished MCAP file ({_why(exc)}); '
-                               'try: ipmc-motor bag recover BAG') from None
+        except READ_ERRORS:
+            raise BagReadError(f'{self.path}: truncated or unfinished MCAP file (no valid '
+                               'footer); try: ipmc-motor bag recover BAG') from None
         if summary is None:
             raise BagReadError(f'{self.path}: MCAP file has no summary (writer killed?); '
                                'try: ipmc-motor bag recover BAG')

@@ -99,8 +99,11 @@ class BagWriter:
                  compression: str = 'zstd', chunk_interval: float = 1.0,
                  max_file_size: int = 0, ros_distro: str | None = None,
                  definition_lookup: Callable[[str], str] | None = None,
-                 custom_data: dict[str, str] | None = None) -> None:
+                 custom_data: dict[str, str] | None = None, name: str | None = None,
+                 exist_ok: bool = False) -> None:
         self.path = Path(path)
+        self.name = name or self.path.name
+        self._exist_ok = exist_ok
         if compression not in ('zstd', 'lz4', 'none', ''):
             raise BagWriteError(f'unknown compression {compression!r} (zstd, lz4 or none)')
         if chunk_size < 1024:
@@ -129,7 +132,9 @@ class BagWriter:
 
     # -- files ---------------------------------------------------------------------------
     def _open_dir(self) -> None:
-        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+        if self.path.exists() and not self.path.is_dir():
+            raise BagWriteError(f'output {self.path} exists and is not a directory')
+        if self.path.exists() and not self._exist_ok and any(self.path.iterdir()):
             raise BagWriteError(f'output {self.path} already exists; choose a new bag directory')
         try:
             self.path.mkdir(parents=True, exist_ok=True)
@@ -139,7 +144,9 @@ class BagWriter:
             raise BagWriteError(f'bag directory {self.path} is not writable')
 
     def _open_file(self) -> None:
-        name = f'{self.path.name}_{len(self._files)}.mcap'
+        name = f'{self.name}_{len(self._files)}.mcap'
+        if (self.path / name).exists():
+            raise BagWriteError(f'{self.path / name} already exists')
         try:
             self._stream = _DirectFile(self.path / name)
             self._mcap = Writer(self._stream, chunk_size=self.chunk_size,
