@@ -34,13 +34,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .errors import ConfigError, SimulationError
+
+if TYPE_CHECKING:  # scipy is imported lazily: loading a cached reduced model needs none
+    import scipy.sparse as sp
 
 # Cantilever first-mode eigenvalue beta_1 L (clamped-free Euler-Bernoulli beam).
 BETA1_L = 1.8751040687119611
@@ -301,6 +302,8 @@ class StripFEM:
 
     def _factor(self) -> Any:
         if self._lu is None:
+            import scipy.sparse.linalg as spla
+
             self._lu = spla.splu(self.kff)
         return self._lu
 
@@ -358,6 +361,8 @@ class StripFEM:
         """Return the lowest eigenpairs: (angular frequencies rad/s, M-normalised vectors)."""
         if not 1 <= n_modes < self.free.size:
             raise ConfigError(f'n_modes = {n_modes!r} is out of range [1, {self.free.size - 1}]')
+        import scipy.sparse.linalg as spla
+
         kff, mff = self.kff, self.mff
         # Shift-invert about zero on a scaled problem (K ~ 1e4, M ~ 1e-9 in SI units).
         scale = float(kff.diagonal().mean() / mff.diagonal().mean())
@@ -396,6 +401,8 @@ def assemble_elasticity(basis: Any, lam: float, mu: float, rho: float,
     form, about 20x faster for 27-node hexahedra (skfem loops over basis pairs in Python).
     The load is ``int sigma0 : eps(v)`` with ``sigma0 = C : eps0``, ``eps0 = -z e_x e_x``.
     """
+    import scipy.sparse as sp
+
     nloc = len(basis.basis)
     nel = basis.nelems
     xq = basis.global_coordinates().value  # (3, nel, nq)

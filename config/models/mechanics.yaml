@@ -1,0 +1,38 @@
+# Strip and rotor mechanics (read by ipmc_motor_ros.model.reduced.load_mechanics).
+# Plain YAML, SI units in the key names. Write floats with a dot and a signed exponent
+# (6.2e+8): YAML 1.1 reads 0.62e9 or 1e9 as a string.
+
+strip:
+  # Table 1, Ye = 0.62 GPa (the paper's equivalent Young's modulus of the IPMC).
+  youngs_modulus_pa: 6.2e+8
+  # Assumption: the paper gives none. 0.3 is a common choice for Nafion-based IPMC in FE
+  # studies (hydrated polymer may be nearer 0.4-0.45). With the eigen-curvature load the
+  # stress-free arc does not depend on it; the tip stiffness changes by a few percent.
+  poisson_ratio: 0.3
+  # Assumption: the paper gives none. Roughly 2000 kg/m^3 for a hydrated Nafion IPMC with
+  # platinum electrodes (a round figure, not a measurement). It only sets the strip's
+  # natural frequencies (11.8 Hz first bending mode for sample 1).
+  density_kg_m3: 2000.0
+
+model:
+  # Named strip resolution of ipmc_motor_ros.model.fem.RESOLUTIONS
+  # (default: 24 x 2 x 1 quadratic 27-node hexahedra, 2205 DOFs).
+  resolution: default
+  # Bending/torsion modes kept in the reduced model (plus 2 static-correction vectors).
+  n_modes: 6
+  # Rayleigh damping ratio matched at the first two modes (on top of the backward-Euler
+  # numerical damping, about w dt / 2 per mode).
+  damping_ratio: 0.02
+  # Where the reduced-model basis is cached (~ is expanded).
+  cache_dir: ~/.cache/ipmc_motor_ros
+
+rotor:
+  # Table 4 of the paper (the literal ring). Tooth height/length are radial/tangential.
+  inner_diameter_m: 0.080
+  outer_diameter_m: 0.084
+  thickness_m: 0.007
+  tooth_height_m: 0.00075
+  tooth_length_m: 0.002
+  n_teeth: 2
+  # Rubber, 1200 kg/m^3 (the paper calls the rotor rubber and gives no density).
+  density_kg_m3: 1200.0
