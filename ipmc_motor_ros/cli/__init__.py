@@ -14,7 +14,7 @@ from typing import Sequence
 
 # (module, one-line help) in the order they are listed by --help.
 _COMMANDS = (
-    'actuator',
+    'actuator', 'bag', 'replay', 'plot',
 )
 
 

@@ -1,0 +1,285 @@
+"""recorder_node: record the suite's topics to a rosbag2-compatible MCAP bag.
+
+Subscribes raw (serialized CDR, ``raw=True``) to each configured topic as soon as a publisher
+appears (late joiners and vanished publishers never stop the recording), with a QoS adapted
+to the offered ones, and writes the wire bytes with log time = receive time and publish time
+= source time (from the message info) through :class:`ipmc_motor_ros.bag.BagWriter`.
+
+Receive path: the subscriptions are not run by an executor; one wait set holds them and every
+wake-up drains each subscription (``take_message`` until empty). That keeps the message info
+(which ``rclpy.experimental.EventsExecutor`` does not deliver) at a higher rate than the
+events executor; parameter services and the discovery timer run on a single-threaded
+executor between batches. SIGINT/SIGTERM finish the bag (summary, ``metadata.yaml``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerGuardCondition
+
+from .bag.errors import BagError
+from .bag.rosutil import import_message, qos_to_dict, subscription_qos
+from .bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+
+NODE_NAME = 'recorder_node'
+
+# Every topic the sim and the driver publish (relative: in the recorder's namespace).
+DEFAULT_TOPICS = [
+    'joint_states', 'actuator_currents', 'actuator_curvatures', 'actuator_voltages',
+    'actuator_states', 'encoder', 'visualization', 'phase_voltages', '/clock', '/diagnostics',
+]
+# Never recorded by all_topics.
+_SKIP_ALWAYS = ('/rosout', '/parameter_events')
+
+
+class _NotByExecutor(CallbackGroup):
+    """A callback group no executor runs: the recorder drains these subscriptions itself."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+def _ignore(msg, info) -> None:  # two arguments: rclpy then hands over the message info
+    """Never called (the subscriptions are drained directly)."""
+
+
+def default_output() -> str:
+    """Return ``runs/<timestamp>`` (local time, seconds resolution)."""
+    return str(Path('runs') / datetime.now().strftime('%Y%m%d-%H%M%S'))
+
+
+class RecorderNode(Node):
+    """Record topics to a bag; call :meth:`run` to receive until shutdown."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+
+        def declare(name, value, text, **extra):
+            return self.declare_parameter(
+                name, value, ParameterDescriptor(description=text, read_only=True, **extra)
+            ).value
+
+        output = declare('output', '', 'bag directory to create (empty: runs/<timestamp>)')
+        topics = declare('topics', list(DEFAULT_TOPICS),
+                         'topics to record (relative names resolve in this namespace)',
+                         type=ParameterType.PARAMETER_STRING_ARRAY)
+        self.all_topics = declare('all_topics', False,
+                                  'record every topic that has a publisher (except rosout)')
+        chunk_size = declare('chunk_size', DEFAULT_CHUNK_SIZE,
+                             'uncompressed MCAP chunk size in bytes (SIGKILL loses at most one)',
+                             integer_range=[IntegerRange(from_value=4096,
+                                                         to_value=64 << 20, step=0)])
+        chunk_interval = declare('chunk_interval', 1.0,
+                                 'close a chunk after this many seconds too (0: by size only)')
+        max_file_size = declare('max_file_size', 0,
+                                'start a new _<n>.mcap file after this many bytes (0: never)',
+                                integer_range=[IntegerRange(from_value=0, to_value=1 << 40,
+                                                            step=0)])
+        compression = declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
+        self.discovery_period = declare('discovery_period', 0.2,
+                                        'seconds between looks for new topics/publishers')
+        self.queue_depth = declare('queue_depth', 1000, 'subscription history depth',
+                                   integer_range=[IntegerRange(from_value=1, to_value=100000,
+                                                               step=0)])
+        self.max_duration = declare('max_duration', 0.0,
+                                    'stop after this many seconds of wall time (0: never)')
+        self.status_period = declare('status_period', 10.0,
+                                     'seconds between progress log lines (0: none)')
+
+        self.wanted = []
+        for name in topics:
+            try:
+                self.wanted.append(self.resolve_topic_name(name))
+            except Exception as exc:  # noqa: BLE001 (rclpy raises several validation errors)
+                raise BagError(f'invalid topic name {name!r}: {exc}') from None
+        self.output = Path(output or default_output())
+        self.writer = BagWriter(self.output, chunk_size=chunk_size,
+                                chunk_interval=chunk_interval, max_file_size=max_file_size,
+                                compression=compression)
+        self._group = _NotByExecutor()
+        self._subs: list[tuple[object, int]] = []  # (subscription, topic id)
+        self._subscribed: set[str] = set()
+        self._failed: set[str] = set()
+        self._changed = True
+        self.error: str | None = None
+        self.create_timer(self.discovery_period, self.discover)
+        self.get_logger().info(
+            f'recording to {self.output} '
+            f'({"all topics" if self.all_topics else ", ".join(self.wanted)})')
+
+    # -- discovery -----------------------------------------------------------------------
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher and is not yet recorded."""
+        names_types = dict(self.get_topic_names_and_types())
+        if self.all_topics:
+            candidates = [t for t in names_types if t not in _SKIP_ALWAYS]
+        else:
+            candidates = [t for t in self.wanted if t in names_types]
+        for topic in candidates:
+            if topic in self._subscribed or topic in self._failed:
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            self._subscribe(topic, names_types[topic], infos)
+
+    def _subscribe(self, topic: str, types: list[str], infos: list) -> None:
+        msgtype = types[0]
+        if len(types) > 1:
+            self.get_logger().warning(f'{topic} has several types {types}: recording {msgtype}')
+        try:
+            cls = import_message(msgtype)
+            offered = [i.qos_profile for i in infos if i.topic_type == msgtype]
+            type_hash = next((str(i.topic_type_hash) for i in infos
+                              if i.topic_type == msgtype), '')
+            tid = self.writer.add_topic(topic, msgtype,
+                                        qos_profiles=[qos_to_dict(q) for q in offered],
+                                        type_hash='' if type_hash == 'INVALID' else type_hash)
+        except BagError as exc:
+            self._failed.add(topic)
+            self.get_logger().error(f'not recording {topic}: {exc}')
+            return
+        qos = subscription_qos(offered, self.queue_depth)
+        sub = self.create_subscription(cls, topic, _ignore, qos, raw=True,
+                                       callback_group=self._group)
+        self._subs.append((sub, tid))
+        self._subscribed.add(topic)
+        self._changed = True
+        self.get_logger().info(
+            f'recording {topic} [{msgtype}] ({qos.reliability.name.lower()}, '
+            f'{qos.durability.name.lower()})')
+
+    # -- receiving -----------------------------------------------------------------------
+    def drain(self) -> int:
+        """Take and write every message waiting on every subscription; return the count."""
+        write = self.writer.write
+        taken = 0
+        for sub, tid in self._subs:
+            handle = sub.handle
+            msg_type = sub.msg_type
+            with handle:
+                while True:
+                    got = handle.take_message(msg_type, True)
+                    if got is None:
+                        break
+                    data, info = got
+                    log_time = info.get('received_timestamp') or time.time_ns()
+                    pub_time = info.get('source_timestamp') or log_time
+                    seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
+                    write(tid, data, log_time, pub_time, seq)
+                    taken += 1
+        return taken
+
+    def run(self, executor: SingleThreadedExecutor | None = None) -> None:
+        """Receive and write until shutdown, ``max_duration`` or a write error."""
+        executor = executor or SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        wake = SignalHandlerGuardCondition(context=self.context)
+        wait_set = None
+        started = last_house = last_status = time.monotonic()
+        try:
+            self.discover()
+            while self.context.ok():
+                if self._changed or wait_set is None:
+                    wait_set = _rclpy.WaitSet(len(self._subs), 1, 0, 0, 0, 0,
+                                              self.context.handle)
+                    self._changed = False
+                wait_set.clear_entities()
+                for sub, _ in self._subs:
+                    wait_set.add_subscription(sub.handle)
+                wait_set.add_guard_condition(wake.handle)
+                wait_set.wait(50_000_000)
+                if wake.handle.pointer in wait_set.get_ready_entities('guard_condition'):
+                    break
+                self.drain()
+                now = time.monotonic()
+                if now - last_house >= 0.05:
+                    last_house = now
+                    self.writer.flush_due(now)
+                    for _ in range(10):  # parameter services, discovery timer
+                        executor.spin_once(timeout_sec=0.0)
+                    if self.max_duration > 0 and now - started >= self.max_duration:
+                        self.get_logger().info(f'max_duration {self.max_duration} s reached')
+                        break
+                    if self.status_period > 0 and now - last_status >= self.status_period:
+                        last_status = now
+                        self.get_logger().info(
+                            f'{self.writer.message_count} messages on '
+                            f'{len(self._subs)} topics')
+            if self.context.ok():
+                self.drain()
+        except BagError as exc:
+            self.error = str(exc)
+            self.get_logger().error(f'recording stopped: {exc}')
+        except ExternalShutdownException:
+            pass
+        finally:
+            wake.destroy()
+            executor.remove_node(self)
+
+    def finish(self) -> int:
+        """Close the bag and log what it holds; return the exit status (0 when all went well)."""
+        result = self.writer.close()
+        counts = ', '.join(f'{t} {n}' for t, n in sorted(result.topics.items()))
+        print(f'[{NODE_NAME}] bag {result.path}: {result.message_count} messages in '
+              f'{result.duration_s:.1f} s ({counts or "no topics"})', file=sys.stderr,
+              flush=True)
+        for error in result.errors:
+            print(f'[{NODE_NAME}] error: {error}', file=sys.stderr, flush=True)
+        return 1 if (self.error or result.errors) else 0
+
+
+def _usage(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog=NODE_NAME,
+        description='Record the IPMC motor topics to a rosbag2 MCAP bag. ROS parameters '
+                    '(--ros-args -p name:=value or --params-file config/recorder_node.yaml): '
+                    'output, topics, all_topics, chunk_size, chunk_interval, max_file_size, '
+                    'compression, discovery_period, queue_depth, max_duration, status_period.')
+    return parser.parse_args(argv)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of the ``recorder_node`` console script."""
+    argv = sys.argv if args is None else args
+    _usage(rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    status = 0
+    try:
+        node = RecorderNode()
+        node.run()
+    except KeyboardInterrupt:
+        pass
+    except ExternalShutdownException:
+        pass
+    except BagError as exc:
+        print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            status = node.finish() or status
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

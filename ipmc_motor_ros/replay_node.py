@@ -1,0 +1,238 @@
+"""replay_node: publish a recorded bag onto the ROS graph with its original timing and QoS.
+
+Works on bags from the recorder, rosbag2 and rosbags (any rosbag2 MCAP bag whose message
+types are installed). Messages go out as the recorded CDR bytes in log-time order, spaced as
+recorded (divided by ``rate``), each topic with the reliability/durability it was offered
+with. ``/clock``: a recorded ``/clock`` topic is replayed as it is; a bag without one gets a
+generated ``/clock`` carrying the bag's log time at ``clock_rate`` Hz (``publish_clock``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .bag.errors import BagError
+from .bag.reader import BagReader
+from .bag.rosutil import dict_to_qos, import_message
+
+NODE_NAME = 'replay_node'
+CLOCK_TOPIC = '/clock'
+
+
+def parse_remaps(items: list[str]) -> dict[str, str]:
+    """Return ``{recorded: published}`` of ``from:=to`` strings (relative names get a ``/``)."""
+    remaps = {}
+    for item in items:
+        if ':=' not in item:
+            raise BagError(f'bad remap {item!r}: expected from:=to')
+        src, dst = (s.strip() for s in item.split(':=', 1))
+        if not src or not dst:
+            raise BagError(f'bad remap {item!r}: expected from:=to')
+        remaps[src if src.startswith('/') else '/' + src] = dst
+    return remaps
+
+
+class ReplayNode(Node):
+    """Replay a bag; call :meth:`run` (returns when done, or on shutdown)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+
+        def declare(name, value, text, **extra):
+            return self.declare_parameter(
+                name, value, ParameterDescriptor(description=text, read_only=True, **extra)
+            ).value
+
+        positive = [FloatingPointRange(from_value=1e-3, to_value=1e3, step=0.0)]
+        bag = declare('bag', '', 'bag directory or .mcap file to replay (required)')
+        self.rate = declare('rate', 1.0, 'playback speed factor', floating_point_range=positive)
+        self.loop = declare('loop', False, 'start over at the end')
+        self.start_offset = declare('start_offset', 0.0, 'skip this many seconds of the bag',
+                                    floating_point_range=[FloatingPointRange(
+                                        from_value=0.0, to_value=1e9, step=0.0)])
+        topics = declare('topics', [''], 'recorded topics to replay (empty: all)',
+                         type=ParameterType.PARAMETER_STRING_ARRAY)
+        remaps = declare('remap', [''], 'from:=to topic renames (recorded name := new name)',
+                         type=ParameterType.PARAMETER_STRING_ARRAY)
+        self.publish_clock = declare('publish_clock', True,
+                                     'publish /clock (bag time) when the bag has no /clock')
+        self.clock_rate = declare('clock_rate', 100.0, 'generated /clock rate in Hz',
+                                  floating_point_range=positive)
+        self.delay = declare('delay', 0.5, 'seconds to wait after creating the publishers')
+        self.wait_for_matched = declare(
+            'wait_for_matched', 0.0,
+            'wait up to this many seconds until every publisher has a subscriber (0: no)')
+
+        if not bag:
+            raise BagError('parameter bag is required (-p bag:=PATH)')
+        self.reader = BagReader(bag)
+        wanted = [t if t.startswith('/') else '/' + t for t in topics if t]
+        unknown = [t for t in wanted if t not in self.reader.topics]
+        if unknown:
+            raise BagError(f'topics not in the bag: {", ".join(unknown)} '
+                           f'(it has {", ".join(sorted(self.reader.topics))})')
+        self.remaps = parse_remaps([r for r in remaps if r])
+        selected = wanted or sorted(self.reader.topics)
+        self.publishers_by_topic = {}
+        for topic in selected:
+            info = self.reader.topics[topic]
+            try:
+                cls = import_message(info.msgtype)
+            except BagError as exc:
+                self.get_logger().warning(f'not replaying {topic}: {exc}')
+                continue
+            qos = dict_to_qos(info.qos_profiles[0] if info.qos_profiles else None)
+            name = self.remaps.get(topic, topic)
+            self.publishers_by_topic[topic] = self.create_publisher(cls, name, qos)
+        if not self.publishers_by_topic:
+            raise BagError(f'{bag}: nothing to replay')
+        self.topics = list(self.publishers_by_topic)
+        self.clock_pub = None
+        if self.publish_clock and CLOCK_TOPIC not in self.publishers_by_topic \
+                and CLOCK_TOPIC not in self.remaps.values():
+            from rosgraph_msgs.msg import Clock
+
+            self._clock_cls = Clock
+            self.clock_pub = self.create_publisher(
+                Clock, CLOCK_TOPIC, QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                                               reliability=ReliabilityPolicy.RELIABLE,
+                                               durability=DurabilityPolicy.VOLATILE))
+        self.published = 0
+        self.get_logger().info(
+            f'replaying {bag}: {len(self.topics)} topics, {self.reader.duration_s:.2f} s '
+            f'at rate {self.rate}' + (' (loop)' if self.loop else ''))
+
+    def _clock(self, bag_ns: int) -> None:
+        msg = self._clock_cls()
+        msg.clock.sec, msg.clock.nanosec = divmod(int(bag_ns), 1_000_000_000)
+        self.clock_pub.publish(msg)
+
+    def _wait_matched(self, executor) -> None:
+        deadline = time.monotonic() + self.wait_for_matched
+        pubs = list(self.publishers_by_topic.values()) + (
+            [self.clock_pub] if self.clock_pub else [])
+        while time.monotonic() < deadline and self.context.ok():
+            if all(p.get_subscription_count() > 0 for p in pubs):
+                return
+            executor.spin_once(timeout_sec=0.02)
+
+    def _sleep_until(self, target: float, t0: float, b0: int, executor) -> bool:
+        """Wait (publishing the generated clock) until ``target``; False on shutdown."""
+        period = 1.0 / self.clock_rate
+        while self.context.ok():
+            now = time.monotonic()
+            if self.clock_pub is not None and now >= self._next_clock:
+                self._clock(b0 + (now - t0) * self.rate * 1e9)
+                self._next_clock = max(self._next_clock + period, now)
+            if now >= target:
+                return True
+            if now - self._last_spin > 0.1:
+                self._last_spin = now
+                executor.spin_once(timeout_sec=0.0)
+            wake = min(target, self._next_clock) if self.clock_pub else target
+            time.sleep(max(0.0, min(wake - time.monotonic(), 0.05)))
+        return False
+
+    def run(self, executor=None) -> int:
+        """Publish the bag (again and again with ``loop``); return the messages published."""
+        executor = executor or SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        self._last_spin = 0.0
+        try:
+            if self.wait_for_matched > 0:
+                self._wait_matched(executor)
+            end = time.monotonic() + self.delay
+            while time.monotonic() < end and self.context.ok():
+                executor.spin_once(timeout_sec=0.02)
+            start_ns = self.reader.start_ns + int(self.start_offset * 1e9)
+            while self.context.ok():
+                t0 = time.monotonic()
+                self._next_clock = t0
+                b0 = start_ns
+                for msg in self.reader.messages(self.topics, start_ns=start_ns):
+                    target = t0 + (msg.log_time - b0) / 1e9 / self.rate
+                    if not self._sleep_until(target, t0, b0, executor):
+                        return self.published
+                    self.publishers_by_topic[msg.topic].publish(msg.data)
+                    self.published += 1
+                if not self.loop:
+                    break
+        except ExternalShutdownException:
+            pass
+        finally:
+            executor.remove_node(self)
+        return self.published
+
+    def destroy_node(self) -> None:
+        """Close the bag, then destroy the node."""
+        self.reader.close()
+        super().destroy_node()
+
+
+def replay(bag: str, *, rate: float = 1.0, loop: bool = False, start: float = 0.0,
+           topics: list[str] | None = None, remaps: list[str] | None = None,
+           args: list[str] | None = None, **extra) -> int:
+    """Replay ``bag`` in this process (``ipmc-motor replay``); return the messages published."""
+    from rclpy.parameter import Parameter
+
+    overrides = [Parameter('bag', value=str(bag)), Parameter('rate', value=float(rate)),
+                 Parameter('loop', value=bool(loop)),
+                 Parameter('start_offset', value=float(start))]
+    if topics:
+        overrides.append(Parameter('topics', value=list(topics)))
+    if remaps:
+        overrides.append(Parameter('remap', value=list(remaps)))
+    for key, value in extra.items():
+        overrides.append(Parameter(key, value=value))
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ReplayNode(parameter_overrides=overrides)
+        return node.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return node.published if node else 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of the ``replay_node`` console script."""
+    argv = sys.argv if args is None else args
+    argparse.ArgumentParser(
+        prog=NODE_NAME,
+        description='Replay a rosbag2 MCAP bag with its original timing and QoS. ROS '
+                    'parameters (--ros-args -p name:=value or --params-file '
+                    'config/replay_node.yaml): bag (required), rate, loop, start_offset, '
+                    'topics, remap, publish_clock, clock_rate, delay, wait_for_matched.',
+    ).parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    status = 0
+    try:
+        node = ReplayNode()
+        count = node.run()
+        print(f'[{NODE_NAME}] published {count} messages', file=sys.stderr)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except BagError as exc:
+        print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
+        status = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())
