@@ -289,6 +289,7 @@ class StripFEM:
     surface_faces: np.ndarray
     stats: dict[str, int] = field(default_factory=dict)
     _lu: Any = None
+    _kff: Any = None
 
     @property
     def kff(self) -> sp.csc_matrix:
@@ -304,7 +305,7 @@ class StripFEM:
         if self._lu is None:
             import scipy.sparse.linalg as spla
 
-            self._lu = spla.splu(self.kff)
+            self._lu = spla.splu(self._kff_cached())
         return self._lu
 
     def end_moment_load(self) -> np.ndarray:
@@ -327,10 +328,23 @@ class StripFEM:
         return FacetBasis(self.mesh, self.basis.elem, facets=facets,
                           intorder=self.resolution.quadrature_order)
 
+    def solve_free(self, load_free: np.ndarray) -> np.ndarray:
+        """Solve ``K_ff u = load_free`` with one step of iterative refinement."""
+        lu = self._factor()
+        kff = self._kff_cached()
+        b = np.asarray(load_free, dtype=float)
+        u = lu.solve(b)
+        return u + lu.solve(b - kff @ u)
+
+    def _kff_cached(self) -> Any:
+        if self._kff is None:
+            self._kff = self.kff
+        return self._kff
+
     def solve_static(self, load: np.ndarray) -> np.ndarray:
         """Solve ``K u = load`` with the root clamped; return ``u`` on all DOFs."""
         u = np.zeros(self.basis.N)
-        u[self.free] = self._factor().solve(np.asarray(load, dtype=float)[self.free])
+        u[self.free] = self.solve_free(np.asarray(load, dtype=float)[self.free])
         return u
 
     def static_solution(self, curvature_1pm: float = 0.0, tip_force_n: float = 0.0,
@@ -405,7 +419,7 @@ def assemble_elasticity(basis: Any, lam: float, mu: float, rho: float,
 
     nloc = len(basis.basis)
     nel = basis.nelems
-    xq = basis.global_coordinates().value  # (3, nel, nq)
+    xq = np.asarray(basis.global_coordinates())  # (3, nel, nq)
     dx = basis.dx  # (nel, nq), quadrature weights times |det J|
     edofs = basis.element_dofs  # (nloc, nel)
     k_data = np.empty((nel, nloc, nloc))
@@ -414,7 +428,7 @@ def assemble_elasticity(basis: Any, lam: float, mu: float, rho: float,
     for lo in range(0, nel, chunk):
         hi = min(nel, lo + chunk)
         grads = np.stack([basis.basis[i][0].grad[:, :, lo:hi] for i in range(nloc)])
-        vals = np.stack([basis.basis[i][0].value[:, lo:hi] for i in range(nloc)])
+        vals = np.stack([np.asarray(basis.basis[i][0])[:, lo:hi] for i in range(nloc)])
         # grads: (nloc, 3, 3, e, q); vals: (nloc, 3, e, q)
         eps = 0.5 * (grads + grads.transpose(0, 2, 1, 3, 4))
         tr = eps[:, 0, 0] + eps[:, 1, 1] + eps[:, 2, 2]  # (nloc, e, q)

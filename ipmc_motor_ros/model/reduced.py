@@ -311,7 +311,7 @@ class StripModel:
         phi = phi_all[:, :self.n_modes]
         free = fem.free
         loads = np.column_stack([fem.f_curvature[free], fem.c_tip[free]])
-        psi = np.column_stack([fem._factor().solve(loads[:, i]) for i in range(2)])
+        psi = np.column_stack([fem.solve_free(loads[:, i]) for i in range(2)])
         static_tip = fem.c_tip[free] @ psi  # (per curvature, per force)
         # M-orthogonalise the static responses against the modes and each other (twice)
         basis = [phi[:, i] for i in range(phi.shape[1])]
@@ -386,7 +386,7 @@ class StripModel:
         self._f_curv = fem.f_curvature[free].copy()
         self._c_full = fem.c_tip[free].copy()
         omega, _ = fem.modes(2)
-        static = np.array([fem._factor().solve(self._c_full), fem._factor().solve(self._f_curv)])
+        static = np.array([fem.solve_free(self._c_full), fem.solve_free(self._f_curv)])
         scalars = np.array([self._c_full @ static[0], self._c_full @ static[1], omega[0]])
         surf_ref = fem.mesh.p[:, fem.surface_nodes].T.copy()
         self._common(fem.stats, scalars, omega, surf_ref, fem.surface_faces.astype(np.int64))
@@ -552,9 +552,9 @@ class StripModel:
             w2 = self._omega ** 2
             st[:, :self.n_dofs] = (np.outer(k, self._g_curv) + np.outer(f, self._c_red)) / w2
         else:
-            lu = self._fem._factor()
             for i in range(n_strips):
-                st[i, :self.n_dofs] = lu.solve(k[i] * self._f_curv + f[i] * self._c_full)
+                st[i, :self.n_dofs] = self._fem.solve_free(k[i] * self._f_curv
+                                                           + f[i] * self._c_full)
         return st
 
     def surface_vertices(self, state_row: np.ndarray) -> np.ndarray:
