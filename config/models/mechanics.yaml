@@ -11,7 +11,7 @@ strip:
   poisson_ratio: 0.3
   # Assumption: the paper gives none. Roughly 2000 kg/m^3 for a hydrated Nafion IPMC with
   # platinum electrodes (a round figure, not a measurement). It only sets the strip's
-  # natural frequencies (11.8 Hz first bending mode for sample 1).
+  # natural frequencies (first bending mode of sample 1: 11.8 Hz at nu 0, 12.0 Hz at 0.3).
   density_kg_m3: 2000.0
 
 model:

@@ -8,8 +8,8 @@ Both modes integrate ``M u'' + C u' + K u = f_k k(t) + c F(t)`` (clamped strip, 
   truncated high modes) behave quasi-statically, as the truncated modes of the full model
   do under the same scheme; this is what lets the reduced model match the full one;
 - exact in statics (a constant load converges to ``K^-1 f``) and first order in time; its
-  numerical damping ratio on a mode of angular frequency ``w`` is about ``w dt / 2`` (3.7 %
-  for the 11.8 Hz first bending mode of sample 1 at 1 kHz, 0.4 % at 10 kHz);
+  numerical damping ratio on a mode of angular frequency ``w`` is about ``w dt / 2`` (3.8 %
+  for the 12 Hz first bending mode of sample 1 at 1 kHz, 0.4 % at 10 kHz);
 - the step's tip response to a force applied at the end of the step is linear with a
   single scalar compliance ``c_tip @ b_force``, which is what a SOFA-style compliance
   contact solve needs (SOFA's EulerImplicit solver is the same scheme);
