@@ -29,6 +29,8 @@ from ipmc_motor_ros.bag.msgdefs import SEPARATOR, DefinitionResolver, MessageDef
 N = 300
 HASH_JS = TYPESTORE.hash_rihs01(JS)  # RIHS01 of the real Jazzy definition
 
+pytestmark = pytest.mark.usefixtures('ament_env')
+
 
 def write_sample_bag(path: Path, **kwargs):
     """Write N messages on each of four topics; return what was written per topic."""
@@ -58,7 +60,7 @@ def write_sample_bag(path: Path, **kwargs):
     return sent
 
 
-def test_round_trip_mcap_ros2_rosbags_doctor(tmp_path, ament_env):  # noqa: F811
+def test_round_trip_mcap_ros2_rosbags_doctor(tmp_path):
     bag = tmp_path / 'run1'
     sent = write_sample_bag(bag, chunk_size=8192)
     files = sorted(bag.glob('*.mcap'))
@@ -121,7 +123,7 @@ def test_round_trip_mcap_ros2_rosbags_doctor(tmp_path, ament_env):  # noqa: F811
     assert doctor_errors(files[0]) == []
 
 
-def test_metadata_yaml_is_rosbag2_v9(tmp_path, ament_env):  # noqa: F811
+def test_metadata_yaml_is_rosbag2_v9(tmp_path):
     bag = tmp_path / 'meta'
     sent = write_sample_bag(bag)
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -144,7 +146,7 @@ def test_metadata_yaml_is_rosbag2_v9(tmp_path, ament_env):  # noqa: F811
     assert 'ros_distro' in info and 'custom_data' in info
 
 
-def test_definitions_are_concatenated_with_dependencies(ament_env):  # noqa: F811
+def test_definitions_are_concatenated_with_dependencies():
     text = DefinitionResolver().definition(JS)
     assert text.startswith('# This is a message that holds data')
     assert f'{SEPARATOR}\nMSG: std_msgs/Header\n' in text
@@ -160,7 +162,7 @@ def test_definitions_are_concatenated_with_dependencies(ament_env):  # noqa: F81
         DefinitionResolver().definition('JointState')
 
 
-def test_split_by_size(tmp_path, ament_env):  # noqa: F811
+def test_split_by_size(tmp_path):
     bag = tmp_path / 'split'
     sent = write_sample_bag(bag, chunk_size=4096, max_file_size=20_000)
     files = sorted(bag.glob('*.mcap'), key=lambda p: int(p.stem.rsplit('_', 1)[1]))
@@ -180,7 +182,7 @@ def test_split_by_size(tmp_path, ament_env):  # noqa: F811
         assert doctor_errors(f) == []
 
 
-def test_existing_or_unwritable_output_is_a_clear_error(tmp_path, ament_env):  # noqa: F811
+def test_existing_or_unwritable_output_is_a_clear_error(tmp_path):
     (tmp_path / 'full').mkdir()
     (tmp_path / 'full' / 'x').write_text('x')
     with pytest.raises(BagWriteError, match='already exists'):

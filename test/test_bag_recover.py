@@ -1,0 +1,182 @@
+"""Recovery of killed recordings: every message of every complete chunk comes back."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Chunk, Message
+from mcap.stream_reader import StreamReader, breakup_chunk
+from ros_fixtures import (
+    JS,
+    T0,
+    ament_env,  # noqa: F401 (fixture)
+    base_env,
+    cdr,
+    doctor_errors,
+    joint_state,
+    run_cli,
+)
+
+from ipmc_motor_ros.bag import BagReader, BagReadError, BagWriter
+from ipmc_motor_ros.bag.recover import recover_bag
+
+pytestmark = pytest.mark.usefixtures('ament_env')
+
+
+def complete_chunk_messages(path) -> int:
+    """Count messages in the complete, CRC-valid chunks of a (truncated) file, with mcap."""
+    count = 0
+    with open(path, 'rb') as f:
+        try:
+            for record in StreamReader(f, emit_chunks=True).records:
+                if isinstance(record, Chunk):
+                    try:
+                        count += sum(isinstance(r, Message)
+                                     for r in breakup_chunk(record, validate_crc=True))
+                    except Exception:  # noqa: BLE001 - a damaged chunk counts nothing
+                        pass
+        except (McapError, EOFError, ValueError):
+            pass
+    return count
+
+
+def write_positions(path, n: int, chunk_size: int = 4096):
+    with BagWriter(path, chunk_size=chunk_size) as w:
+        tid = w.add_topic('/joint_states', JS)
+        for i in range(n):
+            t = T0 + i * 1_000_000
+            w.write(tid, cdr(joint_state(t, ['rotor_joint'], [float(i)], [0.0], [0.0]), JS),
+                    t, t)
+
+
+def positions(bag) -> list[float]:
+    with BagReader(bag) as r:
+        return [m.position[0] for _, m in r.decoded(['/joint_states'])]
+
+
+@pytest.mark.parametrize('fraction', [0.15, 0.5, 0.93])
+def test_truncated_file_recovers_every_complete_chunk(tmp_path, fraction):
+    full = tmp_path / 'full'
+    write_positions(full, 2000)
+    data = (full / 'full_0.mcap').read_bytes()
+    with open(full / 'full_0.mcap', 'rb') as f:
+        summary = make_reader(f).get_summary()
+    cut = int(len(data) * fraction)
+    # expected, from the intact file's chunk index: the messages of chunks ending before the cut
+    expected = 0
+    with open(full / 'full_0.mcap', 'rb') as f:
+        for ci in summary.chunk_indexes:
+            if ci.chunk_start_offset + ci.chunk_length <= cut:
+                f.seek(ci.chunk_start_offset + 9)
+                from mcap.data_stream import ReadDataStream
+                chunk = Chunk.read(ReadDataStream(f))
+                expected += sum(isinstance(r, Message) for r in breakup_chunk(chunk))
+    assert 0 < expected <= 2000  # 0.93 cuts into the summary: every chunk is complete
+    bag = tmp_path / 'cut'
+    bag.mkdir()
+    (bag / 'cut_0.mcap').write_bytes(data[:cut])
+    with pytest.raises(BagReadError, match='recover'):
+        BagReader(bag)
+    report = recover_bag(bag)
+    assert report.messages == expected
+    assert report.files[0].status == 'recovered'
+    assert positions(bag) == [float(i) for i in range(expected)]
+    assert (bag / 'cut_0.mcap.truncated').exists()
+    assert doctor_errors(bag / 'cut_0.mcap') == []
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as r:
+        assert sum(c.msgcount for c in r.connections) == expected
+    # a second recovery finds the bag intact
+    again = recover_bag(bag)
+    assert [f.status for f in again.files] == ['intact'] and again.messages == expected
+
+
+WRITER = r'''
+import sys, time
+sys.path.insert(0, sys.argv[2])
+from ros_fixtures import JS, T0, cdr, joint_state
+from ipmc_motor_ros.bag import BagWriter
+w = BagWriter(sys.argv[1], chunk_size=4096, chunk_interval=0.05)
+tid = w.add_topic('/joint_states', JS)
+i = 0
+while True:
+    t = T0 + i * 1_000_000
+    w.write(tid, cdr(joint_state(t, ['rotor_joint'], [float(i)], [0.0], [0.0]), JS), t, t)
+    i += 1
+    if i == 500:
+        print('running', flush=True)
+    if i % 50 == 0:
+        w.flush_due()
+        time.sleep(0.002)
+'''
+
+
+def test_sigkill_then_recover(tmp_path):
+    bag = tmp_path / 'killed'
+    proc = subprocess.Popen([sys.executable, '-c', WRITER, str(bag), os.path.dirname(__file__)],
+                            stdout=subprocess.PIPE, text=True, env=base_env())
+    try:
+        assert proc.stdout.readline().strip() == 'running'
+        time.sleep(0.5)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=10)
+    mcap_file = bag / 'killed_0.mcap'
+    expected = complete_chunk_messages(mcap_file)
+    assert expected >= 500
+    assert not (bag / 'metadata.yaml').exists()
+    out = tmp_path / 'recovered'
+    result = run_cli('bag', 'recover', str(bag), '--out', str(out))
+    assert result.returncode == 0, result.stderr
+    assert f'{expected} messages' in result.stdout
+    assert positions(out) == [float(i) for i in range(expected)]
+    assert doctor_errors(out / 'recovered_0.mcap') == []
+    # in place as well
+    result = run_cli('bag', 'recover', str(bag))
+    assert result.returncode == 0, result.stderr
+    assert positions(bag) == [float(i) for i in range(expected)]
+
+
+def test_damaged_chunk_is_skipped(tmp_path):
+    bag = tmp_path / 'damaged'
+    write_positions(bag, 1000)
+    path = bag / 'damaged_0.mcap'
+    with open(path, 'rb') as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    victim = chunks[2]
+    data = bytearray(path.read_bytes())
+    middle = victim.chunk_start_offset + victim.chunk_length // 2
+    data[middle:middle + 8] = b'\xff' * 8
+    path.write_bytes(bytes(data))
+    with open(path, 'rb') as f:
+        from mcap.data_stream import ReadDataStream
+        f.seek(victim.chunk_start_offset + 9)
+        lost_chunk = Chunk.read(ReadDataStream(f))
+        with pytest.raises(Exception):  # noqa: B017 - zstd or CRC error, by design
+            breakup_chunk(lost_chunk, validate_crc=True)
+    with pytest.raises(BagReadError):
+        list(BagReader(bag).messages())
+    report = recover_bag(bag, out=tmp_path / 'fixed')
+    assert report.files[0].bad_chunks == 1
+    got = positions(tmp_path / 'fixed')
+    assert 0 < len(got) < 1000
+    assert got == sorted(got) and len(set(got)) == len(got)
+    assert len(got) == complete_chunk_messages(path)
+
+
+def test_recover_refuses_non_mcap(tmp_path):
+    (tmp_path / 'junk').mkdir()
+    (tmp_path / 'junk' / 'junk_0.mcap').write_bytes(b'not an mcap file at all' * 10)
+    with pytest.raises(BagReadError, match='not'):
+        recover_bag(tmp_path / 'junk')
+    with pytest.raises(BagReadError, match='no such'):
+        recover_bag(tmp_path / 'missing')
+    shutil.rmtree(tmp_path / 'junk')
