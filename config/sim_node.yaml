@@ -1,0 +1,25 @@
+# sim_node parameters: the single source of its defaults (the node reads this shipped file
+# for its declared defaults; a user file given with --ros-args --params-file overrides any
+# subset). Ranges and read-only flags are in ipmc_motor_ros/sim_node.py (ParamSpec).
+# Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
+sim_node:
+  ros__parameters:
+    # Motor model: a shipped name (paper_stepping, paper_literal) or a path to a motor YAML.
+    model_config: paper_stepping
+    physics_rate: 1000.0          # Hz of simulated time; an integer multiple of publish_rate
+    publish_rate: 100.0           # Hz of simulated time (state topics, /clock)
+    visualization_rate: 10.0      # Hz of wall time (MarkerArray; 0.0 = off)
+    visualization_full_mesh: false  # true: every surface triangle (3D); false: top faces
+    # 1.0 = wall clock; > 1.0 faster; 0.0 = as fast as possible. Not 1.0: /clock is
+    # published and every stamp is simulated time (give other nodes use_sim_time:=true).
+    real_time_factor: 1.0
+    command_timeout: 0.5          # s without a valid phase_voltages -> 0 V (0.0 = off)
+    max_voltage: 2.5              # V, applied voltages clamped to +-max_voltage (saturation)
+    reject_voltage: 10.0          # V, a command with |U| above this is refused as a fault
+    load_torque: 0.0              # N m on the rotor, changeable while running
+    encoder_counts_per_rev: 4096
+    encoder_noise: 0.0            # counts (standard deviation)
+    encoder_seed: 0
+    actuator_names: [ipmc_1, ipmc_2, ipmc_3, ipmc_4]   # read-only
+    frame_id: motor               # read-only; frame of the markers
+    start_paused: false           # read-only

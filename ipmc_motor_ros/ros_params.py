@@ -1,0 +1,300 @@
+"""Parameter declaration for the nodes: ranges in code, defaults from the shipped YAML.
+
+Where the values come from, in order of precedence:
+
+1. ``--ros-args -p name:=value`` and ``--ros-args --params-file FILE`` (rclpy overrides);
+2. the package's shipped ``config/<node>.yaml`` (``<node>: ros__parameters:``), which is the
+   single source of every default: the node reads it at start and declares each parameter
+   with the value it finds there. A parameter missing from the shipped file is a
+   packaging error (ConfigError at start, and a unit test checks the files).
+
+What the code holds is what YAML cannot say: the type, the allowed range
+(``FloatingPointRange``/``IntegerRange`` in the ``ParameterDescriptor``, enforced by
+rclpy), the allowed choices of string parameters, whether the parameter is read-only,
+and a description. An override that fails these checks is refused at start with a log
+line naming the problem and the shipped default is used instead (the node keeps running);
+at run time ``ros2 param set`` gets the refusal and its reason back.
+
+No rclpy import at module level beyond the message types, so ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+from .model.config import config_dir, load_yaml
+from .model.errors import ConfigError
+
+_TYPES = {
+    'double': ParameterType.PARAMETER_DOUBLE,
+    'integer': ParameterType.PARAMETER_INTEGER,
+    'string': ParameterType.PARAMETER_STRING,
+    'bool': ParameterType.PARAMETER_BOOL,
+    'double_array': ParameterType.PARAMETER_DOUBLE_ARRAY,
+    'string_array': ParameterType.PARAMETER_STRING_ARRAY,
+}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: type, range or choices, read-only flag, unit and description."""
+
+    name: str
+    kind: str                      # a key of _TYPES
+    description: str
+    unit: str = ''
+    low: float | None = None       # inclusive range of a double or an integer
+    high: float | None = None
+    step: int = 0                  # integer range step (0: any)
+    choices: tuple[str, ...] = ()  # allowed values of a string parameter
+    read_only: bool = False
+    length: int = 0                # required length of an array (0: any, not empty)
+    elem_low: float | None = None  # element range of a double array
+    elem_high: float | None = None
+
+    def descriptor(self) -> ParameterDescriptor:
+        """Return the ParameterDescriptor rclpy enforces (type, range, read-only)."""
+        text = self.description + (f' [{self.unit}]' if self.unit else '')
+        extra = []
+        if self.choices:
+            extra.append('one of: ' + ', '.join(self.choices))
+        if self.length:
+            extra.append(f'exactly {self.length} values')
+        if self.elem_low is not None or self.elem_high is not None:
+            extra.append(f'each value in [{self.elem_low}, {self.elem_high}]')
+        d = ParameterDescriptor(name=self.name, type=_TYPES[self.kind], description=text,
+                                additional_constraints='; '.join(extra),
+                                read_only=self.read_only)
+        if self.kind == 'double' and (self.low is not None or self.high is not None):
+            d.floating_point_range = [FloatingPointRange(
+                from_value=float(-math.inf if self.low is None else self.low),
+                to_value=float(math.inf if self.high is None else self.high), step=0.0)]
+        if self.kind == 'integer' and (self.low is not None or self.high is not None):
+            d.integer_range = [IntegerRange(
+                from_value=int(-2**62 if self.low is None else self.low),
+                to_value=int(2**62 if self.high is None else self.high), step=self.step)]
+        return d
+
+    def check(self, value: Any) -> str:
+        """Return '' when ``value`` is allowed, else the reason it is not."""
+        k = self.kind
+        if k == 'double':
+            if isinstance(value, bool) or not isinstance(value, float):
+                hint = ' (write it with a dot, e.g. 1.0)' if isinstance(value, int) else ''
+                return f'{self.name}: expected a double, got {value!r}{hint}'
+            if not math.isfinite(value):
+                return f'{self.name}: {value!r} is not finite'
+            return self._range(value)
+        if k == 'integer':
+            if isinstance(value, bool) or not isinstance(value, int):
+                return f'{self.name}: expected an integer, got {value!r}'
+            msg = self._range(value)
+            if not msg and self.step and self.low is not None and (value - self.low) % self.step:
+                msg = f'{self.name}: {value} not in steps of {self.step} from {self.low}'
+            return msg
+        if k == 'string':
+            if not isinstance(value, str):
+                return f'{self.name}: expected a string, got {value!r}'
+            if self.choices and value not in self.choices:
+                return f'{self.name}: {value!r} is not one of {list(self.choices)}'
+            return ''
+        if k == 'bool':
+            return '' if isinstance(value, bool) else f'{self.name}: expected true/false'
+        # arrays
+        try:
+            items = list(value)
+        except TypeError:
+            return f'{self.name}: expected a list, got {value!r}'
+        if not items:
+            return f'{self.name}: the list is empty'
+        if self.length and len(items) != self.length:
+            return f'{self.name}: {len(items)} values, expected {self.length}'
+        if k == 'string_array':
+            if not all(isinstance(s, str) and s for s in items):
+                return f'{self.name}: every entry must be a non-empty string'
+            if len(set(items)) != len(items):
+                return f'{self.name}: entries must be unique, got {items}'
+            return ''
+        for v in items:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                return f'{self.name}: every entry must be a finite number, got {items}'
+            if ((self.elem_low is not None and v < self.elem_low)
+                    or (self.elem_high is not None and v > self.elem_high)):
+                return (f'{self.name}: entry {v} outside [{self.elem_low}, '
+                        f'{self.elem_high}]')
+        return ''
+
+    def _range(self, v: float) -> str:
+        if (self.low is not None and v < self.low) or (self.high is not None and v > self.high):
+            return (f'{self.name}: {v!r} out of range [{self.low}, {self.high}]'
+                    + (f' {self.unit}' if self.unit else ''))
+        return ''
+
+
+# A check of a whole value set: returns (reason, names of the parameters involved), or
+# ('', ()) when the combination is allowed.
+CrossCheck = Callable[[dict[str, Any]], tuple[str, tuple[str, ...]]]
+
+
+@dataclass
+class Declared:
+    """What :func:`declare_all` did: the values in force and every override it refused."""
+
+    values: dict[str, Any] = field(default_factory=dict)
+    refused: list[str] = field(default_factory=list)
+
+
+def shipped_params_path(node_name: str) -> Path:
+    """Return the path of the package's shipped ``config/<node_name>.yaml``."""
+    return config_dir() / f'{node_name}.yaml'
+
+
+def load_defaults(node_name: str, specs: Sequence[ParamSpec],
+                  path: str | Path | None = None) -> dict[str, Any]:
+    """Read the defaults of ``specs`` from a ROS parameter file (``<node>: ros__parameters``).
+
+    Every spec must have a valid value there and the file may hold no unknown key:
+    otherwise ConfigError naming the problem (the shipped files are tested for this).
+    """
+    p = Path(path) if path is not None else shipped_params_path(node_name)
+    data = load_yaml(p)
+    section = data.get(node_name, data.get('/**'))
+    if not isinstance(section, Mapping) or not isinstance(
+            section.get('ros__parameters'), Mapping):
+        raise ConfigError(f'{p}: expected "{node_name}:\\n  ros__parameters:" mapping')
+    params = dict(section['ros__parameters'])
+    names = {s.name for s in specs}
+    unknown = sorted(set(params) - names)
+    if unknown:
+        raise ConfigError(f'{p}: unknown parameter(s) {unknown}; known: {sorted(names)}')
+    out: dict[str, Any] = {}
+    for s in specs:
+        if s.name not in params:
+            raise ConfigError(f'{p}: parameter {s.name!r} has no default')
+        v = params[s.name]
+        if s.kind == 'double' and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if s.kind == 'double_array' and isinstance(v, list):
+            v = [float(x) if isinstance(x, int) and not isinstance(x, bool) else x for x in v]
+        reason = s.check(v)
+        if reason:
+            raise ConfigError(f'{p}: {reason}')
+        out[s.name] = v
+    return out
+
+
+def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
+                cross_check: CrossCheck | None = None) -> Declared:
+    """Declare every spec on ``node`` with its shipped default and descriptor.
+
+    A user override (``-p`` or ``--params-file``) that breaks a spec, or a combination
+    that ``cross_check`` refuses (it returns a reason or ''), is refused: logged as an
+    error naming the problem, recorded in ``Declared.refused``, and the shipped default is
+    declared instead (for a refused combination: the parameters ``cross_check`` names).
+    """
+    log = node.get_logger()
+    overrides = getattr(node, '_parameter_overrides', {})
+    result = Declared()
+    for s in specs:
+        default = defaults[s.name]
+        use_override = False
+        if s.name in overrides:
+            ov = overrides[s.name].value
+            reason = s.check(ov)
+            if reason:
+                result.refused.append(reason)
+                log.error(f'parameter override refused, using the default '
+                          f'{default!r}: {reason}')
+            else:
+                use_override = True
+        try:
+            p = node.declare_parameter(s.name, default, s.descriptor(),
+                                       ignore_override=not use_override)
+        except Exception as exc:  # rclpy's own checks (type, range) as a last line
+            result.refused.append(f'{s.name}: {exc}')
+            log.error(f'parameter override refused, using the default {default!r}: {exc}')
+            p = node.declare_parameter(s.name, default, s.descriptor(), ignore_override=True)
+        result.values[s.name] = _plain(p.value)
+    if cross_check is not None:
+        reason, involved = cross_check(result.values)
+        if reason:
+            result.refused.append(reason)
+            log.error(f'parameter combination refused, using the defaults of '
+                      f'{list(involved)}: {reason}')
+            fix = [s for s in specs if s.name in involved and not s.read_only]
+            from rclpy.parameter import Parameter
+            node.set_parameters([Parameter(s.name, value=defaults[s.name]) for s in fix])
+            for s in fix:
+                result.values[s.name] = defaults[s.name]
+    return result
+
+
+def check_changes(specs: Mapping[str, ParamSpec], current: Mapping[str, Any],
+                  changes: Sequence[Any],
+                  cross_check: CrossCheck | None = None) -> tuple[dict[str, Any], str]:
+    """Validate run-time parameter changes (rclpy ``Parameter`` objects).
+
+    Returns the merged value set and '' when every change is allowed, else the reason.
+    rclpy has already applied the descriptor (type, range, read-only) before this.
+    """
+    merged = dict(current)
+    for p in changes:
+        spec = specs.get(p.name)
+        if spec is None:
+            continue
+        v = _plain(p.value)
+        reason = spec.check(v)
+        if reason:
+            return merged, reason
+        merged[p.name] = v
+    if cross_check is not None:
+        reason, _ = cross_check(merged)
+        if reason:
+            return merged, reason
+    return merged, ''
+
+
+def _plain(v: Any) -> Any:
+    """Turn rclpy's array values (array.array, tuple) into plain lists."""
+    if isinstance(v, (str, bytes, bool, int, float)) or v is None:
+        return v
+    try:
+        return list(v)
+    except TypeError:
+        return v
+
+
+def usage_text(prog: str, summary: str, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
+               topics: Sequence[tuple[str, str, str]],
+               services: Sequence[tuple[str, str, str]]) -> str:
+    """Return the ``--help`` text: synopsis, parameters with defaults/ranges, topics."""
+    lines = [f'usage: {prog} [--help] [--ros-args [-p NAME:=VALUE] [--params-file FILE] '
+             '[-r FROM:=TO] ...]', '', summary, '', 'Parameters (defaults from '
+             f'{_shipped_name(prog)}):']
+    for s in specs:
+        rng = ''
+        if s.low is not None or s.high is not None:
+            rng = f' range [{s.low}, {s.high}]'
+        if s.choices:
+            rng = f' one of {list(s.choices)}'
+        ro = ' (read-only)' if s.read_only else ''
+        unit = f' {s.unit}' if s.unit else ''
+        lines.append(f'  {s.name} ({s.kind}{unit}) = {defaults.get(s.name, "?")!r}{rng}{ro}')
+        lines.append(f'      {s.description}')
+    lines += ['', 'Topics:']
+    lines += [f'  {d:4} {n} [{t}]' for d, n, t in topics]
+    lines += ['', 'Services:']
+    lines += [f'  {n} [{t}] {d}' for n, t, d in services]
+    return '\n'.join(lines) + '\n'
+
+
+def _shipped_name(prog: str) -> str:
+    try:
+        return str(shipped_params_path(prog))
+    except ConfigError:
+        return f'config/{prog}.yaml'

@@ -1,0 +1,645 @@
+"""sim_node: the simulated IPMC rotary motor on the ROS graph.
+
+A thin node over ``model.motor.MotorSimulator``: one steady-clock timer drives publish
+ticks (``publish_rate``, in simulated time); each tick advances the model by
+``physics_rate / publish_rate`` physics substeps in one compiled call with the phase
+voltages held, then publishes the state with one stamp. ``real_time_factor`` 1.0 follows
+the wall clock (stamps = ROS time now); any other value publishes ``/clock`` once per tick
+and stamps with the simulated time (0 = as fast as possible). See docs/nodes.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from . import conversions as conv
+from .ros_params import ParamSpec, check_changes, declare_all, load_defaults, usage_text
+
+NODE_NAME = 'sim_node'
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('model_config', 'string',
+              'motor model: a shipped name (paper_stepping, paper_literal) or a YAML path; '
+              'a change at run time reloads the model (back to the initial state)'),
+    ParamSpec('physics_rate', 'double', 'physics step rate (simulated time)', 'Hz',
+              10.0, 20000.0),
+    ParamSpec('publish_rate', 'double', 'state publish rate (simulated time); physics_rate '
+              'must be an integer multiple of it', 'Hz', 1.0, 1000.0),
+    ParamSpec('visualization_rate', 'double', 'MarkerArray rate (wall clock; 0 = off)', 'Hz',
+              0.0, 60.0),
+    ParamSpec('visualization_full_mesh', 'bool',
+              'markers with every surface triangle (3D view, ~25 ms per message) instead '
+              'of the top faces seen along the rotor axis (~4 ms)'),
+    ParamSpec('real_time_factor', 'double', 'simulated s per wall s: 1 = wall clock, '
+              '> 1 faster, 0 = as fast as possible (not 1: /clock is published)', '',
+              0.0, 1000.0),
+    ParamSpec('command_timeout', 'double', 'watchdog: no valid phase_voltages for this long '
+              '(sim and wall time) -> 0 V and WARN; 0 = off', 's', 0.0, 3600.0),
+    ParamSpec('max_voltage', 'double', 'applied phase voltages are clamped to +-this '
+              '(counted as saturation)', 'V', 0.0, 20.0),
+    ParamSpec('reject_voltage', 'double', 'a command with any |U| above this is refused '
+              'as out of range (>= max_voltage)', 'V', 0.0, 100.0),
+    ParamSpec('load_torque', 'double', 'external load torque on the rotor (changeable while '
+              'running)', 'N m', -1.0, 1.0),
+    ParamSpec('encoder_counts_per_rev', 'integer', 'simulated encoder resolution', 'counts',
+              4, 1 << 24),
+    ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
+              0.0, 1000.0),
+    ParamSpec('encoder_seed', 'integer', 'seed of the encoder noise', '', 0, 2**31 - 1),
+    ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
+              read_only=True),
+    ParamSpec('frame_id', 'string', 'frame of the visualization markers', read_only=True),
+    ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
+)
+SPEC_BY_NAME = {s.name: s for s in SPECS}
+
+TOPICS = (
+    ('pub', 'joint_states', 'sensor_msgs/JointState: rotor_joint rad, rad/s, N m'),
+    ('pub', 'actuator_currents', 'std_msgs/Float64MultiArray, A'),
+    ('pub', 'actuator_curvatures', 'std_msgs/Float64MultiArray, 1/m'),
+    ('pub', 'actuator_voltages', 'std_msgs/Float64MultiArray, V (applied)'),
+    ('pub', 'actuator_states', 'sensor_msgs/JointState: tip deflection m, tip velocity m/s, '
+     'contact force N'),
+    ('pub', 'encoder', 'sensor_msgs/JointState: quantised rotor_joint angle, speed estimate'),
+    ('pub', 'visualization', 'visualization_msgs/MarkerArray'),
+    ('pub', '/clock', 'rosgraph_msgs/Clock (when real_time_factor != 1)'),
+    ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray, 1 Hz'),
+    ('sub', 'phase_voltages', 'std_msgs/Float64MultiArray, N values, V'),
+)
+SERVICES = (
+    ('~/reset', 'std_srvs/Trigger', 'back to the initial state (the clock keeps running)'),
+    ('~/pause', 'std_srvs/SetBool', 'true: pause the physics, false: resume'),
+)
+
+
+def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
+    """Return why a combination of sim_node parameters is not allowed and which, or ''."""
+    ratio = v['physics_rate'] / v['publish_rate']
+    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+        return (f'physics_rate ({v["physics_rate"]} Hz) must be an integer multiple of '
+                f'publish_rate ({v["publish_rate"]} Hz)', ('physics_rate', 'publish_rate'))
+    if v['reject_voltage'] < v['max_voltage']:
+        return (f'reject_voltage ({v["reject_voltage"]} V) must be >= max_voltage '
+                f'({v["max_voltage"]} V)', ('reject_voltage', 'max_voltage'))
+    return '', ()
+
+
+class Pacer:
+    """Schedule of publish ticks against a steady clock: no drift, bounded catch-up.
+
+    Tick k is due at ``anchor + k * tick_s / rtf`` (wall). A late callback runs every tick
+    due since (catch-up, counted in ``late_ticks``); a backlog beyond ``max_catchup_s`` of
+    wall time is dropped and the schedule re-anchored (counted in ``overruns``: simulated
+    time then lags the wall clock). ``rtf == 0``: free running, see :meth:`due`.
+    """
+
+    def __init__(self, tick_s: float, rtf: float, max_catchup_s: float = 0.25):
+        self.tick_s = tick_s
+        self.rtf = rtf
+        self.max_catchup_s = max_catchup_s
+        self.late_ticks = 0
+        self.overruns = 0
+        self._anchor = 0.0
+        self._done = 0
+
+    @property
+    def timer_period_s(self) -> float:
+        """Return the wall period of the timer that polls this schedule."""
+        if self.rtf <= 0.0:
+            return 0.0
+        return max(self.tick_s / self.rtf, 0.002)
+
+    def start(self, now_s: float) -> None:
+        """Anchor the schedule so that ticks fall midway between timer callbacks."""
+        self._anchor = now_s - 0.5 * self.timer_period_s
+        self._done = 0
+
+    def due(self, now_s: float) -> int:
+        """Return how many ticks to run now (free running: -1, run until the budget)."""
+        if self.rtf <= 0.0:
+            return -1
+        target = math.floor((now_s - self._anchor) * self.rtf / self.tick_s + 1e-9)
+        n = target - self._done
+        limit = max(1, math.ceil(self.max_catchup_s * self.rtf / self.tick_s))
+        if n > limit:
+            self.overruns += 1
+            self._done = target - limit
+            n = limit
+        if n > 1:
+            self.late_ticks += n - 1
+        return max(n, 0)
+
+    def ran(self, n: int) -> None:
+        """Record that ``n`` ticks were run."""
+        self._done += n
+
+
+class _Rate:
+    """Counts events and reports their rate over the window since the last read."""
+
+    def __init__(self, now_s: float):
+        self.count = 0
+        self._last_count = 0
+        self._last_t = now_s
+
+    def read(self, now_s: float) -> float:
+        dt = now_s - self._last_t
+        r = (self.count - self._last_count) / dt if dt > 0 else 0.0
+        self._last_count, self._last_t = self.count, now_s
+        return r
+
+
+def _build_node_class():
+    """Import rclpy lazily (``--help`` must not need it) and return the node class."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.clock import Clock, ClockType
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock as ClockMsg
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import SetBool, Trigger
+    from visualization_msgs.msg import MarkerArray
+
+    from .model.drive import Encoder
+    from .model.errors import ConfigError, ModelError, SimulationError
+    from .model.motor import MotorSimulator, load_motor_config
+
+    reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+    class SimNode(Node):
+        """The simulated motor: physics in substeps of the publish tick, state topics."""
+
+        def __init__(self, **kwargs: Any) -> None:
+            super().__init__(NODE_NAME, **kwargs)
+            self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self._defaults = load_defaults(NODE_NAME, SPECS)
+            decl = declare_all(self, SPECS, self._defaults, cross_check)
+            self._p = decl.values
+            self._refused_params = len(decl.refused)
+            self._errors: list[str] = list(decl.refused)
+            self._model_fallback = ''
+            sim = self._try_load(self._p['model_config'])
+            if isinstance(sim, str):
+                self._model_fallback = sim
+                self._count_refusal(sim)
+                self.get_logger().error(f'model_config refused ({sim}); using '
+                                        f'{self._defaults["model_config"]!r}')
+                self._p['model_config'] = self._defaults['model_config']
+                from rclpy.parameter import Parameter
+                self.set_parameters([Parameter('model_config',
+                                               value=self._p['model_config'])])
+                sim = self._try_load(self._p['model_config'])
+                if isinstance(sim, str):
+                    raise ConfigError(sim)
+            n = sim.n_actuators
+            names = list(self._p['actuator_names'])
+            if len(names) != n:
+                reason = (f'actuator_names has {len(names)} entries but the model has {n} '
+                          f'actuators; using ipmc_1..ipmc_{n}')
+                self._count_refusal(reason)
+                self.get_logger().error(reason)
+                names = [f'ipmc_{k + 1}' for k in range(n)]
+            self._names = names
+            self._install_model(sim)
+
+            # command state (hot path reads these attributes, never get_parameter)
+            self._cmd = np.zeros(n)
+            self._cmd_wall: float | None = None
+            self._cmd_sim = 0.0
+            self._n_cmd = 0
+            self._rejected: dict[str, int] = {}
+            self._last_rejection = ''
+            self._saturated_now = False
+            self._saturated_ticks = 0
+            self._watchdog = 'no command yet'
+            self._watchdog_trips = 0
+            self._sim_errors = 0
+            self._paused = bool(self._p['start_paused'])
+            self._apply_params(self._p)
+
+            self._pub_js = self.create_publisher(JointState, 'joint_states', reliable10)
+            self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, reliable10)
+                             for t in ('actuator_currents', 'actuator_curvatures',
+                                       'actuator_voltages')}
+            self._pub_act = self.create_publisher(JointState, 'actuator_states', reliable10)
+            self._pub_enc = self.create_publisher(JointState, 'encoder', reliable10)
+            self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
+                                                  QoSProfile(depth=2))
+            self._pub_clock = self.create_publisher(ClockMsg, '/clock', reliable10)
+            self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                   reliable10)
+            self.create_subscription(Float64MultiArray, 'phase_voltages', self._on_voltages,
+                                     reliable10)
+            self.create_service(Trigger, '~/reset', self._on_reset)
+            self.create_service(SetBool, '~/pause', self._on_pause)
+
+            now = self._now()
+            self._rate_ticks = _Rate(now)
+            self._rate_steps = _Rate(now)
+            self._rate_sim = _Rate(now)
+            self._sim_total = 0.0
+            self._tick_wall: list[float] = []   # wall time of each published tick (bench)
+            self._record_ticks = False
+            self._last_vis = -math.inf
+            self._timer = None
+            self._restart_timer()
+            self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+            self._pending_sim = None
+            self.add_on_set_parameters_callback(self._on_set_parameters)
+            self.add_post_set_parameters_callback(self._after_set_parameters)
+            self.get_logger().info(
+                f'model {self._sim.config.name!r}, {n} actuators, physics '
+                f'{self._p["physics_rate"]:g} Hz, publish {self._p["publish_rate"]:g} Hz, '
+                f'real_time_factor {self._rtf:g}')
+
+        # ------------------------------------------------------------------ setup
+        def _try_load(self, name: str) -> Any:
+            """Return a MotorSimulator for ``name``, or the reason it cannot be built."""
+            try:
+                return MotorSimulator(load_motor_config(name))
+            except (ModelError, OSError, ValueError) as exc:
+                return f'model_config {name!r}: {exc}'
+
+        def _install_model(self, sim: Any) -> None:
+            self._sim = sim
+            self._n = sim.n_actuators
+            self._state = sim.state
+            self._t_offset = getattr(self, '_t_offset', 0.0) + getattr(self, '_t_model', 0.0)
+            self._t_model = 0.0
+            self._rotor_points = None     # built on the first marker message
+
+        def _apply_params(self, p: dict[str, Any]) -> None:
+            self._p = dict(p)
+            self._rtf = float(p['real_time_factor'])
+            self._wall_driven = self._rtf == 1.0
+            self._substeps = int(round(p['physics_rate'] / p['publish_rate']))
+            self._tick_s = 1.0 / p['publish_rate']
+            self._dt = self._tick_s / self._substeps
+            self._timeout = float(p['command_timeout'])
+            self._max_v = float(p['max_voltage'])
+            self._reject_v = float(p['reject_voltage'])
+            self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
+                                else math.inf)
+            if bool(p['visualization_full_mesh']) != getattr(self, '_vis_full', None):
+                self._rotor_points = None
+            self._vis_full = bool(p['visualization_full_mesh'])
+            self._sim.load_torque_nm = float(p['load_torque'])
+            self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
+                                    noise_counts=float(p['encoder_noise']),
+                                    seed=int(p['encoder_seed']))
+
+        def _restart_timer(self) -> None:
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+            self._pacer = Pacer(self._tick_s, self._rtf)
+            self._timer = self.create_timer(self._pacer.timer_period_s, self._on_tick,
+                                            clock=self._steady)
+            self._pacer.start(self._now())
+
+        def _now(self) -> float:
+            return time.monotonic()
+
+        @property
+        def sim_time_s(self) -> float:
+            """Return the node's simulated time (monotonic across resets and reloads)."""
+            return self._t_offset + self._t_model
+
+        def _count_refusal(self, reason: str) -> None:
+            self._errors.append(reason)
+            del self._errors[:-20]
+
+        # ------------------------------------------------------------------ hot path
+        def _on_voltages(self, msg: Any) -> None:
+            chk = conv.voltages_from_msg(msg, self._n, self._reject_v)
+            if not chk.ok:
+                self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
+                self._last_rejection = chk.reason
+                self.get_logger().warn(f'command refused, keeping the last good one: '
+                                       f'{chk.reason}', throttle_duration_sec=1.0)
+                return
+            self._cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
+            self._cmd_wall = self._now()
+            self._cmd_sim = self.sim_time_s
+            self._n_cmd += 1
+
+        def _applied_voltages(self, now: float) -> np.ndarray:
+            if self._timeout <= 0.0:
+                self._watchdog = 'off'
+                return self._cmd
+            if self._cmd_wall is None:
+                self._watchdog = 'no command yet'
+                return np.zeros(self._n)
+            stale = (now - self._cmd_wall > self._timeout
+                     and self.sim_time_s - self._cmd_sim > self._timeout)
+            if stale:
+                if self._watchdog != 'timed out':
+                    self._watchdog_trips += 1
+                    self.get_logger().warn(
+                        f'watchdog: no valid phase_voltages for {now - self._cmd_wall:.3f} s '
+                        f'(command_timeout {self._timeout:g} s); applying 0 V')
+                self._watchdog = 'timed out'
+                return np.zeros(self._n)
+            self._watchdog = 'ok'
+            return self._cmd
+
+        def _on_tick(self) -> None:
+            now = self._now()
+            if self._paused:
+                self._pacer.start(now)
+                return
+            n = self._pacer.due(now)
+            if n < 0:   # free running: ticks until a 10 ms budget is used
+                deadline = now + 0.01
+                while True:
+                    self._run_tick(self._now())
+                    if self._now() >= deadline:
+                        break
+                return
+            for _ in range(n):
+                self._run_tick(now)
+            self._pacer.ran(n)
+
+        def _run_tick(self, now: float) -> None:
+            u = self._applied_voltages(now)
+            if self._saturated_now and u is self._cmd:
+                self._saturated_ticks += 1
+            try:
+                self._state = self._sim.advance(self._dt, self._substeps, u)
+            except SimulationError as exc:
+                self._sim_errors += 1
+                self._count_refusal(str(exc))
+                self.get_logger().error(f'simulation step failed, state kept: {exc}',
+                                        throttle_duration_sec=1.0)
+                return
+            self._t_model = float(self._sim.time_s)
+            self._rate_steps.count += self._substeps
+            self._rate_ticks.count += 1
+            self._sim_total += self._tick_s
+            self._publish_state(now)
+
+        def _stamp(self) -> Any:
+            if self._wall_driven:
+                return self.get_clock().now().to_msg()
+            return conv.time_msg(self.sim_time_s)
+
+        def _publish_state(self, now: float) -> None:
+            st = self._state
+            stamp = self._stamp()
+            try:
+                js = conv.rotor_joint_state(st, stamp)
+                arrays = conv.state_arrays(st, self._n)
+                act = conv.actuator_joint_state(st, self._names, stamp)
+                pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
+                enc = conv.encoder_joint_state(pos, vel, stamp)
+            except ValueError as exc:
+                self._sim_errors += 1
+                self.get_logger().error(f'state not published: {exc}',
+                                        throttle_duration_sec=1.0)
+                return
+            if not self._wall_driven:
+                self._pub_clock.publish(conv.clock_msg(self.sim_time_s))
+            self._pub_js.publish(js)
+            for topic, msg in arrays.items():
+                self._pub_arr[topic].publish(msg)
+            self._pub_act.publish(act)
+            self._pub_enc.publish(enc)
+            if self._record_ticks:
+                self._tick_wall.append(now if self._wall_driven else self._now())
+            if now - self._last_vis >= self._vis_period:
+                self._last_vis = now
+                self._publish_markers(stamp)
+
+        def _publish_markers(self, stamp: Any) -> None:
+            pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
+            try:
+                if self._rotor_points is None:
+                    self._rotor_points = conv.points_from_triangles(
+                        pick(self._sim.rotor_triangles()))
+                strips = [conv.points_from_triangles(pick(t))
+                          for t in self._sim.strip_triangles()]
+                msg = conv.motor_markers(self._rotor_points, self._state.rotor_angle_rad,
+                                         strips, self._state.contact_force_n, stamp,
+                                         self._p['frame_id'])
+            except Exception as exc:  # never let a viewer aid stop the physics
+                self.get_logger().error(f'markers not published: {exc}',
+                                        throttle_duration_sec=5.0)
+                return
+            self._pub_vis.publish(msg)
+
+        # ------------------------------------------------------------------ diagnostics
+        def _publish_diagnostics(self) -> None:
+            now = self._now()
+            ticks_hz = self._rate_ticks.read(now)
+            steps_hz = self._rate_steps.read(now)
+            self._rate_sim.count = self._sim_total
+            rtf = self._rate_sim.read(now)
+            u = self._applied_voltages(now)
+            n_rej = sum(self._rejected.values())
+            level, msgs = conv.DIAG_OK, []
+            if self._watchdog in ('timed out', 'no command yet'):
+                level = conv.DIAG_WARN
+                msgs.append(f'watchdog: {self._watchdog}')
+            if self._saturated_now and u is self._cmd:
+                level = max(level, conv.DIAG_WARN)
+                msgs.append('voltage saturated')
+            target = self._rtf
+            if not self._paused and target > 0 and rtf < 0.9 * target:
+                level = max(level, conv.DIAG_WARN)
+                msgs.append(f'real-time factor {rtf:.3g} < {target:g}')
+            if self._model_fallback:
+                level = conv.DIAG_ERROR
+                msgs.append('model_config refused at start')
+            if self._sim_errors:
+                level = conv.DIAG_ERROR
+                msgs.append(f'{self._sim_errors} simulation errors')
+            if self._paused:
+                msgs.append('paused')
+            values = {
+                'model_config': self._sim.config.name,
+                'sim_time_s': self.sim_time_s,
+                'physics_rate_hz': steps_hz,
+                'publish_rate_hz': ticks_hz,
+                'real_time_factor_target': target,
+                'real_time_factor_achieved': rtf,
+                'late_ticks': self._pacer.late_ticks,
+                'overruns': self._pacer.overruns,
+                'paused': self._paused,
+                'commands_received': self._n_cmd,
+                'command_age_s': (now - self._cmd_wall) if self._cmd_wall is not None
+                else -1.0,
+                'watchdog': self._watchdog,
+                'watchdog_trips': self._watchdog_trips,
+                'command_timeout_s': self._timeout,
+                'voltage_saturated': bool(self._saturated_now and u is self._cmd),
+                'saturated_ticks': self._saturated_ticks,
+                'applied_voltages_v': ' '.join(f'{x:.4g}' for x in u),
+                'commands_rejected': n_rej,
+                'last_rejection': self._last_rejection,
+                'parameters_refused': self._refused_params,
+                'simulation_errors': self._sim_errors,
+                'load_torque_nm': self._p['load_torque'],
+            }
+            for kind, cnt in sorted(self._rejected.items()):
+                values[f'rejected_{kind}'] = cnt
+            if n_rej and level == conv.DIAG_OK:
+                msgs.append(f'{n_rej} commands rejected')
+            status = conv.diagnostic_status(
+                f'{self.get_name()}: motor simulation', level, '; '.join(msgs) or 'ok',
+                'ipmc_motor_sim', values)
+            arr = DiagnosticArray(status=[status])
+            arr.header.stamp = self._stamp()
+            self._pub_diag.publish(arr)
+
+        # ------------------------------------------------------------------ services
+        def _on_reset(self, request: Any, response: Any) -> Any:
+            before = self._t_model
+            self._sim.reset()
+            self._t_model = float(self._sim.time_s)
+            self._t_offset += before - self._t_model   # the node's clock never goes back
+            self._state = self._sim.state
+            self._apply_params(self._p)      # fresh encoder
+            response.success = True
+            response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
+            self.get_logger().info(response.message)
+            return response
+
+        def _on_pause(self, request: Any, response: Any) -> Any:
+            self._paused = bool(request.data)
+            if not self._paused:
+                self._pacer.start(self._now())
+            response.success = True
+            response.message = 'paused' if self._paused else 'running'
+            return response
+
+        # ------------------------------------------------------------------ parameters
+        def _on_set_parameters(self, params: list[Any]) -> Any:
+            merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+            self._pending_sim = None
+            if not reason and merged['model_config'] != self._p['model_config']:
+                sim = self._try_load(merged['model_config'])
+                if isinstance(sim, str):
+                    reason = sim
+                elif sim.n_actuators != self._n:
+                    reason = (f'model_config {merged["model_config"]!r} has '
+                              f'{sim.n_actuators} actuators, the node {self._n} '
+                              f'(actuator_names is read-only)')
+                else:
+                    self._pending_sim = sim
+            if reason:
+                self._refused_params += 1
+                self._count_refusal(reason)
+                self.get_logger().warn(f'parameter change refused: {reason}',
+                                       throttle_duration_sec=1.0)
+            return SetParametersResult(successful=not reason, reason=reason)
+
+        def _after_set_parameters(self, params: list[Any]) -> None:
+            merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
+            if self._pending_sim is not None:
+                self._install_model(self._pending_sim)
+                self._pending_sim = None
+                self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
+            timing = any(merged[k] != self._p[k] for k in
+                         ('physics_rate', 'publish_rate', 'real_time_factor'))
+            self._apply_params(merged)
+            if timing:
+                self._restart_timer()
+            self.get_logger().info('parameters set: ' + ', '.join(
+                f'{p.name}={p.value!r}' for p in params))
+
+    return SimNode
+
+
+_NODE_CLASS = None
+
+
+def node_class():
+    """Return the SimNode class (rclpy is imported on first use)."""
+    global _NODE_CLASS
+    if _NODE_CLASS is None:
+        _NODE_CLASS = _build_node_class()
+    return _NODE_CLASS
+
+
+def usage() -> str:
+    """Return the ``--help`` text."""
+    try:
+        defaults = load_defaults(NODE_NAME, SPECS)
+    except Exception as exc:  # still print the help without the shipped file
+        defaults = {}
+        print(f'warning: {exc}', file=sys.stderr)
+    return usage_text(NODE_NAME, __doc__.strip().split('\n\n')[1].replace('\n', ' '),
+                      SPECS, defaults, TOPICS, SERVICES)
+
+
+def wants_help(argv: list[str]) -> bool:
+    """Return True when ``--help``/``-h`` appears before any ``--ros-args``."""
+    head = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    return '--help' in head or '-h' in head
+
+
+def spin_node(make_node: Callable[[], Any], args: list[str] | None) -> int:
+    """Init rclpy, spin one node until Ctrl-C/SIGTERM or shutdown, clean up; exit code.
+
+    rclpy's own signal handlers are off so that the context is still valid when the node's
+    ``on_shutdown`` runs (the driver publishes 0 V there); SIGINT and SIGTERM raise
+    KeyboardInterrupt in the spin loop instead.
+    """
+    import signal
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from .model.errors import ConfigError
+
+    def _interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    code = 0
+    try:
+        node = make_node()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+        if node is not None:
+            on_exit = getattr(node, 'on_shutdown', None)
+            if on_exit is not None and rclpy.ok():
+                try:
+                    on_exit()
+                except Exception as exc:  # shutting down anyway
+                    print(f'warning: on_shutdown failed: {exc}', file=sys.stderr)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script entry: ``sim_node [--help] [--ros-args ...]``."""
+    argv = sys.argv if args is None else args
+    if wants_help(argv):
+        sys.stdout.write(usage())
+        return 0
+    return spin_node(lambda: node_class()(), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
