@@ -15,6 +15,7 @@ executor between batches. SIGINT/SIGTERM finish the bag (summary, ``metadata.yam
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import time
 from datetime import datetime
@@ -24,9 +25,10 @@ import rclpy
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerGuardCondition
+from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
 from .bag.rosutil import import_message, qos_to_dict, subscription_qos
@@ -119,6 +121,8 @@ class RecorderNode(Node):
         self._failed: set[str] = set()
         self._changed = True
         self.error: str | None = None
+        self.stop_requested = False
+        self._wake = GuardCondition(None, None, context=self.context)
         self.create_timer(self.discovery_period, self.discover)
         self.get_logger().info(
             f'recording to {self.output} '
@@ -167,6 +171,25 @@ class RecorderNode(Node):
             f'{qos.durability.name.lower()})')
 
     # -- receiving -----------------------------------------------------------------------
+    def request_stop(self, *_: object) -> None:
+        """Ask :meth:`run` to drain, then return (safe from a signal handler)."""
+        self.stop_requested = True
+        try:
+            self._wake.trigger()
+        except Exception:  # noqa: BLE001 (context already gone: the loop sees the flag)
+            pass
+
+    def _final_drain(self, quiet: float = 0.2, limit: float = 2.0) -> None:
+        """Take what is still in flight, until nothing arrived for ``quiet`` s (``limit`` max)."""
+        end = time.monotonic() + limit
+        last = time.monotonic()
+        while self.context.ok() and time.monotonic() < end:
+            if self.drain():
+                last = time.monotonic()
+            elif time.monotonic() - last >= quiet:
+                return
+            time.sleep(0.01)
+
     def drain(self) -> int:
         """Take and write every message waiting on every subscription; return the count."""
         write = self.writer.write
@@ -191,12 +214,12 @@ class RecorderNode(Node):
         """Receive and write until shutdown, ``max_duration`` or a write error."""
         executor = executor or SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
-        wake = SignalHandlerGuardCondition(context=self.context)
+        wake = self._wake
         wait_set = None
         started = last_house = last_status = time.monotonic()
         try:
             self.discover()
-            while self.context.ok():
+            while self.context.ok() and not self.stop_requested:
                 if self._changed or wait_set is None:
                     wait_set = _rclpy.WaitSet(len(self._subs), 1, 0, 0, 0, 0,
                                               self.context.handle)
@@ -206,7 +229,7 @@ class RecorderNode(Node):
                     wait_set.add_subscription(sub.handle)
                 wait_set.add_guard_condition(wake.handle)
                 wait_set.wait(50_000_000)
-                if wake.handle.pointer in wait_set.get_ready_entities('guard_condition'):
+                if self.stop_requested:
                     break
                 self.drain()
                 now = time.monotonic()
@@ -223,15 +246,13 @@ class RecorderNode(Node):
                         self.get_logger().info(
                             f'{self.writer.message_count} messages on '
                             f'{len(self._subs)} topics')
-            if self.context.ok():
-                self.drain()
+            self._final_drain()
         except BagError as exc:
             self.error = str(exc)
             self.get_logger().error(f'recording stopped: {exc}')
         except ExternalShutdownException:
             pass
         finally:
-            wake.destroy()
             executor.remove_node(self)
 
     def finish(self) -> int:
@@ -260,11 +281,15 @@ def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder_node`` console script."""
     argv = sys.argv if args is None else args
     _usage(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    # Own SIGINT/SIGTERM handlers: the context must outlive the signal so that the messages
+    # still in flight are drained and the bag is finished cleanly.
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     status = 0
     try:
         node = RecorderNode()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, node.request_stop)
         node.run()
     except KeyboardInterrupt:
         pass
