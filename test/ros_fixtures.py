@@ -49,12 +49,14 @@ def ament_env(monkeypatch):
 
 
 @pytest.fixture
-def ros_env(monkeypatch, ament_env):
+def ros_env(monkeypatch):
     """Environment (also applied to this process) for DDS tests: domain id, localhost only."""
     env = base_env()
     for key in ('AMENT_PREFIX_PATH', 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
                 'ROS_DOMAIN_ID'):
         monkeypatch.setenv(key, env[key])
+    import ipmc_motor_ros.bag.msgdefs as msgdefs
+    monkeypatch.setattr(msgdefs, '_DEFAULT', None)
     return env
 
 

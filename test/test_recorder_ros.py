@@ -1,0 +1,221 @@
+"""recorder_node over real DDS: round trip read back by mcap_ros2 and rosbags; SIGKILL+recover."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from ros_fixtures import (
+    REPO,
+    doctor_errors,
+    ros_context,  # noqa: F401 (fixture)
+    ros_env,  # noqa: F401 (fixture)
+    run_cli,
+    wait_until,
+)
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+TICKS = 150
+
+
+def start_recorder(env, out, *params):
+    cmd = [sys.executable, '-m', 'ipmc_motor_ros.recorder_node', '--ros-args',
+           '-p', f'output:={out}', '-p', 'discovery_period:=0.05', *params]
+    return subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def stop(proc, sig=signal.SIGINT, timeout=20.0):
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+        pytest.fail(f'recorder did not stop within {timeout} s: {err}')
+    return proc.returncode, out, err
+
+
+class Publishers:
+    """The four message kinds the suite records, published from the test process."""
+
+    def __init__(self, context):
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        self.node = rclpy.create_node('bag_test_publisher', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pubs = {
+            '/joint_states': self.node.create_publisher(JointState, 'joint_states', reliable),
+            '/actuator_currents': self.node.create_publisher(Float64MultiArray,
+                                                             'actuator_currents', reliable),
+            '/clock': self.node.create_publisher(
+                Clock, '/clock', QoSProfile(depth=10,
+                                            reliability=ReliabilityPolicy.BEST_EFFORT)),
+            '/diagnostics': self.node.create_publisher(DiagnosticArray, '/diagnostics',
+                                                       reliable),
+        }
+        self.types = {'/joint_states': JointState, '/actuator_currents': Float64MultiArray,
+                      '/clock': Clock, '/diagnostics': DiagnosticArray}
+        self.sent = {t: [] for t in self.pubs}
+
+    def spin(self, seconds):
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def matched(self, topics=None):
+        return all(self.pubs[t].get_subscription_count() > 0 for t in (topics or self.pubs))
+
+    def publish_tick(self, i):
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+        from std_msgs.msg import MultiArrayDimension
+
+        stamp = self.node.get_clock().now().to_msg()
+        js = self.types['/joint_states']()
+        js.header.stamp = stamp
+        js.name = ['rotor_joint']
+        js.position, js.velocity, js.effort = [i * 0.01], [0.5], [-1e-4 * i]
+        fa = self.types['/actuator_currents']()
+        fa.layout.dim = [MultiArrayDimension(label='actuator', size=4, stride=4)]
+        fa.data = [1e-3 * i, 2e-3, -3e-3, 4e-3 * i]
+        ck = self.types['/clock']()
+        ck.clock.sec, ck.clock.nanosec = i // 100, (i % 100) * 10_000_000
+        dg = self.types['/diagnostics']()
+        dg.header.stamp = stamp
+        dg.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name='sim', message=f'tick {i}',
+                                      values=[KeyValue(key='i', value=str(i))])]
+        for topic, msg, value in (('/joint_states', js, js.position[0]),
+                                  ('/actuator_currents', fa, fa.data[3]),
+                                  ('/clock', ck, (ck.clock.sec, ck.clock.nanosec)),
+                                  ('/diagnostics', dg, f'tick {i}')):
+            self.pubs[topic].publish(msg)
+            self.sent[topic].append(value)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+def publish_ticks(pubs, n, rate=150.0):
+    t0 = time.monotonic()
+    for i in range(n):
+        pubs.publish_tick(i)
+        target = t0 + (i + 1) / rate
+        while time.monotonic() < target:
+            pubs.spin(max(0.0, min(0.005, target - time.monotonic())))
+
+
+def test_record_round_trip(tmp_path, ros_context, ros_env):  # noqa: F811
+    bag = tmp_path / 'rec'
+    pubs = Publishers(ros_context)
+    proc = start_recorder(ros_env, bag, '-p',
+                          'topics:=[joint_states, actuator_currents, /clock, /diagnostics]')
+    try:
+        assert wait_until(pubs.matched, 30.0, pubs.spin), 'recorder never subscribed'
+        publish_ticks(pubs, TICKS)
+        code, _, err = stop(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    assert f'{bag}:' in err
+
+    # mcap + mcap_ros2
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    mcap_file = bag / 'rec_0.mcap'
+    got = {t: [] for t in pubs.sent}
+    times = []
+    with mcap_file.open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        types = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+        for ch in summary.channels.values():
+            assert 'offered_qos_profiles' in ch.metadata and ch.metadata['topic_type_hash']
+        for _, channel, message, m in reader.iter_decoded_messages():
+            times.append((message.publish_time, message.log_time))
+            if channel.topic == '/joint_states':
+                assert list(m.name) == ['rotor_joint'] and m.velocity[0] == 0.5
+                got[channel.topic].append(m.position[0])
+            elif channel.topic == '/actuator_currents':
+                assert m.layout.dim[0].label == 'actuator' and len(m.data) == 4
+                got[channel.topic].append(m.data[3])
+            elif channel.topic == '/clock':
+                got[channel.topic].append((m.clock.sec, m.clock.nanosec))
+            else:
+                got[channel.topic].append(m.status[0].message)
+    assert types == {'/joint_states': 'sensor_msgs/msg/JointState',
+                     '/actuator_currents': 'std_msgs/msg/Float64MultiArray',
+                     '/clock': 'rosgraph_msgs/msg/Clock',
+                     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+    for topic in ('/joint_states', '/actuator_currents', '/diagnostics'):  # reliable
+        assert got[topic] == pubs.sent[topic], topic
+    # /clock is best effort: recorded with a best-effort subscription, in order, few losses
+    clock = got['/clock']
+    assert len(clock) >= 0.9 * TICKS and clock == sorted(clock)
+    assert set(clock) <= set(pubs.sent['/clock'])
+    # publish time = source time <= log time = receive time, both wall clock (ns)
+    assert all(0 <= lt - pt < 5e9 for pt, lt in times)
+    assert abs(times[0][1] - time.time_ns()) < 600e9
+
+    # rosbags, through metadata.yaml
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        conns = {c.topic: c for c in r.connections}
+        assert {t: c.msgtype for t, c in conns.items()} == types
+        assert {t: c.msgcount for t, c in conns.items()} == {t: len(v) for t, v in got.items()}
+        assert conns['/clock'].ext.offered_qos_profiles[0].reliability.name == 'BEST_EFFORT'
+        assert conns['/joint_states'].ext.offered_qos_profiles[0].reliability.name == \
+            'RELIABLE'
+        values = [r.deserialize(raw, c.msgtype).data[3]
+                  for c, _, raw in r.messages([conns['/actuator_currents']])]
+        assert values == pubs.sent['/actuator_currents']
+    assert doctor_errors(mcap_file) == []
+    info = run_cli('bag', 'info', str(bag), env=ros_env)
+    assert info.returncode == 0 and f'{TICKS} msgs' in info.stdout
+
+
+def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: F811
+    bag = tmp_path / 'killed'
+    pubs = Publishers(ros_context)
+    proc = start_recorder(ros_env, bag, '-p', 'topics:=[joint_states]',
+                          '-p', 'chunk_size:=4096', '-p', 'chunk_interval:=0.1')
+    mcap_file = bag / 'killed_0.mcap'
+    try:
+        assert wait_until(lambda: pubs.matched(['/joint_states']), 30.0, pubs.spin), \
+            'recorder never subscribed'
+        publish_ticks(pubs, 200)
+        # wait until at least a few chunks are on disk, then kill -9 mid-recording
+        assert wait_until(lambda: mcap_file.exists() and mcap_file.stat().st_size > 8000,
+                          10.0, pubs.spin)
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert not (bag / 'metadata.yaml').exists()
+    from test_bag_recover import complete_chunk_messages
+    expected = complete_chunk_messages(mcap_file)
+    assert expected > 0
+    result = run_cli('bag', 'recover', str(bag), env=ros_env)
+    assert result.returncode == 0, result.stderr
+    assert f'{expected} messages' in result.stdout
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as r:
+        positions = [m.position[0] for _, m in r.decoded(['/joint_states'])]
+    # every message of every complete chunk, in publishing order, none missing in between
+    assert positions == pubs.sent['/joint_states'][:expected]
+    assert doctor_errors(mcap_file) == []
