@@ -1,0 +1,492 @@
+"""driver_node: the motor's drive electronics, publishing phase voltages.
+
+A thin node over ``model.drive``: ``open_loop`` plays the paper's eq (7) waveform
+(U sin(2 pi t / Ts + phi_k)), ``closed_loop`` commutates on the ``encoder`` topic
+(``ClosedLoopDrive``). ``command`` = velocity or position, set by ``velocity_command`` /
+``position_command``; with no command the defaults reproduce the paper's drive. The
+control timer runs on the node's ROS clock, so with ``use_sim_time:=true`` it follows
+the simulator's ``/clock``. See docs/nodes.md.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from . import conversions as conv
+from .ros_params import ParamSpec, check_changes, declare_all, load_defaults, usage_text
+from .sim_node import spin_node, wants_help
+
+NODE_NAME = 'driver_node'
+
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('mode', 'string', 'open_loop: eq (7) waveform; closed_loop: encoder '
+              'commutation (needs the encoder topic)', choices=('open_loop', 'closed_loop')),
+    ParamSpec('command', 'string', 'what velocity_command / position_command set',
+              choices=('velocity', 'position')),
+    ParamSpec('amplitude', 'double', 'drive amplitude U', 'V', 0.0, 20.0),
+    ParamSpec('period', 'double', 'open-loop period Ts (two 90-degree stages per period)',
+              's', 0.05, 3600.0),
+    ParamSpec('min_period', 'double', 'shortest period a velocity command may ask for '
+              '(past the maximum step rate the motor loses steps)', 's', 0.05, 3600.0),
+    ParamSpec('phase_offsets', 'double_array', 'eq (7) phase offsets phi_k, one per '
+              'actuator', 'rad', elem_low=-2 * math.pi, elem_high=2 * math.pi),
+    ParamSpec('direction', 'integer', 'phase order: +1 or -1', '', -1, 1, step=2),
+    ParamSpec('ramp_time', 'double', 'amplitude ramp-in after start or enable', 's',
+              0.0, 600.0),
+    ParamSpec('max_voltage', 'double', 'output limit: every phase voltage is clamped to '
+              '+-max_voltage (counted as saturation)', 'V', 0.0, 20.0),
+    ParamSpec('control_rate', 'double', 'phase_voltages publish rate (ROS clock)', 'Hz',
+              1.0, 1000.0),
+    ParamSpec('model_config', 'string', 'motor model the closed loop commutates for '
+              '(shipped name or YAML path; must match the sim)'),
+    ParamSpec('max_speed', 'double', 'largest |velocity_command| accepted', 'rad/s',
+              0.0, 100.0),
+    ParamSpec('max_position', 'double', 'largest |position_command| accepted', 'rad',
+              0.0, 1.0e6),
+    ParamSpec('encoder_timeout', 'double', 'closed loop: no encoder reading for this long '
+              '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
+    ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
+              '~/enable true)', read_only=True),
+)
+SPEC_BY_NAME = {s.name: s for s in SPECS}
+
+TOPICS = (
+    ('pub', 'phase_voltages', 'std_msgs/Float64MultiArray, N values, V'),
+    ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray, 1 Hz'),
+    ('sub', 'velocity_command', 'std_msgs/Float64, rad/s'),
+    ('sub', 'position_command', 'std_msgs/Float64, rad'),
+    ('sub', 'encoder', 'sensor_msgs/JointState (closed_loop)'),
+)
+SERVICES = (
+    ('~/enable', 'std_srvs/SetBool', 'false: 0 V (the open-loop phase stops); true: drive'),
+)
+
+
+def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
+    """Return why a combination of driver_node parameters is not allowed and which, or ''."""
+    if v['amplitude'] > v['max_voltage']:
+        return (f'amplitude ({v["amplitude"]} V) must be <= max_voltage '
+                f'({v["max_voltage"]} V)', ('amplitude', 'max_voltage'))
+    if v['min_period'] > v['period']:
+        return (f'min_period ({v["min_period"]} s) must be <= period ({v["period"]} s)',
+                ('min_period', 'period'))
+    return '', ()
+
+
+class PhaseClock:
+    """The open-loop drive's phase, integrated so that a new speed never jumps the phase.
+
+    ``t_eff`` is the time fed to the eq (7) waveform of period ``period_s``: it runs at
+    ``rate`` = period_s / Ts_commanded (1 = the paper's drive, 0 = stopped) and stops at
+    ``stop_at`` (a stage boundary, where eq (7) with phases 0/pi gives 0 V) for a position
+    command. One stage (``stage_angle`` of rotor travel) is half a period.
+    """
+
+    def __init__(self, period_s: float, stage_angle_rad: float):
+        self.period_s = period_s
+        self.stage_angle_rad = stage_angle_rad
+        self.t_eff = 0.0
+        self.rate = 1.0
+        self.stop_at: float | None = None
+        self._last: float | None = None
+
+    def advance(self, t_s: float) -> float:
+        """Advance to the clock time ``t_s`` and return the waveform time."""
+        if self._last is None or t_s < self._last:
+            self._last = t_s
+        dt = t_s - self._last
+        self._last = t_s
+        step = self.rate * dt
+        if self.stop_at is not None:
+            gap = self.stop_at - self.t_eff
+            step = max(-abs(step), min(abs(step), gap)) if gap else 0.0
+        self.t_eff += step
+        return self.t_eff
+
+    def hold(self, t_s: float) -> None:
+        """Let clock time pass without advancing the phase (drive disabled)."""
+        self._last = t_s
+
+    def open_loop_angle(self) -> float:
+        """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
+        return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad
+
+    def set_speed(self, speed_radps: float, min_period_s: float) -> float:
+        """Step at ``|speed|`` (sign ignored here), not faster than ``min_period_s``."""
+        self.stop_at = None
+        if speed_radps == 0.0:
+            self.rate = 0.0
+            return math.inf
+        ts = max(2.0 * self.stage_angle_rad / abs(speed_radps), min_period_s)
+        self.rate = self.period_s / ts
+        return ts
+
+    def set_position(self, angle_rad: float, min_period_s: float, period_s: float) -> None:
+        """Step to the stage boundary nearest ``angle_rad`` at the period ``period_s``."""
+        stages = round(angle_rad / self.stage_angle_rad)
+        self.stop_at = stages * 0.5 * self.period_s
+        self.rate = self.period_s / max(period_s, min_period_s)
+
+
+def _build_node_class():
+    """Import rclpy lazily (``--help`` must not need it) and return the node class."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.clock import Clock, ClockType
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64, Float64MultiArray
+    from std_srvs.srv import SetBool
+
+    from .model.drive import ClosedLoopDrive, OpenLoopDrive
+    from .model.errors import ConfigError, ModelError
+    from .model.motor import load_motor_config
+
+    reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+    class DriverNode(Node):
+        """Drive law -> phase_voltages at control_rate; enable service; 0 V on exit."""
+
+        def __init__(self, **kwargs: Any) -> None:
+            super().__init__(NODE_NAME, **kwargs)
+            self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self._defaults = load_defaults(NODE_NAME, SPECS)
+            decl = declare_all(self, SPECS, self._defaults, cross_check)
+            self._refused_params = len(decl.refused)
+            self._last_refusal = decl.refused[-1] if decl.refused else ''
+            p = decl.values
+            cfg = self._try_config(p['model_config'])
+            if isinstance(cfg, str):
+                self._refuse(cfg)
+                self.get_logger().error(f'{cfg}; using {self._defaults["model_config"]!r}')
+                from rclpy.parameter import Parameter
+                p['model_config'] = self._defaults['model_config']
+                self.set_parameters([Parameter('model_config', value=p['model_config'])])
+                cfg = self._try_config(p['model_config'])
+                if isinstance(cfg, str):
+                    raise ConfigError(cfg)
+            self._config = cfg
+            self._n = cfg.n_actuators
+            if len(p['phase_offsets']) != self._n:
+                self._refuse(f'phase_offsets has {len(p["phase_offsets"])} values, the model '
+                             f'{self._n} actuators; using the shipped default')
+                p['phase_offsets'] = list(self._defaults['phase_offsets'])
+            self._enabled = bool(p['start_enabled'])
+            self._rejected: dict[str, int] = {}
+            self._last_rejection = ''
+            self._speed_cmd: float | None = None
+            self._position_cmd: float | None = None
+            self._encoder: tuple[float, float] | None = None
+            self._encoder_wall: float | None = None
+            self._saturated = False
+            self._saturated_ticks = 0
+            self._ticks = 0
+            self._ticks_read = (0, time.monotonic())
+            self._t0: float | None = None
+            self._last_u = np.zeros(self._n)
+            self._state = 'starting'
+            self._apply(p, rebuild=True)
+
+            self._pub = self.create_publisher(Float64MultiArray, 'phase_voltages', reliable10)
+            self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                                   reliable10)
+            self.create_subscription(Float64, 'velocity_command', self._on_velocity,
+                                     reliable10)
+            self.create_subscription(Float64, 'position_command', self._on_position,
+                                     reliable10)
+            self.create_subscription(JointState, 'encoder', self._on_encoder, reliable10)
+            self.create_service(SetBool, '~/enable', self._on_enable)
+            self._timer = None
+            self._restart_timer()
+            self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+            self._pending_cfg = None
+            self.add_on_set_parameters_callback(self._on_set_parameters)
+            self.add_post_set_parameters_callback(self._after_set_parameters)
+            self.get_logger().info(
+                f'{self._p["mode"]} drive, command {self._p["command"]}, U '
+                f'{self._p["amplitude"]:g} V, Ts {self._p["period"]:g} s, '
+                f'{self._p["control_rate"]:g} Hz, model {cfg.name!r}')
+
+        # ------------------------------------------------------------------ setup
+        def _try_config(self, name: str) -> Any:
+            try:
+                return load_motor_config(name)
+            except (ModelError, OSError, ValueError) as exc:
+                return f'model_config {name!r}: {exc}'
+
+        def _refuse(self, reason: str) -> None:
+            self._refused_params = getattr(self, '_refused_params', 0) + 1
+            self._last_refusal = reason
+
+        def _apply(self, p: dict[str, Any], rebuild: bool) -> None:
+            old = getattr(self, '_p', None)
+            self._p = dict(p)
+            self._max_v = float(p['max_voltage'])
+            self._max_speed = float(p['max_speed'])
+            self._max_pos = float(p['max_position'])
+            self._enc_timeout = float(p['encoder_timeout'])
+            self._build_open()
+            if rebuild or old is None or old['period'] != p['period']:
+                phase = PhaseClock(float(p['period']), self._config.stage_angle_rad)
+                prev = getattr(self, '_phase', None)
+                if prev is not None and not rebuild:   # keep the phase, new period
+                    phase.t_eff = prev.t_eff * p['period'] / prev.period_s
+                    phase._last = prev._last
+                self._phase = phase
+                self._reapply_command()
+            if rebuild or old is None or any(old[k] != p[k] for k in
+                                             ('mode', 'command', 'amplitude', 'max_voltage',
+                                              'model_config')):
+                self._closed = ClosedLoopDrive(self._config, amplitude_v=float(p['amplitude']),
+                                               max_voltage_v=self._max_v,
+                                               command=p['command'])
+                self._closed_target_set = False
+                self._reapply_command()
+
+        def _build_open(self) -> None:
+            p = self._p
+            sign = -1 if (p['command'] == 'velocity' and self._speed_cmd is not None
+                          and self._speed_cmd < 0) else 1
+            self._open = OpenLoopDrive(
+                amplitude_v=float(p['amplitude']), period_s=float(p['period']),
+                phase_offsets_rad=tuple(float(x) for x in p['phase_offsets']),
+                direction=sign * int(p['direction']), ramp_s=float(p['ramp_time']),
+                max_voltage_v=self._max_v)
+
+        def _reapply_command(self) -> None:
+            """Give the current command (or the default) to the open and closed loops."""
+            phase = getattr(self, '_phase', None)
+            p = self._p
+            if phase is not None:
+                if p['command'] == 'velocity' and self._speed_cmd is not None:
+                    phase.set_speed(self._speed_cmd, p['min_period'])
+                    self._build_open()   # the sign of the command is the phase order
+                elif p['command'] == 'position' and self._position_cmd is not None:
+                    phase.set_position(self._position_cmd, p['min_period'], p['period'])
+                else:   # no command: the paper's drive
+                    phase.rate, phase.stop_at = 1.0, None
+            closed = getattr(self, '_closed', None)
+            if closed is not None:
+                if p['command'] == 'velocity':
+                    closed.set_velocity_target(self._speed_cmd if self._speed_cmd is not None
+                                               else self._paper_speed())
+                    self._closed_target_set = True
+                elif self._position_cmd is not None:
+                    closed.set_position_target(self._position_cmd)
+                    self._closed_target_set = True
+
+        def _paper_speed(self) -> float:
+            """Return the mean speed of the paper's drive: two stages per period."""
+            return 2.0 * self._config.stage_angle_rad / self._p['period']
+
+        def _restart_timer(self) -> None:
+            if self._timer is not None:
+                self.destroy_timer(self._timer)
+            self._timer = self.create_timer(1.0 / self._p['control_rate'], self._on_control)
+
+        # ------------------------------------------------------------------ inputs
+        def _reject(self, chk: Any, topic: str) -> None:
+            self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
+            self._last_rejection = chk.reason
+            self.get_logger().warn(f'{topic} refused, keeping the last good command: '
+                                   f'{chk.reason}', throttle_duration_sec=1.0)
+
+        def _on_velocity(self, msg: Any) -> None:
+            chk = conv.scalar_from_msg(msg, 'velocity_command', -self._max_speed,
+                                       self._max_speed)
+            if not chk.ok:
+                return self._reject(chk, 'velocity_command')
+            self._speed_cmd = chk.value
+            if self._p['command'] == 'velocity':
+                self._reapply_command()
+
+        def _on_position(self, msg: Any) -> None:
+            chk = conv.scalar_from_msg(msg, 'position_command', -self._max_pos, self._max_pos)
+            if not chk.ok:
+                return self._reject(chk, 'position_command')
+            self._position_cmd = chk.value
+            if self._p['command'] == 'position':
+                self._reapply_command()
+
+        def _on_encoder(self, msg: Any) -> None:
+            chk = conv.encoder_from_msg(msg)
+            if not chk.ok:
+                return self._reject(chk, 'encoder')
+            self._encoder = chk.value
+            self._encoder_wall = time.monotonic()
+            if (self._p['command'] == 'position' and not self._closed_target_set
+                    and self._position_cmd is None):
+                # no position command yet: hold where the rotor is
+                self._closed.set_position_target(self._encoder[0])
+                self._closed_target_set = True
+
+        # ------------------------------------------------------------------ output
+        def _law(self, t: float) -> np.ndarray:
+            if not self._enabled:
+                self._state = 'disabled'
+                self._phase.hold(t)
+                return np.zeros(self._n)
+            if self._p['mode'] == 'open_loop':
+                t_eff = self._phase.advance(t)
+                self._state = 'running'
+                return np.asarray(self._open.voltages(t_eff), dtype=float)
+            if self._encoder is None:
+                self._state = 'waiting for encoder'
+                return np.zeros(self._n)
+            if (self._enc_timeout > 0.0
+                    and time.monotonic() - self._encoder_wall > self._enc_timeout):
+                if self._state != 'encoder timed out':
+                    self.get_logger().warn(f'no encoder reading for {self._enc_timeout:g} s; '
+                                           'applying 0 V')
+                self._state = 'encoder timed out'
+                return np.zeros(self._n)
+            if not self._closed_target_set:
+                self._state = 'waiting for encoder'
+                return np.zeros(self._n)
+            self._state = 'running'
+            return np.asarray(self._closed.voltages(t, self._encoder[0]), dtype=float)
+
+        def _on_control(self) -> None:
+            now = self.get_clock().now().nanoseconds * 1e-9
+            if self._t0 is None:
+                self._t0 = now
+            t = now - self._t0
+            u = self._law(t)
+            if u.shape != (self._n,) or not np.all(np.isfinite(u)):
+                self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
+                                        throttle_duration_sec=1.0)
+                u = np.zeros(self._n)
+            u, self._saturated = conv.clamp_voltages(u, self._max_v)
+            self._saturated_ticks += int(self._saturated)
+            self._last_u = u
+            self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))
+            self._ticks += 1
+
+        def on_shutdown(self) -> None:
+            """Publish 0 V once (called by main before the node is destroyed)."""
+            self._pub.publish(conv.actuator_array(np.zeros(self._n), self._n))
+            self.get_logger().info('shutdown: published 0 V')
+
+        def _on_enable(self, request: Any, response: Any) -> Any:
+            self._enabled = bool(request.data)
+            response.success = True
+            response.message = 'enabled' if self._enabled else 'disabled: 0 V'
+            self.get_logger().info(response.message)
+            return response
+
+        # ------------------------------------------------------------------ diagnostics
+        def _publish_diagnostics(self) -> None:
+            now = time.monotonic()
+            n0, t0 = self._ticks_read
+            rate = (self._ticks - n0) / (now - t0) if now > t0 else 0.0
+            self._ticks_read = (self._ticks, now)
+            level, msgs = conv.DIAG_OK, [self._state]
+            if self._state in ('encoder timed out', 'waiting for encoder'):
+                level = conv.DIAG_WARN
+            if self._saturated:
+                level = max(level, conv.DIAG_WARN)
+                msgs.append('voltage saturated')
+            n_rej = sum(self._rejected.values())
+            values = {
+                'mode': self._p['mode'], 'command': self._p['command'],
+                'enabled': self._enabled, 'state': self._state,
+                'control_rate_hz': rate,
+                'velocity_command_radps': self._speed_cmd if self._speed_cmd is not None
+                else 'none',
+                'position_command_rad': self._position_cmd if self._position_cmd is not None
+                else 'none',
+                'open_loop_angle_rad': self._phase.open_loop_angle(),
+                'encoder_age_s': (now - self._encoder_wall) if self._encoder_wall else -1.0,
+                'voltage_saturated': self._saturated,
+                'saturated_ticks': self._saturated_ticks,
+                'phase_voltages_v': ' '.join(f'{x:.4g}' for x in self._last_u),
+                'commands_rejected': n_rej, 'last_rejection': self._last_rejection,
+                'parameters_refused': self._refused_params,
+                'last_parameter_refusal': self._last_refusal,
+                'model_config': self._config.name,
+            }
+            for kind, cnt in sorted(self._rejected.items()):
+                values[f'rejected_{kind}'] = cnt
+            status = conv.diagnostic_status(f'{self.get_name()}: motor drive', level,
+                                            '; '.join(msgs), 'ipmc_motor_drive', values)
+            arr = DiagnosticArray(status=[status])
+            arr.header.stamp = self.get_clock().now().to_msg()
+            self._pub_diag.publish(arr)
+
+        # ------------------------------------------------------------------ parameters
+        def _on_set_parameters(self, params: list[Any]) -> Any:
+            merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+            self._pending_cfg = None
+            if not reason and merged['model_config'] != self._p['model_config']:
+                cfg = self._try_config(merged['model_config'])
+                if isinstance(cfg, str):
+                    reason = cfg
+                elif cfg.n_actuators != self._n:
+                    reason = (f'model_config {merged["model_config"]!r} has '
+                              f'{cfg.n_actuators} actuators, the node drives {self._n}')
+                else:
+                    self._pending_cfg = cfg
+            if not reason and len(merged['phase_offsets']) != self._n:
+                reason = (f'phase_offsets: {len(merged["phase_offsets"])} values, expected '
+                          f'{self._n}')
+            if reason:
+                self._refuse(reason)
+                self.get_logger().warn(f'parameter change refused: {reason}',
+                                       throttle_duration_sec=1.0)
+            return SetParametersResult(successful=not reason, reason=reason)
+
+        def _after_set_parameters(self, params: list[Any]) -> None:
+            merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
+            rebuild = self._pending_cfg is not None
+            if rebuild:
+                self._config = self._pending_cfg
+                self._pending_cfg = None
+            rate_changed = merged['control_rate'] != self._p['control_rate']
+            self._apply(merged, rebuild=rebuild)
+            if rate_changed:
+                self._restart_timer()
+            self.get_logger().info('parameters set: ' + ', '.join(
+                f'{p.name}={p.value!r}' for p in params))
+
+    return DriverNode
+
+
+_NODE_CLASS = None
+
+
+def node_class():
+    """Return the DriverNode class (rclpy is imported on first use)."""
+    global _NODE_CLASS
+    if _NODE_CLASS is None:
+        _NODE_CLASS = _build_node_class()
+    return _NODE_CLASS
+
+
+def usage() -> str:
+    """Return the ``--help`` text."""
+    try:
+        defaults = load_defaults(NODE_NAME, SPECS)
+    except Exception as exc:  # still print the help without the shipped file
+        defaults = {}
+        print(f'warning: {exc}', file=sys.stderr)
+    return usage_text(NODE_NAME, __doc__.strip().split('\n\n')[1].replace('\n', ' '),
+                      SPECS, defaults, TOPICS, SERVICES)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script entry: ``driver_node [--help] [--ros-args ...]``."""
+    argv = sys.argv if args is None else args
+    if wants_help(argv):
+        sys.stdout.write(usage())
+        return 0
+    return spin_node(lambda: node_class()(), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Shared fixtures: a per-test ROS environment (domain id, localhost discovery), a Context.
+
+Domain ids: each test that asks for ``ros_env`` gets the next id of the pool
+``IPMC_TEST_DOMAIN_BASE`` .. ``IPMC_TEST_DOMAIN_BASE + IPMC_TEST_DOMAIN_SPAN - 1``
+(default: the run's ``ROS_DOMAIN_ID``, or 0, and a span of 1), so that concurrent runs
+stay apart when each is given its own base, and tests in one run use distinct domains
+when a span is given. Discovery is always localhost-only.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import sys
+
+import pytest
+
+_BASE = int(os.environ.get('IPMC_TEST_DOMAIN_BASE', os.environ.get('ROS_DOMAIN_ID', '0')))
+_SPAN = max(1, int(os.environ.get('IPMC_TEST_DOMAIN_SPAN', '1')))
+_NEXT = itertools.count()
+
+
+@pytest.fixture
+def ros_env() -> dict[str, str]:
+    """Return an environment for ROS processes of this test: its own domain, localhost."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(_BASE + next(_NEXT) % _SPAN)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)   # the PyPI ROS wheels need it
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@pytest.fixture
+def rclpy_context(ros_env: dict[str, str]):
+    """Yield an initialised rclpy Context on this test's domain; shut down afterwards."""
+    os.environ.setdefault('AMENT_PREFIX_PATH', ros_env['AMENT_PREFIX_PATH'])
+    os.environ.setdefault('RMW_IMPLEMENTATION', ros_env['RMW_IMPLEMENTATION'])
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(ros_env['ROS_DOMAIN_ID']))
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
