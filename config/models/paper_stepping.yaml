@@ -1,0 +1,57 @@
+# The default motor: the smallest documented deviation from the paper's Table 4 that
+# reproduces its operating principle (90 deg per stage, two stages per period, at
+# U = 1.0 V, Ts = 12.5 s with the phases of eq 7). Every deviation is listed below with
+# its computed reason; README.md has the derivation.
+name: paper_stepping
+description: >-
+  Stepping IPMC motor after the paper's principle: two teeth, four strips at 90 deg,
+  pawl-like tilted strips, small hub.
+actuator:
+  config: actuator.yaml
+  sample: 1
+mechanics:
+  config: mechanics.yaml
+rotor:
+  inner_diameter_m: 0.001
+  outer_diameter_m: 0.0036
+  thickness_m: 0.007
+  tooth_height_m: 0.0027
+  tooth_length_m: 0.002
+  n_teeth: 2
+  density_kg_m3: 1200.0
+  viscous_friction_nms: 1.0e-6
+  coulomb_friction_nm: 0.0
+  load_torque_nm: 0.0
+  initial_angle_deg: -45.0
+stator:
+  clamp_radius_m: 0.03925
+  actuator_angles_deg: [0.0, 270.0, 180.0, 90.0]
+  tilt_deg: 6.0
+  polarity: [1, 1, -1, -1]
+physics:
+  time_step_s: 0.001
+drive:
+  amplitude_v: 1.0
+  period_s: 12.5
+  phase_offsets_deg: [0.0, 180.0, 180.0, 0.0]
+  max_voltage_v: 2.5
+deviations:
+  - >-
+    Rotor: a 3.6 mm hub (1 mm bore) with 2.7 mm teeth, tooth tip radius 4.5 mm, instead of
+    Table 4's 80/84 mm ring with 0.75 mm teeth. A strip tip at 1.0 V swings about +-5.4 mm;
+    on the 42.75 mm tooth circle that is +-7 deg, so no handoff between strips 90 deg apart
+    is possible; at 4.5 mm the tip's path through the tooth annulus spans more than the
+    90 deg a stage needs.
+  - >-
+    Viscous friction 1.0e-6 N m s instead of Table 4's 0.8e-4. The work two strips can do in
+    a stage (a tip force below the 0.5 mN blocking force over a few mm) cannot turn the rotor
+    90 deg against 0.8e-4 N m s; with this geometry steps are lost above about 1.5e-6 N m s
+    (benchmarks/bench_motor.py measures the threshold).
+  - >-
+    Stator layout (the paper gives none): four strips clamped at 39.25 mm radius, 90 deg
+    apart in the order 2, 1, 4, 3 along the rotation, each tilted 6 deg from radial like a
+    pawl; strips 3 and 4 mounted with reversed polarity so that the paper's phases (eq 7)
+    make 1 and 3 push while 2 and 4 bend clear, and the reverse.
+  - >-
+    Tooth 1 starts midway between actuators 2 and 1 (-45 deg), the handoff position of the
+    paper's section 3.3.

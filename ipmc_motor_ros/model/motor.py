@@ -1,0 +1,879 @@
+"""The IPMC motor: four actuators, FEM-reduced strips, tip-tooth contact and a rigid rotor.
+
+Planar model in the motor frame: z is the rotor axis, the rotor centre is the origin, angles
+are counter-clockwise about +z. Each strip k is clamped at radius ``clamp_radius_m`` and
+angle ``theta_k``; its undeformed axis ``e_k`` points at the rotor centre, turned by the tilt
+``alpha_k``; its bending direction ``n_k = R(-90 deg) e_k`` (counter-clockwise, "forward"
+for a radial strip). The electrical curvature ``y_k`` of eq (5) bends it by the geometric
+curvature ``kappa_k = p_k y_k`` towards ``n_k``, where ``p_k = +-1`` is the mounting polarity.
+
+One step of length h (:func:`_motor_step`, compiled):
+
+1. Electrochemistry and curvature lag of every actuator: RK4 (``actuator.rk4_step``).
+2. Strip mechanics: the FEM reduced model's backward-Euler update (``reduced.StripModel``)
+   driven by the eigen-curvature ``kappa_k`` and the tip contact force; its linear tip
+   deflection is corrected to exact arc kinematics, ``d = (1 - cos kL)/k`` and
+   ``x = sin(kL)/k`` for the curvature part (large deflection), plus the linear elastic
+   response to the contact force.
+3. Rotor: rigid, inertia from the FEM rotor mesh, viscous friction, optional Coulomb
+   friction (regularised below ``coulomb_velocity_epsilon_radps`` and treated implicitly)
+   and a load torque (positive load resists positive rotation). Implicit Euler.
+4. Contact: each strip tip against the flanks of the rectangular radial teeth. Unilateral
+   (a tip pushes a flank, never pulls; a tip above the tooth's top radius passes over). The
+   gaps at the end of the step are linear in the contact forces through the strips' one-step
+   tip compliance and the rotor's implicit response, ``g = g0 + W lambda`` with
+   ``W = beta a a^T + diag(C c^2)`` symmetric positive definite, so the linear
+   complementarity problem ``lambda >= 0, g >= 0, lambda g = 0`` has one solution, found
+   exactly by enumerating the active sets (at most 2^4). No penalty stiffness, no
+   chattering. A tip that ends up inside a tooth from above (it came down on the top face)
+   is not in contact and is counted as an ``over_tooth_event``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from numba import njit
+
+from . import actuator as act
+from .actuator import ActuatorParams, rk4_step
+from .config import (
+    config_dir,
+    load_yaml,
+    reject_unknown,
+    require_float,
+    require_int,
+    require_mapping,
+)
+from .errors import ConfigError, SimulationError
+from .fem import RotorGeometry, StripGeometry, rotor_mass_properties
+from .reduced import MechanicsParams, StripModel, load_mechanics
+
+# ---------------------------------------------------------------------------------------
+# Configuration
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StatorGeometry:
+    """Where the strips are clamped and how they are mounted."""
+
+    clamp_radius_m: float
+    actuator_angles_rad: tuple[float, ...]
+    tilt_rad: tuple[float, ...]
+    polarity: tuple[int, ...]
+
+    @property
+    def n_actuators(self) -> int:
+        """Return the number of actuators."""
+        return len(self.actuator_angles_rad)
+
+
+@dataclass(frozen=True)
+class RotorDynamics:
+    """Rotor friction, load and initial position."""
+
+    viscous_friction_nms: float = 0.8e-4
+    coulomb_friction_nm: float = 0.0
+    coulomb_velocity_epsilon_radps: float = 1e-3
+    load_torque_nm: float = 0.0
+    initial_angle_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class DriveDefaults:
+    """The paper's open-loop drive (eq 7) for this configuration."""
+
+    amplitude_v: float = 1.0
+    period_s: float = 12.5
+    phase_offsets_rad: tuple[float, ...] = (0.0, math.pi, math.pi, 0.0)
+    max_voltage_v: float = 2.5
+
+
+@dataclass(frozen=True)
+class MotorConfig:
+    """A complete motor: actuators, strip mechanics, rotor, stator, drive defaults."""
+
+    name: str
+    description: str
+    actuator: ActuatorParams
+    mechanics: MechanicsParams
+    rotor: RotorGeometry
+    rotor_dynamics: RotorDynamics
+    stator: StatorGeometry
+    drive: DriveDefaults
+    time_step_s: float = 1e-3
+    stage_angle_rad: float = math.pi / 2
+    deviations: tuple[str, ...] = field(default_factory=tuple)
+    source: str = ''
+
+    @property
+    def n_actuators(self) -> int:
+        """Return the number of actuators."""
+        return self.stator.n_actuators
+
+    @property
+    def strip_geometry(self) -> StripGeometry:
+        """Return the FEM strip geometry of the actuator sample."""
+        g = self.actuator.geometry
+        return StripGeometry(g.length_m, g.width_m, g.thickness_m)
+
+
+def models_dir() -> Path:
+    """Return the directory of the shipped model YAML files."""
+    return config_dir() / 'models'
+
+
+def available_configs() -> list[str]:
+    """Return the names of the shipped motor configurations."""
+    return sorted(p.stem for p in models_dir().glob('*.yaml')
+                  if _is_motor_yaml(p))
+
+
+def _is_motor_yaml(path: Path) -> bool:
+    try:
+        data = load_yaml(path)
+    except ConfigError:
+        return False
+    return 'stator' in data and 'rotor' in data
+
+
+def load_motor_config(name_or_path: str | Path) -> MotorConfig:
+    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
+    text = str(name_or_path)
+    if text.endswith(('.yaml', '.yml')) or '/' in text or Path(text).is_file():
+        path = Path(text)
+    else:
+        path = models_dir() / f'{text}.yaml'
+        if not path.is_file():
+            raise ConfigError(
+                f'unknown motor config {text!r}; shipped: {available_configs()} '
+                '(or give a path to a YAML file)')
+    return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
+
+
+def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tuple[float, ...]:
+    if key not in data:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    value = data[key]
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and n is not None:
+        value = [value] * n
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f'{where}.{key}: expected a list of numbers, got {value!r}')
+    if n is not None and len(value) != n:
+        raise ConfigError(f'{where}.{key}: expected {n} values, got {len(value)}')
+    out = []
+    for i, v in enumerate(value):
+        out.append(math.radians(require_float({key: v}, key, f'{where}[{i}]',
+                                              low=-720.0, high=720.0)))
+    return tuple(out)
+
+
+def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
+                        source: str = '') -> MotorConfig:
+    """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping."""
+    base = base_dir or models_dir()
+    where = Path(source).name or 'motor'
+    reject_unknown(data, {'name', 'description', 'actuator', 'mechanics', 'rotor', 'stator',
+                          'physics', 'drive', 'deviations'}, where)
+    name = data.get('name')
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f'{where}: missing or empty key \'name\'')
+    description = str(data.get('description', ''))
+
+    adata = require_mapping(data, 'actuator', where)
+    reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
+    apath = base / str(adata.get('config', 'actuator.yaml'))
+    sample = adata.get('sample')
+    if sample is not None:
+        sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
+    actuator = act.load_actuator_params(apath, sample=sample)
+
+    mdata = require_mapping(data, 'mechanics', where)
+    reject_unknown(mdata, {'config'}, f'{where}.mechanics')
+    mechanics = load_mechanics(base / str(mdata.get('config', 'mechanics.yaml')))
+
+    rdata = require_mapping(data, 'rotor', where)
+    w = f'{where}.rotor'
+    geo_keys = ('inner_diameter_m', 'outer_diameter_m', 'thickness_m', 'tooth_height_m',
+                'tooth_length_m', 'density_kg_m3')
+    dyn_keys = ('viscous_friction_nms', 'coulomb_friction_nm', 'load_torque_nm',
+                'initial_angle_deg')
+    reject_unknown(rdata, set(geo_keys) | set(dyn_keys) | {'n_teeth'}, w)
+    rotor = RotorGeometry(
+        **{k: require_float(rdata, k, w, low=0.0, low_inclusive=False) for k in geo_keys},
+        n_teeth=require_int(rdata, 'n_teeth', w, low=1, high=64))
+    dyn = RotorDynamics(
+        viscous_friction_nms=require_float(rdata, 'viscous_friction_nms', w, low=0.0,
+                                           high=1.0),
+        coulomb_friction_nm=require_float(rdata, 'coulomb_friction_nm', w, low=0.0, high=1.0),
+        load_torque_nm=require_float(rdata, 'load_torque_nm', w, low=-1.0, high=1.0),
+        initial_angle_rad=math.radians(require_float(rdata, 'initial_angle_deg', w,
+                                                     low=-360.0, high=360.0)))
+
+    sdata = require_mapping(data, 'stator', where)
+    w = f'{where}.stator'
+    reject_unknown(sdata, {'clamp_radius_m', 'actuator_angles_deg', 'tilt_deg', 'polarity'}, w)
+    angles = _angles(sdata, 'actuator_angles_deg', w, None)
+    n = len(angles)
+    pol = sdata.get('polarity')
+    if not (isinstance(pol, list) and len(pol) == n and all(p in (-1, 1) for p in pol)):
+        raise ConfigError(f'{w}.polarity: expected {n} values of +1 or -1, got {pol!r}')
+    stator = StatorGeometry(
+        clamp_radius_m=require_float(sdata, 'clamp_radius_m', w, low=0.0, high=1.0,
+                                     low_inclusive=False),
+        actuator_angles_rad=angles,
+        tilt_rad=_angles(sdata, 'tilt_deg', w, n),
+        polarity=tuple(int(p) for p in pol))
+    if stator.clamp_radius_m <= actuator.geometry.length_m * 0.5:
+        raise ConfigError(f'{w}.clamp_radius_m = {stator.clamp_radius_m} is too small for '
+                          f'{actuator.geometry.length_m} m strips')
+
+    pdata = require_mapping(data, 'physics', where)
+    reject_unknown(pdata, {'time_step_s'}, f'{where}.physics')
+    dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=1e-5, high=0.01)
+
+    ddata = require_mapping(data, 'drive', where)
+    w = f'{where}.drive'
+    reject_unknown(ddata, {'amplitude_v', 'period_s', 'phase_offsets_deg', 'max_voltage_v'}, w)
+    drive = DriveDefaults(
+        amplitude_v=require_float(ddata, 'amplitude_v', w, low=0.0, high=10.0),
+        period_s=require_float(ddata, 'period_s', w, low=0.0, high=3600.0,
+                               low_inclusive=False),
+        phase_offsets_rad=_angles(ddata, 'phase_offsets_deg', w, n),
+        max_voltage_v=require_float(ddata, 'max_voltage_v', w, low=0.0, high=10.0,
+                                    low_inclusive=False))
+    devs = data.get('deviations', [])
+    if not isinstance(devs, list) or not all(isinstance(d, str) for d in devs):
+        raise ConfigError(f'{where}.deviations: expected a list of strings')
+    return MotorConfig(
+        name=name, description=description, actuator=actuator, mechanics=mechanics,
+        rotor=rotor, rotor_dynamics=dyn, stator=stator, drive=drive, time_step_s=dt,
+        stage_angle_rad=math.pi / rotor.n_teeth,
+        deviations=tuple(devs), source=source)
+
+
+# ---------------------------------------------------------------------------------------
+# State
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MotorState:
+    """A snapshot of the whole motor (SI units; arrays have one entry per actuator)."""
+
+    time_s: float
+    rotor_angle_rad: float
+    rotor_speed_radps: float
+    rotor_torque_nm: float
+    load_torque_nm: float
+    input_voltage_v: np.ndarray
+    current_a: np.ndarray
+    polymer_voltage_v: np.ndarray
+    curvature_1pm: np.ndarray
+    tip_deflection_m: np.ndarray
+    tip_velocity_mps: np.ndarray
+    contact_force_n: np.ndarray
+
+
+@dataclass
+class EnergyLedger:
+    """Energies accumulated since the last reset (J)."""
+
+    electrical_input_j: float
+    electrical_stored_j: float
+    resistive_loss_j: float
+    leakage_loss_j: float
+    contact_work_j: float
+    rotor_kinetic_j: float
+    friction_loss_j: float
+    load_work_j: float
+
+
+# Rotor/global state vector layout (float64)
+_S_PHI, _S_OMEGA, _S_TIME, _S_TORQUE = 0, 1, 2, 3
+_S_E_IN, _S_E_R, _S_E_Y, _S_W_C, _S_W_F, _S_W_L, _S_EVENTS = 4, 5, 6, 7, 8, 9, 10
+_S_SIZE = 11
+# Rotor parameter vector layout
+_R_J, _R_B, _R_COUL, _R_EPS, _R_LOAD, _R_RHUB, _R_RTIP, _R_HALF, _R_NT, _R_PSI0 = range(10)
+_R_L, _R_SLIN, _R_COMP, _R_R = 10, 11, 12, 13
+_R_SIZE = 14
+# Per-actuator output layout
+_O_CURRENT, _O_TIP, _O_TIPVEL, _O_FORCE = 0, 1, 2, 3
+_O_SIZE = 4
+
+
+@njit(cache=True)
+def _arc(k: float, length: float) -> tuple[float, float]:
+    """Return (x, d) of the tip of an arc of length L and curvature k."""
+    th = k * length
+    if abs(th) < 1e-4:
+        t2 = th * th
+        return length * (1.0 - t2 / 6.0), length * th * (0.5 - t2 / 24.0)
+    return math.sin(th) / k, (1.0 - math.cos(th)) / k
+
+
+@njit(cache=True)
+def _solve_small(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """Gaussian elimination with partial pivoting on the leading n x n block."""
+    m = np.empty((n, n + 1))
+    for i in range(n):
+        for j in range(n):
+            m[i, j] = a[i, j]
+        m[i, n] = b[i]
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(m[r, c]) > abs(m[piv, c]):
+                piv = r
+        if piv != c:
+            for j in range(n + 1):
+                tmp = m[c, j]
+                m[c, j] = m[piv, j]
+                m[piv, j] = tmp
+        for r in range(c + 1, n):
+            f = m[r, c] / m[c, c]
+            for j in range(c, n + 1):
+                m[r, j] -= f * m[c, j]
+    x = np.empty(n)
+    for i in range(n - 1, -1, -1):
+        s = m[i, n]
+        for j in range(i + 1, n):
+            s -= m[i, j] * x[j]
+        x[i] = s / m[i, i]
+    return x
+
+
+@njit(cache=True)
+def _lcp(w: np.ndarray, g0: np.ndarray, n: int) -> np.ndarray:
+    """Solve lambda >= 0, g0 + W lambda >= 0, complementary; W SPD, n <= 8, by enumeration."""
+    lam = np.zeros(n)
+    if n == 0:
+        return lam
+    ok = True
+    for i in range(n):
+        if g0[i] < 0.0:
+            ok = False
+    if ok:
+        return lam
+    best = np.zeros(n)
+    for mask in range(1, 1 << n):
+        idx = np.empty(n, dtype=np.int64)
+        m = 0
+        for i in range(n):
+            if mask & (1 << i):
+                idx[m] = i
+                m += 1
+        a = np.empty((m, m))
+        b = np.empty(m)
+        for r in range(m):
+            b[r] = -g0[idx[r]]
+            for c in range(m):
+                a[r, c] = w[idx[r], idx[c]]
+        x = _solve_small(a, b, m)
+        feasible = True
+        for r in range(m):
+            if x[r] < 0.0:
+                feasible = False
+        if not feasible:
+            continue
+        trial = np.zeros(n)
+        for r in range(m):
+            trial[idx[r]] = x[r]
+        for i in range(n):
+            if not (mask & (1 << i)):
+                gi = g0[i]
+                for j in range(n):
+                    gi += w[i, j] * trial[j]
+                if gi < -1e-12:
+                    feasible = False
+                    break
+        if feasible:
+            return trial
+    # not reached for an SPD W; fall back to the unconstrained clip (never silently wrong:
+    # the caller's gap check counts it)
+    return best
+
+
+@njit(cache=True)
+def _tip_positions(strips: np.ndarray, kappa: np.ndarray, c_tip: np.ndarray, rp: np.ndarray,
+                   clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray,
+                   tips: np.ndarray, defl: np.ndarray) -> None:
+    """Tip position (motor frame) and lateral deflection of each strip from its state."""
+    length = rp[_R_L]
+    slin = rp[_R_SLIN]
+    for k in range(strips.shape[0]):
+        lin = 0.0
+        for i in range(strips.shape[1]):
+            lin += c_tip[i] * strips[k, i]
+        x_arc, d_arc = _arc(kappa[k], length)
+        d = lin + d_arc - slin * kappa[k]
+        defl[k] = d
+        tips[k, 0] = clamp[k, 0] + x_arc * e_dir[k, 0] + d * n_dir[k, 0]
+        tips[k, 1] = clamp[k, 1] + x_arc * e_dir[k, 1] + d * n_dir[k, 1]
+
+
+@njit(cache=True)
+def _update_sides(tips: np.ndarray, phi: float, rp: np.ndarray, sides: np.ndarray) -> int:
+    """Update which flank side each tip is on, per tooth; return new over-the-top events."""
+    nt = int(rp[_R_NT])
+    events = 0
+    for k in range(tips.shape[0]):
+        for j in range(nt):
+            psi = phi + rp[_R_PSI0] + 2.0 * math.pi * j / nt
+            c = math.cos(psi)
+            s = math.sin(psi)
+            rho = tips[k, 0] * c + tips[k, 1] * s
+            tau = -tips[k, 0] * s + tips[k, 1] * c
+            in_radial = rp[_R_RHUB] <= rho <= rp[_R_RTIP]
+            if abs(tau) >= rp[_R_HALF]:
+                sides[k, j] = 1 if tau > 0.0 else -1
+            elif not in_radial:
+                sides[k, j] = 0          # above the top face: no side, passing over
+            elif sides[k, j] == 0:
+                events += 1              # came down into the tooth from above
+    return events
+
+
+@njit(cache=True)
+def _motor_step(h: float, u_in: np.ndarray, pa: np.ndarray, rp: np.ndarray,
+                v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
+                ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
+                clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
+                st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray) -> None:
+    """Advance the whole motor one step of length h (see the module docstring)."""
+    n_act = v.shape[0]
+    n_state = strips.shape[1]
+    inv_r = 1.0 / rp[_R_R]
+    # electrical: current at the start of the step (for the energy ledger)
+    i_start = np.empty(n_act)
+    yv_start = np.empty(n_act)
+    for k in range(n_act):
+        i_start[k] = (u_in[k] - v[k]) * inv_r
+        yv_start[k] = act._leakage(v[k], pa) * v[k]
+    rk4_step(v, y, u_in, h, pa)
+    for k in range(n_act):
+        i_end = (u_in[k] - v[k]) * inv_r
+        out[k, _O_CURRENT] = i_end
+        st[_S_E_IN] += 0.5 * h * u_in[k] * (i_start[k] + i_end)
+        st[_S_E_R] += 0.5 * h * rp[_R_R] * (i_start[k] ** 2 + i_end ** 2)
+        st[_S_E_Y] += 0.5 * h * (yv_start[k] + act._leakage(v[k], pa) * v[k])
+    kappa = np.empty(n_act)
+    for k in range(n_act):
+        kappa[k] = polarity[k] * y[k]
+    # strips: free prediction (zero contact force)
+    length = rp[_R_L]
+    slin = rp[_R_SLIN]
+    comp = rp[_R_COMP]
+    d_prev = defl.copy()
+    free_tip = np.empty((n_act, 2))
+    free_d = np.empty(n_act)
+    x_arc = np.empty(n_act)
+    for k in range(n_act):
+        lin = cbk * kappa[k]
+        for i in range(n_state):
+            lin += ca[i] * strips[k, i]
+        xa, da = _arc(kappa[k], length)
+        x_arc[k] = xa
+        free_d[k] = lin + da - slin * kappa[k]
+        free_tip[k, 0] = clamp[k, 0] + xa * e_dir[k, 0] + free_d[k] * n_dir[k, 0]
+        free_tip[k, 1] = clamp[k, 1] + xa * e_dir[k, 1] + free_d[k] * n_dir[k, 1]
+    # rotor: free prediction (no contact), implicit viscous + regularised Coulomb
+    omega = st[_S_OMEGA]
+    b_eff = rp[_R_B] + rp[_R_COUL] / max(abs(omega), rp[_R_EPS])
+    j_eff = rp[_R_J] + h * b_eff
+    load = rp[_R_LOAD]
+    omega_free = (rp[_R_J] * omega - h * load) / j_eff
+    phi_free = st[_S_PHI] + h * omega_free
+    beta = h * h / j_eff
+    # contact candidates: the nearest tooth flank per strip
+    nt = int(rp[_R_NT])
+    cand_k = np.empty(n_act, dtype=np.int64)
+    g0 = np.empty(n_act)
+    arm = np.empty(n_act)      # side * rho
+    lat = np.empty(n_act)      # side * (n . t): lateral share of the flank normal
+    m = 0
+    for k in range(n_act):
+        best_g = 1e300
+        best_arm = 0.0
+        best_lat = 0.0
+        for j in range(nt):
+            psi = phi_free + rp[_R_PSI0] + 2.0 * math.pi * j / nt
+            c = math.cos(psi)
+            s = math.sin(psi)
+            rho = free_tip[k, 0] * c + free_tip[k, 1] * s
+            tau = -free_tip[k, 0] * s + free_tip[k, 1] * c
+            if not (rp[_R_RHUB] <= rho <= rp[_R_RTIP]):
+                continue
+            side = sides[k, j]
+            if abs(tau) >= rp[_R_HALF]:
+                side = 1 if tau > 0.0 else -1
+            if side == 0:
+                continue
+            g = side * tau - rp[_R_HALF]
+            if g < best_g:
+                best_g = g
+                best_arm = side * rho
+                # t = (-s, c): n . t
+                best_lat = side * (-n_dir[k, 0] * s + n_dir[k, 1] * c)
+        if best_g < 2e-3:   # within 2 mm: let the complementarity solve decide
+            cand_k[m] = k
+            g0[m] = best_g
+            arm[m] = best_arm
+            lat[m] = best_lat
+            m += 1
+    w = np.empty((m, m))
+    for r in range(m):
+        for c2 in range(m):
+            w[r, c2] = beta * arm[r] * arm[c2]
+        w[r, r] += comp * lat[r] * lat[r]
+    lam = _lcp(w, g0, m)
+    torque = 0.0
+    force = np.zeros(n_act)
+    for r in range(m):
+        torque -= lam[r] * arm[r]
+        force[cand_k[r]] = lam[r] * lat[r]
+    # commit: rotor
+    omega_new = omega_free + h / j_eff * torque
+    st[_S_OMEGA] = omega_new
+    st[_S_PHI] = st[_S_PHI] + h * omega_new
+    st[_S_TORQUE] = torque
+    st[_S_W_C] += h * torque * omega_new
+    st[_S_W_F] += h * b_eff * omega_new * omega_new
+    st[_S_W_L] += h * load * omega_new
+    st[_S_TIME] += h
+    # commit: strips, [x, kappa, F] @ a_aug
+    new = np.empty(n_state)
+    for k in range(n_act):
+        for i in range(n_state):
+            acc = a_aug[n_state, i] * kappa[k] + a_aug[n_state + 1, i] * force[k]
+            for q in range(n_state):
+                acc += strips[k, q] * a_aug[q, i]
+            new[i] = acc
+        for i in range(n_state):
+            strips[k, i] = new[i]
+    _tip_positions(strips, kappa, c_tip, rp, clamp, e_dir, n_dir, tips, defl)
+    st[_S_EVENTS] += _update_sides(tips, st[_S_PHI], rp, sides)
+    for k in range(n_act):
+        out[k, _O_TIP] = defl[k]
+        out[k, _O_TIPVEL] = (defl[k] - d_prev[k]) / h
+        out[k, _O_FORCE] = abs(force[k]) if m > 0 else 0.0
+    # contact force magnitude is lambda (the flank-normal force), not its lateral share
+    for r in range(m):
+        out[cand_k[r], _O_FORCE] = lam[r]
+
+
+@njit(cache=True)
+def _motor_run(h: float, u_series: np.ndarray, pa: np.ndarray, rp: np.ndarray,
+               v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
+               ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
+               clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
+               st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray,
+               record: bool, rec_rotor: np.ndarray, rec_act: np.ndarray) -> None:
+    """Step through ``u_series`` (n_steps, N); optionally record every step."""
+    for s in range(u_series.shape[0]):
+        _motor_step(h, u_series[s], pa, rp, v, y, strips, a_aug, ca, cbk, c_tip, polarity,
+                    clamp, e_dir, n_dir, sides, st, out, tips, defl)
+        if record:
+            rec_rotor[s, 0] = st[_S_TIME]
+            rec_rotor[s, 1] = st[_S_PHI]
+            rec_rotor[s, 2] = st[_S_OMEGA]
+            rec_rotor[s, 3] = st[_S_TORQUE]
+            for k in range(v.shape[0]):
+                rec_act[s, k, 0] = u_series[s, k]
+                rec_act[s, k, 1] = out[k, _O_CURRENT]
+                rec_act[s, k, 2] = v[k]
+                rec_act[s, k, 3] = y[k]
+                rec_act[s, k, 4] = out[k, _O_TIP]
+                rec_act[s, k, 5] = out[k, _O_FORCE]
+                rec_act[s, k, 6] = out[k, _O_TIPVEL]
+
+
+# ---------------------------------------------------------------------------------------
+# Simulator
+# ---------------------------------------------------------------------------------------
+
+TRACE_ACTUATOR_FIELDS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
+                         'tip_deflection_m', 'contact_force_n', 'tip_velocity_mps')
+
+
+class MotorSimulator:
+    """The whole motor, stepped deterministically: ``step(dt_s, phase_voltages_v)``.
+
+    The strip model (FEM assembly, modal reduction) is built once at construction (or read
+    from the on-disk cache) and its per-step update matrices are computed once per dt.
+    """
+
+    def __init__(self, config: MotorConfig, *, cache_dir: str | None = None,
+                 strip_model: StripModel | None = None):
+        self.config = config
+        self.n_actuators = config.n_actuators
+        mech = config.mechanics
+        self.strip_model = strip_model or StripModel.from_params(
+            config.strip_geometry, mech, **({'cache_dir': cache_dir} if cache_dir else {}))
+        self.rotor_mass = rotor_mass_properties(config.rotor)
+        self._pa = config.actuator.coefficients()
+        self._polarity = np.array(config.stator.polarity, dtype=np.float64)
+        n = self.n_actuators
+        self._clamp = np.empty((n, 2))
+        self._e = np.empty((n, 2))
+        self._n = np.empty((n, 2))
+        rc = config.stator.clamp_radius_m
+        for k, (theta, tilt) in enumerate(zip(config.stator.actuator_angles_rad,
+                                              config.stator.tilt_rad)):
+            self._clamp[k] = rc * math.cos(theta), rc * math.sin(theta)
+            ang = theta + math.pi + tilt
+            self._e[k] = math.cos(ang), math.sin(ang)
+            self._n[k] = self._e[k, 1], -self._e[k, 0]
+        self._systems: dict[float, tuple[Any, ...]] = {}
+        self._load_torque = config.rotor_dynamics.load_torque_nm
+        self.reset()
+
+    # -- parameters --------------------------------------------------------------------
+    @property
+    def load_torque_nm(self) -> float:
+        """Return the external load torque (N m; positive resists positive rotation)."""
+        return self._load_torque
+
+    @load_torque_nm.setter
+    def load_torque_nm(self, value: float) -> None:
+        x = float(value)
+        if not math.isfinite(x):
+            raise SimulationError(f'load torque must be finite, got {value!r}')
+        self._load_torque = x
+
+    def _system(self, dt: float) -> tuple[Any, ...]:
+        entry = self._systems.get(dt)
+        if entry is None:
+            sysd = self.strip_model.discrete_system(dt)
+            a_aug = np.ascontiguousarray(np.vstack([sysd.a.T, sysd.b_curvature, sysd.b_force]))
+            ca = np.ascontiguousarray(sysd.c_tip @ sysd.a)
+            cbk = float(sysd.c_tip @ sysd.b_curvature)
+            c_tip = np.ascontiguousarray(sysd.c_tip)
+            rp = self._rotor_params(sysd.tip_compliance_m_per_n)
+            entry = (a_aug, ca, cbk, c_tip, rp)
+            self._systems[dt] = entry
+        rp = entry[4]
+        rp[_R_LOAD] = self._load_torque
+        return entry
+
+    def _rotor_params(self, compliance: float) -> np.ndarray:
+        c = self.config
+        rp = np.zeros(_R_SIZE)
+        rp[_R_J] = self.rotor_mass.polar_inertia_kg_m2
+        rp[_R_B] = c.rotor_dynamics.viscous_friction_nms
+        rp[_R_COUL] = c.rotor_dynamics.coulomb_friction_nm
+        rp[_R_EPS] = c.rotor_dynamics.coulomb_velocity_epsilon_radps
+        rp[_R_LOAD] = self._load_torque
+        rp[_R_RHUB] = c.rotor.outer_radius_m
+        rp[_R_RTIP] = c.rotor.tooth_tip_radius_m
+        rp[_R_HALF] = 0.5 * c.rotor.tooth_length_m
+        rp[_R_NT] = c.rotor.n_teeth
+        rp[_R_PSI0] = c.rotor_dynamics.initial_angle_rad
+        rp[_R_L] = c.actuator.geometry.length_m
+        rp[_R_SLIN] = self.strip_model.static_tip_per_curvature_m
+        rp[_R_COMP] = compliance
+        rp[_R_R] = c.actuator.resistance_ohm
+        return rp
+
+    # -- state -------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Return to the initial state: rest, no charge, rotor at its initial angle."""
+        n = self.n_actuators
+        self._v = np.zeros(n)
+        self._y = np.zeros(n)
+        self._strips = self.strip_model.new_state(n)
+        self._st = np.zeros(_S_SIZE)
+        self._out = np.zeros((n, _O_SIZE))
+        self._u = np.zeros(n)
+        self._tips = np.empty((n, 2))
+        self._defl = np.zeros(n)
+        self._sides = np.zeros((n, self.config.rotor.n_teeth), dtype=np.int64)
+        rp = self._rotor_params(0.0)
+        _tip_positions(self._strips, np.zeros(n), np.concatenate(
+            [self.strip_model.discrete_system(self.config.time_step_s).c_tip]), rp,
+            self._clamp, self._e, self._n, self._tips, self._defl)
+        _update_sides(self._tips, 0.0, rp, self._sides)
+
+    @property
+    def time_s(self) -> float:
+        """Return the simulated time (s)."""
+        return float(self._st[_S_TIME])
+
+    @property
+    def over_tooth_events(self) -> int:
+        """Return how often a tip came down into a tooth from above (not in contact)."""
+        return int(self._st[_S_EVENTS])
+
+    def _check(self, dt_s: float, u: Any) -> tuple[float, np.ndarray]:
+        dt = float(dt_s)
+        if not (math.isfinite(dt) and 0.0 < dt <= 0.01):
+            raise SimulationError(f'dt_s = {dt_s!r} is out of range (0, 0.01] s')
+        arr = np.asarray(u, dtype=np.float64)
+        if arr.shape != (self.n_actuators,):
+            raise SimulationError(
+                f'phase voltages have shape {arr.shape}, expected ({self.n_actuators},)')
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(f'phase voltages must be finite, got {arr.tolist()}')
+        return dt, np.ascontiguousarray(arr)
+
+    def step(self, dt_s: float, phase_voltages_v: Any) -> MotorState:
+        """Advance one step with the phase voltages held; return the new state."""
+        return self.advance(dt_s, 1, phase_voltages_v)
+
+    def advance(self, dt_s: float, n_steps: int, phase_voltages_v: Any) -> MotorState:
+        """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop)."""
+        dt, u = self._check(dt_s, phase_voltages_v)
+        if n_steps < 1:
+            raise SimulationError(f'n_steps = {n_steps} must be >= 1')
+        a_aug, ca, cbk, c_tip, rp = self._system(dt)
+        series = np.broadcast_to(u, (int(n_steps), self.n_actuators))
+        _motor_run(dt, series, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk,
+                   c_tip, self._polarity, self._clamp, self._e, self._n, self._sides,
+                   self._st, self._out, self._tips, self._defl, False, _EMPTY2, _EMPTY3)
+        self._u = u
+        return self.state
+
+    def run(self, phase_voltage_series_v: np.ndarray, dt_s: float | None = None
+            ) -> dict[str, np.ndarray]:
+        """Step through a (n_steps, N) voltage series; return every step's values.
+
+        Keys: ``time_s``, ``rotor_angle_rad``, ``rotor_speed_radps``, ``rotor_torque_nm``
+        (n_steps,) and the (n_steps, N) arrays of :data:`TRACE_ACTUATOR_FIELDS`.
+        """
+        dt = self.config.time_step_s if dt_s is None else float(dt_s)
+        u = np.ascontiguousarray(phase_voltage_series_v, dtype=np.float64)
+        if u.ndim != 2 or u.shape[1] != self.n_actuators:
+            raise SimulationError(
+                f'voltage series has shape {u.shape}, expected (n_steps, {self.n_actuators})')
+        if not np.all(np.isfinite(u)):
+            raise SimulationError('voltage series contains NaN or inf')
+        self._check(dt, u[0] if len(u) else np.zeros(self.n_actuators))
+        a_aug, ca, cbk, c_tip, rp = self._system(dt)
+        n = u.shape[0]
+        rec_r = np.empty((n, 4))
+        rec_a = np.empty((n, self.n_actuators, len(TRACE_ACTUATOR_FIELDS)))
+        _motor_run(dt, u, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
+                   self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
+                   self._out, self._tips, self._defl, True, rec_r, rec_a)
+        if n:
+            self._u = u[-1].copy()
+        trace = {'time_s': rec_r[:, 0], 'rotor_angle_rad': rec_r[:, 1],
+                 'rotor_speed_radps': rec_r[:, 2], 'rotor_torque_nm': rec_r[:, 3]}
+        for i, name in enumerate(TRACE_ACTUATOR_FIELDS):
+            trace[name] = rec_a[:, :, i]
+        return trace
+
+    @property
+    def state(self) -> MotorState:
+        """Return a copy of the current state."""
+        out = self._out
+        return MotorState(
+            time_s=float(self._st[_S_TIME]),
+            rotor_angle_rad=float(self._st[_S_PHI]),
+            rotor_speed_radps=float(self._st[_S_OMEGA]),
+            rotor_torque_nm=float(self._st[_S_TORQUE]),
+            load_torque_nm=self._load_torque,
+            input_voltage_v=self._u.copy(),
+            current_a=out[:, _O_CURRENT].copy(),
+            polymer_voltage_v=self._v.copy(),
+            curvature_1pm=self._y.copy(),
+            tip_deflection_m=out[:, _O_TIP].copy(),
+            tip_velocity_mps=out[:, _O_TIPVEL].copy(),
+            contact_force_n=out[:, _O_FORCE].copy(),
+        )
+
+    def energy(self) -> EnergyLedger:
+        """Return the energy ledger since the last reset."""
+        st = self._st
+        stored = float(np.sum(act.stored_energy_j(self._v, self.config.actuator)))
+        return EnergyLedger(
+            electrical_input_j=float(st[_S_E_IN]), electrical_stored_j=stored,
+            resistive_loss_j=float(st[_S_E_R]), leakage_loss_j=float(st[_S_E_Y]),
+            contact_work_j=float(st[_S_W_C]),
+            rotor_kinetic_j=0.5 * self.rotor_mass.polar_inertia_kg_m2 * st[_S_OMEGA] ** 2,
+            friction_loss_j=float(st[_S_W_F]), load_work_j=float(st[_S_W_L]))
+
+    # -- geometry for visualisation ----------------------------------------------------
+    def tip_positions_m(self) -> np.ndarray:
+        """Return the strip tip positions (N, 2) in the motor plane."""
+        return self._tips.copy()
+
+    def strip_triangles(self) -> list[np.ndarray]:
+        """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame).
+
+        The FEM surface of the reduced model (linear elasticity) is placed on the strip's
+        mounting frame; the large-deflection arc correction is applied to the mid-surface
+        deflection so the drawn tip is where the contact model has it.
+        """
+        sm = self.strip_model
+        faces = np.asarray(sm.surface_faces)
+        if faces.shape[1] == 4:
+            tri = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
+        else:
+            tri = faces
+        length = self.config.actuator.geometry.length_m
+        out = []
+        for k in range(self.n_actuators):
+            verts = sm.surface_vertices(self._strips[k])          # strip frame (x, y, z)
+            kap = self._polarity[k] * self._y[k]
+            x = verts[:, 0]
+            th = kap * x
+            safe = np.where(kap == 0.0, 1.0, kap)
+            d_arc = np.where(np.abs(th) < 1e-9, 0.5 * kap * x * x, (1.0 - np.cos(th)) / safe)
+            ratio = self.strip_model.static_tip_per_curvature_m / (0.5 * length * length)
+            corr = d_arc - ratio * 0.5 * kap * x * x
+            lat = verts[:, 2] + corr
+            px = self._clamp[k, 0] + x * self._e[k, 0] + lat * self._n[k, 0]
+            py = self._clamp[k, 1] + x * self._e[k, 1] + lat * self._n[k, 1]
+            pz = verts[:, 1] - 0.5 * self.config.actuator.geometry.width_m
+            pts = np.column_stack([px, py, pz])
+            out.append(pts[tri])
+        return out
+
+    def rotor_triangles(self) -> np.ndarray:
+        """Return the rotor (hub and teeth) as (T, 3, 3) triangles in the ROTOR frame."""
+        r = self.config.rotor
+        n_seg = 48
+        z0, z1 = -0.5 * r.thickness_m, 0.5 * r.thickness_m
+        tris = []
+
+        def quad(a, b, c, d):
+            tris.append((a, b, c))
+            tris.append((a, c, d))
+
+        ang = np.linspace(0, 2 * np.pi, n_seg + 1)
+        for a0, a1 in zip(ang[:-1], ang[1:]):
+            for rad in (r.inner_radius_m, r.outer_radius_m):
+                p0 = (rad * math.cos(a0), rad * math.sin(a0))
+                p1 = (rad * math.cos(a1), rad * math.sin(a1))
+                quad((*p0, z0), (*p1, z0), (*p1, z1), (*p0, z1))
+            for z in (z0, z1):
+                i0 = (r.inner_radius_m * math.cos(a0), r.inner_radius_m * math.sin(a0), z)
+                i1 = (r.inner_radius_m * math.cos(a1), r.inner_radius_m * math.sin(a1), z)
+                o0 = (r.outer_radius_m * math.cos(a0), r.outer_radius_m * math.sin(a0), z)
+                o1 = (r.outer_radius_m * math.cos(a1), r.outer_radius_m * math.sin(a1), z)
+                quad(i0, o0, o1, i1)
+        half = 0.5 * r.tooth_length_m
+        psi0 = self.config.rotor_dynamics.initial_angle_rad
+        for j in range(r.n_teeth):
+            psi = psi0 + 2 * math.pi * j / r.n_teeth
+            u = np.array([math.cos(psi), math.sin(psi)])
+            t = np.array([-math.sin(psi), math.cos(psi)])
+            corners = [u * r.outer_radius_m * 0.98 - t * half, u * r.tooth_tip_radius_m - t * half,
+                       u * r.tooth_tip_radius_m + t * half, u * r.outer_radius_m * 0.98 + t * half]
+            lo = [(*c, z0) for c in corners]
+            hi = [(*c, z1) for c in corners]
+            quad(*lo)
+            quad(*hi)
+            for i in range(4):
+                quad(lo[i], lo[(i + 1) % 4], hi[(i + 1) % 4], hi[i])
+        return np.asarray(tris, dtype=np.float64)
+
+
+_EMPTY2 = np.empty((0, 4))
+_EMPTY3 = np.empty((0, 1, len(TRACE_ACTUATOR_FIELDS)))
