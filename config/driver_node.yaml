@@ -16,7 +16,13 @@ driver_node:
     max_voltage: 2.5              # V, output clamp (the highest voltage the paper uses)
     control_rate: 100.0           # Hz on the ROS clock (use_sim_time:=true follows /clock)
     model_config: paper_stepping  # the motor the closed loop commutates for (= the sim's)
-    max_speed: 5.0                # rad/s, largest |velocity_command| accepted
+    max_speed: 0.5                # rad/s, largest |velocity_command|; closed-loop speed clamp
+    # closed loop (model/drive.py ClosedLoopDrive): last-stage servo and commutation
+    kp: 1.5                       # V/rad
+    ki: 0.1                       # V/(rad s)
+    kd: 4.0                       # V s/rad
+    advance: 0.0                  # rad, commutation advance
+    handoff_overlap: 1.0          # s, previous pushers keep pushing after a switch
     max_position: 10000.0         # rad, largest |position_command| accepted
     encoder_timeout: 0.5          # s without an encoder reading in closed loop -> 0 V
     start_enabled: true           # read-only

@@ -20,6 +20,7 @@ sim_node:
     encoder_counts_per_rev: 4096
     encoder_noise: 0.0            # counts (standard deviation)
     encoder_seed: 0
+    encoder_velocity_filter: 0.05   # s, time constant of the velocity estimate
     actuator_names: [ipmc_1, ipmc_2, ipmc_3, ipmc_4]   # read-only
     frame_id: motor               # read-only; frame of the markers
     start_paused: false           # read-only

@@ -28,7 +28,7 @@ SPECS: tuple[ParamSpec, ...] = (
               'commutation (needs the encoder topic)', choices=('open_loop', 'closed_loop')),
     ParamSpec('command', 'string', 'what velocity_command / position_command set',
               choices=('velocity', 'position')),
-    ParamSpec('amplitude', 'double', 'drive amplitude U', 'V', 0.0, 20.0),
+    ParamSpec('amplitude', 'double', 'drive amplitude U', 'V', 0.0, 10.0),
     ParamSpec('period', 'double', 'open-loop period Ts (two 90-degree stages per period)',
               's', 0.05, 3600.0),
     ParamSpec('min_period', 'double', 'shortest period a velocity command may ask for '
@@ -39,13 +39,22 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('ramp_time', 'double', 'amplitude ramp-in after start or enable', 's',
               0.0, 600.0),
     ParamSpec('max_voltage', 'double', 'output limit: every phase voltage is clamped to '
-              '+-max_voltage (counted as saturation)', 'V', 0.0, 20.0),
+              '+-max_voltage (counted as saturation)', 'V', 0.0, 10.0),
     ParamSpec('control_rate', 'double', 'phase_voltages publish rate (ROS clock)', 'Hz',
               1.0, 1000.0),
     ParamSpec('model_config', 'string', 'motor model the closed loop commutates for '
               '(shipped name or YAML path; must match the sim)'),
-    ParamSpec('max_speed', 'double', 'largest |velocity_command| accepted', 'rad/s',
-              0.0, 100.0),
+    ParamSpec('max_speed', 'double', 'largest |velocity_command| accepted; the closed '
+              'loop also clamps its speed reference to it', 'rad/s', 0.0, 100.0),
+    ParamSpec('kp', 'double', 'closed loop: proportional gain of the last-stage servo',
+              'V/rad', 0.0, 1.0e4),
+    ParamSpec('ki', 'double', 'closed loop: integral gain', 'V/(rad s)', 0.0, 1.0e4),
+    ParamSpec('kd', 'double', 'closed loop: derivative gain on the speed error', 'V s/rad',
+              0.0, 1.0e4),
+    ParamSpec('advance', 'double', 'closed loop: commutation advance angle', 'rad',
+              -1.0, 1.0),
+    ParamSpec('handoff_overlap', 'double', 'closed loop: previous pushers keep pushing this '
+              'long after a stage switch', 's', 0.0, 60.0),
     ParamSpec('max_position', 'double', 'largest |position_command| accepted', 'rad',
               0.0, 1.0e6),
     ParamSpec('encoder_timeout', 'double', 'closed loop: no encoder reading for this long '
@@ -242,12 +251,16 @@ def _build_node_class():
                 self._reapply_command()
             if rebuild or old is None or any(old[k] != p[k] for k in
                                              ('mode', 'command', 'amplitude', 'max_voltage',
-                                              'model_config')):
-                self._closed = ClosedLoopDrive(self._config, amplitude_v=float(p['amplitude']),
-                                               max_voltage_v=self._max_v,
-                                               command=p['command'])
-                self._closed_target_set = False
-                self._reapply_command()
+                                              'model_config', 'kp', 'ki', 'kd', 'advance',
+                                              'handoff_overlap', 'max_speed')):
+                self._closed = ClosedLoopDrive(
+                    self._config, amplitude_v=float(p['amplitude']), max_voltage_v=self._max_v,
+                    command=p['command'], kp_v_per_rad=float(p['kp']),
+                    ki_v_per_rad_s=float(p['ki']), kd_v_per_radps=float(p['kd']),
+                    advance_rad=float(p['advance']),
+                    handoff_overlap_s=float(p['handoff_overlap']),
+                    max_speed_radps=float(p['max_speed']))
+                self._closed_ready = False   # reset at the next encoder reading
 
         def _build_open(self) -> None:
             p = self._p
@@ -272,14 +285,13 @@ def _build_node_class():
                 else:   # no command: the paper's drive
                     phase.rate, phase.stop_at = 1.0, None
             closed = getattr(self, '_closed', None)
-            if closed is not None:
+            if closed is not None and getattr(self, '_closed_ready', False):
                 if p['command'] == 'velocity':
                     closed.set_velocity_target(self._speed_cmd if self._speed_cmd is not None
                                                else self._paper_speed())
-                    self._closed_target_set = True
                 elif self._position_cmd is not None:
                     closed.set_position_target(self._position_cmd)
-                    self._closed_target_set = True
+                # position mode without a command: hold where the rotor was at reset
 
         def _paper_speed(self) -> float:
             """Return the mean speed of the paper's drive: two stages per period."""
@@ -320,11 +332,6 @@ def _build_node_class():
                 return self._reject(chk, 'encoder')
             self._encoder = chk.value
             self._encoder_wall = time.monotonic()
-            if (self._p['command'] == 'position' and not self._closed_target_set
-                    and self._position_cmd is None):
-                # no position command yet: hold where the rotor is
-                self._closed.set_position_target(self._encoder[0])
-                self._closed_target_set = True
 
         # ------------------------------------------------------------------ output
         def _law(self, t: float) -> np.ndarray:
@@ -346,18 +353,23 @@ def _build_node_class():
                                            'applying 0 V')
                 self._state = 'encoder timed out'
                 return np.zeros(self._n)
-            if not self._closed_target_set:
-                self._state = 'waiting for encoder'
-                return np.zeros(self._n)
+            if not self._closed_ready:     # start the commutation where the rotor is
+                self._closed.reset(self._encoder[0])
+                self._closed_ready = True
+                self._reapply_command()
             self._state = 'running'
-            return np.asarray(self._closed.voltages(t, self._encoder[0]), dtype=float)
+            return np.asarray(self._closed.voltages(t, *self._encoder), dtype=float)
 
         def _on_control(self) -> None:
             now = self.get_clock().now().nanoseconds * 1e-9
             if self._t0 is None:
                 self._t0 = now
             t = now - self._t0
-            u = self._law(t)
+            try:
+                u = self._law(t)
+            except ModelError as exc:
+                self.get_logger().error(f'drive law failed: {exc}', throttle_duration_sec=1.0)
+                u = np.zeros(self._n)
             if u.shape != (self._n,) or not np.all(np.isfinite(u)):
                 self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                         throttle_duration_sec=1.0)

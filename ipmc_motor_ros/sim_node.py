@@ -51,6 +51,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
               0.0, 1000.0),
     ParamSpec('encoder_seed', 'integer', 'seed of the encoder noise', '', 0, 2**31 - 1),
+    ParamSpec('encoder_velocity_filter', 'double', 'time constant of the encoder velocity '
+              'estimate (0 = raw differences)', 's', 0.0, 100.0),
     ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
               read_only=True),
     ParamSpec('frame_id', 'string', 'frame of the visualization markers', read_only=True),
@@ -188,6 +190,7 @@ def _build_node_class():
             sim = self._try_load(self._p['model_config'])
             if isinstance(sim, str):
                 self._model_fallback = sim
+                self._refused_params += 1
                 self._count_refusal(sim)
                 self.get_logger().error(f'model_config refused ({sim}); using '
                                         f'{self._defaults["model_config"]!r}')
@@ -293,7 +296,8 @@ def _build_node_class():
             self._sim.load_torque_nm = float(p['load_torque'])
             self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
                                     noise_counts=float(p['encoder_noise']),
-                                    seed=int(p['encoder_seed']))
+                                    seed=int(p['encoder_seed']),
+                                    velocity_filter_s=float(p['encoder_velocity_filter']))
 
         def _restart_timer(self) -> None:
             if self._timer is not None:
@@ -398,7 +402,7 @@ def _build_node_class():
                 act = conv.actuator_joint_state(st, self._names, stamp)
                 pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
                 enc = conv.encoder_joint_state(pos, vel, stamp)
-            except ValueError as exc:
+            except (ValueError, ModelError) as exc:
                 self._sim_errors += 1
                 self.get_logger().error(f'state not published: {exc}',
                                         throttle_duration_sec=1.0)

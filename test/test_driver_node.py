@@ -1,0 +1,186 @@
+"""driver_node in-process on a per-test Context: drive output, enable, bad input, params."""
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
+from std_srvs.srv import SetBool  # noqa: E402
+
+from ipmc_motor_ros import conversions as conv  # noqa: E402
+from ipmc_motor_ros import driver_node  # noqa: E402
+
+
+class Harness:
+    """The driver node plus a probe node on one executor; waits with deadlines."""
+
+    def __init__(self, ctx, *args):
+        self.drv = driver_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
+        self.probe = Node('probe', context=ctx)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.drv)
+        self.ex.add_node(self.probe)
+        self.out: list = []
+        self.diags: list = []
+        self.probe.create_subscription(Float64MultiArray, 'phase_voltages', self.out.append, 50)
+        self.probe.create_subscription(DiagnosticArray, '/diagnostics', self.diags.append, 10)
+        self.vel = self.probe.create_publisher(Float64, 'velocity_command', 10)
+        self.pos = self.probe.create_publisher(Float64, 'position_command', 10)
+
+    def until(self, pred, timeout=10.0, what='condition'):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.ex.spin_once(timeout_sec=0.02)
+            if pred():
+                return
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def more(self, n=5):
+        k = len(self.out)
+        self.until(lambda: len(self.out) >= k + n, 5.0, f'{n} phase_voltages')
+        return [np.asarray(m.data) for m in self.out[k:]]
+
+    def diag(self):
+        self.diags.clear()
+        self.until(lambda: self.diags, 5.0, 'diagnostics')
+        st = self.diags[-1].status[0]
+        return conv.level_of(st), st.message, {kv.key: kv.value for kv in st.values}
+
+    def close(self):
+        self.ex.shutdown()
+        self.drv.destroy_node()
+        self.probe.destroy_node()
+
+
+def drv_args(*args):
+    return pytest.mark.parametrize('harness', [args], indirect=True)
+
+
+@pytest.fixture
+def harness(rclpy_context, request):
+    """Yield the harness; ``drv_args`` gives the driver's --ros-args."""
+    h = Harness(rclpy_context, *getattr(request, 'param', ()))
+    yield h
+    h.close()
+
+
+def test_help_exits_zero_without_ros():
+    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.driver_node', '-h'],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    for word in ('mode', 'open_loop', 'control_rate', 'velocity_command', '~/enable'):
+        assert word in out.stdout
+
+
+def test_default_is_the_papers_open_loop_drive(harness):
+    h = harness
+    t0 = time.monotonic()
+    msgs = h.more(30)
+    rate = len(msgs) / (time.monotonic() - t0)
+    assert rate > 50.0                                   # 100 Hz nominal
+    u = msgs[-1]
+    assert u.shape == (4,) and h.out[-1].layout.dim[0].label == 'actuator'
+    # eq (7) with phases (0, pi, pi, 0): u1 = u4 = -u2 = -u3 = U sin(2 pi t / 12.5)
+    assert np.allclose(u[0], u[3]) and np.allclose(u[1], u[2]) and np.allclose(u[0], -u[1])
+    t = h.drv._phase.t_eff
+    assert u[0] == pytest.approx(math.sin(2 * math.pi * t / 12.5), abs=0.02)
+    assert 0.0 < u[0] <= 1.0                              # first half period, U = 1 V
+
+
+def test_enable_service_and_zero_on_shutdown(harness):
+    h = harness
+    cli = h.probe.create_client(SetBool, 'driver_node/enable')
+    assert cli.wait_for_service(timeout_sec=5.0)
+    h.more(3)
+    fut = cli.call_async(SetBool.Request(data=False))
+    h.until(fut.done, 5.0, 'enable response')
+    assert fut.result().success
+    assert all(not np.any(u) for u in h.more(5)[1:])
+    level, message, values = h.diag()
+    assert values['enabled'] == 'false' and 'disabled' in message
+    fut = cli.call_async(SetBool.Request(data=True))
+    h.until(fut.done, 5.0, 'enable response')
+    h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the drive to resume')
+    h.drv.on_shutdown()
+    h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 5.0, '0 V on shutdown')
+
+
+def test_bad_commands_rejected_and_counted(harness):
+    h = harness
+    h.until(lambda: h.vel.get_subscription_count() > 0, 5.0, 'subscription')
+    for v in (math.nan, math.inf, 99.0):
+        h.vel.publish(Float64(data=v))
+    h.pos.publish(Float64(data=-math.inf))
+    h.until(lambda: sum(h.drv._rejected.values()) == 4, 5.0, 'the rejections')
+    assert h.drv._speed_cmd is None and h.drv._position_cmd is None   # nothing taken
+    level, message, values = h.diag()
+    assert values['commands_rejected'] == '4'
+    assert values['rejected_nonfinite'] == '3' and values['rejected_range'] == '1'
+    assert values['last_rejection'].split()[0] in ('velocity_command', 'position_command')
+    assert len(h.more(5)) >= 5                            # still publishing
+
+
+def test_velocity_command_zero_stops_open_loop(harness):
+    h = harness
+    h.until(lambda: h.vel.get_subscription_count() > 0, 5.0, 'subscription')
+    h.more(3)
+    h.vel.publish(Float64(data=0.0))
+    h.until(lambda: h.drv._speed_cmd == 0.0, 5.0, 'the command')
+    h.more(2)
+    frozen = h.more(10)
+    assert all(np.allclose(u, frozen[0]) for u in frozen)  # phase stopped
+    h.vel.publish(Float64(data=0.5))                        # pi / 0.5 = 6.28 s period
+    h.until(lambda: h.drv._speed_cmd == 0.5, 5.0, 'the command')
+    assert h.drv._phase.rate == pytest.approx(12.5 / (math.pi / 0.5))
+
+
+def test_parameter_changes_validated(harness):
+    h = harness
+    d = h.drv
+
+    def refused(name, value):
+        res = d.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful, (name, value)
+        return res.reason
+
+    assert "'fast' is not one of" in refused('mode', 'fast')
+    assert 'range' in refused('period', 0.0)
+    assert 'max_voltage' in refused('amplitude', 3.0)
+    assert 'not found' in refused('model_config', '/no/such/motor.yaml')
+    assert 'expected 4' in refused('phase_offsets', [0.0, 1.0])
+    ok = d.set_parameters([Parameter('amplitude', value=2.0)])[0]
+    assert ok.successful
+    h.until(lambda: np.max(np.abs(h.out[-1].data)) > 1.0 if h.out else False, 5.0,
+            'the new amplitude')
+    level, message, values = h.diag()
+    assert int(values['parameters_refused']) == 4   # the period range is refused by rclpy
+    assert values['last_parameter_refusal'].startswith('phase_offsets')
+
+
+@drv_args('-p', 'mode:=closed_loop', '-p', 'command:=position', '-p',
+          'encoder_timeout:=0.3')
+def test_closed_loop_waits_for_encoder_then_times_out(harness):
+    from sensor_msgs.msg import JointState
+    h = harness
+    assert all(not np.any(u) for u in h.more(5))          # no encoder: 0 V
+    level, message, values = h.diag()
+    assert level == conv.DIAG_WARN and values['state'] == 'waiting for encoder'
+    enc = h.probe.create_publisher(JointState, 'encoder', 10)
+    h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
+    h.pos.publish(Float64(data=math.pi))
+    h.until(lambda: h.drv._position_cmd == math.pi, 5.0, 'the command')
+    enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))
+    h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to drive')
+    h.until(lambda: h.drv._state == 'encoder timed out', 3.0, 'the encoder timeout')
+    h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 3.0, '0 V')

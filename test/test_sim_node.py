@@ -1,0 +1,248 @@
+"""sim_node in-process on a per-test Context: topics, stamps, bad input, parameters, services."""
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+from std_srvs.srv import SetBool, Trigger  # noqa: E402
+from visualization_msgs.msg import MarkerArray  # noqa: E402
+
+from ipmc_motor_ros import conversions as conv  # noqa: E402
+from ipmc_motor_ros import sim_node  # noqa: E402
+
+
+class Harness:
+    """The sim node plus a probe node on one executor; waits with deadlines."""
+
+    def __init__(self, ctx, *args):
+        self.ctx = ctx
+        self.sim = sim_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
+        self.probe = Node('probe', context=ctx)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.sim)
+        self.ex.add_node(self.probe)
+        self.got: dict[str, list] = {}
+        for topic, typ in (('joint_states', JointState), ('actuator_voltages',
+                                                          Float64MultiArray),
+                           ('actuator_currents', Float64MultiArray),
+                           ('actuator_curvatures', Float64MultiArray),
+                           ('actuator_states', JointState), ('encoder', JointState),
+                           ('/clock', Clock), ('/diagnostics', DiagnosticArray),
+                           ('visualization', MarkerArray)):
+            self.got[topic] = []
+            self.probe.create_subscription(typ, topic, self.got[topic].append, 50)
+        self.cmd = self.probe.create_publisher(Float64MultiArray, 'phase_voltages', 10)
+
+    def until(self, pred, timeout=10.0, what='condition'):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.ex.spin_once(timeout_sec=0.02)
+            if pred():
+                return
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def diag(self):
+        self.got['/diagnostics'].clear()
+        self.until(lambda: self.got['/diagnostics'], 5.0, 'diagnostics')
+        st = self.got['/diagnostics'][-1].status[0]
+        return conv.level_of(st), st.message, {kv.key: kv.value for kv in st.values}
+
+    def send(self, values):
+        self.cmd.publish(Float64MultiArray(data=[float(v) for v in values]))
+
+    def wait_applied(self, expected, timeout=5.0):
+        """Wait until the published actuator_voltages equal ``expected``; return its index."""
+        got = self.got['actuator_voltages']
+        self.until(lambda: got and np.allclose(got[-1].data, expected), timeout,
+                   f'actuator_voltages == {expected}')
+        return len(got) - 1
+
+    def close(self):
+        self.ex.shutdown()
+        self.sim.destroy_node()
+        self.probe.destroy_node()
+
+
+def sim_args(*args):
+    return pytest.mark.parametrize('harness', [args], indirect=True)
+
+
+@pytest.fixture
+def harness(rclpy_context, request):
+    """Yield the harness; ``sim_args`` gives the sim's --ros-args."""
+    h = Harness(rclpy_context, *getattr(request, 'param', ()))
+    yield h
+    h.close()
+
+
+def test_help_exits_zero_without_ros():
+    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--help'],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    for word in ('real_time_factor', 'command_timeout', 'joint_states', 'phase_voltages',
+                 '~/reset', 'read-only'):
+        assert word in out.stdout
+
+
+@sim_args('-p', 'real_time_factor:=2.0', '-p', 'visualization_rate:=50.0')
+def test_topics_one_stamp_per_tick_and_clock(harness):
+    h = harness
+    h.until(lambda: len(h.got['joint_states']) >= 30 and h.got['visualization'], 20.0,
+            'state topics')
+    js = h.got['joint_states'][10]
+    assert list(js.name) == ['rotor_joint']
+    assert all(math.isfinite(v) for v in (*js.position, *js.velocity, *js.effort))
+    stamp = conv.time_to_s(js.header.stamp)
+    # the tick's other topics carry the same stamp; /clock carries it too (sim time)
+    for topic in ('actuator_states', 'encoder'):
+        stamps = {conv.time_to_s(m.header.stamp) for m in h.got[topic]}
+        assert stamp in stamps, topic
+    clocks = [conv.time_to_s(c.clock) for c in h.got['/clock']]
+    assert stamp in clocks
+    assert all(b > a for a, b in zip(clocks, clocks[1:]))           # monotonic
+    assert np.allclose(np.diff(clocks[:10]), 0.01)                  # one per 100 Hz tick
+    act = h.got['actuator_states'][-1]
+    assert list(act.name) == ['ipmc_1', 'ipmc_2', 'ipmc_3', 'ipmc_4']
+    arr = h.got['actuator_currents'][-1]
+    assert arr.layout.dim[0].label == 'actuator' and arr.layout.dim[0].size == 4
+    markers = h.got['visualization'][-1].markers
+    assert len(markers) == 5 and all(len(m.points) > 0 for m in markers)
+    assert all(len(m.points) % 3 == 0 for m in markers)
+
+
+@sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
+def test_bad_commands_rejected_counted_last_good_kept(harness):
+    h = harness
+    good = [1.0, -1.0, -1.0, 1.0]
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send(good)
+    first = h.wait_applied(good)
+    bad = [[math.nan, 0, 0, 0], [0, math.inf, 0, 0], [1.0, 2.0, 3.0],
+           [0.0, 0.0, 0.0, 11.0]]
+    for b in bad:
+        h.send(b)
+    h.until(lambda: sum(h.sim._rejected.values()) == 4, 5.0, 'the rejections')
+    got = h.got['actuator_voltages']
+    n = len(got)
+    h.until(lambda: len(got) > n + 10, 5.0, 'ten more ticks')
+    # the last good command stayed applied through every tick since
+    assert all(np.allclose(m.data, good) for m in got[first:])
+    level, message, values = h.diag()
+    assert values['commands_rejected'] == '4'
+    assert values['rejected_nonfinite'] == '2'
+    assert values['rejected_length'] == '1'
+    assert values['rejected_range'] == '1'
+    assert 'reject_voltage' in values['last_rejection']
+    n = len(h.got['joint_states'])
+    h.until(lambda: len(h.got['joint_states']) > n + 5, 5.0, 'the node to keep running')
+
+
+@sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
+def test_over_max_voltage_is_saturated_not_rejected(harness):
+    h = harness
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send([3.0, -3.0, 0.0, 0.0])
+    h.wait_applied([2.5, -2.5, 0.0, 0.0])
+    level, message, values = h.diag()
+    assert values['voltage_saturated'] == 'true' and level == conv.DIAG_WARN
+    assert 'saturated' in message
+
+
+@sim_args('-p', 'command_timeout:=0.3')
+def test_watchdog_zeroes_voltages_and_warns(harness):
+    h = harness
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send([1.0, -1.0, -1.0, 1.0])
+    h.wait_applied([1.0, -1.0, -1.0, 1.0])
+    t_last = time.monotonic()
+    h.until(lambda: not np.any(np.asarray(h.got['actuator_voltages'][-1].data)), 3.0,
+            'the watchdog')
+    assert time.monotonic() - t_last < 0.3 + 0.15
+    level, message, values = h.diag()
+    assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
+    assert 'watchdog' in message
+
+
+def test_parameter_changes_validated(harness):
+    h = harness
+    sim = h.sim
+
+    def refused(name, value):
+        res = sim.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful, (name, value)
+        return res.reason
+
+    assert 'range' in refused('publish_rate', 0.0)
+    assert 'integer multiple' in refused('publish_rate', 30.0)
+    assert 'not found' in refused('model_config', '/nonexistent/motor.yaml')
+    assert 'read' in refused('actuator_names', ['a', 'b', 'c', 'd']).lower()
+    assert 'reject_voltage' in refused('max_voltage', 15.0)
+    assert sim.get_parameter('publish_rate').value == 100.0     # unchanged
+    assert sim._sim.config.name == 'paper_stepping'              # model kept
+    ok = sim.set_parameters([Parameter('load_torque', value=1e-5)])[0]
+    assert ok.successful and sim._sim.load_torque_nm == 1e-5
+    ok = sim.set_parameters([Parameter('publish_rate', value=50.0)])[0]
+    assert ok.successful and sim._substeps == 20
+    level, message, values = h.diag()
+    assert int(values['parameters_refused']) == 3   # rclpy refuses range/read-only
+    assert float(values['load_torque_nm']) == 1e-5
+
+
+@sim_args('-p', 'model_config:=/nonexistent/motor.yaml', '-p',
+                      'real_time_factor:=-2.0', '-p', 'command_timeout:=1.0')
+def test_bad_start_parameters_fall_back_to_defaults(harness):
+    h = harness
+    assert h.sim.get_parameter('model_config').value == 'paper_stepping'
+    assert h.sim.get_parameter('real_time_factor').value == 1.0
+    assert h.sim.get_parameter('command_timeout').value == 1.0     # a good override kept
+    h.until(lambda: h.got['joint_states'], 5.0, 'the node to run')
+    level, message, values = h.diag()
+    assert level == conv.DIAG_ERROR and 'model_config refused' in message
+    assert values['parameters_refused'] == '2'
+
+
+@sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
+def test_reset_and_pause_services(harness):
+    h = harness
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send([1.0, -1.0, -1.0, 1.0])
+    h.wait_applied([1.0, -1.0, -1.0, 1.0])
+    h.until(lambda: h.sim.sim_time_s > 1.0, 20.0, 'one simulated second')
+    pause = h.probe.create_client(SetBool, 'sim_node/pause')
+    reset = h.probe.create_client(Trigger, 'sim_node/reset')
+
+    def call(client, req):
+        assert client.wait_for_service(timeout_sec=5.0)
+        fut = client.call_async(req)
+        h.until(fut.done, 5.0, 'the service response')
+        return fut.result()
+
+    assert call(pause, SetBool.Request(data=True)).success
+    t_paused = h.sim.sim_time_s
+    ticks = h.sim._rate_ticks.count
+    level, message, values = h.diag()                     # up to a second passes, paused
+    assert values['paused'] == 'true' and 'paused' in message
+    assert h.sim.sim_time_s == t_paused and h.sim._rate_ticks.count == ticks
+    assert call(pause, SetBool.Request(data=False)).message == 'running'
+    h.until(lambda: h.sim.sim_time_s > t_paused + 0.1, 5.0, 'resume')
+    before = h.sim.sim_time_s
+    curv_before = np.abs(np.asarray(h.sim._state.curvature_1pm)).max()
+    assert curv_before > 0.0
+    res = call(reset, Trigger.Request())
+    assert res.success and 'reset' in res.message
+    assert h.sim.sim_time_s >= before                     # the clock never goes back
+    assert np.abs(np.asarray(h.sim._state.curvature_1pm)).max() < curv_before
