@@ -110,7 +110,7 @@ class ReplayNode(Node):
             f'replaying {bag}: {len(self.topics)} topics, {self.reader.duration_s:.2f} s '
             f'at rate {self.rate}' + (' (loop)' if self.loop else ''))
 
-    def _clock(self, bag_ns: int) -> None:
+    def _send_clock(self, bag_ns: int) -> None:
         msg = self._clock_cls()
         msg.clock.sec, msg.clock.nanosec = divmod(int(bag_ns), 1_000_000_000)
         self.clock_pub.publish(msg)
@@ -129,15 +129,15 @@ class ReplayNode(Node):
         period = 1.0 / self.clock_rate
         while self.context.ok():
             now = time.monotonic()
-            if self.clock_pub is not None and now >= self._next_clock:
-                self._clock(b0 + (now - t0) * self.rate * 1e9)
-                self._next_clock = max(self._next_clock + period, now)
+            if self.clock_pub is not None and now >= self._clock_due:
+                self._send_clock(b0 + (now - t0) * self.rate * 1e9)
+                self._clock_due = max(self._clock_due + period, now)
             if now >= target:
                 return True
             if now - self._last_spin > 0.1:
                 self._last_spin = now
                 executor.spin_once(timeout_sec=0.0)
-            wake = min(target, self._next_clock) if self.clock_pub else target
+            wake = min(target, self._clock_due) if self.clock_pub else target
             time.sleep(max(0.0, min(wake - time.monotonic(), 0.05)))
         return False
 
@@ -155,7 +155,7 @@ class ReplayNode(Node):
             start_ns = self.reader.start_ns + int(self.start_offset * 1e9)
             while self.context.ok():
                 t0 = time.monotonic()
-                self._next_clock = t0
+                self._clock_due = t0
                 b0 = start_ns
                 for msg in self.reader.messages(self.topics, start_ns=start_ns):
                     target = t0 + (msg.log_time - b0) / 1e9 / self.rate
@@ -165,11 +165,23 @@ class ReplayNode(Node):
                     self.published += 1
                 if not self.loop:
                     break
+            self._flush()
         except ExternalShutdownException:
             pass
         finally:
             executor.remove_node(self)
         return self.published
+
+    def _flush(self, timeout: float = 2.0) -> None:
+        """Wait (bounded) until reliable subscribers acknowledged everything published."""
+        from rclpy.duration import Duration
+
+        deadline = time.monotonic() + timeout
+        for pub in self.publishers_by_topic.values():
+            left = deadline - time.monotonic()
+            if left <= 0 or not self.context.ok():
+                return
+            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
     def destroy_node(self) -> None:
         """Close the bag, then destroy the node."""
