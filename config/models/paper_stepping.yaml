@@ -22,7 +22,7 @@ rotor:
   viscous_friction_nms: 1.0e-6
   coulomb_friction_nm: 0.0
   load_torque_nm: 0.0
-  initial_angle_deg: -45.0
+  initial_angle_deg: -38.9
 stator:
   clamp_radius_m: 0.03925
   actuator_angles_deg: [0.0, 270.0, 180.0, 90.0]

@@ -173,6 +173,16 @@ def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tup
     return tuple(out)
 
 
+def _resolve(base: Path, name: str) -> Path:
+    """Find a referenced YAML next to the referring file, else among the shipped models."""
+    p = Path(name).expanduser()
+    if p.is_absolute():
+        return p
+    if (base / p).is_file():
+        return base / p
+    return models_dir() / p
+
+
 def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
                         source: str = '') -> MotorConfig:
     """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping."""
@@ -187,7 +197,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     adata = require_mapping(data, 'actuator', where)
     reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
-    apath = base / str(adata.get('config', 'actuator.yaml'))
+    apath = _resolve(base, str(adata.get('config', 'actuator.yaml')))
     sample = adata.get('sample')
     if sample is not None:
         sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
@@ -195,7 +205,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     mdata = require_mapping(data, 'mechanics', where)
     reject_unknown(mdata, {'config'}, f'{where}.mechanics')
-    mechanics = load_mechanics(base / str(mdata.get('config', 'mechanics.yaml')))
+    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))))
 
     rdata = require_mapping(data, 'rotor', where)
     w = f'{where}.rotor'
@@ -825,12 +835,13 @@ class MotorSimulator:
             th = kap * x
             safe = np.where(kap == 0.0, 1.0, kap)
             d_arc = np.where(np.abs(th) < 1e-9, 0.5 * kap * x * x, (1.0 - np.cos(th)) / safe)
+            x_arc = np.where(np.abs(th) < 1e-9, x, np.sin(th) / safe)
             ratio = self.strip_model.static_tip_per_curvature_m / (0.5 * length * length)
             corr = d_arc - ratio * 0.5 * kap * x * x
             lat = verts[:, 2] + corr
-            px = self._clamp[k, 0] + x * self._e[k, 0] + lat * self._n[k, 0]
-            py = self._clamp[k, 1] + x * self._e[k, 1] + lat * self._n[k, 1]
-            pz = verts[:, 1] - 0.5 * self.config.actuator.geometry.width_m
+            px = self._clamp[k, 0] + x_arc * self._e[k, 0] + lat * self._n[k, 0]
+            py = self._clamp[k, 1] + x_arc * self._e[k, 1] + lat * self._n[k, 1]
+            pz = verts[:, 1]                      # width, centred on the rotor mid-plane
             pts = np.column_stack([px, py, pz])
             out.append(pts[tri])
         return out

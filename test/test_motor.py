@@ -1,0 +1,263 @@
+"""Whole-motor behaviour: stepping, stall, speed vs Ts, contact quality, energy, closed loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from ipmc_motor_ros.model import actuator as act
+from ipmc_motor_ros.model import drive as dr
+from ipmc_motor_ros.model import motor as mm
+from ipmc_motor_ros.model.errors import ConfigError, SimulationError
+
+DT = 1e-3
+
+
+@pytest.fixture(scope='module')
+def stepping(tmp_path_factory):
+    cfg = mm.load_motor_config('paper_stepping')
+    return mm.MotorSimulator(cfg, cache_dir=str(tmp_path_factory.mktemp('cache')))
+
+
+@pytest.fixture(scope='module')
+def literal(tmp_path_factory):
+    cfg = mm.load_motor_config('paper_literal')
+    return mm.MotorSimulator(cfg, cache_dir=str(tmp_path_factory.mktemp('cache')))
+
+
+def open_loop(sim, period_s=12.5, periods=4, load=0.0, direction=1, amplitude_v=1.0):
+    sim.reset()
+    sim.load_torque_nm = load
+    drive = dr.OpenLoopDrive.from_config(sim.config, period_s=period_s, direction=direction,
+                                         amplitude_v=amplitude_v)
+    n = int(round(periods * period_s / DT))
+    return sim.run(drive.series(n, DT))
+
+
+def stage_increments_deg(trace, period_s):
+    per = int(round(period_s / 2 / DT))
+    ends = np.degrees(trace['rotor_angle_rad'][per - 1::per])
+    return np.diff(np.concatenate([[0.0], ends]))
+
+
+def test_shipped_configs_and_errors(tmp_path):
+    assert {'paper_literal', 'paper_stepping'} <= set(mm.available_configs())
+    with pytest.raises(ConfigError, match='unknown motor config'):
+        mm.load_motor_config('paper_nope')
+    with pytest.raises(ConfigError, match='not found'):
+        mm.load_motor_config(tmp_path / 'missing.yaml')
+    text = (mm.models_dir() / 'paper_stepping.yaml').read_text()
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(text.replace('polarity: [1, 1, -1, -1]', 'polarity: [1, 1, -1]'))
+    with pytest.raises(ConfigError, match='polarity'):
+        mm.load_motor_config(bad)
+    bad.write_text(text.replace('viscous_friction_nms: 1.0e-6', 'viscous_friction_nms: -1.0'))
+    with pytest.raises(ConfigError, match='viscous_friction_nms'):
+        mm.load_motor_config(bad)
+    cfg = mm.load_motor_config('paper_stepping')
+    assert cfg.n_actuators == 4 and cfg.stage_angle_rad == pytest.approx(math.pi / 2)
+    assert len(cfg.deviations) >= 3          # the README's list comes from here
+
+
+def test_paper_stepping_makes_90_degree_stages(stepping):
+    tr = open_loop(stepping, periods=4)
+    inc = stage_increments_deg(tr, 12.5)
+    assert len(inc) == 8
+    np.testing.assert_allclose(inc, 90.0, atol=5.0)
+    assert stepping.over_tooth_events == 0
+    # the paper's principle: in stage 1 actuators 1 and 3 push, 2 and 4 do not, then swap
+    f = tr['contact_force_n']
+    first, second = slice(0, 6250), slice(6250, 12500)
+    assert f[first, 0].max() > 0 and f[first, 2].max() > 0
+    assert f[first, 1].max() == 0 and f[first, 3].max() == 0
+    assert f[second, 1].max() > 0 and f[second, 3].max() > 0
+    # mean speed: 180 deg per period, 2.4 rpm
+    speed = tr['rotor_angle_rad'][-1] / tr['time_s'][-1]
+    assert speed * 60 / (2 * math.pi) == pytest.approx(2.4, rel=0.03)
+
+
+def test_reversed_phase_order_still_turns_forward(stepping):
+    # the tilted, pawl-like strips push one way only: reversing the phase order swaps the
+    # stage order (the first stage is lost), it does not reverse the rotation
+    inc = stage_increments_deg(open_loop(stepping, periods=4, direction=-1), 12.5)
+    assert inc[0] < 10.0
+    np.testing.assert_allclose(inc[2:], 90.0, atol=5.0)
+
+
+def test_paper_literal_pushes_a_few_degrees_then_stalls(literal):
+    tr = open_loop(literal, periods=4)
+    ang = np.degrees(tr['rotor_angle_rad'])
+    assert 2.0 < ang[-1] < 15.0
+    assert abs(ang[-1] - ang[int(10 / DT)]) < 0.05      # stalled after 10 s
+    assert tr['contact_force_n'].max() > 0
+
+
+def test_speed_scales_as_inverse_period_then_steps_are_lost(stepping):
+    speeds = {}
+    for ts in (12.5, 16.0, 25.0):
+        tr = open_loop(stepping, period_s=ts, periods=3)
+        speeds[ts] = tr['rotor_angle_rad'][-1] / tr['time_s'][-1]
+        assert speeds[ts] * ts == pytest.approx(math.pi, rel=0.03)   # 180 deg per period
+
+    def full_steps(ts):
+        inc = stage_increments_deg(open_loop(stepping, period_s=ts, periods=3), ts)
+        return bool(np.all(np.abs(inc[1:] - 90.0) < 5.0))
+
+    lo, hi = 5.0, 12.5          # loses steps at 5 s, keeps them at 12.5 s
+    assert full_steps(hi) and not full_steps(lo)
+    for _ in range(5):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if full_steps(mid) else (mid, hi)
+    max_step_rate = 2.0 / hi    # stages per second
+    assert 0.16 <= max_step_rate < 0.4
+    print(f'max step rate {max_step_rate:.3f} stages/s (Ts = {hi:.2f} s)')
+
+
+def test_contact_is_unilateral_and_smooth_in_steady_pushing(stepping):
+    tr = open_loop(stepping, periods=2)
+    f = tr['contact_force_n']
+    assert np.all(f >= 0.0)
+    for k in range(4):
+        on = f[:, k] > 0
+        edges = np.flatnonzero(np.diff(on.astype(int)))
+        for start, stop in zip(edges[0::2], edges[1::2]):
+            seg = f[start + 21:stop - 20, k]     # steady pushing: away from impact/release
+            if seg.size < 100:
+                continue
+            jump = np.max(np.abs(np.diff(seg))) / np.max(seg)
+            assert jump < 0.02, (k, start, jump)
+
+
+def test_free_tip_follows_exact_arc_kinematics(literal):
+    # in paper_literal strips 2 and 4 never touch a tooth: their tips are free
+    tr = open_loop(literal, periods=1)
+    k = tr['curvature_1pm'][-1]
+    pol = np.array(literal.config.stator.polarity)
+    length = literal.config.actuator.geometry.length_m
+    d = act.tip_deflection_from_curvature(pol * k, length)
+    for i in (1, 3):
+        assert tr['contact_force_n'][:, i].max() == 0.0
+        # quasi-static at the end of the period (curvature changes slowly)
+        assert tr['tip_deflection_m'][-1, i] == pytest.approx(d[i], abs=2e-3 * abs(d[i]) + 1e-7)
+
+
+def test_energy_accounting(stepping):
+    stepping.reset()
+    stepping.load_torque_nm = 5e-8
+    drive = dr.OpenLoopDrive.from_config(stepping.config)
+    stepping.run(drive.series(int(12.5 / DT), DT))
+    e = stepping.energy()
+    stored_and_lost = e.electrical_stored_j + e.resistive_loss_j + e.leakage_loss_j
+    assert e.electrical_input_j >= stored_and_lost * (1 - 1e-6)
+    assert e.electrical_input_j == pytest.approx(stored_and_lost, rel=1e-5)
+    # rotor: contact work = kinetic + friction + load + implicit-Euler dissipation (>= 0)
+    assert e.load_work_j > 0 and e.friction_loss_j > 0
+    assert e.contact_work_j >= e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j
+    assert e.contact_work_j == pytest.approx(
+        e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j, rel=1e-3)
+    # and the mechanical output is a tiny share of the electrical input
+    assert e.contact_work_j < 1e-3 * e.electrical_input_j
+    stepping.load_torque_nm = 0.0
+
+
+def test_step_and_run_agree_and_are_deterministic(stepping):
+    drive = dr.OpenLoopDrive.from_config(stepping.config)
+    u = drive.series(3000, DT)
+    stepping.reset()
+    tr = stepping.run(u)
+    stepping.reset()
+    for k in range(3000):
+        st = stepping.step(DT, u[k])
+    assert st.rotor_angle_rad == tr['rotor_angle_rad'][-1]
+    np.testing.assert_array_equal(st.current_a, tr['current_a'][-1])
+    np.testing.assert_array_equal(st.contact_force_n, tr['contact_force_n'][-1])
+    stepping.reset()
+    st2 = stepping.advance(DT, 3000, u[0])   # held input: a different, valid trajectory
+    assert np.isfinite(st2.rotor_angle_rad)
+    with pytest.raises(SimulationError, match='shape'):
+        stepping.step(DT, [1.0, 2.0])
+    with pytest.raises(SimulationError, match='finite'):
+        stepping.step(DT, [math.nan, 0, 0, 0])
+    with pytest.raises(SimulationError, match='dt_s'):
+        stepping.step(0.5, [0, 0, 0, 0])
+
+
+def test_visual_geometry(stepping):
+    stepping.reset()
+    stepping.advance(DT, 2000, [1.0, -1.0, -1.0, 1.0])
+    strips = stepping.strip_triangles()
+    assert len(strips) == 4 and all(s.ndim == 3 and s.shape[1:] == (3, 3) for s in strips)
+    tips = stepping.tip_positions_m()
+    for k, s in enumerate(strips):
+        pts = s.reshape(-1, 3)
+        # the drawn strip ends where the contact model has its tip
+        dist = np.min(np.hypot(pts[:, 0] - tips[k, 0], pts[:, 1] - tips[k, 1]))
+        assert dist < 2e-4
+    rotor = stepping.rotor_triangles()
+    assert rotor.shape[1:] == (3, 3)
+    r = np.hypot(rotor[..., 0], rotor[..., 1])
+    rg = stepping.config.rotor
+    assert r.max() == pytest.approx(math.hypot(rg.tooth_tip_radius_m, rg.tooth_length_m / 2),
+                                    rel=1e-6)
+    assert r.min() == pytest.approx(rg.inner_radius_m, rel=1e-6)
+
+
+def closed_loop(sim, t_end, target_rad=None, speed=None, load=0.0, **kw):
+    sim.reset()
+    sim.load_torque_nm = load
+    drive = dr.ClosedLoopDrive(sim.config, command='position' if speed is None else 'velocity',
+                               **kw)
+    enc = dr.Encoder(4096)
+    if speed is None:
+        drive.set_position_target(target_rad)
+    else:
+        drive.set_velocity_target(speed)
+    angles = []
+    for _ in range(int(round(t_end / 0.01))):
+        pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
+        st = sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel))
+        angles.append(st.rotor_angle_rad)
+    sim.load_torque_nm = 0.0
+    return np.array(angles)
+
+
+@pytest.mark.parametrize('target_deg', [45.0, 300.0])
+def test_closed_loop_position_is_reached_and_held(stepping, target_deg):
+    a = np.degrees(closed_loop(stepping, 50.0, math.radians(target_deg)))
+    assert a[-1] == pytest.approx(target_deg, abs=1.5)
+    assert np.ptp(a[-1000:]) < 0.5                # held over the last 10 s
+
+
+def test_closed_loop_loses_no_steps_where_open_loop_does(stepping):
+    load = 1e-7
+    tr = open_loop(stepping, periods=4, load=load)
+    assert np.degrees(tr['rotor_angle_rad'][-1]) < 0.5 * 720     # open loop loses steps
+    a = np.degrees(closed_loop(stepping, 50.0, math.radians(720.0), load=load))
+    assert a[-1] == pytest.approx(720.0, abs=2.0)
+
+
+def test_closed_loop_velocity_mode(stepping):
+    a = closed_loop(stepping, 40.0, speed=0.2)
+    speed = (a[-1] - a[1000]) / 30.0
+    assert speed == pytest.approx(0.2, rel=0.05)
+    drive = dr.ClosedLoopDrive(stepping.config, command='velocity', max_speed_radps=0.3)
+    drive.set_velocity_target(5.0)
+    assert drive._velocity == 0.3    # clamped to what the actuators deliver
+
+
+def test_drive_laws_units_and_limits():
+    d = dr.OpenLoopDrive(amplitude_v=3.0, max_voltage_v=2.5, ramp_s=2.0)
+    u = d.voltages(1.0)
+    assert np.all(np.abs(u) <= 2.5)
+    np.testing.assert_allclose(u, np.clip(1.5 * np.sin(2 * np.pi / 12.5 + np.array(
+        dr.DEFAULT_PHASES_RAD)), -2.5, 2.5))
+    assert d.voltages(3.125).max() == 2.5 and d.saturated
+    with pytest.raises(ConfigError):
+        dr.OpenLoopDrive(direction=2)
+    enc = dr.Encoder(counts_per_rev=8)
+    assert enc.read(math.radians(44.0), 0.0)[0] == pytest.approx(math.radians(45.0))
+    assert enc.read(math.radians(91.0), 1.0) == pytest.approx((math.radians(90.0),
+                                                                math.radians(45.0) * 1.0))
+    noisy = dr.Encoder(4096, noise_counts=2.0, seed=3)
+    again = dr.Encoder(4096, noise_counts=2.0, seed=3)
+    assert [noisy.count(1.0) for _ in range(5)] == [again.count(1.0) for _ in range(5)]
