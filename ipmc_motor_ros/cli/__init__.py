@@ -12,9 +12,9 @@ import importlib
 import sys
 from typing import Sequence
 
-# (module, one-line help) in the order they are listed by --help.
+# Subcommand modules, in the order --help lists them.
 _COMMANDS = (
-    'actuator', 'bag', 'replay', 'plot',
+    'actuator', 'motor', 'bag', 'replay', 'plot',
 )
 
 

@@ -1,0 +1,199 @@
+"""``ipmc-motor motor`` and ``ipmc-motor characterize``: whole-motor runs from the shell."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..model import characterize as ch
+from ..model import motor as mm
+from ..model.drive import OpenLoopDrive
+from ..model.errors import ConfigError, ModelError
+from . import CliError
+from .common import finite_float, positive_float, pyplot, save_figure, writable_path, write_csv
+
+
+def motor_csv_header(n: int) -> list[str]:
+    """Return the CSV header of ``ipmc-motor motor`` for n actuators."""
+    cols = ['time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm']
+    for k in range(1, n + 1):
+        cols += [f'voltage_{k}_v', f'current_{k}_a', f'curvature_{k}_1pm',
+                 f'tip_deflection_{k}_m', f'contact_force_{k}_n']
+    return cols
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``motor`` and ``characterize`` subcommands."""
+    p = sub.add_parser(
+        'motor', help='run the whole motor open loop (paper Fig 11)',
+        description='Run the whole IPMC motor on the paper\'s open-loop drive (eq 7) and '
+                    'write CSV and a Fig 11 style plot.')
+    p.add_argument('--config', default='paper_stepping', metavar='NAME',
+                   help='motor config: a shipped name (%(default)s, paper_literal) or a YAML '
+                        'path')
+    p.add_argument('--duration', type=positive_float, default=50.0, metavar='S')
+    p.add_argument('--amplitude', type=finite_float, default=None, metavar='V',
+                   help='phase voltage amplitude (default: the config\'s, 1.0 V)')
+    p.add_argument('--period', type=positive_float, default=None, metavar='S',
+                   help='period Ts of eq 7 (default: the config\'s, 12.5 s)')
+    p.add_argument('--load-torque', type=finite_float, default=0.0, metavar='NM',
+                   help='load torque, positive resists the rotation (default 0)')
+    p.add_argument('--csv', default=None, metavar='PATH')
+    p.add_argument('--plot', default=None, metavar='PATH')
+    p.add_argument('--cache-dir', default=None, metavar='DIR',
+                   help='reduced-model cache (default: the mechanics config\'s)')
+    p.set_defaults(func=run_motor)
+
+    c = sub.add_parser(
+        'characterize', help='speed vs Ts and pull-out torque curves (CSV + PNG)',
+        description='Sweep the step rate and the load torque of the open-loop drive: speed '
+                    'against Ts and the pull-out curve, as a stepper-motor datasheet shows.')
+    c.add_argument('--config', default='paper_stepping', metavar='FILE')
+    c.add_argument('--out', default='characterization', metavar='DIR')
+    c.add_argument('--periods', default='10,11,12.5,15,20,30', metavar='LIST',
+                   help='comma-separated Ts values in s (default %(default)s)')
+    c.add_argument('--max-load', type=positive_float, default=1.0e-6, metavar='NM',
+                   help='upper end of the pull-out torque bisection (default %(default)s)')
+    c.add_argument('--cache-dir', default=None, metavar='DIR')
+    c.set_defaults(func=run_characterize)
+
+
+def _simulator(config: str, cache_dir: str | None) -> mm.MotorSimulator:
+    try:
+        return mm.MotorSimulator(mm.load_motor_config(config), cache_dir=cache_dir)
+    except ModelError as exc:
+        raise CliError(str(exc)) from None
+
+
+def run_motor(args: argparse.Namespace) -> int:
+    """Execute ``ipmc-motor motor``."""
+    csv_path = writable_path(args.csv, 'CSV file') if args.csv else None
+    plot_path = writable_path(args.plot, 'plot') if args.plot else None
+    sim = _simulator(args.config, args.cache_dir)
+    cfg = sim.config
+    over = {}
+    if args.amplitude is not None:
+        over['amplitude_v'] = args.amplitude
+    if args.period is not None:
+        over['period_s'] = args.period
+    try:
+        drive = OpenLoopDrive.from_config(cfg, **over)
+        sim.load_torque_nm = args.load_torque
+    except ModelError as exc:
+        raise CliError(str(exc)) from None
+    dt = cfg.time_step_s
+    n = int(round(args.duration / dt))
+    if n < 1:
+        raise CliError(f'--duration {args.duration} is shorter than one step ({dt} s)')
+    t0 = time.perf_counter()
+    tr = sim.run(drive.series(n, dt), dt)
+    wall = time.perf_counter() - t0
+    ang = tr['rotor_angle_rad']
+    print(f'config            {cfg.name} ({Path(cfg.source).name})')
+    print(f'drive             U = {drive.amplitude_v:g} V, Ts = {drive.period_s:g} s, '
+          f'load {sim.load_torque_nm:g} N m')
+    print(f'simulated         {args.duration:g} s in {wall:.2f} s '
+          f'({args.duration / max(wall, 1e-9):.0f}x real time)')
+    print(f'rotor angle       {math.degrees(ang[-1]):.1f} deg '
+          f'({ang[-1] / cfg.stage_angle_rad:.2f} stages of '
+          f'{math.degrees(cfg.stage_angle_rad):g} deg)')
+    print(f'mean speed        {ang[-1] / tr["time_s"][-1]:.4f} rad/s')
+    print(f'peak |current|    {np.max(np.abs(tr["current_a"])) * 1e3:.2f} mA')
+    print(f'peak contact      {np.max(tr["contact_force_n"]) * 1e3:.4f} mN')
+    if sim.over_tooth_events:
+        print(f'warning: {sim.over_tooth_events} steps with a tip come down onto a tooth top')
+    if csv_path is not None:
+        cols = [tr['time_s'], ang, tr['rotor_speed_radps'], tr['rotor_torque_nm']]
+        for k in range(cfg.n_actuators):
+            cols += [tr['input_voltage_v'][:, k], tr['current_a'][:, k],
+                     tr['curvature_1pm'][:, k], tr['tip_deflection_m'][:, k],
+                     tr['contact_force_n'][:, k]]
+        write_csv(csv_path, motor_csv_header(cfg.n_actuators), cols)
+        print(f'wrote {csv_path}')
+    if plot_path is not None:
+        plot_motor(tr, plot_path, f'{cfg.name}: U = {drive.amplitude_v:g} V, '
+                                  f'Ts = {drive.period_s:g} s')
+        print(f'wrote {plot_path}')
+    return 0
+
+
+def plot_motor(tr: dict[str, np.ndarray], path: Path, title: str) -> None:
+    """Fig 11 style: phase voltages, contact forces, curvatures, rotor angle."""
+    plt = pyplot()
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    t = tr['time_s']
+    n = tr['input_voltage_v'].shape[1]
+    for k in range(n):
+        style = dict(label=f'actuator {k + 1}', linestyle='-' if k < 2 else '--')
+        axes[0].plot(t, tr['input_voltage_v'][:, k], **style)
+        axes[1].plot(t, tr['contact_force_n'][:, k] * 1e3, **style)
+        axes[2].plot(t, tr['curvature_1pm'][:, k], **style)
+    axes[3].plot(t, np.degrees(tr['rotor_angle_rad']), color='k')
+    labels = ('phase voltage [V]', 'contact force [mN]', 'curvature [1/m]', 'rotor angle [deg]')
+    for ax, lab in zip(axes, labels):
+        ax.set_ylabel(lab)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='upper right', ncol=n, fontsize=8)
+    axes[3].set_xlabel('time [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def run_characterize(args: argparse.Namespace) -> int:
+    """Execute ``ipmc-motor characterize``."""
+    try:
+        periods = sorted({float(x) for x in args.periods.split(',') if x.strip()})
+    except ValueError:
+        raise CliError(f'--periods {args.periods!r}: expected comma-separated numbers') from None
+    if not periods or any(not (math.isfinite(p) and p > 0) for p in periods):
+        raise CliError(f'--periods {args.periods!r}: values must be finite and > 0')
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CliError(f'cannot create {out}: {exc}') from None
+    speed_csv = writable_path(out / 'speed_vs_period.csv', 'CSV file')
+    pull_csv = writable_path(out / 'pull_out.csv', 'CSV file')
+    sim = _simulator(args.config, args.cache_dir)
+    print(f'characterising {sim.config.name}: Ts = {periods} s')
+    try:
+        speeds = ch.speed_sweep(sim, periods)
+        pull = [ch.pull_out_torque_nm(sim, p.period_s, high_nm=args.max_load) for p in speeds]
+    except ConfigError as exc:
+        raise CliError(str(exc)) from None
+    print(f'{"Ts [s]":>8} {"rate [1/s]":>11} {"speed [rad/s]":>14} {"full steps":>11} '
+          f'{"pull-out [N m]":>15}')
+    for p, tq in zip(speeds, pull):
+        print(f'{p.period_s:8.2f} {p.step_rate_hz:11.4f} {p.mean_speed_radps:14.4f} '
+              f'{str(p.full_steps):>11} {tq:15.3e}')
+    write_csv(speed_csv, ['period_s', 'step_rate_hz', 'mean_speed_radps', 'full_steps'],
+              [[p.period_s for p in speeds], [p.step_rate_hz for p in speeds],
+               [p.mean_speed_radps for p in speeds], [float(p.full_steps) for p in speeds]])
+    write_csv(pull_csv, ['period_s', 'step_rate_hz', 'pull_out_torque_nm'],
+              [[p.period_s for p in speeds], [p.step_rate_hz for p in speeds], pull])
+    plt = pyplot()
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    ts = np.array([p.period_s for p in speeds])
+    a1.plot(ts, [p.mean_speed_radps for p in speeds], 'o-', label='simulated')
+    a1.plot(ts, sim.config.stage_angle_rad * 2 / ts, 'k--', label='full steps (pi/Ts)')
+    a1.set_xlabel('Ts [s]')
+    a1.set_ylabel('mean speed [rad/s]')
+    a1.legend()
+    a2.plot([p.step_rate_hz for p in speeds], np.array(pull) * 1e9, 's-')
+    a2.set_xlabel('step rate [stages/s]')
+    a2.set_ylabel('pull-out torque [nN m]')
+    for ax in (a1, a2):
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f'{sim.config.name}: open-loop characterisation')
+    fig.tight_layout()
+    png = out / 'characterization.png'
+    save_figure(fig, png)
+    plt.close(fig)
+    print(f'wrote {speed_csv}, {pull_csv}, {png}')
+    return 0
