@@ -1,0 +1,79 @@
+"""Launch the simulated IPMC motor: sim_node + driver_node (+ recorder_node with record:=true).
+
+    ros2 launch ipmc_motor_ros ipmc_motor.launch.py
+    ros2 launch ipmc_motor_ros ipmc_motor.launch.py real_time_factor:=5.0 record:=true
+    ros2 launch ipmc_motor_ros ipmc_motor.launch.py mode:=closed_loop command:=position
+
+Both nodes read the package's shipped config/sim_node.yaml and config/driver_node.yaml
+(also passed here as --params-file, so a copy can be edited and given with
+sim_params:=/path/file.yaml / driver_params:=...). With real_time_factor != 1.0 the sim
+publishes /clock and the driver (and recorder) get use_sim_time:=true.
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.conditions import IfCondition
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+from launch import LaunchDescription
+
+PACKAGE = 'ipmc_motor_ros'
+
+
+def _nodes(context, *args, **kwargs):
+    """Build the node actions once the launch arguments are known."""
+    rtf = float(LaunchConfiguration('real_time_factor').perform(context))
+    sim_time = rtf != 1.0
+    ns = LaunchConfiguration('namespace').perform(context)
+    sim_params = [LaunchConfiguration('sim_params').perform(context),
+                  {'real_time_factor': rtf,
+                   'model_config': LaunchConfiguration('model_config').perform(context)}]
+    driver_params = [LaunchConfiguration('driver_params').perform(context),
+                     {'use_sim_time': sim_time,
+                      'mode': LaunchConfiguration('mode').perform(context),
+                      'command': LaunchConfiguration('command').perform(context),
+                      'model_config': LaunchConfiguration('model_config').perform(context)}]
+    recorder_params = [{'use_sim_time': sim_time}]
+    output = LaunchConfiguration('output').perform(context)
+    if output:
+        recorder_params.append({'output': output})
+    return [
+        Node(package=PACKAGE, executable='sim_node', name='sim_node', namespace=ns,
+             parameters=sim_params, output='screen', emulate_tty=True),
+        Node(package=PACKAGE, executable='driver_node', name='driver_node', namespace=ns,
+             parameters=driver_params, output='screen', emulate_tty=True),
+        Node(package=PACKAGE, executable='recorder_node', name='recorder_node',
+             namespace=ns, parameters=recorder_params, output='screen', emulate_tty=True,
+             condition=IfCondition(LaunchConfiguration('record'))),
+    ]
+
+
+def generate_launch_description():
+    """Return the launch description (arguments, then the nodes)."""
+    share = get_package_share_directory(PACKAGE)
+    cfg = os.path.join(share, 'config')
+    return LaunchDescription([
+        DeclareLaunchArgument('real_time_factor', default_value='1.0',
+                              description='1.0 wall clock, > 1 faster, 0 as fast as possible'),
+        DeclareLaunchArgument('model_config', default_value='paper_stepping',
+                              description='paper_stepping, paper_literal or a motor YAML'),
+        DeclareLaunchArgument('mode', default_value='open_loop',
+                              description='driver mode: open_loop or closed_loop'),
+        DeclareLaunchArgument('command', default_value='velocity',
+                              description='driver command: velocity or position'),
+        DeclareLaunchArgument('namespace', default_value='',
+                              description='namespace of all nodes (topics are relative)'),
+        DeclareLaunchArgument('sim_params', default_value=os.path.join(cfg, 'sim_node.yaml'),
+                              description='sim_node parameter file'),
+        DeclareLaunchArgument('driver_params',
+                              default_value=os.path.join(cfg, 'driver_node.yaml'),
+                              description='driver_node parameter file'),
+        DeclareLaunchArgument('record', default_value='false',
+                              description='true: also start recorder_node (MCAP bag)'),
+        DeclareLaunchArgument('output', default_value='',
+                              description="recorder bag directory ('' = runs/<timestamp>)"),
+        OpaqueFunction(function=_nodes),
+    ])

@@ -1,0 +1,295 @@
+"""sim_node and driver_node as separate processes over real DDS (issue section 4).
+
+Each test gets its own ROS_DOMAIN_ID (conftest ``ros_env``) with localhost discovery. The
+nodes run from their installed console scripts when present (``lib/ipmc_motor_ros/``),
+else as ``python -m ipmc_motor_ros.<node>``. The observer is an in-process node on the
+test's domain. Every wait has a deadline.
+"""
+
+import ast
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
+
+from ipmc_motor_ros import conversions as conv  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config'
+DEG = math.pi / 180.0
+
+
+def node_command(name: str) -> list[str]:
+    exe = Path(sys.prefix) / 'lib' / 'ipmc_motor_ros' / name
+    if exe.is_file() and os.access(exe, os.X_OK):
+        return [str(exe)]
+    return [sys.executable, '-m', f'ipmc_motor_ros.{name}']
+
+
+@pytest.fixture
+def nodes(ros_env, tmp_path):
+    """Start node processes on this test's domain; stop them (SIGINT, then SIGKILL)."""
+    procs: list[subprocess.Popen] = []
+    env = dict(ros_env)
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
+
+    def start(name: str, *ros_args: str) -> subprocess.Popen:
+        log = open(tmp_path / f'{name}.log', 'w')
+        p = subprocess.Popen([*node_command(name), '--ros-args', *ros_args],
+                             stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path, env=env)
+        p.log_path = tmp_path / f'{name}.log'
+        procs.append(p)
+        return p
+
+    yield start
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=5)
+
+
+class Observer:
+    """An in-process node recording what the motor nodes publish."""
+
+    def __init__(self, ctx, use_sim_time=False):
+        over = [Parameter('use_sim_time', value=True)] if use_sim_time else []
+        self.node = Node('observer', context=ctx, parameter_overrides=over)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.node)
+        self.js: list[tuple[float, float]] = []         # (stamp, angle)
+        self.js_now: list[tuple[float, float]] = []     # (stamp, observer clock)
+        self.volts: list[tuple[float, np.ndarray]] = []  # (wall, applied)
+        self.arrays: dict[str, list] = {'actuator_currents': [], 'actuator_curvatures': []}
+        self.clock: list[float] = []
+        self.diag: dict[str, tuple] = {}
+        q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        n = self.node
+        n.create_subscription(JointState, 'joint_states', self._on_js, q)
+        n.create_subscription(Float64MultiArray, 'actuator_voltages', lambda m: self.volts.append(
+            (time.monotonic(), np.asarray(m.data))), q)
+        for topic, store in self.arrays.items():
+            n.create_subscription(Float64MultiArray, topic,
+                                  lambda m, s=store: s.append(np.asarray(m.data)), q)
+        n.create_subscription(Clock, '/clock',
+                              lambda m: self.clock.append(conv.time_to_s(m.clock)), q)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, q)
+
+    def _on_js(self, m):
+        stamp = conv.time_to_s(m.header.stamp)
+        self.js.append((stamp, float(m.position[0])))
+        self.js_now.append((stamp, self.node.get_clock().now().nanoseconds * 1e-9))
+
+    def _on_diag(self, m):
+        for st in m.status:
+            self.diag[st.name.split(':')[0]] = (conv.level_of(st), st.message,
+                                                {kv.key: kv.value for kv in st.values})
+
+    def until(self, pred, timeout, what, procs=()):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.ex.spin_once(timeout_sec=0.02)
+            if pred():
+                return
+            for p in procs:
+                if p.poll() is not None:
+                    raise AssertionError(f'{p.args} exited with {p.returncode}:\n'
+                                         + p.log_path.read_text()[-3000:])
+        logs = ''.join(f'\n--- {p.args[-1]}\n' + p.log_path.read_text()[-2000:]
+                       for p in procs)
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}{logs}')
+
+    def sim_time(self):
+        return self.js[-1][0] if self.js else -1.0
+
+    def close(self):
+        self.ex.shutdown()
+        self.node.destroy_node()
+
+
+@pytest.fixture
+def observer(rclpy_context):
+    obs = {}
+
+    def make(use_sim_time=False):
+        obs['o'] = Observer(rclpy_context, use_sim_time)
+        return obs['o']
+    yield make
+    if 'o' in obs:
+        obs['o'].close()
+
+
+def plateaus(js, hold_s=1.0, band=0.5 * DEG):
+    """Return the mean angle of each rest: >= hold_s simulated seconds within +-band."""
+    out, seg = [], []
+    for t, a in js:
+        if seg and abs(a - seg[0][1]) > band:
+            if seg[-1][0] - seg[0][0] >= hold_s:
+                out.append(float(np.mean([x for _, x in seg])))
+            seg = []
+        seg.append((t, a))
+    if seg and seg[-1][0] - seg[0][0] >= hold_s:
+        out.append(float(np.mean([x for _, x in seg])))
+    return out
+
+
+def test_open_loop_turns_in_90_degree_steps(nodes, observer):
+    obs = observer()
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0')
+    drv = nodes('driver_node', '-p', 'use_sim_time:=true')
+    obs.until(lambda: obs.sim_time() > 0, 30.0, 'the sim', [sim, drv])
+    obs.until(lambda: any(np.any(v) for _, v in obs.volts[-5:]), 20.0, 'the drive',
+              [sim, drv])
+    t_start = obs.sim_time()
+    obs.until(lambda: obs.sim_time() > t_start + 20.5, 30.0, '20 s of simulated time',
+              [sim, drv])
+    rests = plateaus(obs.js)
+    steps = np.diff(rests) / DEG
+    trace = [round(a / DEG, 1) for _, a in obs.js[::100]]
+    assert len(steps) >= 2, f'rests {np.round(np.array(rests) / DEG, 1)}; angles {trace}'
+    assert np.all(np.abs(steps - 90.0) <= 5.0), f'steps {steps} deg; angles {trace}'
+    cur = np.array(obs.arrays['actuator_currents'])
+    curv = np.array(obs.arrays['actuator_curvatures'])
+    assert cur.shape[1] == 4 and curv.shape[1] == 4
+    assert np.all(np.isfinite(cur)) and np.all(np.isfinite(curv))
+    assert 1e-4 < np.abs(cur).max() < 0.1            # tens of mA at 1 V (paper Fig 11)
+    assert 1.0 < np.abs(curv).max() < 50.0           # 1/m, mm tip deflections on 20 mm
+
+
+def test_closed_loop_reaches_and_holds_a_position(nodes, observer):
+    obs = observer()
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0')
+    drv = nodes('driver_node', '-p', 'use_sim_time:=true', '-p', 'mode:=closed_loop',
+                '-p', 'command:=position')
+    pub = obs.node.create_publisher(Float64, 'position_command', 10)
+    obs.until(lambda: obs.sim_time() > 0 and pub.get_subscription_count() > 0, 30.0,
+              'the sim and the driver', [sim, drv])
+
+    def commanded():
+        pub.publish(Float64(data=math.pi))
+        d = obs.diag.get('driver_node')
+        return d is not None and d[2]['position_command_rad'].startswith('3.14')
+    obs.until(commanded, 10.0, 'the driver to take the command', [sim, drv])
+    target, tol = math.pi, 6 * DEG
+    obs.until(lambda: abs(obs.js[-1][1] - target) < tol, 60.0, 'the target', [sim, drv])
+    t_reached = obs.sim_time()
+    obs.until(lambda: obs.sim_time() > t_reached + 4.0, 20.0, '4 s of holding', [sim, drv])
+    held = [a for t, a in obs.js if t >= t_reached]
+    assert max(abs(a - target) for a in held) < tol
+
+
+def test_watchdog_after_driver_sigkill(nodes, observer):
+    obs = observer()
+    sim = nodes('sim_node', '-p', 'command_timeout:=0.5', '-p', 'visualization_rate:=0.0')
+    drv = nodes('driver_node', '-p', 'amplitude:=1.0')
+    obs.until(lambda: obs.volts and np.abs(obs.volts[-1][1]).max() > 0.02, 30.0,
+              'the drive to reach the sim', [sim, drv])
+    drv.send_signal(signal.SIGKILL)
+    drv.wait(timeout=5)
+    t_kill = time.monotonic()
+    obs.until(lambda: not np.any(obs.volts[-1][1]), 3.0, 'the watchdog', [sim])
+    first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
+    assert 0.3 < first_zero - t_kill < 0.5 + 0.2     # command_timeout + one tick + DDS
+    obs.diag.pop('sim_node', None)
+    obs.until(lambda: 'sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
+    level, message, values = obs.diag['sim_node']
+    assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
+
+
+def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
+    from rclpy.parameter_client import AsyncParameterClient
+    user = tmp_path / 'user.yaml'
+    user.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n'
+                    '    real_time_factor: 4.0\n    command_timeout: -1.0\n')
+    obs = observer()
+    sim = nodes('sim_node', '--params-file', str(CONFIG / 'sim_node.yaml'),
+                '--params-file', str(user))
+    obs.until(lambda: len(obs.js) > 20 and 'sim_node' in obs.diag, 30.0, 'the sim', [sim])
+    steps = np.diff([t for t, _ in obs.js[-20:]])
+    assert np.allclose(steps, 0.02, atol=1e-6)       # publish_rate 50 Hz from the user file
+    assert obs.clock                                 # real_time_factor 4: /clock published
+    level, message, values = obs.diag['sim_node']
+    assert values['parameters_refused'] == '1'       # command_timeout -1.0 refused
+    assert values['command_timeout_s'] == '0.5'      # the shipped default instead
+    assert values['real_time_factor_target'] == '4'
+    client = AsyncParameterClient(obs.node, 'sim_node')
+    assert client.wait_for_services(timeout_sec=10.0)
+    fut = client.set_parameters([Parameter('publish_rate', value=30.0),
+                                 Parameter('model_config', value='/no/such/motor.yaml')])
+    obs.until(fut.done, 10.0, 'set_parameters', [sim])
+    results = fut.result().results
+    assert not results[0].successful and 'integer multiple' in results[0].reason
+    assert not results[1].successful and 'not found' in results[1].reason
+    fut = client.set_parameters([Parameter('load_torque', value=1e-6)])
+    obs.until(fut.done, 10.0, 'set_parameters', [sim])
+    assert fut.result().results[0].successful
+
+
+def test_clock_consistent_with_use_sim_time(nodes, observer):
+    obs = observer(use_sim_time=True)
+    sim = nodes('sim_node', '-p', 'real_time_factor:=0.0')
+    obs.until(lambda: len(obs.js_now) > 200 and len(obs.clock) > 200, 30.0,
+              'state and /clock', [sim])
+    clocks = np.array(obs.clock)
+    assert np.all(np.diff(clocks) > 0)                                # monotonic
+    ticks = np.diff(clocks) / 0.01                                    # one /clock per tick
+    assert np.allclose(ticks, np.round(ticks), atol=1e-6)
+    stamps = np.array([s for s, _ in obs.js_now])
+    assert np.isin(np.round(stamps, 6), np.round(clocks, 6)).mean() > 0.5
+    # the observer's ROS clock follows /clock: a state stamp is never ahead of it, and
+    # the observer's time is simulated time (near the stamps, not the wall clock)
+    for stamp, now in obs.js_now[50:]:
+        assert stamp <= now + 1e-9
+        assert now - stamp < 30.0
+    assert obs.node.get_clock().now().nanoseconds * 1e-9 < 1e6
+
+
+def test_launch_file_parses():
+    path = ROOT / 'launch' / 'ipmc_motor.launch.py'
+    tree = ast.parse(path.read_text())
+    names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    assert 'generate_launch_description' in names
+    text = path.read_text()
+    for word in ('sim_node', 'driver_node', 'recorder_node', "'record'",
+                 'sim_node.yaml', 'driver_node.yaml'):
+        assert word in text
+
+
+def test_launch_description_builds():
+    path = ROOT / 'launch' / 'ipmc_motor.launch.py'
+    import importlib
+    try:   # (the repo's launch/ folder is a namespace package: look for the real one)
+        ok = hasattr(importlib.import_module('launch'), 'LaunchDescription')
+        importlib.import_module('launch_ros.actions')
+    except ImportError:
+        ok = False
+    if not ok:
+        pytest.skip('launch/launch_ros are not on PyPI (no ros-jazzy-launch wheel); '
+                    'only the syntax and content were checked')
+    import importlib.util
+    spec = importlib.util.spec_from_file_location('ipmc_launch', path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.generate_launch_description().entities
