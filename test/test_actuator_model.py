@@ -265,10 +265,14 @@ def test_rc_limit_matches_analytic_solution():
     tr = act.ActuatorSimulator(params, 1).run(np.full(n, volts))
     t = tr['time_s']
     tau = params.resistance_ohm * c_f
-    np.testing.assert_allclose(tr['polymer_voltage_v'][:, 0], volts * (1 - np.exp(-t / tau)),
-                               rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(tr['current_a'][:, 0],
-                               volts / params.resistance_ohm * np.exp(-t / tau), rtol=1e-8)
+    # Heun on y' = -y/tau: local error z^3/6 (z = h/tau), so the relative error of the
+    # decaying part grows as t h^2 / (6 tau^3): 5e-7 at t = 10 s
+    rel = 1.2 * t * DT ** 2 / (6 * tau ** 3)
+    i_exact = volts / params.resistance_ohm * np.exp(-t / tau)
+    assert np.all(np.abs(tr['current_a'][:, 0] - i_exact) <= rel * i_exact)
+    v_exact = volts * (1 - np.exp(-t / tau))
+    err_v = np.abs(tr['polymer_voltage_v'][:, 0] - v_exact)
+    assert np.all(err_v <= rel * volts * np.exp(-t / tau))
 
 
 def test_step_api_matches_batch_run_and_validates_input():
@@ -297,3 +301,17 @@ def test_public_rhs_matches_compiled_step_derivative():
     dv = ((u - v) / P.resistance_ohm - act.leakage_current_a(v, P)) / cap
     dy = (act.static_curvature_1pm(v, P) - x[4:]) / P.constants.mechanical_time_constant_s
     np.testing.assert_allclose(f, np.concatenate([dv, dy]), rtol=1e-12)
+
+
+def test_tabulated_rhs_of_the_integrator_matches_closed_forms():
+    rng = np.random.default_rng(1)
+    v = np.concatenate([rng.uniform(-4.9, 4.9, 2000), [0.0, 1e-9, -1e-9, 4.99995],
+                        rng.uniform(-8, 8, 50)])            # beyond the table: closed forms
+    y = rng.uniform(-10, 10, v.size)
+    u = rng.uniform(-2.5, 2.5, v.size)
+    x = np.concatenate([v, y])
+    exact = act.actuator_rhs(0.0, x, u, P)
+    tab = act.actuator_rhs(0.0, x, u, P, exact=False)
+    scale = np.abs(exact).reshape(2, -1).max(axis=1).repeat(v.size)
+    assert np.max(np.abs(tab - exact) / scale) < 2e-7
+    np.testing.assert_array_equal(act.actuator_rhs(0.0, -x, -u, P, exact=False), -tab)

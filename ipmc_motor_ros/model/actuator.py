@@ -29,8 +29,9 @@ Readings of the paper's typos (see ``MODEL_NOTES.md``; each is pinned by a test)
   (:func:`tip_deflection_from_curvature`); the two differ by ``O((kL)^2)``.
 
 The scalar kernels are compiled with numba: ``@vectorize`` ufuncs (callable with arrays
-from Python and with scalars from compiled code) and one RK4 step shared by the per-step
-simulator, the batch runner and, later, the motor.
+from Python and with scalars from compiled code) and one Heun (RK2) step shared by the
+per-step simulator, the batch runner and the motor. The integrator reads 1/(C1 + Ca) and
+M/(Ye J) from fine tables built once per parameter set (see ``TABLE_MAX_V``).
 """
 
 from __future__ import annotations
@@ -184,7 +185,26 @@ class ActuatorParams:
         return replace(self, geometry=geometry)
 
     def coefficients(self) -> np.ndarray:
-        """Pack the parameters for the compiled kernels (layout: the ``_P_*`` indices)."""
+        """Return the packed parameters of the compiled kernels: a header, then the tables.
+
+        Layout: the ``_P_*`` header, then 1/(C1 + Ca) and M/(Ye J) on the grid
+        ``|V| = 0, TABLE_STEP_V, ...``. Computed once per parameter set and cached.
+        """
+        cached = self.__dict__.get('_coefficients')
+        if cached is None:
+            head = self._header()
+            n = int(round(TABLE_MAX_V / TABLE_STEP_V)) + 1
+            head[_P_TAB_N] = n
+            head[_P_TAB_INV_DV] = 1.0 / TABLE_STEP_V
+            grid = np.linspace(0.0, TABLE_MAX_V, n)
+            inv_cap = 1.0 / (double_layer_capacitance_f(grid, self)
+                             + adsorption_capacitance_f(grid, self))
+            cached = np.concatenate([head, inv_cap, static_curvature_1pm(grid, self)])
+            cached.flags.writeable = False
+            object.__setattr__(self, '_coefficients', cached)
+        return cached
+
+    def _header(self) -> np.ndarray:
         c = self.constants
         g = self.geometry
         p = np.zeros(_P_SIZE)
@@ -209,7 +229,14 @@ class ActuatorParams:
 
 _P_A, _P_SQRT_B, _P_C1_SCALE, _P_CA_SCALE, _P_K1C, _P_Y1, _P_Y2, _P_Y3 = range(8)
 _P_INV_R, _P_M_SCALE, _P_TWO_H, _P_INV_YEJ, _P_TM, _P_LINEAR_C = range(8, 14)
-_P_SIZE = 14
+_P_TAB_N, _P_TAB_INV_DV = 14, 15
+_P_SIZE = 16
+#: The compiled integrator reads 1/(C1 + Ca) and M/(Ye J) from tables over |V| <= this
+#: (linear interpolation, 0.1 mV spacing; beyond it, the closed forms). The tables keep
+#: the right-hand side within 2e-7 of the closed forms (test_actuator_model) and make one
+#: evaluation about 3x cheaper than the exp/log/sqrt chain.
+TABLE_MAX_V = 5.0
+TABLE_STEP_V = 1e-4
 
 
 def default_config_path() -> Path:
@@ -311,7 +338,28 @@ def _adsorption_capacitance(v: float, p: np.ndarray) -> float:
 
 @njit(cache=True)
 def _derivatives(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float, float]:
-    """Return (dV/dt, dy/dt) of eqs (1) and (5) for one actuator."""
+    """Return (dV/dt, dy/dt) of eqs (1) and (5), reading the tables of ``p``."""
+    n = int(p[_P_TAB_N])
+    x = abs(v) * p[_P_TAB_INV_DV]
+    i = int(x)
+    if i >= n - 1:
+        return _derivatives_exact(v, y, u_in, p)
+    f = x - i
+    j = _P_SIZE + i
+    inv_cap = p[j] + f * (p[j + 1] - p[j])
+    j += n
+    y_static = math.copysign(p[j] + f * (p[j + 1] - p[j]), v)
+    dv = ((u_in - v) * p[_P_INV_R] - _leakage(v, p)) * inv_cap
+    if p[_P_TM] > 0.0:
+        dy = (y_static - y) / p[_P_TM]
+    else:
+        dy = 0.0
+    return dv, dy
+
+
+@njit(cache=True)
+def _derivatives_exact(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float, float]:
+    """Return (dV/dt, dy/dt) of eqs (1) and (5) from the closed forms."""
     g, gp = _double_layer(p[_P_A] * abs(v))
     if p[_P_LINEAR_C] >= 0.0:
         c1 = p[_P_LINEAR_C]
@@ -336,24 +384,24 @@ def _static_curvature(v: float, p: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def rk4_step(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, h: float,
-             p: np.ndarray) -> None:
-    """Advance every actuator one classic RK4 step of length ``h``, in place.
+def heun_step(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, h: float,
+              p: np.ndarray) -> None:
+    """Advance every actuator one Heun (explicit trapezoidal, RK2) step of length h, in place.
 
-    The input is held over the step (zero-order hold). With ``Tm = 0`` the curvature
-    follows its static value M/(Ye J) instantly.
+    The input is held over the step (zero-order hold). Second order; at h = 1 ms the time
+    constants (0.16 s to 1.5 s) keep its error near 2e-7 of the peak, four orders below the
+    0.1 % goal, at half the cost of classic RK4. With ``Tm = 0`` the curvature follows its
+    static value M/(Ye J) instantly.
     """
     for i in range(v.shape[0]):
         v0 = v[i]
         y0 = y[i]
         ui = u_in[i]
         k1v, k1y = _derivatives(v0, y0, ui, p)
-        k2v, k2y = _derivatives(v0 + 0.5 * h * k1v, y0 + 0.5 * h * k1y, ui, p)
-        k3v, k3y = _derivatives(v0 + 0.5 * h * k2v, y0 + 0.5 * h * k2y, ui, p)
-        k4v, k4y = _derivatives(v0 + h * k3v, y0 + h * k3y, ui, p)
-        v[i] = v0 + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+        k2v, k2y = _derivatives(v0 + h * k1v, y0 + h * k1y, ui, p)
+        v[i] = v0 + 0.5 * h * (k1v + k2v)
         if p[_P_TM] > 0.0:
-            y[i] = y0 + h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+            y[i] = y0 + 0.5 * h * (k1y + k2y)
         else:
             y[i] = _static_curvature(v[i], p)
 
@@ -363,16 +411,19 @@ def _run(v: np.ndarray, y: np.ndarray, u_series: np.ndarray, h: float, p: np.nda
          v_out: np.ndarray, y_out: np.ndarray) -> None:
     """Step through ``u_series`` (n_steps, N) and record V, y after each step."""
     for k in range(u_series.shape[0]):
-        rk4_step(v, y, u_series[k], h, p)
+        heun_step(v, y, u_series[k], h, p)
         v_out[k] = v
         y_out[k] = y
 
 
 @njit(cache=True)
 def _rhs_only(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, p: np.ndarray,
-              dv: np.ndarray, dy: np.ndarray) -> None:
+              dv: np.ndarray, dy: np.ndarray, exact: bool) -> None:
     for i in range(v.shape[0]):
-        dv[i], dy[i] = _derivatives(v[i], y[i], u_in[i], p)
+        if exact:
+            dv[i], dy[i] = _derivatives_exact(v[i], y[i], u_in[i], p)
+        else:
+            dv[i], dy[i] = _derivatives(v[i], y[i], u_in[i], p)
 
 
 # Public, vectorised (numpy-broadcasting) forms of the model functions.
@@ -430,7 +481,7 @@ def double_layer_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
 
 def adsorption_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
     """Return Ca(V), the adsorption pseudocapacitance (F), evaluated at |V|."""
-    p = params.coefficients()
+    p = params._header()
     v = _arr(v)
     s = p[_P_K1C] * np.exp(np.minimum(p[_P_A] * np.abs(v), 700.0))
     return p[_P_CA_SCALE] * s / (1.0 + s) ** 2
@@ -438,7 +489,7 @@ def adsorption_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
 
 def adsorption_charge_c(v: Any, params: ActuatorParams) -> np.ndarray:
     """Return Qa(V) with dQa/dV = Ca(V), Qa(0) = 0 (odd in V)."""
-    p = params.coefficients()
+    p = params._header()
     v = _arr(v)
     s = p[_P_K1C] * np.exp(np.minimum(p[_P_A] * np.abs(v), 700.0))
     s0 = p[_P_K1C]
@@ -503,11 +554,13 @@ def stored_energy_j(v: Any, params: ActuatorParams) -> np.ndarray:
     return out
 
 
-def actuator_rhs(t: float, x: np.ndarray, u: np.ndarray,
-                 params: ActuatorParams) -> np.ndarray:
+def actuator_rhs(t: float, x: np.ndarray, u: np.ndarray, params: ActuatorParams,
+                 exact: bool = True) -> np.ndarray:
     """Return dx/dt for x = [V_1..V_N, y_1..y_N] at input u (N,): python-control style.
 
-    Pure function of its arguments (``t`` is unused: the model is time-invariant).
+    Pure function of its arguments (``t`` is unused: the model is time-invariant). With
+    ``exact`` (the default) it evaluates the closed forms; otherwise the tables the
+    fixed-step integrator uses.
     """
     x = _arr(x)
     n = x.shape[0] // 2
@@ -515,7 +568,7 @@ def actuator_rhs(t: float, x: np.ndarray, u: np.ndarray,
     dv = np.empty(n)
     dy = np.empty(n)
     _rhs_only(np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:]),
-              np.ascontiguousarray(u), params.coefficients(), dv, dy)
+              np.ascontiguousarray(u), params.coefficients(), dv, dy, exact)
     return np.concatenate([dv, dy])
 
 
@@ -579,7 +632,7 @@ class ActuatorState:
 
 
 class ActuatorSimulator:
-    """N identical actuators stepped by the fixed-step RK4 integrator, deterministic.
+    """N identical actuators stepped by the fixed-step Heun integrator, deterministic.
 
     ``step(dt_s, input_voltage_v)`` holds the input over the step; no wall clock is read.
     """
@@ -616,7 +669,7 @@ class ActuatorSimulator:
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise SimulationError(f'dt_s = {dt_s!r} must be a positive finite number')
         u = self._check_input(input_voltage_v)
-        rk4_step(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p)
+        heun_step(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p)
         self.input_voltage_v = u
         self._steps += 1
         self.time_s += dt_s

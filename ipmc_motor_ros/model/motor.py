@@ -9,7 +9,7 @@ curvature ``kappa_k = p_k y_k`` towards ``n_k``, where ``p_k = +-1`` is the moun
 
 One step of length h (:func:`_motor_step`, compiled):
 
-1. Electrochemistry and curvature lag of every actuator: RK4 (``actuator.rk4_step``).
+1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
 2. Strip mechanics: the FEM reduced model's backward-Euler update (``reduced.StripModel``)
    driven by the eigen-curvature ``kappa_k`` and the tip contact force; its linear tip
    deflection is corrected to exact arc kinematics, ``d = (1 - cos kL)/k`` and
@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from . import actuator as act
-from .actuator import ActuatorParams, rk4_step
+from .actuator import ActuatorParams, heun_step
 from .config import (
     config_dir,
     load_yaml,
@@ -465,7 +465,7 @@ def _motor_step(h: float, u_in: np.ndarray, pa: np.ndarray, rp: np.ndarray,
     for k in range(n_act):
         i_start[k] = (u_in[k] - v[k]) * inv_r
         yv_start[k] = act._leakage(v[k], pa) * v[k]
-    rk4_step(v, y, u_in, h, pa)
+    heun_step(v, y, u_in, h, pa)
     for k in range(n_act):
         i_end = (u_in[k] - v[k]) * inv_r
         out[k, _O_CURRENT] = i_end
