@@ -1,0 +1,106 @@
+"""Whole-motor step cost at 1 kHz, beside the actuator-only step, plus the motor's limits.
+
+Prints, from one run on this machine:
+* cost per simulated millisecond of the whole motor (4 actuators, FEM reduced strips,
+  contact, rotor): compiled loop (``MotorSimulator.run``), the ROS node's pattern
+  (``advance`` of 10 steps per 10 ms tick), and ``step`` called from Python every 1 ms;
+  the actuator-only compiled step in the same run; the real-time factor;
+* the largest viscous friction at which paper_stepping still makes 90 deg stages, the
+  highest step rate (shortest Ts) without lost steps, and the pull-out torque at Ts = 12.5 s.
+
+Usage: python benchmarks/bench_motor.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+
+from ipmc_motor_ros.model import actuator as act
+from ipmc_motor_ros.model import characterize as ch
+from ipmc_motor_ros.model import motor as mm
+from ipmc_motor_ros.model.drive import OpenLoopDrive
+
+
+def timed(fn, repeat=3):
+    best = float('inf')
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def friction_threshold(cfg, sim, lo=1e-7, hi=1e-5, iterations=8):
+    def ok(b):
+        dyn = dataclasses.replace(cfg.rotor_dynamics, viscous_friction_nms=b)
+        s = mm.MotorSimulator(dataclasses.replace(cfg, rotor_dynamics=dyn),
+                              strip_model=sim.strip_model)
+        return ch.makes_full_steps(s, cfg.drive.period_s)
+    if not ok(lo):
+        return 0.0
+    for _ in range(iterations):
+        mid = (lo * hi) ** 0.5
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='skip the limit searches')
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    cfg = mm.load_motor_config('paper_stepping')
+    sim = mm.MotorSimulator(cfg)
+    t_build = time.perf_counter() - t0
+    dt = cfg.time_step_s
+    n = 20000
+    u = OpenLoopDrive.from_config(cfg).series(n, dt)
+    sim.run(u[:10])
+    t_run = timed(lambda: (sim.reset(), sim.run(u)))
+
+    def node_pattern():
+        sim.reset()
+        for k in range(0, n, 10):
+            sim.advance(dt, 10, u[k])
+    t_adv = timed(node_pattern)
+
+    def per_step():
+        sim.reset()
+        for k in range(n):
+            sim.step(dt, u[k])
+    t_step = timed(per_step, repeat=1)
+    asim = act.ActuatorSimulator(cfg.actuator, 4)
+    asim.run(u[:10])
+    t_act = timed(lambda: (asim.reset(), asim.run(u)))
+    us = 1e6 / n
+    print(f'# paper_stepping, {n} steps of {dt * 1e3:g} ms; simulator built in {t_build:.2f} s '
+          f'(strip model from cache: {sim.strip_model.loaded_from_cache})')
+    print(f'{"what":<58} {"us per sim ms":>14} {"x real time":>12}')
+    for name, t in (('whole motor, compiled loop (MotorSimulator.run)', t_run),
+                    ('whole motor, advance(10 steps) per 10 ms (node pattern)', t_adv),
+                    ('whole motor, step() from Python every 1 ms', t_step),
+                    ('actuators only (4), compiled loop, same run', t_act)):
+        print(f'{name:<58} {t * us:14.2f} {n * dt / t:12.0f}')
+    print(f'goal <= 10 us per simulated ms (>= 100x real time): '
+          f'{"met" if t_adv * us <= 10 else "NOT met"} by the node pattern')
+    if args.quick:
+        return
+    b_max = friction_threshold(cfg, sim)
+    print(f'largest viscous friction with 90 deg stages: {b_max:.2e} N m s '
+          f'(shipped {cfg.rotor_dynamics.viscous_friction_nms:.1e}, Table 4 8.0e-05)')
+    rate = ch.max_step_rate_hz(sim, 5.0, 12.5)
+    print(f'highest step rate without lost steps: {rate:.3f} stages/s (Ts = {2 / rate:.2f} s)')
+    tq = ch.pull_out_torque_nm(sim, 12.5)
+    print(f'pull-out torque at Ts = 12.5 s: {tq:.2e} N m')
+    speeds = ch.speed_sweep(sim, [12.5, 16.0, 25.0])
+    for p in speeds:
+        print(f'  Ts {p.period_s:5.1f} s: {p.mean_speed_radps:.4f} rad/s, x Ts / pi = '
+              f'{p.mean_speed_radps * p.period_s / np.pi:.3f}')
+
+
+if __name__ == '__main__':
+    main()
