@@ -31,6 +31,10 @@ setup(
     entry_points={
         'console_scripts': [
             'ipmc-motor = ipmc_motor_ros.cli:main',
+            'sim_node = ipmc_motor_ros.sim_node:main',
+            'driver_node = ipmc_motor_ros.driver_node:main',
+            'recorder_node = ipmc_motor_ros.recorder_node:main',
+            'replay_node = ipmc_motor_ros.replay_node:main',
         ],
     },
 )
