@@ -11,6 +11,7 @@ and stamps with the simulated time (0 = as fast as possible). See docs/nodes.md.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from typing import Any, Callable
@@ -588,12 +589,17 @@ def wants_help(argv: list[str]) -> bool:
     return '--help' in head or '-h' in head
 
 
-def spin_node(make_node: Callable[[], Any], args: list[str] | None) -> int:
+def spin_node(make_node: Callable[[], Any], args: list[str] | None,
+              events_executor: bool = False) -> int:
     """Init rclpy, spin one node until Ctrl-C/SIGTERM or shutdown, clean up; exit code.
 
+    ``events_executor``: use ``rclpy.experimental.EventsExecutor`` (about half the CPU of
+    the single-threaded executor for the sim's many publishers and steady timers); the
+    environment variable ``IPMC_EXECUTOR=single`` forces the single-threaded one.
+
     rclpy's own signal handlers are off so that the context is still valid when the node's
-    ``on_shutdown`` runs (the driver publishes 0 V there); SIGINT and SIGTERM raise
-    KeyboardInterrupt in the spin loop instead.
+    ``on_shutdown`` runs (the driver publishes 0 V there); SIGINT and SIGTERM set a flag
+    that ends the spin loop within one 50 ms spin (never an exception inside a callback).
     """
     import signal
 
@@ -603,8 +609,10 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None) -> int:
 
     from .model.errors import ConfigError
 
+    stop: list[int] = []
+
     def _interrupt(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+        stop.append(signum)
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -612,9 +620,17 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None) -> int:
     code = 0
     try:
         node = make_node()
-        executor = SingleThreadedExecutor()
+        executor = None
+        if events_executor and os.environ.get('IPMC_EXECUTOR', '') != 'single':
+            try:
+                from rclpy.experimental import EventsExecutor
+                executor = EventsExecutor()
+            except ImportError:
+                executor = None
+        if executor is None:
+            executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok():
+        while rclpy.ok() and not stop:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -642,7 +658,7 @@ def main(args: list[str] | None = None) -> int:
     if wants_help(argv):
         sys.stdout.write(usage())
         return 0
-    return spin_node(lambda: node_class()(), args)
+    return spin_node(lambda: node_class()(), args, events_executor=True)
 
 
 if __name__ == '__main__':

@@ -157,7 +157,9 @@ def plateaus(js, hold_s=1.0, band=0.5 * DEG):
 
 def test_open_loop_turns_in_90_degree_steps(nodes, observer):
     obs = observer()
-    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0')
+    # command_timeout 2 s: a CPU-starved driver on a shared machine must not trip it here
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0',
+                '-p', 'command_timeout:=2.0')
     drv = nodes('driver_node', '-p', 'use_sim_time:=true')
     obs.until(lambda: obs.sim_time() > 0, 30.0, 'the sim', [sim, drv])
     obs.until(lambda: any(np.any(v) for _, v in obs.volts[-5:]), 20.0, 'the drive',
@@ -168,6 +170,8 @@ def test_open_loop_turns_in_90_degree_steps(nodes, observer):
     rests = plateaus(obs.js)
     steps = np.diff(rests) / DEG
     trace = [round(a / DEG, 1) for _, a in obs.js[::100]]
+    trips = obs.diag.get('sim_node', (0, '', {}))[2].get('watchdog_trips')
+    trace = f'{trace}; sim watchdog trips: {trips}'
     assert len(steps) >= 2, f'rests {np.round(np.array(rests) / DEG, 1)}; angles {trace}'
     assert np.all(np.abs(steps - 90.0) <= 5.0), f'steps {steps} deg; angles {trace}'
     cur = np.array(obs.arrays['actuator_currents'])

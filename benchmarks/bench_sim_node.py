@@ -1,0 +1,210 @@
+"""sim_node performance (issue 5, section 6), bounded to about a minute.
+
+1. Free running (real_time_factor 0), every publisher on (visualization at its default
+   10 Hz): the real-time factor achieved, read from the sim's own /diagnostics.
+2. Real time (real_time_factor 1) with driver_node: CPU % of one core of the sim process
+   (from /proc, user + system) and the p99 publish-period jitter at 100 Hz, measured as
+   receive times of joint_states at a subscriber (an upper bound: it includes DDS delivery).
+3. Closed-loop latency driver -> sim -> driver: a probe in the driver's place publishes a
+   distinct phase_voltages command and times its return in the sim's published state (the
+   tick that applied it, published together with the encoder reading the driver uses).
+
+Run: ``python benchmarks/bench_sim_node.py [--seconds S]`` with the ROS environment set
+(AMENT_PREFIX_PATH, ROS_DOMAIN_ID; localhost discovery is forced).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def start(name: str, *ros_args: str) -> subprocess.Popen:
+    env = dict(os.environ)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
+    return subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.{name}', '--ros-args',
+                             '--log-level', 'warn', *ros_args], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in procs:
+        try:
+            p.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def cpu_s(pid: int) -> float:
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+class Probe:
+    """An in-process node: diagnostics, joint_states receive times, command round trips."""
+
+    def __init__(self, ctx):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        self.node = Node('bench_probe', context=ctx)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.node)
+        self.diag: list[dict[str, str]] = []
+        self.js_wall: list[float] = []
+        self.volts: list[tuple[float, np.ndarray]] = []
+        self.want_js = False
+        self.want_volts = False
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
+        self.node.create_subscription(JointState, 'joint_states', self._on_js, 100)
+        self.node.create_subscription(Float64MultiArray, 'actuator_voltages', self._on_v, 100)
+        self.cmd = self.node.create_publisher(Float64MultiArray, 'phase_voltages', 10)
+
+    def _on_diag(self, m):
+        for st in m.status:
+            if st.name.startswith('sim_node'):
+                self.diag.append({kv.key: kv.value for kv in st.values})
+
+    def _on_js(self, m):
+        if self.want_js:
+            self.js_wall.append(time.perf_counter())
+
+    def _on_v(self, m):
+        if self.want_volts:
+            self.volts.append((time.perf_counter(), np.asarray(m.data)))
+
+    def spin_for(self, seconds: float, until=None) -> bool:
+        """Spin for up to ``seconds``; return True as soon as ``until()`` holds."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.ex.spin_once(timeout_sec=0.005)
+            if until is not None and until():
+                return True
+        return False
+
+
+def bench_free_running(probe, seconds: float) -> dict:
+    sim = start('sim_node', '-p', 'real_time_factor:=0.0')
+    try:
+        if not probe.spin_for(60.0, lambda: len(probe.diag) >= 2):
+            raise RuntimeError('no diagnostics from sim_node')
+        probe.diag.clear()
+        probe.spin_for(seconds)
+        rtf = [float(d['real_time_factor_achieved']) for d in probe.diag]
+        phys = [float(d['physics_rate_hz']) for d in probe.diag]
+        pub = [float(d['publish_rate_hz']) for d in probe.diag]
+        return {'rtf_mean': float(np.mean(rtf)), 'rtf_min': float(np.min(rtf)),
+                'physics_steps_per_wall_s': float(np.mean(phys)),
+                'publish_ticks_per_wall_s': float(np.mean(pub))}
+    finally:
+        stop([sim])
+
+
+def bench_real_time(probe, seconds: float) -> dict:
+    sim = start('sim_node')
+    drv = start('driver_node')
+    try:
+        probe.diag.clear()   # warm up: the driver's commands arrive, markers are built
+        if not probe.spin_for(60.0, lambda: len(probe.diag) >= 2 and int(
+                probe.diag[-1]['commands_received']) > 200):
+            raise RuntimeError('no commands reached sim_node')
+        probe.spin_for(2.0)
+        probe.want_js = True
+        c0, w0 = cpu_s(sim.pid), time.monotonic()
+        probe.spin_for(seconds)
+        c1, w1 = cpu_s(sim.pid), time.monotonic()
+        probe.want_js = False
+        dt = np.diff(probe.js_wall) * 1e3
+        jitter = np.abs(dt - 10.0)
+        last = probe.diag[-1]
+        return {'cpu_percent_one_core': 100.0 * (c1 - c0) / (w1 - w0),
+                'period_ms_mean': float(dt.mean()),
+                'jitter_ms_p50': float(np.percentile(jitter, 50)),
+                'jitter_ms_p99': float(np.percentile(jitter, 99)),
+                'jitter_ms_max': float(jitter.max()), 'samples': int(dt.size),
+                'late_ticks': int(last['late_ticks']), 'overruns': int(last['overruns'])}
+    finally:
+        stop([drv, sim])
+
+
+def bench_latency(probe, n: int) -> dict:
+    from std_msgs.msg import Float64MultiArray
+
+    sim = start('sim_node', '-p', 'visualization_rate:=0.0')
+    try:
+        if not probe.spin_for(60.0, lambda: probe.cmd.get_subscription_count() > 0
+                              and len(probe.diag) >= 1):
+            raise RuntimeError('sim_node did not come up')
+        probe.want_volts = True
+        lat = []
+        rng = np.random.default_rng(0)
+        for k in range(n):
+            probe.spin_for(rng.uniform(0.0, 0.02))          # random phase to the tick
+            u = 0.001 * (k + 1)
+            probe.volts.clear()
+            t0 = time.perf_counter()
+            probe.cmd.publish(Float64MultiArray(data=[u, -u, -u, u]))
+            if probe.spin_for(1.0, lambda u=u: probe.volts
+                              and abs(probe.volts[-1][1][0] - u) < 1e-12):
+                lat.append((probe.volts[-1][0] - t0) * 1e3)
+        lat = np.array(lat)
+        return {'round_trips': int(lat.size), 'latency_ms_p50': float(np.median(lat)),
+                'latency_ms_p99': float(np.percentile(lat, 99)),
+                'latency_ms_max': float(lat.max())}
+    finally:
+        stop([sim])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--seconds', type=float, default=10.0, help='measurement window each')
+    ap.add_argument('--round-trips', type=int, default=200)
+    args = ap.parse_args()
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        probe = Probe(ctx)
+        free = bench_free_running(probe, args.seconds)
+        print(f'free running (real_time_factor 0, all publishers, markers 10 Hz): '
+              f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
+              f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
+              f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 10x]')
+        rt = bench_real_time(probe, args.seconds)
+        print(f'real time (with driver_node): sim CPU {rt["cpu_percent_one_core"]:.1f} % of '
+              f'one core [goal <= 15 %]; joint_states period {rt["period_ms_mean"]:.3f} ms, '
+              f'jitter p50 {rt["jitter_ms_p50"]:.3f} ms, p99 {rt["jitter_ms_p99"]:.3f} ms '
+              f'[goal <= 2 ms], max {rt["jitter_ms_max"]:.2f} ms over {rt["samples"]} '
+              f'periods; late ticks {rt["late_ticks"]}, overruns {rt["overruns"]}')
+        lat = bench_latency(probe, args.round_trips)
+        print(f'closed-loop latency command -> sim tick -> state back: p50 '
+              f'{lat["latency_ms_p50"]:.2f} ms, p99 {lat["latency_ms_p99"]:.2f} ms, max '
+              f'{lat["latency_ms_max"]:.2f} ms over {lat["round_trips"]} round trips '
+              f'(100 Hz tick: the command waits for the next tick, <= 10 ms)')
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
