@@ -123,7 +123,8 @@ class RecorderNode(Node):
         self.error: str | None = None
         self.stop_requested = False
         self._wake = GuardCondition(None, None, context=self.context)
-        self.create_timer(self.discovery_period, self.discover)
+        # discovery runs from run()'s loop on the monotonic clock: a timer on the node clock
+        # would never fire with use_sim_time before /clock arrives
         self.get_logger().info(
             f'recording to {self.output} '
             f'({"all topics" if self.all_topics else ", ".join(self.wanted)})')
@@ -216,7 +217,7 @@ class RecorderNode(Node):
         executor.add_node(self)
         wake = self._wake
         wait_set = None
-        started = last_house = last_status = time.monotonic()
+        started = last_house = last_status = last_discovery = time.monotonic()
         try:
             self.discover()
             while self.context.ok() and not self.stop_requested:
@@ -236,8 +237,11 @@ class RecorderNode(Node):
                 if now - last_house >= 0.05:
                     last_house = now
                     self.writer.flush_due(now)
-                    for _ in range(10):  # parameter services, discovery timer
+                    for _ in range(10):  # parameter services
                         executor.spin_once(timeout_sec=0.0)
+                    if now - last_discovery >= self.discovery_period:
+                        last_discovery = now
+                        self.discover()
                     if self.max_duration > 0 and now - started >= self.max_duration:
                         self.get_logger().info(f'max_duration {self.max_duration} s reached')
                         break

@@ -1,0 +1,37 @@
+"""The main job end to end: three node processes, a bag under runs/, plots and summary."""
+
+import subprocess
+import sys
+
+import pytest
+
+from ipmc_motor_ros.bag.reader import BagReader
+
+
+@pytest.mark.slow
+@pytest.mark.ros
+def test_demo_records_plots_and_summarises(tmp_path, ros_env):
+    proc = subprocess.run(
+        [sys.executable, '-m', 'ipmc_motor_ros.cli', 'demo', '--duration', '7.0',
+         '--real-time-factor', '5.0', '--runs-dir', str(tmp_path / 'runs')],
+        env=ros_env, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    out = proc.stdout
+    assert 'ipmc-motor demo: OK' in out and 'steps made:        1' in out
+    assert 't =   5.0 s' in out                       # progress was printed
+    run_dir = next((tmp_path / 'runs').glob('demo-*'))
+    with BagReader(run_dir / 'bag') as bag:
+        topics = set(bag.topics)
+        assert bag.message_count > 1000
+    assert {'/joint_states', '/phase_voltages', '/actuator_currents', '/clock',
+            '/diagnostics'} <= topics
+    assert (run_dir / 'bag' / 'metadata.yaml').is_file()
+    assert (run_dir / 'motor_run.png').stat().st_size > 10000
+
+
+def test_demo_fails_cleanly_on_a_bad_model(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, '-m', 'ipmc_motor_ros.cli', 'demo', '--model-config', 'nope'],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2 and 'unknown motor config' in proc.stderr
+    assert 'Traceback' not in proc.stderr
