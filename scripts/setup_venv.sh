@@ -23,11 +23,16 @@ want="$(cd "$root" && cat requirements.txt "$req" | sha256sum | cut -d' ' -f1)"
 if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "setup_venv: installing $req into $venv ..."
   "$py" -m venv "$venv"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/$req"
+  # (the grep drops this machine's notes about absent local package mirrors)
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/$req" \
+    2> >(grep -v '^WARNING: Location' >&2)
   echo "$want" > "$stamp"
 fi
 # The package itself: a regular (non-editable) install, so the venv looks like a ROS
 # install (share/ament_index marker, share/ipmc_motor_ros/config, console scripts).
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
-  --no-build-isolation --force-reinstall "$root" 2>&1 | grep -v '^WARNING: Location' || true
-"$venv/bin/python" -c 'import ipmc_motor_ros' || { echo "setup_venv: install failed" >&2; exit 1; }
+  --no-build-isolation --force-reinstall "$root" 2> >(grep -v '^WARNING: Location' >&2)
+# check the installed copy (not the source tree) from outside the repository
+(cd / && "$venv/bin/python" -c 'import ipmc_motor_ros.model.config as c, sys
+assert "site-packages" in c.__file__, c.__file__
+c.config_dir()') || { echo "setup_venv: installing the package into $venv failed" >&2; exit 1; }
