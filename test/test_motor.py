@@ -261,3 +261,24 @@ def test_drive_laws_units_and_limits():
     noisy = dr.Encoder(4096, noise_counts=2.0, seed=3)
     again = dr.Encoder(4096, noise_counts=2.0, seed=3)
     assert [noisy.count(1.0) for _ in range(5)] == [again.count(1.0) for _ in range(5)]
+
+
+def test_coulomb_friction_sticks_below_and_slips_above_its_torque(tmp_path):
+    import dataclasses
+    cfg = mm.load_motor_config('paper_stepping')
+    tc = 1e-7
+    dyn = dataclasses.replace(cfg.rotor_dynamics, coulomb_friction_nm=tc)
+    sim = mm.MotorSimulator(dataclasses.replace(cfg, rotor_dynamics=dyn),
+                            cache_dir=str(tmp_path))
+    eps = dyn.coulomb_velocity_epsilon_radps
+    b = dyn.viscous_friction_nms
+    zero = np.zeros(4)
+    # the load changes during the run: below the Coulomb torque the rotor only creeps
+    # (regularised stick, |speed| < epsilon); above it, it slips at (load - tc) / b
+    sim.load_torque_nm = 0.5 * tc
+    st = sim.advance(DT, 2000, zero)
+    assert abs(st.rotor_speed_radps) < eps
+    sim.load_torque_nm = 3.0 * tc
+    st = sim.advance(DT, 2000, zero)
+    assert st.rotor_speed_radps == pytest.approx(-(3.0 * tc - tc) / b, rel=0.02)
+    assert st.load_torque_nm == 3.0 * tc
