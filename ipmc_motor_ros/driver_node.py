@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from . import conversions as conv
-from .ros_params import ParamSpec, check_changes, declare_all, load_defaults, usage_text
-from .sim_node import spin_node, wants_help
+from .node_runtime import LazyNodeClass, node_usage, run_main
+from .ros_params import ParamSpec, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'driver_node'
 
@@ -469,35 +469,17 @@ def _build_node_class():
     return DriverNode
 
 
-_NODE_CLASS = None
-
-
-def node_class():
-    """Return the DriverNode class (rclpy is imported on first use)."""
-    global _NODE_CLASS
-    if _NODE_CLASS is None:
-        _NODE_CLASS = _build_node_class()
-    return _NODE_CLASS
+node_class = LazyNodeClass(_build_node_class)
 
 
 def usage() -> str:
     """Return the ``--help`` text."""
-    try:
-        defaults = load_defaults(NODE_NAME, SPECS)
-    except Exception as exc:  # still print the help without the shipped file
-        defaults = {}
-        print(f'warning: {exc}', file=sys.stderr)
-    return usage_text(NODE_NAME, __doc__.strip().split('\n\n')[1].replace('\n', ' '),
-                      SPECS, defaults, TOPICS, SERVICES)
+    return node_usage(NODE_NAME, __doc__, SPECS, TOPICS, SERVICES)
 
 
 def main(args: list[str] | None = None) -> int:
     """Console script entry: ``driver_node [--help] [--ros-args ...]``."""
-    argv = sys.argv if args is None else args
-    if wants_help(argv):
-        sys.stdout.write(usage())
-        return 0
-    return spin_node(lambda: node_class()(), args)
+    return run_main(args, usage, lambda: node_class()())
 
 
 if __name__ == '__main__':

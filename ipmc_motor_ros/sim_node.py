@@ -11,15 +11,15 @@ and stamps with the simulated time (0 = as fast as possible). See docs/nodes.md.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from . import conversions as conv
-from .ros_params import ParamSpec, check_changes, declare_all, load_defaults, usage_text
+from .node_runtime import LazyNodeClass, node_usage, run_main
+from .ros_params import ParamSpec, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'sim_node'
 
@@ -561,104 +561,17 @@ def _build_node_class():
     return SimNode
 
 
-_NODE_CLASS = None
-
-
-def node_class():
-    """Return the SimNode class (rclpy is imported on first use)."""
-    global _NODE_CLASS
-    if _NODE_CLASS is None:
-        _NODE_CLASS = _build_node_class()
-    return _NODE_CLASS
+node_class = LazyNodeClass(_build_node_class)
 
 
 def usage() -> str:
     """Return the ``--help`` text."""
-    try:
-        defaults = load_defaults(NODE_NAME, SPECS)
-    except Exception as exc:  # still print the help without the shipped file
-        defaults = {}
-        print(f'warning: {exc}', file=sys.stderr)
-    return usage_text(NODE_NAME, __doc__.strip().split('\n\n')[1].replace('\n', ' '),
-                      SPECS, defaults, TOPICS, SERVICES)
-
-
-def wants_help(argv: list[str]) -> bool:
-    """Return True when ``--help``/``-h`` appears before any ``--ros-args``."""
-    head = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
-    return '--help' in head or '-h' in head
-
-
-def spin_node(make_node: Callable[[], Any], args: list[str] | None,
-              events_executor: bool = False) -> int:
-    """Init rclpy, spin one node until Ctrl-C/SIGTERM or shutdown, clean up; exit code.
-
-    ``events_executor``: use ``rclpy.experimental.EventsExecutor`` (about half the CPU of
-    the single-threaded executor for the sim's many publishers and steady timers); the
-    environment variable ``IPMC_EXECUTOR=single`` forces the single-threaded one.
-
-    rclpy's own signal handlers are off so that the context is still valid when the node's
-    ``on_shutdown`` runs (the driver publishes 0 V there); SIGINT and SIGTERM set a flag
-    that ends the spin loop within one 50 ms spin (never an exception inside a callback).
-    """
-    import signal
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    from .model.errors import ConfigError
-
-    stop: list[int] = []
-
-    def _interrupt(signum: int, frame: Any) -> None:
-        stop.append(signum)
-
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    node = None
-    code = 0
-    try:
-        node = make_node()
-        executor = None
-        if events_executor and os.environ.get('IPMC_EXECUTOR', '') != 'single':
-            try:
-                from rclpy.experimental import EventsExecutor
-                executor = EventsExecutor()
-            except ImportError:
-                executor = None
-        if executor is None:
-            executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not stop:
-            executor.spin_once(timeout_sec=0.05)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ConfigError as exc:
-        print(f'error: {exc}', file=sys.stderr)
-        code = 2
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-        if node is not None:
-            on_exit = getattr(node, 'on_shutdown', None)
-            if on_exit is not None and rclpy.ok():
-                try:
-                    on_exit()
-                except Exception as exc:  # shutting down anyway
-                    print(f'warning: on_shutdown failed: {exc}', file=sys.stderr)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return node_usage(NODE_NAME, __doc__, SPECS, TOPICS, SERVICES)
 
 
 def main(args: list[str] | None = None) -> int:
     """Console script entry: ``sim_node [--help] [--ros-args ...]``."""
-    argv = sys.argv if args is None else args
-    if wants_help(argv):
-        sys.stdout.write(usage())
-        return 0
-    return spin_node(lambda: node_class()(), args, events_executor=True)
+    return run_main(args, usage, lambda: node_class()(), events_executor=True)
 
 
 if __name__ == '__main__':
