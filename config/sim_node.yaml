@@ -9,7 +9,7 @@ sim_node:
     physics_rate: 1000.0          # Hz of simulated time; an integer multiple of publish_rate
     publish_rate: 100.0           # Hz of simulated time (state topics, /clock)
     visualization_rate: 10.0      # Hz of wall time (MarkerArray; 0.0 = off)
-    visualization_full_mesh: false  # true: every surface triangle (3D); false: top faces
+    visualization_full_mesh: false  # true: every surface triangle (3D); false: mid-lines
     # 1.0 = wall clock; > 1.0 faster; 0.0 = as fast as possible. Not 1.0: /clock is
     # published and every stamp is simulated time (give other nodes use_sim_time:=true).
     real_time_factor: 1.0

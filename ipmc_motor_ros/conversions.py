@@ -290,20 +290,33 @@ def triangle_marker(points: list[Point], ns: str, marker_id: int, stamp: Time, f
         points=points, frame_locked=False)
 
 
+def points_from_polyline(points: np.ndarray) -> list[Point]:
+    """Return (P, 3) points as a Point list (LINE_STRIP order)."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f'polyline must have shape (P, 3), got {pts.shape}')
+    return [Point(x=x, y=y, z=z) for x, y, z in pts.tolist()]
+
+
 def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
                   strip_points: Sequence[list[Point]], contact_force_n: Any, stamp: Time,
-                  frame_id: str) -> MarkerArray:
+                  frame_id: str, strip_line_width_m: float | None = None) -> MarkerArray:
     """Return the motor as a MarkerArray: the rotor turned by its angle and each strip.
 
     ``rotor_points`` are in the rotor frame (built once; the rotor angle goes into the
-    marker pose); ``strip_points`` are the deformed strips in the motor frame. A strip in
-    contact (force > 0) is drawn red.
+    marker pose); ``strip_points`` are the deformed strips in the motor frame: triangles
+    (TRIANGLE_LIST), or mid-lines drawn as LINE_STRIP of ``strip_line_width_m`` when it is
+    given. A strip in contact (force > 0) is drawn red.
     """
     forces = np.asarray(contact_force_n, dtype=float).reshape(-1)
     markers = [triangle_marker(rotor_points, 'rotor', 0, stamp, frame_id, ROTOR_COLOR,
                                _finite(rotor_angle_rad, 'rotor_angle_rad'))]
     for k, pts in enumerate(strip_points):
         pushing = k < forces.size and forces[k] > 0.0
-        markers.append(triangle_marker(pts, 'strips', k, stamp, frame_id,
-                                       CONTACT_COLOR if pushing else STRIP_COLOR))
+        m = triangle_marker(pts, 'strips', k, stamp, frame_id,
+                            CONTACT_COLOR if pushing else STRIP_COLOR)
+        if strip_line_width_m is not None:
+            m.type = Marker.LINE_STRIP
+            m.scale = Vector3(x=float(strip_line_width_m), y=0.0, z=0.0)
+        markers.append(m)
     return MarkerArray(markers=markers)

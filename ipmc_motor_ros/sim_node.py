@@ -157,6 +157,10 @@ class _Rate:
         return r
 
 
+#: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
+STRIP_LINE_WIDTH_M = 5e-4
+
+
 def _build_node_class():
     """Import rclpy lazily (``--help`` must not need it) and return the node class."""
     from diagnostic_msgs.msg import DiagnosticArray
@@ -422,16 +426,24 @@ def _build_node_class():
                 self._publish_markers(stamp)
 
         def _publish_markers(self, stamp: Any) -> None:
+            # default: rotor top faces (built once) and the strips' FEM mid-lines, about
+            # 0.5 ms a message; full mesh: every surface triangle (about 4 ms, 3D viewers)
             pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
             try:
                 if self._rotor_points is None:
                     self._rotor_points = conv.points_from_triangles(
                         pick(self._sim.rotor_triangles()))
-                strips = [conv.points_from_triangles(pick(t))
-                          for t in self._sim.strip_triangles()]
+                if self._vis_full:
+                    strips = [conv.points_from_triangles(t)
+                              for t in self._sim.strip_triangles()]
+                    width = None
+                else:
+                    strips = [conv.points_from_polyline(line)
+                              for line in self._sim.strip_centerlines()]
+                    width = STRIP_LINE_WIDTH_M
                 msg = conv.motor_markers(self._rotor_points, self._state.rotor_angle_rad,
                                          strips, self._state.contact_force_n, stamp,
-                                         self._p['frame_id'])
+                                         self._p['frame_id'], strip_line_width_m=width)
             except Exception as exc:  # never let a viewer aid stop the physics
                 self.get_logger().error(f'markers not published: {exc}',
                                         throttle_duration_sec=5.0)

@@ -282,3 +282,16 @@ def test_coulomb_friction_sticks_below_and_slips_above_its_torque(tmp_path):
     st = sim.advance(DT, 2000, zero)
     assert st.rotor_speed_radps == pytest.approx(-(3.0 * tc - tc) / b, rel=0.02)
     assert st.load_torque_nm == 3.0 * tc
+
+
+def test_strip_centerlines_run_from_clamp_to_tip(stepping):
+    stepping.reset()
+    stepping.advance(DT, 3000, [1.0, -1.0, -1.0, 1.0])
+    lines = stepping.strip_centerlines(13)
+    assert lines.shape == (4, 13, 3)
+    tips = stepping.tip_positions_m()
+    clamp = stepping.config.stator.clamp_radius_m
+    for k in range(4):
+        assert np.hypot(*lines[k, 0, :2]) == pytest.approx(clamp, abs=1e-9)   # clamped root
+        assert np.hypot(*(lines[k, -1, :2] - tips[k])) < 1e-6                 # the tip
+        np.testing.assert_allclose(lines[k, :, 2], 0.0, atol=1e-9)           # mid-plane

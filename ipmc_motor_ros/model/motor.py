@@ -813,43 +813,71 @@ class MotorSimulator:
         """Return the strip tip positions (N, 2) in the motor plane."""
         return self._tips.copy()
 
+    def _strip_points_motor(self, k: int, verts: np.ndarray) -> np.ndarray:
+        """Map strip-frame points (x along, y across the width, z lateral) to the motor frame.
+
+        The linear FEM deflection gets the same large-deflection arc correction as the
+        contact model's tip (``x -> sin(k x)/k``, lateral ``+ (1 - cos kx)/k - k x^2/2``).
+        """
+        length = self.config.actuator.geometry.length_m
+        kap = self._polarity[k] * self._y[k]
+        x = verts[:, 0]
+        th = kap * x
+        safe = kap if kap != 0.0 else 1.0
+        d_arc = np.where(np.abs(th) < 1e-9, 0.5 * kap * x * x, (1.0 - np.cos(th)) / safe)
+        x_arc = np.where(np.abs(th) < 1e-9, x, np.sin(th) / safe)
+        ratio = self.strip_model.static_tip_per_curvature_m / (0.5 * length * length)
+        lat = verts[:, 2] + d_arc - ratio * 0.5 * kap * x * x
+        px = self._clamp[k, 0] + x_arc * self._e[k, 0] + lat * self._n[k, 0]
+        py = self._clamp[k, 1] + x_arc * self._e[k, 1] + lat * self._n[k, 1]
+        return np.column_stack([px, py, verts[:, 1]])   # width centred on the mid-plane
+
+    def strip_centerlines(self, n_points: int = 13) -> np.ndarray:
+        """Return the deformed strip mid-lines (N, n_points, 3) in the motor frame (m).
+
+        The mean of the FEM surface's upper and lower (z = +-h) mid-width vertices at
+        ``n_points`` stations from clamp to tip: the strip as seen along the rotor axis,
+        at a fraction of the cost of the full surface.
+        """
+        idx = self.__dict__.get('_centerline_idx')
+        if idx is None or idx[0] != n_points:
+            ref = self.strip_model.surface_vertices(np.zeros(self.strip_model.n_state))
+            mid = np.abs(ref[:, 1]) <= 1e-9 + np.min(np.abs(ref[:, 1]))
+            h = np.max(np.abs(ref[:, 2]))
+            xs = np.unique(np.round(ref[mid, 0], 12))
+            stations = xs[np.unique(np.round(np.linspace(0, xs.size - 1, n_points)).astype(int))]
+            top, bot = [], []
+            for xv in stations:
+                at = mid & (np.abs(ref[:, 0] - xv) < 1e-12 + 1e-9 * xv)
+                top.append(int(np.flatnonzero(at & (ref[:, 2] > 0.5 * h))[0]))
+                bot.append(int(np.flatnonzero(at & (ref[:, 2] < -0.5 * h))[0]))
+            idx = (n_points, np.array(top), np.array(bot))
+            self._centerline_idx = idx
+        _, top, bot = idx
+        out = np.empty((self.n_actuators, top.size, 3))
+        for k in range(self.n_actuators):
+            verts = self.strip_model.surface_vertices(self._strips[k])
+            out[k] = self._strip_points_motor(k, 0.5 * (verts[top] + verts[bot]))
+        return out
+
     def strip_triangles(self) -> list[np.ndarray]:
         """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame).
 
-        The FEM surface of the reduced model (linear elasticity) is placed on the strip's
-        mounting frame; the large-deflection arc correction is applied to the mid-surface
-        deflection so the drawn tip is where the contact model has it.
+        The FEM surface of the reduced model (linear elasticity) placed on the strip's
+        mounting frame, with the arc correction of :meth:`_strip_points_motor`, so the drawn
+        tip is where the contact model has it.
         """
         sm = self.strip_model
         faces = np.asarray(sm.surface_faces)
-        if faces.shape[1] == 4:
-            tri = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
-        else:
-            tri = faces
-        length = self.config.actuator.geometry.length_m
-        out = []
-        for k in range(self.n_actuators):
-            verts = sm.surface_vertices(self._strips[k])          # strip frame (x, y, z)
-            kap = self._polarity[k] * self._y[k]
-            x = verts[:, 0]
-            th = kap * x
-            safe = np.where(kap == 0.0, 1.0, kap)
-            d_arc = np.where(np.abs(th) < 1e-9, 0.5 * kap * x * x, (1.0 - np.cos(th)) / safe)
-            x_arc = np.where(np.abs(th) < 1e-9, x, np.sin(th) / safe)
-            ratio = self.strip_model.static_tip_per_curvature_m / (0.5 * length * length)
-            corr = d_arc - ratio * 0.5 * kap * x * x
-            lat = verts[:, 2] + corr
-            px = self._clamp[k, 0] + x_arc * self._e[k, 0] + lat * self._n[k, 0]
-            py = self._clamp[k, 1] + x_arc * self._e[k, 1] + lat * self._n[k, 1]
-            pz = verts[:, 1]                      # width, centred on the rotor mid-plane
-            pts = np.column_stack([px, py, pz])
-            out.append(pts[tri])
-        return out
+        tri = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]) \
+            if faces.shape[1] == 4 else faces
+        return [self._strip_points_motor(k, sm.surface_vertices(self._strips[k]))[tri]
+                for k in range(self.n_actuators)]
 
     def rotor_triangles(self) -> np.ndarray:
         """Return the rotor (hub and teeth) as (T, 3, 3) triangles in the ROTOR frame."""
         r = self.config.rotor
-        n_seg = 48
+        n_seg = 24
         z0, z1 = -0.5 * r.thickness_m, 0.5 * r.thickness_m
         tris = []
 
