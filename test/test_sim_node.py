@@ -121,7 +121,12 @@ def test_topics_one_stamp_per_tick_and_clock(harness):
     assert arr.layout.dim[0].label == 'actuator' and arr.layout.dim[0].size == 4
     markers = h.got['visualization'][-1].markers
     assert len(markers) == 5 and all(len(m.points) > 0 for m in markers)
-    assert all(len(m.points) % 3 == 0 for m in markers)
+    from visualization_msgs.msg import Marker
+    rotor, strips = markers[0], markers[1:]
+    assert rotor.type == Marker.TRIANGLE_LIST and len(rotor.points) % 3 == 0
+    # default view: each strip's FEM mid-line from clamp to tip
+    assert all(m.type == Marker.LINE_STRIP and len(m.points) == 13 for m in strips)
+    assert all(m.scale.x > 0 for m in strips)
 
 
 @sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
