@@ -96,8 +96,11 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
     latest: dict[str, float] = {}
 
     def on_joint_state(msg: JointState) -> None:
+        # elapsed from the first stamp: simulated time, or wall time at real_time_factor 1
         if msg.name and msg.position:
-            latest['t'] = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            t0 = latest.setdefault('t0', stamp)
+            latest['t'] = stamp - t0
             latest['angle'] = msg.position[0]
 
     node.create_subscription(JointState, 'joint_states', on_joint_state, 10)

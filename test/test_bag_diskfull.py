@@ -1,0 +1,51 @@
+"""A disk that fills up mid-recording: a clear error, a clean stop, what was written kept."""
+
+from __future__ import annotations
+
+import errno
+import os
+
+import pytest
+from ros_fixtures import JS, T0, ament_env, cdr, joint_state  # noqa: F401
+
+from ipmc_motor_ros.bag import BagReader, BagWriteError, BagWriter
+from ipmc_motor_ros.bag import writer as writer_mod
+from ipmc_motor_ros.bag.recover import recover_bag
+
+pytestmark = pytest.mark.usefixtures('ament_env')
+
+
+def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeypatch):
+    budget = {'bytes': 40_000}      # the "disk" takes this much, then ENOSPC
+    real_write = os.write
+
+    def limited_write(fd, data):
+        if budget['bytes'] <= 0:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        n = real_write(fd, bytes(data[:budget['bytes']]))
+        budget['bytes'] -= n
+        return n
+
+    bag = tmp_path / 'full'
+    w = BagWriter(bag, chunk_size=4096, chunk_interval=0.0)
+    tid = w.add_topic('/joint_states', JS)
+    monkeypatch.setattr(writer_mod.os, 'write', limited_write)
+    written = 0
+    with pytest.raises(BagWriteError) as info:
+        for i in range(100_000):
+            t = T0 + i * 10_000_000
+            w.write(tid, cdr(joint_state(t, ['rotor_joint'], [i * 1e-3], [0.0], [0.0]), JS),
+                    t, t, sequence=i)
+            written += 1
+    assert 'disk full' in str(info.value)
+    monkeypatch.setattr(writer_mod.os, 'write', real_write)   # space again for metadata
+    result = w.close()                                         # never raises
+    assert (bag / 'metadata.yaml').is_file()
+    assert result.errors or result.message_count <= written
+    report = recover_bag(bag)
+    with BagReader(bag) as r:
+        got = [m.sequence for m in r.messages()]
+    # every message of every chunk that reached the disk, in order, from the first one
+    assert report.messages == len(got) > 0
+    assert got == list(range(len(got)))
+    assert 0 < len(got) <= written
