@@ -219,3 +219,37 @@ def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: 
     # every message of every complete chunk, in publishing order, none missing in between
     assert positions == pubs.sent['/joint_states'][:expected]
     assert doctor_errors(mcap_file) == []
+
+
+def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  # noqa: F811
+                                                         ros_env):  # noqa: F811
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64MultiArray
+
+    bag = tmp_path / 'late'
+    pubs = Publishers(ros_context)
+    proc = start_recorder(ros_env, bag, '-p', 'topics:=[joint_states, actuator_efforts]')
+    reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    late = None
+    try:
+        assert wait_until(lambda: pubs.matched(['/joint_states']), 30.0, pubs.spin)
+        publish_ticks(pubs, 50)
+        # a topic that appears only now, while joint_states stops (its publisher goes away)
+        late = pubs.node.create_publisher(Float64MultiArray, 'actuator_efforts', reliable)
+        pubs.node.destroy_publisher(pubs.pubs.pop('/joint_states'))
+        assert wait_until(lambda: late.get_subscription_count() > 0, 30.0, pubs.spin), \
+            'recorder never subscribed to the late topic'
+        for i in range(40):
+            late.publish(Float64MultiArray(data=[float(i)]))
+            pubs.spin(0.005)
+        assert proc.poll() is None          # still recording
+        code, _, err = stop(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as r:
+        counts = {t: i.message_count for t, i in r.topics.items()}
+    assert counts == {'/joint_states': 50, '/actuator_efforts': 40}
