@@ -37,12 +37,16 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeyp
             w.write(tid, cdr(joint_state(t, ['rotor_joint'], [i * 1e-3], [0.0], [0.0]), JS),
                     t, t, sequence=i)
             written += 1
-    assert 'disk full' in str(info.value)
+    assert 'disk full' in str(info.value) and 'bag recover' in str(info.value)
+    with pytest.raises(BagWriteError, match='closed'):
+        w.write(tid, b'', T0, T0)                  # nothing more goes into the damaged file
+    size = (bag / 'full_0.mcap').stat().st_size
     monkeypatch.setattr(writer_mod.os, 'write', real_write)   # space again for metadata
-    result = w.close()                                         # never raises
+    w.close()                                                  # never raises
+    assert (bag / 'full_0.mcap').stat().st_size == size       # left as it was
     assert (bag / 'metadata.yaml').is_file()
-    assert result.errors or result.message_count <= written
     report = recover_bag(bag)
+    assert report.files[0].status != 'intact'
     with BagReader(bag) as r:
         got = [m.sequence for m in r.messages()]
     # every message of every chunk that reached the disk, in order, from the first one

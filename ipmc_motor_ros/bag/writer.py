@@ -87,6 +87,10 @@ def _oserror(what: str, exc: OSError) -> BagWriteError:
     return BagWriteError(f'{what}: {exc.strerror or exc}{hint}')
 
 
+_INCOMPLETE = ('; the file ends in an incomplete record: every complete chunk is kept, '
+               '`ipmc-motor bag recover {path}` rewrites them into a valid bag')
+
+
 class BagWriter:
     """Write serialized messages to a new rosbag2 (MCAP) bag directory.
 
@@ -177,6 +181,19 @@ class BagWriter:
         self._channel_of[topic_id] = channel
         return channel
 
+    def _failed(self, exc: OSError) -> BagWriteError:
+        """Stop writing after a failed write: nothing more goes into the damaged file.
+
+        A partly written record is in the file now; finishing it (summary, footer) would make
+        a file whose index points past garbage, so it is closed as it is, truncated, and the
+        error says how to recover it.
+        """
+        err = _oserror(f'cannot write {self.files[-1]}', exc)
+        self._mcap = None
+        if self._stream is not None:
+            self._stream.close()
+        return BagWriteError(str(err) + _INCOMPLETE.format(path=self.path))
+
     def _finish_file(self) -> None:
         assert self._mcap is not None and self._stream is not None
         try:
@@ -239,7 +256,7 @@ class BagWriter:
         try:
             mcap.add_message(channel, log_time, data, publish_time, sequence)
         except OSError as exc:
-            raise _oserror(f'cannot write {self.files[-1]}', exc) from None
+            raise self._failed(exc) from None
         self._topics[topic_id].message_count += 1
         self._file_record.add(log_time)
         if self.max_file_size and self._stream.tell() >= self.max_file_size:
@@ -268,7 +285,7 @@ class BagWriter:
         try:
             finalize()
         except OSError as exc:
-            raise _oserror(f'cannot write {self.files[-1]}', exc) from None
+            raise self._failed(exc) from None
         self._chunks_seen = self._stream.tell()
         return self._chunks_seen != pos
 
