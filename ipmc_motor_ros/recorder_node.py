@@ -22,7 +22,7 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import IntegerRange, ParameterType
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.guard_condition import GuardCondition
@@ -31,7 +31,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
-from .bag.rosutil import import_message, qos_to_dict, subscription_qos
+from .bag.rosutil import declare_read_only, import_message, qos_to_dict, subscription_qos
 from .bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 
 NODE_NAME = 'recorder_node'
@@ -74,9 +74,7 @@ class RecorderNode(Node):
         super().__init__(NODE_NAME, **kwargs)
 
         def declare(name, value, text, **extra):
-            return self.declare_parameter(
-                name, value, ParameterDescriptor(description=text, read_only=True, **extra)
-            ).value
+            return declare_read_only(self, name, value, text, **extra)
 
         output = declare('output', '', 'bag directory to create (empty: runs/<timestamp>)')
         topics = declare('topics', list(DEFAULT_TOPICS),

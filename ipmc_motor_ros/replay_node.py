@@ -14,14 +14,14 @@ import sys
 import time
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, ParameterType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .bag.errors import BagError
 from .bag.reader import BagReader
-from .bag.rosutil import dict_to_qos, import_message
+from .bag.rosutil import declare_read_only, dict_to_qos, import_message
 
 NODE_NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -47,9 +47,7 @@ class ReplayNode(Node):
         super().__init__(NODE_NAME, **kwargs)
 
         def declare(name, value, text, **extra):
-            return self.declare_parameter(
-                name, value, ParameterDescriptor(description=text, read_only=True, **extra)
-            ).value
+            return declare_read_only(self, name, value, text, **extra)
 
         positive = [FloatingPointRange(from_value=1e-3, to_value=1e3, step=0.0)]
         bag = declare('bag', '', 'bag directory or .mcap file to replay (required)')

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.qos import (
     DurabilityPolicy,
@@ -97,3 +98,9 @@ def import_message(msgtype: str) -> type:
         return getattr(module, name)
     except (ImportError, AttributeError):
         raise BagError(f'message type {msgtype} is not installed') from None
+
+
+def declare_read_only(node: Any, name: str, value: Any, text: str, **extra: Any) -> Any:
+    """Declare a read-only parameter with a description; return its value."""
+    return node.declare_parameter(
+        name, value, ParameterDescriptor(description=text, read_only=True, **extra)).value

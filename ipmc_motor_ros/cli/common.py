@@ -7,33 +7,38 @@ import csv
 import math
 import os
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from . import CliError
 
 
-def positive_float(text: str) -> float:
-    """Argparse type: a finite number > 0."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not (math.isfinite(x) and x > 0.0):
-        raise argparse.ArgumentTypeError(f'{text!r} must be a finite number > 0')
-    return x
+def float_in(low: float | None = None, high: float | None = None, *,
+             low_open: bool = False) -> Callable[[str], float]:
+    """Return an argparse type: a finite number in [low, high] (or (low, high])."""
+    def parse(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+        ok = math.isfinite(x) and (low is None or (x > low if low_open else x >= low)) and (
+            high is None or x <= high)
+        if not ok:
+            if low is None and high is None:
+                raise argparse.ArgumentTypeError(f'{text!r} must be finite')
+            if low is not None and high is None:
+                op = '>' if low_open else '>='
+                raise argparse.ArgumentTypeError(f'{text!r} must be a finite number {op} {low:g}')
+            lo = '-inf' if low is None else f'{low:g}'
+            raise argparse.ArgumentTypeError(
+                f'{text!r} is outside {"(" if low_open else "["}{lo}, {high:g}]')
+        return x
+    return parse
 
 
-def finite_float(text: str) -> float:
-    """Argparse type: any finite number."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
-    if not math.isfinite(x):
-        raise argparse.ArgumentTypeError(f'{text!r} must be finite')
-    return x
+positive_float = float_in(0.0, low_open=True)
+finite_float = float_in()
 
 
 def writable_path(path: str | os.PathLike[str], what: str) -> Path:

@@ -5,26 +5,7 @@ from __future__ import annotations
 import argparse
 
 from . import CliError
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if not 1e-3 <= value <= 1e3:
-        raise argparse.ArgumentTypeError(f'{value} is outside [0.001, 1000]')
-    return value
-
-
-def _nonnegative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'not a number: {text!r}') from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f'{value} is negative')
-    return value
+from .common import float_in
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -56,9 +37,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description='Replay a rosbag2 MCAP bag (from the recorder, rosbag2 or rosbags) onto '
                     'the ROS graph. Set ROS_DOMAIN_ID as for the nodes.')
     parser.add_argument('bag', help='bag directory or .mcap file')
-    parser.add_argument('--rate', type=_positive, default=1.0, help='speed factor (default 1)')
+    parser.add_argument('--rate', type=float_in(1e-3, 1e3), default=1.0,
+                        help='speed factor (default 1)')
     parser.add_argument('--loop', action='store_true', help='start over at the end')
-    parser.add_argument('--start', type=_nonnegative, default=0.0, metavar='S',
+    parser.add_argument('--start', type=float_in(0.0), default=0.0, metavar='S',
                         help='skip the first S seconds of the bag')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC',
                         help='replay only these recorded topics')
@@ -66,6 +48,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help='publish a recorded topic under another name')
     parser.add_argument('--no-clock', action='store_true',
                         help='do not generate /clock for a bag that has none')
-    parser.add_argument('--wait-for-matched', type=_nonnegative, default=0.0, metavar='S',
+    parser.add_argument('--wait-for-matched', type=float_in(0.0), default=0.0, metavar='S',
                         help='wait up to S seconds for a subscriber on every topic first')
     parser.set_defaults(func=_replay)
