@@ -34,7 +34,6 @@
   <!-- scikit-fem, mcap, mcap-ros2-support -->
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>ament_copyright</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
