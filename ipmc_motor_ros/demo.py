@@ -83,7 +83,11 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
     run_dir = Path(runs_dir) / f'demo-{stamp}'
     bag_dir = run_dir / 'bag'
     log_dir = run_dir / 'logs'
-    log_dir.mkdir(parents=True, exist_ok=False)
+    try:
+        log_dir.mkdir(parents=True, exist_ok=False)
+    except OSError as exc:
+        raise DemoError(f'cannot create the run directory {run_dir}: '
+                        f'{exc.strerror or exc}') from None
     env = dict(os.environ)
     children: list[Child] = []
     out(f'demo: {duration_s:g} s of simulated time at {real_time_factor:g}x real time, '
@@ -106,9 +110,11 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
     node.create_subscription(JointState, 'joint_states', on_joint_state, 10)
     pause = node.create_client(SetBool, '/sim_node/pause')
     try:
+        # off the wall clock the sim publishes /clock and the others follow it
+        sim_time = 'true' if real_time_factor != 1.0 else 'false'
         children.append(_spawn('recorder_node', {'output': str(bag_dir),
-                                                 'use_sim_time': 'true'}, log_dir, env))
-        children.append(_spawn('driver_node', {'use_sim_time': 'true'}, log_dir, env))
+                                                 'use_sim_time': sim_time}, log_dir, env))
+        children.append(_spawn('driver_node', {'use_sim_time': sim_time}, log_dir, env))
         children.append(_spawn('sim_node', {'real_time_factor': repr(float(real_time_factor)),
                                             'model_config': model_config,
                                             'start_paused': 'true'}, log_dir, env))

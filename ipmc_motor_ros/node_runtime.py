@@ -76,7 +76,11 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     def _interrupt(signum: int, frame: Any) -> None:
         stop.append(signum)
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
+        print(f'error: {exc}'.strip(), file=sys.stderr)
+        return 2
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     code = 0

@@ -24,6 +24,7 @@ from pathlib import Path
 import rclpy
 from rcl_interfaces.msg import IntegerRange, ParameterType
 from rclpy.callback_groups import CallbackGroup
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -31,8 +32,15 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
-from .bag.rosutil import declare_read_only, import_message, qos_to_dict, subscription_qos
-from .bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from .bag.rosutil import (
+    declare_read_only,
+    float_range,
+    import_message,
+    qos_to_dict,
+    shipped_defaults,
+    subscription_qos,
+)
+from .bag.writer import BagWriter
 
 NODE_NAME = 'recorder_node'
 
@@ -73,35 +81,41 @@ class RecorderNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        def declare(name, value, text, **extra):
-            return declare_read_only(self, name, value, text, **extra)
+        defaults = shipped_defaults(NODE_NAME)
 
-        output = declare('output', '', 'bag directory to create (empty: runs/<timestamp>)')
-        topics = declare('topics', list(DEFAULT_TOPICS),
+        def declare(name, text, **extra):
+            return declare_read_only(self, defaults, name, text, **extra)
+
+        output = declare('output', 'bag directory to create (empty: runs/<timestamp>)')
+        topics = declare('topics',
                          'topics to record (relative names resolve in this namespace)',
                          type=ParameterType.PARAMETER_STRING_ARRAY)
-        self.all_topics = declare('all_topics', False,
+        self.all_topics = declare('all_topics',
                                   'record every topic that has a publisher (except rosout)')
-        chunk_size = declare('chunk_size', DEFAULT_CHUNK_SIZE,
+        chunk_size = declare('chunk_size',
                              'uncompressed MCAP chunk size in bytes (SIGKILL loses at most one)',
                              integer_range=[IntegerRange(from_value=4096,
                                                          to_value=64 << 20, step=0)])
-        chunk_interval = declare('chunk_interval', 1.0,
-                                 'close a chunk after this many seconds too (0: by size only)')
-        max_file_size = declare('max_file_size', 0,
+        chunk_interval = declare('chunk_interval',
+                                 'close a chunk after this many seconds too (0: by size only)',
+                                 floating_point_range=float_range(0.0, 3600.0))
+        max_file_size = declare('max_file_size',
                                 'start a new _<n>.mcap file after this many bytes (0: never)',
                                 integer_range=[IntegerRange(from_value=0, to_value=1 << 40,
                                                             step=0)])
-        compression = declare('compression', 'zstd', 'chunk compression: zstd, lz4 or none')
-        self.discovery_period = declare('discovery_period', 0.2,
-                                        'seconds between looks for new topics/publishers')
-        self.queue_depth = declare('queue_depth', 1000, 'subscription history depth',
+        compression = declare('compression', 'chunk compression: zstd, lz4 or none')
+        self.discovery_period = declare('discovery_period',
+                                        'seconds between looks for new topics/publishers',
+                                        floating_point_range=float_range(0.01, 60.0))
+        self.queue_depth = declare('queue_depth', 'subscription history depth',
                                    integer_range=[IntegerRange(from_value=1, to_value=100000,
                                                                step=0)])
-        self.max_duration = declare('max_duration', 0.0,
-                                    'stop after this many seconds of wall time (0: never)')
-        self.status_period = declare('status_period', 10.0,
-                                     'seconds between progress log lines (0: none)')
+        self.max_duration = declare('max_duration',
+                                    'stop after this many seconds of wall time (0: never)',
+                                    floating_point_range=float_range(0.0, 1e9))
+        self.status_period = declare('status_period',
+                                     'seconds between progress log lines (0: none)',
+                                     floating_point_range=float_range(0.0, 86400.0))
 
         self.wanted = []
         for name in topics:
@@ -282,10 +296,14 @@ def _usage(argv: list[str]) -> argparse.Namespace:
 def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder_node`` console script."""
     argv = sys.argv if args is None else args
-    _usage(rclpy.utilities.remove_ros_args(argv)[1:])
     # Own SIGINT/SIGTERM handlers: the context must outlive the signal so that the messages
     # still in flight are drained and the bag is finished cleanly.
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        _usage(rclpy.utilities.remove_ros_args(argv)[1:])
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
+        print(f'[{NODE_NAME}] error: {exc}'.strip(), file=sys.stderr)
+        return 2
     node = None
     status = 0
     try:
@@ -297,7 +315,7 @@ def main(args: list[str] | None = None) -> int:
         pass
     except ExternalShutdownException:
         pass
-    except BagError as exc:
+    except (BagError, ParameterException) as exc:
         print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
         status = 2
     finally:

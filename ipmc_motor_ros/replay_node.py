@@ -15,13 +15,20 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .bag.errors import BagError
 from .bag.reader import BagReader
-from .bag.rosutil import declare_read_only, dict_to_qos, import_message
+from .bag.rosutil import (
+    declare_read_only,
+    dict_to_qos,
+    float_range,
+    import_message,
+    shipped_defaults,
+)
 
 NODE_NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'
@@ -46,28 +53,32 @@ class ReplayNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        def declare(name, value, text, **extra):
-            return declare_read_only(self, name, value, text, **extra)
+        defaults = shipped_defaults(NODE_NAME)
+
+        def declare(name, text, **extra):
+            return declare_read_only(self, defaults, name, text, **extra)
 
         positive = [FloatingPointRange(from_value=1e-3, to_value=1e3, step=0.0)]
-        bag = declare('bag', '', 'bag directory or .mcap file to replay (required)')
-        self.rate = declare('rate', 1.0, 'playback speed factor', floating_point_range=positive)
-        self.loop = declare('loop', False, 'start over at the end')
-        self.start_offset = declare('start_offset', 0.0, 'skip this many seconds of the bag',
+        bag = declare('bag', 'bag directory or .mcap file to replay (required)')
+        self.rate = declare('rate', 'playback speed factor', floating_point_range=positive)
+        self.loop = declare('loop', 'start over at the end')
+        self.start_offset = declare('start_offset', 'skip this many seconds of the bag',
                                     floating_point_range=[FloatingPointRange(
                                         from_value=0.0, to_value=1e9, step=0.0)])
-        topics = declare('topics', [''], 'recorded topics to replay (empty: all)',
+        topics = declare('topics', 'recorded topics to replay (empty: all)',
                          type=ParameterType.PARAMETER_STRING_ARRAY)
-        remaps = declare('remap', [''], 'from:=to topic renames (recorded name := new name)',
+        remaps = declare('remap', 'from:=to topic renames (recorded name := new name)',
                          type=ParameterType.PARAMETER_STRING_ARRAY)
-        self.publish_clock = declare('publish_clock', True,
+        self.publish_clock = declare('publish_clock',
                                      'publish /clock (bag time) when the bag has no /clock')
-        self.clock_rate = declare('clock_rate', 100.0, 'generated /clock rate in Hz',
+        self.clock_rate = declare('clock_rate', 'generated /clock rate in Hz',
                                   floating_point_range=positive)
-        self.delay = declare('delay', 0.5, 'seconds to wait after creating the publishers')
+        self.delay = declare('delay', 'seconds to wait after creating the publishers',
+                             floating_point_range=float_range(0.0, 60.0))
         self.wait_for_matched = declare(
-            'wait_for_matched', 0.0,
-            'wait up to this many seconds until every publisher has a subscriber (0: no)')
+            'wait_for_matched',
+            'wait up to this many seconds until every publisher has a subscriber (0: no)',
+            floating_point_range=float_range(0.0, 3600.0))
 
         if not bag:
             raise BagError('parameter bag is required (-p bag:=PATH)')
@@ -218,14 +229,18 @@ def replay(bag: str, *, rate: float = 1.0, loop: bool = False, start: float = 0.
 def main(args: list[str] | None = None) -> int:
     """Entry point of the ``replay_node`` console script."""
     argv = sys.argv if args is None else args
-    argparse.ArgumentParser(
+    parser = argparse.ArgumentParser(
         prog=NODE_NAME,
         description='Replay a rosbag2 MCAP bag with its original timing and QoS. ROS '
                     'parameters (--ros-args -p name:=value or --params-file '
                     'config/replay_node.yaml): bag (required), rate, loop, start_offset, '
-                    'topics, remap, publish_clock, clock_rate, delay, wait_for_matched.',
-    ).parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+                    'topics, remap, publish_clock, clock_rate, delay, wait_for_matched.')
+    try:
+        parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+        rclpy.init(args=argv)
+    except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
+        print(f'[{NODE_NAME}] error: {exc}'.strip(), file=sys.stderr)
+        return 2
     node = None
     status = 0
     try:
@@ -234,7 +249,7 @@ def main(args: list[str] | None = None) -> int:
         print(f'[{NODE_NAME}] published {count} messages', file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except BagError as exc:
+    except (BagError, ParameterException) as exc:
         print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
         status = 2
     finally:

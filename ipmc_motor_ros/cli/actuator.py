@@ -7,10 +7,10 @@ import argparse
 import numpy as np
 
 from ..model import actuator as act
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, ModelError
 from ..model.waveforms import WAVEFORMS, sample_waveform
 from . import CliError
-from .common import finite_float, positive_float, pyplot, save_figure, writable_path, write_csv
+from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
 
 CSV_COLUMNS = ('time_s', 'input_voltage_v', 'polymer_voltage_v', 'current_a',
                'curvature_1pm', 'tip_deflection_m')
@@ -23,12 +23,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         description='Simulate one IPMC actuator (sample of Table 2) on a step, square or '
                     'sine input voltage; print a summary, optionally write CSV and PNG.')
     p.add_argument('--waveform', choices=WAVEFORMS, default='square')
-    p.add_argument('--amplitude', type=finite_float, default=1.25, metavar='V',
-                   help='input amplitude in volts (default 1.25)')
+    p.add_argument('--amplitude', type=float_in(-10.0, 10.0), default=1.25, metavar='V',
+                   help='input amplitude in volts, [-10, 10] (default 1.25; a negative value '
+                        'with an exponent needs the --amplitude=-1e-1 form)')
     p.add_argument('--period', type=positive_float, default=15.0, metavar='S',
                    help='period in seconds for square and sine (default 15)')
-    p.add_argument('--duration', type=positive_float, default=30.0, metavar='S',
-                   help='simulated time in seconds (default 30)')
+    p.add_argument('--duration', type=float_in(0.0, 3600.0, low_open=True), default=30.0,
+                   metavar='S', help='simulated time in seconds, (0, 3600] (default 30)')
     p.add_argument('--sample', type=int, default=None, metavar='N',
                    help='IPMC sample of Table 2 (default: the config default, 1)')
     p.add_argument('--config', default=None, metavar='FILE',
@@ -52,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(f'--duration {args.duration} is shorter than one step ({dt} s)')
     u = sample_waveform(args.waveform, args.amplitude, args.period, n, dt)
     sim = act.ActuatorSimulator(params, 1)
-    tr = {k: (v[:, 0] if v.ndim == 2 else v) for k, v in sim.run(u).items()}
+    try:
+        tr = {k: (v[:, 0] if v.ndim == 2 else v) for k, v in sim.run(u).items()}
+    except ModelError as exc:
+        raise CliError(str(exc)) from None
     print_summary(args, params, tr)
     if csv_path is not None:
         write_csv(csv_path, CSV_COLUMNS, [tr[c] for c in CSV_COLUMNS])

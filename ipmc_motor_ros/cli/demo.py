@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from . import CliError
-from .common import positive_float
+from .common import float_in, positive_float
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -18,8 +18,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     'summarised.')
     p.add_argument('--duration', type=positive_float, default=50.0, metavar='S',
                    help='simulated seconds (default %(default)s)')
-    p.add_argument('--real-time-factor', type=positive_float, default=5.0, metavar='X',
-                   help='simulation speed over wall time (default %(default)s)')
+    p.add_argument('--real-time-factor', type=float_in(0.0, 1000.0, low_open=True),
+                   default=5.0, metavar='X',
+                   help='simulation speed over wall time, (0, 1000] (default %(default)s; '
+                        'the recorder drops nothing up to about 6 on 2 cores)')
     p.add_argument('--runs-dir', default='runs', metavar='DIR',
                    help='where the run directory is created (default %(default)s)')
     p.add_argument('--model-config', default='paper_stepping', metavar='NAME')
@@ -40,6 +42,8 @@ def run(args: argparse.Namespace) -> int:
         bag = run_demo(args.duration, args.real_time_factor, args.runs_dir, args.model_config)
         report(bag, args.duration, period)
     except DemoError as exc:
+        if 'cannot create the run directory' in str(exc):
+            raise CliError(str(exc)) from None
         print(f'ipmc-motor demo: FAILED: {exc}')
         return 1
     print('ipmc-motor demo: OK')

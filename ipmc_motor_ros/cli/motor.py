@@ -14,7 +14,7 @@ from ..model import motor as mm
 from ..model.drive import OpenLoopDrive
 from ..model.errors import ConfigError, ModelError
 from . import CliError
-from .common import finite_float, positive_float, pyplot, save_figure, writable_path, write_csv
+from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
 
 
 def motor_csv_header(n: int) -> list[str]:
@@ -35,13 +35,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--config', default='paper_stepping', metavar='NAME',
                    help='motor config: a shipped name (%(default)s, paper_literal) or a YAML '
                         'path')
-    p.add_argument('--duration', type=positive_float, default=50.0, metavar='S')
-    p.add_argument('--amplitude', type=finite_float, default=None, metavar='V',
+    p.add_argument('--duration', type=float_in(0.0, 1000.0, low_open=True), default=50.0,
+                   metavar='S', help='simulated seconds, (0, 1000] (default 50)')
+    p.add_argument('--amplitude', type=float_in(0.0, 10.0), default=None, metavar='V',
                    help='phase voltage amplitude (default: the config\'s, 1.0 V)')
     p.add_argument('--period', type=positive_float, default=None, metavar='S',
                    help='period Ts of eq 7 (default: the config\'s, 12.5 s)')
-    p.add_argument('--load-torque', type=finite_float, default=0.0, metavar='NM',
-                   help='load torque, positive resists the rotation (default 0)')
+    p.add_argument('--load-torque', type=float_in(-1.0, 1.0), default=0.0, metavar='NM',
+                   help='load torque in [-1, 1] N m, positive resists the rotation (default 0; '
+                        'write a negative value with an exponent as --load-torque=-1e-7)')
     p.add_argument('--csv', default=None, metavar='PATH')
     p.add_argument('--plot', default=None, metavar='PATH')
     p.add_argument('--cache-dir', default=None, metavar='DIR',
@@ -153,20 +155,30 @@ def run_characterize(args: argparse.Namespace) -> int:
         raise CliError(f'--periods {args.periods!r}: expected comma-separated numbers') from None
     if not periods or any(not (math.isfinite(p) and p > 0) for p in periods):
         raise CliError(f'--periods {args.periods!r}: values must be finite and > 0')
+    sim = _simulator(args.config, args.cache_dir)
+    shortest = 20 * sim.config.time_step_s
+    if periods[0] < shortest:
+        raise CliError(f'--periods: Ts = {periods[0]:g} s is shorter than {shortest:g} s '
+                       '(20 physics steps)')
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise CliError(f'cannot create {out}: {exc}') from None
+        raise CliError(f'cannot create {out}: {exc.strerror or exc}') from None
     speed_csv = writable_path(out / 'speed_vs_period.csv', 'CSV file')
     pull_csv = writable_path(out / 'pull_out.csv', 'CSV file')
-    sim = _simulator(args.config, args.cache_dir)
     print(f'characterising {sim.config.name}: Ts = {periods} s')
     try:
         speeds = ch.speed_sweep(sim, periods)
         pull = [ch.pull_out_torque_nm(sim, p.period_s, high_nm=args.max_load) for p in speeds]
     except ConfigError as exc:
         raise CliError(str(exc)) from None
+    full = [p.period_s for p in speeds if p.full_steps]
+    lost = [p.period_s for p in speeds if not p.full_steps and full and p.period_s < min(full)]
+    if full and lost:
+        rate = ch.max_step_rate_hz(sim, max(lost), min(full))
+        print(f'highest step rate without lost steps: {rate:.3f} stages/s '
+              f'(Ts = {2.0 / rate:.2f} s, bisected between {max(lost):g} and {min(full):g} s)')
     print(f'{"Ts [s]":>8} {"rate [1/s]":>11} {"speed [rad/s]":>14} {"full steps":>11} '
           f'{"pull-out [N m]":>15}')
     for p, tq in zip(speeds, pull):

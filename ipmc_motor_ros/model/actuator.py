@@ -707,6 +707,10 @@ class ActuatorSimulator:
         v_out = np.empty_like(u)
         y_out = np.empty_like(u)
         _run(self.polymer_voltage_v, self.curvature_1pm, u, h, self._p, v_out, y_out)
+        if n and not np.all(np.isfinite(v_out[-1])):
+            raise SimulationError(
+                f'the integration diverged (|V| = {np.nanmax(np.abs(v_out)):.3g} V): the input '
+                f'of up to {np.max(np.abs(u)):g} V is beyond what h = {h:g} s resolves')
         t = self.time_s + h * np.arange(1, n + 1)
         self.time_s = float(t[-1]) if n else self.time_s
         self._steps += n

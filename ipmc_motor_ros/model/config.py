@@ -44,12 +44,14 @@ def config_dir() -> Path:
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a YAML mapping from ``path``; missing, unreadable or not a mapping: ConfigError."""
     p = Path(path)
+    if p.is_dir():
+        raise ConfigError(f'config path {p} is a directory, not a YAML file')
     if not p.is_file():
         raise ConfigError(f'config file not found: {p}')
     try:
         with p.open('r', encoding='utf-8') as fh:
             data = yaml.safe_load(fh)
-    except (OSError, yaml.YAMLError) as exc:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise ConfigError(f'cannot read config file {p}: {exc}') from exc
     if not isinstance(data, dict):
         raise ConfigError(f'config file {p} must hold a mapping, not {type(data).__name__}')
