@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import conversions as conv
+from .model.drive import OpenLoopPhase
 from .node_runtime import LazyNodeClass, node_usage, run_main
 from .ros_params import ParamSpec, check_changes, declare_all, load_defaults
 
@@ -85,61 +86,6 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
         return (f'min_period ({v["min_period"]} s) must be <= period ({v["period"]} s)',
                 ('min_period', 'period'))
     return '', ()
-
-
-class PhaseClock:
-    """The open-loop drive's phase, integrated so that a new speed never jumps the phase.
-
-    ``t_eff`` is the time fed to the eq (7) waveform of period ``period_s``: it runs at
-    ``rate`` = period_s / Ts_commanded (1 = the paper's drive, 0 = stopped) and stops at
-    ``stop_at`` (a stage boundary, where eq (7) with phases 0/pi gives 0 V) for a position
-    command. One stage (``stage_angle`` of rotor travel) is half a period.
-    """
-
-    def __init__(self, period_s: float, stage_angle_rad: float):
-        self.period_s = period_s
-        self.stage_angle_rad = stage_angle_rad
-        self.t_eff = 0.0
-        self.rate = 1.0
-        self.stop_at: float | None = None
-        self._last: float | None = None
-
-    def advance(self, t_s: float) -> float:
-        """Advance to the clock time ``t_s`` and return the waveform time."""
-        if self._last is None or t_s < self._last:
-            self._last = t_s
-        dt = t_s - self._last
-        self._last = t_s
-        step = self.rate * dt
-        if self.stop_at is not None:
-            gap = self.stop_at - self.t_eff
-            step = max(-abs(step), min(abs(step), gap)) if gap else 0.0
-        self.t_eff += step
-        return self.t_eff
-
-    def hold(self, t_s: float) -> None:
-        """Let clock time pass without advancing the phase (drive disabled)."""
-        self._last = t_s
-
-    def open_loop_angle(self) -> float:
-        """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
-        return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad
-
-    def set_speed(self, speed_radps: float, min_period_s: float) -> float:
-        """Step at ``|speed|`` (sign ignored here), not faster than ``min_period_s``."""
-        self.stop_at = None
-        if speed_radps == 0.0:
-            self.rate = 0.0
-            return math.inf
-        ts = max(2.0 * self.stage_angle_rad / abs(speed_radps), min_period_s)
-        self.rate = self.period_s / ts
-        return ts
-
-    def set_position(self, angle_rad: float, min_period_s: float, period_s: float) -> None:
-        """Step to the stage boundary nearest ``angle_rad`` at the period ``period_s``."""
-        stages = round(angle_rad / self.stage_angle_rad)
-        self.stop_at = stages * 0.5 * self.period_s
-        self.rate = self.period_s / max(period_s, min_period_s)
 
 
 def _build_node_class():
@@ -242,7 +188,7 @@ def _build_node_class():
             self._enc_timeout = float(p['encoder_timeout'])
             self._build_open()
             if rebuild or old is None or old['period'] != p['period']:
-                phase = PhaseClock(float(p['period']), self._config.stage_angle_rad)
+                phase = OpenLoopPhase(float(p['period']), self._config.stage_angle_rad)
                 prev = getattr(self, '_phase', None)
                 if prev is not None and not rebuild:   # keep the phase, new period
                     phase.t_eff = prev.t_eff * p['period'] / prev.period_s

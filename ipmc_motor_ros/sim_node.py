@@ -35,7 +35,7 @@ SPECS: tuple[ParamSpec, ...] = (
               0.0, 60.0),
     ParamSpec('visualization_full_mesh', 'bool',
               'markers with every surface triangle (3D view, ~25 ms per message) instead '
-              'of the top faces seen along the rotor axis (~4 ms)'),
+              'of the rotor top faces and the strips\' FEM mid-lines (~1 ms)'),
     ParamSpec('real_time_factor', 'double', 'simulated s per wall s: 1 = wall clock, '
               '> 1 faster, 0 = as fast as possible (not 1: /clock is published)', '',
               0.0, 1000.0),
@@ -427,7 +427,7 @@ def _build_node_class():
 
         def _publish_markers(self, stamp: Any) -> None:
             # default: rotor top faces (built once) and the strips' FEM mid-lines, about
-            # 0.5 ms a message; full mesh: every surface triangle (about 4 ms, 3D viewers)
+            # 1 ms a message; full mesh: every surface triangle (about 25 ms, 3D viewers)
             pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
             try:
                 if self._rotor_points is None:

@@ -38,9 +38,12 @@ def test_actuator_run_writes_csv_and_plot(tmp_path, capsys):
 
 
 @pytest.mark.parametrize('args, words', [
-    (['--duration', '-1'], 'must be a finite number > 0'),
+    (['--duration', '-1'], "'-1' is outside (0, 3600]"),
+    (['--duration', '1e12'], 'is outside (0, 3600]'),
+    (['--amplitude', '300'], 'is outside [-10, 10]'),
     (['--waveform', 'triangle'], 'invalid choice'),
-    (['--amplitude', 'nan'], 'must be finite'),
+    (['--amplitude', 'nan'], "'nan' is outside [-10, 10]"),
+    (['--config', '/tmp'], 'is a directory, not a YAML file'),
     (['--csv', '/proc/nope/x.csv'], 'cannot create the directory'),
     (['--sample', '9'], 'unknown sample 9'),
     (['--config', '/nonexistent/act.yaml'], 'config file not found'),
@@ -71,8 +74,9 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
 
 @pytest.mark.parametrize('args, words', [
     (['--config', 'no_such_motor'], 'unknown motor config'),
-    (['--duration', '0'], 'must be a finite number > 0'),
-    (['--load-torque', 'inf'], 'must be finite'),
+    (['--duration', '0'], "'0' is outside (0, 1000]"),
+    (['--load-torque', 'inf'], "'inf' is outside [-1, 1]"),
+    (['--load-torque', '1e300'], 'is outside [-1, 1]'),
 ])
 def test_motor_bad_arguments(args, words):
     proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'motor', *args],

@@ -9,6 +9,7 @@ from visualization_msgs.msg import Marker
 
 from ipmc_motor_ros import conversions as conv
 from ipmc_motor_ros import driver_node, ros_params, sim_node
+from ipmc_motor_ros.model import drive
 from ipmc_motor_ros.model.errors import ConfigError
 from ipmc_motor_ros.model.motor import MotorState
 
@@ -260,7 +261,7 @@ def test_pacer_overrun_reanchors_and_counts():
 
 
 def test_phase_clock_velocity_and_position():
-    pc = driver_node.PhaseClock(period_s=12.5, stage_angle_rad=math.pi / 2)
+    pc = drive.OpenLoopPhase(period_s=12.5, stage_angle_rad=math.pi / 2)
     pc.advance(0.0)
     assert pc.advance(6.25) == pytest.approx(6.25)
     assert pc.open_loop_angle() == pytest.approx(math.pi / 2)

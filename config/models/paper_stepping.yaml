@@ -53,5 +53,6 @@ deviations:
     pawl; strips 3 and 4 mounted with reversed polarity so that the paper's phases (eq 7)
     make 1 and 3 push while 2 and 4 bend clear, and the reverse.
   - >-
-    Tooth 1 starts midway between actuators 2 and 1 (-45 deg), the handoff position of the
-    paper's section 3.3.
+    Tooth 1 starts at -38.9 deg from actuator 1: the handoff position of this geometry (the
+    paper's section 3.3 puts it midway between actuators 2 and 1, -45 deg; the 6 deg tilt
+    moves it), so that the first stage is a full 90 deg too.

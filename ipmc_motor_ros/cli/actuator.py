@@ -89,6 +89,14 @@ def print_summary(args: argparse.Namespace, params: act.ActuatorParams,
         ('steady curvature at V_ss', f'{float(act.static_curvature_1pm(v_ss, params)):.3f} 1/m'),
         ('peak |tip deflection|', f'{np.max(np.abs(tr["tip_deflection_m"])) * 1e3:.3f} mm'),
     ]
+    u, v = tr['input_voltage_v'], tr['polymer_voltage_v']
+    flips = np.flatnonzero(u[1:] * u[:-1] < 0)
+    if flips.size:
+        # Table 3's "initial current": at the reversal, (U_new - V)/R with V continuous
+        k = int(flips[-1])
+        i0 = abs(u[k + 1] - v[k]) / params.resistance_ohm
+        rows.insert(3, ('current at last reversal (Table 3)',
+                        f'{i0 * 1e3:.3f} mA at t = {tr["time_s"][k]:g} s'))
     width = max(len(r[0]) for r in rows)
     for name, value in rows:
         print(f'{name:<{width}}  {value}')

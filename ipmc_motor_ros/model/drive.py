@@ -2,6 +2,8 @@
 
 * :class:`OpenLoopDrive`: eq (7), ``U_k = U sin(2 pi t/Ts + phi_k)`` with a ramp-in, a
   direction (phase order: ``-1`` plays the sequence backwards in time) and a voltage limit.
+* :class:`OpenLoopPhase`: the open-loop drive's phase for commanded speeds and positions
+  (a new speed never jumps the phase; a position stops at a stage boundary).
 * :class:`Encoder`: an incremental encoder on the rotor (counts per revolution, optional
   Gaussian count noise from a seeded generator, filtered velocity estimate).
 * :class:`ClosedLoopDrive`: commutation on the encoder (paper section 3.3): the stage
@@ -83,6 +85,61 @@ class OpenLoopDrive:
         u = (ramp * self.amplitude_v)[:, None] * np.sin(wt[:, None]
                                                         + self.phase_offsets_rad[None, :])
         return np.clip(u, -self.max_voltage_v, self.max_voltage_v)
+
+
+class OpenLoopPhase:
+    """The open-loop drive's phase, integrated so that a new speed never jumps the phase.
+
+    ``t_eff`` is the time fed to the eq (7) waveform of period ``period_s``: it runs at
+    ``rate`` = period_s / Ts_commanded (1 = the paper's drive, 0 = stopped) and stops at
+    ``stop_at`` (a stage boundary, where eq (7) with phases 0/pi gives 0 V) for a position
+    command. One stage (``stage_angle`` of rotor travel) is half a period.
+    """
+
+    def __init__(self, period_s: float, stage_angle_rad: float):
+        self.period_s = period_s
+        self.stage_angle_rad = stage_angle_rad
+        self.t_eff = 0.0
+        self.rate = 1.0
+        self.stop_at: float | None = None
+        self._last: float | None = None
+
+    def advance(self, t_s: float) -> float:
+        """Advance to the clock time ``t_s`` and return the waveform time."""
+        if self._last is None or t_s < self._last:
+            self._last = t_s
+        dt = t_s - self._last
+        self._last = t_s
+        step = self.rate * dt
+        if self.stop_at is not None:
+            gap = self.stop_at - self.t_eff
+            step = max(-abs(step), min(abs(step), gap)) if gap else 0.0
+        self.t_eff += step
+        return self.t_eff
+
+    def hold(self, t_s: float) -> None:
+        """Let clock time pass without advancing the phase (drive disabled)."""
+        self._last = t_s
+
+    def open_loop_angle(self) -> float:
+        """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
+        return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad
+
+    def set_speed(self, speed_radps: float, min_period_s: float) -> float:
+        """Step at ``|speed|`` (sign ignored here), not faster than ``min_period_s``."""
+        self.stop_at = None
+        if speed_radps == 0.0:
+            self.rate = 0.0
+            return math.inf
+        ts = max(2.0 * self.stage_angle_rad / abs(speed_radps), min_period_s)
+        self.rate = self.period_s / ts
+        return ts
+
+    def set_position(self, angle_rad: float, min_period_s: float, period_s: float) -> None:
+        """Step to the stage boundary nearest ``angle_rad`` at the period ``period_s``."""
+        stages = round(angle_rad / self.stage_angle_rad)
+        self.stop_at = stages * 0.5 * self.period_s
+        self.rate = self.period_s / max(period_s, min_period_s)
 
 
 class Encoder:
