@@ -109,12 +109,15 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
 
     node.create_subscription(JointState, 'joint_states', on_joint_state, 10)
     pause = node.create_client(SetBool, '/sim_node/pause')
+    enable = node.create_client(SetBool, '/driver_node/enable')
     try:
         # off the wall clock the sim publishes /clock and the others follow it
         sim_time = 'true' if real_time_factor != 1.0 else 'false'
         children.append(_spawn('recorder_node', {'output': str(bag_dir),
                                                  'use_sim_time': sim_time}, log_dir, env))
-        children.append(_spawn('driver_node', {'use_sim_time': sim_time}, log_dir, env))
+        # disabled until the sim runs, so the drive's phase starts with the simulation
+        children.append(_spawn('driver_node', {'use_sim_time': sim_time,
+                                               'start_enabled': 'false'}, log_dir, env))
         children.append(_spawn('sim_node', {'real_time_factor': repr(float(real_time_factor)),
                                             'model_config': model_config,
                                             'start_paused': 'true'}, log_dir, env))
@@ -129,7 +132,7 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
         deadline = time.monotonic() + startup_timeout_s
         while True:
             check_alive()
-            ready = (pause.service_is_ready()
+            ready = (pause.service_is_ready() and enable.service_is_ready()
                      and node.count_publishers('phase_voltages') >= 1
                      and node.count_subscribers('phase_voltages') >= 2    # sim + recorder
                      and node.count_subscribers('joint_states') >= 2)    # recorder + us
@@ -139,10 +142,12 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
                 raise DemoError(f'the nodes did not come up within {startup_timeout_s:g} s')
             executor.spin_once(timeout_sec=0.1)
         time.sleep(0.5)        # one more discovery round of the recorder (0.2 s period)
-        future = pause.call_async(SetBool.Request(data=False))
-        executor.spin_until_future_complete(future, timeout_sec=10.0)
-        if not future.done() or not future.result().success:
-            raise DemoError('could not unpause sim_node (~/pause service)')
+        for client, data, what in ((pause, False, 'unpause sim_node (~/pause)'),
+                                   (enable, True, 'enable driver_node (~/enable)')):
+            future = client.call_async(SetBool.Request(data=data))
+            executor.spin_until_future_complete(future, timeout_sec=10.0)
+            if not future.done() or not future.result().success:
+                raise DemoError(f'could not {what}')
         out('demo: running (rotor angle from joint_states)')
         t_wall0 = time.monotonic()
         next_report = 0.0
