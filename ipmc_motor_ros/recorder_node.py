@@ -33,11 +33,10 @@ from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
 from .bag.rosutil import (
-    declare_read_only,
     float_range,
     import_message,
     qos_to_dict,
-    shipped_defaults,
+    read_only_declarer,
     subscription_qos,
 )
 from .bag.writer import BagWriter
@@ -81,10 +80,7 @@ class RecorderNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        defaults = shipped_defaults(NODE_NAME)
-
-        def declare(name, text, **extra):
-            return declare_read_only(self, defaults, name, text, **extra)
+        declare = read_only_declarer(self, NODE_NAME)
 
         output = declare('output', 'bag directory to create (empty: runs/<timestamp>)')
         topics = declare('topics',

@@ -14,7 +14,7 @@ import sys
 import time
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, ParameterType
+from rcl_interfaces.msg import ParameterType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -23,11 +23,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from .bag.errors import BagError
 from .bag.reader import BagReader
 from .bag.rosutil import (
-    declare_read_only,
     dict_to_qos,
     float_range,
     import_message,
-    shipped_defaults,
+    read_only_declarer,
 )
 
 NODE_NAME = 'replay_node'
@@ -53,18 +52,14 @@ class ReplayNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        defaults = shipped_defaults(NODE_NAME)
+        declare = read_only_declarer(self, NODE_NAME)
 
-        def declare(name, text, **extra):
-            return declare_read_only(self, defaults, name, text, **extra)
-
-        positive = [FloatingPointRange(from_value=1e-3, to_value=1e3, step=0.0)]
+        positive = float_range(1e-3, 1e3)
         bag = declare('bag', 'bag directory or .mcap file to replay (required)')
         self.rate = declare('rate', 'playback speed factor', floating_point_range=positive)
         self.loop = declare('loop', 'start over at the end')
         self.start_offset = declare('start_offset', 'skip this many seconds of the bag',
-                                    floating_point_range=[FloatingPointRange(
-                                        from_value=0.0, to_value=1e9, step=0.0)])
+                                    floating_point_range=float_range(0.0, 1e9))
         topics = declare('topics', 'recorded topics to replay (empty: all)',
                          type=ParameterType.PARAMETER_STRING_ARRAY)
         remaps = declare('remap', 'from:=to topic renames (recorded name := new name)',

@@ -127,6 +127,16 @@ def declare_read_only(node: Any, defaults: dict[str, Any], name: str, text: str,
         ParameterDescriptor(description=text, read_only=True, **extra)).value
 
 
+def read_only_declarer(node: Any, node_name: str) -> Any:
+    """Return ``declare(name, text, **extra)`` for ``node``, defaults from its shipped YAML."""
+    defaults = shipped_defaults(node_name)
+
+    def declare(name: str, text: str, **extra: Any) -> Any:
+        return declare_read_only(node, defaults, name, text, **extra)
+
+    return declare
+
+
 def float_range(low: float, high: float) -> list[Any]:
     """Return a ParameterDescriptor ``floating_point_range`` [low, high]."""
     from rcl_interfaces.msg import FloatingPointRange
