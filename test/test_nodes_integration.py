@@ -261,7 +261,10 @@ def test_clock_consistent_with_use_sim_time(nodes, observer):
     ticks = np.diff(clocks) / 0.01                                    # one /clock per tick
     assert np.allclose(ticks, np.round(ticks), atol=1e-6)
     stamps = np.array([s for s, _ in obs.js_now])
-    assert np.isin(np.round(stamps, 6), np.round(clocks, 6)).mean() > 0.5
+    # every state stamp is a /clock tick value: on the 10 ms grid and within the clock's span
+    # (free running, the observer may miss messages of either topic, so no one-to-one match)
+    assert np.allclose(stamps / 0.01, np.round(stamps / 0.01), atol=1e-6)
+    assert clocks[0] - 0.01 <= stamps.min() and stamps.max() <= clocks[-1] + 0.1
     # the observer's ROS clock follows /clock: a state stamp is never ahead of it, and
     # the observer's time is simulated time (near the stamps, not the wall clock)
     for stamp, now in obs.js_now[50:]:
