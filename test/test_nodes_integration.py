@@ -261,14 +261,19 @@ def test_clock_consistent_with_use_sim_time(nodes, observer):
     ticks = np.diff(clocks) / 0.01                                    # one /clock per tick
     assert np.allclose(ticks, np.round(ticks), atol=1e-6)
     stamps = np.array([s for s, _ in obs.js_now])
-    # every state stamp is a /clock tick value: on the 10 ms grid and within the clock's span
-    # (free running, the observer may miss messages of either topic, so no one-to-one match)
+    # every state stamp is a /clock tick value: on the same 10 ms grid, and the two topics
+    # cover the same stretch of simulated time. Free running, the observer may miss
+    # messages of either topic and its two subscriptions match the publisher at different
+    # moments, so neither a one-to-one match nor equal first values can be required.
     assert np.allclose(stamps / 0.01, np.round(stamps / 0.01), atol=1e-6)
-    assert clocks[0] - 0.01 <= stamps.min() and stamps.max() <= clocks[-1] + 0.1
-    # the observer's ROS clock follows /clock: a state stamp is never ahead of it, and
-    # the observer's time is simulated time (near the stamps, not the wall clock)
+    overlap_s = min(stamps.max(), clocks.max()) - max(stamps.min(), clocks.min())
+    assert overlap_s > 0.5, (stamps.min(), stamps.max(), clocks.min(), clocks.max())
+    # the observer's ROS clock follows /clock: a state stamp is not ahead of it by more
+    # than a few ticks (the clock's best-effort depth-1 subscription may deliver a tick's
+    # /clock after that tick's state), and the observer's time is simulated time (near
+    # the stamps, not the wall clock)
     for stamp, now in obs.js_now[50:]:
-        assert stamp <= now + 1e-9
+        assert stamp <= now + 0.05 + 1e-9
         assert now - stamp < 30.0
     assert obs.node.get_clock().now().nanoseconds * 1e-9 < 1e6
 
