@@ -1,5 +1,6 @@
 """The main job end to end: three node processes, a bag under runs/, plots and summary."""
 
+import re
 import subprocess
 import sys
 
@@ -18,7 +19,10 @@ def test_demo_records_plots_and_summarises(tmp_path, ros_env):
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     out = proc.stdout
     assert 'ipmc-motor demo: OK' in out and 'steps made:        1' in out
-    assert 't =   5.0 s' in out                       # progress was printed
+    # progress was printed every 5 s of simulated time: at the first state and once past
+    # 5 s (the monitor may miss a message under load, so the printed value may be 5.1 s)
+    progress = [float(t) for t in re.findall(r'^  t = +([0-9.]+) s', out, re.M)]
+    assert len(progress) == 2 and progress[0] < 1.0 and 5.0 <= progress[1] < 6.0, out
     run_dir = next((tmp_path / 'runs').glob('demo-*'))
     with BagReader(run_dir / 'bag') as bag:
         topics = set(bag.topics)

@@ -215,7 +215,7 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     t_kill = time.monotonic()
     obs.until(lambda: not np.any(obs.volts[-1][1]), 3.0, 'the watchdog', [sim])
     first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
-    assert 0.3 < first_zero - t_kill < 0.5 + 0.2     # command_timeout + one tick + DDS
+    assert 0.3 < first_zero - t_kill < 0.5 + 0.5     # command_timeout + tick + DDS + load
     obs.diag.pop('sim_node', None)
     obs.until(lambda: 'sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['sim_node']

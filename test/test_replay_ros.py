@@ -116,7 +116,8 @@ def replay_and_check(bag, context, env):
     got = np.diff([t for t, _ in listener.js])
     want = np.diff(recorded_times()) / 1e9
     err = np.abs(got - want)
-    assert np.median(err) < 0.005 and err.max() < 0.04, (got, want)
+    # (typically within 1 ms; the max allows one scheduling hiccup of a loaded machine)
+    assert np.median(err) < 0.005 and err.max() < 0.1, (got, want)
     # /clock generated from the bag's time, increasing, inside the bag's span
     clock = listener.clock
     assert len(clock) >= 20

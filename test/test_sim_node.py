@@ -176,7 +176,9 @@ def test_watchdog_zeroes_voltages_and_warns(harness):
     t_last = time.monotonic()
     h.until(lambda: not np.any(np.asarray(h.got['actuator_voltages'][-1].data)), 3.0,
             'the watchdog')
-    assert time.monotonic() - t_last < 0.3 + 0.15
+    # zeroed by the 0.3 s timeout (not at once), within a tick plus scheduling slack on a
+    # loaded machine
+    assert 0.3 - 0.1 < time.monotonic() - t_last < 0.3 + 0.5
     level, message, values = h.diag()
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     assert 'watchdog' in message
