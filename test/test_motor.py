@@ -157,6 +157,19 @@ def test_energy_accounting(stepping):
         e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j, rel=1e-3)
     # and the mechanical output is a tiny share of the electrical input
     assert e.contact_work_j < 1e-3 * e.electrical_input_j
+    # the inequality, input >= stored + dissipated + friction + load work. The
+    # paper's actuator model is one-way (charge -> curvature; the circuit feels no back
+    # e.m.f.), so the work the strips do on the rotor is not drawn from the electrical
+    # port: it enters the ledger as the contact work, an input of its own (README).
+    total_in = e.electrical_input_j + e.contact_work_j
+    stored = e.electrical_stored_j + e.rotor_kinetic_j
+    dissipated = e.resistive_loss_j + e.leakage_loss_j
+    assert total_in >= (stored + dissipated + e.friction_loss_j + e.load_work_j) * (1 - 1e-6)
+    # ... and without that input the electrical side alone falls short by the mechanical work
+    # (which is the documented deviation, not hidden by the tolerance above)
+    shortfall = stored + dissipated + e.friction_loss_j + e.load_work_j - e.electrical_input_j
+    assert shortfall == pytest.approx(e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j,
+                                      rel=0.05, abs=1e-6 * e.electrical_input_j)
     stepping.load_torque_nm = 0.0
 
 
