@@ -228,6 +228,7 @@ def _build_node_class():
             self._saturated_ticks = 0
             self._watchdog = 'no command yet'
             self._watchdog_trips = 0
+            self._trip_age = -1.0      # command age when the watchdog last tripped (s)
             self._sim_errors = 0
             self._paused = bool(self._p['start_paused'])
             self._apply_params(self._p)
@@ -350,6 +351,7 @@ def _build_node_class():
             if stale:
                 if self._watchdog != 'timed out':
                     self._watchdog_trips += 1
+                    self._trip_age = now - self._cmd_wall
                     self.get_logger().warn(
                         f'watchdog: no valid phase_voltages for {now - self._cmd_wall:.3f} s '
                         f'(command_timeout {self._timeout:g} s); applying 0 V')
@@ -493,6 +495,7 @@ def _build_node_class():
                 else -1.0,
                 'watchdog': self._watchdog,
                 'watchdog_trips': self._watchdog_trips,
+                'watchdog_trip_age_s': self._trip_age,
                 'command_timeout_s': self._timeout,
                 'voltage_saturated': bool(self._saturated_now and u is self._cmd),
                 'saturated_ticks': self._saturated_ticks,

@@ -37,11 +37,29 @@ CONFIG = ROOT / 'config'
 DEG = math.pi / 180.0
 
 
+def installed_executable(name: str) -> Path | None:
+    """Return the node's console script: colcon's ``lib/ipmc_motor_ros/`` or pip's ``bin/``."""
+    prefix = Path(sys.prefix)
+    for exe in (prefix / 'lib' / 'ipmc_motor_ros' / name, prefix / 'bin' / name):
+        if exe.is_file() and os.access(exe, os.X_OK):
+            return exe
+    return None
+
+
 def node_command(name: str) -> list[str]:
-    exe = Path(sys.prefix) / 'lib' / 'ipmc_motor_ros' / name
-    if exe.is_file() and os.access(exe, os.X_OK):
-        return [str(exe)]
-    return [sys.executable, '-m', f'ipmc_motor_ros.{name}']
+    exe = installed_executable(name)
+    return [str(exe)] if exe else [sys.executable, '-m', f'ipmc_motor_ros.{name}']
+
+
+def test_nodes_start_from_installed_console_scripts():
+    # the venv of scripts/setup_venv.sh (README test command, CI) has the package installed:
+    # there the processes below are the real console scripts, not ``python -m``
+    if not (Path(sys.prefix) / '.ipmc_requirements').is_file():
+        pytest.skip('not running in the scripts/setup_venv.sh venv (package not installed)')
+    for name in ('sim_node', 'driver_node', 'recorder_node', 'replay_node'):
+        exe = installed_executable(name)
+        assert exe is not None, f'{name}: no console script in {sys.prefix}'
+        assert 'ipmc_motor_ros' in exe.read_text(), exe
 
 
 @pytest.fixture
@@ -215,11 +233,16 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     t_kill = time.monotonic()
     obs.until(lambda: not np.any(obs.volts[-1][1]), 3.0, 'the watchdog', [sim])
     first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
-    assert 0.3 < first_zero - t_kill < 0.5 + 0.5     # command_timeout + tick + DDS + load
+    # seen here: command_timeout after the kill (the last command came just before it),
+    # plus a tick, plus the DDS hop to this observer and scheduling slack of a loaded machine
+    assert 0.3 < first_zero - t_kill < 0.5 + 0.3
     obs.diag.pop('sim_node', None)
     obs.until(lambda: 'sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['sim_node']
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
+    # the sim's own account: zeroed at the first tick past command_timeout after the last
+    # command it received (10 ms ticks; margin for a late tick under load)
+    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.1
 
 
 def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):

@@ -182,6 +182,9 @@ def test_watchdog_zeroes_voltages_and_warns(harness):
     level, message, values = h.diag()
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     assert 'watchdog' in message
+    # the sim's own account: tripped at the first tick past command_timeout (10 ms ticks;
+    # the margin is for a late tick on a loaded machine)
+    assert 0.3 < float(values['watchdog_trip_age_s']) < 0.3 + 0.1
 
 
 def test_parameter_changes_validated(harness):
