@@ -19,8 +19,8 @@ import numpy as np
 
 from . import conversions as conv
 from .model.drive import OpenLoopPhase
-from .node_runtime import LazyNodeClass, node_usage, run_main
-from .ros_params import ParamSpec, check_changes, declare_all, load_defaults
+from .node_runtime import LazyNodeClass, node_usage, run_main, startup_refusals
+from .ros_params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'driver_node'
 
@@ -105,7 +105,7 @@ def _build_node_class():
 
     reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
-    class DriverNode(Node):
+    class DriverNode(RefusalCounting, Node):
         """Drive law -> phase_voltages at control_rate; enable service; 0 V on exit."""
 
         def __init__(self, **kwargs: Any) -> None:
@@ -115,6 +115,10 @@ def _build_node_class():
             decl = declare_all(self, SPECS, self._defaults, cross_check)
             self._refused_params = len(decl.refused)
             self._last_refusal = decl.refused[-1] if decl.refused else ''
+            self._params_file_refused = startup_refusals()   # dropped --params-file
+            for reason in self._params_file_refused:
+                self._refuse(reason)
+                self.get_logger().error(reason)
             p = decl.values
             cfg = self._try_config(p['model_config'])
             if isinstance(cfg, str):
@@ -350,6 +354,9 @@ def _build_node_class():
             if self._saturated:
                 level = max(level, conv.DIAG_WARN)
                 msgs.append('voltage saturated')
+            if self._params_file_refused:
+                level = conv.DIAG_ERROR
+                msgs.append('params file refused at start')
             n_rej = sum(self._rejected.values())
             values = {
                 'mode': self._p['mode'], 'command': self._p['command'],
@@ -393,11 +400,13 @@ def _build_node_class():
             if not reason and len(merged['phase_offsets']) != self._n:
                 reason = (f'phase_offsets: {len(merged["phase_offsets"])} values, expected '
                           f'{self._n}')
-            if reason:
-                self._refuse(reason)
-                self.get_logger().warn(f'parameter change refused: {reason}',
-                                       throttle_duration_sec=1.0)
+            # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
             return SetParametersResult(successful=not reason, reason=reason)
+
+        def _on_parameter_refused(self, reason: str) -> None:
+            self._refuse(reason)
+            self.get_logger().warn(f'parameter change refused: {reason}',
+                                   throttle_duration_sec=1.0)
 
         def _after_set_parameters(self, params: list[Any]) -> None:
             merged, _ = check_changes(SPEC_BY_NAME, self._p, params)

@@ -45,6 +45,57 @@ def run_main(args: list[str] | None, usage: Callable[[], str],
     return spin_node(make_node, args, events_executor=events_executor)
 
 
+_STARTUP_REFUSALS: list[str] = []
+
+
+def startup_refusals() -> list[str]:
+    """Return what :func:`spin_node` dropped from the command line (for the node to count)."""
+    return list(_STARTUP_REFUSALS)
+
+
+def drop_unusable_params_files(argv: list[str]) -> tuple[list[str], list[str]]:
+    """Remove each ``--params-file FILE`` whose FILE is missing, unreadable or not YAML.
+
+    rcl refuses the whole command line for such a file ("Couldn't parse params file") and
+    the node could not start. The long-running nodes keep running on bad input instead:
+    the file is dropped, the node starts on its shipped defaults and reports the problem
+    (log line and ``parameters_refused``). Returns the kept arguments and the reasons.
+    """
+    import yaml
+
+    kept: list[str] = []
+    reasons: list[str] = []
+    in_ros = False
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == '--ros-args':
+            in_ros = True
+        elif a == '--':
+            in_ros = False
+        elif in_ros and a == '--params-file' and i + 1 < len(argv):
+            path = argv[i + 1]
+            reason = ''
+            try:
+                with open(path, encoding='utf-8') as fh:
+                    data = yaml.safe_load(fh)
+                if not isinstance(data, dict):
+                    reason = 'not a mapping of node names to ros__parameters'
+            except FileNotFoundError:
+                reason = 'no such file'
+            except OSError as exc:
+                reason = f'cannot be read ({exc.strerror or exc})'
+            except yaml.YAMLError as exc:
+                reason = f'not valid YAML ({str(exc).splitlines()[0]})'
+            if reason:
+                reasons.append(f'--params-file {path}: {reason}; ignored, shipped defaults used')
+                i += 2
+                continue
+        kept.append(a)
+        i += 1
+    return kept, reasons
+
+
 def wants_help(argv: list[str]) -> bool:
     """Return True when ``--help``/``-h`` appears before any ``--ros-args``."""
     head = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
@@ -76,8 +127,12 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     def _interrupt(signum: int, frame: Any) -> None:
         stop.append(signum)
 
+    kept, reasons = drop_unusable_params_files(list(sys.argv if args is None else args))
+    _STARTUP_REFUSALS[:] = reasons
+    for reason in reasons:
+        print(f'error: {reason}', file=sys.stderr)
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        rclpy.init(args=kept, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
         print(f'error: {exc}'.strip(), file=sys.stderr)
         return 2

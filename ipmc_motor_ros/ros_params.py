@@ -298,3 +298,45 @@ def _shipped_name(prog: str) -> str:
         return str(shipped_params_path(prog))
     except ConfigError:
         return f'config/{prog}.yaml'
+
+
+class RefusalCounting:
+    """Node mixin: every refused parameter change is logged (throttled) and counted.
+
+    rclpy refuses an out-of-range, read-only or wrongly typed value from the descriptor
+    before any on-set callback runs, so a node's own callback never sees those refusals.
+    This mixin looks at the results of both public entry points instead (the parameter
+    services call ``set_parameters_atomically``, in-process code ``set_parameters``) and
+    hands every refusal, whoever made it, to the node's ``_on_parameter_refused(reason)``.
+    Put it before ``Node`` in the bases.
+    """
+
+    def _on_parameter_refused(self, reason: str) -> None:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def _note_refusal(self, result: Any) -> None:
+        if not result.successful:
+            self._on_parameter_refused(result.reason or 'refused')
+
+    def set_parameters(self, parameter_list: list[Any]) -> list[Any]:
+        """Set parameters one by one (rclpy semantics); count and log each refusal."""
+        from rclpy.exceptions import ParameterException
+        try:
+            results = super().set_parameters(parameter_list)  # type: ignore[misc]
+        except ParameterException as exc:
+            self._on_parameter_refused(str(exc))
+            raise
+        for result in results:
+            self._note_refusal(result)
+        return results
+
+    def set_parameters_atomically(self, parameter_list: list[Any]) -> Any:
+        """Set parameters all or none (rclpy semantics); count and log a refusal."""
+        from rclpy.exceptions import ParameterException
+        try:
+            result = super().set_parameters_atomically(parameter_list)  # type: ignore[misc]
+        except ParameterException as exc:
+            self._on_parameter_refused(str(exc))
+            raise
+        self._note_refusal(result)
+        return result

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from . import conversions as conv
-from .node_runtime import LazyNodeClass, node_usage, run_main
-from .ros_params import ParamSpec, check_changes, declare_all, load_defaults
+from .node_runtime import LazyNodeClass, node_usage, run_main, startup_refusals
+from .ros_params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'sim_node'
 
@@ -180,7 +180,7 @@ def _build_node_class():
 
     reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
-    class SimNode(Node):
+    class SimNode(RefusalCounting, Node):
         """The simulated motor: physics in substeps of the publish tick, state topics."""
 
         def __init__(self, **kwargs: Any) -> None:
@@ -191,6 +191,11 @@ def _build_node_class():
             self._p = decl.values
             self._refused_params = len(decl.refused)
             self._errors: list[str] = list(decl.refused)
+            self._params_file_refused = startup_refusals()   # dropped --params-file
+            for reason in self._params_file_refused:
+                self._refused_params += 1
+                self._count_refusal(reason)
+                self.get_logger().error(reason)
             self._model_fallback = ''
             sim = self._try_load(self._p['model_config'])
             if isinstance(sim, str):
@@ -475,6 +480,9 @@ def _build_node_class():
             if self._model_fallback:
                 level = conv.DIAG_ERROR
                 msgs.append('model_config refused at start')
+            if self._params_file_refused:
+                level = conv.DIAG_ERROR
+                msgs.append('params file refused at start')
             if self._sim_errors:
                 level = conv.DIAG_ERROR
                 msgs.append(f'{self._sim_errors} simulation errors')
@@ -552,12 +560,14 @@ def _build_node_class():
                               f'(actuator_names is read-only)')
                 else:
                     self._pending_sim = sim
-            if reason:
-                self._refused_params += 1
-                self._count_refusal(reason)
-                self.get_logger().warn(f'parameter change refused: {reason}',
-                                       throttle_duration_sec=1.0)
+            # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
             return SetParametersResult(successful=not reason, reason=reason)
+
+        def _on_parameter_refused(self, reason: str) -> None:
+            self._refused_params += 1
+            self._count_refusal(reason)
+            self.get_logger().warn(f'parameter change refused: {reason}',
+                                   throttle_duration_sec=1.0)
 
         def _after_set_parameters(self, params: list[Any]) -> None:
             merged, _ = check_changes(SPEC_BY_NAME, self._p, params)

@@ -164,7 +164,7 @@ def test_parameter_changes_validated(harness):
     h.until(lambda: np.max(np.abs(h.out[-1].data)) > 1.0 if h.out else False, 5.0,
             'the new amplitude')
     level, message, values = h.diag()
-    assert int(values['parameters_refused']) == 4   # the period range is refused by rclpy
+    assert int(values['parameters_refused']) == 5   # rclpy's range refusal (period) too
     assert values['last_parameter_refusal'].startswith('phase_offsets')
 
 

@@ -1,7 +1,12 @@
-"""Every node: defaults come from its shipped YAML; bad parameters give one line, exit 2."""
+"""Every node: defaults come from its shipped YAML; bad parameters are refused clearly.
+
+The recorder and replay tools exit 2 with one line; the long-running sim and driver nodes
+keep running on their shipped defaults and report the problem.
+"""
 
 import subprocess
 import sys
+import time
 
 import pytest
 import yaml
@@ -40,8 +45,6 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
     ('replay_node', ['-p', 'rate:=0.0'], 'rate out of range'),
     ('replay_node', ['-p', 'delay:=abc'], "expecting type 'DOUBLE'"),
     ('replay_node', ['-p', 'bag:=/nonexistent/bag'], 'no such bag'),
-    ('sim_node', ['--params-file', '/nonexistent/p.yaml'], "Couldn't parse params file"),
-    ('driver_node', ['--params-file', '/nonexistent/p.yaml'], "Couldn't parse params file"),
 ])
 def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_path):
     if node == 'recorder_node' and '--params-file' not in args:
@@ -52,3 +55,48 @@ def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert words in proc.stderr
     assert 'Traceback' not in proc.stderr
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('node, bad', [
+    ('sim_node', 'missing'), ('driver_node', 'missing'), ('sim_node', 'not yaml')])
+def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, ros_env,
+                                                       tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+
+    from ipmc_motor_ros import conversions as conv
+
+    path = tmp_path / 'p.yaml'
+    if bad == 'not yaml':
+        path.write_text('sim_node: {ros__parameters: [unclosed\n')
+    proc = subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args',
+                             '--params-file', str(path)], env=ros_env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    observer = Node('params_file_observer', context=rclpy_context)
+    got = []
+    observer.create_subscription(DiagnosticArray, '/diagnostics', got.append, 10)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(observer)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not got and time.monotonic() < deadline and proc.poll() is None:
+            ex.spin_once(timeout_sec=0.05)
+        assert proc.poll() is None, proc.communicate()[0][-2000:]     # still running
+        assert got, 'no diagnostics within 60 s'
+        status = got[-1].status[0]
+        values = {kv.key: kv.value for kv in status.values}
+        assert conv.level_of(status) == conv.DIAG_ERROR, status
+        assert 'params file refused' in status.message
+        assert values['parameters_refused'] == '1'
+    finally:
+        ex.shutdown()
+        observer.destroy_node()
+        proc.send_signal(2)
+        out = proc.communicate(timeout=20)[0]
+    assert proc.returncode == 0, out[-2000:]
+    want = 'no such file' if bad == 'missing' else 'not valid YAML'
+    assert f'--params-file {path}: {want}' in out and 'shipped defaults used' in out, out
+    assert 'Traceback' not in out
+

@@ -208,7 +208,7 @@ def test_parameter_changes_validated(harness):
     ok = sim.set_parameters([Parameter('publish_rate', value=50.0)])[0]
     assert ok.successful and sim._substeps == 20
     level, message, values = h.diag()
-    assert int(values['parameters_refused']) == 3   # rclpy refuses range/read-only
+    assert int(values['parameters_refused']) == 5   # rclpy's range/read-only refusals too
     assert float(values['load_torque_nm']) == 1e-5
 
 
