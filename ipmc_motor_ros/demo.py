@@ -201,7 +201,8 @@ def report(bag_dir: Path, duration_s: float, period_s: float, out=print) -> int:
     for line in summary.lines():
         out(f'  {line}')
     expected = 2.0 * duration_s / period_s
-    if summary.steps < 0.75 * expected - 1:
+    # every stage the drive completed must show (one less allowed: the last may be cut off)
+    if summary.steps < math.floor(expected) - 1:
         raise DemoError(f'the motor made {summary.steps} steps; the drive asks for about '
                         f'{expected:.0f} in {duration_s:g} s')
     out('files:')

@@ -37,7 +37,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('phase_offsets', 'double_array', 'eq (7) phase offsets phi_k, one per '
               'actuator', 'rad', elem_low=-2 * math.pi, elem_high=2 * math.pi),
     ParamSpec('direction', 'integer', 'phase order: +1 or -1', '', -1, 1, step=2),
-    ParamSpec('ramp_time', 'double', 'amplitude ramp-in after start or enable', 's',
+    ParamSpec('ramp_time', 'double', 'amplitude ramp-in over the first seconds of the drive '
+              '(waveform time; a re-enable resumes at full amplitude)', 's',
               0.0, 600.0),
     ParamSpec('max_voltage', 'double', 'output limit: every phase voltage is clamped to '
               '+-max_voltage (counted as saturation)', 'V', 0.0, 10.0),
@@ -228,8 +229,14 @@ def _build_node_class():
             p = self._p
             if phase is not None:
                 if p['command'] == 'velocity' and self._speed_cmd is not None:
-                    phase.set_speed(self._speed_cmd, p['min_period'])
+                    ts = phase.set_speed(self._speed_cmd, p['min_period'])
                     self._build_open()   # the sign of the command is the phase order
+                    if (p['mode'] == 'open_loop' and math.isfinite(ts)
+                            and ts <= p['min_period'] * (1 + 1e-12)):
+                        self.get_logger().warn(
+                            f'velocity_command {self._speed_cmd:g} rad/s limited to '
+                            f'{2.0 * phase.stage_angle_rad / ts:.3g} rad/s by min_period '
+                            f'{p["min_period"]:g} s (open loop)', throttle_duration_sec=5.0)
                 elif p['command'] == 'position' and self._position_cmd is not None:
                     phase.set_position(self._position_cmd, p['min_period'], p['period'])
                 else:   # no command: the paper's drive

@@ -44,10 +44,6 @@ from .bag.writer import BagWriter
 NODE_NAME = 'recorder_node'
 
 # Every topic the sim and the driver publish (relative: in the recorder's namespace).
-DEFAULT_TOPICS = [
-    'joint_states', 'actuator_currents', 'actuator_curvatures', 'actuator_voltages',
-    'actuator_states', 'encoder', 'visualization', 'phase_voltages', '/clock', '/diagnostics',
-]
 # Never recorded by all_topics.
 _SKIP_ALWAYS = ('/rosout', '/parameter_events')
 
