@@ -122,6 +122,7 @@ def _build_node_class():
                 self.get_logger().error(reason)
             p = decl.values
             cfg = self._try_config(p['model_config'])
+            self._model_fallback = isinstance(cfg, str)
             if isinstance(cfg, str):
                 self._refuse(cfg)
                 self.get_logger().error(f'{cfg}; using {self._defaults["model_config"]!r}')
@@ -361,6 +362,9 @@ def _build_node_class():
             if self._saturated:
                 level = max(level, conv.DIAG_WARN)
                 msgs.append('voltage saturated')
+            if self._model_fallback:
+                level = conv.DIAG_ERROR
+                msgs.append('model_config refused at start')
             if self._params_file_refused:
                 level = conv.DIAG_ERROR
                 msgs.append('params file refused at start')

@@ -140,9 +140,12 @@ def test_velocity_command_zero_stops_open_loop(harness):
     h.more(2)
     frozen = h.more(10)
     assert all(np.allclose(u, frozen[0]) for u in frozen)  # phase stopped
-    h.vel.publish(Float64(data=0.5))                        # pi / 0.5 = 6.28 s period
+    h.vel.publish(Float64(data=0.2))                        # pi / 0.2 = 15.7 s period
+    h.until(lambda: h.drv._speed_cmd == 0.2, 5.0, 'the command')
+    assert h.drv._phase.rate == pytest.approx(12.5 / (math.pi / 0.2))
+    h.vel.publish(Float64(data=0.5))        # pi / 0.5 = 6.3 s: faster than min_period allows
     h.until(lambda: h.drv._speed_cmd == 0.5, 5.0, 'the command')
-    assert h.drv._phase.rate == pytest.approx(12.5 / (math.pi / 0.5))
+    assert h.drv._phase.rate == pytest.approx(12.5 / 11.0)  # limited to min_period 11 s
 
 
 def test_parameter_changes_validated(harness):
@@ -184,3 +187,48 @@ def test_closed_loop_waits_for_encoder_then_times_out(harness):
     h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to drive')
     h.until(lambda: h.drv._state == 'encoder timed out', 3.0, 'the encoder timeout')
     h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 3.0, '0 V')
+
+
+@drv_args('-p', 'mode:=closed_loop', '-p', 'command:=position')
+def test_bad_encoder_readings_rejected_and_counted(harness):
+    from sensor_msgs.msg import JointState
+    h = harness
+    enc = h.probe.create_publisher(JointState, 'encoder', 10)
+    h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
+    good = conv.encoder_joint_state(0.25, 0.0, conv.time_msg(0))
+    enc.publish(good)
+    h.until(lambda: h.drv._encoder is not None, 5.0, 'the good reading')
+    bad = [JointState(name=['rotor_joint'], position=[math.nan], velocity=[0.0]),  # NaN
+           JointState(name=['rotor_joint'], position=[0.0], velocity=[math.inf]),  # inf
+           JointState(name=['rotor_joint'], position=[]),                    # no position
+           JointState(name=['other_joint'], position=[1.0])]                 # wrong joint
+    for m in bad:
+        enc.publish(m)
+    h.until(lambda: sum(h.drv._rejected.values()) == 4, 5.0, 'the rejections')
+    assert h.drv._encoder == (0.25, 0.0)                     # the last good reading kept
+    level, message, values = h.diag()
+    assert values['commands_rejected'] == '4' and values['rejected_nonfinite'] == '2'
+    assert values['last_rejection'].startswith('encoder')
+    assert len(h.more(5)) >= 5                               # still publishing
+
+
+@drv_args('-p', 'model_config:=/no/such/motor.yaml', '-p', 'kp:=-1.0')
+def test_bad_start_parameters_fall_back_and_are_reported(harness):
+    h = harness
+    assert h.drv.get_parameter('model_config').value == 'paper_stepping'
+    assert h.drv.get_parameter('kp').value == 1.5             # shipped default
+    u = h.more(5)[-1]
+    assert u.shape == (4,)                                     # still the paper's drive
+    level, message, values = h.diag()
+    assert int(values['parameters_refused']) == 2             # one line each in the log
+    assert level == conv.DIAG_ERROR and 'model_config refused at start' in message
+
+
+def test_gain_changes_validated(harness):
+    d = harness.drv
+    for name, value in (('kp', -0.1), ('ki', math.nan), ('kd', 1e9)):
+        res = d.set_parameters([Parameter(name, value=value)])[0]
+        assert not res.successful, (name, value)
+    assert (d.get_parameter('kp').value, d.get_parameter('kd').value) == (1.5, 4.0)
+    assert d.set_parameters([Parameter('kp', value=2.0)])[0].successful
+    assert d._closed.kp_v_per_rad == 2.0                      # the closed loop rebuilt
