@@ -1,4 +1,4 @@
-"""Shared fixtures: a per-test ROS environment (domain id, localhost discovery), a Context.
+"""Shared fixtures: the tests' ROS environment (domain id, localhost discovery), a Context.
 
 Domain ids: each test that asks for ``ros_env`` gets the next id of the pool
 ``IPMC_TEST_DOMAIN_BASE`` .. ``IPMC_TEST_DOMAIN_BASE + IPMC_TEST_DOMAIN_SPAN - 1``
@@ -22,7 +22,7 @@ _NEXT = itertools.count()
 
 @pytest.fixture
 def ros_env() -> dict[str, str]:
-    """Return an environment for ROS processes of this test: its own domain, localhost."""
+    """Return an environment for ROS processes of this test: the pool's domain, localhost."""
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(_BASE + next(_NEXT) % _SPAN)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

@@ -1,9 +1,10 @@
 """sim_node and driver_node as separate processes over real DDS (issue section 4).
 
-Each test gets its own ROS_DOMAIN_ID (conftest ``ros_env``) with localhost discovery. The
-nodes run from their installed console scripts when present (``lib/ipmc_motor_ros/``),
-else as ``python -m ipmc_motor_ros.<node>``. The observer is an in-process node on the
-test's domain. Every wait has a deadline.
+Each test run gets its own ROS_DOMAIN_ID (scripts/test.sh picks one; conftest ``ros_env``)
+with localhost discovery; every test stops its processes before the next starts. The
+nodes run from their installed console scripts when present (``lib/ipmc_motor_ros/`` or
+pip's ``bin/``), else as ``python -m ipmc_motor_ros.<node>``. The observer is an in-process
+node on the test's domain. Every wait has a deadline.
 """
 
 import ast
@@ -328,3 +329,47 @@ def test_launch_description_builds():
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert mod.generate_launch_description().entities
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
+def test_driver_publishes_zero_volts_on_shutdown_signal(nodes, observer, sig):
+    obs = observer()
+    got: list[np.ndarray] = []
+    obs.node.create_subscription(Float64MultiArray, 'phase_voltages',
+                                 lambda m: got.append(np.asarray(m.data)),
+                                 QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    drv = nodes('driver_node', '-p', 'amplitude:=1.0')
+    obs.until(lambda: got and np.abs(got[-1]).max() > 0.02, 30.0, 'the drive', [drv])
+    drv.send_signal(sig)
+    deadline = time.monotonic() + 10.0
+    while drv.poll() is None and time.monotonic() < deadline:
+        obs.ex.spin_once(timeout_sec=0.02)
+    assert drv.poll() == 0, drv.log_path.read_text()[-2000:]
+    obs.until(lambda: not np.any(got[-1]), 5.0, 'the 0 V message')   # delivered after exit
+    assert 'Traceback' not in drv.log_path.read_text()
+
+
+def test_namespace_and_remap_move_every_relative_topic(nodes, observer):
+    obs = observer()
+    ns = '/motor_a'
+    seen: dict[str, list] = {'js': [], 'root_js': [], 'volts': []}
+    q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+    obs.node.create_subscription(JointState, f'{ns}/rotor_states', seen['js'].append, q)
+    obs.node.create_subscription(JointState, '/joint_states', seen['root_js'].append, q)
+    obs.node.create_subscription(Float64MultiArray, f'{ns}/actuator_voltages',
+                                 lambda m: seen['volts'].append(np.asarray(m.data)), q)
+    sim = nodes('sim_node', '-r', f'__ns:={ns}', '-r', 'joint_states:=rotor_states',
+                '-p', 'visualization_rate:=0.0', '-p', 'command_timeout:=2.0')
+    drv = nodes('driver_node', '-r', f'__ns:={ns}', '-p', 'amplitude:=1.0')
+    # the namespaced driver's phase_voltages reach the namespaced sim, whose remapped state
+    # appears under the namespace; nothing of it on the root names
+    obs.until(lambda: seen['volts'] and np.abs(seen['volts'][-1]).max() > 0.02, 30.0,
+              'the namespaced drive to reach the sim', [sim, drv])
+    obs.until(lambda: len(seen['js']) > 10, 10.0, f'{ns}/rotor_states', [sim, drv])
+    assert seen['root_js'] == [] and obs.js == []
+    names = dict(obs.node.get_topic_names_and_types())
+    for topic in (f'{ns}/phase_voltages', f'{ns}/actuator_currents', f'{ns}/encoder'):
+        assert topic in names, sorted(names)
+    for root in ('/phase_voltages', '/actuator_currents', '/joint_states', '/encoder'):
+        assert obs.node.count_publishers(root) == 0, root   # (the observer subscribes there)
+    assert f'{ns}/sim_node/pause' in dict(obs.node.get_service_names_and_types())
