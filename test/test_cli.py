@@ -1,8 +1,10 @@
 """The ipmc-motor command line: actuator, motor and characterize runs, and bad arguments."""
 
 import csv
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,6 +37,116 @@ def test_actuator_run_writes_csv_and_plot(tmp_path, capsys):
     # the polarity reversal at 7.5 s gives about twice the step-from-rest current
     assert i[7500] < -0.06 and 0.03 < i[0] < 0.036
     assert png.stat().st_size > 10000 and png.read_bytes()[:4] == b'\x89PNG'
+
+
+# Paper Table 1: Ra + Rc in ohm and the leakage coefficients of eq (2), Y1..Y3
+R_OHM = 15.0 + 20.0
+Y_COEF = (0.02e-3, 0.1e-3, 0.5e-3)
+
+
+def steady_polymer_voltage(u):
+    """Eq (1) at rest for a DC input u > 0: (u - V)/R = Y1 V + Y2 V^2 + Y3 V^3."""
+    y1, y2, y3 = Y_COEF
+    roots = np.roots([y3, y2, y1 + 1.0 / R_OHM, -u / R_OHM])
+    real = roots[np.abs(roots.imag) < 1e-12].real
+    (v,) = real[(real > 0) & (real < u)]
+    return float(v)
+
+
+def test_actuator_step_settles_to_the_dc_operating_point(tmp_path, capsys):
+    csv_path = tmp_path / 's.csv'
+    u0 = 1.25
+    rc = main(['actuator', '--waveform', 'step', '--amplitude', str(u0), '--duration', '20',
+               '--csv', str(csv_path)])
+    assert rc == 0
+    assert 'steady polymer potential V_ss' in capsys.readouterr().out
+    header, data = read_csv(csv_path)
+    assert tuple(header) == CSV_COLUMNS
+    assert data.shape == (20000, 6)
+    t, u, v, i, k, d = data.T
+    np.testing.assert_allclose(t, 1e-3 * np.arange(1, 20001))
+    np.testing.assert_array_equal(u, u0)
+    # from rest the polymer is uncharged: the first current is U/R (Table 3's I_s0)...
+    assert 0.99 * u0 / R_OHM < i[0] <= u0 / R_OHM
+    # ... and it only decays as the polymer charges (one state, V, rising monotonically)
+    assert np.all(np.diff(i) <= 1e-15) and np.all(np.diff(v) >= -1e-15)
+    # settled: over the last 5 s nothing moves, at the DC operating point of eq (1)
+    last = t >= 15.0
+    for col in (v, i, k, d):
+        assert np.ptp(col[last]) <= 1e-9 * max(np.max(np.abs(col)), 1e-12)
+    v_ss = steady_polymer_voltage(u0)
+    assert v[-1] == pytest.approx(v_ss, rel=1e-6)
+    assert i[-1] == pytest.approx((u0 - v_ss) / R_OHM, rel=1e-5)
+    y1, y2, y3 = Y_COEF
+    assert i[-1] == pytest.approx(y1 * v_ss + y2 * v_ss ** 2 + y3 * v_ss ** 3, rel=1e-5)
+    # MODEL_NOTES' expected steady values for sample 1 at 1.25 V
+    assert k[-1] == pytest.approx(9.4, rel=0.02)
+    assert d[-1] == pytest.approx(6.3e-3, rel=0.03)
+
+
+def test_actuator_sine_is_periodic_odd_symmetric_and_capacitive(tmp_path):
+    csv_path = tmp_path / 'sine.csv'
+    u0, period = 1.25, 10.0
+    rc = main(['actuator', '--waveform', 'sine', '--amplitude', str(u0), '--period',
+               str(period), '--duration', '40', '--csv', str(csv_path)])
+    assert rc == 0
+    header, data = read_csv(csv_path)
+    assert tuple(header) == CSV_COLUMNS
+    assert data.shape == (40000, 6)
+    t, u, v, i, k, d = data.T
+    np.testing.assert_allclose(t, 1e-3 * np.arange(1, 40001))
+    # the input is U sin(2 pi t / T), held over each 1 ms step from its midpoint value
+    np.testing.assert_allclose(u, u0 * np.sin(2 * np.pi * (t - 0.5e-3) / period), atol=1e-12)
+    n = int(round(period / 1e-3))
+    h = n // 2
+    last, prev = slice(-n, None), slice(-2 * n, -n)
+    for col in (v, i, k, d):
+        scale = np.max(np.abs(col[last]))
+        assert scale > 0
+        # periodic once the start-up transient has gone (the last two periods agree)
+        np.testing.assert_allclose(col[last], col[prev], atol=1e-6 * scale)
+        # the model is odd in U and the input is half-wave odd, u(t + T/2) = -u(t),
+        # so every response is too
+        np.testing.assert_allclose(col[-n - h:-h] + col[last], 0.0, atol=1e-6 * scale)
+    # the polymer is a (leaky) capacitor behind R: over the last period the current's
+    # fundamental leads the input by between 0 and 90 deg, and V is smaller than U
+    ph = 2 * np.pi * (t[last] - 0.5e-3) / period
+    lead = np.angle(np.sum(i[last] * np.exp(-1j * ph)) / np.sum(u[last] * np.exp(-1j * ph)))
+    assert 0.0 < np.degrees(lead) < 90.0
+    assert np.max(np.abs(v[last])) < u0
+    # a lead below 90 deg: at the input's peak the polymer is still charging (i > 0)
+    assert i[last][np.argmax(u[last])] > 0.0
+
+
+@pytest.mark.parametrize('kind', ['parent_is_a_file', 'read_only_dir', 'proc'])
+def test_actuator_unwritable_plot_path_exits_2_with_one_line(tmp_path, kind):
+    if kind == 'parent_is_a_file':
+        (tmp_path / 'afile').write_text('x')
+        png = tmp_path / 'afile' / 'a.png'
+    elif kind == 'read_only_dir':
+        ro = tmp_path / 'ro'
+        ro.mkdir()
+        ro.chmod(0o500)
+        if os.access(ro, os.W_OK):
+            ro.chmod(0o700)
+            pytest.skip('running as a user that can write to a read-only directory (root)')
+        png = ro / 'a.png'
+    else:
+        png = Path('/proc/ipmc_motor_ros_test.png')    # exists, refuses new files
+    try:
+        proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator',
+                               '--waveform', 'step', '--duration', '1', '--plot', str(png)],
+                              capture_output=True, text=True, timeout=120)
+    finally:
+        if kind == 'read_only_dir':
+            (tmp_path / 'ro').chmod(0o700)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith('ipmc-motor actuator: error: ')
+    assert str(png) in lines[0]
+    assert 'Traceback' not in proc.stderr
+    assert not png.exists()
 
 
 @pytest.mark.parametrize('args, words', [

@@ -76,6 +76,76 @@ def test_paper_stepping_makes_90_degree_stages(stepping):
     assert speed * 60 / (2 * math.pi) == pytest.approx(2.4, rel=0.03)
 
 
+def _tip_positions_from_trace(config, trace):
+    """Rebuild every strip tip (n_steps, N, 2) from the stator geometry and the trace.
+
+    The motor.py docstring's kinematics: clamp at radius r_c and angle theta_k, axis e_k
+    pointing at the centre turned by the tilt, bending direction n_k = R(-90 deg) e_k; the
+    tip sits at clamp + x e_k + d n_k with x = sin(kL)/k the arc's reach along the axis
+    (k = p_k y_k) and d the traced lateral tip deflection.
+    """
+    st = config.stator
+    length = config.actuator.geometry.length_m
+    kap = np.array(st.polarity)[None, :] * trace['curvature_1pm']
+    th = kap * length
+    with np.errstate(divide='ignore', invalid='ignore'):
+        x = np.where(np.abs(th) < 1e-9, length, np.sin(th) / np.where(kap == 0, 1.0, kap))
+    theta = np.array(st.actuator_angles_rad)
+    axis = theta + math.pi + np.array(st.tilt_rad)
+    clamp = st.clamp_radius_m * np.column_stack([np.cos(theta), np.sin(theta)])
+    e = np.column_stack([np.cos(axis), np.sin(axis)])
+    n = np.column_stack([e[:, 1], -e[:, 0]])
+    d = trace['tip_deflection_m']
+    return clamp[None] + x[..., None] * e[None] + d[..., None] * n[None]
+
+
+def test_teeth_are_handed_over_1_to_4_and_3_to_2(stepping):
+    # Paper section 3.2 (Fig 10; MODEL_NOTES section 3): "pushing the rotor tooth through
+    # the actuator 1 and then taking it over the actuator 4. In the same cycle the second
+    # tooth is pushed by the actuator 3 and taken by the actuator 2."
+    cfg = stepping.config
+    tr = open_loop(stepping, periods=1)            # stage 0 and stage 1 of eq (7)
+    tips = _tip_positions_from_trace(cfg, tr)
+    # the rebuilt kinematics are the simulator's own (checked where it can be read out)
+    np.testing.assert_allclose(tips[-1], stepping.tip_positions_m(), atol=1e-12)
+    rotor = cfg.rotor
+    half = 0.5 * rotor.tooth_length_m
+    n_teeth = rotor.n_teeth
+    assert n_teeth == 2
+    force = tr['contact_force_n']
+    stage_len = int(round(0.5 * cfg.drive.period_s / DT))
+    stage = np.arange(force.shape[0]) // stage_len          # 0, 1
+    # tooth j (1-based) sits at the rotor angle + initial angle + 2 pi (j - 1) / n_teeth;
+    # tip coordinates in each tooth's frame: rho radial, tau along the rotation
+    psi = (tr['rotor_angle_rad'] + cfg.rotor_dynamics.initial_angle_rad)[:, None] \
+        + 2 * math.pi * np.arange(n_teeth)[None, :] / n_teeth        # (n_steps, teeth)
+    c, s = np.cos(psi)[:, None, :], np.sin(psi)[:, None, :]           # (n_steps, 1, teeth)
+    px, py = tips[..., 0][..., None], tips[..., 1][..., None]        # (n_steps, N, 1)
+    rho = px * c + py * s
+    tau = -px * s + py * c
+    # a tip touches tooth j's rear flank (the face that looks back against the rotation,
+    # so a push there turns the rotor forward): inside the tooth's radial extent, on the
+    # flank line tau = -half to within 0.1 um
+    on_rear_flank = ((rho >= rotor.outer_radius_m) & (rho <= rotor.tooth_tip_radius_m)
+                     & (np.abs(tau + half) < 1e-7))                   # (n_steps, N, teeth)
+    pusher = {}                 # (stage, tooth) -> set of 1-based actuators
+    sequence = {1: [], 2: []}   # tooth -> actuators pushing it, in time order
+    for i, k in zip(*np.nonzero(force > 0.0)):
+        touched = np.flatnonzero(on_rear_flank[i, k])
+        # every contact force sits on exactly one tooth's rear flank: never a front flank
+        # (a pull), never the top face, never two teeth at once
+        assert touched.size == 1, (i * DT, k + 1, rho[i, k], tau[i, k])
+        tooth = int(touched[0]) + 1
+        pusher.setdefault((int(stage[i]), tooth), set()).add(int(k) + 1)
+        if not sequence[tooth] or sequence[tooth][-1] != k + 1:
+            sequence[tooth].append(int(k) + 1)
+    assert pusher == {(0, 1): {1}, (0, 2): {3}, (1, 1): {4}, (1, 2): {2}}
+    assert sequence == {1: [1, 4], 2: [3, 2]}
+    # each handoff is a real push: the rotor turns about a stage (90 deg) in each stage
+    ends = np.degrees(tr['rotor_angle_rad'][[stage_len - 1, 2 * stage_len - 1]])
+    np.testing.assert_allclose(np.diff(np.concatenate([[0.0], ends])), 90.0, atol=5.0)
+
+
 def test_reversed_phase_order_still_turns_forward(stepping):
     # the tilted, pawl-like strips push one way only: reversing the phase order swaps the
     # stage order (the first stage is lost), it does not reverse the rotation

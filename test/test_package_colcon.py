@@ -11,6 +11,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 EXECUTABLES = ('ipmc-motor', 'sim_node', 'driver_node', 'recorder_node', 'replay_node')
+NODES = ('sim_node', 'driver_node', 'recorder_node', 'replay_node')
+LAUNCH = 'launch/ipmc_motor.launch.py'
 
 
 def console_scripts():
@@ -61,11 +63,18 @@ def test_colcon_build_installs_index_share_and_executables(tmp_path):
     assert Path(out[0]) == prefix
     share = Path(out[1])
     assert (share / 'package.xml').is_file()
-    for name in ('actuator.yaml', 'mechanics.yaml', 'paper_stepping.yaml',
-                 'paper_literal.yaml'):
-        assert (share / 'config' / 'models' / name).is_file(), name
-    assert sorted(p.name for p in (share / 'config').glob('*.yaml'))    # node param files
-    assert (share / 'launch' / 'ipmc_motor.launch.py').is_file()
+    # by name: the node parameter files, the launch file and every model YAML in the repo,
+    # each a byte-for-byte copy of its source
+    models = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / 'config' / 'models').glob(
+        '*.yaml'))
+    assert {'config/models/actuator.yaml', 'config/models/mechanics.yaml',
+            'config/models/paper_stepping.yaml', 'config/models/paper_literal.yaml'} <= set(
+        models)
+    wanted = [f'config/{node}.yaml' for node in NODES] + models + [LAUNCH]
+    missing = [rel for rel in wanted if not (share / rel).is_file()]
+    assert not missing, f'not installed under {share}: {missing}'
+    for rel in wanted:
+        assert (share / rel).read_bytes() == (ROOT / rel).read_bytes(), rel
     site = next((prefix / 'lib').glob('python3*/site-packages'))
     env['PYTHONPATH'] = f'{site}{os.pathsep}{env.get("PYTHONPATH", "")}'
     for name in console_scripts():
