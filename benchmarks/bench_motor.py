@@ -85,8 +85,9 @@ def main() -> None:
                     ('whole motor, step() from Python every 1 ms', t_step),
                     ('actuators only (4), compiled loop, same run', t_act)):
         print(f'{name:<58} {t * us:14.2f} {n * dt / t:12.0f}')
-    print(f'goal <= 10 us per simulated ms (>= 100x real time): '
-          f'{"met" if t_adv * us <= 10 else "NOT met"} by the node pattern')
+    for name, t in (('step() every 1 ms', t_step), ('the node pattern', t_adv)):
+        print(f'goal <= 10 us per simulated ms (>= 100x real time), {name}: '
+              f'{"met" if t * us <= 10 else "NOT met"} ({t * us:.1f} us)')
     if args.quick:
         return
     b_max = friction_threshold(cfg, sim)

@@ -378,3 +378,34 @@ def test_strip_centerlines_run_from_clamp_to_tip(stepping):
         assert np.hypot(*lines[k, 0, :2]) == pytest.approx(clamp, abs=1e-9)   # clamped root
         assert np.hypot(*(lines[k, -1, :2] - tips[k])) < 1e-6                 # the tip
         np.testing.assert_allclose(lines[k, :, 2], 0.0, atol=1e-9)           # mid-plane
+
+
+def test_step_returns_independent_immutable_snapshots(stepping):
+    stepping.reset()
+    u = np.array([1.0, -1.0, -1.0, 1.0])
+    first = stepping.step(DT, u)
+    kept = first.current_a.copy()
+    second = stepping.step(DT, u)
+    np.testing.assert_array_equal(first.current_a, kept)        # not a view of the buffers
+    assert second.time_s == pytest.approx(2 * DT) and first.time_s == pytest.approx(DT)
+    assert not np.array_equal(first.polymer_voltage_v, second.polymer_voltage_v)
+    np.testing.assert_array_equal(second.input_voltage_v, u)
+    with pytest.raises(AttributeError, match='immutable'):
+        first.rotor_angle_rad = 1.0
+    assert stepping.state == second and stepping.state != first
+    # a state built by hand (conversions tests do) holds read-only copies
+    arrays = {n: np.zeros(4) for n in ('input_voltage_v', 'current_a', 'polymer_voltage_v',
+                                       'curvature_1pm', 'tip_deflection_m',
+                                       'tip_velocity_mps', 'contact_force_n')}
+    hand = mm.MotorState(0.0, 0.0, 0.0, 0.0, 0.0, **arrays)
+    with pytest.raises(ValueError):
+        hand.current_a[0] = 1.0
+    assert set(hand.as_dict()) == {'time_s', 'rotor_angle_rad', 'rotor_speed_radps',
+                                   'rotor_torque_nm', 'load_torque_nm', *arrays}
+    # wrong input is refused before anything changes, on the fast path too
+    before = stepping.state
+    with pytest.raises(SimulationError, match='finite'):
+        stepping.step(DT, np.array([np.nan, 0.0, 0.0, 0.0]))
+    with pytest.raises(SimulationError, match='n_steps'):
+        stepping.advance(DT, 0, u)
+    assert stepping.state == before

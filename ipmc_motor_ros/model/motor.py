@@ -272,22 +272,88 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 # ---------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class MotorState:
-    """A snapshot of the whole motor (SI units; arrays have one entry per actuator)."""
+_STATE_SCALARS = ('time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',
+                  'load_torque_nm')
+_STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
+                 'tip_deflection_m', 'tip_velocity_mps', 'contact_force_n')
 
+
+class MotorState:
+    """A snapshot of the whole motor (SI units; arrays have one entry per actuator).
+
+    Immutable attributes; the arrays are views of the snapshot's own copy (never of the
+    simulator's buffers; read-only when built by the constructor). Built in about a
+    microsecond from the simulator's buffers (one ``step`` per simulated millisecond must
+    stay cheap): the per-actuator arrays are rows
+    of one (7, N) array, made into views only when read.
+
+    Scalars: ``time_s``, ``rotor_angle_rad`` (unwrapped), ``rotor_speed_radps``,
+    ``rotor_torque_nm`` (contact torque on the rotor), ``load_torque_nm``. Arrays:
+    ``input_voltage_v``, ``current_a``, ``polymer_voltage_v``, ``curvature_1pm``,
+    ``tip_deflection_m``, ``tip_velocity_mps``, ``contact_force_n``.
+    """
+
+    __slots__ = (*_STATE_SCALARS, '_rows')
     time_s: float
     rotor_angle_rad: float
     rotor_speed_radps: float
     rotor_torque_nm: float
     load_torque_nm: float
-    input_voltage_v: np.ndarray
-    current_a: np.ndarray
-    polymer_voltage_v: np.ndarray
-    curvature_1pm: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_velocity_mps: np.ndarray
-    contact_force_n: np.ndarray
+
+    def __init__(self, time_s: float, rotor_angle_rad: float, rotor_speed_radps: float,
+                 rotor_torque_nm: float, load_torque_nm: float, input_voltage_v: Any,
+                 current_a: Any, polymer_voltage_v: Any, curvature_1pm: Any,
+                 tip_deflection_m: Any, tip_velocity_mps: Any, contact_force_n: Any) -> None:
+        rows = np.array([input_voltage_v, current_a, polymer_voltage_v, curvature_1pm,
+                         tip_deflection_m, tip_velocity_mps, contact_force_n], dtype=np.float64)
+        if rows.ndim != 2:
+            raise SimulationError('MotorState arrays must all have one entry per actuator')
+        rows.flags.writeable = False
+        put = object.__setattr__
+        for name, value in zip(_STATE_SCALARS, (time_s, rotor_angle_rad, rotor_speed_radps,
+                                                rotor_torque_nm, load_torque_nm)):
+            put(self, name, float(value))
+        put(self, '_rows', rows)
+
+    @classmethod
+    def _from_buffers(cls, scalars: list[float], rows: np.ndarray) -> 'MotorState':
+        """Wrap ``scalars`` (5 floats) and ``rows`` (a private (7, N) copy): the fast path."""
+        self = object.__new__(cls)
+        put = object.__setattr__
+        put(self, 'time_s', scalars[0])
+        put(self, 'rotor_angle_rad', scalars[1])
+        put(self, 'rotor_speed_radps', scalars[2])
+        put(self, 'rotor_torque_nm', scalars[3])
+        put(self, 'load_torque_nm', scalars[4])
+        put(self, '_rows', rows)
+        return self
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f'MotorState is immutable (cannot set {name!r})')
+
+    input_voltage_v = property(lambda self: self._rows[0], doc='applied voltage per actuator (V)')
+    current_a = property(lambda self: self._rows[1], doc='current per actuator (A)')
+    polymer_voltage_v = property(lambda self: self._rows[2], doc='polymer potential (V)')
+    curvature_1pm = property(lambda self: self._rows[3], doc='free curvature (1/m)')
+    tip_deflection_m = property(lambda self: self._rows[4], doc='tip deflection (m)')
+    tip_velocity_mps = property(lambda self: self._rows[5], doc='tip velocity (m/s)')
+    contact_force_n = property(lambda self: self._rows[6], doc='tip contact force (N)')
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the fields as a dict (arrays as read-only views)."""
+        return {name: getattr(self, name) for name in (*_STATE_SCALARS, *_STATE_ARRAYS)}
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, MotorState):
+            return NotImplemented
+        return (all(getattr(self, n) == getattr(other, n) for n in _STATE_SCALARS)
+                and np.array_equal(self._rows, other._rows))
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        fields = ', '.join(f'{n}={v!r}' for n, v in self.as_dict().items())
+        return f'MotorState({fields})'
 
 
 @dataclass
@@ -603,6 +669,41 @@ def _motor_run(h: float, u_series: np.ndarray, pa: np.ndarray, rp: np.ndarray,
                 rec_act[s, k, 6] = out[k, _O_TIPVEL]
 
 
+@njit(cache=True)
+def _motor_hold(h: float, u: np.ndarray, n_steps: int, pa: np.ndarray, rp: np.ndarray,
+                v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
+                ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
+                clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
+                st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray,
+                snap: np.ndarray) -> bool:
+    """Step ``n_steps`` with ``u`` held; fill ``snap``. False (nothing done) if u is not finite.
+
+    ``snap`` rows: input voltage, current, polymer voltage, curvature, tip deflection, tip
+    velocity, contact force (what :class:`MotorState` carries per actuator).
+    """
+    for k in range(u.shape[0]):
+        if not math.isfinite(u[k]):
+            return False
+    for _ in range(n_steps):
+        _motor_step(h, u, pa, rp, v, y, strips, a_aug, ca, cbk, c_tip, polarity,
+                    clamp, e_dir, n_dir, sides, st, out, tips, defl)
+    _fill_snapshot(u, v, y, out, snap)
+    return True
+
+
+@njit(cache=True)
+def _fill_snapshot(u: np.ndarray, v: np.ndarray, y: np.ndarray, out: np.ndarray,
+                   snap: np.ndarray) -> None:
+    for k in range(u.shape[0]):
+        snap[0, k] = u[k]
+        snap[1, k] = out[k, _O_CURRENT]
+        snap[2, k] = v[k]
+        snap[3, k] = y[k]
+        snap[4, k] = out[k, _O_TIP]
+        snap[5, k] = out[k, _O_TIPVEL]
+        snap[6, k] = out[k, _O_FORCE]
+
+
 # ---------------------------------------------------------------------------------------
 # Simulator
 # ---------------------------------------------------------------------------------------
@@ -655,6 +756,8 @@ class MotorSimulator:
         if not math.isfinite(x):
             raise SimulationError(f'load torque must be finite, got {value!r}')
         self._load_torque = x
+        for entry in self._systems.values():
+            entry[4][_R_LOAD] = x
 
     def _system(self, dt: float) -> tuple[Any, ...]:
         entry = self._systems.get(dt)
@@ -700,6 +803,8 @@ class MotorSimulator:
         self._st = np.zeros(_S_SIZE)
         self._out = np.zeros((n, _O_SIZE))
         self._u = np.zeros(n)
+        self._snap = np.zeros((7, n))
+        self._kargs: dict[float, tuple[Any, ...]] = {}
         self._tips = np.empty((n, 2))
         self._defl = np.zeros(n)
         self._sides = np.zeros((n, self.config.rotor.n_teeth), dtype=np.int64)
@@ -708,6 +813,7 @@ class MotorSimulator:
             [self.strip_model.discrete_system(self.config.time_step_s).c_tip]), rp,
             self._clamp, self._e, self._n, self._tips, self._defl)
         _update_sides(self._tips, 0.0, rp, self._sides)
+        _fill_snapshot(self._u, self._v, self._y, self._out, self._snap)
 
     @property
     def time_s(self) -> float:
@@ -736,17 +842,40 @@ class MotorSimulator:
         return self.advance(dt_s, 1, phase_voltages_v)
 
     def advance(self, dt_s: float, n_steps: int, phase_voltages_v: Any) -> MotorState:
-        """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop)."""
-        dt, u = self._check(dt_s, phase_voltages_v)
-        if n_steps < 1:
-            raise SimulationError(f'n_steps = {n_steps} must be >= 1')
+        """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop).
+
+        The arguments are checked as in :meth:`_check` (a bad call changes nothing), on a
+        fast path for a float64 array of the right shape and an already seen ``dt_s``.
+        """
+        args = self._kargs.get(dt_s)
+        u = phase_voltages_v
+        if (args is None or type(u) is not np.ndarray or u.dtype != np.float64
+                or u.shape != self._u.shape):
+            dt, u = self._check(dt_s, u)
+            args = self._kargs.get(dt)
+            if args is None:
+                args = self._kargs[dt] = self._kernel_args(dt)
+        if type(n_steps) is not int or n_steps < 1:
+            if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) \
+                    or n_steps < 1:
+                raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
+            n_steps = int(n_steps)
+        if not _motor_hold(args[0], u, n_steps, *args[1:]):
+            raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
+        self._u = self._snap[0]
+        return self._snapshot()
+
+    def _kernel_args(self, dt: float) -> tuple[Any, ...]:
         a_aug, ca, cbk, c_tip, rp = self._system(dt)
-        series = np.broadcast_to(u, (int(n_steps), self.n_actuators))
-        _motor_run(dt, series, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk,
-                   c_tip, self._polarity, self._clamp, self._e, self._n, self._sides,
-                   self._st, self._out, self._tips, self._defl, False, _EMPTY2, _EMPTY3)
-        self._u = u
-        return self.state
+        return (dt, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
+                self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
+                self._out, self._tips, self._defl, self._snap)
+
+    def _snapshot(self) -> MotorState:
+        sc = self._st[:4].tolist()           # phi, omega, time, torque
+        return MotorState._from_buffers(
+            [sc[_S_TIME], sc[_S_PHI], sc[_S_OMEGA], sc[_S_TORQUE], self._load_torque],
+            self._snap.copy())
 
     def run(self, phase_voltage_series_v: np.ndarray, dt_s: float | None = None
             ) -> dict[str, np.ndarray]:
@@ -771,7 +900,8 @@ class MotorSimulator:
                    self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
                    self._out, self._tips, self._defl, True, rec_r, rec_a)
         if n:
-            self._u = u[-1].copy()
+            _fill_snapshot(u[-1].copy(), self._v, self._y, self._out, self._snap)
+            self._u = self._snap[0]
         trace = {'time_s': rec_r[:, 0], 'rotor_angle_rad': rec_r[:, 1],
                  'rotor_speed_radps': rec_r[:, 2], 'rotor_torque_nm': rec_r[:, 3]}
         for i, name in enumerate(TRACE_ACTUATOR_FIELDS):
@@ -781,21 +911,7 @@ class MotorSimulator:
     @property
     def state(self) -> MotorState:
         """Return a copy of the current state."""
-        out = self._out
-        return MotorState(
-            time_s=float(self._st[_S_TIME]),
-            rotor_angle_rad=float(self._st[_S_PHI]),
-            rotor_speed_radps=float(self._st[_S_OMEGA]),
-            rotor_torque_nm=float(self._st[_S_TORQUE]),
-            load_torque_nm=self._load_torque,
-            input_voltage_v=self._u.copy(),
-            current_a=out[:, _O_CURRENT].copy(),
-            polymer_voltage_v=self._v.copy(),
-            curvature_1pm=self._y.copy(),
-            tip_deflection_m=out[:, _O_TIP].copy(),
-            tip_velocity_mps=out[:, _O_TIPVEL].copy(),
-            contact_force_n=out[:, _O_FORCE].copy(),
-        )
+        return self._snapshot()
 
     def energy(self) -> EnergyLedger:
         """Return the energy ledger since the last reset."""
