@@ -100,7 +100,9 @@ class ReplayNode(Node):
             raise BagError(f'{bag}: nothing to replay')
         self.topics = list(self.publishers_by_topic)
         self.clock_pub = None
-        if self.publish_clock and CLOCK_TOPIC not in self.publishers_by_topic \
+        # only a bag without /clock gets a generated one: a recorded /clock left out by
+        # ``topics`` is not replaced by log time (another time base than its stamps)
+        if self.publish_clock and CLOCK_TOPIC not in self.reader.topics \
                 and CLOCK_TOPIC not in self.remaps.values():
             from rosgraph_msgs.msg import Clock
 

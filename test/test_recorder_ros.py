@@ -19,6 +19,8 @@ from ros_fixtures import (
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 TICKS = 150
+BURST = 80               # messages per topic published back to back before SIGTERM
+SENT = TICKS + BURST
 
 
 def start_recorder(env, out, *params):
@@ -253,3 +255,72 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
     with BagReader(bag) as r:
         counts = {t: i.message_count for t, i in r.topics.items()}
     assert counts == {'/joint_states': 50, '/actuator_efforts': 40}
+
+
+def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # noqa: F811
+    import yaml
+    from mcap.reader import make_reader
+    from mcap.records import Footer
+    from mcap.stream_reader import StreamReader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    bag = tmp_path / 'term'
+    reliable = ('/joint_states', '/actuator_currents', '/diagnostics')
+    pubs = Publishers(ros_context)
+    proc = start_recorder(ros_env, bag, '-p',
+                          'topics:=[joint_states, actuator_currents, /diagnostics]')
+    try:
+        assert wait_until(lambda: pubs.matched(reliable), 30.0, pubs.spin), \
+            'recorder never subscribed'
+        publish_ticks(pubs, TICKS)
+        # then a burst (within the publishers' depth of 100) and SIGTERM right after it:
+        # every message published before the signal must be in the bag
+        for i in range(TICKS, TICKS + BURST):
+            pubs.publish_tick(i)
+        code, _, err = stop(proc, signal.SIGTERM)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    assert f'{bag}: {3 * SENT} messages' in err
+    mcap_file = bag / 'term_0.mcap'
+
+    # a finished MCAP file: footer and summary (statistics, channels) read by mcap
+    with mcap_file.open('rb') as f:
+        records = list(StreamReader(f, validate_crcs=True).records)
+        assert isinstance(records[-1], Footer) and records[-1].summary_start > 0
+        f.seek(0)
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == 3 * SENT
+        topic_of = {c.id: c.topic for c in summary.channels.values()}
+        assert sorted(topic_of.values()) == sorted(reliable)
+        assert {topic_of[c]: n for c, n in summary.statistics.channel_message_counts.items()} \
+            == {t: SENT for t in reliable}
+        got = {t: [] for t in reliable}
+        for _, channel, _, m in reader.iter_decoded_messages():
+            got[channel.topic].append(
+                m.position[0] if channel.topic == '/joint_states' else
+                m.data[3] if channel.topic == '/actuator_currents' else m.status[0].message)
+    for topic in reliable:
+        assert got[topic] == pubs.sent[topic], topic
+
+    # metadata.yaml written at the end, with every message counted
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == 3 * SENT
+    assert info['relative_file_paths'] == ['term_0.mcap']
+    assert {t['topic_metadata']['name']: t['message_count']
+            for t in info['topics_with_message_count']} == {t: SENT for t in reliable}
+
+    # rosbags, through metadata.yaml
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        conns = {c.topic: c for c in r.connections}
+        assert {t: c.msgcount for t, c in conns.items()} == {t: SENT for t in reliable}
+        positions = [r.deserialize(raw, c.msgtype).position[0]
+                     for c, _, raw in r.messages([conns['/joint_states']])]
+    assert positions == pubs.sent['/joint_states']
+    assert doctor_errors(mcap_file) == []

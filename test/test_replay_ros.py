@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
 import sys
 import time
@@ -9,12 +10,14 @@ import time
 import numpy as np
 import pytest
 from ros_fixtures import (
+    CLOCK,
     FA,
     JS,
     REPO,
     T0,
     TYPESTORE,
     cdr,
+    clock,
     joint_state,
     multi_array,
     ros_context,  # noqa: F401 (fixture)
@@ -133,3 +136,339 @@ def test_replay_own_bag(tmp_path, ros_context, ros_env):  # noqa: F811
 def test_replay_bag_written_by_rosbags(tmp_path, ros_context, ros_env):  # noqa: F811
     write_rosbags(tmp_path / 'theirs')
     replay_and_check(tmp_path / 'theirs', ros_context, ros_env)
+
+
+# -- the replay options: --rate, --loop, --start, --topics; QoS; a recorded /clock ------
+
+class Probe:
+    """The test's subscriptions to the replayed topics, and what the graph says about them.
+
+    ``got[topic]`` holds ``(receive monotonic time, value)``; ``publishers[topic]`` the most
+    replay_node publishers seen on the topic at once, ``offered[topic]`` their QoS profile.
+    """
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.node = rclpy.create_node('replay_probe', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.got = {}
+        self.publishers = {}
+        self.offered = {}
+        self._graph = ()
+        self._sampled = 0.0
+
+    def subscribe(self, topic, cls, value, qos=None):
+        from rclpy.qos import QoSProfile
+
+        got = self.got.setdefault(topic, [])
+        self.node.create_subscription(
+            cls, topic, lambda m: got.append((time.monotonic(), value(m))),
+            qos or QoSProfile(depth=100))
+
+    def values(self, topic):
+        return [v for _, v in self.got.get(topic, [])]
+
+    def times(self, topic):
+        return np.array([t for t, _ in self.got.get(topic, [])])
+
+    def watch_graph(self, *topics):
+        self._graph = topics
+
+    def _sample_graph(self):
+        for topic in self._graph:
+            infos = [i for i in self.node.get_publishers_info_by_topic(topic)
+                     if i.node_name == 'replay_node']
+            self.publishers[topic] = max(self.publishers.get(topic, 0), len(infos))
+            if infos:
+                self.offered[topic] = infos[0].qos_profile
+
+    def spin(self, seconds=0.002):
+        self.executor.spin_once(timeout_sec=seconds)
+        now = time.monotonic()
+        if self._graph and now - self._sampled > 0.05:
+            self._sampled = now
+            self._sample_graph()
+
+    def spin_until(self, predicate, timeout):
+        deadline = time.monotonic() + timeout
+        while not predicate() and time.monotonic() < deadline:
+            self.spin()
+        return predicate()
+
+    def drain(self, seconds=0.3):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.spin(0.01)
+
+    def close(self):
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+
+
+def subscribe_ours(probe):
+    """Subscribe to what ``write_ours`` recorded (position / first value) and to /clock."""
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    probe.subscribe('/joint_states', JointState, lambda m: m.position[0])
+    probe.subscribe('/actuator_currents', Float64MultiArray, lambda m: m.data[0])
+    probe.subscribe('/clock', Clock, lambda m: m.clock.sec * 10**9 + m.clock.nanosec)
+
+
+def start_replay(bag, env, *options):
+    cmd = [sys.executable, '-m', 'ipmc_motor_ros.cli', 'replay', str(bag), *options]
+    return subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def replay_to_end(probe, bag, env, *options, timeout=60.0):
+    """Run ``ipmc-motor replay BAG OPTIONS`` to its end while spinning; return its stdout."""
+    proc = start_replay(bag, env, *options)
+    try:
+        finished = probe.spin_until(lambda: proc.poll() is not None, timeout)
+        if not finished:
+            proc.kill()
+        out, err = proc.communicate(timeout=20)
+        probe.drain()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert finished, f'replay did not finish within {timeout} s: {err}'
+    assert proc.returncode == 0, err
+    return out
+
+
+def assert_spacing(got_s, want_s):
+    """Received spacing matches: median error 5 ms; the max allows a scheduling hiccup."""
+    assert len(got_s) == len(want_s) and len(got_s) > 5
+    err = np.abs(np.asarray(got_s) - np.asarray(want_s))
+    assert np.median(err) < 0.005 and err.max() < 0.1, (got_s, want_s)
+
+
+def test_replay_rate_divides_the_spacing(tmp_path, ros_context, ros_env):  # noqa: F811
+    write_ours(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    try:
+        subscribe_ours(probe)
+        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--rate', '2.0',
+                            '--wait-for-matched', '20')
+    finally:
+        probe.close()
+    assert f'published {2 * N} messages' in out
+    assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    # every gap halved (20/55 ms recorded: 10/27.5 ms replayed; at rate 1 this fails)
+    assert_spacing(np.diff(probe.times('/joint_states')), np.diff(recorded_times()) / 2e9)
+    # the generated /clock runs at bag time: twice as fast as the wall clock
+    t, clock = probe.times('/clock'), np.array(probe.values('/clock'), dtype=float)
+    assert len(clock) >= 20 and np.all(np.diff(clock) >= 0)
+    slope = np.polyfit(t - t[0], (clock - clock[0]) / 1e9, 1)[0]
+    assert 1.6 < slope < 2.4, slope
+
+
+def test_replay_loop_repeats_until_stopped(tmp_path, ros_context, ros_env):  # noqa: F811
+    write_ours(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    proc = start_replay(tmp_path / 'bag', ros_env, '--loop', '--rate', '2',
+                        '--wait-for-matched', '20')
+    try:
+        subscribe_ours(probe)
+        # more than twice the bag: the whole bag once, then again, then part of a third pass
+        looped = probe.spin_until(lambda: len(probe.got['/joint_states']) >= 2 * N + 5
+                                  or proc.poll() is not None, 60.0)
+        still_running = proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+        probe.drain()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        probe.close()
+    assert looped and still_running, f'no second pass within 60 s: {err}'
+    assert proc.returncode == 0, err
+    got = probe.values('/joint_states')
+    # the bag's sequence over and over, from its start each time
+    assert got == ([float(i) for i in range(N)] * (len(got) // N + 1))[:len(got)]
+    assert len(got) >= 2 * N + 5
+    published = int(out.split('published ')[1].split()[0])
+    assert published >= len(got) + len(probe.got['/actuator_currents'])
+    # each pass keeps the recorded spacing (divided by the rate)
+    t = probe.times('/joint_states')
+    for k in range(2):
+        assert_spacing(np.diff(t[k * N:(k + 1) * N]), np.diff(recorded_times()) / 2e9)
+
+
+def test_replay_start_skips_the_beginning(tmp_path, ros_context, ros_env):  # noqa: F811
+    write_ours(tmp_path / 'bag')
+    start_s = 0.5          # not on a message time: the first kept one is 30 ms later
+    start_ns = T0 + int(start_s * 1e9)
+    kept = [i for i, t in enumerate(recorded_times()) if t >= start_ns]
+    assert 5 < len(kept) < N - 5
+    probe = Probe(ros_context)
+    try:
+        subscribe_ours(probe)
+        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--start', str(start_s),
+                            '--wait-for-matched', '20')
+    finally:
+        probe.close()
+    assert f'published {2 * len(kept)} messages' in out
+    assert probe.values('/joint_states') == [float(i) for i in kept]
+    assert probe.values('/actuator_currents') == [float(i) for i in kept]
+    assert_spacing(np.diff(probe.times('/joint_states')),
+                   np.diff([recorded_times()[i] for i in kept]) / 1e9)
+    # the generated /clock starts at the start offset, not at the bag's beginning
+    clock = probe.values('/clock')
+    assert len(clock) >= 10 and clock == sorted(clock)
+    assert start_ns <= clock[0] < start_ns + 500_000_000, clock[0] - start_ns
+
+
+def test_replay_topics_selects_what_is_published(tmp_path, ros_context,  # noqa: F811
+                                                 ros_env):  # noqa: F811
+    write_ours(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    try:
+        subscribe_ours(probe)
+        probe.watch_graph('/joint_states', '/actuator_currents')
+        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--topics', '/joint_states',
+                            '--wait-for-matched', '20')
+    finally:
+        probe.close()
+    assert f'published {N} messages' in out
+    assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    assert probe.values('/actuator_currents') == []
+    # the deselected topic never had a publisher (the selected one was seen)
+    assert probe.publishers['/joint_states'] == 1
+    assert probe.publishers['/actuator_currents'] == 0
+
+
+def write_qos_bag(path):
+    """Three topics offered with different QoS; the two latched ones only in the first 0.8 s.
+
+    ``/joint_states`` (best effort, volatile) goes on every 20 ms for 5 s: its position is
+    the log time in s from the start, so that the test sees how far the replay is.
+    """
+    with BagWriter(path) as w:
+        js = w.add_topic('/joint_states', JS, qos_profiles=[
+            qos_profile(depth=50, reliability='best_effort', durability='volatile')])
+        cur = w.add_topic('/actuator_currents', FA, qos_profiles=[
+            qos_profile(depth=25, reliability='reliable', durability='transient_local',
+                        liveliness='manual_by_topic', deadline_ns=2_000_000_000)])
+        volt = w.add_topic('/actuator_voltages', FA, qos_profiles=[
+            qos_profile(depth=3, reliability='reliable', durability='transient_local')])
+        for i in range(251):
+            t = T0 + i * 20_000_000
+            w.write(js, cdr(joint_state(t, ['rotor_joint'], [i * 0.02], [0], [0]), JS), t, t)
+            if i < 40:
+                w.write(cur, cdr(multi_array([i]), FA), t + 1000, t + 1000)
+                w.write(volt, cdr(multi_array([i]), FA), t + 2000, t + 2000)
+
+
+def test_replay_offers_the_recorded_qos(tmp_path, ros_context, ros_env):  # noqa: F811
+    from rclpy.duration import Duration
+    from rclpy.qos import (
+        DurabilityPolicy,
+        LivelinessPolicy,
+        QoSProfile,
+        ReliabilityPolicy,
+    )
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    write_qos_bag(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    proc = start_replay(tmp_path / 'bag', ros_env)
+    try:
+        probe.subscribe('/joint_states', JointState, lambda m: m.position[0],
+                        QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT))
+        probe.watch_graph('/joint_states', '/actuator_currents', '/actuator_voltages')
+        # once the replay is 1.5 s in (the latched topics ended at 0.8 s), join late
+        assert probe.spin_until(lambda: any(v >= 1.5 for v in probe.values('/joint_states'))
+                                or proc.poll() is not None, 60.0)
+        assert proc.poll() is None, 'the replay ended before the test joined'
+        latched = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        for topic in ('/actuator_currents', '/actuator_voltages'):
+            probe.subscribe(topic, Float64MultiArray, lambda m: m.data[0], latched)
+        # what the replay's writers kept for a late joiner: the recorded depth (min 10)
+        probe.spin_until(lambda: len(probe.got['/actuator_currents']) >= 25 and
+                         len(probe.got['/actuator_voltages']) >= 10, 20.0)
+        probe.drain(0.5)
+        assert probe.spin_until(lambda: proc.poll() is not None, 60.0)
+        _, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        probe.close()
+    assert proc.returncode == 0, err
+    offered = probe.offered
+    assert set(offered) == {'/joint_states', '/actuator_currents', '/actuator_voltages'}
+    assert all(n == 1 for n in probe.publishers.values()), probe.publishers
+    assert offered['/joint_states'].reliability == ReliabilityPolicy.BEST_EFFORT
+    assert offered['/joint_states'].durability == DurabilityPolicy.VOLATILE
+    assert offered['/actuator_currents'].reliability == ReliabilityPolicy.RELIABLE
+    assert offered['/actuator_currents'].durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert offered['/actuator_currents'].liveliness == LivelinessPolicy.MANUAL_BY_TOPIC
+    assert offered['/actuator_currents'].deadline == Duration(seconds=2)
+    assert offered['/actuator_voltages'].reliability == ReliabilityPolicy.RELIABLE
+    assert offered['/actuator_voltages'].durability == DurabilityPolicy.TRANSIENT_LOCAL
+    assert offered['/actuator_voltages'].liveliness == LivelinessPolicy.AUTOMATIC
+    # (the graph does not carry the history depth; a late joiner sees it: depth 25 kept
+    # the last 25 messages, a recorded depth 3 became the minimum 10)
+    assert probe.values('/actuator_currents') == [float(i) for i in range(15, 40)]
+    assert probe.values('/actuator_voltages') == [float(i) for i in range(30, 40)]
+
+
+def write_with_clock(path):
+    """``write_ours``' joint states plus a recorded /clock: sim time, 10 ms per message."""
+    with BagWriter(path) as w:
+        js = w.add_topic('/joint_states', JS, qos_profiles=[qos_profile(depth=10)])
+        ck = w.add_topic('/clock', CLOCK, qos_profiles=[qos_profile(depth=10)])
+        for i, t in enumerate(recorded_times()):
+            w.write(ck, cdr(clock(i * 10_000_000), CLOCK), t, t)
+            w.write(js, cdr(joint_state(t, ['rotor_joint'], [float(i)], [0], [0]), JS),
+                    t + 1000, t + 1000)
+
+
+@pytest.mark.parametrize('options', [(), ('--no-clock',)], ids=['default', 'no-clock'])
+def test_replay_bag_with_clock_replays_it_as_recorded(tmp_path, ros_context,  # noqa: F811
+                                                      ros_env, options):  # noqa: F811
+    write_with_clock(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    try:
+        subscribe_ours(probe)
+        probe.watch_graph('/clock')
+        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--wait-for-matched', '20',
+                            *options)
+    finally:
+        probe.close()
+    assert f'published {2 * N} messages' in out
+    # the recorded /clock as it is (sim time from 0), not one generated from the log time;
+    # --no-clock only concerns the generated clock
+    assert probe.values('/clock') == [i * 10_000_000 for i in range(N)]
+    assert probe.publishers['/clock'] == 1
+    assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    assert_spacing(np.diff(probe.times('/clock')), np.diff(recorded_times()) / 1e9)
+
+
+def test_replay_topics_without_the_recorded_clock_publish_no_clock(  # noqa: F811
+        tmp_path, ros_context, ros_env):  # noqa: F811
+    write_with_clock(tmp_path / 'bag')
+    probe = Probe(ros_context)
+    try:
+        subscribe_ours(probe)
+        probe.watch_graph('/joint_states', '/clock')
+        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--topics', '/joint_states',
+                            '--wait-for-matched', '20')
+    finally:
+        probe.close()
+    assert f'published {N} messages' in out
+    assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    # the bag has a /clock (sim time): none generated from the log time in its place
+    assert probe.values('/clock') == []
+    assert probe.publishers == {'/joint_states': 1, '/clock': 0}
