@@ -390,8 +390,10 @@ def test_step_returns_independent_immutable_snapshots(stepping):
     assert second.time_s == pytest.approx(2 * DT) and first.time_s == pytest.approx(DT)
     assert not np.array_equal(first.polymer_voltage_v, second.polymer_voltage_v)
     np.testing.assert_array_equal(second.input_voltage_v, u)
-    with pytest.raises(AttributeError, match='immutable'):
-        first.rotor_angle_rad = 1.0
+    with pytest.raises(AttributeError):
+        first.rotor_angle_rad = 1.0                              # immutable
+    with pytest.raises(AttributeError):
+        first.extra = 1.0
     assert stepping.state == second and stepping.state != first
     # a state built by hand (conversions tests do) holds read-only copies
     arrays = {n: np.zeros(4) for n in ('input_voltage_v', 'current_a', 'polymer_voltage_v',

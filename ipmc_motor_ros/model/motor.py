@@ -278,14 +278,13 @@ _STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature
                  'tip_deflection_m', 'tip_velocity_mps', 'contact_force_n')
 
 
-class MotorState:
+class MotorState(tuple):
     """A snapshot of the whole motor (SI units; arrays have one entry per actuator).
 
-    Immutable attributes; the arrays are views of the snapshot's own copy (never of the
-    simulator's buffers; read-only when built by the constructor). Built in about a
-    microsecond from the simulator's buffers (one ``step`` per simulated millisecond must
-    stay cheap): the per-actuator arrays are rows
-    of one (7, N) array, made into views only when read.
+    Immutable (a tuple underneath); the arrays are views of the snapshot's own (7, N) copy,
+    never of the simulator's buffers (read-only when built by the constructor). Built in
+    well under a microsecond from the simulator's buffers, which matters at one ``step``
+    per simulated millisecond; an array view is made only when its attribute is read.
 
     Scalars: ``time_s``, ``rotor_angle_rad`` (unwrapped), ``rotor_speed_radps``,
     ``rotor_torque_nm`` (contact torque on the rotor), ``load_torque_nm``. Arrays:
@@ -293,67 +292,57 @@ class MotorState:
     ``tip_deflection_m``, ``tip_velocity_mps``, ``contact_force_n``.
     """
 
-    __slots__ = (*_STATE_SCALARS, '_rows')
-    time_s: float
-    rotor_angle_rad: float
-    rotor_speed_radps: float
-    rotor_torque_nm: float
-    load_torque_nm: float
+    __slots__ = ()
 
-    def __init__(self, time_s: float, rotor_angle_rad: float, rotor_speed_radps: float,
-                 rotor_torque_nm: float, load_torque_nm: float, input_voltage_v: Any,
-                 current_a: Any, polymer_voltage_v: Any, curvature_1pm: Any,
-                 tip_deflection_m: Any, tip_velocity_mps: Any, contact_force_n: Any) -> None:
+    def __new__(cls, time_s: float, rotor_angle_rad: float, rotor_speed_radps: float,
+                rotor_torque_nm: float, load_torque_nm: float, input_voltage_v: Any,
+                current_a: Any, polymer_voltage_v: Any, curvature_1pm: Any,
+                tip_deflection_m: Any, tip_velocity_mps: Any,
+                contact_force_n: Any) -> 'MotorState':
+        """Build a state from its fields (the arrays are copied, read-only)."""
         rows = np.array([input_voltage_v, current_a, polymer_voltage_v, curvature_1pm,
                          tip_deflection_m, tip_velocity_mps, contact_force_n], dtype=np.float64)
         if rows.ndim != 2:
             raise SimulationError('MotorState arrays must all have one entry per actuator')
         rows.flags.writeable = False
-        put = object.__setattr__
-        for name, value in zip(_STATE_SCALARS, (time_s, rotor_angle_rad, rotor_speed_radps,
-                                                rotor_torque_nm, load_torque_nm)):
-            put(self, name, float(value))
-        put(self, '_rows', rows)
+        return tuple.__new__(cls, (float(time_s), float(rotor_angle_rad),
+                                   float(rotor_speed_radps), float(rotor_torque_nm),
+                                   float(load_torque_nm), rows))
 
-    @classmethod
-    def _from_buffers(cls, scalars: list[float], rows: np.ndarray) -> 'MotorState':
-        """Wrap ``scalars`` (5 floats) and ``rows`` (a private (7, N) copy): the fast path."""
-        self = object.__new__(cls)
-        put = object.__setattr__
-        put(self, 'time_s', scalars[0])
-        put(self, 'rotor_angle_rad', scalars[1])
-        put(self, 'rotor_speed_radps', scalars[2])
-        put(self, 'rotor_torque_nm', scalars[3])
-        put(self, 'load_torque_nm', scalars[4])
-        put(self, '_rows', rows)
-        return self
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise AttributeError(f'MotorState is immutable (cannot set {name!r})')
-
-    input_voltage_v = property(lambda self: self._rows[0], doc='applied voltage per actuator (V)')
-    current_a = property(lambda self: self._rows[1], doc='current per actuator (A)')
-    polymer_voltage_v = property(lambda self: self._rows[2], doc='polymer potential (V)')
-    curvature_1pm = property(lambda self: self._rows[3], doc='free curvature (1/m)')
-    tip_deflection_m = property(lambda self: self._rows[4], doc='tip deflection (m)')
-    tip_velocity_mps = property(lambda self: self._rows[5], doc='tip velocity (m/s)')
-    contact_force_n = property(lambda self: self._rows[6], doc='tip contact force (N)')
+    time_s = property(lambda self: self[0], doc='simulated time (s)')
+    rotor_angle_rad = property(lambda self: self[1], doc='rotor angle, unwrapped (rad)')
+    rotor_speed_radps = property(lambda self: self[2], doc='rotor speed (rad/s)')
+    rotor_torque_nm = property(lambda self: self[3], doc='contact torque on the rotor (N m)')
+    load_torque_nm = property(lambda self: self[4], doc='external load torque (N m)')
+    input_voltage_v = property(lambda self: self[5][0], doc='applied voltage per actuator (V)')
+    current_a = property(lambda self: self[5][1], doc='current per actuator (A)')
+    polymer_voltage_v = property(lambda self: self[5][2], doc='polymer potential (V)')
+    curvature_1pm = property(lambda self: self[5][3], doc='free curvature (1/m)')
+    tip_deflection_m = property(lambda self: self[5][4], doc='tip deflection (m)')
+    tip_velocity_mps = property(lambda self: self[5][5], doc='tip velocity (m/s)')
+    contact_force_n = property(lambda self: self[5][6], doc='tip contact force (N)')
 
     def as_dict(self) -> dict[str, Any]:
-        """Return the fields as a dict (arrays as read-only views)."""
+        """Return the fields as a dict (arrays as views of the snapshot's copy)."""
         return {name: getattr(self, name) for name in (*_STATE_SCALARS, *_STATE_ARRAYS)}
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MotorState):
             return NotImplemented
-        return (all(getattr(self, n) == getattr(other, n) for n in _STATE_SCALARS)
-                and np.array_equal(self._rows, other._rows))
+        return tuple.__eq__(self[:5], other[:5]) and np.array_equal(self[5], other[5])
+
+    def __ne__(self, other: object) -> bool:
+        eq = self.__eq__(other)
+        return eq if eq is NotImplemented else not eq
 
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
         fields = ', '.join(f'{n}={v!r}' for n, v in self.as_dict().items())
         return f'MotorState({fields})'
+
+
+_new_state = tuple.__new__
 
 
 @dataclass
@@ -802,8 +791,9 @@ class MotorSimulator:
         self._strips = self.strip_model.new_state(n)
         self._st = np.zeros(_S_SIZE)
         self._out = np.zeros((n, _O_SIZE))
-        self._u = np.zeros(n)
         self._snap = np.zeros((7, n))
+        self._u = self._snap[0]              # the applied voltages (row 0 of the snapshot)
+        self._shape = (n,)
         self._kargs: dict[float, tuple[Any, ...]] = {}
         self._tips = np.empty((n, 2))
         self._defl = np.zeros(n)
@@ -839,7 +829,14 @@ class MotorSimulator:
 
     def step(self, dt_s: float, phase_voltages_v: Any) -> MotorState:
         """Advance one step with the phase voltages held; return the new state."""
-        return self.advance(dt_s, 1, phase_voltages_v)
+        args = self._kargs.get(dt_s)
+        u = phase_voltages_v
+        if (args is None or type(u) is not np.ndarray or u.dtype != _F64
+                or u.shape != self._shape):
+            dt_s, u, args = self._checked(dt_s, u)
+        if not _motor_hold(dt_s, u, 1, *args):
+            raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
+        return self._snapshot()
 
     def advance(self, dt_s: float, n_steps: int, phase_voltages_v: Any) -> MotorState:
         """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop).
@@ -847,35 +844,38 @@ class MotorSimulator:
         The arguments are checked as in :meth:`_check` (a bad call changes nothing), on a
         fast path for a float64 array of the right shape and an already seen ``dt_s``.
         """
-        args = self._kargs.get(dt_s)
-        u = phase_voltages_v
-        if (args is None or type(u) is not np.ndarray or u.dtype != np.float64
-                or u.shape != self._u.shape):
-            dt, u = self._check(dt_s, u)
-            args = self._kargs.get(dt)
-            if args is None:
-                args = self._kargs[dt] = self._kernel_args(dt)
-        if type(n_steps) is not int or n_steps < 1:
-            if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) \
-                    or n_steps < 1:
+        if type(n_steps) is not int:
+            if isinstance(n_steps, bool) or not isinstance(n_steps, np.integer):
                 raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
             n_steps = int(n_steps)
-        if not _motor_hold(args[0], u, n_steps, *args[1:]):
+        if n_steps < 1:
+            raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
+        args = self._kargs.get(dt_s)
+        u = phase_voltages_v
+        if (args is None or type(u) is not np.ndarray or u.dtype != _F64
+                or u.shape != self._shape):
+            dt_s, u, args = self._checked(dt_s, u)
+        if not _motor_hold(dt_s, u, n_steps, *args):
             raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
-        self._u = self._snap[0]
         return self._snapshot()
+
+    def _checked(self, dt_s: float, u: Any) -> tuple[float, np.ndarray, tuple[Any, ...]]:
+        dt, arr = self._check(dt_s, u)
+        args = self._kargs.get(dt)
+        if args is None:
+            args = self._kargs[dt] = self._kernel_args(dt)
+        return dt, arr, args
 
     def _kernel_args(self, dt: float) -> tuple[Any, ...]:
         a_aug, ca, cbk, c_tip, rp = self._system(dt)
-        return (dt, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
+        return (self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
                 self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
                 self._out, self._tips, self._defl, self._snap)
 
     def _snapshot(self) -> MotorState:
-        sc = self._st[:4].tolist()           # phi, omega, time, torque
-        return MotorState._from_buffers(
-            [sc[_S_TIME], sc[_S_PHI], sc[_S_OMEGA], sc[_S_TORQUE], self._load_torque],
-            self._snap.copy())
+        phi, omega, t, torque = self._st[:4].tolist()
+        return _new_state(MotorState, (t, phi, omega, torque, self._load_torque,
+                                       self._snap.copy()))
 
     def run(self, phase_voltage_series_v: np.ndarray, dt_s: float | None = None
             ) -> dict[str, np.ndarray]:
@@ -901,7 +901,6 @@ class MotorSimulator:
                    self._out, self._tips, self._defl, True, rec_r, rec_a)
         if n:
             _fill_snapshot(u[-1].copy(), self._v, self._y, self._out, self._snap)
-            self._u = self._snap[0]
         trace = {'time_s': rec_r[:, 0], 'rotor_angle_rad': rec_r[:, 1],
                  'rotor_speed_radps': rec_r[:, 2], 'rotor_torque_nm': rec_r[:, 3]}
         for i, name in enumerate(TRACE_ACTUATOR_FIELDS):
@@ -1030,5 +1029,6 @@ class MotorSimulator:
         return np.asarray(tris, dtype=np.float64)
 
 
+_F64 = np.dtype(np.float64)
 _EMPTY2 = np.empty((0, 4))
 _EMPTY3 = np.empty((0, 1, len(TRACE_ACTUATOR_FIELDS)))
