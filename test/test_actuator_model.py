@@ -285,9 +285,17 @@ def test_step_api_matches_batch_run_and_validates_input():
     np.testing.assert_array_equal(st.polymer_voltage_v, batch['polymer_voltage_v'][-1])
     np.testing.assert_array_equal(st.curvature_1pm, batch['curvature_1pm'][-1])
     assert st.time_s == pytest.approx(n * DT)
-    for bad in ([1.0, 2.0], [np.nan, 0, 0, 0], [np.inf, 0, 0, 0]):
+    # the compiled snapshot's current and deflection against the closed forms
+    np.testing.assert_allclose(st.current_a, batch['current_a'][-1], rtol=1e-13, atol=0)
+    np.testing.assert_allclose(st.tip_deflection_m, act.tip_deflection_from_curvature(
+        st.curvature_1pm, P.geometry.length_m), rtol=1e-12, atol=1e-18)
+    np.testing.assert_array_equal(st.input_voltage_v, u[-1])
+    before = sim.state
+    for bad in ([1.0, 2.0], [np.nan, 0, 0, 0], [np.inf, 0, 0, 0],
+                np.array([0.0, np.nan, 0.0, 0.0])):           # (the fast path's own check)
         with pytest.raises(SimulationError):
             sim.step(DT, bad)
+    np.testing.assert_array_equal(sim.state.polymer_voltage_v, before.polymer_voltage_v)
     with pytest.raises(SimulationError):
         sim.step(0.0, np.zeros(4))
 

@@ -619,6 +619,31 @@ def tip_deflection_from_curvature(k_1pm: Any, length_m: float) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 
 
+@njit(cache=True)
+def _step_snapshot(v: np.ndarray, y: np.ndarray, u: np.ndarray, h: float, p: np.ndarray,
+                   inv_r: float, length: float, snap: np.ndarray) -> bool:
+    """One Heun step with ``u`` held, then ``snap`` rows u, V, I, curvature, deflection.
+
+    False, and nothing done, if ``u`` is not finite. The deflection is the arc's
+    (1 - cos kL)/k written as 2 sin^2(kL/2)/k (exact near k = 0 as k L^2 / 2).
+    """
+    for k in range(u.shape[0]):
+        if not math.isfinite(u[k]):
+            return False
+    heun_step(v, y, u, h, p)
+    for k in range(u.shape[0]):
+        snap[0, k] = u[k]
+        snap[1, k] = v[k]
+        snap[2, k] = (u[k] - v[k]) * inv_r
+        snap[3, k] = y[k]
+        half = 0.5 * y[k] * length
+        if abs(half) < 1e-8:
+            snap[4, k] = y[k] * length * length * 0.5
+        else:
+            snap[4, k] = 2.0 * math.sin(half) ** 2 / y[k]
+    return True
+
+
 @dataclass(frozen=True)
 class ActuatorState:
     """A snapshot of N actuators (arrays of length N), SI units."""
@@ -643,6 +668,10 @@ class ActuatorSimulator:
         self.params = params
         self.n_actuators = int(n_actuators)
         self._p = params.coefficients()
+        self._inv_r = 1.0 / params.resistance_ohm
+        self._length = params.geometry.length_m
+        self._shape = (self.n_actuators,)
+        self._snap = np.zeros((5, self.n_actuators))
         self.reset()
 
     def reset(self) -> None:
@@ -665,15 +694,24 @@ class ActuatorSimulator:
         return arr
 
     def step(self, dt_s: float, input_voltage_v: Any) -> ActuatorState:
-        """Advance by ``dt_s`` with the input held; return the state at the end."""
+        """Advance by ``dt_s`` with the input held; return the state at the end.
+
+        Compiled step and snapshot (current and tip deflection included); the input is
+        checked first (a bad call changes nothing), on a fast path for a float64 array.
+        """
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise SimulationError(f'dt_s = {dt_s!r} must be a positive finite number')
-        u = self._check_input(input_voltage_v)
-        heun_step(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p)
-        self.input_voltage_v = u
+        u = input_voltage_v
+        if type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != self._shape:
+            u = self._check_input(u)
+        if not _step_snapshot(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p,
+                              self._inv_r, self._length, self._snap):
+            raise SimulationError(f'input voltage must be finite, got {u.tolist()}')
+        self.input_voltage_v = self._snap[0]
         self._steps += 1
         self.time_s += dt_s
-        return self.state
+        rows = self._snap.copy()
+        return ActuatorState(self.time_s, rows[0], rows[1], rows[2], rows[3], rows[4])
 
     @property
     def state(self) -> ActuatorState:
