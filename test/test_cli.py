@@ -1,7 +1,6 @@
 """The ipmc-motor command line: actuator, motor and characterize runs, and bad arguments."""
 
 import csv
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -118,28 +117,17 @@ def test_actuator_sine_is_periodic_odd_symmetric_and_capacitive(tmp_path):
     assert i[last][np.argmax(u[last])] > 0.0
 
 
-@pytest.mark.parametrize('kind', ['parent_is_a_file', 'read_only_dir', 'proc'])
+@pytest.mark.parametrize('kind', ['parent_is_a_file', 'proc'])
 def test_actuator_unwritable_plot_path_exits_2_with_one_line(tmp_path, kind):
+    # (a read-only directory is no test here: CI runs as root, which writes there anyway)
     if kind == 'parent_is_a_file':
         (tmp_path / 'afile').write_text('x')
         png = tmp_path / 'afile' / 'a.png'
-    elif kind == 'read_only_dir':
-        ro = tmp_path / 'ro'
-        ro.mkdir()
-        ro.chmod(0o500)
-        if os.access(ro, os.W_OK):
-            ro.chmod(0o700)
-            pytest.skip('running as a user that can write to a read-only directory (root)')
-        png = ro / 'a.png'
     else:
         png = Path('/proc/ipmc_motor_ros_test.png')    # exists, refuses new files
-    try:
-        proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator',
-                               '--waveform', 'step', '--duration', '1', '--plot', str(png)],
-                              capture_output=True, text=True, timeout=120)
-    finally:
-        if kind == 'read_only_dir':
-            (tmp_path / 'ro').chmod(0o700)
+    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator',
+                           '--waveform', 'step', '--duration', '1', '--plot', str(png)],
+                          capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
