@@ -83,9 +83,6 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     if v['amplitude'] > v['max_voltage']:
         return (f'amplitude ({v["amplitude"]} V) must be <= max_voltage '
                 f'({v["max_voltage"]} V)', ('amplitude', 'max_voltage'))
-    if v['min_period'] > v['period']:
-        return (f'min_period ({v["min_period"]} s) must be <= period ({v["period"]} s)',
-                ('min_period', 'period'))
     return '', ()
 
 
@@ -341,7 +338,11 @@ def _build_node_class():
         def on_shutdown(self) -> None:
             """Publish 0 V once (called by main before the node is destroyed)."""
             self._pub.publish(conv.actuator_array(np.zeros(self._n), self._n))
-            self.get_logger().info('shutdown: published 0 V')
+            # reliable: wait (bounded) until the subscribers have it, the process exits next
+            from rclpy.duration import Duration
+            acked = self._pub.wait_for_all_acked(Duration(seconds=1.0))
+            self.get_logger().info('shutdown: published 0 V'
+                                   + ('' if acked else ' (not acknowledged within 1 s)'))
 
         def _on_enable(self, request: Any, response: Any) -> Any:
             self._enabled = bool(request.data)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import sys
 from typing import Any, Callable, Sequence
 
@@ -49,20 +50,44 @@ _STARTUP_REFUSALS: list[str] = []
 
 
 def startup_refusals() -> list[str]:
-    """Return what :func:`spin_node` dropped from the command line (for the node to count)."""
-    return list(_STARTUP_REFUSALS)
+    """Return, once, what :func:`spin_node` dropped from the command line (for the node)."""
+    taken = list(_STARTUP_REFUSALS)
+    _STARTUP_REFUSALS.clear()
+    return taken
+
+
+def _params_file_problem(path: str) -> str:
+    """Return why rcl would refuse ``--params-file path`` ('' if it takes it)."""
+    if not os.path.exists(path):
+        return 'no such file'
+    if not os.path.isfile(path):
+        return 'not a file'
+    if not os.access(path, os.R_OK):
+        return 'cannot be read'
+    import rclpy
+    from rclpy.context import Context
+
+    probe = Context()        # rcl itself is the judge of the file's format
+    try:
+        rclpy.init(args=['params_probe', '--ros-args', '--params-file', path], context=probe)
+    except Exception as exc:  # rcl's RCLError (a RuntimeError) with the parser's message
+        text = str(exc).replace('failed to initialize rcl: ', '')
+        text = re.sub(r', at [^,]*\.c:\d+', '', text)          # rcl's source locations
+        match = re.search(r'Error: (.*)', text)
+        return f'not a ROS parameter file ({(match.group(1) if match else text).strip()})'
+    rclpy.shutdown(context=probe)
+    return ''
 
 
 def drop_unusable_params_files(argv: list[str]) -> tuple[list[str], list[str]]:
-    """Remove each ``--params-file FILE`` whose FILE is missing, unreadable or not YAML.
+    """Remove each ``--params-file FILE`` that rcl would refuse; return (kept args, reasons).
 
-    rcl refuses the whole command line for such a file ("Couldn't parse params file") and
-    the node could not start. The long-running nodes keep running on bad input instead:
-    the file is dropped, the node starts on its shipped defaults and reports the problem
-    (log line and ``parameters_refused``). Returns the kept arguments and the reasons.
+    rcl refuses the whole command line for a missing, unreadable or malformed parameter file
+    ("Couldn't parse params file") and the node could not start. The long-running nodes
+    keep running on bad input instead: the file is dropped, the node starts on its shipped
+    defaults and reports the problem (log line, ``parameters_refused``, ERROR diagnostics).
+    Each file is tried alone with rcl in a scratch context, so the verdict is rcl's own.
     """
-    import yaml
-
     kept: list[str] = []
     reasons: list[str] = []
     in_ros = False
@@ -75,18 +100,7 @@ def drop_unusable_params_files(argv: list[str]) -> tuple[list[str], list[str]]:
             in_ros = False
         elif in_ros and a == '--params-file' and i + 1 < len(argv):
             path = argv[i + 1]
-            reason = ''
-            try:
-                with open(path, encoding='utf-8') as fh:
-                    data = yaml.safe_load(fh)
-                if not isinstance(data, dict):
-                    reason = 'not a mapping of node names to ros__parameters'
-            except FileNotFoundError:
-                reason = 'no such file'
-            except OSError as exc:
-                reason = f'cannot be read ({exc.strerror or exc})'
-            except yaml.YAMLError as exc:
-                reason = f'not valid YAML ({str(exc).splitlines()[0]})'
+            reason = _params_file_problem(path)
             if reason:
                 reasons.append(f'--params-file {path}: {reason}; ignored, shipped defaults used')
                 i += 2

@@ -564,8 +564,10 @@ def _build_node_class():
             return SetParametersResult(successful=not reason, reason=reason)
 
         def _on_parameter_refused(self, reason: str) -> None:
-            self._refused_params += 1
-            self._count_refusal(reason)
+            # (may run inside declare_all, before the counters exist)
+            self._refused_params = getattr(self, '_refused_params', 0) + 1
+            if hasattr(self, '_errors'):
+                self._count_refusal(reason)
             self.get_logger().warn(f'parameter change refused: {reason}',
                                    throttle_duration_sec=1.0)
 

@@ -323,3 +323,16 @@ def test_tabulated_rhs_of_the_integrator_matches_closed_forms():
     scale = np.abs(exact).reshape(2, -1).max(axis=1).repeat(v.size)
     assert np.max(np.abs(tab - exact) / scale) < 2e-7
     np.testing.assert_array_equal(act.actuator_rhs(0.0, -x, -u, P, exact=False), -tab)
+
+
+def test_step_state_does_not_alias_the_simulator():
+    sim = act.ActuatorSimulator(P, 2)
+    held = sim.step(DT, np.array([1.0, -1.0])).input_voltage_v
+    applied = sim.input_voltage_v
+    sim.step(DT, np.zeros(2))
+    np.testing.assert_array_equal(held, [1.0, -1.0])           # the snapshot kept its values
+    np.testing.assert_array_equal(applied, [1.0, -1.0])        # and so did the attribute read
+    np.testing.assert_array_equal(sim.input_voltage_v, [0.0, 0.0])
+    for bad_dt in ([DT], 'x', math.nan, -DT):
+        with pytest.raises(SimulationError, match='dt_s'):
+            sim.step(bad_dt, np.zeros(2))

@@ -232,3 +232,12 @@ def test_gain_changes_validated(harness):
     assert (d.get_parameter('kp').value, d.get_parameter('kd').value) == (1.5, 4.0)
     assert d.set_parameters([Parameter('kp', value=2.0)])[0].successful
     assert d._closed.kp_v_per_rad == 2.0                      # the closed loop rebuilt
+
+
+@drv_args('-p', 'period:=10.0')
+def test_period_below_min_period_is_allowed(harness):
+    # min_period limits commands only: a user's faster default period is taken as given
+    assert harness.drv.get_parameter('period').value == 10.0
+    assert harness.drv._phase.period_s == 10.0
+    level, message, values = harness.diag()
+    assert values['parameters_refused'] == '0'

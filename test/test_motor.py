@@ -394,6 +394,23 @@ def test_step_returns_independent_immutable_snapshots(stepping):
         first.rotor_angle_rad = 1.0                              # immutable
     with pytest.raises(AttributeError):
         first.extra = 1.0
+    with pytest.raises(ValueError):
+        first.current_a[0] = 1.0                                 # read-only arrays
+    import copy
+    import pickle
+    assert pickle.loads(pickle.dumps(second)) == second
+    assert copy.copy(second) == second and copy.deepcopy(second) == second
+    # odd inputs (read-only, strided) take the slow path: copied to a plain array
+    ro = u.copy()
+    ro.setflags(write=False)
+    strided = np.repeat(u, 2)[::2]
+    assert stepping.step(DT, ro).time_s == pytest.approx(3 * DT)
+    assert stepping.step(DT, strided).time_s == pytest.approx(4 * DT)
+    for bad_dt in ([DT], 'x', None, 0.02, -DT, math.nan):
+        with pytest.raises(SimulationError, match='dt_s'):
+            stepping.step(bad_dt, u)
+    assert stepping.time_s == pytest.approx(4 * DT)
+    second = stepping.state
     assert stepping.state == second and stepping.state != first
     # a state built by hand (conversions tests do) holds read-only copies
     arrays = {n: np.zeros(4) for n in ('input_voltage_v', 'current_a', 'polymer_voltage_v',

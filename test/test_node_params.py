@@ -59,7 +59,8 @@ def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_
 
 @pytest.mark.ros
 @pytest.mark.parametrize('node, bad', [
-    ('sim_node', 'missing'), ('driver_node', 'missing'), ('sim_node', 'not yaml')])
+    ('sim_node', 'missing'), ('driver_node', 'missing'), ('sim_node', 'not yaml'),
+    ('driver_node', 'no ros__parameters')])
 def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, ros_env,
                                                        tmp_path):
     from diagnostic_msgs.msg import DiagnosticArray
@@ -71,6 +72,8 @@ def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, r
     path = tmp_path / 'p.yaml'
     if bad == 'not yaml':
         path.write_text('sim_node: {ros__parameters: [unclosed\n')
+    elif bad == 'no ros__parameters':                # valid YAML that rcl refuses
+        path.write_text('driver_node:\n  amplitude: 2.0\n')
     proc = subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args',
                              '--params-file', str(path)], env=ros_env, cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -96,7 +99,7 @@ def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, r
         proc.send_signal(2)
         out = proc.communicate(timeout=20)[0]
     assert proc.returncode == 0, out[-2000:]
-    want = 'no such file' if bad == 'missing' else 'not valid YAML'
+    want = 'no such file' if bad == 'missing' else 'not a ROS parameter file ('
     assert f'--params-file {path}: {want}' in out and 'shipped defaults used' in out, out
     assert 'Traceback' not in out
 
@@ -122,3 +125,27 @@ def test_driver_defaults_agree_with_the_model_and_the_drive_law():
     assert (p['kp'], p['ki'], p['kd']) == (sig['kp_v_per_rad'].default,
                                            sig['ki_v_per_rad_s'].default,
                                            sig['kd_v_per_radps'].default)
+
+
+@pytest.mark.ros
+def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
+    from ipmc_motor_ros.node_runtime import drop_unusable_params_files
+
+    good = tmp_path / 'good.yaml'
+    good.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
+    empty = tmp_path / 'empty.yaml'
+    empty.write_text('')                                     # rcl takes an empty file
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('sim_node:\n  publish_rate: 50.0\n')      # no ros__parameters
+    argv = ['sim_node', '--params-file', str(bad),          # not a ROS argument: kept
+            '--ros-args', '--params-file', str(good), '--params-file', str(empty),
+            '--params-file', str(bad), '--params-file', str(tmp_path / 'none.yaml'),
+            '-p', 'load_torque:=0.0']
+    kept, reasons = drop_unusable_params_files(argv)
+    assert kept == ['sim_node', '--params-file', str(bad), '--ros-args',
+                    '--params-file', str(good), '--params-file', str(empty),
+                    '-p', 'load_torque:=0.0']
+    assert len(reasons) == 2
+    assert reasons[0].startswith(f'--params-file {bad}: not a ROS parameter file (')
+    assert 'ros__parameters' in reasons[0] and '.c:' not in reasons[0]
+    assert reasons[1].startswith(f'--params-file {tmp_path / "none.yaml"}: no such file')

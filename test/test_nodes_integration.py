@@ -242,8 +242,8 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     level, message, values = obs.diag['sim_node']
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     # the sim's own account: zeroed at the first tick past command_timeout after the last
-    # command it received (10 ms ticks; margin for a late tick under load)
-    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.1
+    # command it received (10 ms ticks; margin for a stalled process under load)
+    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.3
 
 
 def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):

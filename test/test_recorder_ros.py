@@ -275,10 +275,16 @@ def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # no
         assert wait_until(lambda: pubs.matched(reliable), 30.0, pubs.spin), \
             'recorder never subscribed'
         publish_ticks(pubs, TICKS)
-        # then a burst (within the publishers' depth of 100) and SIGTERM right after it:
-        # every message published before the signal must be in the bag
+        # then a burst (within the publishers' depth of 100) and SIGTERM as soon as the
+        # recorder's readers have acknowledged it: every message the recorder received
+        # before the signal must be in the bag (what is still in flight on the wire when a
+        # process is told to stop cannot be promised; the bounded wait keeps a loaded
+        # machine's retransmits out of the verdict)
+        from rclpy.duration import Duration
         for i in range(TICKS, TICKS + BURST):
             pubs.publish_tick(i)
+        for topic in reliable:
+            assert pubs.pubs[topic].wait_for_all_acked(Duration(seconds=10.0)), topic
         code, _, err = stop(proc, signal.SIGTERM)
     finally:
         if proc.poll() is None:

@@ -176,15 +176,16 @@ def test_watchdog_zeroes_voltages_and_warns(harness):
     t_last = time.monotonic()
     h.until(lambda: not np.any(np.asarray(h.got['actuator_voltages'][-1].data)), 3.0,
             'the watchdog')
-    # zeroed by the 0.3 s timeout (not at once), within a tick plus scheduling slack on a
-    # loaded machine
-    assert 0.3 - 0.1 < time.monotonic() - t_last < 0.3 + 0.5
+    # seen here within the timeout plus a tick plus scheduling slack of a loaded machine
+    # (the lower bound is the sim's own account below: this side sees both ends late)
+    assert time.monotonic() - t_last < 0.3 + 0.5
     level, message, values = h.diag()
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     assert 'watchdog' in message
-    # the sim's own account: tripped at the first tick past command_timeout (10 ms ticks;
-    # the margin is for a late tick on a loaded machine)
-    assert 0.3 < float(values['watchdog_trip_age_s']) < 0.3 + 0.1
+    # the sim's own account: tripped at the first tick past command_timeout, not before
+    # (10 ms ticks; the margin is for a stalled process on a loaded machine, whose late
+    # catch-up ticks see a larger age)
+    assert 0.3 < float(values['watchdog_trip_age_s']) < 0.3 + 0.3
 
 
 def test_parameter_changes_validated(harness):

@@ -683,7 +683,10 @@ class ActuatorSimulator:
         self.input_voltage_v = np.zeros(self.n_actuators)
 
     def _check_input(self, u: Any) -> np.ndarray:
-        arr = np.asarray(u, dtype=np.float64)
+        try:
+            arr = np.array(u, dtype=np.float64, order='C')   # own, contiguous, writable
+        except (TypeError, ValueError):
+            raise SimulationError(f'input voltage {u!r} is not numbers') from None
         if arr.ndim == 0:
             arr = np.full(self.n_actuators, float(arr))
         if arr.shape != (self.n_actuators,):
@@ -699,18 +702,24 @@ class ActuatorSimulator:
         Compiled step and snapshot (current and tip deflection included); the input is
         checked first (a bad call changes nothing), on a fast path for a float64 array.
         """
+        if type(dt_s) is not float:
+            try:
+                dt_s = float(dt_s)
+            except (TypeError, ValueError):
+                raise SimulationError(f'dt_s = {dt_s!r} is not a number') from None
         if not (dt_s > 0.0 and math.isfinite(dt_s)):
             raise SimulationError(f'dt_s = {dt_s!r} must be a positive finite number')
         u = input_voltage_v
-        if type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != self._shape:
+        if (type(u) is not np.ndarray or u.dtype != np.float64 or u.shape != self._shape
+                or u.strides != (8,) or not u.flags.writeable):
             u = self._check_input(u)
         if not _step_snapshot(self.polymer_voltage_v, self.curvature_1pm, u, dt_s, self._p,
                               self._inv_r, self._length, self._snap):
             raise SimulationError(f'input voltage must be finite, got {u.tolist()}')
-        self.input_voltage_v = self._snap[0]
+        rows = self._snap.copy()
+        self.input_voltage_v = rows[0].copy()
         self._steps += 1
         self.time_s += dt_s
-        rows = self._snap.copy()
         return ActuatorState(self.time_s, rows[0], rows[1], rows[2], rows[3], rows[4])
 
     @property

@@ -309,6 +309,10 @@ class MotorState(tuple):
                                    float(rotor_speed_radps), float(rotor_torque_nm),
                                    float(load_torque_nm), rows))
 
+    def __getnewargs__(self) -> tuple[Any, ...]:
+        """Return the constructor arguments (pickle, copy)."""
+        return (*self[:5], *self[5])
+
     time_s = property(lambda self: self[0], doc='simulated time (s)')
     rotor_angle_rad = property(lambda self: self[1], doc='rotor angle, unwrapped (rad)')
     rotor_speed_radps = property(lambda self: self[2], doc='rotor speed (rad/s)')
@@ -816,23 +820,30 @@ class MotorSimulator:
         return int(self._st[_S_EVENTS])
 
     def _check(self, dt_s: float, u: Any) -> tuple[float, np.ndarray]:
-        dt = float(dt_s)
+        try:
+            dt = float(dt_s)
+        except (TypeError, ValueError):
+            raise SimulationError(f'dt_s = {dt_s!r} is not a number') from None
         if not (math.isfinite(dt) and 0.0 < dt <= 0.01):
             raise SimulationError(f'dt_s = {dt_s!r} is out of range (0, 0.01] s')
-        arr = np.asarray(u, dtype=np.float64)
+        try:
+            arr = np.asarray(u, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise SimulationError(f'phase voltages {u!r} are not numbers') from None
         if arr.shape != (self.n_actuators,):
             raise SimulationError(
                 f'phase voltages have shape {arr.shape}, expected ({self.n_actuators},)')
         if not np.all(np.isfinite(arr)):
             raise SimulationError(f'phase voltages must be finite, got {arr.tolist()}')
-        return dt, np.ascontiguousarray(arr)
+        return dt, np.array(arr, dtype=np.float64, order='C')   # own, contiguous, writable
 
     def step(self, dt_s: float, phase_voltages_v: Any) -> MotorState:
         """Advance one step with the phase voltages held; return the new state."""
-        args = self._kargs.get(dt_s)
         u = phase_voltages_v
+        args = self._kargs.get(dt_s) if type(dt_s) is float else None
         if (args is None or type(u) is not np.ndarray or u.dtype != _F64
-                or u.shape != self._shape):
+                or u.shape != self._shape
+                or not ((f := u.flags).c_contiguous and f.writeable)):
             dt_s, u, args = self._checked(dt_s, u)
         if not _motor_hold(dt_s, u, 1, *args):
             raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
@@ -850,10 +861,11 @@ class MotorSimulator:
             n_steps = int(n_steps)
         if n_steps < 1:
             raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
-        args = self._kargs.get(dt_s)
         u = phase_voltages_v
+        args = self._kargs.get(dt_s) if type(dt_s) is float else None
         if (args is None or type(u) is not np.ndarray or u.dtype != _F64
-                or u.shape != self._shape):
+                or u.shape != self._shape
+                or not ((f := u.flags).c_contiguous and f.writeable)):
             dt_s, u, args = self._checked(dt_s, u)
         if not _motor_hold(dt_s, u, n_steps, *args):
             raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
@@ -874,8 +886,9 @@ class MotorSimulator:
 
     def _snapshot(self) -> MotorState:
         phi, omega, t, torque = self._st[:4].tolist()
-        return _new_state(MotorState, (t, phi, omega, torque, self._load_torque,
-                                       self._snap.copy()))
+        rows = self._snap.copy()
+        rows.setflags(write=False)
+        return _new_state(MotorState, (t, phi, omega, torque, self._load_torque, rows))
 
     def run(self, phase_voltage_series_v: np.ndarray, dt_s: float | None = None
             ) -> dict[str, np.ndarray]:
@@ -1030,5 +1043,6 @@ class MotorSimulator:
 
 
 _F64 = np.dtype(np.float64)
+
 _EMPTY2 = np.empty((0, 4))
 _EMPTY3 = np.empty((0, 1, len(TRACE_ACTUATOR_FIELDS)))
