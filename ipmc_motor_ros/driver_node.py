@@ -19,7 +19,13 @@ import numpy as np
 
 from . import conversions as conv
 from .model.drive import OpenLoopPhase
-from .node_runtime import LazyNodeClass, node_usage, run_main, startup_refusals
+from .node_runtime import (
+    LazyNodeClass,
+    node_usage,
+    run_main,
+    startup_diagnostics,
+    startup_refusals,
+)
 from .ros_params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'driver_node'
@@ -363,12 +369,8 @@ def _build_node_class():
             if self._saturated:
                 level = max(level, conv.DIAG_WARN)
                 msgs.append('voltage saturated')
-            if self._model_fallback:
-                level = conv.DIAG_ERROR
-                msgs.append('model_config refused at start')
-            if self._params_file_refused:
-                level = conv.DIAG_ERROR
-                msgs.append('params file refused at start')
+            level = startup_diagnostics(level, msgs, self._model_fallback,
+                                        self._params_file_refused, conv.DIAG_ERROR)
             n_rej = sum(self._rejected.values())
             values = {
                 'mode': self._p['mode'], 'command': self._p['command'],

@@ -79,6 +79,18 @@ def _params_file_problem(path: str) -> str:
     return ''
 
 
+def startup_diagnostics(level: int, msgs: list[str], model_fallback: Any,
+                        params_file_refused: Any, error_level: int) -> int:
+    """Add the start-up refusals to a node's diagnostics; return the new level."""
+    if model_fallback:
+        level = error_level
+        msgs.append('model_config refused at start')
+    if params_file_refused:
+        level = error_level
+        msgs.append('params file refused at start')
+    return level
+
+
 def drop_unusable_params_files(argv: list[str]) -> tuple[list[str], list[str]]:
     """Remove each ``--params-file FILE`` that rcl would refuse; return (kept args, reasons).
 

@@ -18,7 +18,13 @@ from typing import Any
 import numpy as np
 
 from . import conversions as conv
-from .node_runtime import LazyNodeClass, node_usage, run_main, startup_refusals
+from .node_runtime import (
+    LazyNodeClass,
+    node_usage,
+    run_main,
+    startup_diagnostics,
+    startup_refusals,
+)
 from .ros_params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'sim_node'
@@ -477,12 +483,8 @@ def _build_node_class():
             if not self._paused and target > 0 and rtf < 0.9 * target:
                 level = max(level, conv.DIAG_WARN)
                 msgs.append(f'real-time factor {rtf:.3g} < {target:g}')
-            if self._model_fallback:
-                level = conv.DIAG_ERROR
-                msgs.append('model_config refused at start')
-            if self._params_file_refused:
-                level = conv.DIAG_ERROR
-                msgs.append('params file refused at start')
+            level = startup_diagnostics(level, msgs, self._model_fallback,
+                                        self._params_file_refused, conv.DIAG_ERROR)
             if self._sim_errors:
                 level = conv.DIAG_ERROR
                 msgs.append(f'{self._sim_errors} simulation errors')

@@ -839,29 +839,26 @@ class MotorSimulator:
 
     def step(self, dt_s: float, phase_voltages_v: Any) -> MotorState:
         """Advance one step with the phase voltages held; return the new state."""
-        u = phase_voltages_v
-        args = self._kargs.get(dt_s) if type(dt_s) is float else None
-        if (args is None or type(u) is not np.ndarray or u.dtype != _F64
-                or u.shape != self._shape
-                or not ((f := u.flags).c_contiguous and f.writeable)):
-            dt_s, u, args = self._checked(dt_s, u)
-        if not _motor_hold(dt_s, u, 1, *args):
-            raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
-        return self._snapshot()
+        return self._hold(dt_s, 1, phase_voltages_v)
 
     def advance(self, dt_s: float, n_steps: int, phase_voltages_v: Any) -> MotorState:
-        """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop).
-
-        The arguments are checked as in :meth:`_check` (a bad call changes nothing), on a
-        fast path for a float64 array of the right shape and an already seen ``dt_s``.
-        """
+        """Advance ``n_steps`` steps of ``dt_s`` with the voltages held (compiled loop)."""
         if type(n_steps) is not int:
             if isinstance(n_steps, bool) or not isinstance(n_steps, np.integer):
                 raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
             n_steps = int(n_steps)
         if n_steps < 1:
             raise SimulationError(f'n_steps = {n_steps!r} must be an integer >= 1')
-        u = phase_voltages_v
+        return self._hold(dt_s, n_steps, phase_voltages_v)
+
+    def _hold(self, dt_s: float, n_steps: int, u: Any) -> MotorState:
+        """Step ``n_steps`` with ``u`` held and return the state.
+
+        The arguments are checked as in :meth:`_check` (a bad call changes nothing), on a
+        fast path for a plain float ``dt_s`` seen before and a C-contiguous writable
+        float64 array of the right shape (what the kernel is compiled for); anything else
+        is checked and copied first.
+        """
         args = self._kargs.get(dt_s) if type(dt_s) is float else None
         if (args is None or type(u) is not np.ndarray or u.dtype != _F64
                 or u.shape != self._shape
