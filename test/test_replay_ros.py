@@ -327,19 +327,30 @@ def test_replay_start_skips_the_beginning(tmp_path, ros_context, ros_env):  # no
     assert start_ns <= clock[0] < start_ns + 500_000_000, clock[0] - start_ns
 
 
-def test_replay_topics_selects_what_is_published(tmp_path, ros_context,  # noqa: F811
-                                                 ros_env):  # noqa: F811
-    write_ours(tmp_path / 'bag')
-    probe = Probe(ros_context)
+def replay_joint_states_only(writer, other, tmp_path, context, env):
+    """Write a bag with ``writer``, replay it with ``--topics /joint_states``; the probe.
+
+    The probe also watches ``other`` in the graph; the replay's count and the joint
+    states are checked here.
+    """
+    writer(tmp_path / 'bag')
+    probe = Probe(context)
     try:
         subscribe_ours(probe)
-        probe.watch_graph('/joint_states', '/actuator_currents')
-        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--topics', '/joint_states',
+        probe.watch_graph('/joint_states', other)
+        out = replay_to_end(probe, tmp_path / 'bag', env, '--topics', '/joint_states',
                             '--wait-for-matched', '20')
     finally:
         probe.close()
     assert f'published {N} messages' in out
     assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    return probe
+
+
+def test_replay_topics_selects_what_is_published(tmp_path, ros_context,  # noqa: F811
+                                                 ros_env):  # noqa: F811
+    probe = replay_joint_states_only(write_ours, '/actuator_currents', tmp_path,
+                                     ros_context, ros_env)
     assert probe.values('/actuator_currents') == []
     # the deselected topic never had a publisher (the selected one was seen)
     assert probe.publishers['/joint_states'] == 1
@@ -458,17 +469,8 @@ def test_replay_bag_with_clock_replays_it_as_recorded(tmp_path, ros_context,  # 
 
 def test_replay_topics_without_the_recorded_clock_publish_no_clock(  # noqa: F811
         tmp_path, ros_context, ros_env):  # noqa: F811
-    write_with_clock(tmp_path / 'bag')
-    probe = Probe(ros_context)
-    try:
-        subscribe_ours(probe)
-        probe.watch_graph('/joint_states', '/clock')
-        out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--topics', '/joint_states',
-                            '--wait-for-matched', '20')
-    finally:
-        probe.close()
-    assert f'published {N} messages' in out
-    assert probe.values('/joint_states') == [float(i) for i in range(N)]
+    probe = replay_joint_states_only(write_with_clock, '/clock', tmp_path, ros_context,
+                                     ros_env)
     # the bag has a /clock (sim time): none generated from the log time in its place
     assert probe.values('/clock') == []
     assert probe.publishers == {'/joint_states': 1, '/clock': 0}
