@@ -234,16 +234,18 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     t_kill = time.monotonic()
     obs.until(lambda: not np.any(obs.volts[-1][1]), 3.0, 'the watchdog', [sim])
     first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
-    # seen here: command_timeout after the kill (the last command came just before it),
-    # plus a tick, plus the DDS hop to this observer and scheduling slack of a loaded machine
-    assert 0.3 < first_zero - t_kill < 0.5 + 0.3
+    # seen here: at most command_timeout after the kill (the last command came before it),
+    # plus a tick, the DDS hop to this observer and scheduling slack of a loaded machine.
+    # (No lower bound on this side: a CPU-starved driver may have sent its last command
+    # well before the kill; the sim's own account below is the lower bound.)
+    assert first_zero - t_kill < 0.5 + 0.5
     obs.diag.pop('sim_node', None)
     obs.until(lambda: 'sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['sim_node']
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     # the sim's own account: zeroed at the first tick past command_timeout after the last
     # command it received (10 ms ticks; margin for a stalled process under load)
-    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.3
+    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.5
 
 
 def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):

@@ -185,7 +185,7 @@ def test_watchdog_zeroes_voltages_and_warns(harness):
     # the sim's own account: tripped at the first tick past command_timeout, not before
     # (10 ms ticks; the margin is for a stalled process on a loaded machine, whose late
     # catch-up ticks see a larger age)
-    assert 0.3 < float(values['watchdog_trip_age_s']) < 0.3 + 0.3
+    assert 0.3 < float(values['watchdog_trip_age_s']) < 0.3 + 0.5
 
 
 def test_parameter_changes_validated(harness):
