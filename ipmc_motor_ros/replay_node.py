@@ -10,8 +10,11 @@ generated ``/clock`` carrying the bag's log time at ``clock_rate`` Hz (``publish
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
 import time
+from typing import Any, Callable, Iterator
 
 import rclpy
 from rcl_interfaces.msg import ParameterType
@@ -19,6 +22,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
 from .bag.reader import BagReader
@@ -112,6 +116,7 @@ class ReplayNode(Node):
                                                reliability=ReliabilityPolicy.RELIABLE,
                                                durability=DurabilityPolicy.VOLATILE))
         self.published = 0
+        self.stop_requested = False      # set by SIGINT/SIGTERM (see _signals_stop)
         self.get_logger().info(
             f'replaying {bag}: {len(self.topics)} topics, {self.reader.duration_s:.2f} s '
             f'at rate {self.rate}' + (' (loop)' if self.loop else ''))
@@ -125,7 +130,7 @@ class ReplayNode(Node):
         deadline = time.monotonic() + self.wait_for_matched
         pubs = list(self.publishers_by_topic.values()) + (
             [self.clock_pub] if self.clock_pub else [])
-        while time.monotonic() < deadline and self.context.ok():
+        while time.monotonic() < deadline and self.context.ok() and not self.stop_requested:
             if all(p.get_subscription_count() > 0 for p in pubs):
                 return
             executor.spin_once(timeout_sec=0.02)
@@ -133,7 +138,7 @@ class ReplayNode(Node):
     def _sleep_until(self, target: float, t0: float, b0: int, executor) -> bool:
         """Wait (publishing the generated clock) until ``target``; False on shutdown."""
         period = 1.0 / self.clock_rate
-        while self.context.ok():
+        while self.context.ok() and not self.stop_requested:
             now = time.monotonic()
             if self.clock_pub is not None and now >= self._clock_due:
                 self._send_clock(b0 + (now - t0) * self.rate * 1e9)
@@ -156,21 +161,22 @@ class ReplayNode(Node):
             if self.wait_for_matched > 0:
                 self._wait_matched(executor)
             end = time.monotonic() + self.delay
-            while time.monotonic() < end and self.context.ok():
+            while time.monotonic() < end and self.context.ok() and not self.stop_requested:
                 executor.spin_once(timeout_sec=0.02)
             start_ns = self.reader.start_ns + int(self.start_offset * 1e9)
-            while self.context.ok():
+            while self.context.ok() and not self.stop_requested:
                 t0 = time.monotonic()
                 self._clock_due = t0
                 b0 = start_ns
                 for msg in self.reader.messages(self.topics, start_ns=start_ns):
                     target = t0 + (msg.log_time - b0) / 1e9 / self.rate
                     if not self._sleep_until(target, t0, b0, executor):
-                        return self.published
+                        break
                     self.publishers_by_topic[msg.topic].publish(msg.data)
                     self.published += 1
                 if not self.loop:
                     break
+            # (also when stopped: what was published reaches its reliable subscribers)
             self._flush()
         except ExternalShutdownException:
             pass
@@ -195,6 +201,31 @@ class ReplayNode(Node):
         super().destroy_node()
 
 
+@contextlib.contextmanager
+def _signals_stop(get_node: Callable[[], 'ReplayNode | None']) -> Iterator[None]:
+    """SIGINT/SIGTERM ask the replay to stop between two messages (never mid-publish).
+
+    So the printed count is exactly what was published. rclpy's own handlers are off
+    (``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``).
+    """
+    stop: list[int] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        stop.append(signum)
+        node = get_node()
+        if node is not None:
+            node.stop_requested = True
+        else:                     # still starting: behave as before
+            raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def replay(bag: str, *, rate: float = 1.0, loop: bool = False, start: float = 0.0,
            topics: list[str] | None = None, remaps: list[str] | None = None,
            args: list[str] | None = None, **extra) -> int:
@@ -210,11 +241,12 @@ def replay(bag: str, *, rate: float = 1.0, loop: bool = False, start: float = 0.
         overrides.append(Parameter('remap', value=list(remaps)))
     for key, value in extra.items():
         overrides.append(Parameter(key, value=value))
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = ReplayNode(parameter_overrides=overrides)
-        return node.run()
+        with _signals_stop(lambda: node):
+            node = ReplayNode(parameter_overrides=overrides)
+            return node.run()
     except (KeyboardInterrupt, ExternalShutdownException):
         return node.published if node else 0
     finally:
@@ -234,15 +266,16 @@ def main(args: list[str] | None = None) -> int:
                     'topics, remap, publish_clock, clock_rate, delay, wait_for_matched.')
     try:
         parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-        rclpy.init(args=argv)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
         print(f'[{NODE_NAME}] error: {exc}'.strip(), file=sys.stderr)
         return 2
     node = None
     status = 0
     try:
-        node = ReplayNode()
-        count = node.run()
+        with _signals_stop(lambda: node):
+            node = ReplayNode()
+            count = node.run()
         print(f'[{NODE_NAME}] published {count} messages', file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -295,8 +295,9 @@ def test_replay_loop_repeats_until_stopped(tmp_path, ros_context, ros_env):  # n
     # the bag's sequence over and over, from its start each time
     assert got == ([float(i) for i in range(N)] * (len(got) // N + 1))[:len(got)]
     assert len(got) >= 2 * N + 5
+    # SIGINT stops between two messages, so the printed count is exact
     published = int(out.split('published ')[1].split()[0])
-    assert published >= len(got) + len(probe.got['/actuator_currents'])
+    assert published == len(got) + len(probe.got['/actuator_currents'])
     # each pass keeps the recorded spacing (divided by the rate)
     t = probe.times('/joint_states')
     for k in range(2):
