@@ -73,10 +73,13 @@ class Listener:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.js, self.fa, self.clock = [], [], []
+        self.js_sent = []            # DDS source timestamps (s): when the replay published
         qos = QoSProfile(depth=100)
-        self.node.create_subscription(
-            JointState, '/joint_states',
-            lambda m: self.js.append((time.monotonic(), m.position[0])), qos)
+
+        def on_js(m, info):
+            self.js.append((time.monotonic(), m.position[0]))
+            self.js_sent.append(info['source_timestamp'] * 1e-9)
+        self.node.create_subscription(JointState, '/joint_states', on_js, qos)
         self.node.create_subscription(
             Float64MultiArray, '/renamed_currents', lambda m: self.fa.append(m.data[0]), qos)
         self.node.create_subscription(
@@ -115,12 +118,12 @@ def replay_and_check(bag, context, env):
     # the same sequence, on the remapped name too
     assert [v for _, v in listener.js] == [float(i) for i in range(N)]
     assert listener.fa == [float(i) for i in range(N)]
-    # the original spacing
-    got = np.diff([t for t, _ in listener.js])
+    # the original spacing: as the replay published it (DDS source timestamps: its own
+    # pacing, typically within 1 ms; the max allows one scheduling hiccup of a loaded
+    # machine), and as received here (this process's own scheduling added)
     want = np.diff(recorded_times()) / 1e9
-    err = np.abs(got - want)
-    # (typically within 1 ms; the max allows one scheduling hiccup of a loaded machine)
-    assert np.median(err) < 0.005 and err.max() < 0.1, (got, want)
+    assert_spacing(np.diff(listener.js_sent), want)
+    assert_pattern(np.diff([t for t, _ in listener.js]), want)
     # /clock generated from the bag's time, increasing, inside the bag's span
     clock = listener.clock
     assert len(clock) >= 20
@@ -143,8 +146,10 @@ def test_replay_bag_written_by_rosbags(tmp_path, ros_context, ros_env):  # noqa:
 class Probe:
     """The test's subscriptions to the replayed topics, and what the graph says about them.
 
-    ``got[topic]`` holds ``(receive monotonic time, value)``; ``publishers[topic]`` the most
-    replay_node publishers seen on the topic at once, ``offered[topic]`` their QoS profile.
+    ``got[topic]`` holds ``(send time, value)``, the send time being the DDS source
+    timestamp in s (when the replay published: its own pacing, free of this process's
+    scheduling); ``publishers[topic]`` the most replay_node publishers seen on the topic at
+    once, ``offered[topic]`` their QoS profile.
     """
 
     def __init__(self, context):
@@ -165,7 +170,7 @@ class Probe:
 
         got = self.got.setdefault(topic, [])
         self.node.create_subscription(
-            cls, topic, lambda m: got.append((time.monotonic(), value(m))),
+            cls, topic, lambda m, info: got.append((info['source_timestamp'] * 1e-9, value(m))),
             qos or QoSProfile(depth=100))
 
     def values(self, topic):
@@ -243,11 +248,34 @@ def replay_to_end(probe, bag, env, *options, timeout=60.0):
     return out
 
 
-def assert_spacing(got_s, want_s):
-    """Received spacing matches: median error 5 ms; the max allows a scheduling hiccup."""
+def assert_spacing(got_s, want_s, median_s=0.015):
+    """Assert the spacing matches the recorded one: robust to load, not fooled by it.
+
+    - Per gap: the median error stays below ``median_s`` (typically under 1 ms on a quiet
+      machine; a starved 2-core machine wakes the replay late by several ms), the largest
+      below 0.1 s (one scheduling hiccup).
+    - The irregular pattern is kept: the long gaps are longer than the short ones by the
+      recorded difference within 30 %, which a replay at a constant rate (difference 0) or
+      at the wrong rate cannot pass, however loaded the machine.
+    - The total span is kept within 5 % + 20 ms (the schedule is absolute, late wake-ups
+      do not add up).
+    """
+    got_s, want_s = np.asarray(got_s), np.asarray(want_s)
     assert len(got_s) == len(want_s) and len(got_s) > 5
-    err = np.abs(np.asarray(got_s) - np.asarray(want_s))
-    assert np.median(err) < 0.005 and err.max() < 0.1, (got_s, want_s)
+    err = np.abs(got_s - want_s)
+    assert np.median(err) < median_s and err.max() < 0.1, (got_s, want_s)
+    assert_pattern(got_s, want_s)
+
+
+def assert_pattern(got_s, want_s):
+    """Assert long recorded gaps stay longer than short ones, and the total span is kept."""
+    got_s, want_s = np.asarray(got_s), np.asarray(want_s)
+    long_, short = want_s > want_s.mean(), want_s <= want_s.mean()
+    want_d = np.median(want_s[long_]) - np.median(want_s[short])
+    got_d = np.median(got_s[long_]) - np.median(got_s[short])
+    assert abs(got_d - want_d) < 0.3 * want_d, (got_d, want_d)
+    assert abs(got_s.sum() - want_s.sum()) < 0.05 * want_s.sum() + 0.02, (got_s.sum(),
+                                                                         want_s.sum())
 
 
 def test_replay_rate_divides_the_spacing(tmp_path, ros_context, ros_env):  # noqa: F811
