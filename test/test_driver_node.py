@@ -12,8 +12,7 @@ pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from node_harness import NodeHarness  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
@@ -22,15 +21,12 @@ from ipmc_motor_ros import conversions as conv  # noqa: E402
 from ipmc_motor_ros import driver_node  # noqa: E402
 
 
-class Harness:
+class Harness(NodeHarness):
     """The driver node plus a probe node on one executor; waits with deadlines."""
 
     def __init__(self, ctx, *args):
         self.drv = driver_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
-        self.probe = Node('probe', context=ctx)
-        self.ex = SingleThreadedExecutor(context=ctx)
-        self.ex.add_node(self.drv)
-        self.ex.add_node(self.probe)
+        super().__init__(ctx, self.drv)
         self.out: list = []
         self.diags: list = []
         self.probe.create_subscription(Float64MultiArray, 'phase_voltages', self.out.append, 50)
@@ -38,29 +34,13 @@ class Harness:
         self.vel = self.probe.create_publisher(Float64, 'velocity_command', 10)
         self.pos = self.probe.create_publisher(Float64, 'position_command', 10)
 
-    def until(self, pred, timeout=10.0, what='condition'):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.ex.spin_once(timeout_sec=0.02)
-            if pred():
-                return
-        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-
     def more(self, n=5):
         k = len(self.out)
         self.until(lambda: len(self.out) >= k + n, 5.0, f'{n} phase_voltages')
         return [np.asarray(m.data) for m in self.out[k:]]
 
     def diag(self):
-        self.diags.clear()
-        self.until(lambda: self.diags, 5.0, 'diagnostics')
-        st = self.diags[-1].status[0]
-        return conv.level_of(st), st.message, {kv.key: kv.value for kv in st.values}
-
-    def close(self):
-        self.ex.shutdown()
-        self.drv.destroy_node()
-        self.probe.destroy_node()
+        return self.next_diag(self.diags)
 
 
 def drv_args(*args):

@@ -12,8 +12,7 @@ pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip('rclpy')
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from node_harness import NodeHarness  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -25,16 +24,12 @@ from ipmc_motor_ros import conversions as conv  # noqa: E402
 from ipmc_motor_ros import sim_node  # noqa: E402
 
 
-class Harness:
+class Harness(NodeHarness):
     """The sim node plus a probe node on one executor; waits with deadlines."""
 
     def __init__(self, ctx, *args):
-        self.ctx = ctx
         self.sim = sim_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
-        self.probe = Node('probe', context=ctx)
-        self.ex = SingleThreadedExecutor(context=ctx)
-        self.ex.add_node(self.sim)
-        self.ex.add_node(self.probe)
+        super().__init__(ctx, self.sim)
         self.got: dict[str, list] = {}
         for topic, typ in (('joint_states', JointState), ('actuator_voltages',
                                                           Float64MultiArray),
@@ -47,19 +42,8 @@ class Harness:
             self.probe.create_subscription(typ, topic, self.got[topic].append, 50)
         self.cmd = self.probe.create_publisher(Float64MultiArray, 'phase_voltages', 10)
 
-    def until(self, pred, timeout=10.0, what='condition'):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.ex.spin_once(timeout_sec=0.02)
-            if pred():
-                return
-        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
-
     def diag(self):
-        self.got['/diagnostics'].clear()
-        self.until(lambda: self.got['/diagnostics'], 5.0, 'diagnostics')
-        st = self.got['/diagnostics'][-1].status[0]
-        return conv.level_of(st), st.message, {kv.key: kv.value for kv in st.values}
+        return self.next_diag(self.got['/diagnostics'])
 
     def send(self, values):
         self.cmd.publish(Float64MultiArray(data=[float(v) for v in values]))
@@ -70,11 +54,6 @@ class Harness:
         self.until(lambda: got and np.allclose(got[-1].data, expected), timeout,
                    f'actuator_voltages == {expected}')
         return len(got) - 1
-
-    def close(self):
-        self.ex.shutdown()
-        self.sim.destroy_node()
-        self.probe.destroy_node()
 
 
 def sim_args(*args):
