@@ -165,6 +165,9 @@ class _Rate:
 
 #: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
 STRIP_LINE_WIDTH_M = 5e-4
+#: /diagnostics warns when a strip has gone deeper than this into the rotor since reset
+#: (the contact model holds it below; the tests check 1 um).
+PENETRATION_WARN_M = 1e-6
 
 
 def _build_node_class():
@@ -490,6 +493,12 @@ def _build_node_class():
                 msgs.append(f'{self._sim_errors} simulation errors')
             if self._paused:
                 msgs.append('paused')
+            contact = self._sim.contact_stats
+            deepest = self._sim.deepest_penetration_m
+            if deepest >= PENETRATION_WARN_M or contact['solver_failures']:
+                level = max(level, conv.DIAG_WARN)
+                msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
+                            f"{contact['solver_failures']} failed solves")
             values = {
                 'model_config': self._sim.config.name,
                 'sim_time_s': self.sim_time_s,
@@ -515,6 +524,10 @@ def _build_node_class():
                 'parameters_refused': self._refused_params,
                 'simulation_errors': self._sim_errors,
                 'load_torque_nm': self._p['load_torque'],
+                'penetration_m': self._sim.penetration_m,
+                'deepest_penetration_m': deepest,
+                'contacts_in_force': contact['active_contacts'],
+                'contact_solver_failures': contact['solver_failures'],
             }
             for kind, cnt in sorted(self._rejected.items()):
                 values[f'rejected_{kind}'] = cnt

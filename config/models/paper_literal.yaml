@@ -28,6 +28,11 @@ stator:
   actuator_angles_deg: [0.0, 270.0, 180.0, 90.0]
   tilt_deg: 6.0
   polarity: [1, 1, -1, -1]
+contact:
+  # Coulomb friction between strip and tooth (stick and slip). Assumption: the paper gives
+  # none; 0.3 is a mid value for dry polymer-on-polymer sliding (platinum-plated Nafion on
+  # a rubber or plastic tooth); a wet strip may be lower. 0 turns friction off.
+  friction_coefficient: 0.3
 physics:
   time_step_s: 0.001
 drive:

@@ -106,8 +106,12 @@ def run_motor(args: argparse.Namespace) -> int:
     print(f'mean speed        {ang[-1] / tr["time_s"][-1]:.4f} rad/s')
     print(f'peak |current|    {np.max(np.abs(tr["current_a"])) * 1e3:.2f} mA')
     print(f'peak contact      {np.max(tr["contact_force_n"]) * 1e3:.4f} mN')
-    if sim.over_tooth_events:
-        print(f'warning: {sim.over_tooth_events} steps with a tip come down onto a tooth top')
+    print(f'deepest penetration {sim.deepest_penetration_m * 1e6:.3f} um '
+          f'(strip into rotor, whole strip; goal < 1 um)')
+    stats = sim.contact_stats
+    if stats['solver_failures'] or stats['region_exits']:
+        print(f"warning: {stats['solver_failures']} contact solves failed, "
+              f"{stats['region_exits']} steps a strip left its contact region")
     if csv_path is not None:
         cols = [tr['time_s'], ang, tr['rotor_speed_radps'], tr['rotor_torque_nm']]
         for k in range(cfg.n_actuators):

@@ -371,6 +371,52 @@ class StripFEM:
         order = np.argsort(loc[0, on])
         return loc[0, on][order], u[zdofs[on]][order]
 
+    def midline_stations(self) -> np.ndarray:
+        """Return the x positions (m) of the mid-line sampling stations, clamp to tip.
+
+        The element boundaries and mid-points along the length (``2 nx + 1`` stations): for
+        the quadratic hexahedra the width-averaged mid-plane deflection is exactly quadratic
+        in x between three consecutive stations, so :func:`midline_interpolation` of the
+        station values reproduces the FEM field at any x.
+        """
+        nx = self.resolution.nx
+        return np.linspace(0.0, self.geometry.length_m, 2 * nx + 1)
+
+    def midline_functionals(self) -> sp.csr_matrix:
+        """Return the (n_stations, N) map from DOFs to the mid-line lateral deflection.
+
+        Row i is the width average of ``u_z`` on the mid-plane ``z = 0`` at
+        ``midline_stations()[i]`` (Gauss points per width cell, exact for the quadratic
+        elements). Its transpose is, equally, the load of a unit lateral force spread evenly
+        over the width at that station (a line contact across the strip).
+        """
+        import scipy.sparse as sp
+        from skfem import Basis
+
+        res = self.resolution
+        base = {'hex2': 'ElementHex2', 'tet2': 'ElementTetP2', 'tet1': 'ElementTetP1'}
+        import skfem
+
+        scalar = Basis(self.mesh, getattr(skfem, base[res.element])(), intorder=2)
+        zdofs = self.basis.split_indices()[2]
+        width = self.geometry.width_m
+        gy, gw = np.polynomial.legendre.leggauss(3)
+        edges = np.linspace(-0.5 * width, 0.5 * width, res.ny + 1)
+        ys = np.concatenate([0.5 * (a + b) + 0.5 * (b - a) * gy
+                             for a, b in zip(edges[:-1], edges[1:])])
+        ws = np.concatenate([0.5 * (b - a) * gw for a, b in zip(edges[:-1], edges[1:])]) / width
+        xs = self.midline_stations()
+        # probe just inside the strip at the clamp and the tip (a point on the boundary
+        # may be located in no element)
+        eps = 1e-9 * self.geometry.length_m
+        xp = np.clip(xs, eps, self.geometry.length_m - eps)
+        pts = np.array([(x, y, 0.0) for x in xp for y in ys]).T
+        probes = scalar.probes(pts).tocsr()
+        weights = sp.kron(sp.eye(xs.size), sp.csr_matrix(ws[None, :]))
+        rows = (weights @ probes).tocoo()
+        return sp.csr_matrix((rows.data, (rows.row, zdofs[rows.col])),
+                             shape=(xs.size, self.basis.N))
+
     def modes(self, n_modes: int) -> tuple[np.ndarray, np.ndarray]:
         """Return the lowest eigenpairs: (angular frequencies rad/s, M-normalised vectors)."""
         if not 1 <= n_modes < self.free.size:
@@ -392,6 +438,31 @@ class StripFEM:
         """First natural frequency (Hz) of the clamped strip."""
         omega, _ = self.modes(1)
         return float(omega[0] / (2.0 * math.pi))
+
+
+def midline_interpolation(stations_m: np.ndarray, x_m: np.ndarray) -> np.ndarray:
+    """Return the (len(x), len(stations)) quadratic Lagrange weights on the mid-line stations.
+
+    ``stations_m`` are ``2 nx + 1`` equally spaced stations (:meth:`StripFEM.midline_stations`);
+    element e spans stations 2e, 2e + 1, 2e + 2. ``x_m`` must lie in [0, L].
+    """
+    st = np.asarray(stations_m, dtype=float)
+    x = np.atleast_1d(np.asarray(x_m, dtype=float))
+    n_el = (st.size - 1) // 2
+    if st.size < 3 or st.size % 2 == 0:
+        raise SimulationError(f'{st.size} mid-line stations: expected an odd number >= 3')
+    length = st[-1]
+    if np.any(x < -1e-12 * length) or np.any(x > length * (1 + 1e-12)):
+        raise SimulationError(f'mid-line positions must lie in [0, {length}] m')
+    he = length / n_el
+    e = np.clip(np.floor(x / he).astype(int), 0, n_el - 1)
+    xi = 2.0 * (x - e * he) / he - 1.0          # [-1, 1] across the element
+    out = np.zeros((x.size, st.size))
+    rows = np.arange(x.size)
+    out[rows, 2 * e] = 0.5 * xi * (xi - 1.0)
+    out[rows, 2 * e + 1] = 1.0 - xi * xi
+    out[rows, 2 * e + 2] = 0.5 * xi * (xi + 1.0)
+    return out
 
 
 def _mesh_stats(res: Resolution, mesh: Any, basis: Any, n_free: int) -> dict[str, int]:

@@ -1,740 +1,737 @@
-"""The IPMC motor: four actuators, FEM-reduced strips, tip-tooth contact and a rigid rotor.
+"""The IPMC motor: four actuators, FEM-reduced strips, whole-strip contact, a rigid rotor.
 
 Planar model in the motor frame: z is the rotor axis, the rotor centre is the origin, angles
 are counter-clockwise about +z. Each strip k is clamped at radius ``clamp_radius_m`` and
 angle ``theta_k``; its undeformed axis ``e_k`` points at the rotor centre, turned by the tilt
-``alpha_k``; its bending direction ``n_k = R(-90 deg) e_k`` (counter-clockwise, "forward"
-for a radial strip). The electrical curvature ``y_k`` of eq (5) bends it by the geometric
-curvature ``kappa_k = p_k y_k`` towards ``n_k``, where ``p_k = +-1`` is the mounting polarity.
+``alpha_k``; its bending direction ``n_k = R(-90 deg) e_k``. The electrical curvature
+``y_k`` of eq (5) bends it by the geometric curvature ``kappa_k = p_k y_k`` towards ``n_k``
+(``p_k = +-1`` the mounting polarity); :mod:`.kinematics` gives its deformed mid-line.
 
-One step of length h (:func:`_motor_step`, compiled):
+The constant model (:class:`MotorModel`, one per time step) is kept apart from the changing
+data (:class:`MotorData`), as MuJoCo's ``step(model, data)``. One step of length h
+(:func:`motor_step`, compiled):
 
 1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
-2. Strip mechanics: the FEM reduced model's backward-Euler update (``reduced.StripModel``)
-   driven by the eigen-curvature ``kappa_k`` and the tip contact force; its linear tip
-   deflection is corrected to exact arc kinematics, ``d = (1 - cos kL)/k`` and
-   ``x = sin(kL)/k`` for the curvature part (large deflection), plus the linear elastic
-   response to the contact force.
-3. Rotor: rigid, inertia from the FEM rotor mesh, viscous friction, optional Coulomb
-   friction (regularised below ``coulomb_velocity_epsilon_radps`` and treated implicitly)
-   and a load torque (positive load resists positive rotation). Implicit Euler.
-4. Contact: each strip tip against the flanks of the rectangular radial teeth. Unilateral
-   (a tip pushes a flank, never pulls; a tip above the tooth's top radius passes over). The
-   gaps at the end of the step are linear in the contact forces through the strips' one-step
-   tip compliance and the rotor's implicit response, ``g = g0 + W lambda`` with
-   ``W = beta a a^T + diag(C c^2)`` symmetric positive definite, so the linear
-   complementarity problem ``lambda >= 0, g >= 0, lambda g = 0`` has one solution, found
-   exactly by enumerating the active sets (at most 2^4). No penalty stiffness, no
-   chattering. A tip that ends up inside a tooth from above (it came down on the top face)
-   is not in contact and is counted as an ``over_tooth_event``.
+2. Free prediction: each strip's reduced modal state advanced by backward Euler under its
+   eigen-curvature with no contact force (``reduced.StripModel.modal_step``), its contact
+   stations placed by the kinematics; the rotor advanced under viscous and regularised
+   Coulomb friction and the load (implicit Euler).
+3. Contact (:mod:`.contact`): every station and every segment of every strip, with its
+   half-thickness, against both flanks, the top face and the corners of every tooth and
+   against the hub. The end-of-step gaps and slips are linear in the contact forces,
+   ``g = g0 + W f``, through each strip's one-step compliance *at the contact stations*
+   (the reduced model holds the FEM's static point compliance there exactly), the
+   section's axial compliance and the rotor's implicit response; the force acts along the
+   contact normal of the deformed configuration and bends the strip through its
+   component on the deformed strip normal. The unilateral contact with Coulomb friction
+   (stick and slip) is a linear complementarity problem (:mod:`.lcp`): first the previous
+   step's contact states are tried and checked, else Lemke's method solves it exactly.
+4. Commit: the rotor turns under the contact torque; the strips take the contact forces;
+   the deepest penetration of the committed configuration is measured over every station
+   and segment (it is reported, and the tests hold it below 1 um).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import njit
 
 from . import actuator as act
-from .actuator import ActuatorParams, heun_step
-from .config import (
-    config_dir,
-    load_yaml,
-    reject_unknown,
-    require_float,
-    require_int,
-    require_mapping,
+from .actuator import heun_step
+from .contact import (
+    G_HALF,
+    G_HH,
+    G_MARGIN,
+    G_NT,
+    G_PSI0,
+    G_RHUB,
+    G_RTIP,
+    G_SIZE,
+    bounding_radius,
+    candidate_penetration,
+    find_contacts,
 )
-from .errors import ConfigError, SimulationError
-from .fem import RotorGeometry, StripGeometry, rotor_mass_properties
-from .reduced import MechanicsParams, StripModel, load_mechanics
+from .errors import SimulationError
+from .fem import rotor_mass_properties
+from .kinematics import StripShape, build_shape, place_strip, strip_jacobian
+from .lcp import (
+    OPEN,
+    STICK,
+    active_set,
+    classify,
+    friction_lcp,
+    lemke,
+    projected_gauss_seidel,
+)
+from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
+    ContactParams,
+    DriveDefaults,
+    MotorConfig,
+    RotorDynamics,
+    StatorGeometry,
+    available_configs,
+    config_from_mapping,
+    load_motor_config,
+    models_dir,
+)
+from .motor_state import EnergyLedger, MotorState, _new_state
+from .reduced import StripModel
 
-# ---------------------------------------------------------------------------------------
-# Configuration
-# ---------------------------------------------------------------------------------------
+#: Contact candidates are kept within this distance of touching (m); it bounds how far a
+#: step's contact forces may move a point that was not a candidate.
+CONTACT_MARGIN_M = 2.0e-4
+#: Largest spacing of the contact stations along the strip (m): the mid-line between two
+#: stations departs from their chord by at most kappa ds^2 / 8 (0.19 um at the 9.4 1/m of
+#: 1 V, 0.54 um at the 27 1/m where eq 8 ends).
+STATION_SPACING_M = 4.0e-4
+MAX_STATIONS = 32
+MAX_CONTACTS = 48
+MAX_PIVOTS = 400
+PGS_SWEEPS = 500
+ACTIVE_SET_ITERATIONS = 12
+#: A committed configuration that still penetrates deeper than this (m) gets a projection.
+PROJECTION_TOLERANCE_M = 5.0e-8
 
+# scalars of MotorData.st
+(S_PHI, S_OMEGA, S_TIME, S_TORQUE, S_LOAD, S_E_IN, S_E_R, S_E_Y, S_W_C, S_W_F, S_W_L,
+ S_W_S, S_E_CL, S_PEN, S_PEN_MAX, S_N_CONTACT, S_FAIL, S_LEMKE, S_REGION, S_STEPS,
+ S_PROJ, S_PROJ_N) = range(22)
+S_SIZE = 22
+# rotor vector of MotorModel.rotor
+R_J, R_B, R_COUL, R_EPS, R_RES, R_MU = range(6)
+R_SIZE = 6
+# per-actuator outputs
+O_CURRENT, O_TIP, O_TIPVEL, O_FORCE = 0, 1, 2, 3
+O_SIZE = 4
 
-@dataclass(frozen=True)
-class StatorGeometry:
-    """Where the strips are clamped and how they are mounted."""
-
-    clamp_radius_m: float
-    actuator_angles_rad: tuple[float, ...]
-    tilt_rad: tuple[float, ...]
-    polarity: tuple[int, ...]
-
-    @property
-    def n_actuators(self) -> int:
-        """Return the number of actuators."""
-        return len(self.actuator_angles_rad)
-
-
-@dataclass(frozen=True)
-class RotorDynamics:
-    """Rotor friction, load and initial position."""
-
-    viscous_friction_nms: float = 0.8e-4
-    coulomb_friction_nm: float = 0.0
-    coulomb_velocity_epsilon_radps: float = 1e-3
-    load_torque_nm: float = 0.0
-    initial_angle_rad: float = 0.0
-
-
-@dataclass(frozen=True)
-class DriveDefaults:
-    """The paper's open-loop drive (eq 7) for this configuration."""
-
-    amplitude_v: float = 1.0
-    period_s: float = 12.5
-    phase_offsets_rad: tuple[float, ...] = (0.0, math.pi, math.pi, 0.0)
-    max_voltage_v: float = 2.5
-
-
-@dataclass(frozen=True)
-class MotorConfig:
-    """A complete motor: actuators, strip mechanics, rotor, stator, drive defaults."""
-
-    name: str
-    description: str
-    actuator: ActuatorParams
-    mechanics: MechanicsParams
-    rotor: RotorGeometry
-    rotor_dynamics: RotorDynamics
-    stator: StatorGeometry
-    drive: DriveDefaults
-    time_step_s: float = 1e-3
-    stage_angle_rad: float = math.pi / 2
-    deviations: tuple[str, ...] = field(default_factory=tuple)
-    source: str = ''
-
-    @property
-    def n_actuators(self) -> int:
-        """Return the number of actuators."""
-        return self.stator.n_actuators
-
-    @property
-    def strip_geometry(self) -> StripGeometry:
-        """Return the FEM strip geometry of the actuator sample."""
-        g = self.actuator.geometry
-        return StripGeometry(g.length_m, g.width_m, g.thickness_m)
+TRACE_ACTUATOR_FIELDS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
+                         'tip_deflection_m', 'contact_force_n', 'tip_velocity_mps')
 
 
-def models_dir() -> Path:
-    """Return the directory of the shipped model YAML files."""
-    return config_dir() / 'models'
+class MotorModel(NamedTuple):
+    """The constant part of a motor at one time step (arrays, SI units)."""
+
+    h: float                  # time step (s)
+    pa: np.ndarray            # actuator coefficients (actuator.ActuatorParams.coefficients)
+    polarity: np.ndarray      # (N,) mounting polarity p_k
+    clamp: np.ndarray         # (N, 2) clamp points
+    e_dir: np.ndarray         # (N, 2) undeformed strip axes
+    n_dir: np.ndarray         # (N, 2) bending directions
+    shape: StripShape         # the contact stations (arc length from the clamp) and their
+    #                           mid-line quadrature (kinematics.StripShape)
+    g_curv: np.ndarray        # (nr,) modal load of a unit curvature
+    pq: np.ndarray            # (nr,) backward-Euler update per mode
+    pv: np.ndarray
+    inv_s: np.ndarray
+    c_ax: np.ndarray          # (Nc, Nc) axial compliance at the stations (m/N)
+    geo: np.ndarray           # rotor outline for the contact (contact.G_*)
+    rotor: np.ndarray         # rotor and contact constants (R_*)
 
 
-def available_configs() -> list[str]:
-    """Return the names of the shipped motor configurations."""
-    return sorted(p.stem for p in models_dir().glob('*.yaml')
-                  if _is_motor_yaml(p))
+class MotorData(NamedTuple):
+    """The changing part of a motor (mutated in place by the compiled step)."""
+
+    v: np.ndarray             # (N,) polymer voltages
+    y: np.ndarray             # (N,) curvatures (eq 5)
+    q: np.ndarray             # (N, nr) modal coordinates
+    qd: np.ndarray            # (N, nr) modal rates
+    pos: np.ndarray           # (N, Nc, 2) committed station positions
+    nu: np.ndarray            # (N, Nc, 2) strip normals at the stations
+    tau: np.ndarray           # (N, Nc, 2) strip tangents at the stations
+    st: np.ndarray            # scalars S_*
+    out: np.ndarray           # (N, O_SIZE) per-actuator outputs
+    warm_key: np.ndarray      # (MAX_CONTACTS,) contact identities of the last step
+    warm_status: np.ndarray   # (MAX_CONTACTS,) their states (lcp.OPEN, STICK, SLIP_*)
+    n_warm: np.ndarray        # (1,) how many
+    c_k: np.ndarray           # contact scratch and the last step's contacts
+    c_i: np.ndarray
+    c_w: np.ndarray
+    c_n: np.ndarray
+    c_x: np.ndarray
+    c_g: np.ndarray
+    c_key: np.ndarray
+    c_f: np.ndarray           # (MAX_CONTACTS, 2) force on the strip at each contact (N)
+    n_contacts: np.ndarray    # (1,) contacts of the last step (with or without force)
+    snap: np.ndarray          # (7, N) the MotorState rows
+    axial: np.ndarray         # (N, Nc) axial (tangential) contact loads of the last step (N)
+    work: 'Work'              # scratch arrays of the step (no allocation per step)
 
 
-def _is_motor_yaml(path: Path) -> bool:
-    try:
-        data = load_yaml(path)
-    except ConfigError:
-        return False
-    return 'stator' in data and 'rotor' in data
+class Work(NamedTuple):
+    """Scratch arrays of :func:`motor_step`, allocated once per reset."""
+
+    i_start: np.ndarray
+    yv_start: np.ndarray
+    kappa: np.ndarray
+    q_free: np.ndarray
+    pos_f: np.ndarray
+    nu_f: np.ndarray
+    tau_f: np.ndarray
+    pos_prev: np.ndarray
+    dirs: np.ndarray
+    arm: np.ndarray
+    has: np.ndarray
+    jac: np.ndarray
+    gen: np.ndarray
+    axl: np.ndarray
+    w: np.ndarray
+    g0: np.ndarray
+    s0: np.ndarray
+    status: np.ndarray
+    ln: np.ndarray
+    lt: np.ndarray
+    fmod: np.ndarray
+    fx_sum: np.ndarray
+    fy_sum: np.ndarray
+    tip_prev: np.ndarray
+    has_force: np.ndarray
+    q_prev: np.ndarray
+    q_base: np.ndarray
+    proj: 'Contacts'
 
 
-def load_motor_config(name_or_path: str | Path) -> MotorConfig:
-    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
-    text = str(name_or_path)
-    if text.endswith(('.yaml', '.yml')) or '/' in text or Path(text).is_file():
-        path = Path(text)
-    else:
-        path = models_dir() / f'{text}.yaml'
-        if not path.is_file():
-            raise ConfigError(
-                f'unknown motor config {text!r}; shipped: {available_configs()} '
-                '(or give a path to a YAML file)')
-    return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
+class Contacts(NamedTuple):
+    """A list of contact candidates (contact.find_contacts) and their forces."""
+
+    c_k: np.ndarray
+    c_i: np.ndarray
+    c_w: np.ndarray
+    c_n: np.ndarray
+    c_x: np.ndarray
+    c_g: np.ndarray
+    c_key: np.ndarray
+    c_f: np.ndarray
 
 
-def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tuple[float, ...]:
-    if key not in data:
-        raise ConfigError(f'{where}: missing key {key!r}')
-    value = data[key]
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and n is not None:
-        value = [value] * n
-    if not isinstance(value, list) or not value:
-        raise ConfigError(f'{where}.{key}: expected a list of numbers, got {value!r}')
-    if n is not None and len(value) != n:
-        raise ConfigError(f'{where}.{key}: expected {n} values, got {len(value)}')
-    out = []
-    for i, v in enumerate(value):
-        out.append(math.radians(require_float({key: v}, key, f'{where}[{i}]',
-                                              low=-720.0, high=720.0)))
-    return tuple(out)
+def new_contacts(mc: int) -> Contacts:
+    """Allocate a contact list of ``mc`` entries."""
+    return Contacts(c_k=np.zeros(mc, dtype=np.int64), c_i=np.zeros((mc, 2), dtype=np.int64),
+                    c_w=np.zeros((mc, 2)), c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)),
+                    c_g=np.zeros(mc), c_key=np.zeros(mc, dtype=np.int64),
+                    c_f=np.zeros((mc, 2)))
 
 
-def _resolve(base: Path, name: str) -> Path:
-    """Find a referenced YAML next to the referring file, else among the shipped models."""
-    p = Path(name).expanduser()
-    if p.is_absolute():
-        return p
-    if (base / p).is_file():
-        return base / p
-    return models_dir() / p
+def new_work(n: int, n_st: int, nr: int, mc: int) -> Work:
+    """Allocate the scratch arrays for n strips, n_st stations, nr modes, mc contacts."""
+    return Work(
+        i_start=np.zeros(n), yv_start=np.zeros(n), kappa=np.zeros(n),
+        q_free=np.zeros((n, nr)), pos_f=np.zeros((n, n_st, 2)), nu_f=np.zeros((n, n_st, 2)),
+        tau_f=np.zeros((n, n_st, 2)), pos_prev=np.zeros((n, n_st, 2)),
+        dirs=np.zeros((2 * mc, 2)), arm=np.zeros(2 * mc), has=np.zeros(n, dtype=np.bool_),
+        jac=np.zeros((n, n_st, nr, 2)), gen=np.zeros((2 * mc, nr)), axl=np.zeros((2 * mc, 2)),
+        w=np.zeros((2 * mc, 2 * mc)), g0=np.zeros(mc), s0=np.zeros(mc),
+        status=np.zeros(mc, dtype=np.int64), ln=np.zeros(mc), lt=np.zeros(mc),
+        fmod=np.zeros((n, nr)), fx_sum=np.zeros(n),
+        fy_sum=np.zeros(n), tip_prev=np.zeros(n), has_force=np.zeros(n, dtype=np.bool_),
+        q_prev=np.zeros((n, nr)), q_base=np.zeros((n, nr)), proj=new_contacts(mc))
 
 
-def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
-                        source: str = '') -> MotorConfig:
-    """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping."""
-    base = base_dir or models_dir()
-    where = Path(source).name or 'motor'
-    reject_unknown(data, {'name', 'description', 'actuator', 'mechanics', 'rotor', 'stator',
-                          'physics', 'drive', 'deviations'}, where)
-    name = data.get('name')
-    if not isinstance(name, str) or not name:
-        raise ConfigError(f'{where}: missing or empty key \'name\'')
-    description = str(data.get('description', ''))
-
-    adata = require_mapping(data, 'actuator', where)
-    reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
-    apath = _resolve(base, str(adata.get('config', 'actuator.yaml')))
-    sample = adata.get('sample')
-    if sample is not None:
-        sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
-    actuator = act.load_actuator_params(apath, sample=sample)
-
-    mdata = require_mapping(data, 'mechanics', where)
-    reject_unknown(mdata, {'config'}, f'{where}.mechanics')
-    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))))
-
-    rdata = require_mapping(data, 'rotor', where)
-    w = f'{where}.rotor'
-    geo_keys = ('inner_diameter_m', 'outer_diameter_m', 'thickness_m', 'tooth_height_m',
-                'tooth_length_m', 'density_kg_m3')
-    dyn_keys = ('viscous_friction_nms', 'coulomb_friction_nm', 'load_torque_nm',
-                'initial_angle_deg')
-    reject_unknown(rdata, set(geo_keys) | set(dyn_keys) | {'n_teeth'}, w)
-    rotor = RotorGeometry(
-        **{k: require_float(rdata, k, w, low=0.0, low_inclusive=False) for k in geo_keys},
-        n_teeth=require_int(rdata, 'n_teeth', w, low=1, high=64))
-    dyn = RotorDynamics(
-        viscous_friction_nms=require_float(rdata, 'viscous_friction_nms', w, low=0.0,
-                                           high=1.0),
-        coulomb_friction_nm=require_float(rdata, 'coulomb_friction_nm', w, low=0.0, high=1.0),
-        load_torque_nm=require_float(rdata, 'load_torque_nm', w, low=-1.0, high=1.0),
-        initial_angle_rad=math.radians(require_float(rdata, 'initial_angle_deg', w,
-                                                     low=-360.0, high=360.0)))
-
-    sdata = require_mapping(data, 'stator', where)
-    w = f'{where}.stator'
-    reject_unknown(sdata, {'clamp_radius_m', 'actuator_angles_deg', 'tilt_deg', 'polarity'}, w)
-    angles = _angles(sdata, 'actuator_angles_deg', w, None)
-    n = len(angles)
-    pol = sdata.get('polarity')
-    if not (isinstance(pol, list) and len(pol) == n and all(p in (-1, 1) for p in pol)):
-        raise ConfigError(f'{w}.polarity: expected {n} values of +1 or -1, got {pol!r}')
-    stator = StatorGeometry(
-        clamp_radius_m=require_float(sdata, 'clamp_radius_m', w, low=0.0, high=1.0,
-                                     low_inclusive=False),
-        actuator_angles_rad=angles,
-        tilt_rad=_angles(sdata, 'tilt_deg', w, n),
-        polarity=tuple(int(p) for p in pol))
-    if stator.clamp_radius_m <= actuator.geometry.length_m * 0.5:
-        raise ConfigError(f'{w}.clamp_radius_m = {stator.clamp_radius_m} is too small for '
-                          f'{actuator.geometry.length_m} m strips')
-
-    pdata = require_mapping(data, 'physics', where)
-    reject_unknown(pdata, {'time_step_s'}, f'{where}.physics')
-    dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=1e-5, high=0.01)
-
-    ddata = require_mapping(data, 'drive', where)
-    w = f'{where}.drive'
-    reject_unknown(ddata, {'amplitude_v', 'period_s', 'phase_offsets_deg', 'max_voltage_v'}, w)
-    drive = DriveDefaults(
-        amplitude_v=require_float(ddata, 'amplitude_v', w, low=0.0, high=10.0),
-        period_s=require_float(ddata, 'period_s', w, low=0.0, high=3600.0,
-                               low_inclusive=False),
-        phase_offsets_rad=_angles(ddata, 'phase_offsets_deg', w, n),
-        max_voltage_v=require_float(ddata, 'max_voltage_v', w, low=0.0, high=10.0,
-                                    low_inclusive=False))
-    devs = data.get('deviations', [])
-    if not isinstance(devs, list) or not all(isinstance(d, str) for d in devs):
-        raise ConfigError(f'{where}.deviations: expected a list of strings')
-    return MotorConfig(
-        name=name, description=description, actuator=actuator, mechanics=mechanics,
-        rotor=rotor, rotor_dynamics=dyn, stator=stator, drive=drive, time_step_s=dt,
-        stage_angle_rad=math.pi / rotor.n_teeth,
-        deviations=tuple(devs), source=source)
+@njit(cache=True)
+def _place_strip(model: MotorModel, k: int, q: np.ndarray, kappa: float, pos: np.ndarray,
+                 nu: np.ndarray, tau: np.ndarray) -> None:
+    """Station positions of strip k for modal coordinates ``q`` and curvature ``kappa``."""
+    place_strip(kappa, q, model.shape, model.clamp[k], model.e_dir[k], model.n_dir[k],
+                pos, nu, tau)
 
 
-# ---------------------------------------------------------------------------------------
-# State
-# ---------------------------------------------------------------------------------------
+@njit(cache=True)
+def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, tau: np.ndarray,
+                   pos: np.ndarray) -> None:
+    """Add the section's axial compliance to the stations: ``tau_i sum_j c_ij A_j``."""
+    n = axial.size
+    for j in range(n):
+        if axial[j] != 0.0:
+            for i in range(n):
+                d = c_ax[i, j] * axial[j]
+                pos[i, 0] += d * tau[i, 0]
+                pos[i, 1] += d * tau[i, 1]
 
 
-_STATE_SCALARS = ('time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',
-                  'load_torque_nm')
-_STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
-                 'tip_deflection_m', 'tip_velocity_mps', 'contact_force_n')
+@njit(cache=True)
+def _deepest(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) -> float:
+    """Deepest penetration of a configuration (records no contact)."""
+    _, deepest = find_contacts(pos, phi, model.geo, 0, data.c_k, data.c_i,
+                               data.c_w, data.c_n, data.c_x, data.c_g, data.c_key)
+    return deepest
 
 
-class MotorState(tuple):
-    """A snapshot of the whole motor (SI units; arrays have one entry per actuator).
+@njit(cache=True)
+def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarray,
+              c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
+              kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float) -> None:
+    """Fill ``wk.dirs``, ``wk.arm``, ``wk.gen``, ``wk.axl`` and the Delassus matrix ``wk.w``.
 
-    Immutable (a tuple underneath); the arrays are views of the snapshot's own (7, N) copy,
-    never of the simulator's buffers (read-only when built by the constructor). Built in
-    well under a microsecond from the simulator's buffers, which matters at one ``step``
-    per simulated millisecond; an array view is made only when its attribute is read.
-
-    Scalars: ``time_s``, ``rotor_angle_rad`` (unwrapped), ``rotor_speed_radps``,
-    ``rotor_torque_nm`` (contact torque on the rotor), ``load_torque_nm``. Arrays:
-    ``input_voltage_v``, ``current_a``, ``polymer_voltage_v``, ``curvature_1pm``,
-    ``tip_deflection_m``, ``tip_velocity_mps``, ``contact_force_n``.
+    Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
+    holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
+    share along the strip's tangent per station weight.
     """
-
-    __slots__ = ()
-
-    def __new__(cls, time_s: float, rotor_angle_rad: float, rotor_speed_radps: float,
-                rotor_torque_nm: float, load_torque_nm: float, input_voltage_v: Any,
-                current_a: Any, polymer_voltage_v: Any, curvature_1pm: Any,
-                tip_deflection_m: Any, tip_velocity_mps: Any,
-                contact_force_n: Any) -> 'MotorState':
-        """Build a state from its fields (the arrays are copied, read-only)."""
-        rows = np.array([input_voltage_v, current_a, polymer_voltage_v, curvature_1pm,
-                         tip_deflection_m, tip_velocity_mps, contact_force_n], dtype=np.float64)
-        if rows.ndim != 2:
-            raise SimulationError('MotorState arrays must all have one entry per actuator')
-        rows.flags.writeable = False
-        return tuple.__new__(cls, (float(time_s), float(rotor_angle_rad),
-                                   float(rotor_speed_radps), float(rotor_torque_nm),
-                                   float(load_torque_nm), rows))
-
-    def __getnewargs__(self) -> tuple[Any, ...]:
-        """Return the constructor arguments (pickle, copy)."""
-        return (*self[:5], *self[5])
-
-    time_s = property(lambda self: self[0], doc='simulated time (s)')
-    rotor_angle_rad = property(lambda self: self[1], doc='rotor angle, unwrapped (rad)')
-    rotor_speed_radps = property(lambda self: self[2], doc='rotor speed (rad/s)')
-    rotor_torque_nm = property(lambda self: self[3], doc='contact torque on the rotor (N m)')
-    load_torque_nm = property(lambda self: self[4], doc='external load torque (N m)')
-    input_voltage_v = property(lambda self: self[5][0], doc='applied voltage per actuator (V)')
-    current_a = property(lambda self: self[5][1], doc='current per actuator (A)')
-    polymer_voltage_v = property(lambda self: self[5][2], doc='polymer potential (V)')
-    curvature_1pm = property(lambda self: self[5][3], doc='free curvature (1/m)')
-    tip_deflection_m = property(lambda self: self[5][4], doc='tip deflection (m)')
-    tip_velocity_mps = property(lambda self: self[5][5], doc='tip velocity (m/s)')
-    contact_force_n = property(lambda self: self[5][6], doc='tip contact force (N)')
-
-    def as_dict(self) -> dict[str, Any]:
-        """Return the fields as a dict (arrays as views of the snapshot's copy)."""
-        return {name: getattr(self, name) for name in (*_STATE_SCALARS, *_STATE_ARRAYS)}
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, MotorState):
-            return NotImplemented
-        return tuple.__eq__(self[:5], other[:5]) and np.array_equal(self[5], other[5])
-
-    def __ne__(self, other: object) -> bool:
-        eq = self.__eq__(other)
-        return eq if eq is NotImplemented else not eq
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        fields = ', '.join(f'{n}={v!r}' for n, v in self.as_dict().items())
-        return f'MotorState({fields})'
-
-
-_new_state = tuple.__new__
-
-
-@dataclass
-class EnergyLedger:
-    """Energies accumulated since the last reset (J)."""
-
-    electrical_input_j: float
-    electrical_stored_j: float
-    resistive_loss_j: float
-    leakage_loss_j: float
-    contact_work_j: float
-    rotor_kinetic_j: float
-    friction_loss_j: float
-    load_work_j: float
-
-
-# Rotor/global state vector layout (float64)
-_S_PHI, _S_OMEGA, _S_TIME, _S_TORQUE = 0, 1, 2, 3
-_S_E_IN, _S_E_R, _S_E_Y, _S_W_C, _S_W_F, _S_W_L, _S_EVENTS = 4, 5, 6, 7, 8, 9, 10
-_S_SIZE = 11
-# Rotor parameter vector layout
-_R_J, _R_B, _R_COUL, _R_EPS, _R_LOAD, _R_RHUB, _R_RTIP, _R_HALF, _R_NT, _R_PSI0 = range(10)
-_R_L, _R_SLIN, _R_COMP, _R_R = 10, 11, 12, 13
-_R_SIZE = 14
-# Per-actuator output layout
-_O_CURRENT, _O_TIP, _O_TIPVEL, _O_FORCE = 0, 1, 2, 3
-_O_SIZE = 4
-
-
-@njit(cache=True)
-def _arc(k: float, length: float) -> tuple[float, float]:
-    """Return (x, d) of the tip of an arc of length L and curvature k."""
-    th = k * length
-    if abs(th) < 1e-4:
-        t2 = th * th
-        return length * (1.0 - t2 / 6.0), length * th * (0.5 - t2 / 24.0)
-    return math.sin(th) / k, (1.0 - math.cos(th)) / k
-
-
-@njit(cache=True)
-def _solve_small(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
-    """Gaussian elimination with partial pivoting on the leading n x n block."""
-    m = np.empty((n, n + 1))
-    for i in range(n):
-        for j in range(n):
-            m[i, j] = a[i, j]
-        m[i, n] = b[i]
-    for c in range(n):
-        piv = c
-        for r in range(c + 1, n):
-            if abs(m[r, c]) > abs(m[piv, c]):
-                piv = r
-        if piv != c:
-            for j in range(n + 1):
-                tmp = m[c, j]
-                m[c, j] = m[piv, j]
-                m[piv, j] = tmp
-        for r in range(c + 1, n):
-            f = m[r, c] / m[c, c]
-            for j in range(c, n + 1):
-                m[r, j] -= f * m[c, j]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        s = m[i, n]
-        for j in range(i + 1, n):
-            s -= m[i, j] * x[j]
-        x[i] = s / m[i, i]
-    return x
-
-
-@njit(cache=True)
-def _lcp(w: np.ndarray, g0: np.ndarray, n: int) -> np.ndarray:
-    """Solve lambda >= 0, g0 + W lambda >= 0, complementary; W SPD, n <= 8, by enumeration."""
-    lam = np.zeros(n)
-    if n == 0:
-        return lam
-    ok = True
-    for i in range(n):
-        if g0[i] < 0.0:
-            ok = False
-    if ok:
-        return lam
-    best = np.zeros(n)
-    for mask in range(1, 1 << n):
-        idx = np.empty(n, dtype=np.int64)
-        m = 0
-        for i in range(n):
-            if mask & (1 << i):
-                idx[m] = i
-                m += 1
-        a = np.empty((m, m))
-        b = np.empty(m)
-        for r in range(m):
-            b[r] = -g0[idx[r]]
-            for c in range(m):
-                a[r, c] = w[idx[r], idx[c]]
-        x = _solve_small(a, b, m)
-        feasible = True
-        for r in range(m):
-            if x[r] < 0.0:
-                feasible = False
-        if not feasible:
-            continue
-        trial = np.zeros(n)
-        for r in range(m):
-            trial[idx[r]] = x[r]
-        for i in range(n):
-            if not (mask & (1 << i)):
-                gi = g0[i]
-                for j in range(n):
-                    gi += w[i, j] * trial[j]
-                if gi < -1e-12:
-                    feasible = False
-                    break
-        if feasible:
-            return trial
-    # not reached for an SPD W; fall back to the unconstrained clip (never silently wrong:
-    # the caller's gap check counts it)
-    return best
-
-
-@njit(cache=True)
-def _tip_positions(strips: np.ndarray, kappa: np.ndarray, c_tip: np.ndarray, rp: np.ndarray,
-                   clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray,
-                   tips: np.ndarray, defl: np.ndarray) -> None:
-    """Tip position (motor frame) and lateral deflection of each strip from its state."""
-    length = rp[_R_L]
-    slin = rp[_R_SLIN]
-    for k in range(strips.shape[0]):
-        lin = 0.0
-        for i in range(strips.shape[1]):
-            lin += c_tip[i] * strips[k, i]
-        x_arc, d_arc = _arc(kappa[k], length)
-        d = lin + d_arc - slin * kappa[k]
-        defl[k] = d
-        tips[k, 0] = clamp[k, 0] + x_arc * e_dir[k, 0] + d * n_dir[k, 0]
-        tips[k, 1] = clamp[k, 1] + x_arc * e_dir[k, 1] + d * n_dir[k, 1]
-
-
-@njit(cache=True)
-def _update_sides(tips: np.ndarray, phi: float, rp: np.ndarray, sides: np.ndarray) -> int:
-    """Update which flank side each tip is on, per tooth; return new over-the-top events."""
-    nt = int(rp[_R_NT])
-    events = 0
-    for k in range(tips.shape[0]):
-        for j in range(nt):
-            psi = phi + rp[_R_PSI0] + 2.0 * math.pi * j / nt
-            c = math.cos(psi)
-            s = math.sin(psi)
-            rho = tips[k, 0] * c + tips[k, 1] * s
-            tau = -tips[k, 0] * s + tips[k, 1] * c
-            in_radial = rp[_R_RHUB] <= rho <= rp[_R_RTIP]
-            if abs(tau) >= rp[_R_HALF]:
-                sides[k, j] = 1 if tau > 0.0 else -1
-            elif not in_radial:
-                sides[k, j] = 0          # above the top face: no side, passing over
-            elif sides[k, j] == 0:
-                events += 1              # came down into the tooth from above
-    return events
-
-
-@njit(cache=True)
-def _motor_step(h: float, u_in: np.ndarray, pa: np.ndarray, rp: np.ndarray,
-                v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
-                ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
-                clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
-                st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray) -> None:
-    """Advance the whole motor one step of length h (see the module docstring)."""
-    n_act = v.shape[0]
-    n_state = strips.shape[1]
-    inv_r = 1.0 / rp[_R_R]
-    # electrical: current at the start of the step (for the energy ledger)
-    i_start = np.empty(n_act)
-    yv_start = np.empty(n_act)
+    n_act = kappa.size
+    nr = model.g_curv.size
+    dirs, arm, gen, axl, has, jac = wk.dirs, wk.arm, wk.gen, wk.axl, wk.has, wk.jac
+    nrow = n_dirs * m
+    for r in range(m):
+        dirs[r, 0] = c_n[r, 0]
+        dirs[r, 1] = c_n[r, 1]
+        dirs[m + r, 0] = -c_n[r, 1]
+        dirs[m + r, 1] = c_n[r, 0]
+    for r in range(nrow):
+        c = r if r < m else r - m
+        arm[r] = c_x[c, 0] * dirs[r, 1] - c_x[c, 1] * dirs[r, 0]
+    has[:] = False
+    for c in range(m):
+        has[c_k[c]] = True
     for k in range(n_act):
-        i_start[k] = (u_in[k] - v[k]) * inv_r
-        yv_start[k] = act._leakage(v[k], pa) * v[k]
+        if has[k]:
+            strip_jacobian(kappa[k], model.shape, model.e_dir[k], model.n_dir[k], nu[k], jac[k])
+    gen[:nrow] = 0.0
+    axl[:nrow] = 0.0
+    for r in range(nrow):
+        c = r if r < m else r - m
+        k = c_k[c]
+        for a in range(2):
+            i = c_i[c, a]
+            wa = c_w[c, a]
+            if wa == 0.0:
+                continue
+            for mm in range(nr):
+                gen[r, mm] += wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
+            axl[r, a] = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
+    w = wk.w
+    for r in range(nrow):
+        cr = r if r < m else r - m
+        for s in range(r, nrow):
+            cs = s if s < m else s - m
+            acc = beta * arm[r] * arm[s]
+            if c_k[cr] == c_k[cs]:
+                for mm in range(nr):
+                    acc += gen[r, mm] * gen[s, mm] * model.inv_s[mm]
+                for a in range(2):
+                    i = c_i[cr, a]
+                    for b in range(2):
+                        acc += axl[r, a] * axl[s, b] * model.c_ax[i, c_i[cs, b]]
+            w[r, s] = acc
+            w[s, r] = acc
+
+
+@njit(cache=True)
+def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
+           ln: np.ndarray, lt: np.ndarray, c_k: np.ndarray, c_i: np.ndarray,
+           c_w: np.ndarray, tau: np.ndarray, c_f: np.ndarray) -> float:
+    """Add contact forces to the strips; return their torque on the rotor.
+
+    ``ln`` (normal) and ``lt`` (tangential) go into the strips' modal forces ``wk.fmod``,
+    axial loads ``data.axial`` and resultants; ``c_f`` receives each contact's force on the
+    strip.
+    """
+    nr = model.g_curv.size
+    dirs, arm, gen = wk.dirs, wk.arm, wk.gen
+    torque = 0.0
+    for c in range(m):
+        k = c_k[c]
+        t_share = lt[c] if n_dirs == 2 else 0.0
+        fx = ln[c] * dirs[c, 0] + t_share * dirs[m + c, 0]
+        fy = ln[c] * dirs[c, 1] + t_share * dirs[m + c, 1]
+        c_f[c, 0] = fx
+        c_f[c, 1] = fy
+        if fx == 0.0 and fy == 0.0:
+            continue
+        torque -= ln[c] * arm[c] + t_share * arm[m + c]
+        wk.fx_sum[k] += fx
+        wk.fy_sum[k] += fy
+        wk.has_force[k] = True
+        for a in range(2):
+            i = c_i[c, a]
+            data.axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
+        for mm in range(nr):
+            wk.fmod[k, mm] += ln[c] * gen[c, mm]
+            if n_dirs == 2:
+                wk.fmod[k, mm] += t_share * gen[m + c, mm]
+    return torque
+
+
+@njit(cache=True)
+def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
+                  c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
+                  dphi: float) -> None:
+    """Add the strips' work at the contacts and the contacts' loss over the step."""
+    st = data.st
+    for c in range(m):
+        fx = c_f[c, 0]
+        fy = c_f[c, 1]
+        if fx == 0.0 and fy == 0.0:
+            continue
+        k = c_k[c]
+        dx = 0.0
+        dy = 0.0
+        for a in range(2):
+            i = c_i[c, a]
+            dx += c_w[c, a] * (data.pos[k, i, 0] - pos_prev[k, i, 0])
+            dy += c_w[c, a] * (data.pos[k, i, 1] - pos_prev[k, i, 1])
+        st[S_W_S] -= fx * dx + fy * dy
+        # relative displacement, strip point less tooth point (dphi z x x)
+        st[S_E_CL] -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
+
+
+@njit(cache=True)
+def _commit_strips(model: MotorModel, data: MotorData, wk: 'Work', q_base: np.ndarray,
+                   q_prev: np.ndarray, kappa: np.ndarray, only_forced: bool) -> None:
+    """Strip states from ``q_base`` and the modal forces; place the strips with forces."""
+    h = model.h
+    nr = model.g_curv.size
+    for k in range(kappa.size):
+        if only_forced and not wk.has_force[k]:
+            continue
+        for mm in range(nr):
+            qn = q_base[k, mm] + model.inv_s[mm] * wk.fmod[k, mm]
+            data.qd[k, mm] = (qn - q_prev[k, mm]) / h
+            data.q[k, mm] = qn
+        if wk.has_force[k]:
+            _place_strip(model, k, data.q[k], kappa[k], data.pos[k], data.nu[k], data.tau[k])
+            _axial_stretch(model.c_ax, data.axial[k], data.tau[k], data.pos[k])
+        else:       # no contact force: the free prediction is the step
+            data.pos[k] = wk.pos_f[k]
+            data.nu[k] = wk.nu_f[k]
+            data.tau[k] = wk.tau_f[k]
+
+
+@njit(cache=True)
+def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
+    """Advance the whole motor one step (see the module docstring)."""
+    h = model.h
+    pa = model.pa
+    rp = model.rotor
+    st = data.st
+    v = data.v
+    y = data.y
+    wk = data.work
+    n_act = v.shape[0]
+    n_st = model.shape.s.size
+    nr = model.g_curv.size
+    res = rp[R_RES]
+    inv_r = 1.0 / res
+    # 1. electrical (current at both ends of the step for the energy ledger)
+    for k in range(n_act):
+        wk.i_start[k] = (u_in[k] - v[k]) * inv_r
+        wk.yv_start[k] = act._leakage(v[k], pa) * v[k]
     heun_step(v, y, u_in, h, pa)
     for k in range(n_act):
         i_end = (u_in[k] - v[k]) * inv_r
-        out[k, _O_CURRENT] = i_end
-        st[_S_E_IN] += 0.5 * h * u_in[k] * (i_start[k] + i_end)
-        st[_S_E_R] += 0.5 * h * rp[_R_R] * (i_start[k] ** 2 + i_end ** 2)
-        st[_S_E_Y] += 0.5 * h * (yv_start[k] + act._leakage(v[k], pa) * v[k])
-    kappa = np.empty(n_act)
+        data.out[k, O_CURRENT] = i_end
+        st[S_E_IN] += 0.5 * h * u_in[k] * (wk.i_start[k] + i_end)
+        st[S_E_R] += 0.5 * h * res * (wk.i_start[k] ** 2 + i_end ** 2)
+        st[S_E_Y] += 0.5 * h * (wk.yv_start[k] + act._leakage(v[k], pa) * v[k])
+    # 2. free prediction: strips ...
+    kappa, q_free, pos_f, nu_f, tau_f = wk.kappa, wk.q_free, wk.pos_f, wk.nu_f, wk.tau_f
     for k in range(n_act):
-        kappa[k] = polarity[k] * y[k]
-    # strips: free prediction (zero contact force)
-    length = rp[_R_L]
-    slin = rp[_R_SLIN]
-    comp = rp[_R_COMP]
-    d_prev = defl.copy()
-    free_tip = np.empty((n_act, 2))
-    free_d = np.empty(n_act)
-    x_arc = np.empty(n_act)
-    for k in range(n_act):
-        lin = cbk * kappa[k]
-        for i in range(n_state):
-            lin += ca[i] * strips[k, i]
-        xa, da = _arc(kappa[k], length)
-        x_arc[k] = xa
-        free_d[k] = lin + da - slin * kappa[k]
-        free_tip[k, 0] = clamp[k, 0] + xa * e_dir[k, 0] + free_d[k] * n_dir[k, 0]
-        free_tip[k, 1] = clamp[k, 1] + xa * e_dir[k, 1] + free_d[k] * n_dir[k, 1]
-    # rotor: free prediction (no contact), implicit viscous + regularised Coulomb
-    omega = st[_S_OMEGA]
-    b_eff = rp[_R_B] + rp[_R_COUL] / max(abs(omega), rp[_R_EPS])
-    j_eff = rp[_R_J] + h * b_eff
-    load = rp[_R_LOAD]
-    omega_free = (rp[_R_J] * omega - h * load) / j_eff
-    phi_free = st[_S_PHI] + h * omega_free
+        kappa[k] = model.polarity[k] * y[k]
+        for mm in range(nr):
+            q_free[k, mm] = (model.pq[mm] * data.q[k, mm] + model.pv[mm] * data.qd[k, mm]
+                             + model.inv_s[mm] * model.g_curv[mm] * kappa[k])
+        _place_strip(model, k, q_free[k], kappa[k], pos_f[k], nu_f[k], tau_f[k])
+    # ... and the rotor (implicit viscous + regularised Coulomb, load)
+    omega = st[S_OMEGA]
+    b_eff = rp[R_B] + rp[R_COUL] / max(abs(omega), rp[R_EPS])
+    j_eff = rp[R_J] + h * b_eff
+    load = st[S_LOAD]
+    omega_free = (rp[R_J] * omega - h * load) / j_eff
+    phi0 = st[S_PHI]
+    dphi_free = h * omega_free
     beta = h * h / j_eff
-    # contact candidates: the nearest tooth flank per strip
-    nt = int(rp[_R_NT])
-    cand_k = np.empty(n_act, dtype=np.int64)
-    g0 = np.empty(n_act)
-    arm = np.empty(n_act)      # side * rho
-    lat = np.empty(n_act)      # side * (n . t): lateral share of the flank normal
-    m = 0
+    # 3. contact candidates at the predicted configuration
+    c_k, c_i, c_w, c_n, c_x = data.c_k, data.c_i, data.c_w, data.c_n, data.c_x
+    m, _ = find_contacts(pos_f, phi0 + dphi_free, model.geo, MAX_CONTACTS, c_k, c_i, c_w,
+                         c_n, c_x, data.c_g, data.c_key)
+    data.n_contacts[0] = m
+    mu = rp[R_MU]
+    closing = False                     # none closing: no force, no solve
+    for c in range(m):
+        if data.c_g[c] < 0.0:
+            closing = True
+    status = wk.status[:m]
+    ln = wk.ln[:m]
+    lt = wk.lt[:m]
+    ln[:] = 0.0
+    lt[:] = 0.0
+    status[:] = OPEN
+    if closing:
+        _assemble(model, wk, m, 2, c_k, c_i, c_w, c_n, c_x, kappa, nu_f, tau_f, beta)
+        w = wk.w[:2 * m, :2 * m]
+        g0 = wk.g0[:m]
+        s0 = wk.s0[:m]
+        for c in range(m):
+            k = c_k[c]
+            dx = 0.0
+            dy = 0.0
+            for a in range(2):
+                i = c_i[c, a]
+                dx += c_w[c, a] * (pos_f[k, i, 0] - data.pos[k, i, 0])
+                dy += c_w[c, a] * (pos_f[k, i, 1] - data.pos[k, i, 1])
+            # less the tooth material point's free motion, dphi (z x x)
+            dx += dphi_free * c_x[c, 1]
+            dy -= dphi_free * c_x[c, 0]
+            g0[c] = data.c_g[c]
+            s0[c] = dx * wk.dirs[m + c, 0] + dy * wk.dirs[m + c, 1]
+        # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
+        n_warm = data.n_warm[0]
+        for c in range(m):
+            guess = OPEN if g0[c] > 0.0 else STICK
+            for r in range(n_warm):
+                if data.warm_key[r] == data.c_key[c]:
+                    guess = data.warm_status[r]
+                    break
+            status[c] = guess
+        sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
+        if not ok:
+            st[S_LEMKE] += 1.0
+            sol_n, sol_t, ok = friction_lcp(w, g0, s0, mu, m, MAX_PIVOTS)
+            if not ok:
+                sol_n[:] = 0.0
+                sol_t[:] = 0.0
+                if projected_gauss_seidel(w, g0, s0, mu, m, sol_n, sol_t, PGS_SWEEPS) > 1e-9:
+                    st[S_FAIL] += 1.0
+        classify(w, g0, s0, mu, m, sol_n, sol_t, status)
+        ln[:] = sol_n
+        lt[:] = sol_t
+    active = 0
+    for c in range(m):
+        data.warm_key[c] = data.c_key[c]
+        data.warm_status[c] = status[c]
+        if ln[c] > 0.0:
+            active += 1
+    data.n_warm[0] = m
+    st[S_N_CONTACT] = active
+    # 4. commit: forces onto the strips and the rotor
+    wk.fmod[:] = 0.0
+    wk.fx_sum[:] = 0.0
+    wk.fy_sum[:] = 0.0
+    wk.has_force[:] = False
+    data.axial[:, :] = 0.0
+    torque = _apply(model, data, wk, m, 2, ln, lt, c_k, c_i, c_w, tau_f, data.c_f)
+    wk.pos_prev[:] = data.pos
+    wk.q_prev[:] = data.q
     for k in range(n_act):
-        best_g = 1e300
-        best_arm = 0.0
-        best_lat = 0.0
-        for j in range(nt):
-            psi = phi_free + rp[_R_PSI0] + 2.0 * math.pi * j / nt
-            c = math.cos(psi)
-            s = math.sin(psi)
-            rho = free_tip[k, 0] * c + free_tip[k, 1] * s
-            tau = -free_tip[k, 0] * s + free_tip[k, 1] * c
-            if not (rp[_R_RHUB] <= rho <= rp[_R_RTIP]):
-                continue
-            side = sides[k, j]
-            if abs(tau) >= rp[_R_HALF]:
-                side = 1 if tau > 0.0 else -1
-            if side == 0:
-                continue
-            g = side * tau - rp[_R_HALF]
-            if g < best_g:
-                best_g = g
-                best_arm = side * rho
-                # t = (-s, c): n . t
-                best_lat = side * (-n_dir[k, 0] * s + n_dir[k, 1] * c)
-        if best_g < 2e-3:   # within 2 mm: let the complementarity solve decide
-            cand_k[m] = k
-            g0[m] = best_g
-            arm[m] = best_arm
-            lat[m] = best_lat
-            m += 1
-    w = np.empty((m, m))
-    for r in range(m):
-        for c2 in range(m):
-            w[r, c2] = beta * arm[r] * arm[c2]
-        w[r, r] += comp * lat[r] * lat[r]
-    lam = _lcp(w, g0, m)
-    torque = 0.0
-    force = np.zeros(n_act)
-    for r in range(m):
-        torque -= lam[r] * arm[r]
-        force[cand_k[r]] = lam[r] * lat[r]
-    # commit: rotor
+        wk.tip_prev[k] = data.out[k, O_TIP]
+    _commit_strips(model, data, wk, q_free, wk.q_prev, kappa, False)
     omega_new = omega_free + h / j_eff * torque
-    st[_S_OMEGA] = omega_new
-    st[_S_PHI] = st[_S_PHI] + h * omega_new
-    st[_S_TORQUE] = torque
-    st[_S_W_C] += h * torque * omega_new
-    st[_S_W_F] += h * b_eff * omega_new * omega_new
-    st[_S_W_L] += h * load * omega_new
-    st[_S_TIME] += h
-    # commit: strips, [x, kappa, F] @ a_aug
-    new = np.empty(n_state)
+    phi_new = phi0 + h * omega_new
+    # 5. projection: where the committed configuration still penetrates (the linearised
+    # gaps of a large correction), a frictionless push-out at the committed configuration
+    pen = candidate_penetration(data.pos, phi_new, model.geo, m, c_k, c_i, data.c_key)
+    m2 = 0
+    if pen > PROJECTION_TOLERANCE_M:
+        p = wk.proj
+        m2, _ = find_contacts(data.pos, phi_new, model.geo, MAX_CONTACTS, p.c_k, p.c_i,
+                              p.c_w, p.c_n, p.c_x, p.c_g, p.c_key)
+        if m2 > 0:
+            st[S_PROJ] += 1.0
+            _assemble(model, wk, m2, 1, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x, kappa, data.nu,
+                      data.tau, beta)
+            z, ok = lemke(wk.w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
+            if ok:
+                wk.fmod[:] = 0.0
+                wk.has_force[:] = False
+                torque2 = _apply(model, data, wk, m2, 1, z, z, p.c_k, p.c_i, p.c_w,
+                                 data.tau, p.c_f)
+                torque += torque2
+                omega_new += h / j_eff * torque2
+                phi_new = phi0 + h * omega_new
+                wk.q_base[:] = data.q
+                _commit_strips(model, data, wk, wk.q_base, wk.q_prev, kappa, True)
+                pen = max(candidate_penetration(data.pos, phi_new, model.geo, m, c_k, c_i,
+                                                data.c_key),
+                          candidate_penetration(data.pos, phi_new, model.geo, m2, p.c_k,
+                                                p.c_i, p.c_key))
+            else:
+                m2 = 0
+    st[S_PROJ_N] = m2
+    dphi = phi_new - phi0
+    st[S_OMEGA] = omega_new
+    st[S_PHI] = phi_new
+    st[S_TORQUE] = torque
+    st[S_W_C] += torque * dphi
+    st[S_W_F] += h * b_eff * omega_new * omega_new
+    st[S_W_L] += h * load * omega_new
+    st[S_TIME] += h
+    _contact_work(data, m, c_k, c_i, c_w, c_x, data.c_f, wk.pos_prev, dphi)
+    if m2 > 0:
+        p = wk.proj
+        _contact_work(data, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, wk.pos_prev, dphi)
+    # outputs
+    tip = n_st - 1
     for k in range(n_act):
-        for i in range(n_state):
-            acc = a_aug[n_state, i] * kappa[k] + a_aug[n_state + 1, i] * force[k]
-            for q in range(n_state):
-                acc += strips[k, q] * a_aug[q, i]
-            new[i] = acc
-        for i in range(n_state):
-            strips[k, i] = new[i]
-    _tip_positions(strips, kappa, c_tip, rp, clamp, e_dir, n_dir, tips, defl)
-    st[_S_EVENTS] += _update_sides(tips, st[_S_PHI], rp, sides)
+        d = ((data.pos[k, tip, 0] - model.clamp[k, 0]) * model.n_dir[k, 0]
+             + (data.pos[k, tip, 1] - model.clamp[k, 1]) * model.n_dir[k, 1])
+        data.out[k, O_TIP] = d
+        data.out[k, O_TIPVEL] = (d - wk.tip_prev[k]) / h
+        data.out[k, O_FORCE] = math.sqrt(wk.fx_sum[k] ** 2 + wk.fy_sum[k] ** 2)
+    rb = bounding_radius(model.geo) - model.geo[G_MARGIN]
     for k in range(n_act):
-        out[k, _O_TIP] = defl[k]
-        out[k, _O_TIPVEL] = (defl[k] - d_prev[k]) / h
-        out[k, _O_FORCE] = abs(force[k]) if m > 0 else 0.0
-    # contact force magnitude is lambda (the flank-normal force), not its lateral share
-    for r in range(m):
-        out[cand_k[r], _O_FORCE] = lam[r]
+        if data.pos[k, 0, 0] ** 2 + data.pos[k, 0, 1] ** 2 <= rb * rb:
+            st[S_REGION] += 1.0          # the strip left its contact region (see reset)
+    st[S_PEN] = pen
+    if pen > st[S_PEN_MAX]:
+        st[S_PEN_MAX] = pen
+    st[S_STEPS] += 1.0
 
 
 @njit(cache=True)
-def _motor_run(h: float, u_series: np.ndarray, pa: np.ndarray, rp: np.ndarray,
-               v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
-               ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
-               clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
-               st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray,
-               record: bool, rec_rotor: np.ndarray, rec_act: np.ndarray) -> None:
-    """Step through ``u_series`` (n_steps, N); optionally record every step."""
-    for s in range(u_series.shape[0]):
-        _motor_step(h, u_series[s], pa, rp, v, y, strips, a_aug, ca, cbk, c_tip, polarity,
-                    clamp, e_dir, n_dir, sides, st, out, tips, defl)
-        if record:
-            rec_rotor[s, 0] = st[_S_TIME]
-            rec_rotor[s, 1] = st[_S_PHI]
-            rec_rotor[s, 2] = st[_S_OMEGA]
-            rec_rotor[s, 3] = st[_S_TORQUE]
-            for k in range(v.shape[0]):
-                rec_act[s, k, 0] = u_series[s, k]
-                rec_act[s, k, 1] = out[k, _O_CURRENT]
-                rec_act[s, k, 2] = v[k]
-                rec_act[s, k, 3] = y[k]
-                rec_act[s, k, 4] = out[k, _O_TIP]
-                rec_act[s, k, 5] = out[k, _O_FORCE]
-                rec_act[s, k, 6] = out[k, _O_TIPVEL]
+def fill_snapshot(u: np.ndarray, data: MotorData) -> None:
+    """Fill the MotorState rows from the data."""
+    snap = data.snap
+    for k in range(u.shape[0]):
+        snap[0, k] = u[k]
+        snap[1, k] = data.out[k, O_CURRENT]
+        snap[2, k] = data.v[k]
+        snap[3, k] = data.y[k]
+        snap[4, k] = data.out[k, O_TIP]
+        snap[5, k] = data.out[k, O_TIPVEL]
+        snap[6, k] = data.out[k, O_FORCE]
 
 
 @njit(cache=True)
-def _motor_hold(h: float, u: np.ndarray, n_steps: int, pa: np.ndarray, rp: np.ndarray,
-                v: np.ndarray, y: np.ndarray, strips: np.ndarray, a_aug: np.ndarray,
-                ca: np.ndarray, cbk: float, c_tip: np.ndarray, polarity: np.ndarray,
-                clamp: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, sides: np.ndarray,
-                st: np.ndarray, out: np.ndarray, tips: np.ndarray, defl: np.ndarray,
-                snap: np.ndarray) -> bool:
-    """Step ``n_steps`` with ``u`` held; fill ``snap``. False (nothing done) if u is not finite.
+def motor_hold(model: MotorModel, data: MotorData, u: np.ndarray, n_steps: int) -> bool:
+    """Step ``n_steps`` with ``u`` held; fill the snapshot.
 
-    ``snap`` rows: input voltage, current, polymer voltage, curvature, tip deflection, tip
-    velocity, contact force (what :class:`MotorState` carries per actuator).
+    False (and nothing done) if ``u`` is not finite.
     """
     for k in range(u.shape[0]):
         if not math.isfinite(u[k]):
             return False
     for _ in range(n_steps):
-        _motor_step(h, u, pa, rp, v, y, strips, a_aug, ca, cbk, c_tip, polarity,
-                    clamp, e_dir, n_dir, sides, st, out, tips, defl)
-    _fill_snapshot(u, v, y, out, snap)
+        motor_step(model, data, u)
+    fill_snapshot(u, data)
     return True
 
 
 @njit(cache=True)
-def _fill_snapshot(u: np.ndarray, v: np.ndarray, y: np.ndarray, out: np.ndarray,
-                   snap: np.ndarray) -> None:
-    for k in range(u.shape[0]):
-        snap[0, k] = u[k]
-        snap[1, k] = out[k, _O_CURRENT]
-        snap[2, k] = v[k]
-        snap[3, k] = y[k]
-        snap[4, k] = out[k, _O_TIP]
-        snap[5, k] = out[k, _O_TIPVEL]
-        snap[6, k] = out[k, _O_FORCE]
+def motor_run(model: MotorModel, data: MotorData, u_series: np.ndarray,
+              rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
+    """Step through ``u_series`` (n_steps, N) and record every step."""
+    st = data.st
+    for s in range(u_series.shape[0]):
+        motor_step(model, data, u_series[s])
+        rec_rotor[s, 0] = st[S_TIME]
+        rec_rotor[s, 1] = st[S_PHI]
+        rec_rotor[s, 2] = st[S_OMEGA]
+        rec_rotor[s, 3] = st[S_TORQUE]
+        rec_pen[s] = st[S_PEN]
+        for k in range(data.v.shape[0]):
+            rec_act[s, k, 0] = u_series[s, k]
+            rec_act[s, k, 1] = data.out[k, O_CURRENT]
+            rec_act[s, k, 2] = data.v[k]
+            rec_act[s, k, 3] = data.y[k]
+            rec_act[s, k, 4] = data.out[k, O_TIP]
+            rec_act[s, k, 5] = data.out[k, O_FORCE]
+            rec_act[s, k, 6] = data.out[k, O_TIPVEL]
 
 
 # ---------------------------------------------------------------------------------------
 # Simulator
 # ---------------------------------------------------------------------------------------
 
-TRACE_ACTUATOR_FIELDS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
-                         'tip_deflection_m', 'contact_force_n', 'tip_velocity_mps')
+#: The contact stations reach this far (m) beyond what the rotor outline, the strip's
+#: half-thickness and the candidate margin need: a strip point at arc length s is never
+#: nearer the rotor centre than ``|clamp| - s`` less its elastic stretch, far below this.
+REGION_MARGIN_M = 5.0e-4
+
+
+def contact_stations(config: MotorConfig) -> np.ndarray:
+    """Return the contact stations (m from the clamp) of ``config``'s strips.
+
+    Only the part of a strip that can come within reach of the rotor needs them: from
+    ``s_min = |clamp| - (outline radius + half-thickness + margins)`` to the tip, at most
+    :data:`STATION_SPACING_M` apart (at least 4, at most :data:`MAX_STATIONS`). The last
+    station is the tip.
+    """
+    length = config.actuator.geometry.length_m
+    reach = (math.hypot(config.rotor.tooth_tip_radius_m, 0.5 * config.rotor.tooth_length_m)
+             + 0.5 * config.actuator.geometry.thickness_m + CONTACT_MARGIN_M + REGION_MARGIN_M)
+    # (a strip that cannot reach the rotor at all still gets the stations of its tip end)
+    s_min = max(0.0, min(config.stator.clamp_radius_m - reach, length - 3 * STATION_SPACING_M))
+    span = length - s_min
+    n = int(min(max(math.ceil(span / STATION_SPACING_M) + 1, 4), MAX_STATIONS))
+    s = np.linspace(s_min, length, n)
+    if s[0] <= 0.0:
+        s = np.linspace(length / n, length, n)
+    return s
+
+
+class Contact(NamedTuple):
+    """A contact carrying force.
+
+    ``strip`` (0-based); ``kind``: ``'tooth'`` (a station on a flank or the top face),
+    ``'corner'`` (a tooth's top corner on the strip between two stations) or ``'hub'``;
+    ``tooth`` (0-based, -1 for the hub); the point on the rotor surface and the force on
+    the strip (motor frame, m and N).
+    """
+
+    strip: int
+    kind: str
+    tooth: int
+    point_m: np.ndarray
+    force_n: np.ndarray
 
 
 class MotorSimulator:
     """The whole motor, stepped deterministically: ``step(dt_s, phase_voltages_v)``.
 
-    The strip model (FEM assembly, modal reduction) is built once at construction (or read
-    from the on-disk cache) and its per-step update matrices are computed once per dt.
+    The strip model (FEM assembly, modal reduction with the contact stations' static
+    corrections) is built once at construction (or read from the on-disk cache); the
+    per-step :class:`MotorModel` is built once per dt.
     """
 
     def __init__(self, config: MotorConfig, *, cache_dir: str | None = None,
                  strip_model: StripModel | None = None):
         self.config = config
         self.n_actuators = config.n_actuators
-        mech = config.mechanics
+        self.contact_stations_m = contact_stations(config)
+        stations = tuple(float(x) for x in self.contact_stations_m)
+        if strip_model is not None and strip_model.load_stations_m != stations:
+            cache_dir = cache_dir or str(strip_model.cache_dir)
+            strip_model = None
         self.strip_model = strip_model or StripModel.from_params(
-            config.strip_geometry, mech, **({'cache_dir': cache_dir} if cache_dir else {}))
+            config.strip_geometry, config.mechanics, load_stations_m=stations,
+            **({'cache_dir': cache_dir} if cache_dir else {}))
+        sm = self.strip_model
         self.rotor_mass = rotor_mass_properties(config.rotor)
-        self._pa = config.actuator.coefficients()
-        self._polarity = np.array(config.stator.polarity, dtype=np.float64)
         n = self.n_actuators
-        self._clamp = np.empty((n, 2))
-        self._e = np.empty((n, 2))
-        self._n = np.empty((n, 2))
+        clamp = np.empty((n, 2))
+        e_dir = np.empty((n, 2))
+        n_dir = np.empty((n, 2))
         rc = config.stator.clamp_radius_m
         for k, (theta, tilt) in enumerate(zip(config.stator.actuator_angles_rad,
                                               config.stator.tilt_rad)):
-            self._clamp[k] = rc * math.cos(theta), rc * math.sin(theta)
+            clamp[k] = rc * math.cos(theta), rc * math.sin(theta)
             ang = theta + math.pi + tilt
-            self._e[k] = math.cos(ang), math.sin(ang)
-            self._n[k] = self._e[k, 1], -self._e[k, 0]
-        self._systems: dict[float, tuple[Any, ...]] = {}
+            e_dir[k] = math.cos(ang), math.sin(ang)
+            n_dir[k] = e_dir[k, 1], -e_dir[k, 0]
+        geom = config.actuator.geometry
+        r = config.rotor
+        geo = np.zeros(G_SIZE)
+        geo[G_RHUB] = r.outer_radius_m
+        geo[G_RTIP] = r.tooth_tip_radius_m
+        geo[G_HALF] = 0.5 * r.tooth_length_m
+        geo[G_NT] = r.n_teeth
+        geo[G_PSI0] = config.rotor_dynamics.initial_angle_rad
+        geo[G_HH] = 0.5 * geom.thickness_m
+        geo[G_MARGIN] = CONTACT_MARGIN_M
+        s = self.contact_stations_m
+        ea = config.mechanics.material.youngs_modulus_pa * geom.width_m * geom.thickness_m
+        self._ea = ea
+        self._const = dict(
+            pa=config.actuator.coefficients(),
+            polarity=np.array(config.stator.polarity, dtype=np.float64),
+            clamp=clamp, e_dir=e_dir, n_dir=n_dir,
+            shape=build_shape(s, sm.midline_rows, sm.element_edges_m,
+                              sm.static_curvature_response, points=1, split_elements=False),
+            g_curv=np.ascontiguousarray(sm.curvature_load),
+            c_ax=np.minimum.outer(s, s) / ea, geo=geo)
+        self._models: dict[float, MotorModel] = {}
         self._load_torque = config.rotor_dynamics.load_torque_nm
+        self._centerline_shapes: dict[int, StripShape] = {}
         self.reset()
 
     # -- parameters --------------------------------------------------------------------
@@ -749,75 +746,82 @@ class MotorSimulator:
         if not math.isfinite(x):
             raise SimulationError(f'load torque must be finite, got {value!r}')
         self._load_torque = x
-        for entry in self._systems.values():
-            entry[4][_R_LOAD] = x
+        self._data.st[S_LOAD] = x
 
-    def _system(self, dt: float) -> tuple[Any, ...]:
-        entry = self._systems.get(dt)
+    def model(self, dt_s: float) -> MotorModel:
+        """Return the constant model at step ``dt_s`` (built once per dt)."""
+        dt = float(dt_s)
+        entry = self._models.get(dt)
         if entry is None:
-            sysd = self.strip_model.discrete_system(dt)
-            a_aug = np.ascontiguousarray(np.vstack([sysd.a.T, sysd.b_curvature, sysd.b_force]))
-            ca = np.ascontiguousarray(sysd.c_tip @ sysd.a)
-            cbk = float(sysd.c_tip @ sysd.b_curvature)
-            c_tip = np.ascontiguousarray(sysd.c_tip)
-            rp = self._rotor_params(sysd.tip_compliance_m_per_n)
-            entry = (a_aug, ca, cbk, c_tip, rp)
-            self._systems[dt] = entry
-        rp = entry[4]
-        rp[_R_LOAD] = self._load_torque
+            c = self.config
+            pq, pv, inv_s = self.strip_model.modal_step(dt)
+            rotor = np.zeros(R_SIZE)
+            rotor[R_J] = self.rotor_mass.polar_inertia_kg_m2
+            rotor[R_B] = c.rotor_dynamics.viscous_friction_nms
+            rotor[R_COUL] = c.rotor_dynamics.coulomb_friction_nm
+            rotor[R_EPS] = c.rotor_dynamics.coulomb_velocity_epsilon_radps
+            rotor[R_RES] = c.actuator.resistance_ohm
+            rotor[R_MU] = c.contact.friction_coefficient
+            entry = MotorModel(h=dt, pq=pq, pv=pv, inv_s=inv_s,
+                               rotor=rotor, **self._const)
+            self._models[dt] = entry
         return entry
-
-    def _rotor_params(self, compliance: float) -> np.ndarray:
-        c = self.config
-        rp = np.zeros(_R_SIZE)
-        rp[_R_J] = self.rotor_mass.polar_inertia_kg_m2
-        rp[_R_B] = c.rotor_dynamics.viscous_friction_nms
-        rp[_R_COUL] = c.rotor_dynamics.coulomb_friction_nm
-        rp[_R_EPS] = c.rotor_dynamics.coulomb_velocity_epsilon_radps
-        rp[_R_LOAD] = self._load_torque
-        rp[_R_RHUB] = c.rotor.outer_radius_m
-        rp[_R_RTIP] = c.rotor.tooth_tip_radius_m
-        rp[_R_HALF] = 0.5 * c.rotor.tooth_length_m
-        rp[_R_NT] = c.rotor.n_teeth
-        rp[_R_PSI0] = c.rotor_dynamics.initial_angle_rad
-        rp[_R_L] = c.actuator.geometry.length_m
-        rp[_R_SLIN] = self.strip_model.static_tip_per_curvature_m
-        rp[_R_COMP] = compliance
-        rp[_R_R] = c.actuator.resistance_ohm
-        return rp
 
     # -- state -------------------------------------------------------------------------
     def reset(self) -> None:
         """Return to the initial state: rest, no charge, rotor at its initial angle."""
         n = self.n_actuators
-        self._v = np.zeros(n)
-        self._y = np.zeros(n)
-        self._strips = self.strip_model.new_state(n)
-        self._st = np.zeros(_S_SIZE)
-        self._out = np.zeros((n, _O_SIZE))
-        self._snap = np.zeros((7, n))
-        self._u = self._snap[0]              # the applied voltages (row 0 of the snapshot)
+        nr = self.strip_model.n_dofs
+        n_st = self.contact_stations_m.size
+        mc = MAX_CONTACTS
+        self._data = MotorData(
+            v=np.zeros(n), y=np.zeros(n), q=np.zeros((n, nr)), qd=np.zeros((n, nr)),
+            pos=np.zeros((n, n_st, 2)), nu=np.zeros((n, n_st, 2)), tau=np.zeros((n, n_st, 2)),
+            st=np.zeros(S_SIZE), out=np.zeros((n, O_SIZE)),
+            warm_key=np.zeros(mc, dtype=np.int64), warm_status=np.zeros(mc, dtype=np.int64),
+            n_warm=np.zeros(1, dtype=np.int64), c_k=np.zeros(mc, dtype=np.int64),
+            c_i=np.zeros((mc, 2), dtype=np.int64), c_w=np.zeros((mc, 2)),
+            c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)), c_g=np.zeros(mc),
+            c_key=np.zeros(mc, dtype=np.int64), c_f=np.zeros((mc, 2)),
+            n_contacts=np.zeros(1, dtype=np.int64), snap=np.zeros((7, n)),
+            axial=np.zeros((n, n_st)), work=new_work(n, n_st, nr, mc))
+        d = self._data
+        d.st[S_LOAD] = self._load_torque
+        model = self.model(self.config.time_step_s)
+        for k in range(n):
+            _place_strip(model, k, d.q[k], 0.0, d.pos[k], d.nu[k], d.tau[k])
+        d.st[S_PEN] = d.st[S_PEN_MAX] = _deepest(d.pos, 0.0, model, d)
+        self._u = d.snap[0]                # the applied voltages (row 0 of the snapshot)
         self._shape = (n,)
-        self._kargs: dict[float, tuple[Any, ...]] = {}
-        self._tips = np.empty((n, 2))
-        self._defl = np.zeros(n)
-        self._sides = np.zeros((n, self.config.rotor.n_teeth), dtype=np.int64)
-        rp = self._rotor_params(0.0)
-        _tip_positions(self._strips, np.zeros(n), np.concatenate(
-            [self.strip_model.discrete_system(self.config.time_step_s).c_tip]), rp,
-            self._clamp, self._e, self._n, self._tips, self._defl)
-        _update_sides(self._tips, 0.0, rp, self._sides)
-        _fill_snapshot(self._u, self._v, self._y, self._out, self._snap)
+        self._kargs: dict[float, MotorModel] = {}
+        fill_snapshot(self._u, d)
 
     @property
     def time_s(self) -> float:
         """Return the simulated time (s)."""
-        return float(self._st[_S_TIME])
+        return float(self._data.st[S_TIME])
 
     @property
-    def over_tooth_events(self) -> int:
-        """Return how often a tip came down into a tooth from above (not in contact)."""
-        return int(self._st[_S_EVENTS])
+    def penetration_m(self) -> float:
+        """Return the deepest penetration of any strip into the rotor now (m)."""
+        return float(self._data.st[S_PEN])
+
+    @property
+    def deepest_penetration_m(self) -> float:
+        """Return the deepest penetration of any strip into the rotor since reset (m)."""
+        return float(self._data.st[S_PEN_MAX])
+
+    @property
+    def contact_stats(self) -> dict[str, int]:
+        """Return the contact counters since reset.
+
+        Steps, contacts in force now, steps that needed Lemke's method, contact solves that
+        failed, steps a strip left its contact region, steps that needed a projection.
+        """
+        st = self._data.st
+        return {'steps': int(st[S_STEPS]), 'active_contacts': int(st[S_N_CONTACT]),
+                'lemke_solves': int(st[S_LEMKE]), 'solver_failures': int(st[S_FAIL]),
+                'region_exits': int(st[S_REGION]), 'projections': int(st[S_PROJ])}
 
     def _check(self, dt_s: float, u: Any) -> tuple[float, np.ndarray]:
         try:
@@ -859,31 +863,21 @@ class MotorSimulator:
         float64 array of the right shape (what the kernel is compiled for); anything else
         is checked and copied first.
         """
-        args = self._kargs.get(dt_s) if type(dt_s) is float else None
-        if (args is None or type(u) is not np.ndarray or u.dtype != _F64
+        model = self._kargs.get(dt_s) if type(dt_s) is float else None
+        if (model is None or type(u) is not np.ndarray or u.dtype != _F64
                 or u.shape != self._shape
                 or not ((f := u.flags).c_contiguous and f.writeable)):
-            dt_s, u, args = self._checked(dt_s, u)
-        if not _motor_hold(dt_s, u, n_steps, *args):
+            dt, u = self._check(dt_s, u)
+            model = self._kargs.get(dt)
+            if model is None:
+                model = self._kargs[dt] = self.model(dt)
+        if not motor_hold(model, self._data, u, n_steps):
             raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
         return self._snapshot()
 
-    def _checked(self, dt_s: float, u: Any) -> tuple[float, np.ndarray, tuple[Any, ...]]:
-        dt, arr = self._check(dt_s, u)
-        args = self._kargs.get(dt)
-        if args is None:
-            args = self._kargs[dt] = self._kernel_args(dt)
-        return dt, arr, args
-
-    def _kernel_args(self, dt: float) -> tuple[Any, ...]:
-        a_aug, ca, cbk, c_tip, rp = self._system(dt)
-        return (self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
-                self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
-                self._out, self._tips, self._defl, self._snap)
-
     def _snapshot(self) -> MotorState:
-        phi, omega, t, torque = self._st[:4].tolist()
-        rows = self._snap.copy()
+        phi, omega, t, torque = self._data.st[:4].tolist()
+        rows = self._data.snap.copy()
         rows.setflags(write=False)
         return _new_state(MotorState, (t, phi, omega, torque, self._load_torque, rows))
 
@@ -891,8 +885,9 @@ class MotorSimulator:
             ) -> dict[str, np.ndarray]:
         """Step through a (n_steps, N) voltage series; return every step's values.
 
-        Keys: ``time_s``, ``rotor_angle_rad``, ``rotor_speed_radps``, ``rotor_torque_nm``
-        (n_steps,) and the (n_steps, N) arrays of :data:`TRACE_ACTUATOR_FIELDS`.
+        Keys: ``time_s``, ``rotor_angle_rad``, ``rotor_speed_radps``, ``rotor_torque_nm``,
+        ``penetration_m`` (n_steps,) and the (n_steps, N) arrays of
+        :data:`TRACE_ACTUATOR_FIELDS`.
         """
         dt = self.config.time_step_s if dt_s is None else float(dt_s)
         u = np.ascontiguousarray(phase_voltage_series_v, dtype=np.float64)
@@ -902,17 +897,16 @@ class MotorSimulator:
         if not np.all(np.isfinite(u)):
             raise SimulationError('voltage series contains NaN or inf')
         self._check(dt, u[0] if len(u) else np.zeros(self.n_actuators))
-        a_aug, ca, cbk, c_tip, rp = self._system(dt)
         n = u.shape[0]
         rec_r = np.empty((n, 4))
         rec_a = np.empty((n, self.n_actuators, len(TRACE_ACTUATOR_FIELDS)))
-        _motor_run(dt, u, self._pa, rp, self._v, self._y, self._strips, a_aug, ca, cbk, c_tip,
-                   self._polarity, self._clamp, self._e, self._n, self._sides, self._st,
-                   self._out, self._tips, self._defl, True, rec_r, rec_a)
+        rec_p = np.empty(n)
+        motor_run(self.model(dt), self._data, u, rec_r, rec_a, rec_p)
         if n:
-            _fill_snapshot(u[-1].copy(), self._v, self._y, self._out, self._snap)
+            fill_snapshot(u[-1].copy(), self._data)
         trace = {'time_s': rec_r[:, 0], 'rotor_angle_rad': rec_r[:, 1],
-                 'rotor_speed_radps': rec_r[:, 2], 'rotor_torque_nm': rec_r[:, 3]}
+                 'rotor_speed_radps': rec_r[:, 2], 'rotor_torque_nm': rec_r[:, 3],
+                 'penetration_m': rec_p}
         for i, name in enumerate(TRACE_ACTUATOR_FIELDS):
             trace[name] = rec_a[:, :, i]
         return trace
@@ -924,122 +918,96 @@ class MotorSimulator:
 
     def energy(self) -> EnergyLedger:
         """Return the energy ledger since the last reset."""
-        st = self._st
-        stored = float(np.sum(act.stored_energy_j(self._v, self.config.actuator)))
+        st = self._data.st
+        stored = float(np.sum(act.stored_energy_j(self._data.v, self.config.actuator)))
         return EnergyLedger(
-            electrical_input_j=float(st[_S_E_IN]), electrical_stored_j=stored,
-            resistive_loss_j=float(st[_S_E_R]), leakage_loss_j=float(st[_S_E_Y]),
-            contact_work_j=float(st[_S_W_C]),
-            rotor_kinetic_j=0.5 * self.rotor_mass.polar_inertia_kg_m2 * st[_S_OMEGA] ** 2,
-            friction_loss_j=float(st[_S_W_F]), load_work_j=float(st[_S_W_L]))
+            electrical_input_j=float(st[S_E_IN]), electrical_stored_j=stored,
+            resistive_loss_j=float(st[S_E_R]), leakage_loss_j=float(st[S_E_Y]),
+            contact_work_j=float(st[S_W_C]),
+            rotor_kinetic_j=0.5 * self.rotor_mass.polar_inertia_kg_m2 * st[S_OMEGA] ** 2,
+            friction_loss_j=float(st[S_W_F]), load_work_j=float(st[S_W_L]),
+            strip_work_j=float(st[S_W_S]), contact_loss_j=float(st[S_E_CL]))
 
-    # -- geometry for visualisation ----------------------------------------------------
+    # -- geometry ----------------------------------------------------------------------
+    @property
+    def rotor_geometry(self) -> np.ndarray:
+        """Return the contact outline vector of the rotor (``contact.G_*``; read-only)."""
+        geo = self._const['geo'].copy()
+        geo.setflags(write=False)
+        return geo
+
+    @property
+    def strip_half_thickness_m(self) -> float:
+        """Return half the strip thickness, the contact radius around the mid-line (m)."""
+        return float(self._const['geo'][G_HH])
+
     def tip_positions_m(self) -> np.ndarray:
         """Return the strip tip positions (N, 2) in the motor plane."""
-        return self._tips.copy()
+        return self._data.pos[:, -1].copy()
 
-    def _strip_points_motor(self, k: int, verts: np.ndarray) -> np.ndarray:
-        """Map strip-frame points (x along, y across the width, z lateral) to the motor frame.
+    def contacts(self) -> list['Contact']:
+        """Return the last step's contacts that carry force (:class:`Contact`, motor frame)."""
+        d = self._data
+        nt = self.config.rotor.n_teeth
+        out = []
+        for lst, m in ((d, int(d.n_contacts[0])), (d.work.proj, int(d.st[S_PROJ_N]))):
+            for c in range(m):
+                f = lst.c_f[c]
+                if f[0] == 0.0 and f[1] == 0.0:
+                    continue
+                key = int(lst.c_key[c])
+                if key >= 1 << 40:
+                    kind, shape = 'corner', ((key - (1 << 40)) // 8) % 128
+                else:
+                    shape = (key // 4) % 128
+                    kind = 'hub' if shape == nt else 'tooth'
+                out.append(Contact(strip=int(lst.c_k[c]), kind=kind,
+                                   tooth=shape if shape < nt else -1,
+                                   point_m=lst.c_x[c].copy(), force_n=f.copy()))
+        return out
 
-        The linear FEM deflection gets the same large-deflection arc correction as the
-        contact model's tip (``x -> sin(k x)/k``, lateral ``+ (1 - cos kx)/k - k x^2/2``).
-        """
-        length = self.config.actuator.geometry.length_m
-        kap = self._polarity[k] * self._y[k]
-        x = verts[:, 0]
-        th = kap * x
-        safe = kap if kap != 0.0 else 1.0
-        d_arc = np.where(np.abs(th) < 1e-9, 0.5 * kap * x * x, (1.0 - np.cos(th)) / safe)
-        x_arc = np.where(np.abs(th) < 1e-9, x, np.sin(th) / safe)
-        ratio = self.strip_model.static_tip_per_curvature_m / (0.5 * length * length)
-        lat = verts[:, 2] + d_arc - ratio * 0.5 * kap * x * x
-        px = self._clamp[k, 0] + x_arc * self._e[k, 0] + lat * self._n[k, 0]
-        py = self._clamp[k, 1] + x_arc * self._e[k, 1] + lat * self._n[k, 1]
-        return np.column_stack([px, py, verts[:, 1]])   # width centred on the mid-plane
+    def _shape_at(self, s: np.ndarray) -> StripShape:
+        sm = self.strip_model
+        return build_shape(s, sm.midline_rows, sm.element_edges_m,
+                           sm.static_curvature_response)
 
     def strip_centerlines(self, n_points: int = 13) -> np.ndarray:
         """Return the deformed strip mid-lines (N, n_points, 3) in the motor frame (m).
 
-        The mean of the FEM surface's upper and lower (z = +-h) mid-width vertices at
-        ``n_points`` stations from clamp to tip: the strip as seen along the rotor axis,
-        at a fraction of the cost of the full surface.
+        ``n_points`` stations equally spaced in arc length from clamp to tip, with the
+        kinematics the contact model uses (:mod:`.kinematics`); z = 0 is the mid-plane.
         """
-        idx = self.__dict__.get('_centerline_idx')
-        if idx is None or idx[0] != n_points:
-            ref = self.strip_model.surface_vertices(np.zeros(self.strip_model.n_state))
-            mid = np.abs(ref[:, 1]) <= 1e-9 + np.min(np.abs(ref[:, 1]))
-            h = np.max(np.abs(ref[:, 2]))
-            xs = np.unique(np.round(ref[mid, 0], 12))
-            stations = xs[np.unique(np.round(np.linspace(0, xs.size - 1, n_points)).astype(int))]
-            top, bot = [], []
-            for xv in stations:
-                at = mid & (np.abs(ref[:, 0] - xv) < 1e-12 + 1e-9 * xv)
-                top.append(int(np.flatnonzero(at & (ref[:, 2] > 0.5 * h))[0]))
-                bot.append(int(np.flatnonzero(at & (ref[:, 2] < -0.5 * h))[0]))
-            idx = (n_points, np.array(top), np.array(bot))
-            self._centerline_idx = idx
-        _, top, bot = idx
-        out = np.empty((self.n_actuators, top.size, 3))
+        if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) \
+                or not 2 <= n_points <= 100000:
+            raise SimulationError(f'n_points = {n_points!r} must be an integer in [2, 1e5]')
+        shape = self._centerline_shapes.get(int(n_points))
+        if shape is None:
+            s = np.linspace(0.0, self.config.actuator.geometry.length_m, int(n_points))
+            shape = self._centerline_shapes[int(n_points)] = self._shape_at(s)
+        c = self._const
+        n = shape.s.size
+        out = np.zeros((self.n_actuators, n, 3))
+        pos = np.empty((n, 2))
+        nu = np.empty((n, 2))
+        tau = np.empty((n, 2))
         for k in range(self.n_actuators):
-            verts = self.strip_model.surface_vertices(self._strips[k])
-            out[k] = self._strip_points_motor(k, 0.5 * (verts[top] + verts[bot]))
+            kap = float(c['polarity'][k] * self._data.y[k])
+            place_strip(kap, self._data.q[k], shape, c['clamp'][k], c['e_dir'][k],
+                        c['n_dir'][k], pos, nu, tau)
+            # the axial compression under the last contact forces (tiny: s / (E A) F)
+            stretch = np.minimum.outer(shape.s, c['shape'].s) @ self._data.axial[k] / self._ea
+            out[k, :, :2] = pos + stretch[:, None] * tau
         return out
 
     def strip_triangles(self) -> list[np.ndarray]:
-        """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame).
-
-        The FEM surface of the reduced model (linear elasticity) placed on the strip's
-        mounting frame, with the arc correction of :meth:`_strip_points_motor`, so the drawn
-        tip is where the contact model has it.
-        """
-        sm = self.strip_model
-        faces = np.asarray(sm.surface_faces)
-        tri = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]) \
-            if faces.shape[1] == 4 else faces
-        return [self._strip_points_motor(k, sm.surface_vertices(self._strips[k]))[tri]
-                for k in range(self.n_actuators)]
+        """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame)."""
+        from .render import strip_triangles
+        return strip_triangles(self)
 
     def rotor_triangles(self) -> np.ndarray:
         """Return the rotor (hub and teeth) as (T, 3, 3) triangles in the ROTOR frame."""
-        r = self.config.rotor
-        n_seg = 24
-        z0, z1 = -0.5 * r.thickness_m, 0.5 * r.thickness_m
-        tris = []
-
-        def quad(a, b, c, d):
-            tris.append((a, b, c))
-            tris.append((a, c, d))
-
-        ang = np.linspace(0, 2 * np.pi, n_seg + 1)
-        for a0, a1 in zip(ang[:-1], ang[1:]):
-            for rad in (r.inner_radius_m, r.outer_radius_m):
-                p0 = (rad * math.cos(a0), rad * math.sin(a0))
-                p1 = (rad * math.cos(a1), rad * math.sin(a1))
-                quad((*p0, z0), (*p1, z0), (*p1, z1), (*p0, z1))
-            for z in (z0, z1):
-                i0 = (r.inner_radius_m * math.cos(a0), r.inner_radius_m * math.sin(a0), z)
-                i1 = (r.inner_radius_m * math.cos(a1), r.inner_radius_m * math.sin(a1), z)
-                o0 = (r.outer_radius_m * math.cos(a0), r.outer_radius_m * math.sin(a0), z)
-                o1 = (r.outer_radius_m * math.cos(a1), r.outer_radius_m * math.sin(a1), z)
-                quad(i0, o0, o1, i1)
-        half = 0.5 * r.tooth_length_m
-        psi0 = self.config.rotor_dynamics.initial_angle_rad
-        for j in range(r.n_teeth):
-            psi = psi0 + 2 * math.pi * j / r.n_teeth
-            u = np.array([math.cos(psi), math.sin(psi)])
-            t = np.array([-math.sin(psi), math.cos(psi)])
-            corners = [u * r.outer_radius_m * 0.98 - t * half, u * r.tooth_tip_radius_m - t * half,
-                       u * r.tooth_tip_radius_m + t * half, u * r.outer_radius_m * 0.98 + t * half]
-            lo = [(*c, z0) for c in corners]
-            hi = [(*c, z1) for c in corners]
-            quad(*lo)
-            quad(*hi)
-            for i in range(4):
-                quad(lo[i], lo[(i + 1) % 4], hi[(i + 1) % 4], hi[i])
-        return np.asarray(tris, dtype=np.float64)
+        from .render import rotor_triangles
+        return rotor_triangles(self.config)
 
 
 _F64 = np.dtype(np.float64)
-
-_EMPTY2 = np.empty((0, 4))
-_EMPTY3 = np.empty((0, 1, len(TRACE_ACTUATOR_FIELDS)))

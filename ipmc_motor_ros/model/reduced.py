@@ -60,7 +60,10 @@ from .fem import RotorGeometry, StripGeometry, StripMaterial, get_resolution
 LOG = logging.getLogger(__name__)
 
 #: Bump when the cached arrays or their meaning change.
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: A static-correction vector whose M-norm left after removing the basis is below this share
+#: of its own is dropped as dependent.
+DEPENDENCE_TOLERANCE = 1e-7
 DEFAULT_CACHE_DIR = '~/.cache/ipmc_motor_ros'
 DEFAULT_N_MODES = 6
 DEFAULT_DAMPING_RATIO = 0.02
@@ -147,8 +150,8 @@ class StripDiscreteSystem:
 
 
 def cache_key(geometry: StripGeometry, material: StripMaterial, resolution: Any,
-              n_modes: int) -> str:
-    """SHA-256 over geometry, material, resolution, number of modes and format version."""
+              n_modes: int, load_stations_m: tuple[float, ...] = ()) -> str:
+    """SHA-256 over geometry, material, resolution, modes, load stations and format version."""
     res = get_resolution(resolution)
     payload = {
         'format_version': FORMAT_VERSION,
@@ -156,13 +159,14 @@ def cache_key(geometry: StripGeometry, material: StripMaterial, resolution: Any,
         'material': asdict(material),
         'resolution': asdict(res) | {'intorder_used': res.quadrature_order},
         'n_modes': int(n_modes),
+        'load_stations_m': [float(x).hex() for x in load_stations_m],
     }
     text = json.dumps(payload, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode('utf-8')).hexdigest()
 
 
 _ARRAYS = ('omega', 'rayleigh_omega', 'g_curvature', 'c_tip', 'surface_ref', 'surface_modes',
-           'surface_faces', 'stats_values', 'scalars')
+           'surface_faces', 'stats_values', 'scalars', 'midline_stations', 'midline_modes')
 _STAT_NAMES = ('nodes', 'vertices', 'elements', 'dofs', 'free_dofs', 'quadrature_order')
 
 
@@ -187,8 +191,16 @@ class StripModel:
                  resolution: str = 'default', n_modes: int = DEFAULT_N_MODES,
                  damping_ratio: float = DEFAULT_DAMPING_RATIO, mode: str = 'reduced',
                  cache_dir: str | os.PathLike[str] | None = None,
-                 use_cache: bool = True) -> None:
+                 use_cache: bool = True, load_stations_m: Any = ()) -> None:
         self.geometry = geometry or StripGeometry()
+        stations = tuple(float(x) for x in np.atleast_1d(np.asarray(load_stations_m, float)))
+        length = self.geometry.length_m
+        if not all(math.isfinite(x) and 0.0 < x <= length for x in stations):
+            raise ConfigError(f'StripModel load_stations_m must lie in (0, {length}] m, got '
+                              f'{stations[:4]}...')
+        #: Stations (m from the clamp) whose lateral point-load response the reduced basis
+        #: holds exactly (static correction), for contact along the strip.
+        self.load_stations_m = stations
         self.material = material or StripMaterial()
         self.resolution = resolution
         get_resolution(resolution)
@@ -203,7 +215,8 @@ class StripModel:
         self.n_modes = n_modes
         self.damping_ratio = float(damping_ratio)
         self.cache_dir = Path(os.path.expanduser(str(cache_dir or DEFAULT_CACHE_DIR)))
-        self.cache_key = cache_key(self.geometry, self.material, resolution, n_modes)
+        self.cache_key = cache_key(self.geometry, self.material, resolution, n_modes,
+                                   stations)
         self.loaded_from_cache = False
         self._systems: dict[float, Any] = {}
         self._last: tuple[Any, ...] | None = None
@@ -263,7 +276,10 @@ class StripModel:
             raise CacheError(f'cache file {path} is stale (key {str(raw["key"])[:12]}..., '
                              f'expected {self.cache_key[:12]}...)')
         nr = raw['omega'].shape[0] if raw['omega'].ndim == 1 else -1
-        ok = (nr == self.n_modes + 2 and raw['g_curvature'].shape == (nr,)
+        n_mid = raw['midline_stations'].shape[0] if raw['midline_stations'].ndim == 1 else -1
+        ok = (self.n_modes + 2 <= nr <= self.n_modes + 2 + len(self.load_stations_m)
+              and n_mid >= 3 and raw['midline_modes'].shape == (n_mid, nr)
+              and raw['g_curvature'].shape == (nr,)
               and raw['c_tip'].shape == (nr,) and raw['rayleigh_omega'].shape == (2,)
               and raw['surface_ref'].ndim == 2 and raw['surface_ref'].shape[1] == 3
               and raw['surface_modes'].shape == (raw['surface_ref'].shape[0] * 3, nr)
@@ -310,19 +326,31 @@ class StripModel:
         omega_all, phi_all = fem.modes(max(self.n_modes, 2))
         phi = phi_all[:, :self.n_modes]
         free = fem.free
-        loads = np.column_stack([fem.f_curvature[free], fem.c_tip[free]])
-        psi = np.column_stack([fem.solve_free(loads[:, i]) for i in range(2)])
-        static_tip = fem.c_tip[free] @ psi  # (per curvature, per force)
-        # M-orthogonalise the static responses against the modes and each other (twice)
+        from .fem import midline_interpolation
+
+        mid_x = fem.midline_stations()
+        mid = fem.midline_functionals()
+        station_loads = (midline_interpolation(mid_x, np.array(self.load_stations_m))
+                         @ mid.toarray()) if self.load_stations_m else np.zeros((0, free.size))
+        loads = np.column_stack([fem.f_curvature[free], fem.c_tip[free],
+                                 *[row[free] for row in station_loads]])
+        psi = np.column_stack([fem.solve_free(loads[:, i]) for i in range(loads.shape[1])])
+        static_tip = fem.c_tip[free] @ psi[:, :2]  # (per curvature, per force)
+        # M-orthogonalise the static responses against the modes and each other (twice);
+        # curvature and tip load are always kept, a station load whose response the basis
+        # already holds (to DEPENDENCE_TOLERANCE) is dropped
         basis = [phi[:, i] for i in range(phi.shape[1])]
-        for j in range(2):
+        for j in range(psi.shape[1]):
             v = psi[:, j].copy()
+            norm0 = math.sqrt(v @ (mff @ v))
             for _ in range(2):
                 for b in basis:
                     v -= b * (b @ (mff @ v))
             norm = math.sqrt(v @ (mff @ v))
-            if not norm > 0:
+            if j < 2 and not norm > 0:
                 raise SimulationError('static correction vector lies in the modal basis')
+            if j >= 2 and not norm > DEPENDENCE_TOLERANCE * norm0:
+                continue
             basis.append(v / norm)
         t = np.column_stack(basis)
         kr = t.T @ (kff @ t)
@@ -340,7 +368,10 @@ class StripModel:
         surf_modes = np.zeros((sdofs.size, t.shape[1]))
         surf_modes[fi >= 0] = t[fi[fi >= 0]]
         surf_ref = fem.mesh.p[:, fem.surface_nodes].T.copy()
+        mid_modes = mid[:, free] @ t
         return {
+            'midline_stations': mid_x,
+            'midline_modes': mid_modes,
             'omega': omega,
             'rayleigh_omega': omega_all[:2].copy(),
             'g_curvature': g_curv,
@@ -376,6 +407,8 @@ class StripModel:
         self.n_dofs = int(self._omega.size)
         self.n_state = 2 * self.n_dofs
         self.modal_frequencies_hz = self._omega / (2.0 * math.pi)
+        self._mid_x = np.asarray(data['midline_stations'], dtype=float)
+        self._mid_modes = np.asarray(data['midline_modes'], dtype=float)
 
     def _init_full(self) -> None:
         fem = self._assemble()
@@ -437,6 +470,51 @@ class StripModel:
         extra = (system, a_aug, c @ a, float(c @ bk), system.tip_compliance_m_per_n)
         self._systems[dt] = extra
         return system
+
+    # ------------------------------------------------------------------ mid-line
+
+    def midline_rows(self, x_m: Any) -> np.ndarray:
+        """Return the (len(x), n_dofs) map from modal coordinates to mid-line deflection.
+
+        The lateral deflection at ``x_m`` (width average on the mid-plane; reduced mode).
+        """
+        if self.mode != 'reduced':
+            raise SimulationError('midline_rows() is only available in reduced mode')
+        from .fem import midline_interpolation
+
+        return midline_interpolation(self._mid_x, x_m) @ self._mid_modes
+
+    @property
+    def element_edges_m(self) -> np.ndarray:
+        """Element boundaries along the strip (m): the mid-line rows are smooth between."""
+        return self._mid_x[::2].copy()
+
+    @property
+    def static_curvature_response(self) -> np.ndarray:
+        """Modal static response to a unit eigen-curvature, ``g_k / omega^2`` (reduced)."""
+        return self._g_curv / self._omega ** 2
+
+    @property
+    def curvature_load(self) -> np.ndarray:
+        """Modal load of a unit eigen-curvature (reduced mode), shape (n_dofs,)."""
+        return self._g_curv.copy()
+
+    @property
+    def modal_stiffness(self) -> np.ndarray:
+        """Modal stiffnesses omega^2 (mass-normalised; reduced mode), shape (n_dofs,)."""
+        return self._omega ** 2
+
+    def modal_step(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Backward-Euler update per mode at step ``dt_s``: ``(pq, pv, inv_s)``.
+
+        ``q_next = pq q + pv q_dot + inv_s (g_k k + modal force)`` and
+        ``q_dot_next = (q_next - q) / dt`` (the block form of :meth:`discrete_system`).
+        """
+        dt = self._check_dt(dt_s)
+        w2 = self._omega ** 2
+        damp = self.rayleigh_a0 + self.rayleigh_a1 * w2
+        s = 1.0 / dt ** 2 + damp / dt + w2
+        return (1.0 / dt ** 2 + damp / dt) / s, (1.0 / dt) / s, 1.0 / s
 
     def _full_system(self, dt: float) -> tuple[Any, ...]:
         cached = self._systems.get(dt)

@@ -1,0 +1,329 @@
+"""Strip-rotor contact geometry: every strip station and segment against the whole rotor.
+
+The rotor, in the motor plane, is the union of its hub (a disc of radius ``r_hub``) and
+``n_teeth`` rectangular radial teeth; tooth j's frame turns with the rotor at
+``psi_j = phi + psi_0 + 2 pi j / n_teeth``, with ``rho`` radial and ``tau`` along the
+rotation; the tooth is ``0 <= rho <= r_tip``, ``|tau| <= half`` (its part inside the hub is
+hub). Its outline is both flanks, the top face ``rho = r_tip`` and the two top corners.
+
+A strip is its mid-line polyline through the contact stations, with half its thickness
+``hh`` around it (a chain of capsules). Contacts are found, within a ``margin`` of touching:
+
+* station against shape (:func:`box_distance`, :func:`hub_distance`): the signed distance
+  of the station point to each tooth and to the hub, less ``hh``; the nearest feature
+  gives the normal (a flank, the top face, or a corner when the point is off both);
+* tooth corner against segment: a top corner nearer to the inside of a segment than to
+  either end (the corner pokes between two stations), when that segment point lies in
+  the corner's region of the tooth.
+
+The normal ``n`` points from the rotor into the strip; ``t = R(+90 deg) n``; the torque
+arms are ``a = (x - 0) x n`` and ``(x x t)`` about the rotor axis.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# rotor geometry vector layout (float64)
+G_RHUB, G_RTIP, G_HALF, G_NT, G_PSI0, G_HH, G_MARGIN = range(7)
+G_SIZE = 7
+
+#: A corner whose nearest point on a segment lies within this share of its length from a
+#: station is left to that station's contact (the two would be one constraint twice): the
+#: distance differs by at most (share * ds)^2 / (2 hh), 0.09 um for 0.4 mm segments.
+CORNER_END_SHARE = 0.01
+
+# contact kinds
+KIND_STATION, KIND_CORNER = 0, 1
+
+
+@njit(cache=True)
+def box_distance(rho: float, tau: float, r_tip: float, half: float
+                 ) -> tuple[float, float, float]:
+    """Signed distance of a point (tooth frame) to the tooth; ``(dist, n_rho, n_tau)``.
+
+    Negative inside; the normal is the outward normal of the nearest face, or the unit
+    vector from the nearest top corner to the point in a corner region.
+    """
+    dx_top = rho - r_tip
+    dx_bot = -rho
+    dy = abs(tau) - half
+    sg = 1.0 if tau >= 0.0 else -1.0
+    if dx_top > 0.0 and dy > 0.0:
+        dist = math.hypot(dx_top, dy)
+        return dist, dx_top / dist, sg * dy / dist
+    if dx_bot > 0.0 and dy > 0.0:
+        dist = math.hypot(dx_bot, dy)
+        return dist, -dx_bot / dist, sg * dy / dist
+    if dx_top >= dx_bot:
+        if dx_top >= dy:
+            return dx_top, 1.0, 0.0
+        return dy, 0.0, sg
+    if dx_bot >= dy:
+        return dx_bot, -1.0, 0.0
+    return dy, 0.0, sg
+
+
+@njit(cache=True)
+def tooth_frame(phi: float, geo: np.ndarray, j: int) -> tuple[float, float]:
+    """Return ``(cos psi_j, sin psi_j)`` of tooth j at rotor angle ``phi``."""
+    nt = int(geo[G_NT])
+    psi = phi + geo[G_PSI0] + 2.0 * math.pi * j / nt
+    return math.cos(psi), math.sin(psi)
+
+
+@njit(cache=True)
+def shape_distance(px: float, py: float, phi: float, geo: np.ndarray, shape: int
+                   ) -> tuple[float, float, float]:
+    """Signed distance of a point to rotor shape ``shape`` (teeth 0..n-1, hub = n_teeth).
+
+    Returns ``(dist, nx, ny)`` with the unit normal in the motor frame.
+    """
+    if shape == int(geo[G_NT]):
+        return _hub_distance(px, py, geo)
+    c, s = tooth_frame(phi, geo, shape)
+    return _tooth_distance(px, py, c, s, geo)
+
+
+@njit(cache=True)
+def _hub_distance(px: float, py: float, geo: np.ndarray) -> tuple[float, float, float]:
+    r = math.hypot(px, py)
+    if r == 0.0:
+        return -geo[G_RHUB], 1.0, 0.0
+    return r - geo[G_RHUB], px / r, py / r
+
+
+@njit(cache=True)
+def _tooth_distance(px: float, py: float, c: float, s: float, geo: np.ndarray
+                    ) -> tuple[float, float, float]:
+    rho = px * c + py * s
+    tau = -px * s + py * c
+    dist, nr, nq = box_distance(rho, tau, geo[G_RTIP], geo[G_HALF])
+    return dist, nr * c - nq * s, nr * s + nq * c
+
+
+@njit(cache=True)
+def bounding_radius(geo: np.ndarray) -> float:
+    """Radius of the circle around the rotor outline, plus ``hh`` and the margin."""
+    return math.hypot(geo[G_RTIP], geo[G_HALF]) + geo[G_HH] + geo[G_MARGIN]
+
+
+@njit(cache=True)
+def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: int,
+                  c_k: np.ndarray, c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray,
+                  c_x: np.ndarray, c_g: np.ndarray, c_key: np.ndarray) -> tuple[int, float]:
+    """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
+
+    ``pos`` is (N, n_stations, 2). For each candidate: strip ``c_k``, stations
+    ``c_i[:, 0..1]`` with weights ``c_w[:, 0..1]`` (the contact point is their weighted mean
+    on the mid-line), normal ``c_n``, the point on the rotor surface ``c_x``, the gap
+    ``c_g`` (distance less ``hh``) and an identity ``c_key`` stable from step to step. The
+    deepest penetration is ``max(0, -min gap)`` over every station and segment, candidates
+    or not. More than ``max_contacts`` candidates keep the ones with the smallest gaps;
+    ``max_contacts = 0`` only measures the deepest penetration.
+    """
+    nt = int(geo[G_NT])
+    hh = geo[G_HH]
+    margin = geo[G_MARGIN]
+    reach = hh + margin              # beyond this from the outline nothing is recorded
+    rb = bounding_radius(geo)
+    rb2 = rb * rb
+    r_tip = geo[G_RTIP]
+    half = geo[G_HALF]
+    hub2 = (geo[G_RHUB] + reach) ** 2
+    n_act = pos.shape[0]
+    n_st = pos.shape[1]
+    count = 0
+    deepest = 0.0
+    frames = np.empty((nt, 2))
+    corners = np.empty((nt, 2, 2))
+    for j in range(nt):
+        c, s = tooth_frame(phi, geo, j)
+        frames[j, 0] = c
+        frames[j, 1] = s
+        for a in range(2):
+            side = 2.0 * a - 1.0
+            corners[j, a, 0] = r_tip * c - side * half * s
+            corners[j, a, 1] = r_tip * s + side * half * c
+    near = np.zeros(n_st, dtype=np.bool_)
+    for k in range(n_act):
+        any_near = False
+        for i in range(n_st):
+            px = pos[k, i, 0]
+            py = pos[k, i, 1]
+            near[i] = px * px + py * py <= rb2
+            if not near[i]:
+                continue
+            any_near = True
+            if px * px + py * py <= hub2:
+                dist, nx, ny = _hub_distance(px, py, geo)
+                gap = dist - hh
+                if -gap > deepest:
+                    deepest = -gap
+                if gap < margin:
+                    count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
+                                 px - dist * nx, py - dist * ny, gap,
+                                 ((k * 1024 + i) * 128 + nt) * 4 + KIND_STATION,
+                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+            for j in range(nt):
+                c = frames[j, 0]
+                s = frames[j, 1]
+                rho = px * c + py * s
+                tau = -px * s + py * c
+                if rho > r_tip + reach or abs(tau) > half + reach:
+                    continue
+                dist, nr, nq = box_distance(rho, tau, r_tip, half)
+                gap = dist - hh
+                if -gap > deepest:
+                    deepest = -gap
+                if gap < margin:
+                    nx = nr * c - nq * s
+                    ny = nr * s + nq * c
+                    count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
+                                 px - dist * nx, py - dist * ny, gap,
+                                 ((k * 1024 + i) * 128 + j) * 4 + KIND_STATION,
+                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+        if not any_near:
+            continue
+        # tooth top corners against the segments between stations
+        for i in range(n_st - 1):
+            if not (near[i] or near[i + 1]):
+                continue
+            ax = pos[k, i, 0]
+            ay = pos[k, i, 1]
+            dx = pos[k, i + 1, 0] - ax
+            dy = pos[k, i + 1, 1] - ay
+            ll = dx * dx + dy * dy
+            if ll == 0.0:
+                continue
+            lim2 = ll + 2.0 * math.sqrt(ll) * reach + reach * reach   # (seg + reach)^2
+            for j in range(nt):
+                c = frames[j, 0]
+                s = frames[j, 1]
+                for a in range(2):
+                    cx = corners[j, a, 0]
+                    cy = corners[j, a, 1]
+                    ex = cx - ax
+                    ey = cy - ay
+                    if ex * ex + ey * ey > lim2:
+                        continue
+                    t = (ex * dx + ey * dy) / ll
+                    if not (CORNER_END_SHARE < t < 1.0 - CORNER_END_SHARE):
+                        continue          # at a station: the station's contact holds it
+                    qx = ax + t * dx
+                    qy = ay + t * dy
+                    side = 2.0 * a - 1.0
+                    rho = qx * c + qy * s
+                    tau = -qx * s + qy * c
+                    if not (rho > r_tip and side * tau > half):
+                        continue          # not in this corner's region: a face holds it
+                    dist = math.sqrt((qx - cx) ** 2 + (qy - cy) ** 2)
+                    if dist == 0.0:
+                        continue
+                    gap = dist - hh
+                    if -gap > deepest:
+                        deepest = -gap
+                    if gap < margin:
+                        nx = (qx - cx) / dist
+                        ny = (qy - cy) / dist
+                        key = (((k * 1024 + i) * 128 + j) * 4 + KIND_CORNER) * 2 + a
+                        count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t, nx, ny,
+                                     cx, cy, gap, key + (1 << 40),
+                                     c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+    return min(count, max_contacts), deepest
+
+
+@njit(cache=True)
+def _add(count: int, cap: int, k: int, i0: int, i1: int, w0: float, w1: float, nx: float,
+         ny: float, xx: float, xy: float, gap: float, key: int, c_k: np.ndarray,
+         c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
+         c_g: np.ndarray, c_key: np.ndarray) -> int:
+    if cap == 0:
+        return count
+    slot = count
+    if count >= cap:
+        # full: replace the candidate with the largest gap if this one is nearer
+        worst = 0
+        for r in range(cap):
+            if c_g[r] > c_g[worst]:
+                worst = r
+        if c_g[worst] <= gap:
+            return count
+        slot = worst
+    c_k[slot] = k
+    c_i[slot, 0] = i0
+    c_i[slot, 1] = i1
+    c_w[slot, 0] = w0
+    c_w[slot, 1] = w1
+    c_n[slot, 0] = nx
+    c_n[slot, 1] = ny
+    c_x[slot, 0] = xx
+    c_x[slot, 1] = xy
+    c_g[slot] = gap
+    c_key[slot] = key
+    return count + 1 if count < cap else count
+
+
+def rotor_outline(geo: np.ndarray, phi: float) -> tuple[list[np.ndarray], float]:
+    """Return the teeth as (4, 2) corner arrays in the motor frame and the hub radius.
+
+    For drawing and for independent checks: corner order (hub side, -tau), (top, -tau),
+    (top, +tau), (hub side, +tau), with the hub side at rho = 0.
+    """
+    teeth = []
+    for j in range(int(geo[G_NT])):
+        c, s = tooth_frame(phi, geo, j)
+        u = np.array([c, s])
+        t = np.array([-s, c])
+        rt, hf = geo[G_RTIP], geo[G_HALF]
+        teeth.append(np.array([-hf * t, rt * u - hf * t, rt * u + hf * t, hf * t]))
+    return teeth, float(geo[G_RHUB])
+
+
+@njit(cache=True)
+def candidate_penetration(pos: np.ndarray, phi: float, geo: np.ndarray, m: int,
+                          c_k: np.ndarray, c_i: np.ndarray, c_key: np.ndarray) -> float:
+    """Deepest penetration of a configuration over the pairs :func:`find_contacts` listed.
+
+    The committed configuration of a step differs from the predicted one only by the
+    contact solve's correction; a pair that was not within the margin of touching at the
+    prediction stays clear (the tests check every station and segment independently).
+    """
+    hh = geo[G_HH]
+    nt = int(geo[G_NT])
+    deepest = 0.0
+    for c in range(m):
+        k = c_k[c]
+        key = c_key[c]
+        if key >= (1 << 40):                       # tooth corner against a segment
+            key -= 1 << 40
+            a = key % 2
+            j = (key // 8) % 128
+            i = c_i[c, 0]
+            cs, sn = tooth_frame(phi, geo, j)
+            side = 2.0 * a - 1.0
+            cx = geo[G_RTIP] * cs - side * geo[G_HALF] * sn
+            cy = geo[G_RTIP] * sn + side * geo[G_HALF] * cs
+            ax = pos[k, i, 0]
+            ay = pos[k, i, 1]
+            dx = pos[k, i + 1, 0] - ax
+            dy = pos[k, i + 1, 1] - ay
+            ll = dx * dx + dy * dy
+            t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / ll))
+            dist = math.sqrt((ax + t * dx - cx) ** 2 + (ay + t * dy - cy) ** 2)
+        else:
+            shape = (key // 4) % 128
+            i = c_i[c, 0]
+            px = pos[k, i, 0]
+            py = pos[k, i, 1]
+            if shape == nt:
+                dist, _, _ = _hub_distance(px, py, geo)
+            else:
+                cs, sn = tooth_frame(phi, geo, shape)
+                dist, _, _ = _tooth_distance(px, py, cs, sn, geo)
+        if hh - dist > deepest:
+            deepest = hh - dist
+    return deepest

@@ -1,0 +1,257 @@
+"""Motor configuration: the YAML files under ``config/models`` as frozen dataclasses (SI units).
+
+A motor YAML names its actuator sample and strip mechanics files, and gives the rotor, the
+stator layout, the strip-tooth contact, the physics step, the paper's drive and the list of
+deviations from the paper. :func:`load_motor_config` validates it all and names the key of
+any bad value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from . import actuator as act
+from .actuator import ActuatorParams
+from .config import (
+    config_dir,
+    load_yaml,
+    reject_unknown,
+    require_float,
+    require_int,
+    require_mapping,
+)
+from .errors import ConfigError
+from .fem import RotorGeometry, StripGeometry
+from .reduced import MechanicsParams, load_mechanics
+
+# ---------------------------------------------------------------------------------------
+# Configuration
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StatorGeometry:
+    """Where the strips are clamped and how they are mounted."""
+
+    clamp_radius_m: float
+    actuator_angles_rad: tuple[float, ...]
+    tilt_rad: tuple[float, ...]
+    polarity: tuple[int, ...]
+
+    @property
+    def n_actuators(self) -> int:
+        """Return the number of actuators."""
+        return len(self.actuator_angles_rad)
+
+
+@dataclass(frozen=True)
+class RotorDynamics:
+    """Rotor friction, load and initial position."""
+
+    viscous_friction_nms: float = 0.8e-4
+    coulomb_friction_nm: float = 0.0
+    coulomb_velocity_epsilon_radps: float = 1e-3
+    load_torque_nm: float = 0.0
+    initial_angle_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Strip-tooth contact: Coulomb friction (stick and slip) between strip and tooth."""
+
+    friction_coefficient: float
+
+
+@dataclass(frozen=True)
+class DriveDefaults:
+    """The paper's open-loop drive (eq 7) for this configuration."""
+
+    amplitude_v: float = 1.0
+    period_s: float = 12.5
+    phase_offsets_rad: tuple[float, ...] = (0.0, math.pi, math.pi, 0.0)
+    max_voltage_v: float = 2.5
+
+
+@dataclass(frozen=True)
+class MotorConfig:
+    """A complete motor: actuators, strip mechanics, rotor, stator, drive defaults."""
+
+    name: str
+    description: str
+    actuator: ActuatorParams
+    mechanics: MechanicsParams
+    rotor: RotorGeometry
+    rotor_dynamics: RotorDynamics
+    stator: StatorGeometry
+    contact: ContactParams
+    drive: DriveDefaults
+    time_step_s: float = 1e-3
+    stage_angle_rad: float = math.pi / 2
+    deviations: tuple[str, ...] = field(default_factory=tuple)
+    source: str = ''
+
+    @property
+    def n_actuators(self) -> int:
+        """Return the number of actuators."""
+        return self.stator.n_actuators
+
+    @property
+    def strip_geometry(self) -> StripGeometry:
+        """Return the FEM strip geometry of the actuator sample."""
+        g = self.actuator.geometry
+        return StripGeometry(g.length_m, g.width_m, g.thickness_m)
+
+
+def models_dir() -> Path:
+    """Return the directory of the shipped model YAML files."""
+    return config_dir() / 'models'
+
+
+def available_configs() -> list[str]:
+    """Return the names of the shipped motor configurations."""
+    return sorted(p.stem for p in models_dir().glob('*.yaml')
+                  if _is_motor_yaml(p))
+
+
+def _is_motor_yaml(path: Path) -> bool:
+    try:
+        data = load_yaml(path)
+    except ConfigError:
+        return False
+    return 'stator' in data and 'rotor' in data
+
+
+def load_motor_config(name_or_path: str | Path) -> MotorConfig:
+    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
+    text = str(name_or_path)
+    if text.endswith(('.yaml', '.yml')) or '/' in text or Path(text).is_file():
+        path = Path(text)
+    else:
+        path = models_dir() / f'{text}.yaml'
+        if not path.is_file():
+            raise ConfigError(
+                f'unknown motor config {text!r}; shipped: {available_configs()} '
+                '(or give a path to a YAML file)')
+    return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
+
+
+def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tuple[float, ...]:
+    if key not in data:
+        raise ConfigError(f'{where}: missing key {key!r}')
+    value = data[key]
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and n is not None:
+        value = [value] * n
+    if not isinstance(value, list) or not value:
+        raise ConfigError(f'{where}.{key}: expected a list of numbers, got {value!r}')
+    if n is not None and len(value) != n:
+        raise ConfigError(f'{where}.{key}: expected {n} values, got {len(value)}')
+    out = []
+    for i, v in enumerate(value):
+        out.append(math.radians(require_float({key: v}, key, f'{where}[{i}]',
+                                              low=-720.0, high=720.0)))
+    return tuple(out)
+
+
+def _resolve(base: Path, name: str) -> Path:
+    """Find a referenced YAML next to the referring file, else among the shipped models."""
+    p = Path(name).expanduser()
+    if p.is_absolute():
+        return p
+    if (base / p).is_file():
+        return base / p
+    return models_dir() / p
+
+
+def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
+                        source: str = '') -> MotorConfig:
+    """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping."""
+    base = base_dir or models_dir()
+    where = Path(source).name or 'motor'
+    reject_unknown(data, {'name', 'description', 'actuator', 'mechanics', 'rotor', 'stator',
+                          'contact', 'physics', 'drive', 'deviations'}, where)
+    name = data.get('name')
+    if not isinstance(name, str) or not name:
+        raise ConfigError(f'{where}: missing or empty key \'name\'')
+    description = str(data.get('description', ''))
+
+    adata = require_mapping(data, 'actuator', where)
+    reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
+    apath = _resolve(base, str(adata.get('config', 'actuator.yaml')))
+    sample = adata.get('sample')
+    if sample is not None:
+        sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
+    actuator = act.load_actuator_params(apath, sample=sample)
+
+    mdata = require_mapping(data, 'mechanics', where)
+    reject_unknown(mdata, {'config'}, f'{where}.mechanics')
+    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))))
+
+    rdata = require_mapping(data, 'rotor', where)
+    w = f'{where}.rotor'
+    geo_keys = ('inner_diameter_m', 'outer_diameter_m', 'thickness_m', 'tooth_height_m',
+                'tooth_length_m', 'density_kg_m3')
+    dyn_keys = ('viscous_friction_nms', 'coulomb_friction_nm', 'load_torque_nm',
+                'initial_angle_deg')
+    reject_unknown(rdata, set(geo_keys) | set(dyn_keys) | {'n_teeth'}, w)
+    rotor = RotorGeometry(
+        **{k: require_float(rdata, k, w, low=0.0, low_inclusive=False) for k in geo_keys},
+        n_teeth=require_int(rdata, 'n_teeth', w, low=1, high=64))
+    dyn = RotorDynamics(
+        viscous_friction_nms=require_float(rdata, 'viscous_friction_nms', w, low=0.0,
+                                           high=1.0),
+        coulomb_friction_nm=require_float(rdata, 'coulomb_friction_nm', w, low=0.0, high=1.0),
+        load_torque_nm=require_float(rdata, 'load_torque_nm', w, low=-1.0, high=1.0),
+        initial_angle_rad=math.radians(require_float(rdata, 'initial_angle_deg', w,
+                                                     low=-360.0, high=360.0)))
+
+    sdata = require_mapping(data, 'stator', where)
+    w = f'{where}.stator'
+    reject_unknown(sdata, {'clamp_radius_m', 'actuator_angles_deg', 'tilt_deg', 'polarity'}, w)
+    angles = _angles(sdata, 'actuator_angles_deg', w, None)
+    n = len(angles)
+    pol = sdata.get('polarity')
+    if not (isinstance(pol, list) and len(pol) == n and all(p in (-1, 1) for p in pol)):
+        raise ConfigError(f'{w}.polarity: expected {n} values of +1 or -1, got {pol!r}')
+    stator = StatorGeometry(
+        clamp_radius_m=require_float(sdata, 'clamp_radius_m', w, low=0.0, high=1.0,
+                                     low_inclusive=False),
+        actuator_angles_rad=angles,
+        tilt_rad=_angles(sdata, 'tilt_deg', w, n),
+        polarity=tuple(int(p) for p in pol))
+    if stator.clamp_radius_m <= actuator.geometry.length_m * 0.5:
+        raise ConfigError(f'{w}.clamp_radius_m = {stator.clamp_radius_m} is too small for '
+                          f'{actuator.geometry.length_m} m strips')
+
+    cdata = require_mapping(data, 'contact', where)
+    reject_unknown(cdata, {'friction_coefficient'}, f'{where}.contact')
+    contact = ContactParams(friction_coefficient=require_float(
+        cdata, 'friction_coefficient', f'{where}.contact', low=0.0, high=2.0))
+
+    pdata = require_mapping(data, 'physics', where)
+    reject_unknown(pdata, {'time_step_s'}, f'{where}.physics')
+    dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=1e-5, high=0.01)
+
+    ddata = require_mapping(data, 'drive', where)
+    w = f'{where}.drive'
+    reject_unknown(ddata, {'amplitude_v', 'period_s', 'phase_offsets_deg', 'max_voltage_v'}, w)
+    drive = DriveDefaults(
+        amplitude_v=require_float(ddata, 'amplitude_v', w, low=0.0, high=10.0),
+        period_s=require_float(ddata, 'period_s', w, low=0.0, high=3600.0,
+                               low_inclusive=False),
+        phase_offsets_rad=_angles(ddata, 'phase_offsets_deg', w, n),
+        max_voltage_v=require_float(ddata, 'max_voltage_v', w, low=0.0, high=10.0,
+                                    low_inclusive=False))
+    devs = data.get('deviations', [])
+    if not isinstance(devs, list) or not all(isinstance(d, str) for d in devs):
+        raise ConfigError(f'{where}.deviations: expected a list of strings')
+    return MotorConfig(
+        name=name, description=description, actuator=actuator, mechanics=mechanics,
+        rotor=rotor, rotor_dynamics=dyn, stator=stator, contact=contact, drive=drive,
+        time_step_s=dt,
+        stage_angle_rad=math.pi / rotor.n_teeth,
+        deviations=tuple(devs), source=source)
+
+

@@ -1,0 +1,93 @@
+"""Triangle meshes of the motor for drawing (RViz markers, plots): strips and rotor.
+
+The strips are the reduced model's FEM surface placed with the kinematics of the contact
+model (:mod:`.kinematics`): each surface vertex sits at its station's mid-line point, offset
+along the deformed strip normal by its own lateral position and elastic deflection, so the
+drawn strip is the one the contact sees.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .kinematics import build_shape, place_strip
+
+if TYPE_CHECKING:
+    from .motor import MotorSimulator
+    from .motor_config import MotorConfig
+
+#: Segments of the hub circle in :func:`rotor_triangles`.
+HUB_SEGMENTS = 24
+
+
+def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
+    """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame)."""
+    sm = sim.strip_model
+    ref = sm.surface_vertices(np.zeros(sm.n_state))
+    faces = np.asarray(sm.surface_faces)
+    tri = np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]) \
+        if faces.shape[1] == 4 else faces
+    length = sim.config.actuator.geometry.length_m
+    xs, inverse = np.unique(np.clip(np.round(ref[:, 0], 12), 0.0, length), return_inverse=True)
+    shape = build_shape(xs, sm.midline_rows, sm.element_edges_m, sm.static_curvature_response)
+    data = sim._data
+    c = sim._const
+    out = []
+    pos = np.empty((xs.size, 2))
+    nu = np.empty((xs.size, 2))
+    tau = np.empty((xs.size, 2))
+    state = np.zeros(sm.n_state)
+    for k in range(sim.n_actuators):
+        kap = float(c['polarity'][k] * data.y[k])
+        place_strip(kap, data.q[k], shape, c['clamp'][k], c['e_dir'][k], c['n_dir'][k],
+                    pos, nu, tau)
+        state[:sm.n_dofs] = data.q[k]
+        verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
+        # each vertex: its station's mid-line point, offset along the strip normal by its
+        # own lateral position relative to the mid-line
+        offset = verts[:, 2] - shape.rows[inverse] @ data.q[k]
+        pts = pos[inverse] + offset[:, None] * nu[inverse]
+        out.append(np.column_stack([pts, verts[:, 1]])[tri])
+    return out
+
+
+def rotor_triangles(config: 'MotorConfig') -> np.ndarray:
+    """Return the rotor (hub and teeth) as (T, 3, 3) triangles in the ROTOR frame."""
+    r = config.rotor
+    z0, z1 = -0.5 * r.thickness_m, 0.5 * r.thickness_m
+    tris = []
+
+    def quad(a, b, c, d):
+        tris.append((a, b, c))
+        tris.append((a, c, d))
+
+    ang = np.linspace(0, 2 * np.pi, HUB_SEGMENTS + 1)
+    for a0, a1 in zip(ang[:-1], ang[1:]):
+        for rad in (r.inner_radius_m, r.outer_radius_m):
+            p0 = (rad * math.cos(a0), rad * math.sin(a0))
+            p1 = (rad * math.cos(a1), rad * math.sin(a1))
+            quad((*p0, z0), (*p1, z0), (*p1, z1), (*p0, z1))
+        for z in (z0, z1):
+            i0 = (r.inner_radius_m * math.cos(a0), r.inner_radius_m * math.sin(a0), z)
+            i1 = (r.inner_radius_m * math.cos(a1), r.inner_radius_m * math.sin(a1), z)
+            o0 = (r.outer_radius_m * math.cos(a0), r.outer_radius_m * math.sin(a0), z)
+            o1 = (r.outer_radius_m * math.cos(a1), r.outer_radius_m * math.sin(a1), z)
+            quad(i0, o0, o1, i1)
+    half = 0.5 * r.tooth_length_m
+    psi0 = config.rotor_dynamics.initial_angle_rad
+    for j in range(r.n_teeth):
+        psi = psi0 + 2 * math.pi * j / r.n_teeth
+        u = np.array([math.cos(psi), math.sin(psi)])
+        t = np.array([-math.sin(psi), math.cos(psi)])
+        corners = [u * r.outer_radius_m * 0.98 - t * half, u * r.tooth_tip_radius_m - t * half,
+                   u * r.tooth_tip_radius_m + t * half, u * r.outer_radius_m * 0.98 + t * half]
+        lo = [(*c, z0) for c in corners]
+        hi = [(*c, z1) for c in corners]
+        quad(*lo)
+        quad(*hi)
+        for i in range(4):
+            quad(lo[i], lo[(i + 1) % 4], hi[(i + 1) % 4], hi[i])
+    return np.asarray(tris, dtype=np.float64)

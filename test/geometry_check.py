@@ -1,0 +1,85 @@
+"""Independent geometry for the contact tests: strips as polylines, the rotor as polygons.
+
+Written apart from ``model/contact.py`` (no import of it): the rotor outline is rebuilt from
+the motor config (hub circle, rectangular radial teeth turned by the rotor angle), the
+strips come from the public ``MotorSimulator.strip_centerlines`` and the half-thickness,
+and the penetration is the half-thickness less the distance between the two, measured
+both ways: every polyline point against the polygons, and every tooth corner against
+every polyline segment.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def teeth_polygons(config, rotor_angle_rad: float) -> list[np.ndarray]:
+    """Return each tooth as a (4, 2) polygon (counter-clockwise) in the motor frame."""
+    r = config.rotor
+    half = 0.5 * r.tooth_length_m
+    out = []
+    for j in range(r.n_teeth):
+        psi = rotor_angle_rad + config.rotor_dynamics.initial_angle_rad \
+            + 2.0 * math.pi * j / r.n_teeth
+        u = np.array([math.cos(psi), math.sin(psi)])
+        t = np.array([-math.sin(psi), math.cos(psi)])
+        out.append(np.array([-half * t, r.tooth_tip_radius_m * u - half * t,
+                             r.tooth_tip_radius_m * u + half * t, half * t]))
+    return out
+
+
+def _segment_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of each point (n, 2) to the segment a-b."""
+    d = b - a
+    t = np.clip(((points - a) @ d) / (d @ d), 0.0, 1.0)
+    return np.hypot(*(points - (a + t[:, None] * d)).T)
+
+
+def _inside_convex(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Whether each point lies inside a counter-clockwise convex polygon."""
+    inside = np.ones(len(points), dtype=bool)
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        cross = (b[0] - a[0]) * (points[:, 1] - a[1]) - (b[1] - a[1]) * (points[:, 0] - a[0])
+        inside &= cross >= 0.0
+    return inside
+
+
+def signed_distance(points: np.ndarray, config, rotor_angle_rad: float) -> np.ndarray:
+    """Signed distance (m) of points (n, 2) to the rotor (hub disc and teeth): < 0 inside."""
+    best = np.hypot(points[:, 0], points[:, 1]) - config.rotor.outer_radius_m
+    for poly in teeth_polygons(config, rotor_angle_rad):
+        edges = np.min([_segment_distance(points, poly[i], poly[(i + 1) % 4])
+                        for i in range(4)], axis=0)
+        sd = np.where(_inside_convex(points, poly), -edges, edges)
+        best = np.minimum(best, sd)
+    return best
+
+
+def deepest_penetration(sim, n_points: int = 600) -> float:
+    """Deepest penetration (m, >= 0) of any strip into the rotor in the simulator's state."""
+    lines = sim.strip_centerlines(n_points)[:, :, :2]
+    hh = 0.5 * sim.config.actuator.geometry.thickness_m
+    phi = sim.state.rotor_angle_rad
+    deepest = 0.0
+    corners = [p[1:3] for p in teeth_polygons(sim.config, phi)]
+    for line in lines:
+        near = np.hypot(line[:, 0], line[:, 1]) < sim.config.rotor.tooth_tip_radius_m + 0.01
+        if not np.any(near):
+            continue
+        deepest = max(deepest, float(np.max(hh - signed_distance(line, sim.config, phi))))
+        for pair in corners:
+            for c in pair:
+                d = np.min(_segment_distance_many(line, c))
+                deepest = max(deepest, hh - d)
+    return deepest
+
+
+def _segment_distance_many(line: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Distance of the point c to every segment of a polyline."""
+    a = line[:-1]
+    d = line[1:] - a
+    t = np.clip(np.einsum('ij,ij->i', c - a, d) / np.einsum('ij,ij->i', d, d), 0.0, 1.0)
+    return np.hypot(*(c - (a + t[:, None] * d)).T)

@@ -1,0 +1,279 @@
+"""Whole-strip contact: the LCP solvers, the station compliance, corners, friction, energy.
+
+References independent of ``model/contact.py`` and ``model/lcp.py``: brute-force
+enumeration of the complementarity problem, hand solutions of one frictional contact, an
+FEM static solve of the strip (``model/fem.py``) for the point compliance, and the polyline
+against polygon geometry of ``geometry_check.py``.
+"""
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+import pytest
+from geometry_check import deepest_penetration, teeth_polygons
+
+from ipmc_motor_ros.model import drive as dr
+from ipmc_motor_ros.model import fem, lcp
+from ipmc_motor_ros.model import motor as mm
+
+DT = 1e-3
+
+
+@pytest.fixture(scope='module')
+def stepping(tmp_path_factory):
+    cfg = mm.load_motor_config('paper_stepping')
+    return mm.MotorSimulator(cfg, cache_dir=str(tmp_path_factory.mktemp('cache')))
+
+
+# --------------------------------------------------------------------------- LCP
+
+
+def _brute_force(m, q):
+    """All solutions' w of the LCP by enumerating the complementary bases."""
+    n = q.size
+    for active in itertools.product((False, True), repeat=n):
+        idx = [i for i in range(n) if active[i]]
+        z = np.zeros(n)
+        if idx:
+            try:
+                z[idx] = np.linalg.solve(m[np.ix_(idx, idx)], -q[idx])
+            except np.linalg.LinAlgError:
+                continue
+        w = m @ z + q
+        if z.min() >= -1e-10 and w.min() >= -1e-10:
+            return z
+    return None
+
+
+def test_lemke_matches_enumeration_on_random_positive_definite_problems():
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        n = int(rng.integers(1, 7))
+        a = rng.normal(size=(n, n))
+        m = a @ a.T + 1e-3 * np.eye(n)
+        q = rng.normal(size=n)
+        z, ok = lcp.lemke(m, q, 200)
+        assert ok
+        np.testing.assert_allclose(z, _brute_force(m, q), atol=1e-9)
+
+
+def _coulomb_ok(w, g0, s0, mu, ln, lt, tol=1e-9):
+    m = g0.size
+    tol = tol * max(1.0, float(np.max(np.abs(ln))))
+    r = w @ np.concatenate([ln, lt]) + np.concatenate([g0, s0])
+    g, s = r[:m], r[m:]
+    assert np.all(ln >= -tol) and np.all(g >= -tol) and np.all(np.abs(ln * g) < tol)
+    assert np.all(np.abs(lt) <= mu * ln + tol)
+    for i in range(m):
+        if abs(s[i]) > tol:                       # slipping: full friction against the slip
+            assert lt[i] == pytest.approx(-mu * ln[i] * np.sign(s[i]), abs=tol)
+
+
+def test_frictional_lcp_satisfies_coulomb_on_random_problems():
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        m = int(rng.integers(1, 5))
+        a = rng.normal(size=(2 * m, 2 * m))
+        w = 0.1 * a @ a.T + 1e-6 * np.eye(2 * m)
+        g0, s0 = rng.normal(size=m), rng.normal(size=m)
+        ln, lt, ok = lcp.friction_lcp(w, g0, s0, 0.3, m, 400)
+        assert ok
+        _coulomb_ok(w, g0, s0, 0.3, ln, lt)
+        status = np.zeros(m, dtype=np.int64)
+        ln2, lt2, ok2 = lcp.active_set(w, g0, s0, 0.3, m, status, 1e-12, 30)
+        if ok2:                                    # the active-set path finds a valid one too
+            _coulomb_ok(w, g0, s0, 0.3, ln2, lt2)
+
+
+def test_one_contact_sticks_below_and_slips_above_the_coulomb_bound():
+    # one contact, decoupled normal and tangential compliance: closing a gap of -g0 takes
+    # the normal force N = -g0 / wn; holding a free slip s0 takes the tangential force
+    # T = -s0 / wt. By hand: it sticks while |T| <= mu N, else slips with lt = -mu N sign(s0).
+    wn, wt, mu = 2.0, 0.5, 0.3
+    w = np.diag([wn, wt])
+    g0 = np.array([-1e-3])
+    n_force = 1e-3 / wn
+    for s0_value in (0.8 * mu * n_force * wt, 1.25 * mu * n_force * wt, -1.25 * mu * n_force * wt):
+        s0 = np.array([s0_value])
+        ln, lt, ok = lcp.friction_lcp(w, g0, s0, mu, 1, 100)
+        assert ok and ln[0] == pytest.approx(n_force, rel=1e-12)
+        if abs(s0_value / wt) <= mu * n_force:
+            assert lt[0] == pytest.approx(-s0_value / wt, rel=1e-12)       # stick: no slip
+        else:
+            assert lt[0] == pytest.approx(-mu * n_force * np.sign(s0_value), rel=1e-12)
+            slip = s0_value + wt * lt[0]
+            assert np.sign(slip) == np.sign(s0_value)                      # it slides on
+
+
+# --------------------------------------------------------------------------- compliance
+
+
+def test_station_compliance_is_the_fem_static_point_compliance(stepping):
+    sm = stepping.strip_model
+    stations = stepping.contact_stations_m
+    rows = sm.midline_rows(stations)
+    reduced = rows @ np.diag(1.0 / sm.modal_stiffness) @ rows.T
+    strip = fem.assemble_strip(stepping.config.strip_geometry, stepping.config.mechanics.material,
+                               stepping.config.mechanics.resolution)
+    mid = strip.midline_functionals().toarray()
+    loads = fem.midline_interpolation(strip.midline_stations(), stations) @ mid
+    full = loads @ np.array([strip.solve_static(f) for f in loads]).T
+    np.testing.assert_allclose(reduced, full, rtol=1e-5)
+    # and it is a cantilever's: Euler-Bernoulli (plate effect and shear within 3 %)
+    g, e = stepping.config.strip_geometry, stepping.config.mechanics.material.youngs_modulus_pa
+    ei = e * g.width_m * g.thickness_m ** 3 / 12
+    a, b = np.minimum.outer(stations, stations), np.maximum.outer(stations, stations)
+    beam = a ** 2 * (3 * b - a) / (6 * ei)
+    np.testing.assert_allclose(full, beam, rtol=0.03)
+
+
+def test_strip_pressed_by_a_tooth_deflects_by_the_point_compliance(tmp_path):
+    # No voltage: the strips are straight. A load torque turns the rotor backwards until a
+    # tooth flank leans on strip 1's tip region; at rest the strip's deflection at the
+    # contact is the FEM static compliance there times the force on it, and the rotor's
+    # torque balance holds.
+    cfg = mm.load_motor_config('paper_stepping')
+    # strips 0.3 mm further in, so that a tooth meets the strip's side, not its end
+    stator = dataclasses.replace(cfg.stator, clamp_radius_m=cfg.stator.clamp_radius_m - 3e-4)
+    cfg = dataclasses.replace(cfg, stator=stator)
+    sim = mm.MotorSimulator(cfg, cache_dir=str(tmp_path))
+    load = 2e-8
+    sim.load_torque_nm = load
+    straight = sim.strip_centerlines(2001)
+    # (the approach is exponential: lateral strip stiffness against the rotor's viscous
+    # friction, time constant about 0.6 s)
+    st = sim.advance(DT, 25000, np.zeros(4))
+    assert abs(st.rotor_speed_radps) < 1e-9                      # at rest
+    contacts = sim.contacts()
+    assert contacts, 'the tooth should lean on a strip'
+    assert {c.kind for c in contacts} <= {'tooth', 'corner'}
+    torque = sum(c.point_m[0] * c.force_n[1] - c.point_m[1] * c.force_n[0] for c in contacts)
+    assert -torque == pytest.approx(load, rel=1e-6)               # on the rotor: - sum
+    strip = fem.assemble_strip(cfg.strip_geometry, cfg.mechanics.material,
+                               cfg.mechanics.resolution)
+    mid = strip.midline_functionals().toarray()
+    bent = sim.strip_centerlines(2001)
+    length = cfg.actuator.geometry.length_m
+    s_grid = np.linspace(0.0, length, 2001)
+    for k, _, _, x, f in contacts:
+        n_dir = np.array([straight[k, -1, 1] - straight[k, 0, 1],
+                          -(straight[k, -1, 0] - straight[k, 0, 0])]) / length
+        # the station nearest the contact point, along the strip
+        s_c = s_grid[np.argmin(np.hypot(*(bent[k, :, :2] - x).T))]
+        load_vec = fem.midline_interpolation(strip.midline_stations(), [s_c]) @ mid
+        c_fem = float(load_vec[0] @ strip.solve_static(load_vec[0]))
+        deflection = (bent[k] - straight[k])[:, :2] @ n_dir
+        w_c = np.interp(s_c, s_grid, deflection)
+        assert w_c == pytest.approx(c_fem * (f @ n_dir), rel=0.01)
+
+
+# --------------------------------------------------------------------------- corners
+
+
+def test_tooth_corners_push_the_strip_body_normal_to_it(stepping):
+    # In the paper's drive the pushing strip lies across a tooth's top corner: a contact of
+    # the corner with the strip body between two stations.
+    cfg = stepping.config
+    stepping.reset()
+    u = dr.OpenLoopDrive.from_config(cfg).series(13000, DT)
+    hh = 0.5 * cfg.actuator.geometry.thickness_m
+    mu = cfg.contact.friction_coefficient
+    seen = 0
+    for s in range(0, 13000, 20):
+        stepping.run(u[s:s + 20])
+        state = stepping.state
+        corners = [c for p in teeth_polygons(cfg, state.rotor_angle_rad) for c in p[1:3]]
+        lines = stepping.strip_centerlines(2001)[:, :, :2]
+        for k, kind, _, x, f in stepping.contacts():
+            if kind != 'corner':
+                continue
+            seen += 1
+            # the point is that corner (found at the step's predicted rotor angle)
+            moved = abs(state.rotor_speed_radps) * DT * cfg.rotor.tooth_tip_radius_m * 1.5
+            assert min(np.hypot(*(x - c)) for c in corners) <= moved + 1e-9
+            # the contact normal runs from the corner to the nearest point of the mid-line
+            # (at one half-thickness): the force's normal part pushes the strip off the
+            # corner, its tangential part stays within the Coulomb bound
+            # nearest point of the mid-line polyline (projected on its segments)
+            a, b = lines[k][:-1], lines[k][1:]
+            t = np.clip(np.einsum('ij,ij->i', x - a, b - a)
+                        / np.einsum('ij,ij->i', b - a, b - a), 0.0, 1.0)
+            foot = a + t[:, None] * (b - a)
+            dist = np.hypot(*(foot - x).T)
+            near = foot[np.argmin(dist)]
+            assert dist.min() == pytest.approx(hh, abs=1e-6 + moved)
+            normal = (near - x) / np.hypot(*(near - x))
+            fn = f @ normal
+            ft = f @ np.array([-normal[1], normal[0]])
+            # (the normal here is the committed one; the solver's is the step's prediction)
+            assert fn > 0.0 and abs(ft) <= mu * fn + 0.02 * np.hypot(*f)
+    assert seen > 10
+    assert deepest_penetration(stepping, 2001) < 1e-6
+
+
+# --------------------------------------------------------------------------- friction
+
+
+def test_contact_friction_is_bounded_and_dissipates(stepping):
+    cfg = stepping.config
+    mu = cfg.contact.friction_coefficient
+    assert 0.0 < mu < 1.0
+    stepping.reset()
+    u = dr.OpenLoopDrive.from_config(cfg).series(12500, DT)
+    for s in range(0, 12500, 50):
+        stepping.run(u[s:s + 50])
+        for c in stepping.contacts():
+            assert np.hypot(*c.force_n) > 0.0
+    e = stepping.energy()
+    # the strips' work at the contacts = what the rotor receives + what the contacts lose
+    assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
+    assert e.contact_loss_j > 0.0
+    # and without friction the contacts lose less (only the inelastic impacts)
+    frictionless = dataclasses.replace(cfg, contact=mm.ContactParams(friction_coefficient=0.0))
+    sim0 = mm.MotorSimulator(frictionless, strip_model=stepping.strip_model)
+    sim0.run(u)
+    e0 = sim0.energy()
+    # (what is left without friction: the perfectly inelastic impacts, and a sliver below
+    # zero from the linearised gaps of the position-level contact)
+    assert abs(e0.contact_loss_j) < min(0.01 * e0.strip_work_j, 0.1 * e.contact_loss_j)
+    assert e0.strip_work_j == pytest.approx(e0.contact_work_j + e0.contact_loss_j, rel=1e-9)
+
+
+def test_energy_ledger_closes_with_friction_and_load(stepping):
+    stepping.reset()
+    stepping.load_torque_nm = 5e-8
+    drive = dr.OpenLoopDrive.from_config(stepping.config)
+    stepping.run(drive.series(int(12.5 / DT), DT))
+    stepping.load_torque_nm = 0.0
+    e = stepping.energy()
+    electrical = e.electrical_stored_j + e.resistive_loss_j + e.leakage_loss_j
+    assert e.electrical_input_j == pytest.approx(electrical, rel=1e-5)
+    rotor = e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j
+    assert e.contact_work_j >= rotor * (1 - 1e-6)
+    assert e.contact_work_j == pytest.approx(rotor, rel=1e-3)
+    assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
+    # the whole inequality: inputs (the electrical port and the strips' one-way work) cover
+    # what is stored, dissipated in the circuit, at the contacts and in the rotor, and the
+    # load's work
+    total_in = e.electrical_input_j + e.strip_work_j
+    total_out = (e.electrical_stored_j + e.rotor_kinetic_j + e.resistive_loss_j
+                 + e.leakage_loss_j + e.contact_loss_j + e.friction_loss_j + e.load_work_j)
+    assert total_in >= total_out - 1e-5 * e.electrical_input_j   # the circuit integration
+    assert e.load_work_j > 0 and e.contact_loss_j > 0
+
+
+def test_contact_stations_cover_what_can_reach_the_rotor(stepping):
+    cfg = stepping.config
+    s = stepping.contact_stations_m
+    assert s[-1] == cfg.actuator.geometry.length_m
+    assert np.all(np.diff(s) <= mm.STATION_SPACING_M * (1 + 1e-12))
+    # a strip point at arc length s is at least |clamp| - s from the centre: the stations
+    # start where that bound enters the rotor's reach
+    reach = math.hypot(cfg.rotor.tooth_tip_radius_m, 0.5 * cfg.rotor.tooth_length_m) \
+        + 0.5 * cfg.actuator.geometry.thickness_m
+    assert cfg.stator.clamp_radius_m - s[0] > reach
+    stepping.reset()
+    stepping.run(dr.OpenLoopDrive.from_config(cfg).series(12500, DT))
+    assert stepping.contact_stats['region_exits'] == 0
