@@ -17,6 +17,7 @@ from geometry_check import deepest_penetration, teeth_polygons
 from ipmc_motor_ros.model import drive as dr
 from ipmc_motor_ros.model import fem, lcp
 from ipmc_motor_ros.model import motor as mm
+from ipmc_motor_ros.model.errors import ConfigError
 
 DT = 1e-3
 
@@ -277,3 +278,107 @@ def test_contact_stations_cover_what_can_reach_the_rotor(stepping):
     stepping.reset()
     stepping.run(dr.OpenLoopDrive.from_config(cfg).series(12500, DT))
     assert stepping.contact_stats['region_exits'] == 0
+
+
+# --------------------------------------------------------------------------- invariant
+
+# (config, overrides): the paper's drive, the step-loss regimes of the old tip-only model
+# (loads up to stall, low and high voltage, short periods, heavy friction, other tilts),
+# frictionless and high-friction contact, and the Table 4 ring.
+REGIMES = [
+    ('paper_stepping', {}),
+    ('paper_stepping', {'load': 3e-8}),
+    ('paper_stepping', {'load': 1e-7}),
+    ('paper_stepping', {'load': 1e-6}),                     # beyond stall
+    ('paper_stepping', {'load': -1e-7}),                    # a load that helps
+    ('paper_stepping', {'amplitude_v': 0.9}),
+    ('paper_stepping', {'amplitude_v': 2.0}),
+    ('paper_stepping', {'amplitude_v': 2.5}),
+    ('paper_stepping', {'period_s': 5.0}),
+    ('paper_stepping', {'period_s': 10.0}),
+    ('paper_stepping', {'viscous': 1.6e-6}),
+    ('paper_stepping', {'viscous': 1e-5}),
+    ('paper_stepping', {'tilt_deg': 4.5}),
+    ('paper_stepping', {'tilt_deg': 6.5}),
+    ('paper_stepping', {'mu': 0.0}),
+    ('paper_stepping', {'mu': 0.8}),
+    ('paper_stepping', {'direction': -1}),
+    ('paper_literal', {}),
+]
+
+
+def _variant(name, over, strip_model=None):
+    cfg = mm.load_motor_config(name)
+    if 'viscous' in over:
+        cfg = dataclasses.replace(cfg, rotor_dynamics=dataclasses.replace(
+            cfg.rotor_dynamics, viscous_friction_nms=over['viscous']))
+    if 'tilt_deg' in over:
+        cfg = dataclasses.replace(cfg, stator=dataclasses.replace(
+            cfg.stator, tilt_rad=(math.radians(over['tilt_deg']),) * cfg.n_actuators))
+        # another tilt moves the handoff position: start from the nearest angle at which
+        # the straight strips are clear of the teeth (the simulator refuses any other)
+        for step_deg in range(0, 40):
+            dyn = dataclasses.replace(cfg.rotor_dynamics, initial_angle_rad=(
+                cfg.rotor_dynamics.initial_angle_rad - math.radians(step_deg)))
+            try:
+                mm.MotorSimulator(dataclasses.replace(cfg, rotor_dynamics=dyn),
+                                  strip_model=strip_model)
+            except ConfigError:
+                continue
+            cfg = dataclasses.replace(cfg, rotor_dynamics=dyn)
+            break
+    if 'mu' in over:
+        cfg = dataclasses.replace(cfg, contact=mm.ContactParams(friction_coefficient=over['mu']))
+    return cfg
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('name,over', REGIMES, ids=[f'{n}-{o}' for n, o in REGIMES])
+def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
+    shared = stepping.strip_model if name == 'paper_stepping' else None
+    cfg = _variant(name, over, shared)
+    sim = mm.MotorSimulator(cfg, cache_dir=str(tmp_path), strip_model=shared)
+    sim.load_torque_nm = over.get('load', 0.0)
+    kw = {k: over[k] for k in ('amplitude_v', 'period_s', 'direction') if k in over}
+    drive = dr.OpenLoopDrive.from_config(cfg, **kw)
+    n = int(round(2 * drive.period_s / DT))
+    u = drive.series(n, DT)
+    worst = 0.0
+    for s in range(0, n, 100):                      # independent check every 0.1 s
+        sim.run(u[s:s + 100])
+        worst = max(worst, deepest_penetration(sim, 800))
+    assert worst < 1e-6
+    assert sim.deepest_penetration_m < 1e-6         # the model's own, every step
+    assert sim.contact_stats['solver_failures'] == 0
+    assert sim.contact_stats['region_exits'] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('command', ['position', 'velocity'])
+def test_no_penetration_in_closed_loop(stepping, command):
+    sim = stepping
+    sim.reset()
+    sim.load_torque_nm = 1e-7
+    drive = dr.ClosedLoopDrive(sim.config, command=command)
+    if command == 'position':
+        drive.set_position_target(math.radians(450.0))
+    else:
+        drive.set_velocity_target(0.5)
+    enc = dr.Encoder(4096)
+    worst = 0.0
+    for i in range(3000):                           # 30 s
+        pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
+        sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel))
+        if i % 10 == 0:
+            worst = max(worst, deepest_penetration(sim, 800))
+    sim.load_torque_nm = 0.0
+    assert worst < 1e-6 and sim.deepest_penetration_m < 1e-6
+    assert sim.contact_stats['solver_failures'] == 0
+
+
+def test_a_start_inside_the_rotor_is_refused(stepping):
+    cfg = stepping.config
+    tilted = dataclasses.replace(cfg, stator=dataclasses.replace(
+        cfg.stator, tilt_rad=(math.radians(4.5),) * cfg.n_actuators))
+    with pytest.raises(ConfigError, match='reach .* um into the rotor'):
+        mm.MotorSimulator(tilted, strip_model=stepping.strip_model)

@@ -12,9 +12,11 @@ A strip is its mid-line polyline through the contact stations, with half its thi
 * station against shape (:func:`box_distance`, :func:`hub_distance`): the signed distance
   of the station point to each tooth and to the hub, less ``hh``; the nearest feature
   gives the normal (a flank, the top face, or a corner when the point is off both);
-* tooth corner against segment: a top corner nearer to the inside of a segment than to
-  either end (the corner pokes between two stations), when that segment point lies in
-  the corner's region of the tooth.
+* tooth corner against polyline: each top corner against the nearest point of the whole
+  mid-line polyline, a station or a point between two (the corner pokes between them),
+  when that point lies in the corner's region of the tooth: one contact per strip and
+  corner, so a station beside the corner and the segment next to it are never the same
+  constraint twice.
 
 The normal ``n`` points from the rotor into the strip; ``t = R(+90 deg) n``; the torque
 arms are ``a = (x - 0) x n`` and ``(x x t)`` about the rotor axis.
@@ -30,11 +32,6 @@ from numba import njit
 # rotor geometry vector layout (float64)
 G_RHUB, G_RTIP, G_HALF, G_NT, G_PSI0, G_HH, G_MARGIN = range(7)
 G_SIZE = 7
-
-#: A corner whose nearest point on a segment lies within this share of its length from a
-#: station is left to that station's contact (the two would be one constraint twice): the
-#: distance differs by at most (share * ds)^2 / (2 hh), 0.09 um for 0.4 mm segments.
-CORNER_END_SHARE = 0.01
 
 # contact kinds
 KIND_STATION, KIND_CORNER = 0, 1
@@ -176,6 +173,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                 if rho > r_tip + reach or abs(tau) > half + reach:
                     continue
                 dist, nr, nq = box_distance(rho, tau, r_tip, half)
+                if rho > r_tip and abs(tau) > half:
+                    continue          # nearest a top corner: the corner pass holds it
                 gap = dist - hh
                 if -gap > deepest:
                     deepest = -gap
@@ -188,51 +187,55 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key)
         if not any_near:
             continue
-        # tooth top corners against the segments between stations
-        for i in range(n_st - 1):
-            if not (near[i] or near[i + 1]):
-                continue
-            ax = pos[k, i, 0]
-            ay = pos[k, i, 1]
-            dx = pos[k, i + 1, 0] - ax
-            dy = pos[k, i + 1, 1] - ay
-            ll = dx * dx + dy * dy
-            if ll == 0.0:
-                continue
-            lim2 = ll + 2.0 * math.sqrt(ll) * reach + reach * reach   # (seg + reach)^2
-            for j in range(nt):
-                c = frames[j, 0]
-                s = frames[j, 1]
-                for a in range(2):
-                    cx = corners[j, a, 0]
-                    cy = corners[j, a, 1]
+        # each tooth top corner against the nearest point of the whole polyline (a station
+        # or a point between two), when that point lies in the corner's region
+        for j in range(nt):
+            c = frames[j, 0]
+            s = frames[j, 1]
+            for a in range(2):
+                cx = corners[j, a, 0]
+                cy = corners[j, a, 1]
+                best = np.inf
+                best_i = -1
+                best_t = 0.0
+                for i in range(n_st - 1):
+                    if not (near[i] or near[i + 1]):
+                        continue
+                    ax = pos[k, i, 0]
+                    ay = pos[k, i, 1]
+                    dx = pos[k, i + 1, 0] - ax
+                    dy = pos[k, i + 1, 1] - ay
+                    ll = dx * dx + dy * dy
                     ex = cx - ax
                     ey = cy - ay
-                    if ex * ex + ey * ey > lim2:
-                        continue
-                    t = (ex * dx + ey * dy) / ll
-                    if not (CORNER_END_SHARE < t < 1.0 - CORNER_END_SHARE):
-                        continue          # at a station: the station's contact holds it
-                    qx = ax + t * dx
-                    qy = ay + t * dy
-                    side = 2.0 * a - 1.0
-                    rho = qx * c + qy * s
-                    tau = -qx * s + qy * c
-                    if not (rho > r_tip and side * tau > half):
-                        continue          # not in this corner's region: a face holds it
-                    dist = math.sqrt((qx - cx) ** 2 + (qy - cy) ** 2)
-                    if dist == 0.0:
-                        continue
-                    gap = dist - hh
-                    if -gap > deepest:
-                        deepest = -gap
-                    if gap < margin:
-                        nx = (qx - cx) / dist
-                        ny = (qy - cy) / dist
-                        key = (((k * 1024 + i) * 128 + j) * 4 + KIND_CORNER) * 2 + a
-                        count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t, nx, ny,
-                                     cx, cy, gap, key + (1 << 40),
-                                     c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                    t = 0.0 if ll == 0.0 else min(1.0, max(0.0, (ex * dx + ey * dy) / ll))
+                    d2 = (ex - t * dx) ** 2 + (ey - t * dy) ** 2
+                    if d2 < best:
+                        best = d2
+                        best_i = i
+                        best_t = t
+                if best_i < 0:
+                    continue
+                dist = math.sqrt(best)
+                if dist - hh >= margin and dist - hh >= 0.0:
+                    continue
+                i = best_i
+                t = best_t
+                qx = pos[k, i, 0] + t * (pos[k, i + 1, 0] - pos[k, i, 0])
+                qy = pos[k, i, 1] + t * (pos[k, i + 1, 1] - pos[k, i, 1])
+                side = 2.0 * a - 1.0
+                rho = qx * c + qy * s
+                tau = -qx * s + qy * c
+                if not (rho > r_tip and side * tau > half) or dist == 0.0:
+                    continue              # not in this corner's region: a face holds it
+                gap = dist - hh
+                if -gap > deepest:
+                    deepest = -gap
+                if gap < margin:
+                    key = ((k * 128 + j) * 2 + a) * 4 + KIND_CORNER
+                    count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t,
+                                 (qx - cx) / dist, (qy - cy) / dist, cx, cy, gap,
+                                 key + (1 << 40), c_k, c_i, c_w, c_n, c_x, c_g, c_key)
     return min(count, max_contacts), deepest
 
 
@@ -299,21 +302,24 @@ def candidate_penetration(pos: np.ndarray, phi: float, geo: np.ndarray, m: int,
         k = c_k[c]
         key = c_key[c]
         if key >= (1 << 40):                       # tooth corner against a segment
-            key -= 1 << 40
+            key = (key - (1 << 40)) // 4
             a = key % 2
-            j = (key // 8) % 128
+            j = (key // 2) % 128
             i = c_i[c, 0]
             cs, sn = tooth_frame(phi, geo, j)
             side = 2.0 * a - 1.0
             cx = geo[G_RTIP] * cs - side * geo[G_HALF] * sn
             cy = geo[G_RTIP] * sn + side * geo[G_HALF] * cs
-            ax = pos[k, i, 0]
-            ay = pos[k, i, 1]
-            dx = pos[k, i + 1, 0] - ax
-            dy = pos[k, i + 1, 1] - ay
-            ll = dx * dx + dy * dy
-            t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / ll))
-            dist = math.sqrt((ax + t * dx - cx) ** 2 + (ay + t * dy - cy) ** 2)
+            dist = np.inf
+            for ii in range(max(0, i - 1), min(pos.shape[1] - 1, i + 2)):
+                ax = pos[k, ii, 0]
+                ay = pos[k, ii, 1]
+                dx = pos[k, ii + 1, 0] - ax
+                dy = pos[k, ii + 1, 1] - ay
+                ll = dx * dx + dy * dy
+                t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy)
+                                                       / ll))
+                dist = min(dist, math.sqrt((ax + t * dx - cx) ** 2 + (ay + t * dy - cy) ** 2))
         else:
             shape = (key // 4) % 128
             i = c_i[c, 0]

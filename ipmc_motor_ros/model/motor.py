@@ -54,7 +54,7 @@ from .contact import (
     candidate_penetration,
     find_contacts,
 )
-from .errors import SimulationError
+from .errors import ConfigError, SimulationError
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip, strip_jacobian
 from .lcp import (
@@ -92,6 +92,7 @@ MAX_CONTACTS = 48
 MAX_PIVOTS = 400
 PGS_SWEEPS = 500
 ACTIVE_SET_ITERATIONS = 12
+REGULARISATION = 1e-9
 #: A committed configuration that still penetrates deeper than this (m) gets a projection.
 PROJECTION_TOLERANCE_M = 5.0e-8
 
@@ -314,6 +315,14 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
                         acc += axl[r, a] * axl[s, b] * model.c_ax[i, c_i[cs, b]]
             w[r, s] = acc
             w[s, r] = acc
+    # a contact compliance far below the strips' and the rotor's: two nearly coincident
+    # contacts (a station on a flank beside the corner that touches the next segment) keep
+    # the problem positive definite, at a cost of REGULARISATION * |W| * force (< 1e-12 m)
+    dmax = 0.0
+    for r in range(nrow):
+        dmax = max(dmax, w[r, r])
+    for r in range(nrow):
+        w[r, r] += REGULARISATION * dmax
 
 
 @njit(cache=True)
@@ -790,7 +799,11 @@ class MotorSimulator:
         model = self.model(self.config.time_step_s)
         for k in range(n):
             _place_strip(model, k, d.q[k], 0.0, d.pos[k], d.nu[k], d.tau[k])
-        d.st[S_PEN] = d.st[S_PEN_MAX] = _deepest(d.pos, 0.0, model, d)
+        pen = _deepest(d.pos, 0.0, model, d)
+        if pen > 0.0:
+            raise ConfigError(
+                f'{self.config.name}: at rest the strips reach {pen * 1e6:.1f} um into the '
+                'rotor; change rotor.initial_angle_deg or the stator layout')
         self._u = d.snap[0]                # the applied voltages (row 0 of the snapshot)
         self._shape = (n,)
         self._kargs: dict[float, MotorModel] = {}
@@ -957,7 +970,7 @@ class MotorSimulator:
                     continue
                 key = int(lst.c_key[c])
                 if key >= 1 << 40:
-                    kind, shape = 'corner', ((key - (1 << 40)) // 8) % 128
+                    kind, shape = 'corner', ((key - (1 << 40)) // 8) % 128   # see contact
                 else:
                     shape = (key // 4) % 128
                     kind = 'hub' if shape == nt else 'tooth'
