@@ -127,14 +127,21 @@ def friction_lcp(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: in
     lt = np.zeros(m)
     if m == 0:
         return ln, lt, True
+    # forces in units of displacement (times the largest compliance): entries of order one
+    # for the pivoting, whatever the strips' and the rotor's compliances
+    scale = 0.0
+    for i in range(w.shape[0]):
+        scale = max(scale, w[i, i])
+    if not scale > 0.0:
+        return ln, lt, False
     if mu <= 0.0:
         mm = np.empty((m, m))
         for i in range(m):
             for j in range(m):
-                mm[i, j] = w[i, j]
+                mm[i, j] = w[i, j] / scale
         z, ok = lemke(mm, g0[:m].copy(), max_pivots)
         for i in range(m):
-            ln[i] = z[i]
+            ln[i] = z[i] / scale
         return ln, lt, ok
     n = 4 * m
     big = np.zeros((n, n))
@@ -144,10 +151,10 @@ def friction_lcp(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: in
         q[m + i] = s0[i]
         q[2 * m + i] = -s0[i]
         for j in range(m):
-            wnn = w[i, j]
-            wnt = w[i, m + j]
-            wtn = w[m + i, j]
-            wtt = w[m + i, m + j]
+            wnn = w[i, j] / scale
+            wnt = w[i, m + j] / scale
+            wtn = w[m + i, j] / scale
+            wtt = w[m + i, m + j] / scale
             big[i, j] = wnn
             big[i, m + j] = wnt
             big[i, 2 * m + j] = -wnt
@@ -164,8 +171,8 @@ def friction_lcp(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: in
         big[3 * m + i, 2 * m + i] = -1.0
     z, ok = lemke(big, q, max_pivots)
     for i in range(m):
-        ln[i] = z[i]
-        lt[i] = z[m + i] - z[2 * m + i]
+        ln[i] = z[i] / scale
+        lt[i] = (z[m + i] - z[2 * m + i]) / scale
     return ln, lt, ok
 
 
