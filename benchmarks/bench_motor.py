@@ -6,7 +6,9 @@ Prints, from one run on this machine:
   (``advance`` of 10 steps per 10 ms tick), and ``step`` called from Python every 1 ms;
   the actuator-only compiled step in the same run; the real-time factor;
 * the largest viscous friction at which paper_stepping still makes 90 deg stages, the
-  highest step rate (shortest Ts) without lost steps, and the pull-out torque at Ts = 12.5 s.
+  highest step rate (shortest Ts) without lost steps, the pull-out torque against the step
+  rate, the tilt window, and paper_literal's stall (every run checked for contact: one
+  that penetrates is an error, not a figure).
 
 Usage: python benchmarks/bench_motor.py [--quick]
 """
@@ -101,6 +103,41 @@ def main() -> None:
     for p in speeds:
         print(f'  Ts {p.period_s:5.1f} s: {p.mean_speed_radps:.4f} rad/s, x Ts / pi = '
               f'{p.mean_speed_radps * p.period_s / np.pi:.3f}')
+    print('pull-out torque against step rate:')
+    for ts in (10.5, 12.5, 16.0, 25.0):
+        print(f'  Ts {ts:5.1f} s ({2 / ts:.3f} stages/s): '
+              f'{ch.pull_out_torque_nm(sim, ts):.2e} N m')
+    print('tilt window (90 deg stages at the paper drive; start at the nearest clear angle):')
+    for tilt in (3.0, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 8.0):
+        s = tilted(cfg, sim, tilt)
+        ok = s is not None and ch.makes_full_steps(s, cfg.drive.period_s)
+        start = '-' if s is None else \
+            f'{np.degrees(s.config.rotor_dynamics.initial_angle_rad):.1f}'
+        print(f'  tilt {tilt:4.1f} deg (start {start} deg): {"full steps" if ok else "lost"}')
+    lit = mm.MotorSimulator(mm.load_motor_config('paper_literal'))
+    tr = ch.run_open_loop(lit, 12.5, periods=4)
+    ang = np.degrees(tr['rotor_angle_rad'])
+    print(f'paper_literal over 4 periods: rotor between {ang.min():.2f} and {ang.max():.2f} deg, '
+          f'ends at {ang[-1]:.2f} deg; peak contact force {tr["contact_force_n"].max() * 1e3:.2f} '
+          f'mN; deepest penetration {lit.deepest_penetration_m * 1e6:.3f} um')
+    print('deepest penetration, paper_stepping (last run): '
+          f'{sim.deepest_penetration_m * 1e6:.3f} um')
+
+
+def tilted(cfg, sim, tilt_deg):
+    """Return a simulator of ``cfg`` at another tilt, started at the nearest clear angle."""
+    from ipmc_motor_ros.model.errors import ConfigError
+    stator = dataclasses.replace(cfg.stator, tilt_rad=(np.radians(tilt_deg),) * cfg.n_actuators)
+    base = dataclasses.replace(cfg, stator=stator)
+    for step in range(60):
+        dyn = dataclasses.replace(cfg.rotor_dynamics, initial_angle_rad=(
+            cfg.rotor_dynamics.initial_angle_rad - np.radians(step)))
+        try:
+            return mm.MotorSimulator(dataclasses.replace(base, rotor_dynamics=dyn),
+                                     strip_model=sim.strip_model)
+        except ConfigError:
+            continue
+    return None
 
 
 if __name__ == '__main__':

@@ -165,9 +165,7 @@ class _Rate:
 
 #: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
 STRIP_LINE_WIDTH_M = 5e-4
-#: /diagnostics warns when a strip has gone deeper than this into the rotor since reset
-#: (the contact model holds it below; the tests check 1 um).
-PENETRATION_WARN_M = 1e-6
+
 
 
 def _build_node_class():
@@ -185,7 +183,7 @@ def _build_node_class():
 
     from .model.drive import Encoder
     from .model.errors import ConfigError, ModelError, SimulationError
-    from .model.motor import MotorSimulator, load_motor_config
+    from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 
     reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -495,7 +493,7 @@ def _build_node_class():
                 msgs.append('paused')
             contact = self._sim.contact_stats
             deepest = self._sim.deepest_penetration_m
-            if deepest >= PENETRATION_WARN_M or contact['solver_failures']:
+            if deepest >= PENETRATION_LIMIT_M or contact['solver_failures']:
                 level = max(level, conv.DIAG_WARN)
                 msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
                             f"{contact['solver_failures']} failed solves")

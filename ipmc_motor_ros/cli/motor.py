@@ -12,7 +12,7 @@ import numpy as np
 from ..model import characterize as ch
 from ..model import motor as mm
 from ..model.drive import OpenLoopDrive
-from ..model.errors import ConfigError, ModelError
+from ..model.errors import ModelError
 from . import CliError
 from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
 
@@ -175,7 +175,7 @@ def run_characterize(args: argparse.Namespace) -> int:
     try:
         speeds = ch.speed_sweep(sim, periods)
         pull = [ch.pull_out_torque_nm(sim, p.period_s, high_nm=args.max_load) for p in speeds]
-    except ConfigError as exc:
+    except ModelError as exc:        # a bad period, or a run whose contact went wrong
         raise CliError(str(exc)) from None
     full = [p.period_s for p in speeds if p.full_steps]
     lost = [p.period_s for p in speeds if not p.full_steps and full and p.period_s < min(full)]

@@ -53,6 +53,7 @@ from .config import (
     require_mapping,
 )
 from .errors import ConfigError, SimulationError
+from .kinematics import arc_point, arc_points
 
 _SERIES_U = 0.1  # below this u = a|V| the double-layer functions use their Taylor series
 
@@ -602,11 +603,8 @@ def tip_position_from_curvature(k_1pm: Any, length_m: float) -> tuple[np.ndarray
     ``x = sin(kL)/k`` along the undeformed strip, ``d = (1 - cos kL)/k`` across it.
     """
     k = _arr(k_1pm)
-    theta = k * length_m
-    x = length_m * np.sinc(theta / np.pi)
-    half = 0.5 * theta
-    d = length_m * half * np.sinc(half / np.pi) ** 2
-    return x, d
+    x, d = arc_points(np.ascontiguousarray(np.atleast_1d(k), dtype=np.float64), float(length_m))
+    return x.reshape(k.shape), d.reshape(k.shape)
 
 
 def tip_deflection_from_curvature(k_1pm: Any, length_m: float) -> np.ndarray:
@@ -625,7 +623,7 @@ def _step_snapshot(v: np.ndarray, y: np.ndarray, u: np.ndarray, h: float, p: np.
     """One Heun step with ``u`` held, then ``snap`` rows u, V, I, curvature, deflection.
 
     False, and nothing done, if ``u`` is not finite. The deflection is the arc's
-    (1 - cos kL)/k written as 2 sin^2(kL/2)/k (exact near k = 0 as k L^2 / 2).
+    (1 - cos kL)/k (:func:`.kinematics.arc_point`).
     """
     for k in range(u.shape[0]):
         if not math.isfinite(u[k]):
@@ -636,11 +634,7 @@ def _step_snapshot(v: np.ndarray, y: np.ndarray, u: np.ndarray, h: float, p: np.
         snap[1, k] = v[k]
         snap[2, k] = (u[k] - v[k]) * inv_r
         snap[3, k] = y[k]
-        half = 0.5 * y[k] * length
-        if abs(half) < 1e-8:
-            snap[4, k] = y[k] * length * length * 0.5
-        else:
-            snap[4, k] = 2.0 * math.sin(half) ** 2 / y[k]
+        snap[4, k] = arc_point(y[k], length)[1]
     return True
 
 

@@ -9,8 +9,8 @@ from typing import Sequence
 import numpy as np
 
 from .drive import OpenLoopDrive
-from .errors import ConfigError
-from .motor import MotorSimulator
+from .errors import ConfigError, SimulationError
+from .motor import PENETRATION_LIMIT_M, MotorSimulator
 
 STEP_TOLERANCE_RAD = math.radians(5.0)
 
@@ -27,7 +27,23 @@ def run_open_loop(sim: MotorSimulator, period_s: float, periods: int = 3,
     drive = OpenLoopDrive.from_config(sim.config, **over)
     dt = sim.config.time_step_s
     n = int(round(periods * period_s / dt))
-    return sim.run(drive.series(n, dt), dt)
+    trace = sim.run(drive.series(n, dt), dt)
+    check_contact(sim, f'Ts = {period_s:g} s, load {load_torque_nm:g} N m')
+    return trace
+
+
+def check_contact(sim: MotorSimulator, what: str) -> None:
+    """Refuse a run in which solids interpenetrated or the contact solve failed.
+
+    Such a run is no data point: :class:`SimulationError` names it.
+    """
+    stats = sim.contact_stats
+    if sim.deepest_penetration_m >= PENETRATION_LIMIT_M or stats['solver_failures'] \
+            or stats['region_exits']:
+        raise SimulationError(
+            f'{sim.config.name}, {what}: the contact went wrong (deepest penetration '
+            f'{sim.deepest_penetration_m * 1e6:.2f} um, {stats["solver_failures"]} failed '
+            f'solves, {stats["region_exits"]} region exits); this run is no data point')
 
 
 def stage_increments_rad(trace: dict[str, np.ndarray], period_s: float,

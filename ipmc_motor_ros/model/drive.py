@@ -304,7 +304,12 @@ class ClosedLoopDrive:
             if self.groups[k] == active:
                 u[k] = self.polarity[k] * push
             elif overlap:
-                u[k] = self.polarity[k] * u_amp      # previous pushers keep holding
+                # the previous pushers keep holding the tooth while the new ones bend in:
+                # at full voltage while a position target lies beyond this stage (and
+                # always in velocity mode), with the servo's voltage once the target lies
+                # in this stage (full voltage would push the rotor past it)
+                settling = self.command == 'position' and target_stage <= self.stage
+                u[k] = self.polarity[k] * (max(push, 0.0) if settling else u_amp)
             else:
                 u[k] = -self.polarity[k] * u_amp     # bend clear
         return np.clip(u, -lim, lim)

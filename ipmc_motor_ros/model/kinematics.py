@@ -74,9 +74,9 @@ def _arc_xd(kappa: float, s: float, c: float, sn: float) -> tuple[float, float]:
 @njit(cache=True)
 def arc_points(kappa: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`arc_point` over curvatures: return ``(X, D)`` arrays."""
-    x = np.empty(kappa.size)
-    d = np.empty(kappa.size)
     flat = kappa.ravel()
+    x = np.empty(flat.size)
+    d = np.empty(flat.size)
     for i in range(flat.size):
         x[i], d[i], _, _ = arc_point(flat[i], s)
     return x.reshape(kappa.shape), d.reshape(kappa.shape)
@@ -105,6 +105,9 @@ class StripShape(NamedTuple):
     gr: np.ndarray
     gend: np.ndarray
     uniform: bool             # equally spaced stations with one Gauss point (the midpoint)
+    lin_t: np.ndarray         # [mom; grows; rows] stacked and transposed (nr, n): every
+    #                           linear functional of q, the functionals contiguous
+    lin_r: np.ndarray         # [mom_r; gr; r_curv]: the same of the static curvature response
 
 
 def build_shape(stations_m: np.ndarray, rows_at: 'callable', element_edges_m: np.ndarray,
@@ -164,24 +167,49 @@ def build_shape(stations_m: np.ndarray, rows_at: 'callable', element_edges_m: np
     grows = np.ascontiguousarray(rows_at(gs_a)) if gs_a.size else np.zeros((0, nr))
     uniform = bool(points == 1 and not split_elements and s.size > 1
                    and np.allclose(np.diff(s), s[1] - s[0], rtol=1e-12, atol=0.0))
-    return StripShape(s=s, rows=rows, r_curv=rows @ static_curvature,
-                      mom=np.ascontiguousarray(mom), mom_r=mom_r, gs=gs_a, gw=gw_a,
-                      grows=grows, gr=grows @ static_curvature, gend=gend, uniform=uniform)
+    gr = grows @ static_curvature
+    r_curv = rows @ static_curvature
+    return StripShape(s=s, rows=rows, r_curv=r_curv, mom=np.ascontiguousarray(mom),
+                      mom_r=mom_r, gs=gs_a, gw=gw_a, grows=grows, gr=gr, gend=gend,
+                      uniform=uniform,
+                      lin_t=np.ascontiguousarray(np.vstack([mom, grows, rows]).T),
+                      lin_r=np.concatenate([mom_r, gr, r_curv]))
 
 
 @njit(cache=True)
-def place_strip(kappa: float, q: np.ndarray, shape: StripShape, clamp: np.ndarray,
+def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: np.ndarray,
                 e_dir: np.ndarray, n_dir: np.ndarray, pos: np.ndarray, nu: np.ndarray,
                 tau: np.ndarray) -> None:
-    """Fill the positions, normals and tangents (n, 2) of one strip at ``shape.s``."""
-    nr = q.size
+    """Fill the positions, normals and tangents of strip ``k`` at the stations ``s_``.
+
+    Row ``k`` of every array: ``q`` (N, nr) modal coordinates, ``clamp``, ``e_dir``,
+    ``n_dir`` (N, 2), outputs ``pos``, ``nu``, ``tau`` (N, n, 2) in the motor frame. (Rows,
+    not views; and the fields of ``shape`` are read into locals once: in compiled code
+    each read of a tuple field costs atomic reference counts.)
+    """
+    s_, gs, gw, gend = shape.s, shape.gs, shape.gw, shape.gend
+    lin_t, lin_r = shape.lin_t, shape.lin_r
+    n_mom = shape.mom.shape[0]
+    n_g = gs.size
+    nr = q.shape[1]
+    # every linear functional at once, the modes outermost: independent sums pipeline
+    n_lin = lin_t.shape[1]
+    vals = np.empty(n_lin)
+    for j in range(n_lin):
+        vals[j] = -lin_r[j] * kappa
+    for m in range(nr):
+        qm = q[k, m]
+        for j in range(n_lin):
+            vals[j] += lin_t[m, j] * qm
+    e0 = e_dir[k, 0]
+    e1 = e_dir[k, 1]
+    n0 = n_dir[k, 0]
+    n1 = n_dir[k, 1]
     ce = 0.0
     cn = 0.0
     kp = 1.0
-    for p in range(shape.mom.shape[0]):
-        tp = -shape.mom_r[p] * kappa
-        for m in range(nr):
-            tp += shape.mom[p, m] * q[m]
+    for p in range(n_mom):
+        tp = vals[p]
         r = p % 4
         if r == 0:
             ce += kp * tp
@@ -199,16 +227,14 @@ def place_strip(kappa: float, q: np.ndarray, shape: StripShape, clamp: np.ndarra
     ch = 1.0
     sh = 0.0
     if uniform:     # cos/sin by rotation through half a station spacing at a time
-        c = math.cos(kappa * shape.s[0])
-        sn = math.sin(kappa * shape.s[0])
-        half = 0.5 * kappa * (shape.s[1] - shape.s[0])
+        c = math.cos(kappa * s_[0])
+        sn = math.sin(kappa * s_[0])
+        half = 0.5 * kappa * (s_[1] - s_[0])
         ch = math.cos(half)
         sh = math.sin(half)
-    for i in range(shape.s.size):
-        while j < shape.gend[i]:
-            wj = -shape.gr[j] * kappa
-            for m in range(nr):
-                wj += shape.grows[j, m] * q[m]
+    for i in range(s_.size):
+        while j < gend[i]:
+            wj = vals[n_mom + j]
             cj = c
             sj = sn
             if uniform:
@@ -218,64 +244,68 @@ def place_strip(kappa: float, q: np.ndarray, shape: StripShape, clamp: np.ndarra
                 cj = c
                 sj = sn
             else:
-                th = kappa * shape.gs[j]
+                th = kappa * gs[j]
                 cj = math.cos(th)
                 sj = math.sin(th)
-            ce += shape.gw[j] * cj * wj
-            cn += shape.gw[j] * sj * wj
+            ce += gw[j] * cj * wj
+            cn += gw[j] * sj * wj
             j += 1
-        w = -shape.r_curv[i] * kappa
-        for m in range(nr):
-            w += shape.rows[i, m] * q[m]
+        w = vals[n_mom + n_g + i]
         if uniform:
             if i > 0:
                 cn0 = c * ch - sn * sh
                 sn = sn * ch + c * sh
                 c = cn0
-            x, d = _arc_xd(kappa, shape.s[i], c, sn)
+            x, d = _arc_xd(kappa, s_[i], c, sn)
         else:
-            x, d, c, sn = arc_point(kappa, shape.s[i])
-        nx = -sn * e_dir[0] + c * n_dir[0]
-        ny = -sn * e_dir[1] + c * n_dir[1]
-        nu[i, 0] = nx
-        nu[i, 1] = ny
-        tau[i, 0] = c * e_dir[0] + sn * n_dir[0]
-        tau[i, 1] = c * e_dir[1] + sn * n_dir[1]
+            x, d, c, sn = arc_point(kappa, s_[i])
+        nx = -sn * e0 + c * n0
+        ny = -sn * e1 + c * n1
+        nu[k, i, 0] = nx
+        nu[k, i, 1] = ny
+        tau[k, i, 0] = c * e0 + sn * n0
+        tau[k, i, 1] = c * e1 + sn * n1
         ax = x + kappa * ce
         dd = d + kappa * cn
-        pos[i, 0] = clamp[0] + ax * e_dir[0] + dd * n_dir[0] + w * nx
-        pos[i, 1] = clamp[1] + ax * e_dir[1] + dd * n_dir[1] + w * ny
+        pos[k, i, 0] = clamp[k, 0] + ax * e0 + dd * n0 + w * nx
+        pos[k, i, 1] = clamp[k, 1] + ax * e1 + dd * n1 + w * ny
 
 
 @njit(cache=True)
-def strip_jacobian(kappa: float, shape: StripShape, e_dir: np.ndarray, n_dir: np.ndarray,
-                   nu: np.ndarray, jac: np.ndarray) -> None:
-    """Fill ``jac`` (n, nr, 2): dp(s_i)/dq_m in the motor frame, for every station."""
-    nr = shape.rows.shape[1]
+def strip_jacobian(kappa: float, k: int, shape: StripShape, e_dir: np.ndarray,
+                   n_dir: np.ndarray, nu: np.ndarray, jac: np.ndarray) -> None:
+    """Fill ``jac[k]`` (n, nr, 2): dp(s_i)/dq_m of strip k in the motor frame, per station.
+
+    ``e_dir``, ``n_dir`` (N, 2), ``nu`` (N, n, 2) as from :func:`place_strip`.
+    """
+    s_, rows, _r_curv, mom, _mom_r, gs, gw, grows, _gr, gend = (
+        shape.s, shape.rows, shape.r_curv, shape.mom, shape.mom_r, shape.gs, shape.gw,
+        shape.grows, shape.gr, shape.gend)
+    nr = rows.shape[1]
     a = np.zeros(nr)
     b = np.zeros(nr)
     kp = 1.0
-    for p in range(shape.mom.shape[0]):
+    for p in range(mom.shape[0]):
         r = p % 4
         sg = 1.0 if r < 2 else -1.0
         for m in range(nr):
             if r % 2 == 0:
-                a[m] += sg * kp * shape.mom[p, m]
+                a[m] += sg * kp * mom[p, m]
             else:
-                b[m] += sg * kp * shape.mom[p, m]
+                b[m] += sg * kp * mom[p, m]
         kp *= kappa / (p + 1)
     j = 0
-    for i in range(shape.s.size):
-        while j < shape.gend[i]:
-            th = kappa * shape.gs[j]
-            cw = shape.gw[j] * math.cos(th)
-            sw = shape.gw[j] * math.sin(th)
+    for i in range(s_.size):
+        while j < gend[i]:
+            th = kappa * gs[j]
+            cw = gw[j] * math.cos(th)
+            sw = gw[j] * math.sin(th)
             for m in range(nr):
-                a[m] += cw * shape.grows[j, m]
-                b[m] += sw * shape.grows[j, m]
+                a[m] += cw * grows[j, m]
+                b[m] += sw * grows[j, m]
             j += 1
         for m in range(nr):
-            jac[i, m, 0] = (shape.rows[i, m] * nu[i, 0]
-                            + kappa * (a[m] * e_dir[0] + b[m] * n_dir[0]))
-            jac[i, m, 1] = (shape.rows[i, m] * nu[i, 1]
-                            + kappa * (a[m] * e_dir[1] + b[m] * n_dir[1]))
+            jac[k, i, m, 0] = (rows[i, m] * nu[k, i, 0]
+                               + kappa * (a[m] * e_dir[k, 0] + b[m] * n_dir[k, 0]))
+            jac[k, i, m, 1] = (rows[i, m] * nu[k, i, 1]
+                               + kappa * (a[m] * e_dir[k, 1] + b[m] * n_dir[k, 1]))

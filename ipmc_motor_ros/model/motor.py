@@ -78,8 +78,11 @@ from .motor_config import (  # noqa: F401  (re-exported: the motor's public name
     models_dir,
 )
 from .motor_state import EnergyLedger, MotorState, _new_state
-from .reduced import StripModel
+from .reduced import StripModel, modal_commit, modal_predict
 
+#: The invariant: no strip ever deeper than this into the rotor (m). The contact model
+#: holds it (tests, benchmarks); sim_node warns and characterisation refuses beyond it.
+PENETRATION_LIMIT_M = 1.0e-6
 #: Contact candidates are kept within this distance of touching (m); it bounds how far a
 #: step's contact forces may move a point that was not a candidate.
 CONTACT_MARGIN_M = 2.0e-4
@@ -231,27 +234,43 @@ def new_work(n: int, n_st: int, nr: int, mc: int) -> Work:
 
 
 @njit(cache=True)
+def _zero(a: np.ndarray) -> None:
+    """Zero a C-contiguous array in place (a flat loop: no views, no reference counts)."""
+    flat = a.reshape(a.size)
+    for i in range(flat.size):
+        flat[i] = 0.0
+
+
+@njit(cache=True)
+def _copy(src: np.ndarray, dst: np.ndarray) -> None:
+    """Copy one C-contiguous array into another of the same size."""
+    fs = src.reshape(src.size)
+    fd = dst.reshape(dst.size)
+    for i in range(fs.size):
+        fd[i] = fs[i]
+
+
+@njit(cache=True, inline='always')
 def _place_strip(model: MotorModel, k: int, q: np.ndarray, kappa: float, pos: np.ndarray,
                  nu: np.ndarray, tau: np.ndarray) -> None:
     """Station positions of strip k for modal coordinates ``q`` and curvature ``kappa``."""
-    place_strip(kappa, q, model.shape, model.clamp[k], model.e_dir[k], model.n_dir[k],
-                pos, nu, tau)
+    place_strip(kappa, q, k, model.shape, model.clamp, model.e_dir, model.n_dir, pos, nu, tau)
 
 
-@njit(cache=True)
-def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, tau: np.ndarray,
+@njit(cache=True, inline='always')
+def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
                    pos: np.ndarray) -> None:
-    """Add the section's axial compliance to the stations: ``tau_i sum_j c_ij A_j``."""
-    n = axial.size
+    """Add the section's axial compliance to strip k: ``tau_i sum_j c_ij A_j``."""
+    n = axial.shape[1]
     for j in range(n):
-        if axial[j] != 0.0:
+        if axial[k, j] != 0.0:
             for i in range(n):
-                d = c_ax[i, j] * axial[j]
-                pos[i, 0] += d * tau[i, 0]
-                pos[i, 1] += d * tau[i, 1]
+                d = c_ax[i, j] * axial[k, j]
+                pos[k, i, 0] += d * tau[k, i, 0]
+                pos[k, i, 1] += d * tau[k, i, 1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _deepest(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) -> float:
     """Deepest penetration of a configuration (records no contact)."""
     _, deepest = find_contacts(pos, phi, model.geo, 0, data.c_k, data.c_i,
@@ -259,7 +278,7 @@ def _deepest(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) ->
     return deepest
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
               kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float) -> None:
@@ -269,9 +288,23 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
     holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
     share along the strip's tangent per station weight.
     """
+    # tuple fields read once (each read in a loop would cost reference counts)
+    M_c_ax = model.c_ax
+    M_e_dir = model.e_dir
+    M_g_curv = model.g_curv
+    M_inv_s = model.inv_s
+    M_n_dir = model.n_dir
+    M_shape = model.shape
+    W_arm = wk.arm
+    W_axl = wk.axl
+    W_dirs = wk.dirs
+    W_gen = wk.gen
+    W_has = wk.has
+    W_jac = wk.jac
+    W_w = wk.w
     n_act = kappa.size
-    nr = model.g_curv.size
-    dirs, arm, gen, axl, has, jac = wk.dirs, wk.arm, wk.gen, wk.axl, wk.has, wk.jac
+    nr = M_g_curv.size
+    dirs, arm, gen, axl, has, jac = W_dirs, W_arm, W_gen, W_axl, W_has, W_jac
     nrow = n_dirs * m
     for r in range(m):
         dirs[r, 0] = c_n[r, 0]
@@ -286,7 +319,7 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
         has[c_k[c]] = True
     for k in range(n_act):
         if has[k]:
-            strip_jacobian(kappa[k], model.shape, model.e_dir[k], model.n_dir[k], nu[k], jac[k])
+            strip_jacobian(kappa[k], k, M_shape, M_e_dir, M_n_dir, nu, jac)
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
     for r in range(nrow):
@@ -300,7 +333,7 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
             for mm in range(nr):
                 gen[r, mm] += wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
             axl[r, a] = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
-    w = wk.w
+    w = W_w
     for r in range(nrow):
         cr = r if r < m else r - m
         for s in range(r, nrow):
@@ -308,11 +341,11 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
             acc = beta * arm[r] * arm[s]
             if c_k[cr] == c_k[cs]:
                 for mm in range(nr):
-                    acc += gen[r, mm] * gen[s, mm] * model.inv_s[mm]
+                    acc += gen[r, mm] * gen[s, mm] * M_inv_s[mm]
                 for a in range(2):
                     i = c_i[cr, a]
                     for b in range(2):
-                        acc += axl[r, a] * axl[s, b] * model.c_ax[i, c_i[cs, b]]
+                        acc += axl[r, a] * axl[s, b] * M_c_ax[i, c_i[cs, b]]
             w[r, s] = acc
             w[s, r] = acc
     # a contact compliance far below the strips' and the rotor's: two nearly coincident
@@ -325,7 +358,7 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
         w[r, r] += REGULARISATION * dmax
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
            ln: np.ndarray, lt: np.ndarray, c_k: np.ndarray, c_i: np.ndarray,
            c_w: np.ndarray, tau: np.ndarray, c_f: np.ndarray) -> float:
@@ -335,8 +368,18 @@ def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
     axial loads ``data.axial`` and resultants; ``c_f`` receives each contact's force on the
     strip.
     """
-    nr = model.g_curv.size
-    dirs, arm, gen = wk.dirs, wk.arm, wk.gen
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    M_g_curv = model.g_curv
+    W_arm = wk.arm
+    W_dirs = wk.dirs
+    W_fmod = wk.fmod
+    W_fx_sum = wk.fx_sum
+    W_fy_sum = wk.fy_sum
+    W_gen = wk.gen
+    W_has_force = wk.has_force
+    nr = M_g_curv.size
+    dirs, arm, gen = W_dirs, W_arm, W_gen
     torque = 0.0
     for c in range(m):
         k = c_k[c]
@@ -348,25 +391,28 @@ def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
         if fx == 0.0 and fy == 0.0:
             continue
         torque -= ln[c] * arm[c] + t_share * arm[m + c]
-        wk.fx_sum[k] += fx
-        wk.fy_sum[k] += fy
-        wk.has_force[k] = True
+        W_fx_sum[k] += fx
+        W_fy_sum[k] += fy
+        W_has_force[k] = True
         for a in range(2):
             i = c_i[c, a]
-            data.axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
+            D_axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
         for mm in range(nr):
-            wk.fmod[k, mm] += ln[c] * gen[c, mm]
+            W_fmod[k, mm] += ln[c] * gen[c, mm]
             if n_dirs == 2:
-                wk.fmod[k, mm] += t_share * gen[m + c, mm]
+                W_fmod[k, mm] += t_share * gen[m + c, mm]
     return torque
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
                   c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
                   dphi: float) -> None:
     """Add the strips' work at the contacts and the contacts' loss over the step."""
-    st = data.st
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_pos = data.pos
+    D_st = data.st
+    st = D_st
     for c in range(m):
         fx = c_f[c, 0]
         fy = c_f[c, 1]
@@ -377,69 +423,138 @@ def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
         dy = 0.0
         for a in range(2):
             i = c_i[c, a]
-            dx += c_w[c, a] * (data.pos[k, i, 0] - pos_prev[k, i, 0])
-            dy += c_w[c, a] * (data.pos[k, i, 1] - pos_prev[k, i, 1])
+            dx += c_w[c, a] * (D_pos[k, i, 0] - pos_prev[k, i, 0])
+            dy += c_w[c, a] * (D_pos[k, i, 1] - pos_prev[k, i, 1])
         st[S_W_S] -= fx * dx + fy * dy
         # relative displacement, strip point less tooth point (dphi z x x)
         st[S_E_CL] -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _commit_strips(model: MotorModel, data: MotorData, wk: 'Work', q_base: np.ndarray,
                    q_prev: np.ndarray, kappa: np.ndarray, only_forced: bool) -> None:
     """Strip states from ``q_base`` and the modal forces; place the strips with forces."""
-    h = model.h
-    nr = model.g_curv.size
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    D_nu = data.nu
+    D_pos = data.pos
+    D_q = data.q
+    D_qd = data.qd
+    D_tau = data.tau
+    M_c_ax = model.c_ax
+    M_h = model.h
+    M_inv_s = model.inv_s
+    W_fmod = wk.fmod
+    W_has_force = wk.has_force
+    W_nu_f = wk.nu_f
+    W_pos_f = wk.pos_f
+    W_tau_f = wk.tau_f
+    h = M_h
     for k in range(kappa.size):
-        if only_forced and not wk.has_force[k]:
+        if only_forced and not W_has_force[k]:
             continue
-        for mm in range(nr):
-            qn = q_base[k, mm] + model.inv_s[mm] * wk.fmod[k, mm]
-            data.qd[k, mm] = (qn - q_prev[k, mm]) / h
-            data.q[k, mm] = qn
-        if wk.has_force[k]:
-            _place_strip(model, k, data.q[k], kappa[k], data.pos[k], data.nu[k], data.tau[k])
-            _axial_stretch(model.c_ax, data.axial[k], data.tau[k], data.pos[k])
+        modal_commit(M_inv_s, q_base, W_fmod, q_prev, k, h, D_q, D_qd)
+        if W_has_force[k]:
+            _place_strip(model, k, D_q, kappa[k], D_pos, D_nu, D_tau)
+            _axial_stretch(M_c_ax, D_axial, k, D_tau, D_pos)
         else:       # no contact force: the free prediction is the step
-            data.pos[k] = wk.pos_f[k]
-            data.nu[k] = wk.nu_f[k]
-            data.tau[k] = wk.tau_f[k]
+            for i in range(D_pos.shape[1]):
+                for a in range(2):
+                    D_pos[k, i, a] = W_pos_f[k, i, a]
+                    D_nu[k, i, a] = W_nu_f[k, i, a]
+                    D_tau[k, i, a] = W_tau_f[k, i, a]
 
 
 @njit(cache=True)
 def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     """Advance the whole motor one step (see the module docstring)."""
-    h = model.h
-    pa = model.pa
-    rp = model.rotor
-    st = data.st
-    v = data.v
-    y = data.y
     wk = data.work
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    D_c_f = data.c_f
+    D_c_g = data.c_g
+    D_c_i = data.c_i
+    D_c_k = data.c_k
+    D_c_key = data.c_key
+    D_c_n = data.c_n
+    D_c_w = data.c_w
+    D_c_x = data.c_x
+    D_n_contacts = data.n_contacts
+    D_n_warm = data.n_warm
+    D_nu = data.nu
+    D_out = data.out
+    D_pos = data.pos
+    D_q = data.q
+    D_qd = data.qd
+    D_st = data.st
+    D_tau = data.tau
+    D_v = data.v
+    D_warm_key = data.warm_key
+    D_warm_status = data.warm_status
+    D_y = data.y
+    M_clamp = model.clamp
+    M_g_curv = model.g_curv
+    M_geo = model.geo
+    M_h = model.h
+    M_inv_s = model.inv_s
+    M_n_dir = model.n_dir
+    M_pa = model.pa
+    M_polarity = model.polarity
+    M_pq = model.pq
+    M_pv = model.pv
+    M_rotor = model.rotor
+    M_shape = model.shape
+    W_dirs = wk.dirs
+    W_fmod = wk.fmod
+    W_fx_sum = wk.fx_sum
+    W_fy_sum = wk.fy_sum
+    W_g0 = wk.g0
+    W_has_force = wk.has_force
+    W_i_start = wk.i_start
+    W_kappa = wk.kappa
+    W_ln = wk.ln
+    W_lt = wk.lt
+    W_nu_f = wk.nu_f
+    W_pos_f = wk.pos_f
+    W_pos_prev = wk.pos_prev
+    W_proj = wk.proj
+    W_q_base = wk.q_base
+    W_q_free = wk.q_free
+    W_q_prev = wk.q_prev
+    W_s0 = wk.s0
+    W_status = wk.status
+    W_tau_f = wk.tau_f
+    W_tip_prev = wk.tip_prev
+    W_w = wk.w
+    W_yv_start = wk.yv_start
+    h = M_h
+    pa = M_pa
+    rp = M_rotor
+    st = D_st
+    v = D_v
+    y = D_y
     n_act = v.shape[0]
-    n_st = model.shape.s.size
-    nr = model.g_curv.size
+    n_st = M_shape.s.size
     res = rp[R_RES]
     inv_r = 1.0 / res
     # 1. electrical (current at both ends of the step for the energy ledger)
     for k in range(n_act):
-        wk.i_start[k] = (u_in[k] - v[k]) * inv_r
-        wk.yv_start[k] = act._leakage(v[k], pa) * v[k]
+        W_i_start[k] = (u_in[k] - v[k]) * inv_r
+        W_yv_start[k] = act._leakage(v[k], pa) * v[k]
     heun_step(v, y, u_in, h, pa)
     for k in range(n_act):
         i_end = (u_in[k] - v[k]) * inv_r
-        data.out[k, O_CURRENT] = i_end
-        st[S_E_IN] += 0.5 * h * u_in[k] * (wk.i_start[k] + i_end)
-        st[S_E_R] += 0.5 * h * res * (wk.i_start[k] ** 2 + i_end ** 2)
-        st[S_E_Y] += 0.5 * h * (wk.yv_start[k] + act._leakage(v[k], pa) * v[k])
+        D_out[k, O_CURRENT] = i_end
+        st[S_E_IN] += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
+        st[S_E_R] += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
+        st[S_E_Y] += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], pa) * v[k])
     # 2. free prediction: strips ...
-    kappa, q_free, pos_f, nu_f, tau_f = wk.kappa, wk.q_free, wk.pos_f, wk.nu_f, wk.tau_f
+    kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
     for k in range(n_act):
-        kappa[k] = model.polarity[k] * y[k]
-        for mm in range(nr):
-            q_free[k, mm] = (model.pq[mm] * data.q[k, mm] + model.pv[mm] * data.qd[k, mm]
-                             + model.inv_s[mm] * model.g_curv[mm] * kappa[k])
-        _place_strip(model, k, q_free[k], kappa[k], pos_f[k], nu_f[k], tau_f[k])
+        kappa[k] = M_polarity[k] * y[k]
+        modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
+                      kappa[k], q_free)
+        _place_strip(model, k, q_free, kappa[k], pos_f, nu_f, tau_f)
     # ... and the rotor (implicit viscous + regularised Coulomb, load)
     omega = st[S_OMEGA]
     b_eff = rp[R_B] + rp[R_COUL] / max(abs(omega), rp[R_EPS])
@@ -450,46 +565,46 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     dphi_free = h * omega_free
     beta = h * h / j_eff
     # 3. contact candidates at the predicted configuration
-    c_k, c_i, c_w, c_n, c_x = data.c_k, data.c_i, data.c_w, data.c_n, data.c_x
-    m, _ = find_contacts(pos_f, phi0 + dphi_free, model.geo, MAX_CONTACTS, c_k, c_i, c_w,
-                         c_n, c_x, data.c_g, data.c_key)
-    data.n_contacts[0] = m
+    c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
+    m, _ = find_contacts(pos_f, phi0 + dphi_free, M_geo, MAX_CONTACTS, c_k, c_i, c_w,
+                         c_n, c_x, D_c_g, D_c_key)
+    D_n_contacts[0] = m
     mu = rp[R_MU]
     closing = False                     # none closing: no force, no solve
     for c in range(m):
-        if data.c_g[c] < 0.0:
+        if D_c_g[c] < 0.0:
             closing = True
-    status = wk.status[:m]
-    ln = wk.ln[:m]
-    lt = wk.lt[:m]
+    status = W_status[:m]
+    ln = W_ln[:m]
+    lt = W_lt[:m]
     ln[:] = 0.0
     lt[:] = 0.0
     status[:] = OPEN
     if closing:
         _assemble(model, wk, m, 2, c_k, c_i, c_w, c_n, c_x, kappa, nu_f, tau_f, beta)
-        w = wk.w[:2 * m, :2 * m]
-        g0 = wk.g0[:m]
-        s0 = wk.s0[:m]
+        w = W_w[:2 * m, :2 * m]
+        g0 = W_g0[:m]
+        s0 = W_s0[:m]
         for c in range(m):
             k = c_k[c]
             dx = 0.0
             dy = 0.0
             for a in range(2):
                 i = c_i[c, a]
-                dx += c_w[c, a] * (pos_f[k, i, 0] - data.pos[k, i, 0])
-                dy += c_w[c, a] * (pos_f[k, i, 1] - data.pos[k, i, 1])
+                dx += c_w[c, a] * (pos_f[k, i, 0] - D_pos[k, i, 0])
+                dy += c_w[c, a] * (pos_f[k, i, 1] - D_pos[k, i, 1])
             # less the tooth material point's free motion, dphi (z x x)
             dx += dphi_free * c_x[c, 1]
             dy -= dphi_free * c_x[c, 0]
-            g0[c] = data.c_g[c]
-            s0[c] = dx * wk.dirs[m + c, 0] + dy * wk.dirs[m + c, 1]
+            g0[c] = D_c_g[c]
+            s0[c] = dx * W_dirs[m + c, 0] + dy * W_dirs[m + c, 1]
         # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
-        n_warm = data.n_warm[0]
+        n_warm = D_n_warm[0]
         for c in range(m):
             guess = OPEN if g0[c] > 0.0 else STICK
             for r in range(n_warm):
-                if data.warm_key[r] == data.c_key[c]:
-                    guess = data.warm_status[r]
+                if D_warm_key[r] == D_c_key[c]:
+                    guess = D_warm_status[r]
                     break
             status[c] = guess
         sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
@@ -506,52 +621,54 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
         lt[:] = sol_t
     active = 0
     for c in range(m):
-        data.warm_key[c] = data.c_key[c]
-        data.warm_status[c] = status[c]
+        D_warm_key[c] = D_c_key[c]
+        D_warm_status[c] = status[c]
         if ln[c] > 0.0:
             active += 1
-    data.n_warm[0] = m
+    D_n_warm[0] = m
     st[S_N_CONTACT] = active
     # 4. commit: forces onto the strips and the rotor
-    wk.fmod[:] = 0.0
-    wk.fx_sum[:] = 0.0
-    wk.fy_sum[:] = 0.0
-    wk.has_force[:] = False
-    data.axial[:, :] = 0.0
-    torque = _apply(model, data, wk, m, 2, ln, lt, c_k, c_i, c_w, tau_f, data.c_f)
-    wk.pos_prev[:] = data.pos
-    wk.q_prev[:] = data.q
+    _zero(W_fmod)
+    _zero(D_axial)
     for k in range(n_act):
-        wk.tip_prev[k] = data.out[k, O_TIP]
-    _commit_strips(model, data, wk, q_free, wk.q_prev, kappa, False)
+        W_fx_sum[k] = 0.0
+        W_fy_sum[k] = 0.0
+        W_has_force[k] = False
+    torque = _apply(model, data, wk, m, 2, ln, lt, c_k, c_i, c_w, tau_f, D_c_f)
+    _copy(D_pos, W_pos_prev)
+    _copy(D_q, W_q_prev)
+    for k in range(n_act):
+        W_tip_prev[k] = D_out[k, O_TIP]
+    _commit_strips(model, data, wk, q_free, W_q_prev, kappa, False)
     omega_new = omega_free + h / j_eff * torque
     phi_new = phi0 + h * omega_new
     # 5. projection: where the committed configuration still penetrates (the linearised
     # gaps of a large correction), a frictionless push-out at the committed configuration
-    pen = candidate_penetration(data.pos, phi_new, model.geo, m, c_k, c_i, data.c_key)
+    pen = candidate_penetration(D_pos, phi_new, M_geo, m, c_k, c_i, D_c_key)
     m2 = 0
     if pen > PROJECTION_TOLERANCE_M:
-        p = wk.proj
-        m2, _ = find_contacts(data.pos, phi_new, model.geo, MAX_CONTACTS, p.c_k, p.c_i,
+        p = W_proj
+        m2, _ = find_contacts(D_pos, phi_new, M_geo, MAX_CONTACTS, p.c_k, p.c_i,
                               p.c_w, p.c_n, p.c_x, p.c_g, p.c_key)
         if m2 > 0:
             st[S_PROJ] += 1.0
-            _assemble(model, wk, m2, 1, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x, kappa, data.nu,
-                      data.tau, beta)
-            z, ok = lemke(wk.w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
+            _assemble(model, wk, m2, 1, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu,
+                      D_tau, beta)
+            z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
             if ok:
-                wk.fmod[:] = 0.0
-                wk.has_force[:] = False
+                _zero(W_fmod)
+                for k in range(n_act):
+                    W_has_force[k] = False
                 torque2 = _apply(model, data, wk, m2, 1, z, z, p.c_k, p.c_i, p.c_w,
-                                 data.tau, p.c_f)
+                                 D_tau, p.c_f)
                 torque += torque2
                 omega_new += h / j_eff * torque2
                 phi_new = phi0 + h * omega_new
-                wk.q_base[:] = data.q
-                _commit_strips(model, data, wk, wk.q_base, wk.q_prev, kappa, True)
-                pen = max(candidate_penetration(data.pos, phi_new, model.geo, m, c_k, c_i,
-                                                data.c_key),
-                          candidate_penetration(data.pos, phi_new, model.geo, m2, p.c_k,
+                _copy(D_q, W_q_base)
+                _commit_strips(model, data, wk, W_q_base, W_q_prev, kappa, True)
+                pen = max(candidate_penetration(D_pos, phi_new, M_geo, m, c_k, c_i,
+                                                D_c_key),
+                          candidate_penetration(D_pos, phi_new, M_geo, m2, p.c_k,
                                                 p.c_i, p.c_key))
             else:
                 m2 = 0
@@ -564,21 +681,21 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     st[S_W_F] += h * b_eff * omega_new * omega_new
     st[S_W_L] += h * load * omega_new
     st[S_TIME] += h
-    _contact_work(data, m, c_k, c_i, c_w, c_x, data.c_f, wk.pos_prev, dphi)
+    _contact_work(data, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
     if m2 > 0:
-        p = wk.proj
-        _contact_work(data, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, wk.pos_prev, dphi)
+        p = W_proj
+        _contact_work(data, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev, dphi)
     # outputs
     tip = n_st - 1
     for k in range(n_act):
-        d = ((data.pos[k, tip, 0] - model.clamp[k, 0]) * model.n_dir[k, 0]
-             + (data.pos[k, tip, 1] - model.clamp[k, 1]) * model.n_dir[k, 1])
-        data.out[k, O_TIP] = d
-        data.out[k, O_TIPVEL] = (d - wk.tip_prev[k]) / h
-        data.out[k, O_FORCE] = math.sqrt(wk.fx_sum[k] ** 2 + wk.fy_sum[k] ** 2)
-    rb = bounding_radius(model.geo) - model.geo[G_MARGIN]
+        d = ((D_pos[k, tip, 0] - M_clamp[k, 0]) * M_n_dir[k, 0]
+             + (D_pos[k, tip, 1] - M_clamp[k, 1]) * M_n_dir[k, 1])
+        D_out[k, O_TIP] = d
+        D_out[k, O_TIPVEL] = (d - W_tip_prev[k]) / h
+        D_out[k, O_FORCE] = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
+    rb = bounding_radius(M_geo) - M_geo[G_MARGIN]
     for k in range(n_act):
-        if data.pos[k, 0, 0] ** 2 + data.pos[k, 0, 1] ** 2 <= rb * rb:
+        if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
             st[S_REGION] += 1.0          # the strip left its contact region (see reset)
     st[S_PEN] = pen
     if pen > st[S_PEN_MAX]:
@@ -589,15 +706,20 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
 @njit(cache=True)
 def fill_snapshot(u: np.ndarray, data: MotorData) -> None:
     """Fill the MotorState rows from the data."""
-    snap = data.snap
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_out = data.out
+    D_snap = data.snap
+    D_v = data.v
+    D_y = data.y
+    snap = D_snap
     for k in range(u.shape[0]):
         snap[0, k] = u[k]
-        snap[1, k] = data.out[k, O_CURRENT]
-        snap[2, k] = data.v[k]
-        snap[3, k] = data.y[k]
-        snap[4, k] = data.out[k, O_TIP]
-        snap[5, k] = data.out[k, O_TIPVEL]
-        snap[6, k] = data.out[k, O_FORCE]
+        snap[1, k] = D_out[k, O_CURRENT]
+        snap[2, k] = D_v[k]
+        snap[3, k] = D_y[k]
+        snap[4, k] = D_out[k, O_TIP]
+        snap[5, k] = D_out[k, O_TIPVEL]
+        snap[6, k] = D_out[k, O_FORCE]
 
 
 @njit(cache=True)
@@ -619,7 +741,12 @@ def motor_hold(model: MotorModel, data: MotorData, u: np.ndarray, n_steps: int) 
 def motor_run(model: MotorModel, data: MotorData, u_series: np.ndarray,
               rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
     """Step through ``u_series`` (n_steps, N) and record every step."""
-    st = data.st
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_out = data.out
+    D_st = data.st
+    D_v = data.v
+    D_y = data.y
+    st = D_st
     for s in range(u_series.shape[0]):
         motor_step(model, data, u_series[s])
         rec_rotor[s, 0] = st[S_TIME]
@@ -627,14 +754,14 @@ def motor_run(model: MotorModel, data: MotorData, u_series: np.ndarray,
         rec_rotor[s, 2] = st[S_OMEGA]
         rec_rotor[s, 3] = st[S_TORQUE]
         rec_pen[s] = st[S_PEN]
-        for k in range(data.v.shape[0]):
+        for k in range(D_v.shape[0]):
             rec_act[s, k, 0] = u_series[s, k]
-            rec_act[s, k, 1] = data.out[k, O_CURRENT]
-            rec_act[s, k, 2] = data.v[k]
-            rec_act[s, k, 3] = data.y[k]
-            rec_act[s, k, 4] = data.out[k, O_TIP]
-            rec_act[s, k, 5] = data.out[k, O_FORCE]
-            rec_act[s, k, 6] = data.out[k, O_TIPVEL]
+            rec_act[s, k, 1] = D_out[k, O_CURRENT]
+            rec_act[s, k, 2] = D_v[k]
+            rec_act[s, k, 3] = D_y[k]
+            rec_act[s, k, 4] = D_out[k, O_TIP]
+            rec_act[s, k, 5] = D_out[k, O_FORCE]
+            rec_act[s, k, 6] = D_out[k, O_TIPVEL]
 
 
 # ---------------------------------------------------------------------------------------
@@ -798,7 +925,7 @@ class MotorSimulator:
         d.st[S_LOAD] = self._load_torque
         model = self.model(self.config.time_step_s)
         for k in range(n):
-            _place_strip(model, k, d.q[k], 0.0, d.pos[k], d.nu[k], d.tau[k])
+            _place_strip(model, k, d.q, 0.0, d.pos, d.nu, d.tau)
         pen = _deepest(d.pos, 0.0, model, d)
         if pen > 0.0:
             raise ConfigError(
@@ -1000,16 +1127,17 @@ class MotorSimulator:
         c = self._const
         n = shape.s.size
         out = np.zeros((self.n_actuators, n, 3))
-        pos = np.empty((n, 2))
-        nu = np.empty((n, 2))
-        tau = np.empty((n, 2))
-        for k in range(self.n_actuators):
+        n_act = self.n_actuators
+        pos = np.empty((n_act, n, 2))
+        nu = np.empty((n_act, n, 2))
+        tau = np.empty((n_act, n, 2))
+        for k in range(n_act):
             kap = float(c['polarity'][k] * self._data.y[k])
-            place_strip(kap, self._data.q[k], shape, c['clamp'][k], c['e_dir'][k],
-                        c['n_dir'][k], pos, nu, tau)
+            place_strip(kap, self._data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'],
+                        pos, nu, tau)
             # the axial compression under the last contact forces (tiny: s / (E A) F)
             stretch = np.minimum.outer(shape.s, c['shape'].s) @ self._data.axial[k] / self._ea
-            out[k, :, :2] = pos + stretch[:, None] * tau
+            out[k, :, :2] = pos[k] + stretch[:, None] * tau[k]
         return out
 
     def strip_triangles(self) -> list[np.ndarray]:

@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+from numba import njit
 
 from .config import (
     config_dir,
@@ -123,6 +124,35 @@ def load_mechanics(path: str | os.PathLike[str] | None = None) -> MechanicsParam
         damping_ratio=require_float(model, 'damping_ratio', f'{where}.model', low=0.0,
                                     high=1.0),
         cache_dir=cache, rotor=rotor_geom)
+
+
+# --------------------------------------------------------------------------- compiled step
+
+
+@njit(cache=True)
+def modal_predict(pq: np.ndarray, pv: np.ndarray, inv_s: np.ndarray, g_curv: np.ndarray,
+                  q: np.ndarray, qd: np.ndarray, k: int, kappa: float, out: np.ndarray) -> None:
+    """Backward-Euler modal coordinates at the end of a step with no contact force.
+
+    ``(pq, pv, inv_s)`` from :meth:`StripModel.modal_step`; ``g_curv`` the modal load of a
+    unit curvature (:attr:`StripModel.curvature_load`); ``kappa`` the curvature at the end
+    of the step; row ``k`` of ``q``, ``qd`` and ``out`` (n_strips, n_dofs).
+    """
+    for m in range(q.shape[1]):
+        out[k, m] = pq[m] * q[k, m] + pv[m] * qd[k, m] + inv_s[m] * g_curv[m] * kappa
+
+
+@njit(cache=True)
+def modal_commit(inv_s: np.ndarray, q_free: np.ndarray, modal_force: np.ndarray,
+                 q_prev: np.ndarray, k: int, dt: float, q: np.ndarray, qd: np.ndarray) -> None:
+    """End of the step: the prediction plus the response to the modal force at its end.
+
+    Row ``k`` of every (n_strips, n_dofs) array.
+    """
+    for m in range(q.shape[1]):
+        qn = q_free[k, m] + inv_s[m] * modal_force[k, m]
+        qd[k, m] = (qn - q_prev[k, m]) / dt
+        q[k, m] = qn
 
 
 # --------------------------------------------------------------------------- interface

@@ -36,20 +36,19 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
     data = sim._data
     c = sim._const
     out = []
-    pos = np.empty((xs.size, 2))
-    nu = np.empty((xs.size, 2))
-    tau = np.empty((xs.size, 2))
+    pos = np.empty((sim.n_actuators, xs.size, 2))
+    nu = np.empty((sim.n_actuators, xs.size, 2))
+    tau = np.empty((sim.n_actuators, xs.size, 2))
     state = np.zeros(sm.n_state)
     for k in range(sim.n_actuators):
         kap = float(c['polarity'][k] * data.y[k])
-        place_strip(kap, data.q[k], shape, c['clamp'][k], c['e_dir'][k], c['n_dir'][k],
-                    pos, nu, tau)
+        place_strip(kap, data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'], pos, nu, tau)
         state[:sm.n_dofs] = data.q[k]
         verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
         # each vertex: its station's mid-line point, offset along the strip normal by its
         # own lateral position relative to the mid-line
         offset = verts[:, 2] - shape.rows[inverse] @ data.q[k]
-        pts = pos[inverse] + offset[:, None] * nu[inverse]
+        pts = pos[k][inverse] + offset[:, None] * nu[k][inverse]
         out.append(np.column_stack([pts, verts[:, 1]])[tri])
     return out
 

@@ -1,0 +1,95 @@
+"""Closed loop against the strongest open-loop drives: load, speed and missed steps.
+
+Prints, for paper_stepping at U = 1.0 V and Ts = 12.5 s (50 s, 8 stages expected):
+* stages made under a load torque by the open-loop sine of eq (7), the open-loop square
+  wave of the same phases, the square wave at its best fixed phase shift (searched per load
+  over -60..+60 deg), and the encoder closed loop (position target 8 stages ahead);
+* the closed loop's speed in velocity mode against the command, and its backward travel;
+* the deepest penetration over all runs.
+
+Usage: python benchmarks/bench_closed_loop.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ipmc_motor_ros.model import drive as dr
+from ipmc_motor_ros.model import motor as mm
+
+DT = 1e-3
+T_END = 50.0
+STAGES = 8
+
+
+def open_loop(sim, load, shape='sine', shift_deg=0.0):
+    cfg = sim.config
+    sim.reset()
+    sim.load_torque_nm = load
+    n = int(T_END / DT)
+    t = (np.arange(n) + 0.5) * DT
+    wt = 2 * np.pi * t / cfg.drive.period_s - math.radians(shift_deg)
+    phases = np.array(cfg.drive.phase_offsets_rad)
+    wave = np.sin(wt[:, None] + phases[None, :])
+    if shape == 'square':
+        wave = np.sign(wave)
+    tr = sim.run(cfg.drive.amplitude_v * wave)
+    return tr['rotor_angle_rad'][-1] / cfg.stage_angle_rad
+
+
+def closed_loop(sim, load, target_rad=None, speed=None, t_end=T_END):
+    cfg = sim.config
+    sim.reset()
+    sim.load_torque_nm = load
+    drive = dr.ClosedLoopDrive(cfg, command='position' if speed is None else 'velocity')
+    if speed is None:
+        drive.set_position_target(target_rad)
+    else:
+        drive.set_velocity_target(speed)
+    enc = dr.Encoder(4096)
+    angles = []
+    for _ in range(int(round(t_end / 0.01))):
+        pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
+        angles.append(sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel)).rotor_angle_rad)
+    return np.array(angles)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='fewer loads, no phase search')
+    args = ap.parse_args()
+    cfg = mm.load_motor_config('paper_stepping')
+    sim = mm.MotorSimulator(cfg)
+    loads = [0.0, 3e-8, 1e-7, 3e-7] if args.quick else \
+        [0.0, 1e-8, 3e-8, 5e-8, 1e-7, 2e-7, 3e-7, 5e-7, 1e-6]
+    shifts = [0.0] if args.quick else list(range(-60, 61, 15))
+    deepest = 0.0
+    print(f'# {cfg.name}: U = {cfg.drive.amplitude_v:g} V, Ts = {cfg.drive.period_s:g} s, '
+          f'{T_END:g} s, {STAGES} stages expected')
+    print(f'{"load [N m]":>11} {"sine":>7} {"square":>7} {"best shift":>16} {"closed":>7}')
+    for load in loads:
+        sine = open_loop(sim, load, 'sine')
+        deepest = max(deepest, sim.deepest_penetration_m)
+        square = open_loop(sim, load, 'square')
+        best = max(((open_loop(sim, load, 'square', s), s) for s in shifts),
+                   key=lambda x: x[0])
+        deepest = max(deepest, sim.deepest_penetration_m)
+        closed = closed_loop(sim, load, STAGES * cfg.stage_angle_rad)[-1] / cfg.stage_angle_rad
+        deepest = max(deepest, sim.deepest_penetration_m)
+        print(f'{load:11.1e} {sine:7.2f} {square:7.2f} {best[0]:8.2f} ({best[1]:+4.0f} deg) '
+              f'{closed:7.2f}')
+    print(f'{"speed cmd [rad/s]":>18} {"achieved":>9} {"backward [deg]":>15}')
+    for speed in (0.1, 0.2, 0.3, 0.5):
+        a = closed_loop(sim, 0.0, speed=speed, t_end=40.0)
+        achieved = (a[-1] - a[1000]) / 30.0
+        back = float(np.max(np.maximum.accumulate(a) - a))
+        deepest = max(deepest, sim.deepest_penetration_m)
+        print(f'{speed:18.2f} {achieved:9.3f} {math.degrees(back):15.2f}')
+    print(f'deepest penetration over all runs: {deepest * 1e6:.3f} um')
+
+
+if __name__ == '__main__':
+    main()
