@@ -129,9 +129,9 @@ def tilted(cfg, sim, tilt_deg):
     from ipmc_motor_ros.model.errors import ConfigError
     stator = dataclasses.replace(cfg.stator, tilt_rad=(np.radians(tilt_deg),) * cfg.n_actuators)
     base = dataclasses.replace(cfg, stator=stator)
-    for step in range(60):
+    for step in [0] + [sign * k for k in range(1, 60) for sign in (1, -1)]:
         dyn = dataclasses.replace(cfg.rotor_dynamics, initial_angle_rad=(
-            cfg.rotor_dynamics.initial_angle_rad - np.radians(step)))
+            cfg.rotor_dynamics.initial_angle_rad + np.radians(step)))
         try:
             return mm.MotorSimulator(dataclasses.replace(base, rotor_dynamics=dyn),
                                      strip_model=sim.strip_model)

@@ -317,9 +317,9 @@ def _variant(name, over, strip_model=None):
             cfg.stator, tilt_rad=(math.radians(over['tilt_deg']),) * cfg.n_actuators))
         # another tilt moves the handoff position: start from the nearest angle at which
         # the straight strips are clear of the teeth (the simulator refuses any other)
-        for step_deg in range(0, 40):
+        for step_deg in [0] + [sign * k for k in range(1, 60) for sign in (1, -1)]:
             dyn = dataclasses.replace(cfg.rotor_dynamics, initial_angle_rad=(
-                cfg.rotor_dynamics.initial_angle_rad - math.radians(step_deg)))
+                cfg.rotor_dynamics.initial_angle_rad + math.radians(step_deg)))
             try:
                 mm.MotorSimulator(dataclasses.replace(cfg, rotor_dynamics=dyn),
                                   strip_model=strip_model)

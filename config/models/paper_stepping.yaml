@@ -49,9 +49,10 @@ deviations:
     90 deg a stage needs.
   - >-
     Viscous friction 1.0e-6 N m s instead of Table 4's 0.8e-4. The work two strips can do in
-    a stage (a tip force below the 0.5 mN blocking force over a few mm) cannot turn the rotor
-    90 deg against 0.8e-4 N m s; with this geometry steps are lost above about 1.5e-6 N m s
-    (benchmarks/bench_motor.py measures the threshold).
+    a stage (a contact force below 0.2 mN, the strip's 0.5 mN blocking force less what bends
+    it round the tooth, over a few mm) cannot turn the rotor 90 deg against 0.8e-4 N m s;
+    with this geometry and whole-strip contact with friction, steps are lost above about
+    1.7e-6 N m s (benchmarks/bench_motor.py measures the threshold).
   - >-
     Stator layout (the paper gives none): four strips clamped at 39.25 mm radius, 90 deg
     apart in the order 2, 1, 4, 3 along the rotation, each tilted 6 deg from radial like a
@@ -60,4 +61,14 @@ deviations:
   - >-
     Tooth 1 starts at -38.9 deg from actuator 1: the handoff position of this geometry (the
     paper's section 3.3 puts it midway between actuators 2 and 1, -45 deg; the 6 deg tilt
-    moves it), so that the first stage is a full 90 deg too.
+    moves it), so that the first stage is a full 90 deg too. The straight strips' tips (at
+    4.58 mm from the axis, with half the 180 um thickness 10 um inside the 4.5 mm tooth
+    tops) would touch a tooth turned under them; at this start none is, and a start inside
+    a tooth is refused.
+  - >-
+    Strip-tooth contact with Coulomb friction, coefficient 0.3 (an assumption: the paper
+    gives none). With true contact of the whole strip (its thickness, the tooth's flanks,
+    top face and corners) these numbers still make 90 deg stages at U = 1.0 V,
+    Ts = 12.5 s: the pushing strip runs about 30 deg from radial with its tip on the rear
+    flank and its body on the tooth's top corner, which now carries part of the push
+    instead of being passed through.
