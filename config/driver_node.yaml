@@ -10,7 +10,7 @@ driver_node:
     amplitude: 1.0                # V
     period: 12.5                  # s, Ts of eq (7): two 90-degree stages per period
     min_period: 11.0              # s, shortest period a velocity command may ask for (open
-                                  # loop at 1 V loses steps below Ts = 10.3 s: README)
+                                  # loop at 1 V loses steps below Ts = 9.6 s: README)
     phase_offsets: [0.0, 3.141592653589793, 3.141592653589793, 0.0]   # rad, phi_1..phi_4
     direction: 1                  # +1 or -1 (phase order)
     ramp_time: 0.0                # s of amplitude ramp-in at start
