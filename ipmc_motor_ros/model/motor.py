@@ -150,14 +150,7 @@ class MotorData(NamedTuple):
     warm_key: np.ndarray      # (MAX_CONTACTS,) contact identities of the last step
     warm_status: np.ndarray   # (MAX_CONTACTS,) their states (lcp.OPEN, STICK, SLIP_*)
     n_warm: np.ndarray        # (1,) how many
-    c_k: np.ndarray           # contact scratch and the last step's contacts
-    c_i: np.ndarray
-    c_w: np.ndarray
-    c_n: np.ndarray
-    c_x: np.ndarray
-    c_g: np.ndarray
-    c_key: np.ndarray
-    c_f: np.ndarray           # (MAX_CONTACTS, 2) force on the strip at each contact (N)
+    contacts: 'Contacts'      # the last step's contact candidates and their forces
     n_contacts: np.ndarray    # (1,) contacts of the last step (with or without force)
     snap: np.ndarray          # (7, N) the MotorState rows
     axial: np.ndarray         # (N, Nc) axial (tangential) contact loads of the last step (N)
@@ -273,8 +266,9 @@ def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
 @njit(cache=True, inline='always')
 def _deepest(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) -> float:
     """Deepest penetration of a configuration (records no contact)."""
-    _, deepest = find_contacts(pos, phi, model.geo, 0, data.c_k, data.c_i,
-                               data.c_w, data.c_n, data.c_x, data.c_g, data.c_key)
+    c = data.contacts
+    _, deepest = find_contacts(pos, phi, model.geo, 0, c.c_k, c.c_i, c.c_w, c.c_n, c.c_x,
+                               c.c_g, c.c_key)
     return deepest
 
 
@@ -405,6 +399,19 @@ def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
 
 
 @njit(cache=True, inline='always')
+def _contact_displacement(c: int, k: int, c_i: np.ndarray, c_w: np.ndarray, pos_a: np.ndarray,
+                          pos_b: np.ndarray) -> tuple[float, float]:
+    """Displacement of contact c's point on strip k from configuration a to b."""
+    dx = 0.0
+    dy = 0.0
+    for a in range(2):
+        i = c_i[c, a]
+        dx += c_w[c, a] * (pos_b[k, i, 0] - pos_a[k, i, 0])
+        dy += c_w[c, a] * (pos_b[k, i, 1] - pos_a[k, i, 1])
+    return dx, dy
+
+
+@njit(cache=True, inline='always')
 def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
                   c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
                   dphi: float) -> None:
@@ -418,13 +425,7 @@ def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
         fy = c_f[c, 1]
         if fx == 0.0 and fy == 0.0:
             continue
-        k = c_k[c]
-        dx = 0.0
-        dy = 0.0
-        for a in range(2):
-            i = c_i[c, a]
-            dx += c_w[c, a] * (D_pos[k, i, 0] - pos_prev[k, i, 0])
-            dy += c_w[c, a] * (D_pos[k, i, 1] - pos_prev[k, i, 1])
+        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, D_pos)
         st[S_W_S] -= fx * dx + fy * dy
         # relative displacement, strip point less tooth point (dphi z x x)
         st[S_E_CL] -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
@@ -471,14 +472,14 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     wk = data.work
     # tuple fields read once (each read in a loop would cost reference counts)
     D_axial = data.axial
-    D_c_f = data.c_f
-    D_c_g = data.c_g
-    D_c_i = data.c_i
-    D_c_k = data.c_k
-    D_c_key = data.c_key
-    D_c_n = data.c_n
-    D_c_w = data.c_w
-    D_c_x = data.c_x
+    D_c_f = data.contacts.c_f
+    D_c_g = data.contacts.c_g
+    D_c_i = data.contacts.c_i
+    D_c_k = data.contacts.c_k
+    D_c_key = data.contacts.c_key
+    D_c_n = data.contacts.c_n
+    D_c_w = data.contacts.c_w
+    D_c_x = data.contacts.c_x
     D_n_contacts = data.n_contacts
     D_n_warm = data.n_warm
     D_nu = data.nu
@@ -586,13 +587,7 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
         g0 = W_g0[:m]
         s0 = W_s0[:m]
         for c in range(m):
-            k = c_k[c]
-            dx = 0.0
-            dy = 0.0
-            for a in range(2):
-                i = c_i[c, a]
-                dx += c_w[c, a] * (pos_f[k, i, 0] - D_pos[k, i, 0])
-                dy += c_w[c, a] * (pos_f[k, i, 1] - D_pos[k, i, 1])
+            dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
             # less the tooth material point's free motion, dphi (z x x)
             dx += dphi_free * c_x[c, 1]
             dy -= dphi_free * c_x[c, 0]
@@ -915,10 +910,7 @@ class MotorSimulator:
             pos=np.zeros((n, n_st, 2)), nu=np.zeros((n, n_st, 2)), tau=np.zeros((n, n_st, 2)),
             st=np.zeros(S_SIZE), out=np.zeros((n, O_SIZE)),
             warm_key=np.zeros(mc, dtype=np.int64), warm_status=np.zeros(mc, dtype=np.int64),
-            n_warm=np.zeros(1, dtype=np.int64), c_k=np.zeros(mc, dtype=np.int64),
-            c_i=np.zeros((mc, 2), dtype=np.int64), c_w=np.zeros((mc, 2)),
-            c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)), c_g=np.zeros(mc),
-            c_key=np.zeros(mc, dtype=np.int64), c_f=np.zeros((mc, 2)),
+            n_warm=np.zeros(1, dtype=np.int64), contacts=new_contacts(mc),
             n_contacts=np.zeros(1, dtype=np.int64), snap=np.zeros((7, n)),
             axial=np.zeros((n, n_st)), work=new_work(n, n_st, nr, mc))
         d = self._data
@@ -1090,7 +1082,8 @@ class MotorSimulator:
         d = self._data
         nt = self.config.rotor.n_teeth
         out = []
-        for lst, m in ((d, int(d.n_contacts[0])), (d.work.proj, int(d.st[S_PROJ_N]))):
+        for lst, m in ((d.contacts, int(d.n_contacts[0])),
+                       (d.work.proj, int(d.st[S_PROJ_N]))):
             for c in range(m):
                 f = lst.c_f[c]
                 if f[0] == 0.0 and f[1] == 0.0:
