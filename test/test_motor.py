@@ -73,7 +73,7 @@ def test_paper_stepping_makes_90_degree_stages(stepping):
     assert f[second, 1].max() > 0 and f[second, 3].max() > 0
     # mean speed: 180 deg per period, 2.4 rpm
     speed = tr['rotor_angle_rad'][-1] / tr['time_s'][-1]
-    assert speed * 60 / (2 * math.pi) == pytest.approx(2.4, rel=0.03)
+    assert speed * 60 / (2 * math.pi) == pytest.approx(2.4, rel=0.01)   # the tip-only model too
 
 
 def test_teeth_are_handed_over_1_to_4_and_3_to_2(stepping):
@@ -135,8 +135,11 @@ def test_speed_scales_as_inverse_period_then_steps_are_lost(stepping):
     speeds = {}
     for ts in (12.5, 16.0, 25.0):
         tr = open_loop(stepping, period_s=ts, periods=3)
-        speeds[ts] = tr['rotor_angle_rad'][-1] / tr['time_s'][-1]
-        assert speeds[ts] * ts == pytest.approx(math.pi, rel=0.03)   # 180 deg per period
+        # 180 deg per period after the first stage (the start adds a few degrees), within
+        # 1 %, as the tip-only contact model had it
+        inc = stage_increments_deg(tr, ts)
+        speeds[ts] = math.radians(np.mean(inc[1:])) / (0.5 * ts)
+        assert speeds[ts] * ts == pytest.approx(math.pi, rel=0.01)
 
     def full_steps(ts):
         inc = stage_increments_deg(open_loop(stepping, period_s=ts, periods=3), ts)
