@@ -2,8 +2,9 @@
 
 Prints, for paper_stepping at U = 1.0 V and Ts = 12.5 s (50 s, 8 stages expected):
 * stages made under a load torque by the open-loop sine of eq (7), the open-loop square
-  wave of the same phases, the square wave at its best fixed phase shift (searched per load
-  over -60..+60 deg), and the encoder closed loop (position target 8 stages ahead);
+  wave of the same phases, the square wave at its best fixed phase between the two strip
+  pairs (the second pair's phase pi + delta, delta searched per load over -90..+90 deg in
+  15 deg steps), and the encoder closed loop (position target 8 stages ahead);
 * the closed loop's speed in velocity mode against the command, and its backward travel;
 * the deepest penetration over all runs.
 
@@ -25,14 +26,16 @@ T_END = 50.0
 STAGES = 8
 
 
-def open_loop(sim, load, shape='sine', shift_deg=0.0):
+def open_loop(sim, load, shape='sine', delta_deg=0.0):
+    """Stages made by an open-loop drive; ``delta_deg`` shifts the second pair's phase."""
     cfg = sim.config
     sim.reset()
     sim.load_torque_nm = load
     n = int(T_END / DT)
     t = (np.arange(n) + 0.5) * DT
-    wt = 2 * np.pi * t / cfg.drive.period_s - math.radians(shift_deg)
+    wt = 2 * np.pi * t / cfg.drive.period_s
     phases = np.array(cfg.drive.phase_offsets_rad)
+    phases = np.where(np.cos(phases) < 0.0, phases + math.radians(delta_deg), phases)
     wave = np.sin(wt[:, None] + phases[None, :])
     if shape == 'square':
         wave = np.sign(wave)
@@ -65,11 +68,12 @@ def main() -> None:
     sim = mm.MotorSimulator(cfg)
     loads = [0.0, 3e-8, 1e-7, 3e-7] if args.quick else \
         [0.0, 1e-8, 3e-8, 5e-8, 1e-7, 2e-7, 3e-7, 5e-7, 1e-6]
-    shifts = [0.0] if args.quick else list(range(-60, 61, 15))
+    shifts = [0.0] if args.quick else list(range(-90, 91, 15))
     deepest = 0.0
     print(f'# {cfg.name}: U = {cfg.drive.amplitude_v:g} V, Ts = {cfg.drive.period_s:g} s, '
           f'{T_END:g} s, {STAGES} stages expected')
-    print(f'{"load [N m]":>11} {"sine":>7} {"square":>7} {"best shift":>16} {"closed":>7}')
+    print(f'{"load [N m]":>11} {"sine":>7} {"square":>7} {"best pair phase":>17} '
+          f'{"closed":>7}')
     for load in loads:
         sine = open_loop(sim, load, 'sine')
         deepest = max(deepest, sim.deepest_penetration_m)
@@ -79,7 +83,7 @@ def main() -> None:
         deepest = max(deepest, sim.deepest_penetration_m)
         closed = closed_loop(sim, load, STAGES * cfg.stage_angle_rad)[-1] / cfg.stage_angle_rad
         deepest = max(deepest, sim.deepest_penetration_m)
-        print(f'{load:11.1e} {sine:7.2f} {square:7.2f} {best[0]:8.2f} ({best[1]:+4.0f} deg) '
+        print(f'{load:11.1e} {sine:7.2f} {square:7.2f} {best[0]:8.2f} ({best[1]:+4.0f} deg)  '
               f'{closed:7.2f}')
     print(f'{"speed cmd [rad/s]":>18} {"achieved":>9} {"backward [deg]":>15}')
     for speed in (0.1, 0.2, 0.3, 0.5):

@@ -87,9 +87,9 @@ def main() -> None:
                     ('whole motor, step() from Python every 1 ms', t_step),
                     ('actuators only (4), compiled loop, same run', t_act)):
         print(f'{name:<58} {t * us:14.2f} {n * dt / t:12.0f}')
-    for name, t in (('step() every 1 ms', t_step), ('the node pattern', t_adv)):
-        print(f'goal <= 10 us per simulated ms (>= 100x real time), {name}: '
-              f'{"met" if t * us <= 10 else "NOT met"} ({t * us:.1f} us)')
+    for name, t in (('MotorSimulator.run', t_run), ('the node pattern', t_adv)):
+        print(f'goal <= 5 us per simulated ms (>= 200x real time), {name}: '
+              f'{"met" if t * us <= 5 else "NOT met"} ({t * us:.1f} us)')
     if args.quick:
         return
     b_max = friction_threshold(cfg, sim)
@@ -119,9 +119,11 @@ def main() -> None:
     ang = np.degrees(tr['rotor_angle_rad'])
     print(f'paper_literal over 4 periods: rotor between {ang.min():.2f} and {ang.max():.2f} deg, '
           f'ends at {ang[-1]:.2f} deg; peak contact force {tr["contact_force_n"].max() * 1e3:.2f} '
-          f'mN; deepest penetration {lit.deepest_penetration_m * 1e6:.3f} um')
+          f'mN; deepest penetration {lit.deepest_penetration_m * 1e6:.3f} um; projections in '
+          f'{lit.contact_stats["projections"] / lit.contact_stats["steps"]:.1%} of its steps')
     print('deepest penetration, paper_stepping (last run): '
-          f'{sim.deepest_penetration_m * 1e6:.3f} um')
+          f'{sim.deepest_penetration_m * 1e6:.3f} um, projections '
+          f'{sim.contact_stats["projections"]}')
 
 
 def tilted(cfg, sim, tilt_deg):

@@ -161,7 +161,10 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
     rc = main(['motor', '--config', 'paper_stepping', '--duration', '12.5', '--csv',
                str(csv_path), '--plot', str(png), '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
-    assert 'rotor angle' in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert 'rotor angle' in out
+    deepest = [line for line in out.splitlines() if line.startswith('deepest penetration')]
+    assert len(deepest) == 1 and float(deepest[0].split()[2]) < 1.0          # um
     header, data = read_csv(csv_path)
     assert header == motor_csv_header(4)
     assert header[:6] == ['time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',

@@ -287,6 +287,8 @@ def test_contact_stations_cover_what_can_reach_the_rotor(stepping):
 # frictionless and high-friction contact, and the Table 4 ring.
 REGIMES = [
     ('paper_stepping', {}),
+    ('paper_stepping', {'square': True}),
+    ('paper_stepping', {'square': True, 'load': 1e-7}),
     ('paper_stepping', {'load': 3e-8}),
     ('paper_stepping', {'load': 1e-7}),
     ('paper_stepping', {'load': 1e-6}),                     # beyond stall
@@ -304,6 +306,7 @@ REGIMES = [
     ('paper_stepping', {'mu': 0.8}),
     ('paper_stepping', {'direction': -1}),
     ('paper_literal', {}),
+    ('paper_literal', {'load': 1e-4}),
 ]
 
 
@@ -343,6 +346,8 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     drive = dr.OpenLoopDrive.from_config(cfg, **kw)
     n = int(round(2 * drive.period_s / DT))
     u = drive.series(n, DT)
+    if over.get('square'):
+        u = cfg.drive.amplitude_v * np.sign(u)
     worst = 0.0
     for s in range(0, n, 100):                      # independent check every 0.1 s
         sim.run(u[s:s + 100])
@@ -354,11 +359,13 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('command', ['position', 'velocity'])
-def test_no_penetration_in_closed_loop(stepping, command):
+@pytest.mark.parametrize('command,load', [('position', 1e-7), ('position', 3e-7),
+                                          ('position', 5e-7), ('velocity', 1e-7)])
+def test_no_penetration_in_closed_loop(stepping, command, load):
+    # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7)
     sim = stepping
     sim.reset()
-    sim.load_torque_nm = 1e-7
+    sim.load_torque_nm = load
     drive = dr.ClosedLoopDrive(sim.config, command=command)
     if command == 'position':
         drive.set_position_target(math.radians(450.0))
@@ -382,3 +389,25 @@ def test_a_start_inside_the_rotor_is_refused(stepping):
         cfg.stator, tilt_rad=(math.radians(4.5),) * cfg.n_actuators))
     with pytest.raises(ConfigError, match='reach .* um into the rotor'):
         mm.MotorSimulator(tilted, strip_model=stepping.strip_model)
+
+
+def test_characterisation_refuses_a_run_whose_contact_went_wrong(stepping):
+    from ipmc_motor_ros.model import characterize as ch
+    from ipmc_motor_ros.model.errors import SimulationError
+    ch.run_open_loop(stepping, 12.5, periods=1)          # a good run passes
+    stepping._data.st[mm.S_PEN_MAX] = 2 * mm.PENETRATION_LIMIT_M     # as if it had gone in
+    with pytest.raises(SimulationError, match='no data point'):
+        ch.check_contact(stepping, 'Ts = 12.5 s')
+    stepping.reset()
+
+
+@pytest.mark.parametrize('mu,steps', [(0.0, True), (0.6, True), (0.8, False)])
+def test_stepping_holds_up_to_a_friction_coefficient_of_0_6(stepping, mu, steps):
+    # the shipped 0.3 is an assumption; the README states this sensitivity
+    cfg = dataclasses.replace(stepping.config,
+                              contact=mm.ContactParams(friction_coefficient=mu))
+    sim = mm.MotorSimulator(cfg, strip_model=stepping.strip_model)
+    tr = sim.run(dr.OpenLoopDrive.from_config(cfg).series(int(4 * 12.5 / DT), DT))
+    per = int(round(6.25 / DT))
+    inc = np.diff(np.concatenate([[0.0], np.degrees(tr['rotor_angle_rad'][per - 1::per])]))
+    assert bool(np.all(np.abs(inc - 90.0) < 5.0)) == steps, inc

@@ -263,27 +263,33 @@ def test_closed_loop_position_is_reached_and_held(stepping, target_deg):
     assert np.ptp(a[-1000:]) < 0.5                # held over the last 10 s
 
 
-def test_closed_loop_turns_a_load_that_stops_the_best_open_loop(stepping):
-    # the strongest open-loop baselines at the same U and Ts: eq (7)'s sine, and the square
-    # wave of the same phases, also shifted in time (benchmarks/bench_closed_loop.py
-    # searches -60..+60 deg); 2e-7 N m stops them all within a stage, the closed loop turns
-    # it nearly 8 stages in 50 s
+def test_closed_loop_carries_what_the_best_open_loop_carries(stepping):
+    # the baselines at the same U and Ts: eq (7)'s sine, the square wave of the same phases,
+    # and the square wave with the second strip pair's phase moved by delta
+    # (benchmarks/bench_closed_loop.py searches -90..+90 deg: best +75..+90). At 2e-7 N m
+    # the sine and the plain square wave stall within a stage; the best fixed phase and the
+    # closed loop both turn it (the closed loop buys position and speed control, not torque)
     load = 2e-7
     cfg = stepping.config
     n = int(50.0 / DT)
     t = (np.arange(n) + 0.5) * DT
     phases = np.array(cfg.drive.phase_offsets_rad)
-    for shape in ('sine', 'square'):
-        for shift in (-0.5, 0.0, 0.5):
-            stepping.reset()
-            stepping.load_torque_nm = load
-            wave = np.sin(2 * np.pi * t[:, None] / cfg.drive.period_s - shift + phases[None, :])
-            u = cfg.drive.amplitude_v * (np.sign(wave) if shape == 'square' else wave)
-            tr = stepping.run(u)
-            assert np.degrees(tr['rotor_angle_rad'][-1]) < 90.0, (shape, shift)
+    second = np.cos(phases) < 0.0
+
+    def stages(shape, delta):
+        stepping.reset()
+        stepping.load_torque_nm = load
+        ph = np.where(second, phases + delta, phases)
+        wave = np.sin(2 * np.pi * t[:, None] / cfg.drive.period_s + ph[None, :])
+        u = cfg.drive.amplitude_v * (np.sign(wave) if shape == 'square' else wave)
+        return stepping.run(u)['rotor_angle_rad'][-1] / cfg.stage_angle_rad
+
+    assert stages('sine', 0.0) < 1.0
+    assert stages('square', 0.0) < 1.0
+    assert stages('square', math.radians(90.0)) > 7.5
     stepping.load_torque_nm = 0.0
-    a = np.degrees(closed_loop(stepping, 50.0, math.radians(720.0), load=load))
-    assert a[-1] > 7.5 * 90.0
+    a = closed_loop(stepping, 50.0, math.radians(720.0), load=load)
+    assert a[-1] / cfg.stage_angle_rad > 7.5
     assert stepping.deepest_penetration_m < 1e-6
 
 
@@ -291,7 +297,7 @@ def test_closed_loop_turns_a_load_that_stops_the_best_open_loop(stepping):
 def test_closed_loop_velocity_mode(stepping, command):
     a = closed_loop(stepping, 40.0, speed=command)
     speed = (a[-1] - a[1000]) / 30.0
-    assert speed == pytest.approx(command, rel=0.05)
+    assert speed == pytest.approx(command, rel=0.02)
     # and never backwards (the strips fighting each other would turn the rotor back)
     assert np.max(np.maximum.accumulate(a) - a) < math.radians(0.5)
     drive = dr.ClosedLoopDrive(stepping.config, command='velocity', max_speed_radps=0.3)

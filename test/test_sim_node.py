@@ -144,6 +144,11 @@ def test_over_max_voltage_is_saturated_not_rejected(harness):
     level, message, values = h.diag()
     assert values['voltage_saturated'] == 'true' and level == conv.DIAG_WARN
     assert 'saturated' in message
+    # the contact is reported: the strips, driven at the 2.5 V limit, never enter the rotor
+    assert 0.0 <= float(values['deepest_penetration_m']) < 1e-6
+    assert 0.0 <= float(values['penetration_m']) <= float(values['deepest_penetration_m'])
+    assert values['contact_solver_failures'] == '0'
+    assert 'contact' not in message
 
 
 @sim_args('-p', 'command_timeout:=0.3')

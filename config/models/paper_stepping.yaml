@@ -1,7 +1,8 @@
 # The default motor: the smallest documented deviation from the paper's Table 4 that
 # reproduces its operating principle (90 deg per stage, two stages per period, at
 # U = 1.0 V, Ts = 12.5 s with the phases of eq 7). Every deviation is listed below with
-# its computed reason; README.md has the derivation.
+# its reason; benchmarks/bench_motor.py measures the limits quoted (friction, step rate,
+# pull-out torque, tilt window) on whole-strip contact.
 name: paper_stepping
 description: >-
   Stepping IPMC motor after the paper's principle: two teeth, four strips at 90 deg,
@@ -67,8 +68,8 @@ deviations:
     a tooth is refused.
   - >-
     Strip-tooth contact with Coulomb friction, coefficient 0.3 (an assumption: the paper
-    gives none). With true contact of the whole strip (its thickness, the tooth's flanks,
-    top face and corners) these numbers still make 90 deg stages at U = 1.0 V,
-    Ts = 12.5 s: the pushing strip runs about 30 deg from radial with its tip on the rear
-    flank and its body on the tooth's top corner, which now carries part of the push
-    instead of being passed through.
+    gives none; the stages hold for 0 to 0.6 and are lost at 0.7, measured). With true
+    contact of the whole strip (its thickness, the tooth's flanks, top face and corners)
+    these numbers still make 90 deg stages at U = 1.0 V, Ts = 12.5 s: the pushing strip's
+    tip rests on the rear flank and its body on the tooth's top corner, which now carries
+    part of the push instead of being passed through.

@@ -107,8 +107,12 @@ def max_step_rate_hz(sim: MotorSimulator, lo_s: float, hi_s: float, iterations: 
 
 
 def pull_out_torque_nm(sim: MotorSimulator, period_s: float, high_nm: float = 1e-6,
-                       iterations: int = 7) -> float:
-    """Largest load torque (bisection in [0, high_nm]) at which no step is lost at Ts."""
+                       iterations: int = 12) -> float:
+    """Largest load torque (bisection in [0, high_nm]) at which no step is lost at Ts.
+
+    Returns the lower end of the final bracket, ``high_nm / 2**iterations`` wide (2.4e-10
+    N m by default).
+    """
     if not makes_full_steps(sim, period_s, 0.0):
         return 0.0
     lo, hi = 0.0, high_nm

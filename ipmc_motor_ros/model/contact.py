@@ -13,10 +13,11 @@ A strip is its mid-line polyline through the contact stations, with half its thi
   of the station point to each tooth and to the hub, less ``hh``; the nearest feature
   gives the normal (a flank, the top face, or a corner when the point is off both);
 * tooth corner against polyline: each top corner against the nearest point of the whole
-  mid-line polyline, a station or a point between two (the corner pokes between them),
-  when that point lies in the corner's region of the tooth: one contact per strip and
-  corner, so a station beside the corner and the segment next to it are never the same
-  constraint twice.
+  mid-line polyline: a point between two stations (the corner pokes between them, whatever
+  face region that point lies over), or a station in the corner's own region (a station
+  beside a face is held by its face contact, nearer than the corner): one contact per
+  strip and corner, so a station beside the corner and the segment next to it are never
+  the same constraint twice.
 
 The normal ``n`` points from the rotor into the strip; ``t = R(+90 deg) n``; the torque
 arms are ``a = (x - 0) x n`` and ``(x x t)`` about the rotor axis.
@@ -226,8 +227,9 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                 side = 2.0 * a - 1.0
                 rho = qx * c + qy * s
                 tau = -qx * s + qy * c
-                if not (rho > r_tip and side * tau > half) or dist == 0.0:
-                    continue              # not in this corner's region: a face holds it
+                at_station = best_t == 0.0 or best_t == 1.0
+                if dist == 0.0 or (at_station and not (rho > r_tip and side * tau > half)):
+                    continue              # nearest at a station beside a face: it holds it
                 gap = dist - hh
                 if -gap > deepest:
                     deepest = -gap
@@ -284,52 +286,3 @@ def rotor_outline(geo: np.ndarray, phi: float) -> tuple[list[np.ndarray], float]
         rt, hf = geo[G_RTIP], geo[G_HALF]
         teeth.append(np.array([-hf * t, rt * u - hf * t, rt * u + hf * t, hf * t]))
     return teeth, float(geo[G_RHUB])
-
-
-@njit(cache=True)
-def candidate_penetration(pos: np.ndarray, phi: float, geo: np.ndarray, m: int,
-                          c_k: np.ndarray, c_i: np.ndarray, c_key: np.ndarray) -> float:
-    """Deepest penetration of a configuration over the pairs :func:`find_contacts` listed.
-
-    The committed configuration of a step differs from the predicted one only by the
-    contact solve's correction; a pair that was not within the margin of touching at the
-    prediction stays clear (the tests check every station and segment independently).
-    """
-    hh = geo[G_HH]
-    nt = int(geo[G_NT])
-    deepest = 0.0
-    for c in range(m):
-        k = c_k[c]
-        key = c_key[c]
-        if key >= (1 << 40):                       # tooth corner against a segment
-            key = (key - (1 << 40)) // 4
-            a = key % 2
-            j = (key // 2) % 128
-            i = c_i[c, 0]
-            cs, sn = tooth_frame(phi, geo, j)
-            side = 2.0 * a - 1.0
-            cx = geo[G_RTIP] * cs - side * geo[G_HALF] * sn
-            cy = geo[G_RTIP] * sn + side * geo[G_HALF] * cs
-            dist = np.inf
-            for ii in range(max(0, i - 1), min(pos.shape[1] - 1, i + 2)):
-                ax = pos[k, ii, 0]
-                ay = pos[k, ii, 1]
-                dx = pos[k, ii + 1, 0] - ax
-                dy = pos[k, ii + 1, 1] - ay
-                ll = dx * dx + dy * dy
-                t = 0.0 if ll == 0.0 else min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy)
-                                                       / ll))
-                dist = min(dist, math.sqrt((ax + t * dx - cx) ** 2 + (ay + t * dy - cy) ** 2))
-        else:
-            shape = (key // 4) % 128
-            i = c_i[c, 0]
-            px = pos[k, i, 0]
-            py = pos[k, i, 1]
-            if shape == nt:
-                dist, _, _ = _hub_distance(px, py, geo)
-            else:
-                cs, sn = tooth_frame(phi, geo, shape)
-                dist, _, _ = _tooth_distance(px, py, cs, sn, geo)
-        if hh - dist > deepest:
-            deepest = hh - dist
-    return deepest

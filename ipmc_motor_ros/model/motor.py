@@ -28,7 +28,8 @@ data (:class:`MotorData`), as MuJoCo's ``step(model, data)``. One step of length
    step's contact states are tried and checked, else Lemke's method solves it exactly.
 4. Commit: the rotor turns under the contact torque; the strips take the contact forces;
    the deepest penetration of the committed configuration is measured over every station
-   and segment (it is reported, and the tests hold it below 1 um).
+   and segment (it is reported, and the tests hold it below 1 um); where it exceeds
+   :data:`PROJECTION_TOLERANCE_M`, a frictionless push-out at the committed configuration.
 """
 
 from __future__ import annotations
@@ -51,7 +52,6 @@ from .contact import (
     G_RTIP,
     G_SIZE,
     bounding_radius,
-    candidate_penetration,
     find_contacts,
 )
 from .errors import ConfigError, SimulationError
@@ -505,7 +505,6 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     M_pv = model.pv
     M_rotor = model.rotor
     M_shape = model.shape
-    W_dirs = wk.dirs
     W_fmod = wk.fmod
     W_fx_sum = wk.fx_sum
     W_fy_sum = wk.fy_sum
@@ -565,15 +564,24 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     phi0 = st[S_PHI]
     dphi_free = h * omega_free
     beta = h * h / j_eff
-    # 3. contact candidates at the predicted configuration
+    # 3. contact candidates at the start of the step (a configuration without penetration,
+    # so that every normal is well defined), their gaps and slips carried to the end of the
+    # step by the free motion of the strip point less that of the tooth point
     c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
-    m, _ = find_contacts(pos_f, phi0 + dphi_free, M_geo, MAX_CONTACTS, c_k, c_i, c_w,
-                         c_n, c_x, D_c_g, D_c_key)
+    m, _ = find_contacts(D_pos, phi0, M_geo, MAX_CONTACTS, c_k, c_i, c_w, c_n, c_x, D_c_g,
+                         D_c_key)
     D_n_contacts[0] = m
     mu = rp[R_MU]
+    g0 = W_g0[:m]
+    s0 = W_s0[:m]
     closing = False                     # none closing: no force, no solve
     for c in range(m):
-        if D_c_g[c] < 0.0:
+        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
+        dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
+        dy -= dphi_free * c_x[c, 0]
+        g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
+        s0[c] = -dx * c_n[c, 1] + dy * c_n[c, 0]
+        if g0[c] < 0.0:
             closing = True
     status = W_status[:m]
     ln = W_ln[:m]
@@ -584,15 +592,6 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     if closing:
         _assemble(model, wk, m, 2, c_k, c_i, c_w, c_n, c_x, kappa, nu_f, tau_f, beta)
         w = W_w[:2 * m, :2 * m]
-        g0 = W_g0[:m]
-        s0 = W_s0[:m]
-        for c in range(m):
-            dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
-            # less the tooth material point's free motion, dphi (z x x)
-            dx += dphi_free * c_x[c, 1]
-            dy -= dphi_free * c_x[c, 0]
-            g0[c] = D_c_g[c]
-            s0[c] = dx * W_dirs[m + c, 0] + dy * W_dirs[m + c, 1]
         # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
         n_warm = D_n_warm[0]
         for c in range(m):
@@ -639,10 +638,12 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     phi_new = phi0 + h * omega_new
     # 5. projection: where the committed configuration still penetrates (the linearised
     # gaps of a large correction), a frictionless push-out at the committed configuration
-    pen = candidate_penetration(D_pos, phi_new, M_geo, m, c_k, c_i, D_c_key)
+    # (the deepest penetration over every station and segment of every strip)
+    p = W_proj
+    _, pen = find_contacts(D_pos, phi_new, M_geo, 0, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x,
+                           p.c_g, p.c_key)
     m2 = 0
     if pen > PROJECTION_TOLERANCE_M:
-        p = W_proj
         m2, _ = find_contacts(D_pos, phi_new, M_geo, MAX_CONTACTS, p.c_k, p.c_i,
                               p.c_w, p.c_n, p.c_x, p.c_g, p.c_key)
         if m2 > 0:
@@ -661,10 +662,7 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
                 phi_new = phi0 + h * omega_new
                 _copy(D_q, W_q_base)
                 _commit_strips(model, data, wk, W_q_base, W_q_prev, kappa, True)
-                pen = max(candidate_penetration(D_pos, phi_new, M_geo, m, c_k, c_i,
-                                                D_c_key),
-                          candidate_penetration(D_pos, phi_new, M_geo, m2, p.c_k,
-                                                p.c_i, p.c_key))
+                pen = _deepest(D_pos, phi_new, model, data)
             else:
                 m2 = 0
     st[S_PROJ_N] = m2
@@ -783,7 +781,11 @@ def contact_stations(config: MotorConfig) -> np.ndarray:
     # (a strip that cannot reach the rotor at all still gets the stations of its tip end)
     s_min = max(0.0, min(config.stator.clamp_radius_m - reach, length - 3 * STATION_SPACING_M))
     span = length - s_min
-    n = int(min(max(math.ceil(span / STATION_SPACING_M) + 1, 4), MAX_STATIONS))
+    n = max(math.ceil(span / STATION_SPACING_M) + 1, 4)
+    if n > MAX_STATIONS:
+        raise ConfigError(
+            f'{config.name}: {span * 1e3:.1f} mm of each strip can reach the rotor, more than '
+            f'{MAX_STATIONS} contact stations {STATION_SPACING_M * 1e3:g} mm apart cover')
     s = np.linspace(s_min, length, n)
     if s[0] <= 0.0:
         s = np.linspace(length / n, length, n)
