@@ -199,7 +199,9 @@ def test_characterize_writes_curves(tmp_path, capsys):
     np.testing.assert_allclose(speed[1:, 2] * speed[1:, 0], np.pi, rtol=0.03)
     header, pull = read_csv(out / 'pull_out.csv')
     assert header == ['period_s', 'step_rate_hz', 'pull_out_torque_nm']
-    assert pull[0, 2] == 0.0 and pull[1, 2] > 0.0 and pull[2, 2] >= pull[1, 2]
+    # 8 s loses steps unloaded; the others carry a few 1e-8 N m (the curve peaks near
+    # Ts = 16 s, README)
+    assert pull[0, 2] == 0.0 and 1e-8 < pull[1, 2] < 1e-7 and 1e-8 < pull[2, 2] < 1e-7
     assert (out / 'characterization.png').stat().st_size > 10000
     proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'characterize',
                            '--periods', '1,x'], capture_output=True, text=True, timeout=120)

@@ -13,10 +13,12 @@ data (:class:`MotorData`), as MuJoCo's ``step(model, data)``. One step of length
 
 1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
 2. Free prediction: each strip's reduced modal state advanced by backward Euler under its
-   eigen-curvature with no contact force (``reduced.StripModel.modal_step``), its contact
+   eigen-curvature with no contact force (``reduced.modal_predict``), its contact
    stations placed by the kinematics; the rotor advanced under viscous and regularised
    Coulomb friction and the load (implicit Euler).
-3. Contact (:mod:`.contact`): every station and every segment of every strip, with its
+3. Contact (:mod:`.contact`), found at the start of the step (no penetration there, every
+   normal well defined) and carried to its end by the free motion: every station and every
+   segment of every strip, with its
    half-thickness, against both flanks, the top face and the corners of every tooth and
    against the hub. The end-of-step gaps and slips are linear in the contact forces,
    ``g = g0 + W f``, through each strip's one-step compliance *at the contact stations*
