@@ -74,19 +74,6 @@ def tooth_frame(phi: float, geo: np.ndarray, j: int) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def shape_distance(px: float, py: float, phi: float, geo: np.ndarray, shape: int
-                   ) -> tuple[float, float, float]:
-    """Signed distance of a point to rotor shape ``shape`` (teeth 0..n-1, hub = n_teeth).
-
-    Returns ``(dist, nx, ny)`` with the unit normal in the motor frame.
-    """
-    if shape == int(geo[G_NT]):
-        return _hub_distance(px, py, geo)
-    c, s = tooth_frame(phi, geo, shape)
-    return _tooth_distance(px, py, c, s, geo)
-
-
-@njit(cache=True)
 def _hub_distance(px: float, py: float, geo: np.ndarray) -> tuple[float, float, float]:
     r = math.hypot(px, py)
     if r == 0.0:
@@ -270,19 +257,3 @@ def _add(count: int, cap: int, k: int, i0: int, i1: int, w0: float, w1: float, n
     c_g[slot] = gap
     c_key[slot] = key
     return count + 1 if count < cap else count
-
-
-def rotor_outline(geo: np.ndarray, phi: float) -> tuple[list[np.ndarray], float]:
-    """Return the teeth as (4, 2) corner arrays in the motor frame and the hub radius.
-
-    For drawing and for independent checks: corner order (hub side, -tau), (top, -tau),
-    (top, +tau), (hub side, +tau), with the hub side at rho = 0.
-    """
-    teeth = []
-    for j in range(int(geo[G_NT])):
-        c, s = tooth_frame(phi, geo, j)
-        u = np.array([c, s])
-        t = np.array([-s, c])
-        rt, hf = geo[G_RTIP], geo[G_HALF]
-        teeth.append(np.array([-hf * t, rt * u - hf * t, rt * u + hf * t, hf * t]))
-    return teeth, float(geo[G_RHUB])
