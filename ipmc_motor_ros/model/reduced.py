@@ -477,11 +477,8 @@ class StripModel:
         cached = self._systems.get(dt)
         if cached is not None:
             return cached[0]
-        w2 = self._omega ** 2
-        damp = self.rayleigh_a0 + self.rayleigh_a1 * w2
-        s = 1.0 / dt ** 2 + damp / dt + w2  # per-mode step stiffness
-        pq = (1.0 / dt ** 2 + damp / dt) / s  # q_next coefficient of q
-        pv = (1.0 / dt) / s  # q_next coefficient of q_dot
+        pq, pv, inv_s = self.modal_step(dt)   # q_next = pq q + pv q_dot + inv_s load
+        s = 1.0 / inv_s                         # per-mode step stiffness
         n = self._omega.size
         a = np.zeros((2 * n, 2 * n))
         idx = np.arange(n)
