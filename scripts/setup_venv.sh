@@ -36,3 +36,6 @@ fi
 (cd / && "$venv/bin/python" -c 'import ipmc_motor_ros.model.config as c, sys
 assert "site-packages" in c.__file__, c.__file__
 c.config_dir()') || { echo "setup_venv: installing the package into $venv failed" >&2; exit 1; }
+# compile the motor's kernels into numba's cache now, not at the first node start
+(cd / && "$venv/bin/python" -m ipmc_motor_ros.model.warmup) \
+  || { echo "setup_venv: compiling the motor kernels failed" >&2; exit 1; }
