@@ -82,15 +82,6 @@ def _hub_distance(px: float, py: float, geo: np.ndarray) -> tuple[float, float, 
 
 
 @njit(cache=True)
-def _tooth_distance(px: float, py: float, c: float, s: float, geo: np.ndarray
-                    ) -> tuple[float, float, float]:
-    rho = px * c + py * s
-    tau = -px * s + py * c
-    dist, nr, nq = box_distance(rho, tau, geo[G_RTIP], geo[G_HALF])
-    return dist, nr * c - nq * s, nr * s + nq * c
-
-
-@njit(cache=True)
 def bounding_radius(geo: np.ndarray) -> float:
     """Radius of the circle around the rotor outline, plus ``hh`` and the margin."""
     return math.hypot(geo[G_RTIP], geo[G_HALF]) + geo[G_HH] + geo[G_MARGIN]

@@ -1065,18 +1065,6 @@ class MotorSimulator:
             strip_work_j=float(st[S_W_S]), contact_loss_j=float(st[S_E_CL]))
 
     # -- geometry ----------------------------------------------------------------------
-    @property
-    def rotor_geometry(self) -> np.ndarray:
-        """Return the contact outline vector of the rotor (``contact.G_*``; read-only)."""
-        geo = self._const['geo'].copy()
-        geo.setflags(write=False)
-        return geo
-
-    @property
-    def strip_half_thickness_m(self) -> float:
-        """Return half the strip thickness, the contact radius around the mid-line (m)."""
-        return float(self._const['geo'][G_HH])
-
     def tip_positions_m(self) -> np.ndarray:
         """Return the strip tip positions (N, 2) in the motor plane."""
         return self._data.pos[:, -1].copy()
