@@ -395,7 +395,7 @@ def test_characterisation_refuses_a_run_whose_contact_went_wrong(stepping):
     from ipmc_motor_ros.model import characterize as ch
     from ipmc_motor_ros.model.errors import SimulationError
     ch.run_open_loop(stepping, 12.5, periods=1)          # a good run passes
-    stepping._data.st[mm.S_PEN_MAX] = 2 * mm.PENETRATION_LIMIT_M     # as if it had gone in
+    stepping._data.st[0]['deepest_penetration_m'] = 2 * mm.PENETRATION_LIMIT_M   # as if it went in
     with pytest.raises(SimulationError, match='no data point'):
         ch.check_contact(stepping, 'Ts = 12.5 s')
     stepping.reset()

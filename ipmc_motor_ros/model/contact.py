@@ -26,16 +26,68 @@ arms are ``a = (x - 0) x n`` and ``(x x t)`` about the rotor axis.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-# rotor geometry vector layout (float64)
-G_RHUB, G_RTIP, G_HALF, G_NT, G_PSI0, G_HH, G_MARGIN = range(7)
-G_SIZE = 7
-
-# contact kinds
+# contact kinds (the low bits of a contact's key)
 KIND_STATION, KIND_CORNER = 0, 1
+#: Corner contacts' keys start here (station keys stay below it).
+CORNER_KEY_BASE = 1 << 40
+
+
+class RotorOutline(NamedTuple):
+    """The rotor outline and the strips' contact constants (m, rad)."""
+
+    hub_radius_m: float
+    tooth_tip_radius_m: float
+    tooth_half_width_m: float
+    n_teeth: int
+    initial_angle_rad: float     # psi_0: tooth 0's angle at rotor angle 0
+    half_thickness_m: float      # the strips'
+    margin_m: float              # candidates are kept within this of touching
+
+
+class Contacts(NamedTuple):
+    """A list of contact candidates (:func:`find_contacts`) and their forces.
+
+    Per candidate: strip ``c_k``, stations ``c_i`` (.., 2) and weights ``c_w`` (the contact
+    point is their weighted mean on the mid-line), normal ``c_n`` (rotor to strip), the
+    point on the rotor surface ``c_x``, the gap ``c_g``, an identity ``c_key`` stable from
+    step to step, and the force on the strip ``c_f`` (filled by the contact solve); the
+    tooth frames ``teeth`` (n_teeth, 6: cos, sin, both top corners) and the stations'
+    ``near`` flags are scratch.
+    """
+
+    c_k: np.ndarray
+    c_i: np.ndarray
+    c_w: np.ndarray
+    c_n: np.ndarray
+    c_x: np.ndarray
+    c_g: np.ndarray
+    c_key: np.ndarray
+    c_f: np.ndarray
+    teeth: np.ndarray
+    near: np.ndarray
+
+
+def new_contacts(capacity: int, n_teeth: int, n_stations: int) -> Contacts:
+    """Allocate a contact list of ``capacity`` entries."""
+    mc = capacity
+    return Contacts(c_k=np.zeros(mc, dtype=np.int64), c_i=np.zeros((mc, 2), dtype=np.int64),
+                    c_w=np.zeros((mc, 2)), c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)),
+                    c_g=np.zeros(mc), c_key=np.zeros(mc, dtype=np.int64),
+                    c_f=np.zeros((mc, 2)), teeth=np.zeros((n_teeth, 6)),
+                    near=np.zeros(n_stations, dtype=np.bool_))
+
+
+def decode_key(key: int, n_teeth: int) -> tuple[str, int]:
+    """Return ``(kind, tooth)`` of a contact key: 'tooth', 'corner' or 'hub' (tooth -1)."""
+    if key >= CORNER_KEY_BASE:
+        return 'corner', ((key - CORNER_KEY_BASE) // 8) % 128
+    shape = (key // 4) % 128
+    return ('hub', -1) if shape == n_teeth else ('tooth', shape)
 
 
 @njit(cache=True)
@@ -66,65 +118,64 @@ def box_distance(rho: float, tau: float, r_tip: float, half: float
 
 
 @njit(cache=True)
-def tooth_frame(phi: float, geo: np.ndarray, j: int) -> tuple[float, float]:
+def tooth_frame(phi: float, geo: RotorOutline, j: int) -> tuple[float, float]:
     """Return ``(cos psi_j, sin psi_j)`` of tooth j at rotor angle ``phi``."""
-    nt = int(geo[G_NT])
-    psi = phi + geo[G_PSI0] + 2.0 * math.pi * j / nt
+    psi = phi + geo.initial_angle_rad + 2.0 * math.pi * j / geo.n_teeth
     return math.cos(psi), math.sin(psi)
 
 
 @njit(cache=True)
-def _hub_distance(px: float, py: float, geo: np.ndarray) -> tuple[float, float, float]:
+def _hub_distance(px: float, py: float, r_hub: float) -> tuple[float, float, float]:
     r = math.hypot(px, py)
     if r == 0.0:
-        return -geo[G_RHUB], 1.0, 0.0
-    return r - geo[G_RHUB], px / r, py / r
+        return -r_hub, 1.0, 0.0
+    return r - r_hub, px / r, py / r
 
 
 @njit(cache=True)
-def bounding_radius(geo: np.ndarray) -> float:
+def bounding_radius(geo: RotorOutline) -> float:
     """Radius of the circle around the rotor outline, plus ``hh`` and the margin."""
-    return math.hypot(geo[G_RTIP], geo[G_HALF]) + geo[G_HH] + geo[G_MARGIN]
+    return (math.hypot(geo.tooth_tip_radius_m, geo.tooth_half_width_m) + geo.half_thickness_m
+            + geo.margin_m)
 
 
-@njit(cache=True)
-def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: int,
-                  c_k: np.ndarray, c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray,
-                  c_x: np.ndarray, c_g: np.ndarray, c_key: np.ndarray) -> tuple[int, float]:
+@njit(cache=True, inline='always')
+def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: int,
+                  out: Contacts) -> tuple[int, float]:
     """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
 
-    ``pos`` is (N, n_stations, 2). For each candidate: strip ``c_k``, stations
-    ``c_i[:, 0..1]`` with weights ``c_w[:, 0..1]`` (the contact point is their weighted mean
-    on the mid-line), normal ``c_n``, the point on the rotor surface ``c_x``, the gap
-    ``c_g`` (distance less ``hh``) and an identity ``c_key`` stable from step to step. The
+    ``pos`` is (N, n_stations, 2); the candidates go into ``out`` (:class:`Contacts`). The
     deepest penetration is ``max(0, -min gap)`` over every station and segment, candidates
     or not. More than ``max_contacts`` candidates keep the ones with the smallest gaps;
-    ``max_contacts = 0`` only measures the deepest penetration.
+    ``max_contacts = 0`` only measures the deepest penetration. (Inlined: a compiled call
+    costs a reference count on every array it is passed.)
     """
-    nt = int(geo[G_NT])
-    hh = geo[G_HH]
-    margin = geo[G_MARGIN]
+    c_k, c_i, c_w, c_n, c_x, c_g, c_key = (out.c_k, out.c_i, out.c_w, out.c_n, out.c_x,
+                                           out.c_g, out.c_key)
+    teeth = out.teeth
+    near = out.near
+    nt = geo.n_teeth
+    hh = geo.half_thickness_m
+    margin = geo.margin_m
     reach = hh + margin              # beyond this from the outline nothing is recorded
     rb = bounding_radius(geo)
     rb2 = rb * rb
-    r_tip = geo[G_RTIP]
-    half = geo[G_HALF]
-    hub2 = (geo[G_RHUB] + reach) ** 2
+    r_tip = geo.tooth_tip_radius_m
+    half = geo.tooth_half_width_m
+    r_hub = geo.hub_radius_m
+    hub2 = (r_hub + reach) ** 2
     n_act = pos.shape[0]
     n_st = pos.shape[1]
     count = 0
     deepest = 0.0
-    frames = np.empty((nt, 2))
-    corners = np.empty((nt, 2, 2))
     for j in range(nt):
         c, s = tooth_frame(phi, geo, j)
-        frames[j, 0] = c
-        frames[j, 1] = s
+        teeth[j, 0] = c
+        teeth[j, 1] = s
         for a in range(2):
             side = 2.0 * a - 1.0
-            corners[j, a, 0] = r_tip * c - side * half * s
-            corners[j, a, 1] = r_tip * s + side * half * c
-    near = np.zeros(n_st, dtype=np.bool_)
+            teeth[j, 2 + 2 * a] = r_tip * c - side * half * s
+            teeth[j, 3 + 2 * a] = r_tip * s + side * half * c
     for k in range(n_act):
         any_near = False
         for i in range(n_st):
@@ -135,7 +186,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                 continue
             any_near = True
             if px * px + py * py <= hub2:
-                dist, nx, ny = _hub_distance(px, py, geo)
+                dist, nx, ny = _hub_distance(px, py, r_hub)
                 gap = dist - hh
                 if -gap > deepest:
                     deepest = -gap
@@ -145,8 +196,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                                  ((k * 1024 + i) * 128 + nt) * 4 + KIND_STATION,
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key)
             for j in range(nt):
-                c = frames[j, 0]
-                s = frames[j, 1]
+                c = teeth[j, 0]
+                s = teeth[j, 1]
                 rho = px * c + py * s
                 tau = -px * s + py * c
                 if rho > r_tip + reach or abs(tau) > half + reach:
@@ -169,11 +220,11 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
         # each tooth top corner against the nearest point of the whole polyline (a station
         # or a point between two), when that point lies in the corner's region
         for j in range(nt):
-            c = frames[j, 0]
-            s = frames[j, 1]
+            c = teeth[j, 0]
+            s = teeth[j, 1]
             for a in range(2):
-                cx = corners[j, a, 0]
-                cy = corners[j, a, 1]
+                cx = teeth[j, 2 + 2 * a]
+                cy = teeth[j, 3 + 2 * a]
                 best = np.inf
                 best_i = -1
                 best_t = 0.0
@@ -215,11 +266,11 @@ def find_contacts(pos: np.ndarray, phi: float, geo: np.ndarray, max_contacts: in
                     key = ((k * 128 + j) * 2 + a) * 4 + KIND_CORNER
                     count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t,
                                  (qx - cx) / dist, (qy - cy) / dist, cx, cy, gap,
-                                 key + (1 << 40), c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                                 key + CORNER_KEY_BASE, c_k, c_i, c_w, c_n, c_x, c_g, c_key)
     return min(count, max_contacts), deepest
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _add(count: int, cap: int, k: int, i0: int, i1: int, w0: float, w1: float, nx: float,
          ny: float, xx: float, xy: float, gap: float, key: int, c_k: np.ndarray,
          c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,

@@ -62,16 +62,6 @@ def arc_point(kappa: float, s: float) -> tuple[float, float, float, float]:
 
 
 @njit(cache=True)
-def _arc_xd(kappa: float, s: float, c: float, sn: float) -> tuple[float, float]:
-    """(X, D) of :func:`arc_point` from a known ``cos, sin`` of ``kappa s``."""
-    th = kappa * s
-    if abs(th) < 1e-4:
-        t2 = th * th
-        return s * (1.0 - t2 / 6.0), s * th * (0.5 - t2 / 24.0)
-    return sn / kappa, (1.0 - c) / kappa
-
-
-@njit(cache=True)
 def arc_points(kappa: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`arc_point` over curvatures: return ``(X, D)`` arrays."""
     flat = kappa.ravel()
@@ -176,16 +166,42 @@ def build_shape(stations_m: np.ndarray, rows_at: 'callable', element_edges_m: np
                       lin_r=np.concatenate([mom_r, gr, r_curv]))
 
 
-@njit(cache=True)
+#: 1 / (p + 1), p = 0, 1, ...: the power series' factorials by multiplication
+_INV_INT = 1.0 / np.arange(1.0, N_MOMENTS + 1.0)
+
+
+@njit(cache=True, inline='always')
+def _series(kappa: float, vals: np.ndarray, n_mom: int) -> tuple[float, float]:
+    """``sum_p c_p kappa^p / p! vals[p]`` for cos (even p) and sin (odd p): ``(ce, cn)``."""
+    ce = 0.0
+    cn = 0.0
+    kp = 1.0
+    for p in range(0, n_mom, 4):
+        ce += kp * vals[p]
+        kp *= kappa * _INV_INT[p]
+        if p + 1 < n_mom:
+            cn += kp * vals[p + 1]
+            kp *= kappa * _INV_INT[p + 1]
+        if p + 2 < n_mom:
+            ce -= kp * vals[p + 2]
+            kp *= kappa * _INV_INT[p + 2]
+        if p + 3 < n_mom:
+            cn -= kp * vals[p + 3]
+            kp *= kappa * _INV_INT[p + 3]
+    return ce, cn
+
+
+@njit(cache=True, inline='always')
 def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: np.ndarray,
                 e_dir: np.ndarray, n_dir: np.ndarray, pos: np.ndarray, nu: np.ndarray,
-                tau: np.ndarray) -> None:
+                tau: np.ndarray, vals: np.ndarray) -> None:
     """Fill the positions, normals and tangents of strip ``k`` at the stations ``s_``.
 
     Row ``k`` of every array: ``q`` (N, nr) modal coordinates, ``clamp``, ``e_dir``,
-    ``n_dir`` (N, 2), outputs ``pos``, ``nu``, ``tau`` (N, n, 2) in the motor frame. (Rows,
-    not views; and the fields of ``shape`` are read into locals once: in compiled code
-    each read of a tuple field costs atomic reference counts.)
+    ``n_dir`` (N, 2), outputs ``pos``, ``nu``, ``tau`` (N, n, 2) in the motor frame;
+    ``vals`` scratch of ``shape.lin_t.shape[1]``. For a fixed ``kappa`` the positions are
+    affine in ``q`` (:func:`strip_jacobian` is their exact derivative). Inlined: a compiled
+    call increments and decrements the reference count of every array it is passed.
     """
     s_, gs, gw, gend = shape.s, shape.gs, shape.gw, shape.gend
     lin_t, lin_r = shape.lin_t, shape.lin_r
@@ -194,7 +210,6 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
     nr = q.shape[1]
     # every linear functional at once, the modes outermost: independent sums pipeline
     n_lin = lin_t.shape[1]
-    vals = np.empty(n_lin)
     for j in range(n_lin):
         vals[j] = -lin_r[j] * kappa
     for m in range(nr):
@@ -205,22 +220,7 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
     e1 = e_dir[k, 1]
     n0 = n_dir[k, 0]
     n1 = n_dir[k, 1]
-    ce = 0.0
-    cn = 0.0
-    kp = 1.0
-    for p in range(n_mom):
-        tp = vals[p]
-        r = p % 4
-        if r == 0:
-            ce += kp * tp
-        elif r == 1:
-            cn += kp * tp
-        elif r == 2:
-            ce -= kp * tp
-        else:
-            cn -= kp * tp
-        kp *= kappa / (p + 1)
-    j = 0
+    ce, cn = _series(kappa, vals, n_mom)
     uniform = shape.uniform
     c = 1.0
     sn = 0.0
@@ -232,33 +232,39 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
         half = 0.5 * kappa * (s_[1] - s_[0])
         ch = math.cos(half)
         sh = math.sin(half)
+    small = abs(kappa * s_[s_.size - 1]) < 1e-4
+    inv_k = 0.0 if small else 1.0 / kappa
+    j = 0
     for i in range(s_.size):
-        while j < gend[i]:
-            wj = vals[n_mom + j]
-            cj = c
-            sj = sn
-            if uniform:
-                cn0 = c * ch - sn * sh
-                sn = sn * ch + c * sh
-                c = cn0
-                cj = c
-                sj = sn
-            else:
-                th = kappa * gs[j]
-                cj = math.cos(th)
-                sj = math.sin(th)
-            ce += gw[j] * cj * wj
-            cn += gw[j] * sj * wj
-            j += 1
-        w = vals[n_mom + n_g + i]
         if uniform:
-            if i > 0:
-                cn0 = c * ch - sn * sh
-                sn = sn * ch + c * sh
-                c = cn0
-            x, d = _arc_xd(kappa, s_[i], c, sn)
+            if i > 0:    # the midpoint between stations i-1 and i, then station i
+                cm = c * ch - sn * sh
+                sm = sn * ch + c * sh
+                wj = vals[n_mom + j] * gw[j]
+                ce += cm * wj
+                cn += sm * wj
+                j += 1
+                c = cm * ch - sm * sh
+                sn = sm * ch + cm * sh
         else:
-            x, d, c, sn = arc_point(kappa, s_[i])
+            while j < gend[i]:
+                th = kappa * gs[j]
+                wj = vals[n_mom + j] * gw[j]
+                ce += math.cos(th) * wj
+                cn += math.sin(th) * wj
+                j += 1
+            c = math.cos(kappa * s_[i])
+            sn = math.sin(kappa * s_[i])
+        w = vals[n_mom + n_g + i]
+        si = s_[i]
+        if small:
+            th = kappa * si
+            t2 = th * th
+            x = si * (1.0 - t2 / 6.0)
+            d = si * th * (0.5 - t2 / 24.0)
+        else:
+            x = sn * inv_k
+            d = (1.0 - c) * inv_k
         nx = -sn * e0 + c * n0
         ny = -sn * e1 + c * n1
         nu[k, i, 0] = nx
@@ -271,41 +277,66 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
         pos[k, i, 1] = clamp[k, 1] + ax * e1 + dd * n1 + w * ny
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def strip_jacobian(kappa: float, k: int, shape: StripShape, e_dir: np.ndarray,
-                   n_dir: np.ndarray, nu: np.ndarray, jac: np.ndarray) -> None:
+                   n_dir: np.ndarray, nu: np.ndarray, jac: np.ndarray, ab: np.ndarray) -> None:
     """Fill ``jac[k]`` (n, nr, 2): dp(s_i)/dq_m of strip k in the motor frame, per station.
 
-    ``e_dir``, ``n_dir`` (N, 2), ``nu`` (N, n, 2) as from :func:`place_strip`.
+    ``e_dir``, ``n_dir`` (N, 2), ``nu`` (N, n, 2) as from :func:`place_strip`; ``ab``
+    scratch (2, nr). The derivative is exact: :func:`place_strip` is affine in ``q``.
     """
-    s_, rows, _r_curv, mom, _mom_r, gs, gw, grows, _gr, gend = (
-        shape.s, shape.rows, shape.r_curv, shape.mom, shape.mom_r, shape.gs, shape.gw,
-        shape.grows, shape.gr, shape.gend)
+    s_, rows, mom, gs, gw, gend = shape.s, shape.rows, shape.mom, shape.gs, shape.gw, shape.gend
+    grows = shape.grows
     nr = rows.shape[1]
-    a = np.zeros(nr)
-    b = np.zeros(nr)
+    n_mom = mom.shape[0]
+    for m in range(nr):
+        ab[0, m] = 0.0
+        ab[1, m] = 0.0
     kp = 1.0
-    for p in range(mom.shape[0]):
+    for p in range(n_mom):
         r = p % 4
-        sg = 1.0 if r < 2 else -1.0
+        f = kp if r < 2 else -kp
+        row = 0 if r % 2 == 0 else 1
         for m in range(nr):
-            if r % 2 == 0:
-                a[m] += sg * kp * mom[p, m]
-            else:
-                b[m] += sg * kp * mom[p, m]
-        kp *= kappa / (p + 1)
+            ab[row, m] += f * mom[p, m]
+        kp *= kappa * _INV_INT[p]
+    uniform = shape.uniform
+    c = 1.0
+    sn = 0.0
+    ch = 1.0
+    sh = 0.0
+    if uniform:     # the midpoints' cos/sin by rotation, as in place_strip
+        c = math.cos(kappa * s_[0])
+        sn = math.sin(kappa * s_[0])
+        half = 0.5 * kappa * (s_[1] - s_[0])
+        ch = math.cos(half)
+        sh = math.sin(half)
+    e0 = e_dir[k, 0]
+    e1 = e_dir[k, 1]
+    n0 = n_dir[k, 0]
+    n1 = n_dir[k, 1]
     j = 0
     for i in range(s_.size):
         while j < gend[i]:
-            th = kappa * gs[j]
-            cw = gw[j] * math.cos(th)
-            sw = gw[j] * math.sin(th)
+            if uniform:
+                cm = c * ch - sn * sh
+                sm = sn * ch + c * sh
+                c = cm * ch - sm * sh
+                sn = sm * ch + cm * sh
+            else:
+                th = kappa * gs[j]
+                cm = math.cos(th)
+                sm = math.sin(th)
+            cw = gw[j] * cm
+            sw = gw[j] * sm
             for m in range(nr):
-                a[m] += cw * grows[j, m]
-                b[m] += sw * grows[j, m]
+                ab[0, m] += cw * grows[j, m]
+                ab[1, m] += sw * grows[j, m]
             j += 1
+        nx = nu[k, i, 0]
+        ny = nu[k, i, 1]
         for m in range(nr):
-            jac[k, i, m, 0] = (rows[i, m] * nu[k, i, 0]
-                               + kappa * (a[m] * e_dir[k, 0] + b[m] * n_dir[k, 0]))
-            jac[k, i, m, 1] = (rows[i, m] * nu[k, i, 1]
-                               + kappa * (a[m] * e_dir[k, 1] + b[m] * n_dir[k, 1]))
+            a = kappa * ab[0, m]
+            b = kappa * ab[1, m]
+            jac[k, i, m, 0] = rows[i, m] * nx + a * e0 + b * n0
+            jac[k, i, m, 1] = rows[i, m] * ny + a * e1 + b * n1

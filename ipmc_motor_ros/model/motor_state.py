@@ -14,9 +14,9 @@ from .errors import SimulationError
 # ---------------------------------------------------------------------------------------
 
 
-_STATE_SCALARS = ('time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',
+STATE_SCALARS = ('time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',
                   'load_torque_nm')
-_STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
+STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
                  'tip_deflection_m', 'tip_velocity_mps', 'contact_force_n')
 
 
@@ -70,7 +70,7 @@ class MotorState(tuple):
 
     def as_dict(self) -> dict[str, Any]:
         """Return the fields as a dict (arrays as views of the snapshot's copy)."""
-        return {name: getattr(self, name) for name in (*_STATE_SCALARS, *_STATE_ARRAYS)}
+        return {name: getattr(self, name) for name in (*STATE_SCALARS, *STATE_ARRAYS)}
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, MotorState):

@@ -40,9 +40,11 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
     nu = np.empty((sim.n_actuators, xs.size, 2))
     tau = np.empty((sim.n_actuators, xs.size, 2))
     state = np.zeros(sm.n_state)
+    vals = np.empty(shape.lin_t.shape[1])
     for k in range(sim.n_actuators):
         kap = float(c['polarity'][k] * data.y[k])
-        place_strip(kap, data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'], pos, nu, tau)
+        place_strip(kap, data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'], pos, nu, tau,
+                    vals)
         state[:sm.n_dofs] = data.q[k]
         verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
         # each vertex: its station's mid-line point, offset along the strip normal by its

@@ -1,0 +1,754 @@
+"""The motor's compiled step: the constant model, the changing data, and ``motor_step``.
+
+The constant model (:class:`MotorModel`, one per time step) is kept apart from the changing
+data (:class:`MotorData`), as MuJoCo's ``step(model, data)``; both are named bundles of
+arrays and scalars (the data's scalars one record of :data:`STATE_DTYPE`). One step of
+length h (:func:`motor_step`, compiled):
+
+1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
+2. Free prediction: each strip's reduced modal state advanced by backward Euler under its
+   eigen-curvature with no contact force (``reduced.modal_predict``), its contact
+   stations placed by the kinematics; the rotor advanced under viscous and regularised
+   Coulomb friction and the load (implicit Euler).
+3. Contact (:mod:`.contact`), found at the start of the step (no penetration there, every
+   normal well defined; the candidates the previous step's penetration measure found at
+   this configuration) and carried to its end by the free motion: every station and every
+   segment of every strip, with its half-thickness, against both flanks, the top face and
+   the corners of every tooth and against the hub. The end-of-step gaps and slips are
+   linear in the contact forces, ``g = g0 + W f``, through each strip's one-step compliance
+   *at the contact stations* (the reduced model holds the FEM's static point compliance
+   there exactly), the section's axial compliance and the rotor's implicit response; the
+   force acts along the contact normal of the deformed configuration and bends the strip
+   through its component on the deformed strip normal. The unilateral contact with Coulomb
+   friction (stick and slip) is a linear complementarity problem (:mod:`.lcp`): first the
+   previous step's contact states are tried and checked, else Lemke's method solves it
+   exactly.
+4. Commit: the rotor turns under the contact torque; the strips take the contact forces;
+   the deepest penetration of the committed configuration is measured over every station
+   and segment (it is reported, and the tests hold it below 1 um); where it exceeds
+   :data:`PROJECTION_TOLERANCE_M`, a frictionless push-out at the committed configuration.
+
+Every helper is inlined into the step: a compiled call costs an atomic reference count on
+each array it is passed or reads from a bundle (about 10 ns each, measured).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import actuator as act
+from .actuator import heun_step
+from .contact import Contacts, RotorOutline, bounding_radius, find_contacts, new_contacts
+from .kinematics import StripShape, place_strip, strip_jacobian
+from .lcp import (
+    OPEN,
+    STICK,
+    active_set,
+    classify,
+    friction_lcp,
+    lemke,
+    projected_gauss_seidel,
+)
+from .motor_state import STATE_ARRAYS
+from .reduced import modal_commit, modal_predict
+
+#: The invariant: no strip ever deeper than this into the rotor (m). The contact model
+#: holds it (tests, benchmarks); sim_node warns and characterisation refuses beyond it.
+PENETRATION_LIMIT_M = 1.0e-6
+#: Contact candidates are kept within this distance of touching (m); it bounds how far a
+#: step's contact forces may move a point that was not a candidate.
+CONTACT_MARGIN_M = 2.0e-4
+MAX_CONTACTS = 48
+MAX_PIVOTS = 400
+PGS_SWEEPS = 500
+ACTIVE_SET_ITERATIONS = 12
+REGULARISATION = 1e-9
+#: A committed configuration that still penetrates deeper than this (m) gets a projection.
+PROJECTION_TOLERANCE_M = 5.0e-8
+
+#: The motor's changing scalars (:attr:`MotorData.st`, one record): rotor, energy ledger
+#: (J, since reset), contact measures and counters.
+STATE_DTYPE = np.dtype([
+    ('phi_rad', 'f8'), ('omega_radps', 'f8'), ('time_s', 'f8'), ('torque_nm', 'f8'),
+    ('load_torque_nm', 'f8'),
+    ('electrical_input_j', 'f8'), ('resistive_loss_j', 'f8'), ('leakage_loss_j', 'f8'),
+    ('contact_work_j', 'f8'), ('friction_loss_j', 'f8'), ('load_work_j', 'f8'),
+    ('strip_work_j', 'f8'), ('contact_loss_j', 'f8'),
+    ('penetration_m', 'f8'), ('deepest_penetration_m', 'f8'),
+    ('active_contacts', 'i8'), ('solver_failures', 'i8'), ('lemke_solves', 'i8'),
+    ('region_exits', 'i8'), ('steps', 'i8'), ('projections', 'i8'),
+    ('projection_contacts', 'i8')])
+#: Per-actuator outputs of the last step (:attr:`MotorData.out`, one record per actuator).
+OUTPUT_DTYPE = np.dtype([('current_a', 'f8'), ('tip_deflection_m', 'f8'),
+                         ('tip_velocity_mps', 'f8'), ('contact_force_n', 'f8')])
+#: The rows of :attr:`MotorData.snap` (:class:`.motor_state.MotorState`'s arrays).
+SNAPSHOT_ROWS = len(STATE_ARRAYS)
+
+class MotorModel(NamedTuple):
+    """The constant part of a motor at one time step (arrays, SI units)."""
+
+    h: float                  # time step (s)
+    pa: np.ndarray            # actuator coefficients (actuator.ActuatorParams.coefficients)
+    polarity: np.ndarray      # (N,) mounting polarity p_k
+    clamp: np.ndarray         # (N, 2) clamp points
+    e_dir: np.ndarray         # (N, 2) undeformed strip axes
+    n_dir: np.ndarray         # (N, 2) bending directions
+    shape: StripShape         # the contact stations (arc length from the clamp) and their
+    #                           mid-line quadrature (kinematics.StripShape)
+    g_curv: np.ndarray        # (nr,) modal load of a unit curvature
+    pq: np.ndarray            # (nr,) backward-Euler update per mode
+    pv: np.ndarray
+    inv_s: np.ndarray
+    c_ax: np.ndarray          # (Nc, Nc) axial compliance at the stations (m/N)
+    geo: RotorOutline         # rotor outline and contact constants
+    inertia_kg_m2: float      # rotor polar inertia
+    viscous_friction_nms: float
+    coulomb_friction_nm: float
+    coulomb_velocity_epsilon_radps: float
+    resistance_ohm: float     # actuators' series resistance (eq 1)
+    friction_coefficient: float   # strip-tooth Coulomb friction
+
+
+class MotorData(NamedTuple):
+    """The changing part of a motor (mutated in place by the compiled step)."""
+
+    v: np.ndarray             # (N,) polymer voltages
+    y: np.ndarray             # (N,) curvatures (eq 5)
+    q: np.ndarray             # (N, nr) modal coordinates
+    qd: np.ndarray            # (N, nr) modal rates
+    pos: np.ndarray           # (N, Nc, 2) committed station positions
+    nu: np.ndarray            # (N, Nc, 2) strip normals at the stations
+    tau: np.ndarray           # (N, Nc, 2) strip tangents at the stations
+    st: np.ndarray            # (1,) STATE_DTYPE record
+    out: np.ndarray           # (N,) OUTPUT_DTYPE records
+    warm_key: np.ndarray      # (MAX_CONTACTS,) contact identities of the last step
+    warm_status: np.ndarray   # (MAX_CONTACTS,) their states (lcp.OPEN, STICK, SLIP_*)
+    n_warm: np.ndarray        # (1,) how many
+    contacts: Contacts        # the last step's contact candidates and their forces
+    n_contacts: np.ndarray    # (1,) contacts of the last step (with or without force)
+    ahead: Contacts           # the candidates at the committed configuration: the next
+    n_ahead: np.ndarray       # (1,)  step's (found with the penetration measure)
+    snap: np.ndarray          # (SNAPSHOT_ROWS, N) the MotorState rows
+    axial: np.ndarray         # (N, Nc) axial (tangential) contact loads of the last step (N)
+    work: 'Work'              # scratch arrays of the step (no allocation per step)
+
+
+class Work(NamedTuple):
+    """Scratch arrays of :func:`motor_step`, allocated once per reset."""
+
+    i_start: np.ndarray
+    yv_start: np.ndarray
+    kappa: np.ndarray
+    q_free: np.ndarray
+    pos_f: np.ndarray
+    nu_f: np.ndarray
+    tau_f: np.ndarray
+    pos_prev: np.ndarray
+    dirs: np.ndarray
+    arm: np.ndarray
+    has: np.ndarray
+    jac: np.ndarray
+    gen: np.ndarray
+    axl: np.ndarray
+    w: np.ndarray
+    g0: np.ndarray
+    s0: np.ndarray
+    status: np.ndarray
+    ln: np.ndarray
+    lt: np.ndarray
+    fmod: np.ndarray
+    fx_sum: np.ndarray
+    fy_sum: np.ndarray
+    tip_prev: np.ndarray
+    has_force: np.ndarray
+    q_prev: np.ndarray
+    q_base: np.ndarray
+    vals: np.ndarray          # (n_lin,) the mid-line functionals (kinematics.place_strip)
+    ab: np.ndarray            # (2, nr) the jacobian's integrals (kinematics.strip_jacobian)
+    proj: Contacts            # the projection's contacts
+
+
+def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> Work:
+    """Allocate the scratch arrays for n strips, n_st stations, nr modes, mc contacts."""
+    return Work(
+        i_start=np.zeros(n), yv_start=np.zeros(n), kappa=np.zeros(n),
+        q_free=np.zeros((n, nr)), pos_f=np.zeros((n, n_st, 2)), nu_f=np.zeros((n, n_st, 2)),
+        tau_f=np.zeros((n, n_st, 2)), pos_prev=np.zeros((n, n_st, 2)),
+        dirs=np.zeros((2 * mc, 2)), arm=np.zeros(2 * mc), has=np.zeros(n, dtype=np.bool_),
+        jac=np.zeros((n, n_st, nr, 2)), gen=np.zeros((2 * mc, nr)), axl=np.zeros((2 * mc, 2)),
+        w=np.zeros((2 * mc, 2 * mc)), g0=np.zeros(mc), s0=np.zeros(mc),
+        status=np.zeros(mc, dtype=np.int64), ln=np.zeros(mc), lt=np.zeros(mc),
+        fmod=np.zeros((n, nr)), fx_sum=np.zeros(n),
+        fy_sum=np.zeros(n), tip_prev=np.zeros(n), has_force=np.zeros(n, dtype=np.bool_),
+        q_prev=np.zeros((n, nr)), q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
+        ab=np.zeros((2, nr)), proj=new_contacts(mc, n_teeth, n_st))
+
+
+@njit(cache=True)
+def _zero(a: np.ndarray) -> None:
+    """Zero a C-contiguous array in place (a flat loop: no views, no reference counts)."""
+    flat = a.reshape(a.size)
+    for i in range(flat.size):
+        flat[i] = 0.0
+
+
+@njit(cache=True)
+def _copy(src: np.ndarray, dst: np.ndarray) -> None:
+    """Copy one C-contiguous array into another of the same size."""
+    fs = src.reshape(src.size)
+    fd = dst.reshape(dst.size)
+    for i in range(fs.size):
+        fd[i] = fs[i]
+
+
+@njit(cache=True, inline='always')
+def place_model_strip(model: MotorModel, vals: np.ndarray, k: int, q: np.ndarray, kappa: float,
+                 pos: np.ndarray, nu: np.ndarray, tau: np.ndarray) -> None:
+    """Station positions of strip k for modal coordinates ``q`` and curvature ``kappa``."""
+    place_strip(kappa, q, k, model.shape, model.clamp, model.e_dir, model.n_dir, pos, nu, tau,
+                vals)
+
+
+@njit(cache=True, inline='always')
+def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
+                   pos: np.ndarray) -> None:
+    """Add the section's axial compliance to strip k: ``tau_i sum_j c_ij A_j``."""
+    n = axial.shape[1]
+    for j in range(n):
+        if axial[k, j] != 0.0:
+            for i in range(n):
+                d = c_ax[i, j] * axial[k, j]
+                pos[k, i, 0] += d * tau[k, i, 0]
+                pos[k, i, 1] += d * tau[k, i, 1]
+
+
+@njit(cache=True, inline='always')
+def measure_contacts(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) -> float:
+    """Return the deepest penetration of a configuration; its candidates into ``ahead``.
+
+    The next step starts from them (the configuration it starts from), so the contact
+    geometry is evaluated once per step.
+    """
+    m, deepest = find_contacts(pos, phi, model.geo, MAX_CONTACTS, data.ahead)
+    data.n_ahead[0] = m
+    return deepest
+
+
+@njit(cache=True, inline='always')
+def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
+    """Copy the first ``m`` candidates of ``a`` into ``b`` (not the forces)."""
+    a_k, a_i, a_w, a_n, a_x, a_g, a_key = a.c_k, a.c_i, a.c_w, a.c_n, a.c_x, a.c_g, a.c_key
+    b_k, b_i, b_w, b_n, b_x, b_g, b_key = b.c_k, b.c_i, b.c_w, b.c_n, b.c_x, b.c_g, b.c_key
+    for c in range(m):
+        b_k[c] = a_k[c]
+        b_g[c] = a_g[c]
+        b_key[c] = a_key[c]
+        for r in range(2):
+            b_i[c, r] = a_i[c, r]
+            b_w[c, r] = a_w[c, r]
+            b_n[c, r] = a_n[c, r]
+            b_x[c, r] = a_x[c, r]
+
+
+@njit(cache=True, inline='always')
+def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarray,
+              c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
+              kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float) -> None:
+    """Fill ``wk.dirs``, ``wk.arm``, ``wk.gen``, ``wk.axl`` and the Delassus matrix ``wk.w``.
+
+    Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
+    holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
+    share along the strip's tangent per station weight.
+    """
+    # tuple fields read once (each read in a loop would cost reference counts)
+    M_c_ax = model.c_ax
+    M_e_dir = model.e_dir
+    M_g_curv = model.g_curv
+    M_inv_s = model.inv_s
+    M_n_dir = model.n_dir
+    M_shape = model.shape
+    W_arm = wk.arm
+    W_axl = wk.axl
+    W_dirs = wk.dirs
+    W_gen = wk.gen
+    W_has = wk.has
+    W_jac = wk.jac
+    W_w = wk.w
+    n_act = kappa.size
+    nr = M_g_curv.size
+    dirs, arm, gen, axl, has, jac = W_dirs, W_arm, W_gen, W_axl, W_has, W_jac
+    nrow = n_dirs * m
+    for r in range(m):
+        dirs[r, 0] = c_n[r, 0]
+        dirs[r, 1] = c_n[r, 1]
+        dirs[m + r, 0] = -c_n[r, 1]
+        dirs[m + r, 1] = c_n[r, 0]
+    for r in range(nrow):
+        c = r if r < m else r - m
+        arm[r] = c_x[c, 0] * dirs[r, 1] - c_x[c, 1] * dirs[r, 0]
+    has[:] = False
+    for c in range(m):
+        has[c_k[c]] = True
+    for k in range(n_act):
+        if has[k]:
+            strip_jacobian(kappa[k], k, M_shape, M_e_dir, M_n_dir, nu, jac, wk.ab)
+    gen[:nrow] = 0.0
+    axl[:nrow] = 0.0
+    for r in range(nrow):
+        c = r if r < m else r - m
+        k = c_k[c]
+        for a in range(2):
+            i = c_i[c, a]
+            wa = c_w[c, a]
+            if wa == 0.0:
+                continue
+            for mm in range(nr):
+                gen[r, mm] += wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
+            axl[r, a] = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
+    w = W_w
+    for r in range(nrow):
+        cr = r if r < m else r - m
+        for s in range(r, nrow):
+            cs = s if s < m else s - m
+            acc = beta * arm[r] * arm[s]
+            if c_k[cr] == c_k[cs]:
+                for mm in range(nr):
+                    acc += gen[r, mm] * gen[s, mm] * M_inv_s[mm]
+                for a in range(2):
+                    i = c_i[cr, a]
+                    for b in range(2):
+                        acc += axl[r, a] * axl[s, b] * M_c_ax[i, c_i[cs, b]]
+            w[r, s] = acc
+            w[s, r] = acc
+    # a contact compliance far below the strips' and the rotor's: two nearly coincident
+    # contacts (a station on a flank beside the corner that touches the next segment) keep
+    # the problem positive definite, at a cost of REGULARISATION * |W| * force (< 1e-12 m)
+    dmax = 0.0
+    for r in range(nrow):
+        dmax = max(dmax, w[r, r])
+    for r in range(nrow):
+        w[r, r] += REGULARISATION * dmax
+
+
+@njit(cache=True, inline='always')
+def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
+           ln: np.ndarray, lt: np.ndarray, c_k: np.ndarray, c_i: np.ndarray,
+           c_w: np.ndarray, tau: np.ndarray, c_f: np.ndarray) -> float:
+    """Add contact forces to the strips; return their torque on the rotor.
+
+    ``ln`` (normal) and ``lt`` (tangential) go into the strips' modal forces ``wk.fmod``,
+    axial loads ``data.axial`` and resultants; ``c_f`` receives each contact's force on the
+    strip.
+    """
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    M_g_curv = model.g_curv
+    W_arm = wk.arm
+    W_dirs = wk.dirs
+    W_fmod = wk.fmod
+    W_fx_sum = wk.fx_sum
+    W_fy_sum = wk.fy_sum
+    W_gen = wk.gen
+    W_has_force = wk.has_force
+    nr = M_g_curv.size
+    dirs, arm, gen = W_dirs, W_arm, W_gen
+    torque = 0.0
+    for c in range(m):
+        k = c_k[c]
+        t_share = lt[c] if n_dirs == 2 else 0.0
+        fx = ln[c] * dirs[c, 0] + t_share * dirs[m + c, 0]
+        fy = ln[c] * dirs[c, 1] + t_share * dirs[m + c, 1]
+        c_f[c, 0] = fx
+        c_f[c, 1] = fy
+        if fx == 0.0 and fy == 0.0:
+            continue
+        torque -= ln[c] * arm[c] + t_share * arm[m + c]
+        W_fx_sum[k] += fx
+        W_fy_sum[k] += fy
+        W_has_force[k] = True
+        for a in range(2):
+            i = c_i[c, a]
+            D_axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
+        for mm in range(nr):
+            W_fmod[k, mm] += ln[c] * gen[c, mm]
+            if n_dirs == 2:
+                W_fmod[k, mm] += t_share * gen[m + c, mm]
+    return torque
+
+
+@njit(cache=True, inline='always')
+def _contact_displacement(c: int, k: int, c_i: np.ndarray, c_w: np.ndarray, pos_a: np.ndarray,
+                          pos_b: np.ndarray) -> tuple[float, float]:
+    """Displacement of contact c's point on strip k from configuration a to b."""
+    dx = 0.0
+    dy = 0.0
+    for a in range(2):
+        i = c_i[c, a]
+        dx += c_w[c, a] * (pos_b[k, i, 0] - pos_a[k, i, 0])
+        dy += c_w[c, a] * (pos_b[k, i, 1] - pos_a[k, i, 1])
+    return dx, dy
+
+
+@njit(cache=True, inline='always')
+def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
+                  c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
+                  dphi: float) -> None:
+    """Add the strips' work at the contacts and the contacts' loss over the step."""
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_pos = data.pos
+    D_st = data.st
+    st = D_st[0]
+    for c in range(m):
+        fx = c_f[c, 0]
+        fy = c_f[c, 1]
+        if fx == 0.0 and fy == 0.0:
+            continue
+        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, D_pos)
+        st.strip_work_j -= fx * dx + fy * dy
+        # relative displacement, strip point less tooth point (dphi z x x)
+        st.contact_loss_j -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
+
+
+@njit(cache=True, inline='always')
+def _commit_strips(model: MotorModel, data: MotorData, wk: 'Work', q_base: np.ndarray,
+                   q_prev: np.ndarray, kappa: np.ndarray, only_forced: bool) -> None:
+    """Strip states from ``q_base`` and the modal forces; move the strips with forces.
+
+    A strip with contact force moves from its free prediction by ``dp/dq (q - q_free)``,
+    exact (the mid-line is affine in q at the step's curvature, whose normals and tangents
+    it keeps; the jacobian is the one the contact solve used), plus its axial stretch.
+    """
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    D_nu = data.nu
+    D_pos = data.pos
+    D_q = data.q
+    D_qd = data.qd
+    D_tau = data.tau
+    M_c_ax = model.c_ax
+    M_h = model.h
+    M_inv_s = model.inv_s
+    W_fmod = wk.fmod
+    W_has_force = wk.has_force
+    W_jac = wk.jac
+    W_nu_f = wk.nu_f
+    W_pos_f = wk.pos_f
+    W_q_free = wk.q_free
+    W_tau_f = wk.tau_f
+    h = M_h
+    n_st = D_pos.shape[1]
+    nr = D_q.shape[1]
+    for k in range(kappa.size):
+        if only_forced and not W_has_force[k]:
+            continue
+        modal_commit(M_inv_s, q_base, W_fmod, q_prev, k, h, D_q, D_qd)
+        for i in range(n_st):
+            px = W_pos_f[k, i, 0]
+            py = W_pos_f[k, i, 1]
+            if W_has_force[k]:
+                for mm in range(nr):
+                    dq = D_q[k, mm] - W_q_free[k, mm]
+                    px += W_jac[k, i, mm, 0] * dq
+                    py += W_jac[k, i, mm, 1] * dq
+            D_pos[k, i, 0] = px
+            D_pos[k, i, 1] = py
+            for a in range(2):
+                D_nu[k, i, a] = W_nu_f[k, i, a]
+                D_tau[k, i, a] = W_tau_f[k, i, a]
+        if W_has_force[k]:
+            _axial_stretch(M_c_ax, D_axial, k, D_tau, D_pos)
+
+
+@njit(cache=True)
+def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
+    """Advance the whole motor one step (see the module docstring)."""
+    wk = data.work
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_axial = data.axial
+    D_c_f = data.contacts.c_f
+    D_c_g = data.contacts.c_g
+    D_c_i = data.contacts.c_i
+    D_c_k = data.contacts.c_k
+    D_c_key = data.contacts.c_key
+    D_c_n = data.contacts.c_n
+    D_c_w = data.contacts.c_w
+    D_c_x = data.contacts.c_x
+    D_n_contacts = data.n_contacts
+    D_n_warm = data.n_warm
+    D_nu = data.nu
+    D_out = data.out
+    D_pos = data.pos
+    D_q = data.q
+    D_qd = data.qd
+    D_st = data.st
+    D_tau = data.tau
+    D_v = data.v
+    D_warm_key = data.warm_key
+    D_warm_status = data.warm_status
+    D_y = data.y
+    M_clamp = model.clamp
+    M_g_curv = model.g_curv
+    M_geo = model.geo
+    M_h = model.h
+    M_inv_s = model.inv_s
+    M_n_dir = model.n_dir
+    M_pa = model.pa
+    M_polarity = model.polarity
+    M_pq = model.pq
+    M_pv = model.pv
+    M_shape = model.shape
+    W_fmod = wk.fmod
+    W_fx_sum = wk.fx_sum
+    W_fy_sum = wk.fy_sum
+    W_g0 = wk.g0
+    W_has_force = wk.has_force
+    W_i_start = wk.i_start
+    W_kappa = wk.kappa
+    W_ln = wk.ln
+    W_lt = wk.lt
+    W_nu_f = wk.nu_f
+    W_pos_f = wk.pos_f
+    W_pos_prev = wk.pos_prev
+    W_proj = wk.proj
+    W_q_base = wk.q_base
+    W_q_free = wk.q_free
+    W_q_prev = wk.q_prev
+    W_s0 = wk.s0
+    W_status = wk.status
+    W_tau_f = wk.tau_f
+    W_tip_prev = wk.tip_prev
+    W_w = wk.w
+    W_yv_start = wk.yv_start
+    h = M_h
+    pa = M_pa
+    st = D_st[0]
+    v = D_v
+    y = D_y
+    n_act = v.shape[0]
+    n_st = M_shape.s.size
+    res = model.resistance_ohm
+    inv_r = 1.0 / res
+    # 1. electrical (current at both ends of the step for the energy ledger)
+    for k in range(n_act):
+        W_i_start[k] = (u_in[k] - v[k]) * inv_r
+        W_yv_start[k] = act._leakage(v[k], pa) * v[k]
+    heun_step(v, y, u_in, h, pa)
+    for k in range(n_act):
+        i_end = (u_in[k] - v[k]) * inv_r
+        D_out[k].current_a = i_end
+        st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
+        st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
+        st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], pa) * v[k])
+    # 2. free prediction: strips ...
+    kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
+    for k in range(n_act):
+        kappa[k] = M_polarity[k] * y[k]
+        modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
+                      kappa[k], q_free)
+        place_model_strip(model, wk.vals, k, q_free, kappa[k], pos_f, nu_f, tau_f)
+    # ... and the rotor (implicit viscous + regularised Coulomb, load)
+    omega = st.omega_radps
+    b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
+        abs(omega), model.coulomb_velocity_epsilon_radps)
+    j_eff = model.inertia_kg_m2 + h * b_eff
+    load = st.load_torque_nm
+    omega_free = (model.inertia_kg_m2 * omega - h * load) / j_eff
+    phi0 = st.phi_rad
+    dphi_free = h * omega_free
+    beta = h * h / j_eff
+    # 3. contact candidates at the start of the step (a configuration without penetration,
+    # so that every normal is well defined), their gaps and slips carried to the end of the
+    # step by the free motion of the strip point less that of the tooth point
+    c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
+    m = data.n_ahead[0]
+    _copy_contacts(data.ahead, data.contacts, m)
+    D_n_contacts[0] = m
+    mu = model.friction_coefficient
+    g0 = W_g0[:m]
+    s0 = W_s0[:m]
+    closing = False                     # none closing: no force, no solve
+    for c in range(m):
+        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
+        dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
+        dy -= dphi_free * c_x[c, 0]
+        g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
+        s0[c] = -dx * c_n[c, 1] + dy * c_n[c, 0]
+        if g0[c] < 0.0:
+            closing = True
+    status = W_status[:m]
+    ln = W_ln[:m]
+    lt = W_lt[:m]
+    ln[:] = 0.0
+    lt[:] = 0.0
+    status[:] = OPEN
+    if closing:
+        _assemble(model, wk, m, 2, c_k, c_i, c_w, c_n, c_x, kappa, nu_f, tau_f, beta)
+        w = W_w[:2 * m, :2 * m]
+        # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
+        n_warm = D_n_warm[0]
+        for c in range(m):
+            guess = OPEN if g0[c] > 0.0 else STICK
+            for r in range(n_warm):
+                if D_warm_key[r] == D_c_key[c]:
+                    guess = D_warm_status[r]
+                    break
+            status[c] = guess
+        sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
+        if not ok:
+            st.lemke_solves += 1
+            sol_n, sol_t, ok = friction_lcp(w, g0, s0, mu, m, MAX_PIVOTS)
+            if not ok:
+                sol_n[:] = 0.0
+                sol_t[:] = 0.0
+                if projected_gauss_seidel(w, g0, s0, mu, m, sol_n, sol_t, PGS_SWEEPS) > 1e-9:
+                    st.solver_failures += 1
+        classify(w, g0, s0, mu, m, sol_n, sol_t, status)
+        ln[:] = sol_n
+        lt[:] = sol_t
+    active = 0
+    for c in range(m):
+        D_warm_key[c] = D_c_key[c]
+        D_warm_status[c] = status[c]
+        if ln[c] > 0.0:
+            active += 1
+    D_n_warm[0] = m
+    st.active_contacts = active
+    # 4. commit: forces onto the strips and the rotor
+    _zero(W_fmod)
+    _zero(D_axial)
+    for k in range(n_act):
+        W_fx_sum[k] = 0.0
+        W_fy_sum[k] = 0.0
+        W_has_force[k] = False
+    torque = _apply(model, data, wk, m, 2, ln, lt, c_k, c_i, c_w, tau_f, D_c_f)
+    _copy(D_pos, W_pos_prev)
+    _copy(D_q, W_q_prev)
+    for k in range(n_act):
+        W_tip_prev[k] = D_out[k].tip_deflection_m
+    _commit_strips(model, data, wk, q_free, W_q_prev, kappa, False)
+    omega_new = omega_free + h / j_eff * torque
+    phi_new = phi0 + h * omega_new
+    # 5. projection: where the committed configuration still penetrates (the linearised
+    # gaps of a large correction), a frictionless push-out at the committed configuration
+    # (the deepest penetration over every station and segment of every strip)
+    p = W_proj
+    pen = measure_contacts(D_pos, phi_new, model, data)
+    m2 = 0
+    if pen > PROJECTION_TOLERANCE_M:
+        m2 = data.n_ahead[0]
+        _copy_contacts(data.ahead, p, m2)
+        if m2 > 0:
+            st.projections += 1
+            _assemble(model, wk, m2, 1, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu,
+                      D_tau, beta)
+            z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
+            if ok:
+                _zero(W_fmod)
+                for k in range(n_act):
+                    W_has_force[k] = False
+                torque2 = _apply(model, data, wk, m2, 1, z, z, p.c_k, p.c_i, p.c_w,
+                                 D_tau, p.c_f)
+                torque += torque2
+                omega_new += h / j_eff * torque2
+                phi_new = phi0 + h * omega_new
+                _copy(D_q, W_q_base)
+                _commit_strips(model, data, wk, W_q_base, W_q_prev, kappa, True)
+                pen = measure_contacts(D_pos, phi_new, model, data)
+            else:
+                m2 = 0
+    st.projection_contacts = m2
+    dphi = phi_new - phi0
+    st.omega_radps = omega_new
+    st.phi_rad = phi_new
+    st.torque_nm = torque
+    st.contact_work_j += torque * dphi
+    st.friction_loss_j += h * b_eff * omega_new * omega_new
+    st.load_work_j += h * load * omega_new
+    st.time_s += h
+    _contact_work(data, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
+    if m2 > 0:
+        p = W_proj
+        _contact_work(data, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev, dphi)
+    # outputs
+    tip = n_st - 1
+    for k in range(n_act):
+        d = ((D_pos[k, tip, 0] - M_clamp[k, 0]) * M_n_dir[k, 0]
+             + (D_pos[k, tip, 1] - M_clamp[k, 1]) * M_n_dir[k, 1])
+        D_out[k].tip_deflection_m = d
+        D_out[k].tip_velocity_mps = (d - W_tip_prev[k]) / h
+        D_out[k].contact_force_n = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
+    rb = bounding_radius(M_geo) - M_geo.margin_m
+    for k in range(n_act):
+        if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
+            st.region_exits += 1          # the strip left its contact region (see reset)
+    st.penetration_m = pen
+    if pen > st.deepest_penetration_m:
+        st.deepest_penetration_m = pen
+    st.steps += 1
+
+
+@njit(cache=True)
+def fill_snapshot(u: np.ndarray, data: MotorData) -> None:
+    """Fill the MotorState rows from the data."""
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_out = data.out
+    D_snap = data.snap
+    D_v = data.v
+    D_y = data.y
+    snap = D_snap
+    for k in range(u.shape[0]):
+        snap[0, k] = u[k]
+        snap[1, k] = D_out[k].current_a
+        snap[2, k] = D_v[k]
+        snap[3, k] = D_y[k]
+        snap[4, k] = D_out[k].tip_deflection_m
+        snap[5, k] = D_out[k].tip_velocity_mps
+        snap[6, k] = D_out[k].contact_force_n
+
+
+@njit(cache=True)
+def motor_hold(model: MotorModel, data: MotorData, u: np.ndarray, n_steps: int) -> bool:
+    """Step ``n_steps`` with ``u`` held; fill the snapshot.
+
+    False (and nothing done) if ``u`` is not finite.
+    """
+    for k in range(u.shape[0]):
+        if not math.isfinite(u[k]):
+            return False
+    for _ in range(n_steps):
+        motor_step(model, data, u)
+    fill_snapshot(u, data)
+    return True
+
+
+@njit(cache=True)
+def motor_run(model: MotorModel, data: MotorData, u_series: np.ndarray,
+              rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
+    """Step through ``u_series`` (n_steps, N) and record every step."""
+    # tuple fields read once (each read in a loop would cost reference counts)
+    D_out = data.out
+    D_st = data.st
+    D_v = data.v
+    D_y = data.y
+    st = D_st[0]
+    for s in range(u_series.shape[0]):
+        motor_step(model, data, u_series[s])
+        rec_rotor[s, 0] = st.time_s
+        rec_rotor[s, 1] = st.phi_rad
+        rec_rotor[s, 2] = st.omega_radps
+        rec_rotor[s, 3] = st.torque_nm
+        rec_pen[s] = st.penetration_m
+        for k in range(D_v.shape[0]):
+            rec_act[s, k, 0] = u_series[s, k]
+            rec_act[s, k, 1] = D_out[k].current_a
+            rec_act[s, k, 2] = D_v[k]
+            rec_act[s, k, 3] = D_y[k]
+            rec_act[s, k, 4] = D_out[k].tip_deflection_m
+            rec_act[s, k, 5] = D_out[k].contact_force_n
+            rec_act[s, k, 6] = D_out[k].tip_velocity_mps
+
+
