@@ -226,7 +226,8 @@ class MotorSimulator:
         model = self.model(self.config.time_step_s)
         for k in range(n):
             place_model_strip(model, d.work.vals, k, d.q, 0.0, d.pos, d.nu, d.tau)
-        pen = measure_contacts(d.pos, 0.0, model, d)   # and the first step's candidates
+        # (the first step's contact candidates with it)
+        pen = measure_contacts(d.pos, 0.0, model.geo, d.ahead, d.n_ahead)
         if pen > 0.0:
             raise ConfigError(
                 f'{self.config.name}: at rest the strips reach {pen * 1e6:.1f} um into the '

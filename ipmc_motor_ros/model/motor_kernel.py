@@ -148,13 +148,7 @@ class Work(NamedTuple):
     nu_f: np.ndarray
     tau_f: np.ndarray
     pos_prev: np.ndarray
-    dirs: np.ndarray
-    arm: np.ndarray
-    has: np.ndarray
-    jac: np.ndarray
-    gen: np.ndarray
-    axl: np.ndarray
-    w: np.ndarray
+    dl: 'Delassus'
     g0: np.ndarray
     s0: np.ndarray
     status: np.ndarray
@@ -168,8 +162,24 @@ class Work(NamedTuple):
     q_prev: np.ndarray
     q_base: np.ndarray
     vals: np.ndarray          # (n_lin,) the mid-line functionals (kinematics.place_strip)
-    ab: np.ndarray            # (2, nr) the jacobian's integrals (kinematics.strip_jacobian)
     proj: Contacts            # the projection's contacts
+
+
+class Delassus(NamedTuple):
+    """Scratch of the contact solve's matrix.
+
+    The rows' directions, torque arms, modal and axial coefficients, the strips' jacobians
+    and the Delassus matrix itself.
+    """
+
+    dirs: np.ndarray          # (2 mc, 2)
+    arm: np.ndarray           # (2 mc,)
+    gen: np.ndarray           # (2 mc, nr)
+    axl: np.ndarray           # (2 mc, 2)
+    has: np.ndarray           # (N,) strips with a contact
+    jac: np.ndarray           # (N, n_st, nr, 2)
+    w: np.ndarray             # (2 mc, 2 mc)
+    ab: np.ndarray            # (2, nr) the jacobian's integrals (kinematics.strip_jacobian)
 
 
 def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> Work:
@@ -178,14 +188,16 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         i_start=np.zeros(n), yv_start=np.zeros(n), kappa=np.zeros(n),
         q_free=np.zeros((n, nr)), pos_f=np.zeros((n, n_st, 2)), nu_f=np.zeros((n, n_st, 2)),
         tau_f=np.zeros((n, n_st, 2)), pos_prev=np.zeros((n, n_st, 2)),
-        dirs=np.zeros((2 * mc, 2)), arm=np.zeros(2 * mc), has=np.zeros(n, dtype=np.bool_),
-        jac=np.zeros((n, n_st, nr, 2)), gen=np.zeros((2 * mc, nr)), axl=np.zeros((2 * mc, 2)),
-        w=np.zeros((2 * mc, 2 * mc)), g0=np.zeros(mc), s0=np.zeros(mc),
+        dl=Delassus(dirs=np.zeros((2 * mc, 2)), arm=np.zeros(2 * mc), gen=np.zeros((2 * mc, nr)),
+                    axl=np.zeros((2 * mc, 2)), has=np.zeros(n, dtype=np.bool_),
+                    jac=np.zeros((n, n_st, nr, 2)), w=np.zeros((2 * mc, 2 * mc)),
+                    ab=np.zeros((2, nr))),
+        g0=np.zeros(mc), s0=np.zeros(mc),
         status=np.zeros(mc, dtype=np.int64), ln=np.zeros(mc), lt=np.zeros(mc),
         fmod=np.zeros((n, nr)), fx_sum=np.zeros(n),
         fy_sum=np.zeros(n), tip_prev=np.zeros(n), has_force=np.zeros(n, dtype=np.bool_),
         q_prev=np.zeros((n, nr)), q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
-        ab=np.zeros((2, nr)), proj=new_contacts(mc, n_teeth, n_st))
+        proj=new_contacts(mc, n_teeth, n_st))
 
 
 @njit(cache=True)
@@ -227,14 +239,17 @@ def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
 
 
 @njit(cache=True, inline='always')
-def measure_contacts(pos: np.ndarray, phi: float, model: MotorModel, data: MotorData) -> float:
+def measure_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, ahead: Contacts,
+                     n_ahead: np.ndarray) -> float:
     """Return the deepest penetration of a configuration; its candidates into ``ahead``.
 
     The next step starts from them (the configuration it starts from), so the contact
-    geometry is evaluated once per step.
+    geometry is evaluated once per step. (Every helper of the step takes just the arrays it
+    uses: handing an inlined helper a whole bundle costs a reference count per array in it,
+    about 1 us per call for :class:`MotorData`, measured.)
     """
-    m, deepest = find_contacts(pos, phi, model.geo, MAX_CONTACTS, data.ahead)
-    data.n_ahead[0] = m
+    m, deepest = find_contacts(pos, phi, geo, MAX_CONTACTS, ahead)
+    n_ahead[0] = m
     return deepest
 
 
@@ -255,32 +270,21 @@ def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
 
 
 @njit(cache=True, inline='always')
-def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarray,
+def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,
+              shape: StripShape, dl: Delassus, m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
               kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float) -> None:
-    """Fill ``wk.dirs``, ``wk.arm``, ``wk.gen``, ``wk.axl`` and the Delassus matrix ``wk.w``.
+    """Fill ``dl.dirs``, ``dl.arm``, ``dl.gen``, ``dl.axl`` and the Delassus matrix ``dl.w``.
 
     Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
     holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
     share along the strip's tangent per station weight.
     """
-    # tuple fields read once (each read in a loop would cost reference counts)
-    M_c_ax = model.c_ax
-    M_e_dir = model.e_dir
-    M_g_curv = model.g_curv
-    M_inv_s = model.inv_s
-    M_n_dir = model.n_dir
-    M_shape = model.shape
-    W_arm = wk.arm
-    W_axl = wk.axl
-    W_dirs = wk.dirs
-    W_gen = wk.gen
-    W_has = wk.has
-    W_jac = wk.jac
-    W_w = wk.w
+    dirs, arm, gen, axl, has, jac, W_w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
+                                              dl.w, dl.ab)
+    M_c_ax, M_inv_s = c_ax, inv_s
     n_act = kappa.size
-    nr = M_g_curv.size
-    dirs, arm, gen, axl, has, jac = W_dirs, W_arm, W_gen, W_axl, W_has, W_jac
+    nr = inv_s.size
     nrow = n_dirs * m
     for r in range(m):
         dirs[r, 0] = c_n[r, 0]
@@ -295,7 +299,7 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
         has[c_k[c]] = True
     for k in range(n_act):
         if has[k]:
-            strip_jacobian(kappa[k], k, M_shape, M_e_dir, M_n_dir, nu, jac, wk.ab)
+            strip_jacobian(kappa[k], k, shape, e_dir, n_dir, nu, jac, ab)
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
     for r in range(nrow):
@@ -335,27 +339,19 @@ def _assemble(model: MotorModel, wk: 'Work', m: int, n_dirs: int, c_k: np.ndarra
 
 
 @njit(cache=True, inline='always')
-def _apply(model: MotorModel, data: MotorData, wk: 'Work', m: int, n_dirs: int,
+def _apply(dl: Delassus, axial: np.ndarray, fmod: np.ndarray, fx_sum: np.ndarray,
+           fy_sum: np.ndarray, has_force: np.ndarray, m: int, n_dirs: int,
            ln: np.ndarray, lt: np.ndarray, c_k: np.ndarray, c_i: np.ndarray,
            c_w: np.ndarray, tau: np.ndarray, c_f: np.ndarray) -> float:
     """Add contact forces to the strips; return their torque on the rotor.
 
-    ``ln`` (normal) and ``lt`` (tangential) go into the strips' modal forces ``wk.fmod``,
-    axial loads ``data.axial`` and resultants; ``c_f`` receives each contact's force on the
-    strip.
+    ``ln`` (normal) and ``lt`` (tangential) go into the strips' modal forces ``fmod``,
+    axial loads ``axial`` and resultants ``fx_sum``, ``fy_sum``; ``c_f`` receives each
+    contact's force on the strip.
     """
-    # tuple fields read once (each read in a loop would cost reference counts)
-    D_axial = data.axial
-    M_g_curv = model.g_curv
-    W_arm = wk.arm
-    W_dirs = wk.dirs
-    W_fmod = wk.fmod
-    W_fx_sum = wk.fx_sum
-    W_fy_sum = wk.fy_sum
-    W_gen = wk.gen
-    W_has_force = wk.has_force
-    nr = M_g_curv.size
-    dirs, arm, gen = W_dirs, W_arm, W_gen
+    dirs, arm, gen = dl.dirs, dl.arm, dl.gen
+    D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force = axial, fmod, fx_sum, fy_sum, has_force
+    nr = fmod.shape[1]
     torque = 0.0
     for c in range(m):
         k = c_k[c]
@@ -394,51 +390,42 @@ def _contact_displacement(c: int, k: int, c_i: np.ndarray, c_w: np.ndarray, pos_
 
 
 @njit(cache=True, inline='always')
-def _contact_work(data: MotorData, m: int, c_k: np.ndarray, c_i: np.ndarray,
+def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
                   c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
-                  dphi: float) -> None:
-    """Add the strips' work at the contacts and the contacts' loss over the step."""
-    # tuple fields read once (each read in a loop would cost reference counts)
-    D_pos = data.pos
-    D_st = data.st
-    st = D_st[0]
+                  dphi: float) -> tuple[float, float]:
+    """Return the strips' work at the contacts and the contacts' loss over the step."""
+    D_pos = pos
+    work = 0.0
+    loss = 0.0
     for c in range(m):
         fx = c_f[c, 0]
         fy = c_f[c, 1]
         if fx == 0.0 and fy == 0.0:
             continue
         dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, D_pos)
-        st.strip_work_j -= fx * dx + fy * dy
+        work -= fx * dx + fy * dy
         # relative displacement, strip point less tooth point (dphi z x x)
-        st.contact_loss_j -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
+        loss -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
+    return work, loss
 
 
 @njit(cache=True, inline='always')
-def _commit_strips(model: MotorModel, data: MotorData, wk: 'Work', q_base: np.ndarray,
-                   q_prev: np.ndarray, kappa: np.ndarray, only_forced: bool) -> None:
-    """Strip states from ``q_base`` and the modal forces; move the strips with forces.
+def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.ndarray,
+                   q_prev: np.ndarray, fmod: np.ndarray, has_force: np.ndarray,
+                   jac: np.ndarray, q_free: np.ndarray, pos_f: np.ndarray, nu_f: np.ndarray,
+                   tau_f: np.ndarray, q: np.ndarray, qd: np.ndarray, pos: np.ndarray,
+                   nu: np.ndarray, tau: np.ndarray, axial: np.ndarray, kappa: np.ndarray,
+                   only_forced: bool) -> None:
+    """Strip states ``q``, ``qd`` from ``q_base`` and the modal forces; move the strips.
 
     A strip with contact force moves from its free prediction by ``dp/dq (q - q_free)``,
     exact (the mid-line is affine in q at the step's curvature, whose normals and tangents
     it keeps; the jacobian is the one the contact solve used), plus its axial stretch.
     """
-    # tuple fields read once (each read in a loop would cost reference counts)
-    D_axial = data.axial
-    D_nu = data.nu
-    D_pos = data.pos
-    D_q = data.q
-    D_qd = data.qd
-    D_tau = data.tau
-    M_c_ax = model.c_ax
-    M_h = model.h
-    M_inv_s = model.inv_s
-    W_fmod = wk.fmod
-    W_has_force = wk.has_force
-    W_jac = wk.jac
-    W_nu_f = wk.nu_f
-    W_pos_f = wk.pos_f
-    W_q_free = wk.q_free
-    W_tau_f = wk.tau_f
+    D_axial, D_nu, D_pos, D_q, D_qd, D_tau = axial, nu, pos, q, qd, tau
+    M_c_ax, M_h, M_inv_s = c_ax, h, inv_s
+    W_fmod, W_has_force, W_jac, W_nu_f, W_pos_f, W_q_free, W_tau_f = (
+        fmod, has_force, jac, nu_f, pos_f, q_free, tau_f)
     h = M_h
     n_st = D_pos.shape[1]
     nr = D_q.shape[1]
@@ -468,6 +455,9 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     """Advance the whole motor one step (see the module docstring)."""
     wk = data.work
     # tuple fields read once (each read in a loop would cost reference counts)
+    D_ahead = data.ahead
+    D_n_ahead = data.n_ahead
+    D_contacts = data.contacts
     D_axial = data.axial
     D_c_f = data.contacts.c_f
     D_c_g = data.contacts.c_g
@@ -491,6 +481,10 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     D_warm_status = data.warm_status
     D_y = data.y
     M_clamp = model.clamp
+    M_c_ax = model.c_ax
+    M_e_dir = model.e_dir
+    W_vals = wk.vals
+    W_dl = wk.dl
     M_g_curv = model.g_curv
     M_geo = model.geo
     M_h = model.h
@@ -521,7 +515,7 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     W_status = wk.status
     W_tau_f = wk.tau_f
     W_tip_prev = wk.tip_prev
-    W_w = wk.w
+    W_w = W_dl.w
     W_yv_start = wk.yv_start
     h = M_h
     pa = M_pa
@@ -549,7 +543,8 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
         kappa[k] = M_polarity[k] * y[k]
         modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
                       kappa[k], q_free)
-        place_model_strip(model, wk.vals, k, q_free, kappa[k], pos_f, nu_f, tau_f)
+        place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f, nu_f, tau_f,
+                    W_vals)
     # ... and the rotor (implicit viscous + regularised Coulomb, load)
     omega = st.omega_radps
     b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
@@ -564,8 +559,8 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     # so that every normal is well defined), their gaps and slips carried to the end of the
     # step by the free motion of the strip point less that of the tooth point
     c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
-    m = data.n_ahead[0]
-    _copy_contacts(data.ahead, data.contacts, m)
+    m = D_n_ahead[0]
+    _copy_contacts(D_ahead, D_contacts, m)
     D_n_contacts[0] = m
     mu = model.friction_coefficient
     g0 = W_g0[:m]
@@ -586,7 +581,8 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     lt[:] = 0.0
     status[:] = OPEN
     if closing:
-        _assemble(model, wk, m, 2, c_k, c_i, c_w, c_n, c_x, kappa, nu_f, tau_f, beta)
+        _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w, c_n, c_x,
+                  kappa, nu_f, tau_f, beta)
         w = W_w[:2 * m, :2 * m]
         # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
         n_warm = D_n_warm[0]
@@ -624,40 +620,44 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
         W_fx_sum[k] = 0.0
         W_fy_sum[k] = 0.0
         W_has_force[k] = False
-    torque = _apply(model, data, wk, m, 2, ln, lt, c_k, c_i, c_w, tau_f, D_c_f)
+    torque = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m, 2, ln, lt, c_k,
+                    c_i, c_w, tau_f, D_c_f)
     _copy(D_pos, W_pos_prev)
     _copy(D_q, W_q_prev)
     for k in range(n_act):
         W_tip_prev[k] = D_out[k].tip_deflection_m
-    _commit_strips(model, data, wk, q_free, W_q_prev, kappa, False)
+    _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, W_dl.jac, q_free,
+                   pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False)
     omega_new = omega_free + h / j_eff * torque
     phi_new = phi0 + h * omega_new
     # 5. projection: where the committed configuration still penetrates (the linearised
     # gaps of a large correction), a frictionless push-out at the committed configuration
     # (the deepest penetration over every station and segment of every strip)
     p = W_proj
-    pen = measure_contacts(D_pos, phi_new, model, data)
+    pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
     m2 = 0
     if pen > PROJECTION_TOLERANCE_M:
-        m2 = data.n_ahead[0]
-        _copy_contacts(data.ahead, p, m2)
+        m2 = D_n_ahead[0]
+        _copy_contacts(D_ahead, p, m2)
         if m2 > 0:
             st.projections += 1
-            _assemble(model, wk, m2, 1, p.c_k, p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu,
-                      D_tau, beta)
+            _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m2, 1, p.c_k, p.c_i,
+                      p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
             z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
             if ok:
                 _zero(W_fmod)
                 for k in range(n_act):
                     W_has_force[k] = False
-                torque2 = _apply(model, data, wk, m2, 1, z, z, p.c_k, p.c_i, p.c_w,
-                                 D_tau, p.c_f)
+                torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m2,
+                                 1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
                 torque += torque2
                 omega_new += h / j_eff * torque2
                 phi_new = phi0 + h * omega_new
                 _copy(D_q, W_q_base)
-                _commit_strips(model, data, wk, W_q_base, W_q_prev, kappa, True)
-                pen = measure_contacts(D_pos, phi_new, model, data)
+                _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
+                               W_dl.jac, q_free, pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu,
+                               D_tau, D_axial, kappa, True)
+                pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
             else:
                 m2 = 0
     st.projection_contacts = m2
@@ -669,10 +669,15 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     st.friction_loss_j += h * b_eff * omega_new * omega_new
     st.load_work_j += h * load * omega_new
     st.time_s += h
-    _contact_work(data, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
+    work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
     if m2 > 0:
         p = W_proj
-        _contact_work(data, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev, dphi)
+        work2, loss2 = _contact_work(D_pos, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev,
+                                     dphi)
+        work += work2
+        loss += loss2
+    st.strip_work_j += work
+    st.contact_loss_j += loss
     # outputs
     tip = n_st - 1
     for k in range(n_act):

@@ -129,7 +129,7 @@ def load_mechanics(path: str | os.PathLike[str] | None = None) -> MechanicsParam
 # --------------------------------------------------------------------------- compiled step
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def modal_predict(pq: np.ndarray, pv: np.ndarray, inv_s: np.ndarray, g_curv: np.ndarray,
                   q: np.ndarray, qd: np.ndarray, k: int, kappa: float, out: np.ndarray) -> None:
     """Backward-Euler modal coordinates at the end of a step with no contact force.
@@ -142,7 +142,7 @@ def modal_predict(pq: np.ndarray, pv: np.ndarray, inv_s: np.ndarray, g_curv: np.
         out[k, m] = pq[m] * q[k, m] + pv[m] * qd[k, m] + inv_s[m] * g_curv[m] * kappa
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def modal_commit(inv_s: np.ndarray, q_free: np.ndarray, modal_force: np.ndarray,
                  q_prev: np.ndarray, k: int, dt: float, q: np.ndarray, qd: np.ndarray) -> None:
     """End of the step: the prediction plus the response to the modal force at its end.
