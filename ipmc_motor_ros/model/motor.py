@@ -10,7 +10,7 @@ angle ``theta_k``; its undeformed axis ``e_k`` points at the rotor centre, turne
 :class:`MotorSimulator` is the public face: it builds the strip model and the constant
 :class:`.motor_kernel.MotorModel` from a :class:`.motor_config.MotorConfig`, owns the
 changing :class:`.motor_kernel.MotorData` and steps them with the compiled
-:func:`.motor_kernel.motor_step` (its docstring has the step). Configuration
+:func:`.motor_kernel.motor_steps` (its module docstring has the step). Configuration
 (:mod:`.motor_config`), the state snapshot (:mod:`.motor_state`), the contact geometry
 (:mod:`.contact`) and solver (:mod:`.lcp`), the kinematics and the drawing
 (:mod:`.render`) live in modules of their own.

@@ -1,9 +1,9 @@
-"""The motor's compiled step: the constant model, the changing data, and ``motor_step``.
+"""The motor's compiled step: the constant model, the changing data, and ``motor_steps``.
 
 The constant model (:class:`MotorModel`, one per time step) is kept apart from the changing
 data (:class:`MotorData`), as MuJoCo's ``step(model, data)``; both are named bundles of
 arrays and scalars (the data's scalars one record of :data:`STATE_DTYPE`). One step of
-length h (:func:`motor_step`, compiled):
+length h (:func:`motor_steps`, compiled, which takes many in one call):
 
 1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
 2. Free prediction: each strip's reduced modal state advanced by backward Euler under its
@@ -138,7 +138,7 @@ class MotorData(NamedTuple):
 
 
 class Work(NamedTuple):
-    """Scratch arrays of :func:`motor_step`, allocated once per reset."""
+    """Scratch arrays of :func:`motor_steps`, allocated once per reset."""
 
     i_start: np.ndarray
     yv_start: np.ndarray
@@ -451,8 +451,16 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
 
 
 @njit(cache=True)
-def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
-    """Advance the whole motor one step (see the module docstring)."""
+def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_steps: int,
+                rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
+    """Advance the whole motor ``n_steps`` steps (each as in the module docstring).
+
+    ``u_series`` (n_u, N): the phase voltages of every step (n_u = n_steps), or one row held
+    (n_u = 1). With ``rec_rotor`` (n_steps, 4), ``rec_act`` (n_steps, N, 7) and
+    ``rec_pen`` (n_steps,) not empty, every step is recorded (rotor: time, angle, speed,
+    torque; actuators: :data:`.motor.TRACE_ACTUATOR_FIELDS`; the penetration). The bundles'
+    fields are read once, before the loop: each read costs a reference count.
+    """
     wk = data.work
     # tuple fields read once (each read in a loop would cost reference counts)
     D_ahead = data.ahead
@@ -526,174 +534,192 @@ def motor_step(model: MotorModel, data: MotorData, u_in: np.ndarray) -> None:
     n_st = M_shape.s.size
     res = model.resistance_ohm
     inv_r = 1.0 / res
-    # 1. electrical (current at both ends of the step for the energy ledger)
-    for k in range(n_act):
-        W_i_start[k] = (u_in[k] - v[k]) * inv_r
-        W_yv_start[k] = act._leakage(v[k], pa) * v[k]
-    heun_step(v, y, u_in, h, pa)
-    for k in range(n_act):
-        i_end = (u_in[k] - v[k]) * inv_r
-        D_out[k].current_a = i_end
-        st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
-        st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
-        st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], pa) * v[k])
-    # 2. free prediction: strips ...
-    kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
-    for k in range(n_act):
-        kappa[k] = M_polarity[k] * y[k]
-        modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
-                      kappa[k], q_free)
-        place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f, nu_f, tau_f,
-                    W_vals)
-    # ... and the rotor (implicit viscous + regularised Coulomb, load)
-    omega = st.omega_radps
-    b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
-        abs(omega), model.coulomb_velocity_epsilon_radps)
-    j_eff = model.inertia_kg_m2 + h * b_eff
-    load = st.load_torque_nm
-    omega_free = (model.inertia_kg_m2 * omega - h * load) / j_eff
-    phi0 = st.phi_rad
-    dphi_free = h * omega_free
-    beta = h * h / j_eff
-    # 3. contact candidates at the start of the step (a configuration without penetration,
-    # so that every normal is well defined), their gaps and slips carried to the end of the
-    # step by the free motion of the strip point less that of the tooth point
-    c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
-    m = D_n_ahead[0]
-    _copy_contacts(D_ahead, D_contacts, m)
-    D_n_contacts[0] = m
-    mu = model.friction_coefficient
-    g0 = W_g0[:m]
-    s0 = W_s0[:m]
-    closing = False                     # none closing: no force, no solve
-    for c in range(m):
-        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
-        dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
-        dy -= dphi_free * c_x[c, 0]
-        g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
-        s0[c] = -dx * c_n[c, 1] + dy * c_n[c, 0]
-        if g0[c] < 0.0:
-            closing = True
-    status = W_status[:m]
-    ln = W_ln[:m]
-    lt = W_lt[:m]
-    ln[:] = 0.0
-    lt[:] = 0.0
-    status[:] = OPEN
-    if closing:
-        _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w, c_n, c_x,
-                  kappa, nu_f, tau_f, beta)
-        w = W_w[:2 * m, :2 * m]
-        # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
-        n_warm = D_n_warm[0]
+    held = u_series.shape[0] == 1
+    record = rec_rotor.shape[0] > 0
+    for s_i in range(n_steps):
+        u_in = u_series[0 if held else s_i]
+        # 1. electrical (current at both ends of the step for the energy ledger)
+        for k in range(n_act):
+            W_i_start[k] = (u_in[k] - v[k]) * inv_r
+            W_yv_start[k] = act._leakage(v[k], pa) * v[k]
+        heun_step(v, y, u_in, h, pa)
+        for k in range(n_act):
+            i_end = (u_in[k] - v[k]) * inv_r
+            D_out[k].current_a = i_end
+            st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
+            st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
+            st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], pa) * v[k])
+        # 2. free prediction: strips ...
+        kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
+        for k in range(n_act):
+            kappa[k] = M_polarity[k] * y[k]
+            modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
+                          kappa[k], q_free)
+            place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f, nu_f,
+                        tau_f, W_vals)
+        # ... and the rotor (implicit viscous + regularised Coulomb, load)
+        omega = st.omega_radps
+        b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
+            abs(omega), model.coulomb_velocity_epsilon_radps)
+        j_eff = model.inertia_kg_m2 + h * b_eff
+        load = st.load_torque_nm
+        omega_free = (model.inertia_kg_m2 * omega - h * load) / j_eff
+        phi0 = st.phi_rad
+        dphi_free = h * omega_free
+        beta = h * h / j_eff
+        # 3. contact candidates at the start of the step (a configuration without penetration,
+        # so that every normal is well defined), their gaps and slips carried to the end of the
+        # step by the free motion of the strip point less that of the tooth point
+        c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
+        m = D_n_ahead[0]
+        _copy_contacts(D_ahead, D_contacts, m)
+        D_n_contacts[0] = m
+        mu = model.friction_coefficient
+        g0 = W_g0[:m]
+        s0 = W_s0[:m]
+        closing = False                     # none closing: no force, no solve
         for c in range(m):
-            guess = OPEN if g0[c] > 0.0 else STICK
-            for r in range(n_warm):
-                if D_warm_key[r] == D_c_key[c]:
-                    guess = D_warm_status[r]
-                    break
-            status[c] = guess
-        sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
-        if not ok:
-            st.lemke_solves += 1
-            sol_n, sol_t, ok = friction_lcp(w, g0, s0, mu, m, MAX_PIVOTS)
+            dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
+            dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
+            dy -= dphi_free * c_x[c, 0]
+            g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
+            s0[c] = -dx * c_n[c, 1] + dy * c_n[c, 0]
+            if g0[c] < 0.0:
+                closing = True
+        status = W_status[:m]
+        ln = W_ln[:m]
+        lt = W_lt[:m]
+        ln[:] = 0.0
+        lt[:] = 0.0
+        status[:] = OPEN
+        if closing:
+            _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w,
+                      c_n, c_x, kappa, nu_f, tau_f, beta)
+            w = W_w[:2 * m, :2 * m]
+            # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
+            n_warm = D_n_warm[0]
+            for c in range(m):
+                guess = OPEN if g0[c] > 0.0 else STICK
+                for r in range(n_warm):
+                    if D_warm_key[r] == D_c_key[c]:
+                        guess = D_warm_status[r]
+                        break
+                status[c] = guess
+            sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
             if not ok:
-                sol_n[:] = 0.0
-                sol_t[:] = 0.0
-                if projected_gauss_seidel(w, g0, s0, mu, m, sol_n, sol_t, PGS_SWEEPS) > 1e-9:
-                    st.solver_failures += 1
-        classify(w, g0, s0, mu, m, sol_n, sol_t, status)
-        ln[:] = sol_n
-        lt[:] = sol_t
-    active = 0
-    for c in range(m):
-        D_warm_key[c] = D_c_key[c]
-        D_warm_status[c] = status[c]
-        if ln[c] > 0.0:
-            active += 1
-    D_n_warm[0] = m
-    st.active_contacts = active
-    # 4. commit: forces onto the strips and the rotor
-    _zero(W_fmod)
-    _zero(D_axial)
-    for k in range(n_act):
-        W_fx_sum[k] = 0.0
-        W_fy_sum[k] = 0.0
-        W_has_force[k] = False
-    torque = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m, 2, ln, lt, c_k,
-                    c_i, c_w, tau_f, D_c_f)
-    _copy(D_pos, W_pos_prev)
-    _copy(D_q, W_q_prev)
-    for k in range(n_act):
-        W_tip_prev[k] = D_out[k].tip_deflection_m
-    _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, W_dl.jac, q_free,
-                   pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False)
-    omega_new = omega_free + h / j_eff * torque
-    phi_new = phi0 + h * omega_new
-    # 5. projection: where the committed configuration still penetrates (the linearised
-    # gaps of a large correction), a frictionless push-out at the committed configuration
-    # (the deepest penetration over every station and segment of every strip)
-    p = W_proj
-    pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
-    m2 = 0
-    if pen > PROJECTION_TOLERANCE_M:
-        m2 = D_n_ahead[0]
-        _copy_contacts(D_ahead, p, m2)
-        if m2 > 0:
-            st.projections += 1
-            _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m2, 1, p.c_k, p.c_i,
-                      p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
-            z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
-            if ok:
-                _zero(W_fmod)
-                for k in range(n_act):
-                    W_has_force[k] = False
-                torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m2,
-                                 1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
-                torque += torque2
-                omega_new += h / j_eff * torque2
-                phi_new = phi0 + h * omega_new
-                _copy(D_q, W_q_base)
-                _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
-                               W_dl.jac, q_free, pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu,
-                               D_tau, D_axial, kappa, True)
-                pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
-            else:
-                m2 = 0
-    st.projection_contacts = m2
-    dphi = phi_new - phi0
-    st.omega_radps = omega_new
-    st.phi_rad = phi_new
-    st.torque_nm = torque
-    st.contact_work_j += torque * dphi
-    st.friction_loss_j += h * b_eff * omega_new * omega_new
-    st.load_work_j += h * load * omega_new
-    st.time_s += h
-    work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
-    if m2 > 0:
+                st.lemke_solves += 1
+                sol_n, sol_t, ok = friction_lcp(w, g0, s0, mu, m, MAX_PIVOTS)
+                if not ok:
+                    sol_n[:] = 0.0
+                    sol_t[:] = 0.0
+                    if projected_gauss_seidel(w, g0, s0, mu, m, sol_n, sol_t, PGS_SWEEPS) > 1e-9:
+                        st.solver_failures += 1
+            classify(w, g0, s0, mu, m, sol_n, sol_t, status)
+            ln[:] = sol_n
+            lt[:] = sol_t
+        active = 0
+        for c in range(m):
+            D_warm_key[c] = D_c_key[c]
+            D_warm_status[c] = status[c]
+            if ln[c] > 0.0:
+                active += 1
+        D_n_warm[0] = m
+        st.active_contacts = active
+        # 4. commit: forces onto the strips and the rotor
+        _zero(W_fmod)
+        _zero(D_axial)
+        for k in range(n_act):
+            W_fx_sum[k] = 0.0
+            W_fy_sum[k] = 0.0
+            W_has_force[k] = False
+        torque = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m, 2, ln, lt, c_k,
+                        c_i, c_w, tau_f, D_c_f)
+        _copy(D_pos, W_pos_prev)
+        _copy(D_q, W_q_prev)
+        for k in range(n_act):
+            W_tip_prev[k] = D_out[k].tip_deflection_m
+        _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, W_dl.jac, q_free,
+                       pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False)
+        omega_new = omega_free + h / j_eff * torque
+        phi_new = phi0 + h * omega_new
+        # 5. projection: where the committed configuration still penetrates (the linearised
+        # gaps of a large correction), a frictionless push-out at the committed configuration
+        # (the deepest penetration over every station and segment of every strip)
         p = W_proj
-        work2, loss2 = _contact_work(D_pos, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev,
-                                     dphi)
-        work += work2
-        loss += loss2
-    st.strip_work_j += work
-    st.contact_loss_j += loss
-    # outputs
-    tip = n_st - 1
-    for k in range(n_act):
-        d = ((D_pos[k, tip, 0] - M_clamp[k, 0]) * M_n_dir[k, 0]
-             + (D_pos[k, tip, 1] - M_clamp[k, 1]) * M_n_dir[k, 1])
-        D_out[k].tip_deflection_m = d
-        D_out[k].tip_velocity_mps = (d - W_tip_prev[k]) / h
-        D_out[k].contact_force_n = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
-    rb = bounding_radius(M_geo) - M_geo.margin_m
-    for k in range(n_act):
-        if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
-            st.region_exits += 1          # the strip left its contact region (see reset)
-    st.penetration_m = pen
-    if pen > st.deepest_penetration_m:
-        st.deepest_penetration_m = pen
-    st.steps += 1
+        pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
+        m2 = 0
+        if pen > PROJECTION_TOLERANCE_M:
+            m2 = D_n_ahead[0]
+            _copy_contacts(D_ahead, p, m2)
+            if m2 > 0:
+                st.projections += 1
+                _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m2, 1, p.c_k, p.c_i,
+                          p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
+                z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
+                if ok:
+                    _zero(W_fmod)
+                    for k in range(n_act):
+                        W_has_force[k] = False
+                    torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m2,
+                                     1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
+                    torque += torque2
+                    omega_new += h / j_eff * torque2
+                    phi_new = phi0 + h * omega_new
+                    _copy(D_q, W_q_base)
+                    _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
+                                   W_dl.jac, q_free, pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu,
+                                   D_tau, D_axial, kappa, True)
+                    pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
+                else:
+                    m2 = 0
+        st.projection_contacts = m2
+        dphi = phi_new - phi0
+        st.omega_radps = omega_new
+        st.phi_rad = phi_new
+        st.torque_nm = torque
+        st.contact_work_j += torque * dphi
+        st.friction_loss_j += h * b_eff * omega_new * omega_new
+        st.load_work_j += h * load * omega_new
+        st.time_s += h
+        work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
+        if m2 > 0:
+            p = W_proj
+            work2, loss2 = _contact_work(D_pos, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev,
+                                         dphi)
+            work += work2
+            loss += loss2
+        st.strip_work_j += work
+        st.contact_loss_j += loss
+        # outputs
+        tip = n_st - 1
+        for k in range(n_act):
+            d = ((D_pos[k, tip, 0] - M_clamp[k, 0]) * M_n_dir[k, 0]
+                 + (D_pos[k, tip, 1] - M_clamp[k, 1]) * M_n_dir[k, 1])
+            D_out[k].tip_deflection_m = d
+            D_out[k].tip_velocity_mps = (d - W_tip_prev[k]) / h
+            D_out[k].contact_force_n = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
+        rb = bounding_radius(M_geo) - M_geo.margin_m
+        for k in range(n_act):
+            if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
+                st.region_exits += 1          # the strip left its contact region (see reset)
+        st.penetration_m = pen
+        if pen > st.deepest_penetration_m:
+            st.deepest_penetration_m = pen
+        st.steps += 1
+        if record:
+            rec_rotor[s_i, 0] = st.time_s
+            rec_rotor[s_i, 1] = st.phi_rad
+            rec_rotor[s_i, 2] = st.omega_radps
+            rec_rotor[s_i, 3] = st.torque_nm
+            rec_pen[s_i] = st.penetration_m
+            for k in range(n_act):
+                rec_act[s_i, k, 0] = u_in[k]
+                rec_act[s_i, k, 1] = D_out[k].current_a
+                rec_act[s_i, k, 2] = v[k]
+                rec_act[s_i, k, 3] = y[k]
+                rec_act[s_i, k, 4] = D_out[k].tip_deflection_m
+                rec_act[s_i, k, 5] = D_out[k].contact_force_n
+                rec_act[s_i, k, 6] = D_out[k].tip_velocity_mps
 
 
 @njit(cache=True)
@@ -724,8 +750,9 @@ def motor_hold(model: MotorModel, data: MotorData, u: np.ndarray, n_steps: int) 
     for k in range(u.shape[0]):
         if not math.isfinite(u[k]):
             return False
-    for _ in range(n_steps):
-        motor_step(model, data, u)
+    none = np.empty((0, 4))
+    motor_steps(model, data, u.reshape((1, u.shape[0])), n_steps, none,
+                np.empty((0, u.shape[0], 7)), np.empty(0))
     fill_snapshot(u, data)
     return True
 
@@ -733,27 +760,5 @@ def motor_hold(model: MotorModel, data: MotorData, u: np.ndarray, n_steps: int) 
 @njit(cache=True)
 def motor_run(model: MotorModel, data: MotorData, u_series: np.ndarray,
               rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
-    """Step through ``u_series`` (n_steps, N) and record every step."""
-    # tuple fields read once (each read in a loop would cost reference counts)
-    D_out = data.out
-    D_st = data.st
-    D_v = data.v
-    D_y = data.y
-    st = D_st[0]
-    for s in range(u_series.shape[0]):
-        motor_step(model, data, u_series[s])
-        rec_rotor[s, 0] = st.time_s
-        rec_rotor[s, 1] = st.phi_rad
-        rec_rotor[s, 2] = st.omega_radps
-        rec_rotor[s, 3] = st.torque_nm
-        rec_pen[s] = st.penetration_m
-        for k in range(D_v.shape[0]):
-            rec_act[s, k, 0] = u_series[s, k]
-            rec_act[s, k, 1] = D_out[k].current_a
-            rec_act[s, k, 2] = D_v[k]
-            rec_act[s, k, 3] = D_y[k]
-            rec_act[s, k, 4] = D_out[k].tip_deflection_m
-            rec_act[s, k, 5] = D_out[k].contact_force_n
-            rec_act[s, k, 6] = D_out[k].tip_velocity_mps
-
-
+    """Step through ``u_series`` (n_steps, N) and record every step (see motor_steps)."""
+    motor_steps(model, data, u_series, u_series.shape[0], rec_rotor, rec_act, rec_pen)
