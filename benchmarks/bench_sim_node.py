@@ -189,7 +189,7 @@ def main() -> int:
         print(f'free running (real_time_factor 0, all publishers, markers 10 Hz): '
               f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
               f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
-              f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 10x]')
+              f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
         rt = bench_real_time(probe, args.seconds)
         print(f'real time (with driver_node): sim CPU {rt["cpu_percent_one_core"]:.1f} % of '
               f'one core [goal <= 15 %]; joint_states period {rt["period_ms_mean"]:.3f} ms, '
