@@ -7,8 +7,9 @@ Prints, from one run on this machine:
   the actuator-only compiled step in the same run; the real-time factor;
 * the largest viscous friction at which paper_stepping still makes 90 deg stages, the
   highest step rate (shortest Ts) without lost steps, the pull-out torque against the step
-  rate, the tilt window, and paper_literal's stall (every run checked for contact: one
-  that penetrates is an error, not a figure).
+  rate, the windows of tilt, clamp radius and tooth height that still make 90 deg stages
+  (the shipped values' margins), and paper_literal's stall (every run checked for contact:
+  one that penetrates is an error, not a figure).
 
 Usage: python benchmarks/bench_motor.py [--quick]
 """
@@ -107,13 +108,36 @@ def main() -> None:
     for ts in (10.5, 12.5, 16.0, 25.0):
         print(f'  Ts {ts:5.1f} s ({2 / ts:.3f} stages/s): '
               f'{ch.pull_out_torque_nm(sim, ts):.2e} N m')
-    print('tilt window (90 deg stages at the paper drive; start at the nearest clear angle):')
-    for tilt in (3.0, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 8.0):
-        s = tilted(cfg, sim, tilt)
-        ok = s is not None and ch.makes_full_steps(s, cfg.drive.period_s)
-        start = '-' if s is None else \
-            f'{np.degrees(s.config.rotor_dynamics.initial_angle_rad):.1f}'
-        print(f'  tilt {tilt:4.1f} deg (start {start} deg): {"full steps" if ok else "lost"}')
+    print('geometry windows (90 deg stages at the paper drive; each variant started at the '
+          'nearest angle where the straight strips are clear of the teeth):')
+    rc0 = cfg.stator.clamp_radius_m
+    h0 = cfg.rotor.tooth_height_m
+    windows = (
+        ('tilt [deg]', np.degrees(cfg.stator.tilt_rad[0]),
+         (3.0, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 8.0),
+         lambda c, x: dataclasses.replace(c, stator=dataclasses.replace(
+             c.stator, tilt_rad=(np.radians(x),) * c.n_actuators))),
+        ('clamp radius [mm]', rc0 * 1e3,
+         tuple(round(rc0 * 1e3 + d, 2) for d in (-0.6, -0.4, -0.2, -0.1, 0.0, 0.1, 0.2, 0.4)),
+         lambda c, x: dataclasses.replace(c, stator=dataclasses.replace(
+             c.stator, clamp_radius_m=x * 1e-3))),
+        ('tooth height [mm]', h0 * 1e3,
+         tuple(round(h0 * 1e3 + d, 2) for d in (-0.6, -0.4, -0.2, -0.1, 0.0, 0.1, 0.2, 0.4)),
+         lambda c, x: dataclasses.replace(c, rotor=dataclasses.replace(
+             c.rotor, tooth_height_m=x * 1e-3))),
+    )
+    for label, shipped, values, change in windows:
+        good = []
+        for x in values:
+            s = started_clear(change(cfg, x), sim)
+            ok = s is not None and ch.makes_full_steps(s, cfg.drive.period_s)
+            start = '-' if s is None else \
+                f'{np.degrees(s.config.rotor_dynamics.initial_angle_rad):.1f}'
+            print(f'  {label} {x:7.2f} (start {start} deg): {"full steps" if ok else "lost"}')
+            if ok:
+                good.append(x)
+        span = f'{min(good):.2f} to {max(good):.2f}' if good else 'none'
+        print(f'  -> {label}: full steps for {span} of those tried; shipped {shipped:.2f}')
     lit = mm.MotorSimulator(mm.load_motor_config('paper_literal'))
     tr = ch.run_open_loop(lit, 12.5, periods=4)
     ang = np.degrees(tr['rotor_angle_rad'])
@@ -126,21 +150,19 @@ def main() -> None:
           f'{sim.contact_stats["projections"]}')
 
 
-def tilted(cfg, sim, tilt_deg):
-    """Return a simulator of ``cfg`` at another tilt, started at the nearest clear angle."""
+def started_clear(base, sim):
+    """Return a simulator of ``base`` started at the nearest clear angle (1 deg steps)."""
     from ipmc_motor_ros.model.errors import ConfigError
-    stator = dataclasses.replace(cfg.stator, tilt_rad=(np.radians(tilt_deg),) * cfg.n_actuators)
-    base = dataclasses.replace(cfg, stator=stator)
     for step in [0] + [sign * k for k in range(1, 60) for sign in (1, -1)]:
-        dyn = dataclasses.replace(cfg.rotor_dynamics, initial_angle_rad=(
-            cfg.rotor_dynamics.initial_angle_rad + np.radians(step)))
+        dyn = dataclasses.replace(base.rotor_dynamics, initial_angle_rad=(
+            base.rotor_dynamics.initial_angle_rad + np.radians(step)))
         try:
+            # (a strip model for other contact stations is built anew)
             return mm.MotorSimulator(dataclasses.replace(base, rotor_dynamics=dyn),
                                      strip_model=sim.strip_model)
         except ConfigError:
             continue
     return None
-
 
 if __name__ == '__main__':
     main()

@@ -158,7 +158,7 @@ def test_strip_pressed_by_a_tooth_deflects_by_the_point_compliance(tmp_path):
     bent = sim.strip_centerlines(2001)
     length = cfg.actuator.geometry.length_m
     s_grid = np.linspace(0.0, length, 2001)
-    for k, _, _, x, f in contacts:
+    for k, _, _, x, f, _n in contacts:
         n_dir = np.array([straight[k, -1, 1] - straight[k, 0, 1],
                           -(straight[k, -1, 0] - straight[k, 0, 0])]) / length
         # the station nearest the contact point, along the strip
@@ -187,7 +187,7 @@ def test_tooth_corners_push_the_strip_body_normal_to_it(stepping):
         state = stepping.state
         corners = [c for p in teeth_polygons(cfg, state.rotor_angle_rad) for c in p[1:3]]
         lines = stepping.strip_centerlines(2001)[:, :, :2]
-        for k, kind, _, x, f in stepping.contacts():
+        for k, kind, _, x, f, _n in stepping.contacts():
             if kind != 'corner':
                 continue
             seen += 1
@@ -223,12 +223,29 @@ def test_contact_friction_is_bounded_and_dissipates(stepping):
     assert 0.0 < mu < 1.0
     stepping.reset()
     u = dr.OpenLoopDrive.from_config(cfg).series(12500, DT)
+    sticking = slipping = 0
     for s in range(0, 12500, 50):
         stepping.run(u[s:s + 50])
         for c in stepping.contacts():
-            assert np.hypot(*c.force_n) > 0.0
+            # Coulomb: the force pushes (along the normal it was solved on) and its
+            # tangential part is within mu times its normal part; on the cone's edge the
+            # contact slips, inside it sticks
+            fn = c.force_n @ c.normal
+            ft = c.force_n @ np.array([-c.normal[1], c.normal[0]])
+            assert fn > 0.0 and abs(ft) <= mu * fn * (1 + 1e-9) + 1e-15
+            if abs(ft) >= mu * fn * (1 - 1e-9):
+                slipping += 1
+            else:
+                sticking += 1
+    # By hand: a tooth that moves a strip sideways can only be held (stick) by a force
+    # nearly along the strip, since the strip's axial stiffness E A / s exceeds its
+    # lateral stiffness near the tip, 3 E I / s^3, by 4 (s / t)^2 ~ 1e5 (s ~ 35 mm, t =
+    # 180 um): far outside a 0.3 friction cone. So the pushing contacts slip, on the
+    # cone's edge; stick is the exception (a contact that has just closed).
+    assert slipping >= 0.9 * (slipping + sticking) and slipping > 100
     e = stepping.energy()
-    # the strips' work at the contacts = what the rotor receives + what the contacts lose
+    # action and reaction: the torque on the rotor is the moment of the forces on the
+    # strips, so the strips' work at the contacts is the rotor's plus what the contacts lose
     assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
     assert e.contact_loss_j > 0.0
     # and without friction the contacts lose less (only the inelastic impacts)
@@ -239,7 +256,9 @@ def test_contact_friction_is_bounded_and_dissipates(stepping):
     # (what is left without friction: the perfectly inelastic impacts, and a sliver below
     # zero from the linearised gaps of the position-level contact)
     assert abs(e0.contact_loss_j) < min(0.01 * e0.strip_work_j, 0.1 * e.contact_loss_j)
-    assert e0.strip_work_j == pytest.approx(e0.contact_work_j + e0.contact_loss_j, rel=1e-9)
+    for c in sim0.contacts():                        # no friction: along the normal only
+        n, f = c.normal, c.force_n
+        assert abs(n[0] * f[1] - n[1] * f[0]) <= 1e-12 * np.hypot(*f)
 
 
 def test_energy_ledger_closes_with_friction_and_load(stepping):
@@ -254,7 +273,6 @@ def test_energy_ledger_closes_with_friction_and_load(stepping):
     rotor = e.rotor_kinetic_j + e.friction_loss_j + e.load_work_j
     assert e.contact_work_j >= rotor * (1 - 1e-6)
     assert e.contact_work_j == pytest.approx(rotor, rel=1e-3)
-    assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
     # the whole inequality: inputs (the electrical port and the strips' one-way work) cover
     # what is stored, dissipated in the circuit, at the contacts and in the rotor, and the
     # load's work

@@ -55,9 +55,9 @@ class Contacts(NamedTuple):
     Per candidate: strip ``c_k``, stations ``c_i`` (.., 2) and weights ``c_w`` (the contact
     point is their weighted mean on the mid-line), normal ``c_n`` (rotor to strip), the
     point on the rotor surface ``c_x``, the gap ``c_g``, an identity ``c_key`` stable from
-    step to step, and the force on the strip ``c_f`` (filled by the contact solve); the
-    tooth frames ``teeth`` (n_teeth, 6: cos, sin, both top corners) and the stations'
-    ``near`` flags are scratch.
+    step to step, and the force on the strip ``c_f`` (filled by the contact solve). Scratch:
+    the tooth frames ``frames`` (n_teeth, 2: cos, sin of the tooth angle), their top
+    ``corners`` (n_teeth, 2, 2) and the stations' ``near`` flags.
     """
 
     c_k: np.ndarray
@@ -68,7 +68,8 @@ class Contacts(NamedTuple):
     c_g: np.ndarray
     c_key: np.ndarray
     c_f: np.ndarray
-    teeth: np.ndarray
+    frames: np.ndarray
+    corners: np.ndarray
     near: np.ndarray
 
 
@@ -78,7 +79,8 @@ def new_contacts(capacity: int, n_teeth: int, n_stations: int) -> Contacts:
     return Contacts(c_k=np.zeros(mc, dtype=np.int64), c_i=np.zeros((mc, 2), dtype=np.int64),
                     c_w=np.zeros((mc, 2)), c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)),
                     c_g=np.zeros(mc), c_key=np.zeros(mc, dtype=np.int64),
-                    c_f=np.zeros((mc, 2)), teeth=np.zeros((n_teeth, 6)),
+                    c_f=np.zeros((mc, 2)), frames=np.zeros((n_teeth, 2)),
+                    corners=np.zeros((n_teeth, 2, 2)),
                     near=np.zeros(n_stations, dtype=np.bool_))
 
 
@@ -152,7 +154,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     """
     c_k, c_i, c_w, c_n, c_x, c_g, c_key = (out.c_k, out.c_i, out.c_w, out.c_n, out.c_x,
                                            out.c_g, out.c_key)
-    teeth = out.teeth
+    frames = out.frames
+    corners = out.corners
     near = out.near
     nt = geo.n_teeth
     hh = geo.half_thickness_m
@@ -170,12 +173,12 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     deepest = 0.0
     for j in range(nt):
         c, s = tooth_frame(phi, geo, j)
-        teeth[j, 0] = c
-        teeth[j, 1] = s
+        frames[j, 0] = c
+        frames[j, 1] = s
         for a in range(2):
             side = 2.0 * a - 1.0
-            teeth[j, 2 + 2 * a] = r_tip * c - side * half * s
-            teeth[j, 3 + 2 * a] = r_tip * s + side * half * c
+            corners[j, a, 0] = r_tip * c - side * half * s
+            corners[j, a, 1] = r_tip * s + side * half * c
     for k in range(n_act):
         any_near = False
         for i in range(n_st):
@@ -196,8 +199,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                                  ((k * 1024 + i) * 128 + nt) * 4 + KIND_STATION,
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key)
             for j in range(nt):
-                c = teeth[j, 0]
-                s = teeth[j, 1]
+                c = frames[j, 0]
+                s = frames[j, 1]
                 rho = px * c + py * s
                 tau = -px * s + py * c
                 if rho > r_tip + reach or abs(tau) > half + reach:
@@ -220,11 +223,11 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
         # each tooth top corner against the nearest point of the whole polyline (a station
         # or a point between two), when that point lies in the corner's region
         for j in range(nt):
-            c = teeth[j, 0]
-            s = teeth[j, 1]
+            c = frames[j, 0]
+            s = frames[j, 1]
             for a in range(2):
-                cx = teeth[j, 2 + 2 * a]
-                cy = teeth[j, 3 + 2 * a]
+                cx = corners[j, a, 0]
+                cy = corners[j, a, 1]
                 best = np.inf
                 best_i = -1
                 best_t = 0.0

@@ -43,6 +43,8 @@ N_MOMENTS = 14
 #: default; the motor's closely spaced contact stations take one (the midpoint rule's error
 #: there is below 1e-10 m).
 GAUSS_POINTS = 3
+#: Below this |kappa s| the arc's (X, D) come from their series (error below 1e-17 relative).
+ARC_SERIES_BELOW = 1e-4
 
 
 @njit(cache=True)
@@ -52,13 +54,26 @@ def arc_point(kappa: float, s: float) -> tuple[float, float, float, float]:
     The arc has curvature ``kappa``, leaves the origin along +X and bends towards +D
     (theta = kappa s).
     """
-    th = kappa * s
-    c = math.cos(th)
-    sn = math.sin(th)
-    if abs(th) < 1e-4:
+    c = math.cos(kappa * s)
+    sn = math.sin(kappa * s)
+    small = abs(kappa * s) < ARC_SERIES_BELOW
+    x, d = arc_xd(kappa, 0.0 if small else 1.0 / kappa, s, c, sn, small)
+    return x, d, c, sn
+
+
+@njit(cache=True, inline='always')
+def arc_xd(kappa: float, inv_kappa: float, s: float, c: float, sn: float,
+           small: bool) -> tuple[float, float]:
+    """``(X, D)`` of the arc at ``s`` from ``cos, sin`` of ``kappa s`` (the one arc formula).
+
+    ``small``: ``|kappa s|`` below :data:`ARC_SERIES_BELOW`, where ``(1 - cos)/kappa`` would
+    lose digits and the series is used.
+    """
+    if small:
+        th = kappa * s
         t2 = th * th
-        return s * (1.0 - t2 / 6.0), s * th * (0.5 - t2 / 24.0), c, sn
-    return sn / kappa, (1.0 - c) / kappa, c, sn
+        return s * (1.0 - t2 / 6.0), s * th * (0.5 - t2 / 24.0)
+    return sn * inv_kappa, (1.0 - c) * inv_kappa
 
 
 @njit(cache=True)
@@ -232,7 +247,7 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
         half = 0.5 * kappa * (s_[1] - s_[0])
         ch = math.cos(half)
         sh = math.sin(half)
-    small = abs(kappa * s_[s_.size - 1]) < 1e-4
+    small = abs(kappa * s_[s_.size - 1]) < ARC_SERIES_BELOW
     inv_k = 0.0 if small else 1.0 / kappa
     j = 0
     for i in range(s_.size):
@@ -256,15 +271,7 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
             c = math.cos(kappa * s_[i])
             sn = math.sin(kappa * s_[i])
         w = vals[n_mom + n_g + i]
-        si = s_[i]
-        if small:
-            th = kappa * si
-            t2 = th * th
-            x = si * (1.0 - t2 / 6.0)
-            d = si * th * (0.5 - t2 / 24.0)
-        else:
-            x = sn * inv_k
-            d = (1.0 - c) * inv_k
+        x, d = arc_xd(kappa, inv_k, s_[i], c, sn, small)
         nx = -sn * e0 + c * n0
         ny = -sn * e1 + c * n1
         nu[k, i, 0] = nx

@@ -103,8 +103,9 @@ class Contact(NamedTuple):
 
     ``strip`` (0-based); ``kind``: ``'tooth'`` (a station on a flank or the top face),
     ``'corner'`` (a tooth's top corner on the strip between two stations) or ``'hub'``;
-    ``tooth`` (0-based, -1 for the hub); the point on the rotor surface and the force on
-    the strip (motor frame, m and N).
+    ``tooth`` (0-based, -1 for the hub); the point on the rotor surface, the force on
+    the strip and the contact normal (unit, from the rotor into the strip) the force was
+    solved along, in the motor frame (m, N).
     """
 
     strip: int
@@ -112,6 +113,7 @@ class Contact(NamedTuple):
     tooth: int
     point_m: np.ndarray
     force_n: np.ndarray
+    normal: np.ndarray
 
 
 class MotorSimulator:
@@ -157,14 +159,23 @@ class MotorSimulator:
         s = self.contact_stations_m
         ea = config.mechanics.material.youngs_modulus_pa * geom.width_m * geom.thickness_m
         self._ea = ea
-        self._const = dict(
-            pa=config.actuator.coefficients(),
+        # the model's parts that do not depend on the time step (model() adds those that do)
+        rd = config.rotor_dynamics
+        nan = np.full(sm.n_dofs, np.nan)
+        self._base = MotorModel(
+            h=math.nan, pa=config.actuator.coefficients(),
             polarity=np.array(config.stator.polarity, dtype=np.float64),
             clamp=clamp, e_dir=e_dir, n_dir=n_dir,
             shape=build_shape(s, sm.midline_rows, sm.element_edges_m,
                               sm.static_curvature_response, points=1, split_elements=False),
-            g_curv=np.ascontiguousarray(sm.curvature_load),
-            c_ax=np.minimum.outer(s, s) / ea, geo=geo)
+            g_curv=np.ascontiguousarray(sm.curvature_load), pq=nan, pv=nan, inv_s=nan,
+            c_ax=np.minimum.outer(s, s) / ea, geo=geo,
+            inertia_kg_m2=self.rotor_mass.polar_inertia_kg_m2,
+            viscous_friction_nms=rd.viscous_friction_nms,
+            coulomb_friction_nm=rd.coulomb_friction_nm,
+            coulomb_velocity_epsilon_radps=rd.coulomb_velocity_epsilon_radps,
+            resistance_ohm=config.actuator.resistance_ohm,
+            friction_coefficient=config.contact.friction_coefficient)
         self._models: dict[float, MotorModel] = {}
         self._load_torque = config.rotor_dynamics.load_torque_nm
         self._centerline_shapes: dict[int, StripShape] = {}
@@ -189,17 +200,8 @@ class MotorSimulator:
         dt = float(dt_s)
         entry = self._models.get(dt)
         if entry is None:
-            c = self.config
             pq, pv, inv_s = self.strip_model.modal_step(dt)
-            entry = MotorModel(h=dt, pq=pq, pv=pv, inv_s=inv_s,
-                               inertia_kg_m2=self.rotor_mass.polar_inertia_kg_m2,
-                               viscous_friction_nms=c.rotor_dynamics.viscous_friction_nms,
-                               coulomb_friction_nm=c.rotor_dynamics.coulomb_friction_nm,
-                               coulomb_velocity_epsilon_radps=(
-                                   c.rotor_dynamics.coulomb_velocity_epsilon_radps),
-                               resistance_ohm=c.actuator.resistance_ohm,
-                               friction_coefficient=c.contact.friction_coefficient,
-                               **self._const)
+            entry = self._base._replace(h=dt, pq=pq, pv=pv, inv_s=inv_s)
             self._models[dt] = entry
         return entry
 
@@ -220,7 +222,7 @@ class MotorSimulator:
             n_contacts=np.zeros(1, dtype=np.int64), ahead=new_contacts(mc, nt, n_st),
             n_ahead=np.zeros(1, dtype=np.int64), snap=np.zeros((SNAPSHOT_ROWS, n)),
             axial=np.zeros((n, n_st)),
-            work=new_work(n, n_st, nr, mc, self._const['shape'].lin_t.shape[1], nt))
+            work=new_work(n, n_st, nr, mc, self._base.shape.lin_t.shape[1], nt))
         d = self._data
         d.st[0]['load_torque_nm'] = self._load_torque
         model = self.model(self.config.time_step_s)
@@ -318,7 +320,9 @@ class MotorSimulator:
         return self._snapshot()
 
     def _snapshot(self) -> MotorState:
-        phi, omega, t, torque = self._data.st[0].tolist()[:4]
+        st = self._data.st[0]
+        phi, omega, t, torque = (float(st['phi_rad']), float(st['omega_radps']),
+                                 float(st['time_s']), float(st['torque_nm']))
         rows = self._data.snap.copy()
         rows.setflags(write=False)
         return _new_state(MotorState, (t, phi, omega, torque, self._load_torque, rows))
@@ -388,10 +392,12 @@ class MotorSimulator:
                     continue
                 kind, tooth = decode_key(int(lst.c_key[c]), nt)
                 out.append(Contact(strip=int(lst.c_k[c]), kind=kind, tooth=tooth,
-                                   point_m=lst.c_x[c].copy(), force_n=f.copy()))
+                                   point_m=lst.c_x[c].copy(), force_n=f.copy(),
+                                   normal=lst.c_n[c].copy()))
         return out
 
-    def _shape_at(self, s: np.ndarray) -> StripShape:
+    def shape_at(self, s: np.ndarray) -> StripShape:
+        """Return the :class:`.kinematics.StripShape` of stations ``s`` (m from the clamp)."""
         sm = self.strip_model
         return build_shape(s, sm.midline_rows, sm.element_edges_m,
                            sm.static_curvature_response)
@@ -408,23 +414,33 @@ class MotorSimulator:
         shape = self._centerline_shapes.get(int(n_points))
         if shape is None:
             s = np.linspace(0.0, self.config.actuator.geometry.length_m, int(n_points))
-            shape = self._centerline_shapes[int(n_points)] = self._shape_at(s)
-        c = self._const
-        n = shape.s.size
-        out = np.zeros((self.n_actuators, n, 3))
-        n_act = self.n_actuators
-        pos = np.empty((n_act, n, 2))
-        nu = np.empty((n_act, n, 2))
-        tau = np.empty((n_act, n, 2))
-        vals = np.empty(shape.lin_t.shape[1])
-        for k in range(n_act):
-            kap = float(c['polarity'][k] * self._data.y[k])
-            place_strip(kap, self._data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'],
-                        pos, nu, tau, vals)
+            shape = self._centerline_shapes[int(n_points)] = self.shape_at(s)
+        pos, _, tau = self.midlines_at(shape)
+        out = np.zeros((self.n_actuators, shape.s.size, 3))
+        for k in range(self.n_actuators):
             # the axial compression under the last contact forces (tiny: s / (E A) F)
-            stretch = np.minimum.outer(shape.s, c['shape'].s) @ self._data.axial[k] / self._ea
+            stretch = (np.minimum.outer(shape.s, self._base.shape.s) @ self._data.axial[k]
+                       / self._ea)
             out[k, :, :2] = pos[k] + stretch[:, None] * tau[k]
         return out
+
+    def midlines_at(self, shape: StripShape) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the strips' mid-line points, normals, tangents (N, n, 2) at ``shape``.
+
+        The kinematics the contact model uses (:func:`.kinematics.place_strip`), at the
+        stations of ``shape`` (from :meth:`shape_at`), without the axial stretch.
+        """
+        b = self._base
+        n_act = self.n_actuators
+        pos = np.empty((n_act, shape.s.size, 2))
+        nu = np.empty_like(pos)
+        tau = np.empty_like(pos)
+        vals = np.empty(shape.lin_t.shape[1])
+        for k in range(n_act):
+            kap = float(b.polarity[k] * self._data.y[k])
+            place_strip(kap, self._data.q, k, shape, b.clamp, b.e_dir, b.n_dir, pos, nu, tau,
+                        vals)
+        return pos, nu, tau
 
     def strip_triangles(self) -> list[np.ndarray]:
         """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame)."""

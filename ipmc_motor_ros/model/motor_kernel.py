@@ -280,9 +280,8 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
     holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
     share along the strip's tangent per station weight.
     """
-    dirs, arm, gen, axl, has, jac, W_w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
-                                              dl.w, dl.ab)
-    M_c_ax, M_inv_s = c_ax, inv_s
+    dirs, arm, gen, axl, has, jac, w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
+                                            dl.w, dl.ab)
     n_act = kappa.size
     nr = inv_s.size
     nrow = n_dirs * m
@@ -313,7 +312,6 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
             for mm in range(nr):
                 gen[r, mm] += wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
             axl[r, a] = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
-    w = W_w
     for r in range(nrow):
         cr = r if r < m else r - m
         for s in range(r, nrow):
@@ -321,11 +319,11 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
             acc = beta * arm[r] * arm[s]
             if c_k[cr] == c_k[cs]:
                 for mm in range(nr):
-                    acc += gen[r, mm] * gen[s, mm] * M_inv_s[mm]
+                    acc += gen[r, mm] * gen[s, mm] * inv_s[mm]
                 for a in range(2):
                     i = c_i[cr, a]
                     for b in range(2):
-                        acc += axl[r, a] * axl[s, b] * M_c_ax[i, c_i[cs, b]]
+                        acc += axl[r, a] * axl[s, b] * c_ax[i, c_i[cs, b]]
             w[r, s] = acc
             w[s, r] = acc
     # a contact compliance far below the strips' and the rotor's: two nearly coincident
@@ -350,7 +348,6 @@ def _apply(dl: Delassus, axial: np.ndarray, fmod: np.ndarray, fx_sum: np.ndarray
     contact's force on the strip.
     """
     dirs, arm, gen = dl.dirs, dl.arm, dl.gen
-    D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force = axial, fmod, fx_sum, fy_sum, has_force
     nr = fmod.shape[1]
     torque = 0.0
     for c in range(m):
@@ -363,16 +360,16 @@ def _apply(dl: Delassus, axial: np.ndarray, fmod: np.ndarray, fx_sum: np.ndarray
         if fx == 0.0 and fy == 0.0:
             continue
         torque -= ln[c] * arm[c] + t_share * arm[m + c]
-        W_fx_sum[k] += fx
-        W_fy_sum[k] += fy
-        W_has_force[k] = True
+        fx_sum[k] += fx
+        fy_sum[k] += fy
+        has_force[k] = True
         for a in range(2):
             i = c_i[c, a]
-            D_axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
+            axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
         for mm in range(nr):
-            W_fmod[k, mm] += ln[c] * gen[c, mm]
+            fmod[k, mm] += ln[c] * gen[c, mm]
             if n_dirs == 2:
-                W_fmod[k, mm] += t_share * gen[m + c, mm]
+                fmod[k, mm] += t_share * gen[m + c, mm]
     return torque
 
 
@@ -394,7 +391,6 @@ def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
                   c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
                   dphi: float) -> tuple[float, float]:
     """Return the strips' work at the contacts and the contacts' loss over the step."""
-    D_pos = pos
     work = 0.0
     loss = 0.0
     for c in range(m):
@@ -402,7 +398,7 @@ def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
         fy = c_f[c, 1]
         if fx == 0.0 and fy == 0.0:
             continue
-        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, D_pos)
+        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, pos)
         work -= fx * dx + fy * dy
         # relative displacement, strip point less tooth point (dphi z x x)
         loss -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
@@ -422,32 +418,27 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
     exact (the mid-line is affine in q at the step's curvature, whose normals and tangents
     it keeps; the jacobian is the one the contact solve used), plus its axial stretch.
     """
-    D_axial, D_nu, D_pos, D_q, D_qd, D_tau = axial, nu, pos, q, qd, tau
-    M_c_ax, M_h, M_inv_s = c_ax, h, inv_s
-    W_fmod, W_has_force, W_jac, W_nu_f, W_pos_f, W_q_free, W_tau_f = (
-        fmod, has_force, jac, nu_f, pos_f, q_free, tau_f)
-    h = M_h
-    n_st = D_pos.shape[1]
-    nr = D_q.shape[1]
+    n_st = pos.shape[1]
+    nr = q.shape[1]
     for k in range(kappa.size):
-        if only_forced and not W_has_force[k]:
+        if only_forced and not has_force[k]:
             continue
-        modal_commit(M_inv_s, q_base, W_fmod, q_prev, k, h, D_q, D_qd)
+        modal_commit(inv_s, q_base, fmod, q_prev, k, h, q, qd)
         for i in range(n_st):
-            px = W_pos_f[k, i, 0]
-            py = W_pos_f[k, i, 1]
-            if W_has_force[k]:
+            px = pos_f[k, i, 0]
+            py = pos_f[k, i, 1]
+            if has_force[k]:
                 for mm in range(nr):
-                    dq = D_q[k, mm] - W_q_free[k, mm]
-                    px += W_jac[k, i, mm, 0] * dq
-                    py += W_jac[k, i, mm, 1] * dq
-            D_pos[k, i, 0] = px
-            D_pos[k, i, 1] = py
+                    dq = q[k, mm] - q_free[k, mm]
+                    px += jac[k, i, mm, 0] * dq
+                    py += jac[k, i, mm, 1] * dq
+            pos[k, i, 0] = px
+            pos[k, i, 1] = py
             for a in range(2):
-                D_nu[k, i, a] = W_nu_f[k, i, a]
-                D_tau[k, i, a] = W_tau_f[k, i, a]
-        if W_has_force[k]:
-            _axial_stretch(M_c_ax, D_axial, k, D_tau, D_pos)
+                nu[k, i, a] = nu_f[k, i, a]
+                tau[k, i, a] = tau_f[k, i, a]
+        if has_force[k]:
+            _axial_stretch(c_ax, axial, k, tau, pos)
 
 
 @njit(cache=True)
@@ -462,7 +453,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     fields are read once, before the loop: each read costs a reference count.
     """
     wk = data.work
-    # tuple fields read once (each read in a loop would cost reference counts)
+    # the bundles' fields, once per call (D_ data, M_ model, W_ work)
     D_ahead = data.ahead
     D_n_ahead = data.n_ahead
     D_contacts = data.contacts

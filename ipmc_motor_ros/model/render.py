@@ -13,8 +13,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .kinematics import build_shape, place_strip
-
 if TYPE_CHECKING:
     from .motor import MotorSimulator
     from .motor_config import MotorConfig
@@ -32,19 +30,12 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
         if faces.shape[1] == 4 else faces
     length = sim.config.actuator.geometry.length_m
     xs, inverse = np.unique(np.clip(np.round(ref[:, 0], 12), 0.0, length), return_inverse=True)
-    shape = build_shape(xs, sm.midline_rows, sm.element_edges_m, sm.static_curvature_response)
+    shape = sim.shape_at(xs)
     data = sim._data
-    c = sim._const
     out = []
-    pos = np.empty((sim.n_actuators, xs.size, 2))
-    nu = np.empty((sim.n_actuators, xs.size, 2))
-    tau = np.empty((sim.n_actuators, xs.size, 2))
+    pos, nu, _ = sim.midlines_at(shape)
     state = np.zeros(sm.n_state)
-    vals = np.empty(shape.lin_t.shape[1])
     for k in range(sim.n_actuators):
-        kap = float(c['polarity'][k] * data.y[k])
-        place_strip(kap, data.q, k, shape, c['clamp'], c['e_dir'], c['n_dir'], pos, nu, tau,
-                    vals)
         state[:sm.n_dofs] = data.q[k]
         verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
         # each vertex: its station's mid-line point, offset along the strip normal by its
