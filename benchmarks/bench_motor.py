@@ -8,7 +8,8 @@ Prints, from one run on this machine:
 * the largest viscous friction at which paper_stepping still makes 90 deg stages, the
   highest step rate (shortest Ts) without lost steps, the pull-out torque against the step
   rate, the windows of tilt, clamp radius and tooth height that still make 90 deg stages
-  (the shipped values' margins), and paper_literal's stall (every run checked for contact:
+  (the shipped values' margins), the stages against the strip-tooth friction coefficient,
+  and paper_literal's stall (every run checked for contact:
   one that penetrates is an error, not a figure).
 
 Usage: python benchmarks/bench_motor.py [--quick]
@@ -138,6 +139,15 @@ def main() -> None:
                 good.append(x)
         span = f'{min(good):.2f} to {max(good):.2f}' if good else 'none'
         print(f'  -> {label}: full steps for {span} of those tried; shipped {shipped:.2f}')
+    print('strip-tooth friction coefficient (4 periods at the paper drive):')
+    for mu in (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8):
+        c_mu = dataclasses.replace(cfg, contact=mm.ContactParams(friction_coefficient=mu))
+        s = mm.MotorSimulator(c_mu, strip_model=sim.strip_model)
+        tr = ch.run_open_loop(s, cfg.drive.period_s, periods=4)
+        inc = np.degrees(ch.stage_increments_rad(tr, cfg.drive.period_s, cfg.time_step_s))
+        ok = ch.makes_full_steps(s, cfg.drive.period_s, periods=4)
+        print(f'  mu {mu:.1f}: {"full steps" if ok else "lost"}; stages '
+              + ' '.join(f'{x:.0f}' for x in inc) + ' deg')
     lit = mm.MotorSimulator(mm.load_motor_config('paper_literal'))
     tr = ch.run_open_loop(lit, 12.5, periods=4)
     ang = np.degrees(tr['rotor_angle_rad'])
