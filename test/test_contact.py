@@ -130,11 +130,11 @@ def test_station_compliance_is_the_fem_static_point_compliance(stepping):
     np.testing.assert_allclose(full, beam, rtol=0.03)
 
 
-def test_strip_pressed_by_a_tooth_deflects_by_the_point_compliance(tmp_path):
+def test_strip_pressed_by_a_tooth_corner_deflects_by_the_point_compliance(tmp_path):
     # No voltage: the strips are straight. A load torque turns the rotor backwards until a
-    # tooth flank leans on strip 1's tip region; at rest the strip's deflection at the
-    # contact is the FEM static compliance there times the force on it, and the rotor's
-    # torque balance holds.
+    # tooth's top corner leans on the side of strips 1 and 3 between two contact stations;
+    # at rest each strip's deflection at the contact is the FEM static compliance there
+    # times the force on it, and the rotor's torque balance holds.
     cfg = mm.load_motor_config('paper_stepping')
     # strips 0.3 mm further in, so that a tooth meets the strip's side, not its end
     stator = dataclasses.replace(cfg.stator, clamp_radius_m=cfg.stator.clamp_radius_m - 3e-4)
@@ -148,8 +148,7 @@ def test_strip_pressed_by_a_tooth_deflects_by_the_point_compliance(tmp_path):
     st = sim.advance(DT, 25000, np.zeros(4))
     assert abs(st.rotor_speed_radps) < 1e-9                      # at rest
     contacts = sim.contacts()
-    assert contacts, 'the tooth should lean on a strip'
-    assert {c.kind for c in contacts} <= {'tooth', 'corner'}
+    assert sorted((c.strip, c.kind) for c in contacts) == [(0, 'corner'), (2, 'corner')]
     torque = sum(c.point_m[0] * c.force_n[1] - c.point_m[1] * c.force_n[0] for c in contacts)
     assert -torque == pytest.approx(load, rel=1e-6)               # on the rotor: - sum
     strip = fem.assemble_strip(cfg.strip_geometry, cfg.mechanics.material,
@@ -168,6 +167,81 @@ def test_strip_pressed_by_a_tooth_deflects_by_the_point_compliance(tmp_path):
         deflection = (bent[k] - straight[k])[:, :2] @ n_dir
         w_c = np.interp(s_c, s_grid, deflection)
         assert w_c == pytest.approx(c_fem * (f @ n_dir), rel=0.01)
+
+
+def _elastica_tip(kappa0: float, force: np.ndarray, e0: np.ndarray, n0: np.ndarray,
+                  length: float, ei: float) -> np.ndarray:
+    """Return the tip of a clamped Euler elastica (large deflection), strip frame.
+
+    Eigen-curvature ``kappa0``, a tip force (motor frame); the tip along e0 and along n0.
+    """
+    from scipy.integrate import solve_ivp
+    fx, fy = force @ e0, force @ n0
+    tip = np.array([math.sin(kappa0 * length), 1.0 - math.cos(kappa0 * length)]) / kappa0
+    for _ in range(60):                             # the tip the load acts at, by iteration
+        def rhs(s, z, tip=tip):
+            x, y, th = z
+            moment = (tip[0] - x) * fy - (tip[1] - y) * fx
+            return [math.cos(th), math.sin(th), kappa0 + moment / ei]
+        new = solve_ivp(rhs, (0.0, length), [0.0, 0.0, 0.0], rtol=1e-11, atol=1e-14).y[:2, -1]
+        if np.max(np.abs(new - tip)) < 1e-13:
+            break
+        tip = new
+    return tip
+
+
+def test_strip_bent_onto_a_fixed_flank_against_the_elastica(tmp_path):
+    # A strip bends under a DC voltage until its tip (a known station) presses on a tooth's
+    # flank, the rotor held (viscous friction 1e3 N m s), no friction. Reference: the
+    # Euler elastica of the same strip (eigen-curvature from the actuator, bending stiffness
+    # from the FEM's static tip compliance, L^3 / (3 c)) under the contact force the model
+    # found: its tip must be where the model's is. The model is linear in the elastic
+    # deflection about the arc, so the two differ at second order: the error relative to
+    # the deflection the force causes is about its ratio to the strip length, and falls
+    # linearly with it.
+    base = mm.load_motor_config('paper_stepping')
+    cfg = dataclasses.replace(
+        base, stator=dataclasses.replace(base.stator,
+                                         clamp_radius_m=base.stator.clamp_radius_m - 5e-4),
+        contact=mm.ContactParams(friction_coefficient=0.0),
+        rotor_dynamics=dataclasses.replace(base.rotor_dynamics, viscous_friction_nms=1e3,
+                                           initial_angle_rad=0.0))
+    length = cfg.actuator.geometry.length_m
+    hh = 0.5 * cfg.actuator.geometry.thickness_m
+    strip = fem.assemble_strip(cfg.strip_geometry, cfg.mechanics.material,
+                               cfg.mechanics.resolution)
+    load_vec = fem.midline_interpolation(strip.midline_stations(), [length]) \
+        @ strip.midline_functionals().toarray()
+    ei = length ** 3 / (3.0 * float(load_vec[0] @ strip.solve_static(load_vec[0])))
+    theta = cfg.stator.actuator_angles_rad[0]
+    clamp = cfg.stator.clamp_radius_m * np.array([math.cos(theta), math.sin(theta)])
+    ang = theta + math.pi + cfg.stator.tilt_rad[0]
+    e0 = np.array([math.cos(ang), math.sin(ang)])
+    n0 = np.array([e0[1], -e0[0]])
+    sim = mm.MotorSimulator(cfg, cache_dir=str(tmp_path))
+    results = []
+    for volts in (0.35, 0.5):
+        sim.reset()
+        st = sim.advance(DT, 15000, np.array([volts, 0.0, 0.0, 0.0]))
+        assert abs(st.rotor_angle_rad) < 1e-8                       # held
+        (c,) = sim.contacts()
+        assert (c.strip, c.kind, c.tooth) == (0, 'tooth', 0)
+        tip = sim.strip_centerlines(2)[0, -1, :2]
+        # the tip station on the flank: the flank's line through the contact point, normal
+        # c.normal, lies one half-thickness from the tip's mid-line point
+        assert (tip - c.point_m) @ c.normal == pytest.approx(hh, abs=1e-8)
+        assert abs(c.force_n @ np.array([-c.normal[1], c.normal[0]])) < 1e-12   # mu = 0
+        kappa0 = cfg.stator.polarity[0] * st.curvature_1pm[0]
+        free = clamp + _elastica_tip(kappa0, np.zeros(2), e0, n0, length, ei) @ np.array([e0, n0])
+        loaded = clamp + _elastica_tip(kappa0, c.force_n, e0, n0, length, ei) \
+            @ np.array([e0, n0])
+        moved = np.hypot(*(tip - free))                               # by the force
+        results.append((moved, np.hypot(*(loaded - tip)) / moved))
+    (d1, r1), (d2, r2) = results
+    assert 0.2e-3 < d1 < d2 < 2e-3                                    # 0.3 and 1.1 mm
+    for moved, rel in results:
+        assert rel < moved / length
+    assert r2 / r1 == pytest.approx(d2 / d1, rel=0.15)                # second order
 
 
 # --------------------------------------------------------------------------- corners
