@@ -23,7 +23,7 @@ def test_derived_constants_match_closed_forms():
     assert P.b_per_m2 == pytest.approx(7.6e13, rel=0.01)
     assert P.a_per_v == pytest.approx(a) and P.b_per_m2 == pytest.approx(b)
     assert P.resistance_ohm == 35.0
-    # C1(0) = W L kappa_e sqrt(b)/2 = 43 mF for sample 1 (MODEL_NOTES)
+    # C1(0) = W L kappa_e sqrt(b)/2 = 43 mF for sample 1 (docs/model.md)
     assert float(act.double_layer_capacitance_f(0.0, P)) == pytest.approx(0.0432, rel=2e-3)
 
 
@@ -57,7 +57,7 @@ def test_adsorption_capacitance_reading_is_even_and_integrates_to_its_charge():
     v = np.linspace(-0.2, 0.2, 401)
     ca = act.adsorption_capacitance_f(v, P)
     np.testing.assert_array_equal(ca, act.adsorption_capacitance_f(-v, P))
-    # ~0.2 uF with Table 1's q1 (MODEL_NOTES): negligible against C1
+    # ~0.2 uF with Table 1's q1 (docs/model.md): negligible against C1
     assert float(act.adsorption_capacitance_f(0.0, P)) == pytest.approx(1.86e-7, rel=0.01)
     h = 1e-7
     vp = np.linspace(0.001, 0.2, 50)
@@ -74,7 +74,7 @@ def test_leakage_is_odd_polynomial_of_eq2():
     np.testing.assert_array_equal(act.leakage_current_a(-v, P), -act.leakage_current_a(v, P))
 
 
-def test_bending_moment_reading_and_steady_values_from_notes():
+def test_bending_moment_reading_and_steady_values():
     # eq (3) with brackets fixed: M = W alpha0 kappa_e (2h E_b - V), h the half thickness
     v = 0.98
     c = P.constants
@@ -187,8 +187,8 @@ def test_table3_initial_current(sample, tol):
         assert abs(i0_ma - paper_ma) / paper_ma <= tol, (sample, volts, i0_ma, paper_ma)
 
 
-def test_table3_sample1_matches_notes_figures():
-    # the independent hand analysis (MODEL_NOTES) gives 34.8, 70.4, 136.4 mA
+def test_table3_sample1_matches_the_hand_analysis():
+    # the hand analysis I0 = (U + V_ss) / R (docs/model.md) gives 34.8, 70.4, 136.4 mA
     got = [1e3 * initial_current_after_reversal(P, v) for v in VOLTAGES]
     np.testing.assert_allclose(got, [34.8, 70.4, 136.4], atol=0.15)
 

@@ -78,7 +78,7 @@ def test_actuator_step_settles_to_the_dc_operating_point(tmp_path, capsys):
     assert i[-1] == pytest.approx((u0 - v_ss) / R_OHM, rel=1e-5)
     y1, y2, y3 = Y_COEF
     assert i[-1] == pytest.approx(y1 * v_ss + y2 * v_ss ** 2 + y3 * v_ss ** 3, rel=1e-5)
-    # MODEL_NOTES' expected steady values for sample 1 at 1.25 V
+    # the steady values for sample 1 at 1.25 V of the hand analysis (docs/model.md)
     assert k[-1] == pytest.approx(9.4, rel=0.02)
     assert d[-1] == pytest.approx(6.3e-3, rel=0.03)
 

@@ -160,7 +160,7 @@ def test_rotor_table4_values_and_mesh_orientation():
     exact = fem.rotor_analytic_mass_properties(g)
     ring = math.pi * (0.042 ** 2 - 0.040 ** 2) * 0.007 * 1200.0
     assert exact.mass_kg == pytest.approx(ring + 2 * 1200.0 * 0.007 * 2e-3 * 0.75e-3, rel=2e-3)
-    assert 7.0e-6 < exact.polar_inertia_kg_m2 < 7.6e-6  # MODEL_NOTES: about 7e-6 kg m^2
+    assert 7.0e-6 < exact.polar_inertia_kg_m2 < 7.6e-6  # docs/model.md: about 7e-6 kg m^2
     mesh = fem.rotor_mesh(g)
     basis = Basis(mesh, ElementHex1(), intorder=2)
     assert basis.mapping.detDF(basis.X).min() > 0  # no inverted cells

@@ -15,3 +15,22 @@ def test_ruff_check_passes():
     proc = subprocess.run([ruff, 'check', '--no-cache', *targets], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_nothing_points_outside_the_repository():
+    # the model notes and the paper are read, not referenced: the repository carries its own
+    # (docs/model.md), and no file names a path or a document outside it
+    tracked = subprocess.run(['git', 'ls-files'], cwd=ROOT, capture_output=True, text=True,
+                             timeout=60).stdout.split()
+    outside = ('MODEL_NOTES', '../shared', 'shared/reference', 'ipmc_motor_paper.md')
+    bad = []
+    for name in tracked:
+        path = ROOT / name
+        if path.suffix not in {'.py', '.md', '.yaml', '.yml', '.txt', '.cfg', '.xml', '.sh'} \
+                and path.name != 'run':
+            continue
+        text = path.read_text(errors='replace')
+        bad += [f'{name}: {word}' for word in outside if word in text
+                and name != 'test/test_lint.py']
+    assert not bad, bad
+    assert (ROOT / 'docs' / 'model.md').is_file()

@@ -2,7 +2,7 @@
 
 States per actuator: the polymer potential ``V`` (V) and the curvature ``y`` (1/m).
 
-Readings of the paper's typos (see ``MODEL_NOTES.md``; each is pinned by a test):
+Readings of the paper's typos (``docs/model.md`` gives the reasons; each is pinned by a test):
 
 * Eq (4): ``Gamma(V) = (b/a^2) (x - ln x - 1)`` with ``x = a|V| / (exp(a|V|) - 1)``,
   ``a = F/(R T)``, ``b = F^2 C^- / (kappa_e R T)``. The printed ``ln(aV/(aV - 1))`` is
