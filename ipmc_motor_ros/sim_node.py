@@ -497,6 +497,11 @@ def _build_node_class():
                 level = max(level, conv.DIAG_WARN)
                 msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
                             f"{contact['solver_failures']} failed solves")
+            compression = self._sim.peak_compression_n / self._sim.euler_load_n
+            if compression > 1.0:
+                level = max(level, conv.DIAG_WARN)
+                msgs.append(f'a strip carried {compression:.1f} x its Euler load (it would '
+                            'buckle; not modelled)')
             values = {
                 'model_config': self._sim.config.name,
                 'sim_time_s': self.sim_time_s,
@@ -524,6 +529,7 @@ def _build_node_class():
                 'load_torque_nm': self._p['load_torque'],
                 'penetration_m': self._sim.penetration_m,
                 'deepest_penetration_m': deepest,
+                'peak_compression_euler_ratio': compression,
                 'contacts_in_force': contact['active_contacts'],
                 'contact_solver_failures': contact['solver_failures'],
             }

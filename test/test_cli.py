@@ -165,6 +165,7 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
     assert 'rotor angle' in out
     deepest = [line for line in out.splitlines() if line.startswith('deepest penetration')]
     assert len(deepest) == 1 and float(deepest[0].split()[2]) < 1.0          # um
+    assert 'peak compression' in out and 'Euler load' in out and 'would buckle' not in out
     header, data = read_csv(csv_path)
     assert header == motor_csv_header(4)
     assert header[:6] == ['time_s', 'rotor_angle_rad', 'rotor_speed_radps', 'rotor_torque_nm',
@@ -173,6 +174,16 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
     assert data.shape == (12500, 24)
     assert np.degrees(data[-1, 1]) == pytest.approx(180.0, abs=5.0)    # two 90 deg stages
     assert png.read_bytes()[:4] == b'\x89PNG'
+
+
+def test_motor_warns_when_a_strip_would_buckle(tmp_path, capsys):
+    rc = main(['motor', '--config', 'paper_literal', '--duration', '25',
+               '--cache-dir', str(tmp_path / 'cache')])
+    assert rc == 0
+    out = capsys.readouterr().out
+    line = next(x for x in out.splitlines() if x.startswith('peak compression'))
+    assert float(line.split('(')[1].split()[0]) > 5.0                    # x the Euler load
+    assert 'warning: a strip carried more than its Euler load' in out
 
 
 @pytest.mark.parametrize('args, words', [

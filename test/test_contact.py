@@ -244,6 +244,23 @@ def test_strip_bent_onto_a_fixed_flank_against_the_elastica(tmp_path):
     assert r2 / r1 == pytest.approx(d2 / d1, rel=0.15)                # second order
 
 
+def test_compression_beyond_the_euler_load_is_reported():
+    # the linear strip cannot buckle; the model says when a strip carries more axial load
+    # than a clamped-free strut can, pi^2 E I / (4 L^2) (2.7 mN for these strips)
+    cfg = mm.load_motor_config('paper_literal')
+    g = cfg.actuator.geometry
+    ei = cfg.mechanics.material.youngs_modulus_pa * g.width_m * g.thickness_m ** 3 / 12
+    literal = mm.MotorSimulator(cfg)
+    assert literal.euler_load_n == pytest.approx(math.pi ** 2 * ei / (4 * g.length_m ** 2))
+    drive = dr.OpenLoopDrive.from_config(cfg)
+    literal.run(drive.series(int(2 * drive.period_s / DT), DT))
+    # paper_literal's jam: the pushing tip wedged end-on between a flank and the ring
+    assert literal.peak_compression_n > 5 * literal.euler_load_n
+    stepping = mm.MotorSimulator(mm.load_motor_config('paper_stepping'))
+    stepping.run(drive.series(int(2 * drive.period_s / DT), DT))
+    assert 0.0 < stepping.peak_compression_n < 0.2 * stepping.euler_load_n
+
+
 # --------------------------------------------------------------------------- corners
 
 

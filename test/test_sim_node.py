@@ -149,6 +149,8 @@ def test_over_max_voltage_is_saturated_not_rejected(harness):
     assert 0.0 <= float(values['penetration_m']) <= float(values['deepest_penetration_m'])
     assert values['contact_solver_failures'] == '0'
     assert 'contact' not in message
+    assert 0.0 <= float(values['peak_compression_euler_ratio']) < 1.0
+    assert 'Euler' not in message
 
 
 @sim_args('-p', 'command_timeout:=0.3')

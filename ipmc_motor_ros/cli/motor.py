@@ -108,6 +108,12 @@ def run_motor(args: argparse.Namespace) -> int:
     print(f'peak contact      {np.max(tr["contact_force_n"]) * 1e3:.4f} mN')
     print(f'deepest penetration {sim.deepest_penetration_m * 1e6:.3f} um '
           f'(strip into rotor, whole strip; goal < 1 um)')
+    ratio = sim.peak_compression_n / sim.euler_load_n
+    print(f'peak compression  {sim.peak_compression_n * 1e3:.4f} mN of a strip '
+          f'({ratio:.2f} x its Euler load {sim.euler_load_n * 1e3:.2f} mN)')
+    if ratio > 1.0:
+        print('warning: a strip carried more than its Euler load; a real strip would buckle '
+              'there, which the linear strip model cannot show')
     stats = sim.contact_stats
     if stats['solver_failures'] or stats['region_exits']:
         print(f"warning: {stats['solver_failures']} contact solves failed, "

@@ -255,6 +255,22 @@ class MotorSimulator:
         return float(self._data.st[0]['deepest_penetration_m'])
 
     @property
+    def euler_load_n(self) -> float:
+        """Return the strips' buckling load, clamped-free: ``pi^2 E I / (4 L^2)`` (N).
+
+        The strip model is linear about its arc and cannot buckle: an axial compression
+        beyond this shows a state a real strip would not hold.
+        """
+        g = self.config.actuator.geometry
+        ei = self.config.mechanics.material.youngs_modulus_pa * g.width_m * g.thickness_m ** 3 / 12
+        return math.pi ** 2 * ei / (4.0 * g.length_m ** 2)
+
+    @property
+    def peak_compression_n(self) -> float:
+        """Return the largest axial compression of any strip by its contacts since reset (N)."""
+        return float(self._data.st[0]['peak_compression_n'])
+
+    @property
     def contact_stats(self) -> dict[str, int]:
         """Return the contact counters since reset.
 

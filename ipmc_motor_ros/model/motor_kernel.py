@@ -79,6 +79,7 @@ STATE_DTYPE = np.dtype([
     ('contact_work_j', 'f8'), ('friction_loss_j', 'f8'), ('load_work_j', 'f8'),
     ('strip_work_j', 'f8'), ('contact_loss_j', 'f8'),
     ('penetration_m', 'f8'), ('deepest_penetration_m', 'f8'),
+    ('peak_compression_n', 'f8'),     # largest axial compression of a strip by its contacts
     ('active_contacts', 'i8'), ('solver_failures', 'i8'), ('lemke_solves', 'i8'),
     ('region_exits', 'i8'), ('steps', 'i8'), ('projections', 'i8'),
     ('projection_contacts', 'i8')])
@@ -696,6 +697,13 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         st.penetration_m = pen
         if pen > st.deepest_penetration_m:
             st.deepest_penetration_m = pen
+        for k in range(n_act):
+            if W_has_force[k]:          # the contacts' loads along the strip, toward the clamp
+                comp = 0.0
+                for i in range(n_st):
+                    comp -= D_axial[k, i]
+                if comp > st.peak_compression_n:
+                    st.peak_compression_n = comp
         st.steps += 1
         if record:
             rec_rotor[s_i, 0] = st.time_s
