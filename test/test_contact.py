@@ -465,6 +465,11 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     assert sim.deepest_penetration_m < 1e-6         # the model's own, every step
     assert sim.contact_stats['solver_failures'] == 0
     assert sim.contact_stats['region_exits'] == 0
+    # and the linearised solve held it alone: the push-out safety net never acted, except
+    # once in the slam of a 1e-4 N m load on the Table 4 ring
+    stats = sim.contact_stats
+    violent = name == 'paper_literal' and over.get('load', 0.0) >= 1e-5
+    assert stats['projections'] <= (1e-3 * stats['steps'] if violent else 0)
 
 
 @pytest.mark.slow
