@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import conversions as conv
+from .model.limits import TIME_STEP_RANGE_S
 from .node_runtime import (
     LazyNodeClass,
     node_usage,
@@ -33,8 +34,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('model_config', 'string',
               'motor model: a shipped name (paper_stepping, paper_literal) or a YAML path; '
               'a change at run time reloads the model (back to the initial state)'),
-    ParamSpec('physics_rate', 'double', 'physics step rate (simulated time)', 'Hz',
-              10.0, 20000.0),
+    ParamSpec('physics_rate', 'double', 'physics step rate (simulated time); the model\'s '
+              'time step range sets its range', 'Hz',
+              1.0 / TIME_STEP_RANGE_S[1], 1.0 / TIME_STEP_RANGE_S[0]),
     ParamSpec('publish_rate', 'double', 'state publish rate (simulated time); physics_rate '
               'must be an integer multiple of it', 'Hz', 1.0, 1000.0),
     ParamSpec('visualization_rate', 'double', 'MarkerArray rate (wall clock; 0 = off)', 'Hz',

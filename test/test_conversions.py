@@ -10,8 +10,8 @@ from visualization_msgs.msg import Marker
 from ipmc_motor_ros import conversions as conv
 from ipmc_motor_ros import driver_node, ros_params, sim_node
 from ipmc_motor_ros.model import drive
-from ipmc_motor_ros.model.errors import ConfigError
-from ipmc_motor_ros.model.motor import MotorState
+from ipmc_motor_ros.model.errors import ConfigError, SimulationError
+from ipmc_motor_ros.model.motor import MotorSimulator, MotorState, load_motor_config
 
 
 def make_state(**over):
@@ -200,8 +200,16 @@ def test_issue_defaults():
 def test_descriptor_ranges_and_read_only():
     spec = {s.name: s for s in sim_node.SPECS}
     d = spec['physics_rate'].descriptor()
-    assert d.floating_point_range[0].from_value == 10.0
-    assert d.floating_point_range[0].to_value == 20000.0
+    # the node's rate range is the model's time-step range: every accepted rate steps
+    # (10-99 Hz used to pass the node and fail on every tick)
+    lo, hi = d.floating_point_range[0].from_value, d.floating_point_range[0].to_value
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    for rate in (lo, hi):
+        sim.step(1.0 / rate, [0.0] * 4)
+    for rate in (0.99 * lo, 1.01 * hi):
+        with pytest.raises(SimulationError, match='out of range'):
+            sim.step(1.0 / rate, [0.0] * 4)
+    assert 'out of range' in spec['physics_rate'].check(50.0)
     assert spec['actuator_names'].descriptor().read_only
     assert spec['encoder_counts_per_rev'].descriptor().integer_range[0].from_value == 4
     dspec = {s.name: s for s in driver_node.SPECS}

@@ -213,7 +213,6 @@ def test_mechanics_yaml_defaults():
     assert 0.0 <= params.material.poisson_ratio < 0.5
     assert params.material.density_kg_m3 == pytest.approx(2000.0)
     assert params.resolution == 'default'
-    assert params.rotor == fem.RotorGeometry()
     assert (config_dir() / 'models' / 'mechanics.yaml').is_file()
 
 
@@ -223,8 +222,8 @@ def test_mechanics_yaml_validation(tmp_path):
     bad.write_text(text.replace('youngs_modulus_pa: 6.2e+8', 'youngs_modulus_pa: 0.62e9'))
     with pytest.raises(ConfigError, match='youngs_modulus_pa'):
         reduced.load_mechanics(bad)
-    bad.write_text(text.replace('n_teeth: 2', 'n_teeth: 2\n  tooth_count: 2'))
-    with pytest.raises(ConfigError, match='tooth_count'):
+    bad.write_text(text.replace('n_modes: 6', 'n_modes: 6\n  mode_count: 6'))
+    with pytest.raises(ConfigError, match='mode_count'):
         reduced.load_mechanics(bad)
     bad.write_text(text.replace('resolution: default', 'resolution: ultra'))
     with pytest.raises(ConfigError, match='ultra'):

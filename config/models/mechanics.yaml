@@ -1,4 +1,5 @@
-# Strip and rotor mechanics (read by ipmc_motor_ros.model.reduced.load_mechanics).
+# Strip mechanics (read by ipmc_motor_ros.model.reduced.load_mechanics); each motor YAML
+# gives its own rotor.
 # Plain YAML, SI units in the key names. Write floats with a dot and a signed exponent
 # (6.2e+8): YAML 1.1 reads 0.62e9 or 1e9 as a string.
 
@@ -25,14 +26,3 @@ model:
   damping_ratio: 0.02
   # Where the reduced-model basis is cached (~ is expanded).
   cache_dir: ~/.cache/ipmc_motor_ros
-
-rotor:
-  # Table 4 of the paper (the literal ring). Tooth height/length are radial/tangential.
-  inner_diameter_m: 0.080
-  outer_diameter_m: 0.084
-  thickness_m: 0.007
-  tooth_height_m: 0.00075
-  tooth_length_m: 0.002
-  n_teeth: 2
-  # Rubber, 1200 kg/m^3 (the paper calls the rotor rubber and gives no density).
-  density_kg_m3: 1200.0

@@ -39,6 +39,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 
 from .errors import ConfigError, SimulationError
+from .limits import N_TEETH_RANGE
 
 if TYPE_CHECKING:  # scipy is imported lazily: loading a cached reduced model needs none
     import scipy.sparse as sp
@@ -129,9 +130,13 @@ class RotorGeometry:
             raise ConfigError(
                 f'RotorGeometry.tooth_length_m = {self.tooth_length_m!r} must be below the '
                 f'outer diameter {self.outer_diameter_m!r}')
+        # (0 is a plain ring, a geometry the FEM meshes; a motor needs at least one tooth:
+        # limits.N_TEETH_RANGE, checked where a motor is configured)
+        top = N_TEETH_RANGE[1]
         if not isinstance(self.n_teeth, int) or isinstance(self.n_teeth, bool) \
-                or not 0 <= self.n_teeth <= 64:
-            raise ConfigError(f'RotorGeometry.n_teeth = {self.n_teeth!r} is out of range [0, 64]')
+                or not 0 <= self.n_teeth <= top:
+            raise ConfigError(f'RotorGeometry.n_teeth = {self.n_teeth!r} is out of range '
+                              f'[0, {top}]')
         if self.n_teeth > 1:
             half = math.asin(self.tooth_length_m / self.outer_diameter_m)
             if 2 * half >= 2 * math.pi / self.n_teeth:

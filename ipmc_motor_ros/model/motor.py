@@ -28,6 +28,7 @@ from .contact import RotorOutline, decode_key, new_contacts
 from .errors import ConfigError, SimulationError
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
+from .limits import TIME_STEP_RANGE_S
 from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
     ContactParams,
     DriveDefaults,
@@ -288,8 +289,9 @@ class MotorSimulator:
             dt = float(dt_s)
         except (TypeError, ValueError):
             raise SimulationError(f'dt_s = {dt_s!r} is not a number') from None
-        if not (math.isfinite(dt) and 0.0 < dt <= 0.01):
-            raise SimulationError(f'dt_s = {dt_s!r} is out of range (0, 0.01] s')
+        lo, hi = TIME_STEP_RANGE_S
+        if not (math.isfinite(dt) and lo <= dt <= hi):
+            raise SimulationError(f'dt_s = {dt_s!r} is out of range [{lo:g}, {hi:g}] s')
         try:
             arr = np.asarray(u, dtype=np.float64)
         except (TypeError, ValueError):

@@ -25,6 +25,7 @@ from .config import (
 )
 from .errors import ConfigError
 from .fem import RotorGeometry, StripGeometry
+from .limits import N_TEETH_RANGE, TIME_STEP_RANGE_S
 from .reduced import MechanicsParams, load_mechanics
 
 # ---------------------------------------------------------------------------------------
@@ -198,7 +199,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     reject_unknown(rdata, set(geo_keys) | set(dyn_keys) | {'n_teeth'}, w)
     rotor = RotorGeometry(
         **{k: require_float(rdata, k, w, low=0.0, low_inclusive=False) for k in geo_keys},
-        n_teeth=require_int(rdata, 'n_teeth', w, low=1, high=64))
+        n_teeth=require_int(rdata, 'n_teeth', w, low=N_TEETH_RANGE[0], high=N_TEETH_RANGE[1]))
     dyn = RotorDynamics(
         viscous_friction_nms=require_float(rdata, 'viscous_friction_nms', w, low=0.0,
                                            high=1.0),
@@ -232,7 +233,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     pdata = require_mapping(data, 'physics', where)
     reject_unknown(pdata, {'time_step_s'}, f'{where}.physics')
-    dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=1e-5, high=0.01)
+    dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=TIME_STEP_RANGE_S[0],
+                       high=TIME_STEP_RANGE_S[1])
 
     ddata = require_mapping(data, 'drive', where)
     w = f'{where}.drive'

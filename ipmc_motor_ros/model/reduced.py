@@ -56,7 +56,7 @@ from .config import (
     require_mapping,
 )
 from .errors import CacheError, ConfigError, SimulationError
-from .fem import RotorGeometry, StripGeometry, StripMaterial, get_resolution
+from .fem import StripGeometry, StripMaterial, get_resolution
 
 LOG = logging.getLogger(__name__)
 
@@ -83,7 +83,6 @@ class MechanicsParams:
     n_modes: int
     damping_ratio: float
     cache_dir: str
-    rotor: RotorGeometry
 
 
 def load_mechanics(path: str | os.PathLike[str] | None = None) -> MechanicsParams:
@@ -110,20 +109,12 @@ def load_mechanics(path: str | os.PathLike[str] | None = None) -> MechanicsParam
     cache = model.get('cache_dir')
     if not isinstance(cache, str) or not cache:
         raise ConfigError(f'{w}.cache_dir: expected a directory path, got {cache!r}')
-    rotor = require_mapping(data, 'rotor', where)
-    w = f'{where}.rotor'
-    names = ('inner_diameter_m', 'outer_diameter_m', 'thickness_m', 'tooth_height_m',
-             'tooth_length_m', 'density_kg_m3')
-    reject_unknown(rotor, set(names) | {'n_teeth'}, w)
-    rotor_geom = RotorGeometry(
-        **{n: require_float(rotor, n, w, low=0.0, low_inclusive=False) for n in names},
-        n_teeth=require_int(rotor, 'n_teeth', w, low=0, high=64))
     return MechanicsParams(
         material=material, resolution=resolution,
         n_modes=require_int(model, 'n_modes', f'{where}.model', low=1, high=64),
         damping_ratio=require_float(model, 'damping_ratio', f'{where}.model', low=0.0,
                                     high=1.0),
-        cache_dir=cache, rotor=rotor_geom)
+        cache_dir=cache)
 
 
 # --------------------------------------------------------------------------- compiled step
