@@ -32,14 +32,14 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
-from .bag.rosutil import (
+from .bag.writer import BagWriter
+from .ros.bag_qos import (
     float_range,
     import_message,
     qos_to_dict,
     read_only_declarer,
     subscription_qos,
 )
-from .bag.writer import BagWriter
 
 NODE_NAME = 'recorder_node'
 

@@ -26,7 +26,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
 from .bag.reader import BagReader
-from .bag.rosutil import (
+from .ros.bag_qos import (
     dict_to_qos,
     float_range,
     import_message,

@@ -17,16 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from . import conversions as conv
 from .model.limits import TIME_STEP_RANGE_S
-from .node_runtime import (
+from .ros import conversions as conv
+from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
+from .ros.runtime import (
     LazyNodeClass,
     node_usage,
     run_main,
     startup_diagnostics,
     startup_refusals,
 )
-from .ros_params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 
 NODE_NAME = 'sim_node'
 

@@ -35,7 +35,7 @@ class NodeHarness:
 
     def next_diag(self, received: list) -> tuple[int, str, dict[str, str]]:
         """Wait for a fresh /diagnostics message in ``received``; (level, message, values)."""
-        from ipmc_motor_ros import conversions as conv
+        from ipmc_motor_ros.ros import conversions as conv
 
         received.clear()
         self.until(lambda: received, 5.0, 'diagnostics')

@@ -8,7 +8,7 @@ import pytest
 from ros_fixtures import ament_env, motor_run, run_cli  # noqa: F401 (fixture)
 
 from ipmc_motor_ros.bag import BagWriter
-from ipmc_motor_ros.bag.analysis import load_run, summarize, summarize_bag
+from ipmc_motor_ros.runs.analysis import load_run, summarize, summarize_bag
 
 pytestmark = pytest.mark.usefixtures('ament_env')
 
@@ -57,7 +57,7 @@ def test_energy_of_a_ramp():
     """Integral of V*I for I = a t, V constant: V a T^2 / 2 (trapezoid is exact for lines)."""
     import numpy as np
 
-    from ipmc_motor_ros.bag.analysis import RunData, Series
+    from ipmc_motor_ros.runs.analysis import RunData, Series
     t = np.linspace(0.0, 4.0, 81)
     data = RunData(voltages=Series(t, np.full((81, 1), 3.0), ['a']),
                    currents=Series(t, (0.25 * t)[:, None], ['a']))

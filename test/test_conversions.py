@@ -7,11 +7,12 @@ import pytest
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
-from ipmc_motor_ros import conversions as conv
-from ipmc_motor_ros import driver_node, ros_params, sim_node
+from ipmc_motor_ros import driver_node, sim_node
 from ipmc_motor_ros.model import drive
 from ipmc_motor_ros.model.errors import ConfigError, SimulationError
 from ipmc_motor_ros.model.motor import MotorSimulator, MotorState, load_motor_config
+from ipmc_motor_ros.ros import conversions as conv
+from ipmc_motor_ros.ros import params as ros_params
 
 
 def make_state(**over):

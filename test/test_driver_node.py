@@ -17,8 +17,8 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
-from ipmc_motor_ros import conversions as conv  # noqa: E402
 from ipmc_motor_ros import driver_node  # noqa: E402
+from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 
 class Harness(NodeHarness):

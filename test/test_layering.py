@@ -1,23 +1,43 @@
-"""model/ stays ROS-free: importing it must not load rclpy or any message package."""
+"""The layers: model/, bag/ and runs/ stay ROS-free; only ros/ and the nodes import rclpy.
+
+Importing every module of a ROS-free package must not load rclpy or any message package,
+and no module of it may name the ROS layer.
+"""
 
 import subprocess
 import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / 'ipmc_motor_ros'
 
 CODE = r'''
 import importlib, pkgutil, sys
-import ipmc_motor_ros.model as m
-for info in pkgutil.iter_modules(m.__path__):
-    importlib.import_module('ipmc_motor_ros.model.' + info.name)
+pkg = importlib.import_module(sys.argv[1])
+for info in pkgutil.iter_modules(pkg.__path__):
+    importlib.import_module(sys.argv[1] + '.' + info.name)
 bad = sorted(n for n in sys.modules
              if n.split('.')[0] in ('rclpy', 'rosidl_runtime_py', 'ament_index_python')
-             or n.split('.')[0].endswith('_msgs') or n.split('.')[0].endswith('_srvs'))
-print(len([n for n in sys.modules if n.startswith('ipmc_motor_ros.model.')]))
+             or n.split('.')[0].endswith('_msgs') or n.split('.')[0].endswith('_srvs')
+             or n.startswith('ipmc_motor_ros.ros'))
+print(len([n for n in sys.modules if n.startswith(sys.argv[1] + '.')]))
 print(bad)
 '''
 
 
-def test_model_imports_no_ros():
-    out = subprocess.run([sys.executable, '-c', CODE], capture_output=True, text=True,
-                         check=True, timeout=120).stdout.split('\n')
-    assert int(out[0]) >= 3          # the model modules were really imported
-    assert out[1] == '[]', out[1]
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs'])
+def test_ros_free_packages_import_no_ros(package):
+    out = subprocess.run([sys.executable, '-c', CODE, f'ipmc_motor_ros.{package}'],
+                         capture_output=True, text=True, check=True, timeout=120).stdout
+    count, bad = out.split('\n')[:2]
+    assert int(count) >= 2          # the modules were really imported
+    assert bad == '[]', bad
+
+
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs'])
+def test_ros_free_packages_never_name_the_ros_layer(package):
+    for path in (ROOT / package).rglob('*.py'):
+        text = path.read_text()
+        for word in ('import rclpy', 'from rclpy', '.ros import', '.ros.', '_msgs.msg'):
+            assert word not in text, f'{path.relative_to(ROOT)}: {word}'

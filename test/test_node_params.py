@@ -67,7 +67,7 @@ def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, r
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
-    from ipmc_motor_ros import conversions as conv
+    from ipmc_motor_ros.ros import conversions as conv
 
     path = tmp_path / 'p.yaml'
     if bad == 'not yaml':
@@ -129,7 +129,7 @@ def test_driver_defaults_agree_with_the_model_and_the_drive_law():
 
 @pytest.mark.ros
 def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
-    from ipmc_motor_ros.node_runtime import drop_unusable_params_files
+    from ipmc_motor_ros.ros.runtime import drop_unusable_params_files
 
     good = tmp_path / 'good.yaml'
     good.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')

@@ -20,8 +20,8 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from ipmc_motor_ros import conversions as conv  # noqa: E402
 from ipmc_motor_ros import sim_node  # noqa: E402
+from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 
 class Harness(NodeHarness):

@@ -9,10 +9,10 @@ from . import CliError
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from ..bag.analysis import load_run, summarize
     from ..bag.errors import BagError
-    from ..bag.plot import plot_run
     from ..bag.reader import BagReader
+    from ..runs.analysis import load_run, summarize
+    from ..runs.plot import plot_run
 
     bag = Path(args.bag)
     out = Path(args.out) if args.out else (bag if bag.is_dir() else bag.parent)

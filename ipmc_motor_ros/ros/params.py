@@ -27,8 +27,8 @@ from typing import Any, Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
-from .model.config import config_dir, load_yaml
-from .model.errors import ConfigError
+from ..model.config import config_dir, load_yaml
+from ..model.errors import ConfigError
 
 _TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,

@@ -7,7 +7,7 @@ import re
 import sys
 from typing import Any, Callable, Sequence
 
-from .ros_params import ParamSpec, load_defaults, usage_text
+from .params import ParamSpec, load_defaults, usage_text
 
 
 class LazyNodeClass:
@@ -146,7 +146,7 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from .model.errors import ConfigError
+    from ..model.errors import ConfigError
 
     stop: list[int] = []
 

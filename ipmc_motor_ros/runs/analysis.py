@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import BagReadError
-from .reader import BagReader
+from ..bag.errors import BagReadError
+from ..bag.reader import BagReader
 
 ROTOR_JOINT = 'rotor_joint'
 STEP_ANGLE = math.pi / 2  # one step of the stepping drive: a quarter turn (90 deg)

@@ -1,6 +1,6 @@
 """The rclpy side of bags: QoS profile conversion and message-class import (needs rclpy).
 
-Imported only by the recorder and replay nodes; the rest of :mod:`ipmc_motor_ros.bag` is
+Imported only by the recorder and replay nodes; :mod:`ipmc_motor_ros.bag` itself is
 ROS-free.
 """
 
@@ -19,9 +19,9 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from . import metadata as md
-from .errors import BagError
-from .msgdefs import normalize_type
+from ..bag import metadata as md
+from ..bag.errors import BagError
+from ..bag.msgdefs import normalize_type
 
 
 def _ns(duration: Any) -> int:
