@@ -5,11 +5,13 @@ Prints, for paper_stepping at U = 1.0 V and Ts = 12.5 s (50 s, 8 stages expected
   wave of the same phases, the square wave at its best fixed phase between the two strip
   pairs (the second pair's phase pi + delta, delta searched per load over the whole circle in
   15 deg steps), and the encoder closed loop (position target 8 stages ahead);
-* the closed loop at 4e-7 N m against its handoff overlap;
+* the closed loop at 4e-7 N m against its handoff overlap; in position mode, how far it
+  passes a target on a stage boundary;
 * top speed without lost steps: the open-loop drives at the shortest stage time that still
   makes full stages, the closed loop's speed in velocity mode against the command (up to
   1 rad/s), and its backward travel;
-* the deepest penetration over all runs.
+* the deepest penetration over all runs (every run checked as it ends; one that
+  penetrates 1 um stops the script).
 
 Usage: python benchmarks/bench_closed_loop.py [--quick]
 """
@@ -27,6 +29,17 @@ from ipmc_motor_ros.model import motor as mm
 DT = 1e-3
 T_END = 50.0
 STAGES = 8
+#: The deepest penetration over every run of this script (each run is checked as it ends:
+#: a reset clears the simulator's own record).
+DEEPEST = [0.0]
+
+
+def checked(sim):
+    """Record the run's deepest penetration; a run that penetrates is no data point."""
+    DEEPEST[0] = max(DEEPEST[0], sim.deepest_penetration_m)
+    if sim.deepest_penetration_m >= mm.PENETRATION_LIMIT_M:
+        raise SystemExit(f'a run penetrated {sim.deepest_penetration_m * 1e6:.2f} um: '
+                         'the contact went wrong, no figure from it')
 
 
 def open_loop(sim, load, shape='sine', delta_deg=0.0, period_s=None, t_end=T_END):
@@ -43,6 +56,7 @@ def open_loop(sim, load, shape='sine', delta_deg=0.0, period_s=None, t_end=T_END
     if shape == 'square':
         wave = np.sign(wave)
     tr = sim.run(cfg.drive.amplitude_v * wave)
+    checked(sim)
     return tr['rotor_angle_rad'][-1] / cfg.stage_angle_rad
 
 
@@ -67,6 +81,7 @@ def closed_loop(sim, load, target_rad=None, speed=None, t_end=T_END, overlap_s=1
     for _ in range(int(round(t_end / 0.01))):
         pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
         angles.append(sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel)).rotor_angle_rad)
+    checked(sim)
     return np.array(angles)
 
 
@@ -79,22 +94,18 @@ def main() -> None:
     loads = [0.0, 3e-8, 1e-7, 3e-7] if args.quick else \
         [0.0, 1e-8, 3e-8, 5e-8, 1e-7, 2e-7, 3e-7, 4e-7, 5e-7, 1e-6]
     shifts = [0.0] if args.quick else list(range(-165, 181, 15))   # the whole circle
-    deepest = 0.0
     print(f'# {cfg.name}: U = {cfg.drive.amplitude_v:g} V, Ts = {cfg.drive.period_s:g} s, '
           f'{T_END:g} s, {STAGES} stages expected')
     print(f'{"load [N m]":>11} {"sine":>7} {"square":>7} {"best pair phase":>17} '
           f'{"closed":>7}')
     for load in loads:
         sine = open_loop(sim, load, 'sine')
-        deepest = max(deepest, sim.deepest_penetration_m)
         square = open_loop(sim, load, 'square')
         best = max(((open_loop(sim, load, 'square', s), s) for s in shifts),
                    key=lambda x: x[0])
         if load == 0.0:
             best_at_zero = best[1]
-        deepest = max(deepest, sim.deepest_penetration_m)
         closed = closed_loop(sim, load, STAGES * cfg.stage_angle_rad)[-1] / cfg.stage_angle_rad
-        deepest = max(deepest, sim.deepest_penetration_m)
         print(f'{load:11.1e} {sine:7.2f} {square:7.2f} {best[0]:8.2f} ({best[1]:+4.0f} deg)  '
               f'{closed:7.2f}')
     best_phase = {}
@@ -102,19 +113,18 @@ def main() -> None:
         print('closed loop at 4e-7 N m against its handoff overlap (stages made):')
         for overlap in (0.5, 1.0, 2.0, 3.0):
             a = closed_loop(sim, 4e-7, STAGES * cfg.stage_angle_rad, overlap_s=overlap)
-            deepest = max(deepest, sim.deepest_penetration_m)
             print(f'  overlap {overlap:3.1f} s: {a[-1] / cfg.stage_angle_rad:5.2f}')
         best_phase = {'sine': 0.0, 'square': 0.0, 'square, best pair phase': best_at_zero}
     print('top speed without lost steps, no load (open loop: 180 deg per period at the '
-          'shortest Ts of 12.5, 11, 10, 9, 8, 7, 6 s that makes its 8 stages in 4 periods):')
+          'shortest Ts of 12.5, 11, 10, 9, 8, 7.5, 7, 6.5, 6, 5.5, 5 s that makes its 8 stages in '
+          '4 periods):')
     for name, delta in (best_phase or {'sine': 0.0}).items():
         shape = 'sine' if name == 'sine' else 'square'
         top = None
-        for ts in (12.5, 11.0, 10.0, 9.0, 8.0, 7.0, 6.0):
+        for ts in (12.5, 11.0, 10.0, 9.0, 8.0, 7.5, 7.0, 6.5, 6.0, 5.5, 5.0):
             if not full_stages(sim, shape, delta, ts):
                 break
             top = ts
-            deepest = max(deepest, sim.deepest_penetration_m)
         label = f'{name} ({delta:+.0f} deg)' if name.endswith('phase') else name
         print(f'  open loop, {label:32s} ' + (f'Ts {top:4.1f} s: {np.pi / top:.3f} rad/s'
                                                 if top else 'none at 12.5 s'))
@@ -123,9 +133,15 @@ def main() -> None:
         a = closed_loop(sim, 0.0, speed=speed, t_end=40.0, max_speed=2.0)
         achieved = (a[-1] - a[1000]) / 30.0
         back = float(np.max(np.maximum.accumulate(a) - a))
-        deepest = max(deepest, sim.deepest_penetration_m)
         print(f'{speed:31.2f} {achieved:9.3f} {math.degrees(back):15.2f}')
-    print(f'deepest penetration over all runs: {deepest * 1e6:.3f} um')
+    print('position mode, a target on a stage boundary (the rotor passes it by):')
+    for stages in (1, 2, 4):
+        target = stages * cfg.stage_angle_rad
+        a = closed_loop(sim, 0.0, target, t_end=stages * 0.5 * cfg.drive.period_s + 10.0)
+        print(f'  target {math.degrees(target):5.0f} deg: passed by at most '
+              f'{math.degrees(max(0.0, a.max() - target)):.2f} deg, ends '
+              f'{math.degrees(a[-1] - target):+.2f} deg from it')
+    print(f'deepest penetration over all runs: {DEEPEST[0] * 1e6:.3f} um')
 
 
 if __name__ == '__main__':

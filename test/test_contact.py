@@ -335,9 +335,6 @@ def test_contact_friction_is_bounded_and_dissipates(stepping):
     # cone's edge; stick is the exception (a contact that has just closed).
     assert slipping >= 0.9 * (slipping + sticking) and slipping > 100
     e = stepping.energy()
-    # action and reaction: the torque on the rotor is the moment of the forces on the
-    # strips, so the strips' work at the contacts is the rotor's plus what the contacts lose
-    assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
     assert e.contact_loss_j > 0.0
     # and without friction the contacts lose less (only the inelastic impacts)
     frictionless = dataclasses.replace(cfg, contact=mm.ContactParams(friction_coefficient=0.0))

@@ -266,9 +266,10 @@ def test_closed_loop_position_is_reached_and_held(stepping, target_deg):
 def test_closed_loop_carries_what_the_best_open_loop_carries(stepping):
     # the baselines at the same U and Ts: eq (7)'s sine, the square wave of the same phases,
     # and the square wave with the second strip pair's phase moved by delta
-    # (benchmarks/bench_closed_loop.py searches -90..+90 deg: best +75..+90). At 2e-7 N m
+    # (benchmarks/bench_closed_loop.py searches the whole circle per load). At 2e-7 N m
     # the sine and the plain square wave stall within a stage; the best fixed phase and the
-    # closed loop both turn it (the closed loop buys position and speed control, not torque)
+    # closed loop both turn it. At 4e-7 the best fixed phase (+30 deg) still turns, the
+    # closed loop does not: it buys position and speed control, not torque
     load = 2e-7
     cfg = stepping.config
     n = int(50.0 / DT)
@@ -290,6 +291,10 @@ def test_closed_loop_carries_what_the_best_open_loop_carries(stepping):
     stepping.load_torque_nm = 0.0
     a = closed_loop(stepping, 50.0, math.radians(720.0), load=load)
     assert a[-1] / cfg.stage_angle_rad > 7.5
+    load = 4e-7
+    assert stages('square', math.radians(30.0)) > 7.5
+    a = closed_loop(stepping, 50.0, math.radians(720.0), load=load)
+    assert a[-1] / cfg.stage_angle_rad < 1.5
     assert stepping.deepest_penetration_m < 1e-6
 
 

@@ -243,3 +243,22 @@ def test_reset_and_pause_services(harness):
     assert res.success and 'reset' in res.message
     assert h.sim.sim_time_s >= before                     # the clock never goes back
     assert np.abs(np.asarray(h.sim._state.curvature_1pm)).max() < curv_before
+
+
+@sim_args('-p', 'model_config:=paper_literal', '-p', 'real_time_factor:=0.0',
+          '-p', 'command_timeout:=0.0')
+def test_a_strip_beyond_its_euler_load_is_a_warning(harness):
+    # paper_literal's stage-1 voltages wedge a tip between a flank and the ring: the strip
+    # carries several times the load it would buckle under, which the model cannot show
+    h = harness
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send([1.0, -1.0, -1.0, 1.0])
+    h.wait_applied([1.0, -1.0, -1.0, 1.0])
+
+    deadline = time.monotonic() + 30.0
+    while True:
+        level, message, values = h.diag()
+        if float(values['peak_compression_euler_ratio']) > 1.0:
+            break
+        assert time.monotonic() < deadline, 'no compression beyond the Euler load in 30 s'
+    assert level == conv.DIAG_WARN and 'Euler load' in message

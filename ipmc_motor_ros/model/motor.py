@@ -56,17 +56,17 @@ from .motor_kernel import (  # noqa: F401  (re-exported)
     new_work,
     place_model_strip,
 )
-from .motor_state import EnergyLedger, MotorState, _new_state
+from .motor_state import STATE_ARRAYS, EnergyLedger, MotorState, _new_state
 from .reduced import StripModel
 
 #: Largest spacing of the contact stations along the strip (m): the mid-line between two
-#: stations departs from their chord by at most kappa ds^2 / 8 (0.19 um at the 9.4 1/m of
+#: stations departs from their chord by at most kappa ds^2 / 8 (0.17 um at the 8.3 1/m of
 #: 1 V, 0.54 um at the 27 1/m where eq 8 ends).
 STATION_SPACING_M = 4.0e-4
 MAX_STATIONS = 32
 
-TRACE_ACTUATOR_FIELDS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_1pm',
-                         'tip_deflection_m', 'contact_force_n', 'tip_velocity_mps')
+#: The per-actuator arrays of :meth:`MotorSimulator.run`'s trace (the state's, in its order).
+TRACE_ACTUATOR_FIELDS = STATE_ARRAYS
 
 #: The contact stations reach this far (m) beyond what the rotor outline, the strip's
 #: half-thickness and the candidate margin need: a strip point at arc length s is never

@@ -450,7 +450,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     ``u_series`` (n_u, N): the phase voltages of every step (n_u = n_steps), or one row held
     (n_u = 1). With ``rec_rotor`` (n_steps, 4), ``rec_act`` (n_steps, N, 7) and
     ``rec_pen`` (n_steps,) not empty, every step is recorded (rotor: time, angle, speed,
-    torque; actuators: :data:`.motor.TRACE_ACTUATOR_FIELDS`; the penetration). The bundles'
+    torque; actuators: :data:`.motor_state.STATE_ARRAYS`, the snapshot's order; the
+    penetration). The bundles'
     fields are read once, before the loop: each read costs a reference count.
     """
     wk = data.work
@@ -717,8 +718,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                 rec_act[s_i, k, 2] = v[k]
                 rec_act[s_i, k, 3] = y[k]
                 rec_act[s_i, k, 4] = D_out[k].tip_deflection_m
-                rec_act[s_i, k, 5] = D_out[k].contact_force_n
-                rec_act[s_i, k, 6] = D_out[k].tip_velocity_mps
+                rec_act[s_i, k, 5] = D_out[k].tip_velocity_mps
+                rec_act[s_i, k, 6] = D_out[k].contact_force_n
 
 
 @njit(cache=True)
