@@ -21,12 +21,18 @@ def _lines(ax, series: Series | None, scale: float = 1.0, style: str = '-') -> b
     return True
 
 
+#: The panels with one set of lines: (series of RunData, y label, title).
+_LINE_PANELS = {'voltages': ('voltages', 'phase voltage (V)', 'Phase voltages'),
+                'curvatures': ('curvatures', 'curvature (1/m)', 'Actuator curvatures')}
+
+
 def _panel(ax, kind: str, data: RunData) -> None:
-    if kind == 'voltages':
-        if _lines(ax, data.voltages):
+    if kind in _LINE_PANELS:
+        name, ylabel, title = _LINE_PANELS[kind]
+        if _lines(ax, getattr(data, name)):
             ax.legend(loc='upper right', fontsize='small', ncol=4)
-        ax.set_ylabel('phase voltage (V)')
-        ax.set_title('Phase voltages')
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
     elif kind == 'forces':
         has = _lines(ax, data.contact_forces, scale=1e3)
         ax.set_ylabel('contact force (mN)')
@@ -38,11 +44,6 @@ def _panel(ax, kind: str, data: RunData) -> None:
             twin.set_prop_cycle(None)
             _lines(twin, data.currents, scale=1e3, style='--')
             twin.set_ylabel('current (mA, dashed)')
-    elif kind == 'curvatures':
-        if _lines(ax, data.curvatures):
-            ax.legend(loc='upper right', fontsize='small', ncol=4)
-        ax.set_ylabel('curvature (1/m)')
-        ax.set_title('Actuator curvatures')
     elif kind == 'angle':
         _lines(ax, data.rotor_angle, scale=180.0 / math.pi)
         ax.set_ylabel('rotor angle (deg)')
