@@ -164,7 +164,7 @@ class MotorSimulator:
         rd = config.rotor_dynamics
         nan = np.full(sm.n_dofs, np.nan)
         self._base = MotorModel(
-            h=math.nan, pa=config.actuator.coefficients(),
+            h=math.nan, actuator=config.actuator.coefficients(),
             polarity=np.array(config.stator.polarity, dtype=np.float64),
             clamp=clamp, e_dir=e_dir, n_dir=n_dir,
             shape=build_shape(s, sm.midline_rows, sm.element_edges_m,

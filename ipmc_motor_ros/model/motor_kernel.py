@@ -93,7 +93,7 @@ class MotorModel(NamedTuple):
     """The constant part of a motor at one time step (arrays, SI units)."""
 
     h: float                  # time step (s)
-    pa: np.ndarray            # actuator coefficients (actuator.ActuatorParams.coefficients)
+    actuator: np.ndarray      # actuator coefficients (actuator.ActuatorParams.coefficients)
     polarity: np.ndarray      # (N,) mounting polarity p_k
     clamp: np.ndarray         # (N, 2) clamp points
     e_dir: np.ndarray         # (N, 2) undeformed strip axes
@@ -491,7 +491,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     M_h = model.h
     M_inv_s = model.inv_s
     M_n_dir = model.n_dir
-    M_pa = model.pa
+    M_actuator = model.actuator
     M_polarity = model.polarity
     M_pq = model.pq
     M_pv = model.pv
@@ -519,7 +519,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     W_w = W_dl.w
     W_yv_start = wk.yv_start
     h = M_h
-    pa = M_pa
+    coef = M_actuator
     st = D_st[0]
     v = D_v
     y = D_y
@@ -534,14 +534,14 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # 1. electrical (current at both ends of the step for the energy ledger)
         for k in range(n_act):
             W_i_start[k] = (u_in[k] - v[k]) * inv_r
-            W_yv_start[k] = act._leakage(v[k], pa) * v[k]
-        heun_step(v, y, u_in, h, pa)
+            W_yv_start[k] = act._leakage(v[k], coef) * v[k]
+        heun_step(v, y, u_in, h, coef)
         for k in range(n_act):
             i_end = (u_in[k] - v[k]) * inv_r
             D_out[k].current_a = i_end
             st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
             st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
-            st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], pa) * v[k])
+            st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], coef) * v[k])
         # 2. free prediction: strips ...
         kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
         for k in range(n_act):

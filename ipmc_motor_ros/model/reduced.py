@@ -42,7 +42,7 @@ import tempfile
 import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -147,6 +147,16 @@ def modal_commit(inv_s: np.ndarray, q_free: np.ndarray, modal_force: np.ndarray,
 
 
 # --------------------------------------------------------------------------- interface
+
+
+class _SystemPaths(NamedTuple):
+    """A discrete system and its fast paths (reduced mode, one per dt)."""
+
+    system: 'StripDiscreteSystem'
+    update_t: np.ndarray          # [state, k, F] @ update_t = the next state
+    tip_from_state: np.ndarray    # free tip deflection = state @ this + k * tip_from_curvature
+    tip_from_curvature: float
+    compliance: float             # one step's tip compliance (m/N)
 
 
 @dataclass(frozen=True)
@@ -467,7 +477,7 @@ class StripModel:
         dt = self._check_dt(dt_s)
         cached = self._systems.get(dt)
         if cached is not None:
-            return cached[0]
+            return cached.system
         pq, pv, inv_s = self.modal_step(dt)   # q_next = pq q + pv q_dot + inv_s load
         s = 1.0 / inv_s                         # per-mode step stiffness
         n = self._omega.size
@@ -483,9 +493,11 @@ class StripModel:
         for arr in (a, bk, bf, c):
             arr.flags.writeable = False
         system = StripDiscreteSystem(dt_s=dt, a=a, b_curvature=bk, b_force=bf, c_tip=c)
-        # fast paths: tip_free = state @ ca + k * cbk; [state, k, F] @ a_aug = state_next
-        a_aug = np.vstack([a.T, bk, bf])
-        extra = (system, a_aug, c @ a, float(c @ bk), system.tip_compliance_m_per_n)
+        # fast paths: tip_free = state @ tip_from_state + k * tip_from_curvature;
+        # [state, k, F] @ update_t = state_next
+        update_t = np.vstack([a.T, bk, bf])
+        extra = _SystemPaths(system, update_t, c @ a, float(c @ bk),
+                             system.tip_compliance_m_per_n)
         self._systems[dt] = extra
         return system
 
@@ -582,8 +594,7 @@ class StripModel:
             if entry is None:
                 self.discrete_system(dt)
                 entry = self._systems[dt]
-            _, _, ca, cbk, comp = entry
-            return st @ ca + k * cbk, comp
+            return st @ entry.tip_from_state + k * entry.tip_from_curvature, entry.compliance
         lu, hmap, z_k, z_f, comp = self._full_system(dt)
         hist = lu.solve(hmap @ np.ascontiguousarray(st.T))
         self._last = (st.copy(), dt, hist)
@@ -602,13 +613,12 @@ class StripModel:
             if entry is None:
                 self.discrete_system(dt)
                 entry = self._systems[dt]
-            a_aug = entry[1]
             n = self.n_state
             x = np.empty((st.shape[0], n + 2))
             x[:, :n] = st
             x[:, n] = k
             x[:, n + 1] = f
-            new = x @ a_aug
+            new = x @ entry.update_t
         else:
             lu, hmap, z_k, z_f, _ = self._full_system(dt)
             nf = self.n_dofs
