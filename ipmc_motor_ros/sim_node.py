@@ -16,12 +16,24 @@ import time
 from typing import Any
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+from visualization_msgs.msg import MarkerArray
 
+from .model.drive import Encoder
+from .model.errors import ConfigError, ModelError, SimulationError
 from .model.limits import TIME_STEP_RANGE_S
+from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .ros import conversions as conv
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.runtime import (
-    LazyNodeClass,
     node_usage,
     run_main,
     startup_diagnostics,
@@ -170,446 +182,427 @@ STRIP_LINE_WIDTH_M = 5e-4
 
 
 
-def _build_node_class():
-    """Import rclpy lazily (``--help`` must not need it) and return the node class."""
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rcl_interfaces.msg import SetParametersResult
-    from rclpy.clock import Clock, ClockType
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock as ClockMsg
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-    from std_srvs.srv import SetBool, Trigger
-    from visualization_msgs.msg import MarkerArray
+#: The QoS of the node's state and command topics.
+RELIABLE_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
-    from .model.drive import Encoder
-    from .model.errors import ConfigError, ModelError, SimulationError
-    from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 
-    reliable10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+class SimNode(RefusalCounting, Node):
+    """The simulated motor: physics in substeps of the publish tick, state topics."""
 
-    class SimNode(RefusalCounting, Node):
-        """The simulated motor: physics in substeps of the publish tick, state topics."""
-
-        def __init__(self, **kwargs: Any) -> None:
-            super().__init__(NODE_NAME, **kwargs)
-            self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-            self._defaults = load_defaults(NODE_NAME, SPECS)
-            decl = declare_all(self, SPECS, self._defaults, cross_check)
-            self._p = decl.values
-            self._refused_params = len(decl.refused)
-            self._errors: list[str] = list(decl.refused)
-            self._params_file_refused = startup_refusals()   # dropped --params-file
-            for reason in self._params_file_refused:
-                self._refused_params += 1
-                self._count_refusal(reason)
-                self.get_logger().error(reason)
-            self._model_fallback = ''
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._defaults = load_defaults(NODE_NAME, SPECS)
+        decl = declare_all(self, SPECS, self._defaults, cross_check)
+        self._p = decl.values
+        self._refused_params = len(decl.refused)
+        self._errors: list[str] = list(decl.refused)
+        self._params_file_refused = startup_refusals()   # dropped --params-file
+        for reason in self._params_file_refused:
+            self._refused_params += 1
+            self._count_refusal(reason)
+            self.get_logger().error(reason)
+        self._model_fallback = ''
+        sim = self._try_load(self._p['model_config'])
+        if isinstance(sim, str):
+            self._model_fallback = sim
+            self._refused_params += 1
+            self._count_refusal(sim)
+            self.get_logger().error(f'model_config refused ({sim}); using '
+                                    f'{self._defaults["model_config"]!r}')
+            self._p['model_config'] = self._defaults['model_config']
+            from rclpy.parameter import Parameter
+            self.set_parameters([Parameter('model_config',
+                                           value=self._p['model_config'])])
             sim = self._try_load(self._p['model_config'])
             if isinstance(sim, str):
-                self._model_fallback = sim
-                self._refused_params += 1
-                self._count_refusal(sim)
-                self.get_logger().error(f'model_config refused ({sim}); using '
-                                        f'{self._defaults["model_config"]!r}')
-                self._p['model_config'] = self._defaults['model_config']
-                from rclpy.parameter import Parameter
-                self.set_parameters([Parameter('model_config',
-                                               value=self._p['model_config'])])
-                sim = self._try_load(self._p['model_config'])
-                if isinstance(sim, str):
-                    raise ConfigError(sim)
-            n = sim.n_actuators
-            names = list(self._p['actuator_names'])
-            if len(names) != n:
-                reason = (f'actuator_names has {len(names)} entries but the model has {n} '
-                          f'actuators; using ipmc_1..ipmc_{n}')
-                self._count_refusal(reason)
-                self.get_logger().error(reason)
-                names = [f'ipmc_{k + 1}' for k in range(n)]
-            self._names = names
-            self._install_model(sim)
+                raise ConfigError(sim)
+        n = sim.n_actuators
+        names = list(self._p['actuator_names'])
+        if len(names) != n:
+            reason = (f'actuator_names has {len(names)} entries but the model has {n} '
+                      f'actuators; using ipmc_1..ipmc_{n}')
+            self._count_refusal(reason)
+            self.get_logger().error(reason)
+            names = [f'ipmc_{k + 1}' for k in range(n)]
+        self._names = names
+        self._install_model(sim)
 
-            # command state (hot path reads these attributes, never get_parameter)
-            self._cmd = np.zeros(n)
-            self._cmd_wall: float | None = None
-            self._cmd_sim = 0.0
-            self._n_cmd = 0
-            self._rejected: dict[str, int] = {}
-            self._last_rejection = ''
-            self._saturated_now = False
-            self._saturated_ticks = 0
-            self._watchdog = 'no command yet'
-            self._watchdog_trips = 0
-            self._trip_age = -1.0      # command age when the watchdog last tripped (s)
-            self._sim_errors = 0
-            self._paused = bool(self._p['start_paused'])
-            self._apply_params(self._p)
+        # command state (hot path reads these attributes, never get_parameter)
+        self._cmd = np.zeros(n)
+        self._cmd_wall: float | None = None
+        self._cmd_sim = 0.0
+        self._n_cmd = 0
+        self._rejected: dict[str, int] = {}
+        self._last_rejection = ''
+        self._saturated_now = False
+        self._saturated_ticks = 0
+        self._watchdog = 'no command yet'
+        self._watchdog_trips = 0
+        self._trip_age = -1.0      # command age when the watchdog last tripped (s)
+        self._sim_errors = 0
+        self._paused = bool(self._p['start_paused'])
+        self._apply_params(self._p)
 
-            self._pub_js = self.create_publisher(JointState, 'joint_states', reliable10)
-            self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, reliable10)
-                             for t in ('actuator_currents', 'actuator_curvatures',
-                                       'actuator_voltages')}
-            self._pub_act = self.create_publisher(JointState, 'actuator_states', reliable10)
-            self._pub_enc = self.create_publisher(JointState, 'encoder', reliable10)
-            self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
-                                                  QoSProfile(depth=2))
-            self._pub_clock = self.create_publisher(ClockMsg, '/clock', reliable10)
-            self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
-                                                   reliable10)
-            self.create_subscription(Float64MultiArray, 'phase_voltages', self._on_voltages,
-                                     reliable10)
-            self.create_service(Trigger, '~/reset', self._on_reset)
-            self.create_service(SetBool, '~/pause', self._on_pause)
+        self._pub_js = self.create_publisher(JointState, 'joint_states', RELIABLE_10)
+        self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, RELIABLE_10)
+                         for t in ('actuator_currents', 'actuator_curvatures',
+                                   'actuator_voltages')}
+        self._pub_act = self.create_publisher(JointState, 'actuator_states', RELIABLE_10)
+        self._pub_enc = self.create_publisher(JointState, 'encoder', RELIABLE_10)
+        self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
+                                              QoSProfile(depth=2))
+        self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
+                                               RELIABLE_10)
+        self.create_subscription(Float64MultiArray, 'phase_voltages', self._on_voltages,
+                                 RELIABLE_10)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_service(SetBool, '~/pause', self._on_pause)
 
-            now = self._now()
-            self._rate_ticks = _Rate(now)
-            self._rate_steps = _Rate(now)
-            self._rate_sim = _Rate(now)
-            self._sim_total = 0.0
-            self._tick_wall: list[float] = []   # wall time of each published tick (bench)
-            self._record_ticks = False
-            self._last_vis = -math.inf
-            self._timer = None
-            self._restart_timer()
-            self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
-            self._pending_sim = None
-            self.add_on_set_parameters_callback(self._on_set_parameters)
-            self.add_post_set_parameters_callback(self._after_set_parameters)
-            self.get_logger().info(
-                f'model {self._sim.config.name!r}, {n} actuators, physics '
-                f'{self._p["physics_rate"]:g} Hz, publish {self._p["publish_rate"]:g} Hz, '
-                f'real_time_factor {self._rtf:g}')
+        now = self._now()
+        self._rate_ticks = _Rate(now)
+        self._rate_steps = _Rate(now)
+        self._rate_sim = _Rate(now)
+        self._sim_total = 0.0
+        self._tick_wall: list[float] = []   # wall time of each published tick (bench)
+        self._record_ticks = False
+        self._last_vis = -math.inf
+        self._timer = None
+        self._restart_timer()
+        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        self._pending_sim = None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+        self.get_logger().info(
+            f'model {self._sim.config.name!r}, {n} actuators, physics '
+            f'{self._p["physics_rate"]:g} Hz, publish {self._p["publish_rate"]:g} Hz, '
+            f'real_time_factor {self._rtf:g}')
 
-        # ------------------------------------------------------------------ setup
-        def _try_load(self, name: str) -> Any:
-            """Return a MotorSimulator for ``name``, or the reason it cannot be built."""
-            try:
-                return MotorSimulator(load_motor_config(name))
-            except (ModelError, OSError, ValueError) as exc:
-                return f'model_config {name!r}: {exc}'
+    # ------------------------------------------------------------------ setup
+    def _try_load(self, name: str) -> Any:
+        """Return a MotorSimulator for ``name``, or the reason it cannot be built."""
+        try:
+            return MotorSimulator(load_motor_config(name))
+        except (ModelError, OSError, ValueError) as exc:
+            return f'model_config {name!r}: {exc}'
 
-        def _install_model(self, sim: Any) -> None:
-            self._sim = sim
-            self._n = sim.n_actuators
-            self._state = sim.state
-            self._t_offset = getattr(self, '_t_offset', 0.0) + getattr(self, '_t_model', 0.0)
-            self._t_model = 0.0
-            self._rotor_points = None     # built on the first marker message
+    def _install_model(self, sim: Any) -> None:
+        self._sim = sim
+        self._n = sim.n_actuators
+        self._state = sim.state
+        self._t_offset = getattr(self, '_t_offset', 0.0) + getattr(self, '_t_model', 0.0)
+        self._t_model = 0.0
+        self._rotor_points = None     # built on the first marker message
 
-        def _apply_params(self, p: dict[str, Any]) -> None:
-            self._p = dict(p)
-            self._rtf = float(p['real_time_factor'])
-            self._wall_driven = self._rtf == 1.0
-            self._substeps = int(round(p['physics_rate'] / p['publish_rate']))
-            self._tick_s = 1.0 / p['publish_rate']
-            self._dt = self._tick_s / self._substeps
-            self._timeout = float(p['command_timeout'])
-            self._max_v = float(p['max_voltage'])
-            self._reject_v = float(p['reject_voltage'])
-            self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
-                                else math.inf)
-            if bool(p['visualization_full_mesh']) != getattr(self, '_vis_full', None):
-                self._rotor_points = None
-            self._vis_full = bool(p['visualization_full_mesh'])
-            self._sim.load_torque_nm = float(p['load_torque'])
-            self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
-                                    noise_counts=float(p['encoder_noise']),
-                                    seed=int(p['encoder_seed']),
-                                    velocity_filter_s=float(p['encoder_velocity_filter']))
+    def _apply_params(self, p: dict[str, Any]) -> None:
+        self._p = dict(p)
+        self._rtf = float(p['real_time_factor'])
+        self._wall_driven = self._rtf == 1.0
+        self._substeps = int(round(p['physics_rate'] / p['publish_rate']))
+        self._tick_s = 1.0 / p['publish_rate']
+        self._dt = self._tick_s / self._substeps
+        self._timeout = float(p['command_timeout'])
+        self._max_v = float(p['max_voltage'])
+        self._reject_v = float(p['reject_voltage'])
+        self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
+                            else math.inf)
+        if bool(p['visualization_full_mesh']) != getattr(self, '_vis_full', None):
+            self._rotor_points = None
+        self._vis_full = bool(p['visualization_full_mesh'])
+        self._sim.load_torque_nm = float(p['load_torque'])
+        self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
+                                noise_counts=float(p['encoder_noise']),
+                                seed=int(p['encoder_seed']),
+                                velocity_filter_s=float(p['encoder_velocity_filter']))
 
-        def _restart_timer(self) -> None:
-            if self._timer is not None:
-                self.destroy_timer(self._timer)
-            self._pacer = Pacer(self._tick_s, self._rtf)
-            self._timer = self.create_timer(self._pacer.timer_period_s, self._on_tick,
-                                            clock=self._steady)
-            self._pacer.start(self._now())
+    def _restart_timer(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._pacer = Pacer(self._tick_s, self._rtf)
+        self._timer = self.create_timer(self._pacer.timer_period_s, self._on_tick,
+                                        clock=self._steady)
+        self._pacer.start(self._now())
 
-        def _now(self) -> float:
-            return time.monotonic()
+    def _now(self) -> float:
+        return time.monotonic()
 
-        @property
-        def sim_time_s(self) -> float:
-            """Return the node's simulated time (monotonic across resets and reloads)."""
-            return self._t_offset + self._t_model
+    @property
+    def sim_time_s(self) -> float:
+        """Return the node's simulated time (monotonic across resets and reloads)."""
+        return self._t_offset + self._t_model
 
-        def _count_refusal(self, reason: str) -> None:
-            self._errors.append(reason)
-            del self._errors[:-20]
+    def _count_refusal(self, reason: str) -> None:
+        self._errors.append(reason)
+        del self._errors[:-20]
 
-        # ------------------------------------------------------------------ hot path
-        def _on_voltages(self, msg: Any) -> None:
-            chk = conv.voltages_from_msg(msg, self._n, self._reject_v)
-            if not chk.ok:
-                self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
-                self._last_rejection = chk.reason
-                self.get_logger().warn(f'command refused, keeping the last good one: '
-                                       f'{chk.reason}', throttle_duration_sec=1.0)
-                return
-            self._cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
-            self._cmd_wall = self._now()
-            self._cmd_sim = self.sim_time_s
-            self._n_cmd += 1
+    # ------------------------------------------------------------------ hot path
+    def _on_voltages(self, msg: Any) -> None:
+        chk = conv.voltages_from_msg(msg, self._n, self._reject_v)
+        if not chk.ok:
+            self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
+            self._last_rejection = chk.reason
+            self.get_logger().warn(f'command refused, keeping the last good one: '
+                                   f'{chk.reason}', throttle_duration_sec=1.0)
+            return
+        self._cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
+        self._cmd_wall = self._now()
+        self._cmd_sim = self.sim_time_s
+        self._n_cmd += 1
 
-        def _applied_voltages(self, now: float) -> np.ndarray:
-            if self._timeout <= 0.0:
-                self._watchdog = 'off'
-                return self._cmd
-            if self._cmd_wall is None:
-                self._watchdog = 'no command yet'
-                return np.zeros(self._n)
-            stale = (now - self._cmd_wall > self._timeout
-                     and self.sim_time_s - self._cmd_sim > self._timeout)
-            if stale:
-                if self._watchdog != 'timed out':
-                    self._watchdog_trips += 1
-                    self._trip_age = now - self._cmd_wall
-                    self.get_logger().warn(
-                        f'watchdog: no valid phase_voltages for {now - self._cmd_wall:.3f} s '
-                        f'(command_timeout {self._timeout:g} s); applying 0 V')
-                self._watchdog = 'timed out'
-                return np.zeros(self._n)
-            self._watchdog = 'ok'
+    def _applied_voltages(self, now: float) -> np.ndarray:
+        if self._timeout <= 0.0:
+            self._watchdog = 'off'
             return self._cmd
+        if self._cmd_wall is None:
+            self._watchdog = 'no command yet'
+            return np.zeros(self._n)
+        stale = (now - self._cmd_wall > self._timeout
+                 and self.sim_time_s - self._cmd_sim > self._timeout)
+        if stale:
+            if self._watchdog != 'timed out':
+                self._watchdog_trips += 1
+                self._trip_age = now - self._cmd_wall
+                self.get_logger().warn(
+                    f'watchdog: no valid phase_voltages for {now - self._cmd_wall:.3f} s '
+                    f'(command_timeout {self._timeout:g} s); applying 0 V')
+            self._watchdog = 'timed out'
+            return np.zeros(self._n)
+        self._watchdog = 'ok'
+        return self._cmd
 
-        def _on_tick(self) -> None:
-            now = self._now()
-            if self._paused:
-                self._pacer.start(now)
-                return
-            n = self._pacer.due(now)
-            if n < 0:   # free running: ticks until a 10 ms budget is used
-                deadline = now + 0.01
-                while True:
-                    self._run_tick(self._now())
-                    if self._now() >= deadline:
-                        break
-                return
-            for _ in range(n):
-                self._run_tick(now)
-            self._pacer.ran(n)
+    def _on_tick(self) -> None:
+        now = self._now()
+        if self._paused:
+            self._pacer.start(now)
+            return
+        n = self._pacer.due(now)
+        if n < 0:   # free running: ticks until a 10 ms budget is used
+            deadline = now + 0.01
+            while True:
+                self._run_tick(self._now())
+                if self._now() >= deadline:
+                    break
+            return
+        for _ in range(n):
+            self._run_tick(now)
+        self._pacer.ran(n)
 
-        def _run_tick(self, now: float) -> None:
-            u = self._applied_voltages(now)
-            if self._saturated_now and u is self._cmd:
-                self._saturated_ticks += 1
-            try:
-                self._state = self._sim.advance(self._dt, self._substeps, u)
-            except SimulationError as exc:
-                self._sim_errors += 1
-                self._count_refusal(str(exc))
-                self.get_logger().error(f'simulation step failed, state kept: {exc}',
-                                        throttle_duration_sec=1.0)
-                return
-            self._t_model = float(self._sim.time_s)
-            self._rate_steps.count += self._substeps
-            self._rate_ticks.count += 1
-            self._sim_total += self._tick_s
-            self._publish_state(now)
+    def _run_tick(self, now: float) -> None:
+        u = self._applied_voltages(now)
+        if self._saturated_now and u is self._cmd:
+            self._saturated_ticks += 1
+        try:
+            self._state = self._sim.advance(self._dt, self._substeps, u)
+        except SimulationError as exc:
+            self._sim_errors += 1
+            self._count_refusal(str(exc))
+            self.get_logger().error(f'simulation step failed, state kept: {exc}',
+                                    throttle_duration_sec=1.0)
+            return
+        self._t_model = float(self._sim.time_s)
+        self._rate_steps.count += self._substeps
+        self._rate_ticks.count += 1
+        self._sim_total += self._tick_s
+        self._publish_state(now)
 
-        def _stamp(self) -> Any:
-            if self._wall_driven:
-                return self.get_clock().now().to_msg()
-            return conv.time_msg(self.sim_time_s)
+    def _stamp(self) -> Any:
+        if self._wall_driven:
+            return self.get_clock().now().to_msg()
+        return conv.time_msg(self.sim_time_s)
 
-        def _publish_state(self, now: float) -> None:
-            st = self._state
-            stamp = self._stamp()
-            try:
-                js = conv.rotor_joint_state(st, stamp)
-                arrays = conv.state_arrays(st, self._n)
-                act = conv.actuator_joint_state(st, self._names, stamp)
-                pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
-                enc = conv.encoder_joint_state(pos, vel, stamp)
-            except (ValueError, ModelError) as exc:
-                self._sim_errors += 1
-                self.get_logger().error(f'state not published: {exc}',
-                                        throttle_duration_sec=1.0)
-                return
-            if not self._wall_driven:
-                self._pub_clock.publish(conv.clock_msg(self.sim_time_s))
-            self._pub_js.publish(js)
-            for topic, msg in arrays.items():
-                self._pub_arr[topic].publish(msg)
-            self._pub_act.publish(act)
-            self._pub_enc.publish(enc)
-            if self._record_ticks:
-                self._tick_wall.append(now if self._wall_driven else self._now())
-            if now - self._last_vis >= self._vis_period:
-                self._last_vis = now
-                self._publish_markers(stamp)
+    def _publish_state(self, now: float) -> None:
+        st = self._state
+        stamp = self._stamp()
+        try:
+            js = conv.rotor_joint_state(st, stamp)
+            arrays = conv.state_arrays(st, self._n)
+            act = conv.actuator_joint_state(st, self._names, stamp)
+            pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
+            enc = conv.encoder_joint_state(pos, vel, stamp)
+        except (ValueError, ModelError) as exc:
+            self._sim_errors += 1
+            self.get_logger().error(f'state not published: {exc}',
+                                    throttle_duration_sec=1.0)
+            return
+        if not self._wall_driven:
+            self._pub_clock.publish(conv.clock_msg(self.sim_time_s))
+        self._pub_js.publish(js)
+        for topic, msg in arrays.items():
+            self._pub_arr[topic].publish(msg)
+        self._pub_act.publish(act)
+        self._pub_enc.publish(enc)
+        if self._record_ticks:
+            self._tick_wall.append(now if self._wall_driven else self._now())
+        if now - self._last_vis >= self._vis_period:
+            self._last_vis = now
+            self._publish_markers(stamp)
 
-        def _publish_markers(self, stamp: Any) -> None:
-            # default: rotor top faces (built once) and the strips' FEM mid-lines, about
-            # 1 ms a message; full mesh: every surface triangle (about 25 ms, 3D viewers)
-            pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
-            try:
-                if self._rotor_points is None:
-                    self._rotor_points = conv.points_from_triangles(
-                        pick(self._sim.rotor_triangles()))
-                if self._vis_full:
-                    strips = [conv.points_from_triangles(t)
-                              for t in self._sim.strip_triangles()]
-                    width = None
-                else:
-                    strips = [conv.points_from_polyline(line)
-                              for line in self._sim.strip_centerlines()]
-                    width = STRIP_LINE_WIDTH_M
-                msg = conv.motor_markers(self._rotor_points, self._state.rotor_angle_rad,
-                                         strips, self._state.contact_force_n, stamp,
-                                         self._p['frame_id'], strip_line_width_m=width)
-            except Exception as exc:  # never let a viewer aid stop the physics
-                self.get_logger().error(f'markers not published: {exc}',
-                                        throttle_duration_sec=5.0)
-                return
-            self._pub_vis.publish(msg)
+    def _publish_markers(self, stamp: Any) -> None:
+        # default: rotor top faces (built once) and the strips' FEM mid-lines, about
+        # 1 ms a message; full mesh: every surface triangle (about 25 ms, 3D viewers)
+        pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
+        try:
+            if self._rotor_points is None:
+                self._rotor_points = conv.points_from_triangles(
+                    pick(self._sim.rotor_triangles()))
+            if self._vis_full:
+                strips = [conv.points_from_triangles(t)
+                          for t in self._sim.strip_triangles()]
+                width = None
+            else:
+                strips = [conv.points_from_polyline(line)
+                          for line in self._sim.strip_centerlines()]
+                width = STRIP_LINE_WIDTH_M
+            msg = conv.motor_markers(self._rotor_points, self._state.rotor_angle_rad,
+                                     strips, self._state.contact_force_n, stamp,
+                                     self._p['frame_id'], strip_line_width_m=width)
+        except Exception as exc:  # never let a viewer aid stop the physics
+            self.get_logger().error(f'markers not published: {exc}',
+                                    throttle_duration_sec=5.0)
+            return
+        self._pub_vis.publish(msg)
 
-        # ------------------------------------------------------------------ diagnostics
-        def _publish_diagnostics(self) -> None:
-            now = self._now()
-            ticks_hz = self._rate_ticks.read(now)
-            steps_hz = self._rate_steps.read(now)
-            self._rate_sim.count = self._sim_total
-            rtf = self._rate_sim.read(now)
-            u = self._applied_voltages(now)
-            n_rej = sum(self._rejected.values())
-            level, msgs = conv.DIAG_OK, []
-            if self._watchdog in ('timed out', 'no command yet'):
-                level = conv.DIAG_WARN
-                msgs.append(f'watchdog: {self._watchdog}')
-            if self._saturated_now and u is self._cmd:
-                level = max(level, conv.DIAG_WARN)
-                msgs.append('voltage saturated')
-            target = self._rtf
-            if not self._paused and target > 0 and rtf < 0.9 * target:
-                level = max(level, conv.DIAG_WARN)
-                msgs.append(f'real-time factor {rtf:.3g} < {target:g}')
-            level = startup_diagnostics(level, msgs, self._model_fallback,
-                                        self._params_file_refused, conv.DIAG_ERROR)
-            if self._sim_errors:
-                level = conv.DIAG_ERROR
-                msgs.append(f'{self._sim_errors} simulation errors')
-            if self._paused:
-                msgs.append('paused')
-            contact = self._sim.contact_stats
-            deepest = self._sim.deepest_penetration_m
-            if deepest >= PENETRATION_LIMIT_M or contact['solver_failures']:
-                level = max(level, conv.DIAG_WARN)
-                msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
-                            f"{contact['solver_failures']} failed solves")
-            compression = self._sim.peak_compression_n / self._sim.euler_load_n
-            if compression > 1.0:
-                level = max(level, conv.DIAG_WARN)
-                msgs.append(f'a strip carried {compression:.1f} x its Euler load (it would '
-                            'buckle; not modelled)')
-            values = {
-                'model_config': self._sim.config.name,
-                'sim_time_s': self.sim_time_s,
-                'physics_rate_hz': steps_hz,
-                'publish_rate_hz': ticks_hz,
-                'real_time_factor_target': target,
-                'real_time_factor_achieved': rtf,
-                'late_ticks': self._pacer.late_ticks,
-                'overruns': self._pacer.overruns,
-                'paused': self._paused,
-                'commands_received': self._n_cmd,
-                'command_age_s': (now - self._cmd_wall) if self._cmd_wall is not None
-                else -1.0,
-                'watchdog': self._watchdog,
-                'watchdog_trips': self._watchdog_trips,
-                'watchdog_trip_age_s': self._trip_age,
-                'command_timeout_s': self._timeout,
-                'voltage_saturated': bool(self._saturated_now and u is self._cmd),
-                'saturated_ticks': self._saturated_ticks,
-                'applied_voltages_v': ' '.join(f'{x:.4g}' for x in u),
-                'commands_rejected': n_rej,
-                'last_rejection': self._last_rejection,
-                'parameters_refused': self._refused_params,
-                'simulation_errors': self._sim_errors,
-                'load_torque_nm': self._p['load_torque'],
-                'penetration_m': self._sim.penetration_m,
-                'deepest_penetration_m': deepest,
-                'peak_compression_euler_ratio': compression,
-                'contacts_in_force': contact['active_contacts'],
-                'contact_solver_failures': contact['solver_failures'],
-            }
-            for kind, cnt in sorted(self._rejected.items()):
-                values[f'rejected_{kind}'] = cnt
-            if n_rej and level == conv.DIAG_OK:
-                msgs.append(f'{n_rej} commands rejected')
-            status = conv.diagnostic_status(
-                f'{self.get_name()}: motor simulation', level, '; '.join(msgs) or 'ok',
-                'ipmc_motor_sim', values)
-            arr = DiagnosticArray(status=[status])
-            arr.header.stamp = self._stamp()
-            self._pub_diag.publish(arr)
+    # ------------------------------------------------------------------ diagnostics
+    def _publish_diagnostics(self) -> None:
+        now = self._now()
+        ticks_hz = self._rate_ticks.read(now)
+        steps_hz = self._rate_steps.read(now)
+        self._rate_sim.count = self._sim_total
+        rtf = self._rate_sim.read(now)
+        u = self._applied_voltages(now)
+        n_rej = sum(self._rejected.values())
+        level, msgs = conv.DIAG_OK, []
+        if self._watchdog in ('timed out', 'no command yet'):
+            level = conv.DIAG_WARN
+            msgs.append(f'watchdog: {self._watchdog}')
+        if self._saturated_now and u is self._cmd:
+            level = max(level, conv.DIAG_WARN)
+            msgs.append('voltage saturated')
+        target = self._rtf
+        if not self._paused and target > 0 and rtf < 0.9 * target:
+            level = max(level, conv.DIAG_WARN)
+            msgs.append(f'real-time factor {rtf:.3g} < {target:g}')
+        level = startup_diagnostics(level, msgs, self._model_fallback,
+                                    self._params_file_refused, conv.DIAG_ERROR)
+        if self._sim_errors:
+            level = conv.DIAG_ERROR
+            msgs.append(f'{self._sim_errors} simulation errors')
+        if self._paused:
+            msgs.append('paused')
+        contact = self._sim.contact_stats
+        deepest = self._sim.deepest_penetration_m
+        if deepest >= PENETRATION_LIMIT_M or contact['solver_failures']:
+            level = max(level, conv.DIAG_WARN)
+            msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
+                        f"{contact['solver_failures']} failed solves")
+        compression = self._sim.peak_compression_n / self._sim.euler_load_n
+        if compression > 1.0:
+            level = max(level, conv.DIAG_WARN)
+            msgs.append(f'a strip carried {compression:.1f} x its Euler load (it would '
+                        'buckle; not modelled)')
+        values = {
+            'model_config': self._sim.config.name,
+            'sim_time_s': self.sim_time_s,
+            'physics_rate_hz': steps_hz,
+            'publish_rate_hz': ticks_hz,
+            'real_time_factor_target': target,
+            'real_time_factor_achieved': rtf,
+            'late_ticks': self._pacer.late_ticks,
+            'overruns': self._pacer.overruns,
+            'paused': self._paused,
+            'commands_received': self._n_cmd,
+            'command_age_s': (now - self._cmd_wall) if self._cmd_wall is not None
+            else -1.0,
+            'watchdog': self._watchdog,
+            'watchdog_trips': self._watchdog_trips,
+            'watchdog_trip_age_s': self._trip_age,
+            'command_timeout_s': self._timeout,
+            'voltage_saturated': bool(self._saturated_now and u is self._cmd),
+            'saturated_ticks': self._saturated_ticks,
+            'applied_voltages_v': ' '.join(f'{x:.4g}' for x in u),
+            'commands_rejected': n_rej,
+            'last_rejection': self._last_rejection,
+            'parameters_refused': self._refused_params,
+            'simulation_errors': self._sim_errors,
+            'load_torque_nm': self._p['load_torque'],
+            'penetration_m': self._sim.penetration_m,
+            'deepest_penetration_m': deepest,
+            'peak_compression_euler_ratio': compression,
+            'contacts_in_force': contact['active_contacts'],
+            'contact_solver_failures': contact['solver_failures'],
+        }
+        for kind, cnt in sorted(self._rejected.items()):
+            values[f'rejected_{kind}'] = cnt
+        if n_rej and level == conv.DIAG_OK:
+            msgs.append(f'{n_rej} commands rejected')
+        status = conv.diagnostic_status(
+            f'{self.get_name()}: motor simulation', level, '; '.join(msgs) or 'ok',
+            'ipmc_motor_sim', values)
+        arr = DiagnosticArray(status=[status])
+        arr.header.stamp = self._stamp()
+        self._pub_diag.publish(arr)
 
-        # ------------------------------------------------------------------ services
-        def _on_reset(self, request: Any, response: Any) -> Any:
-            before = self._t_model
-            self._sim.reset()
-            self._t_model = float(self._sim.time_s)
-            self._t_offset += before - self._t_model   # the node's clock never goes back
-            self._state = self._sim.state
-            self._apply_params(self._p)      # fresh encoder
-            response.success = True
-            response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
-            self.get_logger().info(response.message)
-            return response
+    # ------------------------------------------------------------------ services
+    def _on_reset(self, request: Any, response: Any) -> Any:
+        before = self._t_model
+        self._sim.reset()
+        self._t_model = float(self._sim.time_s)
+        self._t_offset += before - self._t_model   # the node's clock never goes back
+        self._state = self._sim.state
+        self._apply_params(self._p)      # fresh encoder
+        response.success = True
+        response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
+        self.get_logger().info(response.message)
+        return response
 
-        def _on_pause(self, request: Any, response: Any) -> Any:
-            self._paused = bool(request.data)
-            if not self._paused:
-                self._pacer.start(self._now())
-            response.success = True
-            response.message = 'paused' if self._paused else 'running'
-            return response
+    def _on_pause(self, request: Any, response: Any) -> Any:
+        self._paused = bool(request.data)
+        if not self._paused:
+            self._pacer.start(self._now())
+        response.success = True
+        response.message = 'paused' if self._paused else 'running'
+        return response
 
-        # ------------------------------------------------------------------ parameters
-        def _on_set_parameters(self, params: list[Any]) -> Any:
-            merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+    # ------------------------------------------------------------------ parameters
+    def _on_set_parameters(self, params: list[Any]) -> Any:
+        merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+        self._pending_sim = None
+        if not reason and merged['model_config'] != self._p['model_config']:
+            sim = self._try_load(merged['model_config'])
+            if isinstance(sim, str):
+                reason = sim
+            elif sim.n_actuators != self._n:
+                reason = (f'model_config {merged["model_config"]!r} has '
+                          f'{sim.n_actuators} actuators, the node {self._n} '
+                          f'(actuator_names is read-only)')
+            else:
+                self._pending_sim = sim
+        # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
+        return SetParametersResult(successful=not reason, reason=reason)
+
+    def _on_parameter_refused(self, reason: str) -> None:
+        # (may run inside declare_all, before the counters exist)
+        self._refused_params = getattr(self, '_refused_params', 0) + 1
+        if hasattr(self, '_errors'):
+            self._count_refusal(reason)
+        self.get_logger().warn(f'parameter change refused: {reason}',
+                               throttle_duration_sec=1.0)
+
+    def _after_set_parameters(self, params: list[Any]) -> None:
+        merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
+        if self._pending_sim is not None:
+            self._install_model(self._pending_sim)
             self._pending_sim = None
-            if not reason and merged['model_config'] != self._p['model_config']:
-                sim = self._try_load(merged['model_config'])
-                if isinstance(sim, str):
-                    reason = sim
-                elif sim.n_actuators != self._n:
-                    reason = (f'model_config {merged["model_config"]!r} has '
-                              f'{sim.n_actuators} actuators, the node {self._n} '
-                              f'(actuator_names is read-only)')
-                else:
-                    self._pending_sim = sim
-            # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
-            return SetParametersResult(successful=not reason, reason=reason)
+            self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
+        timing = any(merged[k] != self._p[k] for k in
+                     ('physics_rate', 'publish_rate', 'real_time_factor'))
+        self._apply_params(merged)
+        if timing:
+            self._restart_timer()
+        self.get_logger().info('parameters set: ' + ', '.join(
+            f'{p.name}={p.value!r}' for p in params))
 
-        def _on_parameter_refused(self, reason: str) -> None:
-            # (may run inside declare_all, before the counters exist)
-            self._refused_params = getattr(self, '_refused_params', 0) + 1
-            if hasattr(self, '_errors'):
-                self._count_refusal(reason)
-            self.get_logger().warn(f'parameter change refused: {reason}',
-                                   throttle_duration_sec=1.0)
-
-        def _after_set_parameters(self, params: list[Any]) -> None:
-            merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
-            if self._pending_sim is not None:
-                self._install_model(self._pending_sim)
-                self._pending_sim = None
-                self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
-            timing = any(merged[k] != self._p[k] for k in
-                         ('physics_rate', 'publish_rate', 'real_time_factor'))
-            self._apply_params(merged)
-            if timing:
-                self._restart_timer()
-            self.get_logger().info('parameters set: ' + ', '.join(
-                f'{p.name}={p.value!r}' for p in params))
-
-    return SimNode
-
-
-node_class = LazyNodeClass(_build_node_class)
 
 
 def usage() -> str:
@@ -619,7 +612,7 @@ def usage() -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script entry: ``sim_node [--help] [--ros-args ...]``."""
-    return run_main(args, usage, lambda: node_class()(), events_executor=True)
+    return run_main(args, usage, SimNode, events_executor=True)
 
 
 if __name__ == '__main__':

@@ -25,7 +25,7 @@ class Harness(NodeHarness):
     """The driver node plus a probe node on one executor; waits with deadlines."""
 
     def __init__(self, ctx, *args):
-        self.drv = driver_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
+        self.drv = driver_node.DriverNode(context=ctx, cli_args=['--ros-args', *args])
         super().__init__(ctx, self.drv)
         self.out: list = []
         self.diags: list = []

@@ -410,3 +410,15 @@ def test_step_returns_independent_immutable_snapshots(stepping):
     with pytest.raises(SimulationError, match='n_steps'):
         stepping.advance(DT, 0, u)
     assert stepping.state == before
+
+
+def test_open_loop_phase_keeps_its_point_through_a_period_change():
+    phase = dr.OpenLoopPhase(12.5, math.pi / 2)
+    for t in (0.0, 1.0, 3.0):
+        phase.advance(t)
+    u_before = math.sin(2 * math.pi * phase.t_eff / phase.period_s)
+    new = phase.with_period(25.0)
+    assert math.sin(2 * math.pi * new.t_eff / new.period_s) == pytest.approx(u_before)
+    # the clock carries over: the next second advances the new phase by one second
+    assert new.advance(4.0) == pytest.approx(new.t_eff) and new.t_eff == pytest.approx(
+        3.0 * 25.0 / 12.5 + 1.0)

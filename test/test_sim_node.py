@@ -28,7 +28,7 @@ class Harness(NodeHarness):
     """The sim node plus a probe node on one executor; waits with deadlines."""
 
     def __init__(self, ctx, *args):
-        self.sim = sim_node.node_class()(context=ctx, cli_args=['--ros-args', *args])
+        self.sim = sim_node.SimNode(context=ctx, cli_args=['--ros-args', *args])
         super().__init__(ctx, self.sim)
         self.got: dict[str, list] = {}
         for topic, typ in (('joint_states', JointState), ('actuator_voltages',

@@ -121,6 +121,17 @@ class OpenLoopPhase:
         """Let clock time pass without advancing the phase (drive disabled)."""
         self._last = t_s
 
+    def with_period(self, period_s: float) -> 'OpenLoopPhase':
+        """Return a fresh phase (rate 1, no stop) at another period, same waveform point.
+
+        The waveform point and the clock time carry over, so a period change never jumps
+        the voltages.
+        """
+        new = OpenLoopPhase(period_s, self.stage_angle_rad)
+        new.t_eff = self.t_eff * period_s / self.period_s
+        new._last = self._last
+        return new
+
     def open_loop_angle(self) -> float:
         """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
         return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad

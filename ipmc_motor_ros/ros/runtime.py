@@ -10,20 +10,6 @@ from typing import Any, Callable, Sequence
 from .params import ParamSpec, load_defaults, usage_text
 
 
-class LazyNodeClass:
-    """Build a Node subclass on first use, so ``--help`` needs no rclpy import."""
-
-    def __init__(self, builder: Callable[[], type]):
-        self._builder = builder
-        self._cls: type | None = None
-
-    def __call__(self) -> type:
-        """Return the (cached) node class."""
-        if self._cls is None:
-            self._cls = self._builder()
-        return self._cls
-
-
 def node_usage(node_name: str, doc: str, specs: Sequence[ParamSpec], topics: Any,
                services: Any) -> str:
     """Return a node's ``--help`` text from its module docstring, specs and interfaces."""
