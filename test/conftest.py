@@ -12,8 +12,27 @@ from __future__ import annotations
 import itertools
 import os
 import sys
+from pathlib import Path
 
 import pytest
+
+#: The test tree's root: its shared helpers (geometry_check, node_harness, ros_fixtures)
+#: are imported by name from every folder.
+TEST_DIR = Path(__file__).resolve().parent
+if str(TEST_DIR) not in sys.path:
+    sys.path.insert(0, str(TEST_DIR))
+
+#: Markers by folder: what the folder's tests need (the fast lane is `-m "not slow and not
+#: ros"`, the ROS-free packages' tests).
+FOLDER_MARKERS = {'ros': ('ros',), 'integration': ('ros', 'slow')}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark every test of a folder with the folder's markers."""
+    for item in items:
+        rel = Path(str(item.fspath)).resolve().relative_to(TEST_DIR)
+        for name in FOLDER_MARKERS.get(rel.parts[0], ()) if len(rel.parts) > 1 else ():
+            item.add_marker(getattr(pytest.mark, name))
 
 _BASE = int(os.environ.get('IPMC_TEST_DOMAIN_BASE', os.environ.get('ROS_DOMAIN_ID', '0')))
 _SPAN = max(1, int(os.environ.get('IPMC_TEST_DOMAIN_SPAN', '1')))

@@ -34,3 +34,15 @@ def test_nothing_points_outside_the_repository():
                 and name != 'test/test_lint.py']
     assert not bad, bad
     assert (ROOT / 'docs' / 'model.md').is_file()
+
+
+def test_every_package_is_tracked():
+    # a package folder whose __init__.py git ignores installs from a work tree but not from
+    # a clean clone (it happened: a .gitignore pattern for the demo's runs/ output)
+    tracked = set(subprocess.run(['git', 'ls-files'], cwd=ROOT, capture_output=True,
+                                 text=True, timeout=60).stdout.split())
+    for init in (ROOT / 'ipmc_motor_ros').rglob('__init__.py'):
+        if '__pycache__' not in init.parts:
+            assert str(init.relative_to(ROOT)) in tracked, f'{init} is not in git'
+    for module in (ROOT / 'ipmc_motor_ros').rglob('*.py'):
+        assert (module.parent / '__init__.py').is_file(), f'{module}: no package'

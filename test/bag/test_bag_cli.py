@@ -54,15 +54,20 @@ def bad_inputs(tmp_path):
 
 
 @pytest.mark.parametrize('command', [['bag', 'info'], ['plot', '--no-figures'], ['replay']])
-def test_bad_bags_give_one_clear_line(tmp_path, command):
+def test_bad_bags_give_one_clear_line(tmp_path, command, capsys):
+    from ipmc_motor_ros.cli import main
     for name, (path, text) in bad_inputs(tmp_path).items():
         if command[0] != 'bag' and name not in ('missing', 'garbage', 'non-ros', 'truncated'):
             continue  # the same reader: keep the test short
-        result = run_cli(*command, str(path), timeout=60)
-        assert result.returncode == 2, (name, result.stdout, result.stderr)
-        assert 'Traceback' not in result.stderr, (name, result.stderr)
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1, (name, result.stderr)
+        if command[0] == 'replay':          # a real process (it would start ROS)
+            result = run_cli(*command, str(path), timeout=60)
+            rc, err = result.returncode, result.stderr
+        else:                               # in this process: the same main()
+            rc, err = main([*command, str(path)]), capsys.readouterr().err
+        assert rc == 2, (name, err)
+        assert 'Traceback' not in err, (name, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1, (name, err)
         assert text in lines[0], (name, lines[0])
 
 

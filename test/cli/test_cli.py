@@ -13,6 +13,25 @@ from ipmc_motor_ros.cli.actuator import CSV_COLUMNS
 from ipmc_motor_ros.cli.motor import motor_csv_header
 
 
+def cli(argv, capsys):
+    """Run ``ipmc-motor argv`` in this process; return (exit status, stderr)."""
+    try:
+        rc = main(argv)
+    except SystemExit as exc:           # argparse's own errors
+        rc = exc.code
+    return rc, capsys.readouterr().err
+
+
+def test_entry_point_smoke():
+    # one real process through the console entry: status 2, argparse's usage and one error
+    # line, no traceback (the other bad-argument tests call main() in this process)
+    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator',
+                           '--duration', '-1'], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and 'Traceback' not in proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (
+        "ipmc-motor actuator: error: argument --duration: '-1' is outside (0, 3600]")
+
+
 def read_csv(path):
     with open(path, newline='') as fh:
         rows = list(csv.reader(fh))
@@ -118,22 +137,20 @@ def test_actuator_sine_is_periodic_odd_symmetric_and_capacitive(tmp_path):
 
 
 @pytest.mark.parametrize('kind', ['parent_is_a_file', 'proc'])
-def test_actuator_unwritable_plot_path_exits_2_with_one_line(tmp_path, kind):
+def test_actuator_unwritable_plot_path_exits_2_with_one_line(tmp_path, kind, capsys):
     # (a read-only directory is no test here: CI runs as root, which writes there anyway)
     if kind == 'parent_is_a_file':
         (tmp_path / 'afile').write_text('x')
         png = tmp_path / 'afile' / 'a.png'
     else:
         png = Path('/proc/ipmc_motor_ros_test.png')    # exists, refuses new files
-    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator',
-                           '--waveform', 'step', '--duration', '1', '--plot', str(png)],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
+    rc, err = cli(['actuator', '--waveform', 'step', '--duration', '1', '--plot', str(png)],
+                  capsys)
+    assert rc == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
     assert lines[0].startswith('ipmc-motor actuator: error: ')
     assert str(png) in lines[0]
-    assert 'Traceback' not in proc.stderr
     assert not png.exists()
 
 
@@ -148,12 +165,9 @@ def test_actuator_unwritable_plot_path_exits_2_with_one_line(tmp_path, kind):
     (['--sample', '9'], 'unknown sample 9'),
     (['--config', '/nonexistent/act.yaml'], 'config file not found'),
 ])
-def test_actuator_bad_arguments_exit_2_with_one_message(args, words):
-    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'actuator', *args],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    assert words in proc.stderr
-    assert 'Traceback' not in proc.stderr
+def test_actuator_bad_arguments_exit_2_with_one_message(args, words, capsys):
+    rc, err = cli(['actuator', *args], capsys)
+    assert rc == 2 and words in err
 
 
 def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
@@ -192,12 +206,12 @@ def test_motor_warns_when_a_strip_would_buckle(tmp_path, capsys):
     (['--load-torque', 'inf'], "'inf' is outside [-1, 1]"),
     (['--load-torque', '1e300'], 'is outside [-1, 1]'),
 ])
-def test_motor_bad_arguments(args, words):
-    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'motor', *args],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and words in proc.stderr and 'Traceback' not in proc.stderr
+def test_motor_bad_arguments(args, words, capsys):
+    rc, err = cli(['motor', *args], capsys)
+    assert rc == 2 and words in err
 
 
+@pytest.mark.slow
 def test_characterize_writes_curves(tmp_path, capsys):
     out = tmp_path / 'char'
     rc = main(['characterize', '--periods', '8,12.5,20', '--out', str(out), '--cache-dir',
@@ -214,6 +228,6 @@ def test_characterize_writes_curves(tmp_path, capsys):
     # Ts = 16 s, README)
     assert pull[0, 2] == 0.0 and 1e-8 < pull[1, 2] < 1e-7 and 1e-8 < pull[2, 2] < 1e-7
     assert (out / 'characterization.png').stat().st_size > 10000
-    proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', 'characterize',
-                           '--periods', '1,x'], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and 'comma-separated numbers' in proc.stderr
+    capsys.readouterr()
+    rc, err = cli(['characterize', '--periods', '1,x'], capsys)
+    assert rc == 2 and 'comma-separated numbers' in err

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import os
 import shutil
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from mcap.exceptions import McapError
@@ -27,6 +27,8 @@ from ros_fixtures import (
 
 from ipmc_motor_ros.bag import BagReader, BagReadError, BagWriter
 from ipmc_motor_ros.bag.recover import recover_bag
+
+TEST_DIR = Path(__file__).resolve().parents[1]     # the shared helpers (ros_fixtures)
 
 pytestmark = pytest.mark.usefixtures('ament_env')
 
@@ -121,7 +123,7 @@ while True:
 
 def test_sigkill_then_recover(tmp_path):
     bag = tmp_path / 'killed'
-    proc = subprocess.Popen([sys.executable, '-c', WRITER, str(bag), os.path.dirname(__file__)],
+    proc = subprocess.Popen([sys.executable, '-c', WRITER, str(bag), str(TEST_DIR)],
                             stdout=subprocess.PIPE, text=True, env=base_env())
     try:
         assert proc.stdout.readline().strip() == 'running'

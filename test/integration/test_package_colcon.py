@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXECUTABLES = ('ipmc-motor', 'sim_node', 'driver_node', 'recorder_node', 'replay_node')
 NODES = ('sim_node', 'driver_node', 'recorder_node', 'replay_node')
 LAUNCH = 'launch/ipmc_motor.launch.py'

@@ -33,7 +33,7 @@ from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
 from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / 'config'
 DEG = math.pi / 180.0
 
