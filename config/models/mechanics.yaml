@@ -4,8 +4,7 @@
 # (6.2e+8): YAML 1.1 reads 0.62e9 or 1e9 as a string.
 
 strip:
-  # Table 1, Ye = 0.62 GPa (the paper's equivalent Young's modulus of the IPMC).
-  youngs_modulus_pa: 6.2e+8
+  # (Young's modulus: Table 1's Ye, from actuator.yaml's constants, the one source.)
   # Assumption: the paper gives none. 0.3 is a common choice for Nafion-based IPMC in FE
   # studies (hydrated polymer may be nearer 0.4-0.45). With the eigen-curvature load the
   # stress-free arc does not depend on it; the tip stiffness changes by a few percent.

@@ -188,7 +188,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     mdata = require_mapping(data, 'mechanics', where)
     reject_unknown(mdata, {'config'}, f'{where}.mechanics')
-    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))))
+    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))),
+                               youngs_modulus_pa=actuator.constants.youngs_modulus_pa)
 
     rdata = require_mapping(data, 'rotor', where)
     w = f'{where}.rotor'

@@ -85,18 +85,25 @@ class MechanicsParams:
     cache_dir: str
 
 
-def load_mechanics(path: str | os.PathLike[str] | None = None) -> MechanicsParams:
-    """Read and validate the mechanics YAML (default: ``<config>/models/mechanics.yaml``)."""
+def load_mechanics(path: str | os.PathLike[str] | None = None,
+                   youngs_modulus_pa: float | None = None) -> MechanicsParams:
+    """Read and validate the mechanics YAML (default: ``<config>/models/mechanics.yaml``).
+
+    The strip's Young's modulus is the actuator's (Table 1's equivalent modulus ``Ye``, one
+    source: ``actuator.yaml``): pass the actuator's, or the default sample's is read.
+    """
     p = Path(path) if path is not None else config_dir() / 'models' / 'mechanics.yaml'
     data = load_yaml(p)
     where = p.name
-    reject_unknown(data, {'strip', 'model', 'rotor'}, where)
+    reject_unknown(data, {'strip', 'model'}, where)
     strip = require_mapping(data, 'strip', where)
     w = f'{where}.strip'
-    reject_unknown(strip, {'youngs_modulus_pa', 'poisson_ratio', 'density_kg_m3'}, w)
+    reject_unknown(strip, {'poisson_ratio', 'density_kg_m3'}, w)
+    if youngs_modulus_pa is None:
+        from .actuator import load_actuator_params
+        youngs_modulus_pa = load_actuator_params().constants.youngs_modulus_pa
     material = StripMaterial(
-        youngs_modulus_pa=require_float(strip, 'youngs_modulus_pa', w, low=0.0,
-                                        low_inclusive=False),
+        youngs_modulus_pa=float(youngs_modulus_pa),
         poisson_ratio=require_float(strip, 'poisson_ratio', w, low=-0.99, high=0.49),
         density_kg_m3=require_float(strip, 'density_kg_m3', w, low=0.0, low_inclusive=False))
     model = require_mapping(data, 'model', where)

@@ -209,7 +209,8 @@ def test_cache_key_depends_on_inputs():
 
 def test_mechanics_yaml_defaults():
     params = reduced.load_mechanics()
-    assert params.material.youngs_modulus_pa == pytest.approx(6.2e8)
+    assert params.material.youngs_modulus_pa == pytest.approx(6.2e8)      # Table 1's Ye
+    assert reduced.load_mechanics(youngs_modulus_pa=1e9).material.youngs_modulus_pa == 1e9
     assert 0.0 <= params.material.poisson_ratio < 0.5
     assert params.material.density_kg_m3 == pytest.approx(2000.0)
     assert params.resolution == 'default'
@@ -219,7 +220,12 @@ def test_mechanics_yaml_defaults():
 def test_mechanics_yaml_validation(tmp_path):
     text = (config_dir() / 'models' / 'mechanics.yaml').read_text()
     bad = tmp_path / 'mechanics.yaml'
-    bad.write_text(text.replace('youngs_modulus_pa: 6.2e+8', 'youngs_modulus_pa: 0.62e9'))
+    bad.write_text(text.replace('poisson_ratio: 0.3', 'poisson_ratio: 0.5'))
+    with pytest.raises(ConfigError, match='poisson_ratio'):
+        reduced.load_mechanics(bad)
+    # the modulus has one home, the actuator's constants: the mechanics file may not hold it
+    bad.write_text(text.replace('  poisson_ratio: 0.3',
+                                '  youngs_modulus_pa: 6.2e+8\n  poisson_ratio: 0.3'))
     with pytest.raises(ConfigError, match='youngs_modulus_pa'):
         reduced.load_mechanics(bad)
     bad.write_text(text.replace('n_modes: 6', 'n_modes: 6\n  mode_count: 6'))
