@@ -36,9 +36,10 @@ from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, 
 from .ros.runtime import (
     node_usage,
     run_main,
-    startup_diagnostics,
     startup_refusals,
 )
+from .ros.sim_health import sim_health
+from .ros.watchdog import CommandWatchdog
 
 NODE_NAME = 'sim_node'
 
@@ -230,16 +231,12 @@ class SimNode(RefusalCounting, Node):
 
         # command state (hot path reads these attributes, never get_parameter)
         self._cmd = np.zeros(n)
-        self._cmd_wall: float | None = None
-        self._cmd_sim = 0.0
         self._n_cmd = 0
         self._rejected: dict[str, int] = {}
         self._last_rejection = ''
         self._saturated_now = False
         self._saturated_ticks = 0
-        self._watchdog = 'no command yet'
-        self._watchdog_trips = 0
-        self._trip_age = -1.0      # command age when the watchdog last tripped (s)
+        self._watchdog = CommandWatchdog(0.0)
         self._sim_errors = 0
         self._paused = bool(self._p['start_paused'])
         self._apply_params(self._p)
@@ -303,6 +300,7 @@ class SimNode(RefusalCounting, Node):
         self._tick_s = 1.0 / p['publish_rate']
         self._dt = self._tick_s / self._substeps
         self._timeout = float(p['command_timeout'])
+        self._watchdog.set_timeout(self._timeout)
         self._max_v = float(p['max_voltage'])
         self._reject_v = float(p['reject_voltage'])
         self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
@@ -346,30 +344,16 @@ class SimNode(RefusalCounting, Node):
                                    f'{chk.reason}', throttle_duration_sec=1.0)
             return
         self._cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
-        self._cmd_wall = self._now()
-        self._cmd_sim = self.sim_time_s
+        self._watchdog.command(self._now(), self.sim_time_s)
         self._n_cmd += 1
 
     def _applied_voltages(self, now: float) -> np.ndarray:
-        if self._timeout <= 0.0:
-            self._watchdog = 'off'
-            return self._cmd
-        if self._cmd_wall is None:
-            self._watchdog = 'no command yet'
-            return np.zeros(self._n)
-        stale = (now - self._cmd_wall > self._timeout
-                 and self.sim_time_s - self._cmd_sim > self._timeout)
-        if stale:
-            if self._watchdog != 'timed out':
-                self._watchdog_trips += 1
-                self._trip_age = now - self._cmd_wall
-                self.get_logger().warn(
-                    f'watchdog: no valid phase_voltages for {now - self._cmd_wall:.3f} s '
-                    f'(command_timeout {self._timeout:g} s); applying 0 V')
-            self._watchdog = 'timed out'
-            return np.zeros(self._n)
-        self._watchdog = 'ok'
-        return self._cmd
+        apply, tripped = self._watchdog.check(now, self.sim_time_s)
+        if tripped:
+            self.get_logger().warn(
+                f'watchdog: no valid phase_voltages for {self._watchdog.age_s(now):.3f} s '
+                f'(command_timeout {self._timeout:g} s); applying 0 V')
+        return self._cmd if apply else np.zeros(self._n)
 
     def _on_tick(self) -> None:
         now = self._now()
@@ -472,35 +456,9 @@ class SimNode(RefusalCounting, Node):
         rtf = self._rate_sim.read(now)
         u = self._applied_voltages(now)
         n_rej = sum(self._rejected.values())
-        level, msgs = conv.DIAG_OK, []
-        if self._watchdog in ('timed out', 'no command yet'):
-            level = conv.DIAG_WARN
-            msgs.append(f'watchdog: {self._watchdog}')
-        if self._saturated_now and u is self._cmd:
-            level = max(level, conv.DIAG_WARN)
-            msgs.append('voltage saturated')
-        target = self._rtf
-        if not self._paused and target > 0 and rtf < 0.9 * target:
-            level = max(level, conv.DIAG_WARN)
-            msgs.append(f'real-time factor {rtf:.3g} < {target:g}')
-        level = startup_diagnostics(level, msgs, self._model_fallback,
-                                    self._params_file_refused, conv.DIAG_ERROR)
-        if self._sim_errors:
-            level = conv.DIAG_ERROR
-            msgs.append(f'{self._sim_errors} simulation errors')
-        if self._paused:
-            msgs.append('paused')
         contact = self._sim.contact_stats
-        deepest = self._sim.deepest_penetration_m
-        if deepest >= PENETRATION_LIMIT_M or contact['solver_failures']:
-            level = max(level, conv.DIAG_WARN)
-            msgs.append(f'contact: penetration {deepest * 1e6:.2f} um, '
-                        f"{contact['solver_failures']} failed solves")
         compression = self._sim.peak_compression_n / self._sim.euler_load_n
-        if compression > 1.0:
-            level = max(level, conv.DIAG_WARN)
-            msgs.append(f'a strip carried {compression:.1f} x its Euler load (it would '
-                        'buckle; not modelled)')
+        target = self._rtf
         values = {
             'model_config': self._sim.config.name,
             'sim_time_s': self.sim_time_s,
@@ -512,11 +470,10 @@ class SimNode(RefusalCounting, Node):
             'overruns': self._pacer.overruns,
             'paused': self._paused,
             'commands_received': self._n_cmd,
-            'command_age_s': (now - self._cmd_wall) if self._cmd_wall is not None
-            else -1.0,
-            'watchdog': self._watchdog,
-            'watchdog_trips': self._watchdog_trips,
-            'watchdog_trip_age_s': self._trip_age,
+            'command_age_s': self._watchdog.age_s(now),
+            'watchdog': self._watchdog.state,
+            'watchdog_trips': self._watchdog.trips,
+            'watchdog_trip_age_s': self._watchdog.trip_age_s,
             'command_timeout_s': self._timeout,
             'voltage_saturated': bool(self._saturated_now and u is self._cmd),
             'saturated_ticks': self._saturated_ticks,
@@ -527,18 +484,19 @@ class SimNode(RefusalCounting, Node):
             'simulation_errors': self._sim_errors,
             'load_torque_nm': self._p['load_torque'],
             'penetration_m': self._sim.penetration_m,
-            'deepest_penetration_m': deepest,
+            'deepest_penetration_m': self._sim.deepest_penetration_m,
             'peak_compression_euler_ratio': compression,
             'contacts_in_force': contact['active_contacts'],
             'contact_solver_failures': contact['solver_failures'],
         }
         for kind, cnt in sorted(self._rejected.items()):
             values[f'rejected_{kind}'] = cnt
-        if n_rej and level == conv.DIAG_OK:
-            msgs.append(f'{n_rej} commands rejected')
+        level, message = sim_health(
+            values, penetration_limit_m=PENETRATION_LIMIT_M,
+            model_refused=bool(self._model_fallback),
+            params_file_refused=bool(self._params_file_refused))
         status = conv.diagnostic_status(
-            f'{self.get_name()}: motor simulation', level, '; '.join(msgs) or 'ok',
-            'ipmc_motor_sim', values)
+            f'{self.get_name()}: motor simulation', level, message, 'ipmc_motor_sim', values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self._stamp()
         self._pub_diag.publish(arr)

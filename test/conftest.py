@@ -24,7 +24,7 @@ if str(TEST_DIR) not in sys.path:
 
 #: Markers by folder: what the folder's tests need (the fast lane is `-m "not slow and not
 #: ros"`, the ROS-free packages' tests).
-FOLDER_MARKERS = {'ros': ('ros',), 'integration': ('ros', 'slow')}
+FOLDER_MARKERS = {'nodes': ('ros',), 'integration': ('ros', 'slow')}
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,0 +1,60 @@
+"""sim_node's health: its diagnostics level and message from the facts it reports.
+
+Plain logic over the diagnostics' values (no DDS), so that every rule is unit-tested
+without a node. Levels as ``diagnostic_msgs/DiagnosticStatus`` (``conversions.DIAG_*``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from .conversions import DIAG_ERROR as ERROR
+from .conversions import DIAG_OK as OK
+from .conversions import DIAG_WARN as WARN
+
+
+def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
+               model_refused: bool = False, params_file_refused: bool = False
+               ) -> tuple[int, str]:
+    """Return ``(level, message)`` for sim_node's diagnostics ``values``.
+
+    WARN: the watchdog timed out or no command came yet; the applied voltages are
+    saturated; the real-time factor is below 90 % of a positive target (not while paused);
+    a penetration at the limit or a failed contact solve; a strip beyond its Euler load.
+    ERROR: the model or a params file was refused at start; simulation errors. Rejected
+    commands are mentioned when nothing else is.
+    """
+    level, msgs = OK, []
+
+    def warn(text: str) -> None:
+        nonlocal level
+        level = max(level, WARN)
+        msgs.append(text)
+
+    if values['watchdog'] in ('timed out', 'no command yet'):
+        warn(f"watchdog: {values['watchdog']}")
+    if values['voltage_saturated']:
+        warn('voltage saturated')
+    target, rtf = values['real_time_factor_target'], values['real_time_factor_achieved']
+    if not values['paused'] and target > 0 and rtf < 0.9 * target:
+        warn(f'real-time factor {rtf:.3g} < {target:g}')
+    if model_refused:
+        level = ERROR
+        msgs.append('model_config refused at start')
+    if params_file_refused:
+        level = ERROR
+        msgs.append('params file refused at start')
+    if values['simulation_errors']:
+        level = ERROR
+        msgs.append(f"{values['simulation_errors']} simulation errors")
+    if values['paused']:
+        msgs.append('paused')
+    deepest, failures = values['deepest_penetration_m'], values['contact_solver_failures']
+    if deepest >= penetration_limit_m or failures:
+        warn(f'contact: penetration {deepest * 1e6:.2f} um, {failures} failed solves')
+    ratio = values['peak_compression_euler_ratio']
+    if ratio > 1.0:
+        warn(f'a strip carried {ratio:.1f} x its Euler load (it would buckle; not modelled)')
+    if values['commands_rejected'] and level == OK:
+        msgs.append(f"{values['commands_rejected']} commands rejected")
+    return level, '; '.join(msgs) or 'ok'

@@ -1,0 +1,52 @@
+"""sim_node's diagnostics level and message from its values, rule by rule (no DDS)."""
+
+import pytest
+
+from ipmc_motor_ros.ros import conversions as conv
+from ipmc_motor_ros.ros.sim_health import sim_health
+
+HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_target': 1.0,
+           'real_time_factor_achieved': 1.0, 'paused': False, 'simulation_errors': 0,
+           'deepest_penetration_m': 1e-9, 'contact_solver_failures': 0,
+           'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0}
+
+
+def health(**changes):
+    return sim_health({**HEALTHY, **changes}, penetration_limit_m=1e-6)
+
+
+def test_healthy_is_ok():
+    assert health() == (conv.DIAG_OK, 'ok')
+
+
+@pytest.mark.parametrize('changes, words', [
+    ({'watchdog': 'timed out'}, 'watchdog: timed out'),
+    ({'watchdog': 'no command yet'}, 'watchdog: no command yet'),
+    ({'voltage_saturated': True}, 'voltage saturated'),
+    ({'real_time_factor_achieved': 0.85}, 'real-time factor 0.85 < 1'),
+    ({'deepest_penetration_m': 1e-6}, 'contact: penetration 1.00 um, 0 failed solves'),
+    ({'contact_solver_failures': 2}, '2 failed solves'),
+    ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load'),
+])
+def test_each_warning(changes, words):
+    level, message = health(**changes)
+    assert level == conv.DIAG_WARN and words in message
+
+
+def test_errors_and_what_is_not_a_problem():
+    assert health(simulation_errors=3) == (conv.DIAG_ERROR, '3 simulation errors')
+    level, message = sim_health(HEALTHY, penetration_limit_m=1e-6, model_refused=True,
+                                params_file_refused=True)
+    assert level == conv.DIAG_ERROR
+    assert message == 'model_config refused at start; params file refused at start'
+    # a slow real-time factor while paused, or at full speed (target 0), is no warning
+    assert health(paused=True, real_time_factor_achieved=0.0) == (conv.DIAG_OK, 'paused')
+    assert health(real_time_factor_target=0.0, real_time_factor_achieved=30.0)[0] == (
+        conv.DIAG_OK)
+    # rejected commands are news only when nothing worse is
+    assert health(commands_rejected=4) == (conv.DIAG_OK, '4 commands rejected')
+    assert health(commands_rejected=4, voltage_saturated=True) == (
+        conv.DIAG_WARN, 'voltage saturated')
+    # the ratio just at the Euler load, the penetration just below the limit: no warning
+    assert health(peak_compression_euler_ratio=1.0, deepest_penetration_m=0.99e-6)[0] == (
+        conv.DIAG_OK)
