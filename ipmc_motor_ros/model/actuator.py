@@ -122,7 +122,7 @@ class SampleGeometry:
         return 0.5 * self.thickness_m
 
     @property
-    def area_m2(self) -> float:
+    def electrode_area_m2(self) -> float:
         """Return the electrode area W L that scales C1 and Ca."""
         return self.width_m * self.length_m
 
@@ -178,7 +178,7 @@ class ActuatorParams:
         if self.linear_capacitance_f is not None:
             return self.linear_capacitance_f
         c = self.constants
-        return self.geometry.area_m2 * c.dielectric_permittivity_f_per_m * math.sqrt(
+        return self.geometry.electrode_area_m2 * c.dielectric_permittivity_f_per_m * math.sqrt(
             self.b_per_m2) / 2.0
 
     def with_sample(self, geometry: SampleGeometry) -> 'ActuatorParams':
@@ -211,8 +211,8 @@ class ActuatorParams:
         p = np.zeros(_P_SIZE)
         p[_P_A] = self.a_per_v
         p[_P_SQRT_B] = math.sqrt(self.b_per_m2)
-        p[_P_C1_SCALE] = g.area_m2 * c.dielectric_permittivity_f_per_m
-        p[_P_CA_SCALE] = g.area_m2 * c.adsorption_charge_c_per_m2 * self.a_per_v
+        p[_P_C1_SCALE] = g.electrode_area_m2 * c.dielectric_permittivity_f_per_m
+        p[_P_CA_SCALE] = g.electrode_area_m2 * c.adsorption_charge_c_per_m2 * self.a_per_v
         p[_P_K1C] = c.adsorption_constant_m3_per_mol * c.proton_concentration_mol_per_m3
         p[_P_Y1] = c.leakage_y1_a_per_v
         p[_P_Y2] = c.leakage_y2_a_per_v2
@@ -467,7 +467,7 @@ def double_layer_charge_c(v: Any, params: ActuatorParams) -> np.ndarray:
     if params.linear_capacitance_f is not None:
         return params.linear_capacitance_f * _arr(v)
     c = params.constants
-    return params.geometry.area_m2 * c.dielectric_permittivity_f_per_m * (
+    return params.geometry.electrode_area_m2 * c.dielectric_permittivity_f_per_m * (
         electrode_field_v_per_m(v, params))
 
 
@@ -476,7 +476,7 @@ def double_layer_capacitance_f(v: Any, params: ActuatorParams) -> np.ndarray:
     if params.linear_capacitance_f is not None:
         return np.full_like(_arr(v), params.linear_capacitance_f)
     c = params.constants
-    return params.geometry.area_m2 * c.dielectric_permittivity_f_per_m * _dfield_u(
+    return params.geometry.electrode_area_m2 * c.dielectric_permittivity_f_per_m * _dfield_u(
         _arr(v), params.a_per_v, math.sqrt(params.b_per_m2))
 
 
@@ -494,7 +494,7 @@ def adsorption_charge_c(v: Any, params: ActuatorParams) -> np.ndarray:
     v = _arr(v)
     s = p[_P_K1C] * np.exp(np.minimum(p[_P_A] * np.abs(v), 700.0))
     s0 = p[_P_K1C]
-    q = params.geometry.area_m2 * params.constants.adsorption_charge_c_per_m2 * (
+    q = params.geometry.electrode_area_m2 * params.constants.adsorption_charge_c_per_m2 * (
         s / (1.0 + s) - s0 / (1.0 + s0))
     return np.sign(v) * q
 

@@ -71,7 +71,7 @@ class StripGeometry:
         return 0.5 * self.thickness_m
 
     @property
-    def area_m2(self) -> float:
+    def cross_section_area_m2(self) -> float:
         """Cross-section area ``W * 2h``."""
         return self.width_m * self.thickness_m
 
@@ -240,7 +240,7 @@ def cantilever_tip_per_moment_m_per_nm(geometry: StripGeometry, material: StripM
 def cantilever_first_frequency_hz(geometry: StripGeometry, material: StripMaterial) -> float:
     """Euler-Bernoulli first bending frequency ``(1.8751^2 / 2 pi) sqrt(E J / (rho A L^4))``."""
     ej = material.youngs_modulus_pa * geometry.second_moment_m4
-    rho_a = material.density_kg_m3 * geometry.area_m2
+    rho_a = material.density_kg_m3 * geometry.cross_section_area_m2
     return BETA1_L ** 2 / (2.0 * math.pi) * math.sqrt(ej / (rho_a * geometry.length_m ** 4))
 
 
@@ -548,7 +548,7 @@ def assemble_strip(geometry: StripGeometry | None = None, material: StripMateria
     length = geometry.length_m
     tip_facets = mesh.facets_satisfying(lambda x: np.isclose(x[0], length))
     fb = FacetBasis(mesh, elem, facets=tip_facets, intorder=res.quadrature_order)
-    area = geometry.area_m2
+    area = geometry.cross_section_area_m2
 
     @LinearForm
     def tip_mean(v: Any, w: Any) -> Any:
