@@ -37,7 +37,7 @@ M/(Ye J) from fine tables built once per parameter set (see ``TABLE_MAX_V``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -64,24 +64,24 @@ _SERIES_U = 0.1  # below this u = a|V| the double-layer functions use their Tayl
 
 @dataclass(frozen=True)
 class ActuatorConstants:
-    """Paper Table 1, in SI units."""
+    """Paper Table 1, in SI units (the values: ``config/models/actuator.yaml``, their one home)."""
 
-    faraday_c_per_mol: float = 96487.0
-    gas_constant_j_per_mol_k: float = 8.3143
-    temperature_k: float = 300.0
-    electrode_resistance_ohm: float = 15.0
-    diffusion_resistance_ohm: float = 20.0
-    leakage_y1_a_per_v: float = 2.0e-5
-    leakage_y2_a_per_v2: float = 1.0e-4
-    leakage_y3_a_per_v3: float = 5.0e-4
-    anion_concentration_mol_per_m3: float = 1091.0
-    dielectric_permittivity_f_per_m: float = 5.36e-5
-    proton_concentration_mol_per_m3: float = 1.0e-6
-    adsorption_constant_m3_per_mol: float = 8.0e5
-    coupling_constant_j_per_c: float = 0.1419
-    youngs_modulus_pa: float = 6.2e8
-    adsorption_charge_c_per_m2: float = 1.05e-4
-    mechanical_time_constant_s: float = 0.6
+    faraday_c_per_mol: float
+    gas_constant_j_per_mol_k: float
+    temperature_k: float
+    electrode_resistance_ohm: float
+    diffusion_resistance_ohm: float
+    leakage_y1_a_per_v: float
+    leakage_y2_a_per_v2: float
+    leakage_y3_a_per_v3: float
+    anion_concentration_mol_per_m3: float
+    dielectric_permittivity_f_per_m: float
+    proton_concentration_mol_per_m3: float
+    adsorption_constant_m3_per_mol: float
+    coupling_constant_j_per_c: float
+    youngs_modulus_pa: float
+    adsorption_charge_c_per_m2: float
+    mechanical_time_constant_s: float
 
 
 # (key, low, low_inclusive): what each constant may be. Resistances and everything that
@@ -109,12 +109,15 @@ _CONSTANT_RANGES: dict[str, tuple[float, bool]] = {
 
 @dataclass(frozen=True)
 class SampleGeometry:
-    """Paper Table 2: one IPMC strip (length along the strip, width, full thickness)."""
+    """Paper Table 2: one IPMC strip (length along the strip, width, full thickness).
 
-    sample_id: int = 1
-    length_m: float = 0.037
-    width_m: float = 0.005
-    thickness_m: float = 180e-6
+    The values are in ``config/models/actuator.yaml`` (their one home).
+    """
+
+    sample_id: int
+    length_m: float
+    width_m: float
+    thickness_m: float
 
     @property
     def half_thickness_m(self) -> float:
@@ -135,9 +138,9 @@ class ActuatorParams:
     double-layer capacitance); it exists for the analytic RC limit and for studies.
     """
 
-    constants: ActuatorConstants = field(default_factory=ActuatorConstants)
-    geometry: SampleGeometry = field(default_factory=SampleGeometry)
-    time_step_s: float = 1e-3
+    constants: ActuatorConstants
+    geometry: SampleGeometry
+    time_step_s: float
     linear_capacitance_f: float | None = None
 
     # -- derived quantities (SI) -------------------------------------------------------

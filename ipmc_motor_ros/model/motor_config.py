@@ -52,11 +52,12 @@ class StatorGeometry:
 class RotorDynamics:
     """Rotor friction, load and initial position."""
 
-    viscous_friction_nms: float = 0.8e-4
-    coulomb_friction_nm: float = 0.0
+    viscous_friction_nms: float
+    coulomb_friction_nm: float
+    load_torque_nm: float
+    initial_angle_rad: float
+    #: The regularised Coulomb friction's velocity scale (a model constant, not in YAML).
     coulomb_velocity_epsilon_radps: float = 1e-3
-    load_torque_nm: float = 0.0
-    initial_angle_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -70,10 +71,10 @@ class ContactParams:
 class DriveDefaults:
     """The paper's open-loop drive (eq 7) for this configuration."""
 
-    amplitude_v: float = 1.0
-    period_s: float = 12.5
-    phase_offsets_rad: tuple[float, ...] = (0.0, math.pi, math.pi, 0.0)
-    max_voltage_v: float = 2.5
+    amplitude_v: float
+    period_s: float
+    phase_offsets_rad: tuple[float, ...]
+    max_voltage_v: float
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,8 @@ class MotorConfig:
     stator: StatorGeometry
     contact: ContactParams
     drive: DriveDefaults
-    time_step_s: float = 1e-3
-    stage_angle_rad: float = math.pi / 2
+    time_step_s: float
+    stage_angle_rad: float       # pi / n_teeth: the stage of the stepping drive
     deviations: tuple[str, ...] = field(default_factory=tuple)
     source: str = ''
 

@@ -259,7 +259,8 @@ def test_rc_limit_matches_analytic_solution():
     consts = P.constants.__class__(**{
         **P.constants.__dict__, 'leakage_y1_a_per_v': 0.0, 'leakage_y2_a_per_v2': 0.0,
         'leakage_y3_a_per_v3': 0.0, 'adsorption_charge_c_per_m2': 0.0})
-    params = act.ActuatorParams(constants=consts, geometry=P.geometry, linear_capacitance_f=c_f)
+    params = act.ActuatorParams(constants=consts, geometry=P.geometry, time_step_s=P.time_step_s,
+                                linear_capacitance_f=c_f)
     volts = 1.0
     n = int(10.0 / DT)
     tr = act.ActuatorSimulator(params, 1).run(np.full(n, volts))

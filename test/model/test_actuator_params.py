@@ -22,14 +22,14 @@ def _write(tmp_path, data):
     return path
 
 
-def test_defaults_are_table1_and_sample1(raw):
+def test_defaults_are_the_shipped_file_and_sample1(raw):
+    # (the values themselves live in actuator.yaml only; what they give is tested against
+    # the paper: Table 3's currents, the steady curvature and deflection, C1(0))
     p = act.load_actuator_params()
     assert p == act.params_from_mapping(raw)
-    assert p.geometry == act.SampleGeometry(1, 0.037, 0.005, 180e-6)
-    assert p.constants == act.ActuatorConstants()
-    assert p.time_step_s == 1e-3
-    assert act.available_samples() == [1, 2, 3]
-    assert act.load_actuator_params(sample=3).geometry.width_m == 0.0065
+    assert p.geometry.sample_id == 1 and act.available_samples() == [1, 2, 3]
+    s3 = act.load_actuator_params(sample=3)
+    assert s3.constants == p.constants and s3.geometry != p.geometry
 
 
 DELETE = object()
