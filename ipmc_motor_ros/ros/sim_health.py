@@ -11,6 +11,7 @@ from typing import Any, Mapping
 from .conversions import DIAG_ERROR as ERROR
 from .conversions import DIAG_OK as OK
 from .conversions import DIAG_WARN as WARN
+from .runtime import startup_diagnostics
 
 
 def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
@@ -38,12 +39,7 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
     target, rtf = values['real_time_factor_target'], values['real_time_factor_achieved']
     if not values['paused'] and target > 0 and rtf < 0.9 * target:
         warn(f'real-time factor {rtf:.3g} < {target:g}')
-    if model_refused:
-        level = ERROR
-        msgs.append('model_config refused at start')
-    if params_file_refused:
-        level = ERROR
-        msgs.append('params file refused at start')
+    level = startup_diagnostics(level, msgs, model_refused, params_file_refused, ERROR)
     if values['simulation_errors']:
         level = ERROR
         msgs.append(f"{values['simulation_errors']} simulation errors")
