@@ -34,12 +34,11 @@ from rclpy.signals import SignalHandlerOptions
 from .bag.errors import BagError
 from .bag.writer import BagWriter
 from .ros.bag_qos import (
-    float_range,
     import_message,
     qos_to_dict,
-    read_only_declarer,
     subscription_qos,
 )
+from .ros.params import float_range, read_only_declarer
 
 NODE_NAME = 'recorder_node'
 

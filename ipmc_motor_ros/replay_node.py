@@ -28,10 +28,9 @@ from .bag.errors import BagError
 from .bag.reader import BagReader
 from .ros.bag_qos import (
     dict_to_qos,
-    float_range,
     import_message,
-    read_only_declarer,
 )
+from .ros.params import float_range, read_only_declarer
 
 NODE_NAME = 'replay_node'
 CLOCK_TOPIC = '/clock'

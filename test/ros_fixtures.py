@@ -192,3 +192,24 @@ def motor_run(writer, *, seconds: float = 2.0, rate: float = 100.0, volts: float
         for j, (key, data) in enumerate(msgs):
             writer.write(topics[key], data, wall + 1000 * j + 500, wall + 1000 * j)
     return ticks
+
+
+def complete_chunk_messages(path) -> int:
+    """Count messages in the complete, CRC-valid chunks of a (truncated) file, with mcap."""
+    from mcap.exceptions import McapError
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    count = 0
+    with open(path, 'rb') as f:
+        try:
+            for record in StreamReader(f, emit_chunks=True).records:
+                if isinstance(record, Chunk):
+                    try:
+                        count += sum(isinstance(r, Message)
+                                     for r in breakup_chunk(record, validate_crc=True))
+                    except Exception:  # noqa: BLE001 - a damaged chunk counts nothing
+                        pass
+        except (McapError, EOFError, ValueError):
+            pass
+    return count

@@ -46,3 +46,13 @@ def test_every_package_is_tracked():
             assert str(init.relative_to(ROOT)) in tracked, f'{init} is not in git'
     for module in (ROOT / 'ipmc_motor_ros').rglob('*.py'):
         assert (module.parent / '__init__.py').is_file(), f'{module}: no package'
+
+
+def test_no_test_module_imports_another():
+    # each test folder runs alone: shared helpers live in test/ (ros_fixtures, node_harness,
+    # geometry_check), never in another folder's test module
+    for path in (ROOT / 'test').rglob('test_*.py'):
+        for line in path.read_text().splitlines():
+            words = line.split()
+            assert not (words[:1] in (['from'], ['import']) and len(words) > 1
+                        and words[1].startswith('test_')), f'{path}: {line.strip()}'

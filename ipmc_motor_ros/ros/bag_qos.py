@@ -9,7 +9,6 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.qos import (
     DurabilityPolicy,
@@ -98,47 +97,3 @@ def import_message(msgtype: str) -> type:
         return getattr(module, name)
     except (ImportError, AttributeError):
         raise BagError(f'message type {msgtype} is not installed') from None
-
-
-def shipped_defaults(node_name: str) -> dict[str, Any]:
-    """Return the ``ros__parameters`` of the package's ``config/<node_name>.yaml``.
-
-    That file is the single source of the node's parameter defaults; a user file given
-    with ``--params-file`` overrides any subset.
-    """
-    from ..model.config import config_dir, load_yaml
-    from ..model.errors import ConfigError
-
-    path = config_dir() / f'{node_name}.yaml'
-    try:
-        params = load_yaml(path)[node_name]['ros__parameters']
-    except (ConfigError, KeyError, TypeError) as exc:
-        raise BagError(f'shipped parameter file {path} is unusable: {exc}') from None
-    return dict(params)
-
-
-def declare_read_only(node: Any, defaults: dict[str, Any], name: str, text: str,
-                      **extra: Any) -> Any:
-    """Declare read-only parameter ``name`` with its shipped default; return its value."""
-    if name not in defaults:
-        raise BagError(f'parameter {name} has no default in the shipped YAML')
-    return node.declare_parameter(
-        name, defaults[name],
-        ParameterDescriptor(description=text, read_only=True, **extra)).value
-
-
-def read_only_declarer(node: Any, node_name: str) -> Any:
-    """Return ``declare(name, text, **extra)`` for ``node``, defaults from its shipped YAML."""
-    defaults = shipped_defaults(node_name)
-
-    def declare(name: str, text: str, **extra: Any) -> Any:
-        return declare_read_only(node, defaults, name, text, **extra)
-
-    return declare
-
-
-def float_range(low: float, high: float) -> list[Any]:
-    """Return a ParameterDescriptor ``floating_point_range`` [low, high]."""
-    from rcl_interfaces.msg import FloatingPointRange
-
-    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]

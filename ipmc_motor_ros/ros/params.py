@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
+from ..bag.errors import BagError
 from ..model.config import config_dir, load_yaml
 from ..model.errors import ConfigError
 
@@ -154,12 +155,12 @@ def shipped_params_path(node_name: str) -> Path:
     return config_dir() / f'{node_name}.yaml'
 
 
-def load_defaults(node_name: str, specs: Sequence[ParamSpec],
-                  path: str | Path | None = None) -> dict[str, Any]:
-    """Read the defaults of ``specs`` from a ROS parameter file (``<node>: ros__parameters``).
+def read_parameter_file(node_name: str, path: str | Path | None = None
+                        ) -> tuple[Path, dict[str, Any]]:
+    """Return ``(path, ros__parameters)`` of a node's parameter file (default: shipped).
 
-    Every spec must have a valid value there and the file may hold no unknown key:
-    otherwise ConfigError naming the problem (the shipped files are tested for this).
+    The one reader of node parameter files: ConfigError naming the file when it is
+    missing, not YAML, or has no ``<node>: ros__parameters`` (or ``/**``) mapping.
     """
     p = Path(path) if path is not None else shipped_params_path(node_name)
     data = load_yaml(p)
@@ -167,7 +168,17 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
     if not isinstance(section, Mapping) or not isinstance(
             section.get('ros__parameters'), Mapping):
         raise ConfigError(f'{p}: expected "{node_name}:\\n  ros__parameters:" mapping')
-    params = dict(section['ros__parameters'])
+    return p, dict(section['ros__parameters'])
+
+
+def load_defaults(node_name: str, specs: Sequence[ParamSpec],
+                  path: str | Path | None = None) -> dict[str, Any]:
+    """Read the defaults of ``specs`` from a ROS parameter file (``<node>: ros__parameters``).
+
+    Every spec must have a valid value there and the file may hold no unknown key:
+    otherwise ConfigError naming the problem (the shipped files are tested for this).
+    """
+    p, params = read_parameter_file(node_name, path)
     names = {s.name for s in specs}
     unknown = sorted(set(params) - names)
     if unknown:
@@ -340,3 +351,44 @@ class RefusalCounting:
             raise
         self._note_refusal(result)
         return result
+
+
+# --------------------------------------------------------------------------- read-only
+# (the recorder and replay declare read-only parameters with their shipped defaults)
+
+
+def shipped_defaults(node_name: str) -> dict[str, Any]:
+    """Return the ``ros__parameters`` of the package's ``config/<node_name>.yaml``.
+
+    That file is the single source of the node's parameter defaults; a user file given
+    with ``--params-file`` overrides any subset.
+    """
+    try:
+        return read_parameter_file(node_name)[1]
+    except ConfigError as exc:
+        raise BagError(f'shipped parameter file is unusable: {exc}') from None
+
+
+def declare_read_only(node: Any, defaults: dict[str, Any], name: str, text: str,
+                      **extra: Any) -> Any:
+    """Declare read-only parameter ``name`` with its shipped default; return its value."""
+    if name not in defaults:
+        raise BagError(f'parameter {name} has no default in the shipped YAML')
+    return node.declare_parameter(
+        name, defaults[name],
+        ParameterDescriptor(description=text, read_only=True, **extra)).value
+
+
+def read_only_declarer(node: Any, node_name: str) -> Any:
+    """Return ``declare(name, text, **extra)`` for ``node``, defaults from its shipped YAML."""
+    defaults = shipped_defaults(node_name)
+
+    def declare(name: str, text: str, **extra: Any) -> Any:
+        return declare_read_only(node, defaults, name, text, **extra)
+
+    return declare
+
+
+def float_range(low: float, high: float) -> list[Any]:
+    """Return a ParameterDescriptor ``floating_point_range`` [low, high]."""
+    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]

@@ -10,16 +10,16 @@ import time
 from pathlib import Path
 
 import pytest
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import breakup_chunk
 from ros_fixtures import (
     JS,
     T0,
     ament_env,  # noqa: F401 (fixture)
     base_env,
     cdr,
+    complete_chunk_messages,
     doctor_errors,
     joint_state,
     run_cli,
@@ -31,23 +31,6 @@ from ipmc_motor_ros.bag.recover import recover_bag
 TEST_DIR = Path(__file__).resolve().parents[1]     # the shared helpers (ros_fixtures)
 
 pytestmark = pytest.mark.usefixtures('ament_env')
-
-
-def complete_chunk_messages(path) -> int:
-    """Count messages in the complete, CRC-valid chunks of a (truncated) file, with mcap."""
-    count = 0
-    with open(path, 'rb') as f:
-        try:
-            for record in StreamReader(f, emit_chunks=True).records:
-                if isinstance(record, Chunk):
-                    try:
-                        count += sum(isinstance(r, Message)
-                                     for r in breakup_chunk(record, validate_crc=True))
-                    except Exception:  # noqa: BLE001 - a damaged chunk counts nothing
-                        pass
-        except (McapError, EOFError, ValueError):
-            pass
-    return count
 
 
 def write_positions(path, n: int, chunk_size: int = 4096):

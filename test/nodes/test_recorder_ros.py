@@ -209,7 +209,7 @@ def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: 
             proc.kill()
         pubs.close()
     assert not (bag / 'metadata.yaml').exists()
-    from test_bag_recover import complete_chunk_messages
+    from ros_fixtures import complete_chunk_messages
     expected = complete_chunk_messages(mcap_file)
     assert expected > 0
     result = run_cli('bag', 'recover', str(bag), env=ros_env)
