@@ -31,10 +31,28 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-# contact kinds (the low bits of a contact's key)
+# Contact keys: an identity stable from step to step (the solver's warm start matches them).
+# A station's: ((strip * MAX_STATION_KEYS + station) * SHAPE_SLOTS + shape) * 4 + kind,
+# shape the tooth or n_teeth for the hub; a corner's: CORNER_KEY_BASE +
+# ((strip * SHAPE_SLOTS + tooth) * 2 + side) * 4 + kind. station_key, corner_key and
+# decode_key are the only places that know the layout.
 KIND_STATION, KIND_CORNER = 0, 1
+MAX_STATION_KEYS = 1024
+SHAPE_SLOTS = 128
 #: Corner contacts' keys start here (station keys stay below it).
 CORNER_KEY_BASE = 1 << 40
+
+
+@njit(cache=True, inline='always')
+def station_key(strip: int, station: int, shape: int) -> int:
+    """Return the key of a station's contact with a tooth (``shape``) or the hub."""
+    return ((strip * MAX_STATION_KEYS + station) * SHAPE_SLOTS + shape) * 4 + KIND_STATION
+
+
+@njit(cache=True, inline='always')
+def corner_key(strip: int, tooth: int, side: int) -> int:
+    """Return the key of a tooth corner's (``side`` 0 or 1) contact with a strip."""
+    return CORNER_KEY_BASE + ((strip * SHAPE_SLOTS + tooth) * 2 + side) * 4 + KIND_CORNER
 
 
 class RotorOutline(NamedTuple):
@@ -87,8 +105,8 @@ def new_contacts(capacity: int, n_teeth: int, n_stations: int) -> Contacts:
 def decode_key(key: int, n_teeth: int) -> tuple[str, int]:
     """Return ``(kind, tooth)`` of a contact key: 'tooth', 'corner' or 'hub' (tooth -1)."""
     if key >= CORNER_KEY_BASE:
-        return 'corner', ((key - CORNER_KEY_BASE) // 8) % 128
-    shape = (key // 4) % 128
+        return 'corner', ((key - CORNER_KEY_BASE) // 8) % SHAPE_SLOTS
+    shape = (key // 4) % SHAPE_SLOTS
     return ('hub', -1) if shape == n_teeth else ('tooth', shape)
 
 
@@ -196,7 +214,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 if gap < margin:
                     count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
                                  px - dist * nx, py - dist * ny, gap,
-                                 ((k * 1024 + i) * 128 + nt) * 4 + KIND_STATION,
+                                 station_key(k, i, nt),
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key)
             for j in range(nt):
                 c = frames[j, 0]
@@ -216,7 +234,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                     ny = nr * s + nq * c
                     count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
                                  px - dist * nx, py - dist * ny, gap,
-                                 ((k * 1024 + i) * 128 + j) * 4 + KIND_STATION,
+                                 station_key(k, i, j),
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key)
         if not any_near:
             continue
@@ -266,10 +284,9 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 if -gap > deepest:
                     deepest = -gap
                 if gap < margin:
-                    key = ((k * 128 + j) * 2 + a) * 4 + KIND_CORNER
                     count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t,
                                  (qx - cx) / dist, (qy - cy) / dist, cx, cy, gap,
-                                 key + CORNER_KEY_BASE, c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                                 corner_key(k, j, a), c_k, c_i, c_w, c_n, c_x, c_g, c_key)
     return min(count, max_contacts), deepest
 
 
