@@ -207,6 +207,12 @@ def _series(kappa: float, vals: np.ndarray, n_mom: int) -> tuple[float, float]:
 
 
 @njit(cache=True, inline='always')
+def _turn(c: float, sn: float, ch: float, sh: float) -> tuple[float, float]:
+    """Return cos and sin of ``theta + half`` from those of ``theta`` and ``half``."""
+    return c * ch - sn * sh, sn * ch + c * sh
+
+
+@njit(cache=True, inline='always')
 def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: np.ndarray,
                 e_dir: np.ndarray, n_dir: np.ndarray, pos: np.ndarray, nu: np.ndarray,
                 tau: np.ndarray, vals: np.ndarray) -> None:
@@ -253,14 +259,12 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
     for i in range(s_.size):
         if uniform:
             if i > 0:    # the midpoint between stations i-1 and i, then station i
-                cm = c * ch - sn * sh
-                sm = sn * ch + c * sh
+                cm, sm = _turn(c, sn, ch, sh)
                 wj = vals[n_mom + j] * gw[j]
                 ce += cm * wj
                 cn += sm * wj
                 j += 1
-                c = cm * ch - sm * sh
-                sn = sm * ch + cm * sh
+                c, sn = _turn(cm, sm, ch, sh)
         else:
             while j < gend[i]:
                 th = kappa * gs[j]
@@ -326,10 +330,8 @@ def strip_jacobian(kappa: float, k: int, shape: StripShape, e_dir: np.ndarray,
     for i in range(s_.size):
         while j < gend[i]:
             if uniform:
-                cm = c * ch - sn * sh
-                sm = sn * ch + c * sh
-                c = cm * ch - sm * sh
-                sn = sm * ch + cm * sh
+                cm, sm = _turn(c, sn, ch, sh)
+                c, sn = _turn(cm, sm, ch, sh)
             else:
                 th = kappa * gs[j]
                 cm = math.cos(th)

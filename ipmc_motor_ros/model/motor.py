@@ -54,7 +54,6 @@ from .motor_kernel import (  # noqa: F401  (re-exported)
     motor_hold,
     motor_run,
     new_work,
-    place_model_strip,
 )
 from .motor_state import STATE_ARRAYS, EnergyLedger, MotorState, _new_state
 from .reduced import StripModel
@@ -226,18 +225,15 @@ class MotorSimulator:
             work=new_work(n, n_st, nr, mc, self._base.shape.lin_t.shape[1], nt))
         d = self._data
         d.st[0]['load_torque_nm'] = self._load_torque
-        model = self.model(self.config.time_step_s)
-        for k in range(n):
-            place_model_strip(model, d.work.vals, k, d.q, 0.0, d.pos, d.nu, d.tau)
+        d.pos[:], d.nu[:], d.tau[:] = self.midlines_at(self._base.shape)   # straight, at rest
         # (the first step's contact candidates with it)
-        pen = measure_contacts(d.pos, 0.0, model.geo, d.ahead, d.n_ahead)
+        pen = measure_contacts(d.pos, 0.0, self._base.geo, d.ahead, d.n_ahead)
         if pen > 0.0:
             raise ConfigError(
                 f'{self.config.name}: at rest the strips reach {pen * 1e6:.1f} um into the '
                 'rotor; change rotor.initial_angle_deg or the stator layout')
         self._u = d.snap[0]                # the applied voltages (row 0 of the snapshot)
         self._shape = (n,)
-        self._kargs: dict[float, MotorModel] = {}
         fill_snapshot(self._u, d)
 
     @property
@@ -279,10 +275,8 @@ class MotorSimulator:
         failed, steps a strip left its contact region, steps that needed a projection.
         """
         st = self._data.st[0]
-        return {name: int(st[field]) for name, field in (
-            ('steps', 'steps'), ('active_contacts', 'active_contacts'),
-            ('lemke_solves', 'lemke_solves'), ('solver_failures', 'solver_failures'),
-            ('region_exits', 'region_exits'), ('projections', 'projections'))}
+        return {f: int(st[f]) for f in ('steps', 'active_contacts', 'lemke_solves',
+                                        'solver_failures', 'region_exits', 'projections')}
 
     def _check(self, dt_s: float, u: Any) -> tuple[float, np.ndarray]:
         try:
@@ -325,14 +319,12 @@ class MotorSimulator:
         float64 array of the right shape (what the kernel is compiled for); anything else
         is checked and copied first.
         """
-        model = self._kargs.get(dt_s) if type(dt_s) is float else None
+        model = self._models.get(dt_s) if type(dt_s) is float else None
         if (model is None or type(u) is not np.ndarray or u.dtype != _F64
                 or u.shape != self._shape
                 or not ((f := u.flags).c_contiguous and f.writeable)):
             dt, u = self._check(dt_s, u)
-            model = self._kargs.get(dt)
-            if model is None:
-                model = self._kargs[dt] = self.model(dt)
+            model = self.model(dt)
         if not motor_hold(model, self._data, u, n_steps):
             raise SimulationError(f'phase voltages must be finite, got {u.tolist()}')
         return self._snapshot()

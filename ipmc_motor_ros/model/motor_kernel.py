@@ -219,14 +219,6 @@ def _copy(src: np.ndarray, dst: np.ndarray) -> None:
 
 
 @njit(cache=True, inline='always')
-def place_model_strip(model: MotorModel, vals: np.ndarray, k: int, q: np.ndarray, kappa: float,
-                 pos: np.ndarray, nu: np.ndarray, tau: np.ndarray) -> None:
-    """Station positions of strip k for modal coordinates ``q`` and curvature ``kappa``."""
-    place_strip(kappa, q, k, model.shape, model.clamp, model.e_dir, model.n_dir, pos, nu, tau,
-                vals)
-
-
-@njit(cache=True, inline='always')
 def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
                    pos: np.ndarray) -> None:
     """Add the section's axial compliance to strip k: ``tau_i sum_j c_ij A_j``."""
@@ -529,6 +521,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     inv_r = 1.0 / res
     held = u_series.shape[0] == 1
     record = rec_rotor.shape[0] > 0
+    tip = n_st - 1
+    rb = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
         # 1. electrical (current at both ends of the step for the energy ledger)
@@ -684,14 +678,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         st.strip_work_j += work
         st.contact_loss_j += loss
         # outputs
-        tip = n_st - 1
         for k in range(n_act):
             d = ((D_pos[k, tip, 0] - M_clamp[k, 0]) * M_n_dir[k, 0]
                  + (D_pos[k, tip, 1] - M_clamp[k, 1]) * M_n_dir[k, 1])
             D_out[k].tip_deflection_m = d
             D_out[k].tip_velocity_mps = (d - W_tip_prev[k]) / h
             D_out[k].contact_force_n = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
-        rb = bounding_radius(M_geo) - M_geo.margin_m
         for k in range(n_act):
             if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
                 st.region_exits += 1          # the strip left its contact region (see reset)
