@@ -266,20 +266,21 @@ class DriverNode(RefusalCounting, Node):
                                f'{chk.reason}', throttle_duration_sec=1.0)
 
     def _on_velocity(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'velocity_command', -self._max_speed,
-                                   self._max_speed)
-        if not chk.ok:
-            return self._reject(chk, 'velocity_command')
-        self._speed_cmd = chk.value
-        if self._p['command'] == 'velocity':
-            self._reapply_command()
+        self._on_setpoint(msg, 'velocity', self._max_speed)
 
     def _on_position(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'position_command', -self._max_pos, self._max_pos)
+        self._on_setpoint(msg, 'position', self._max_pos)
+
+    def _on_setpoint(self, msg: Any, command: str, limit: float) -> None:
+        """Take a ``<command>_command`` within +-limit; apply it if that command is active."""
+        chk = conv.scalar_from_msg(msg, f'{command}_command', -limit, limit)
         if not chk.ok:
-            return self._reject(chk, 'position_command')
-        self._position_cmd = chk.value
-        if self._p['command'] == 'position':
+            return self._reject(chk, f'{command}_command')
+        if command == 'velocity':
+            self._speed_cmd = chk.value
+        else:
+            self._position_cmd = chk.value
+        if self._p['command'] == command:
             self._reapply_command()
 
     def _on_encoder(self, msg: Any) -> None:
