@@ -65,13 +65,15 @@ def full_stages(sim, shape, delta_deg, period_s):
     return open_loop(sim, 0.0, shape, delta_deg, period_s, 4 * period_s) >= 7.5
 
 
-def closed_loop(sim, load, target_rad=None, speed=None, t_end=T_END, overlap_s=1.0,
-                max_speed=0.5):
+def closed_loop(sim, load, target_rad=None, speed=None, t_end=T_END, overlap_s=None,
+                max_speed=None):
     cfg = sim.config
     sim.reset()
     sim.load_torque_nm = load
-    drive = dr.ClosedLoopDrive(cfg, command='position' if speed is None else 'velocity',
-                               handoff_overlap_s=overlap_s, max_speed_radps=max_speed)
+    over = {k: v for k, v in (('handoff_overlap_s', overlap_s),
+                              ('max_speed_radps', max_speed)) if v is not None}
+    drive = dr.ClosedLoopDrive.from_config(cfg, 'position' if speed is None else 'velocity',
+                                           **over)
     if speed is None:
         drive.set_position_target(target_rad)
     else:

@@ -14,7 +14,8 @@ sim_node:
     # published and every stamp is simulated time (give other nodes use_sim_time:=true).
     real_time_factor: 1.0
     command_timeout: 0.5          # s without a valid phase_voltages -> 0 V (0.0 = off)
-    max_voltage: 2.5              # V, applied voltages clamped to +-max_voltage (saturation)
+    # max_voltage (V, applied voltages clamped to +-max_voltage) comes from the motor
+    # model: model_config's drive.max_voltage_v (2.5 V for paper_stepping).
     reject_voltage: 10.0          # V, a command with |U| above this is refused as a fault
     load_torque: 0.0              # N m on the rotor, changeable while running
     encoder_counts_per_rev: 4096

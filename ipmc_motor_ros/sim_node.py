@@ -28,17 +28,17 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from .model.drive import Encoder
-from .model.errors import ConfigError, ModelError, SimulationError
-from .model.limits import TIME_STEP_RANGE_S
+from .model.errors import ModelError, SimulationError
+from .model.limits import TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .ros import conversions as conv
+from .ros.health import sim_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.runtime import (
     node_usage,
     run_main,
     startup_refusals,
 )
-from .ros.sim_health import sim_health
 from .ros.watchdog import CommandWatchdog
 
 NODE_NAME = 'sim_node'
@@ -63,7 +63,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('command_timeout', 'double', 'watchdog: no valid phase_voltages for this long '
               '(sim and wall time) -> 0 V and WARN; 0 = off', 's', 0.0, 3600.0),
     ParamSpec('max_voltage', 'double', 'applied phase voltages are clamped to +-this '
-              '(counted as saturation)', 'V', 0.0, 20.0),
+              '(counted as saturation)', 'V', *VOLTAGE_LIMIT_RANGE_V,
+              model_default='drive.max_voltage_v'),
     ParamSpec('reject_voltage', 'double', 'a command with any |U| above this is refused '
               'as out of range (>= max_voltage)', 'V', 0.0, 100.0),
     ParamSpec('load_torque', 'double', 'external load torque on the rotor (changeable while '
@@ -194,7 +195,8 @@ class SimNode(RefusalCounting, Node):
         super().__init__(NODE_NAME, **kwargs)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
-        decl = declare_all(self, SPECS, self._defaults, cross_check)
+        decl = declare_all(self, SPECS, self._defaults, cross_check,
+                           load_model=self._try_load)
         self._p = decl.values
         self._refused_params = len(decl.refused)
         self._errors: list[str] = list(decl.refused)
@@ -203,21 +205,8 @@ class SimNode(RefusalCounting, Node):
             self._refused_params += 1
             self._count_refusal(reason)
             self.get_logger().error(reason)
-        self._model_fallback = ''
-        sim = self._try_load(self._p['model_config'])
-        if isinstance(sim, str):
-            self._model_fallback = sim
-            self._refused_params += 1
-            self._count_refusal(sim)
-            self.get_logger().error(f'model_config refused ({sim}); using '
-                                    f'{self._defaults["model_config"]!r}')
-            self._p['model_config'] = self._defaults['model_config']
-            from rclpy.parameter import Parameter
-            self.set_parameters([Parameter('model_config',
-                                           value=self._p['model_config'])])
-            sim = self._try_load(self._p['model_config'])
-            if isinstance(sim, str):
-                raise ConfigError(sim)
+        self._model_fallback = decl.model_refusal
+        sim = decl.model
         n = sim.n_actuators
         names = list(self._p['actuator_names'])
         if len(names) != n:
@@ -278,9 +267,10 @@ class SimNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ setup
     def _try_load(self, name: str) -> Any:
-        """Return a MotorSimulator for ``name``, or the reason it cannot be built."""
+        """Return ``(MotorSimulator, MotorConfig)`` for ``name``, or why it cannot be built."""
         try:
-            return MotorSimulator(load_motor_config(name))
+            sim = MotorSimulator(load_motor_config(name))
+            return sim, sim.config
         except (ModelError, OSError, ValueError) as exc:
             return f'model_config {name!r}: {exc}'
 
@@ -324,6 +314,26 @@ class SimNode(RefusalCounting, Node):
 
     def _now(self) -> float:
         return time.monotonic()
+
+    @property
+    def simulator(self) -> MotorSimulator:
+        """Return the simulator the node steps (read it; change it through the parameters)."""
+        return self._sim
+
+    @property
+    def substeps(self) -> int:
+        """Return the physics steps per publish tick."""
+        return self._substeps
+
+    @property
+    def ticks_published(self) -> int:
+        """Return how many state ticks the node has published."""
+        return self._rate_ticks.count
+
+    @property
+    def commands_rejected(self) -> int:
+        """Return how many phase_voltages commands were refused so far."""
+        return sum(self._rejected.values())
 
     @property
     def sim_time_s(self) -> float:
@@ -527,9 +537,10 @@ class SimNode(RefusalCounting, Node):
         merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
         self._pending_sim = None
         if not reason and merged['model_config'] != self._p['model_config']:
-            sim = self._try_load(merged['model_config'])
-            if isinstance(sim, str):
-                reason = sim
+            loaded = self._try_load(merged['model_config'])
+            sim = None if isinstance(loaded, str) else loaded[0]
+            if sim is None:
+                reason = loaded
             elif sim.n_actuators != self._n:
                 reason = (f'model_config {merged["model_config"]!r} has '
                           f'{sim.n_actuators} actuators, the node {self._n} '

@@ -36,8 +36,19 @@ contact:
 physics:
   time_step_s: 0.001
 drive:
+  # The paper's drive, eq (7), as printed: U = 1.0 V, Ts = 12.5 s, phases in rad. The
+  # limits and the closed-loop gains are paper_stepping's (this rotor makes no full
+  # stages, so nothing here was tuned on it).
   amplitude_v: 1.0
   period_s: 12.5
-  phase_offsets_deg: [0.0, 180.0, 180.0, 0.0]
+  min_period_s: 11.0
+  phase_offsets_rad: [0.0, 3.141592653589793, 3.141592653589793, 0.0]
   max_voltage_v: 2.5
+  max_speed_radps: 0.5
+  closed_loop:
+    kp_v_per_rad: 1.5
+    ki_v_per_rad_s: 0.1
+    kd_v_per_radps: 4.0
+    advance_rad: 0.0
+    handoff_overlap_s: 1.0
 deviations: []

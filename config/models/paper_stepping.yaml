@@ -37,10 +37,26 @@ contact:
 physics:
   time_step_s: 0.001
 drive:
+  # The paper's drive, eq (7): U = 1.0 V, Ts = 12.5 s, phases phi_k in rad (0 or pi: the
+  # strips 180 deg apart push together). The single source of the drive's defaults: the
+  # CLI, the benchmarks and driver_node's parameters take them from here.
   amplitude_v: 1.0
   period_s: 12.5
-  phase_offsets_deg: [0.0, 180.0, 180.0, 0.0]
+  # Shortest period a velocity command may ask for: the open loop at 1 V loses steps
+  # below about Ts = 9.6 s; 11 s keeps a margin.
+  min_period_s: 11.0
+  phase_offsets_rad: [0.0, 3.141592653589793, 3.141592653589793, 0.0]
+  # Output limit: the highest voltage the paper puts on a strip.
   max_voltage_v: 2.5
+  # Fastest speed asked of the closed loop: its top speed at 1 V is 0.495 rad/s
+  # (benchmarks/bench_closed_loop.py); asked for more it slips.
+  max_speed_radps: 0.5
+  closed_loop:                  # encoder commutation (model/drive.py ClosedLoopDrive)
+    kp_v_per_rad: 1.5           # last-stage position servo
+    ki_v_per_rad_s: 0.1
+    kd_v_per_radps: 4.0         # on the speed error
+    advance_rad: 0.0            # commutation advance
+    handoff_overlap_s: 1.0      # previous pushers keep pushing after a stage switch
 deviations:
   - >-
     Rotor: a 3.6 mm hub (1 mm bore) with 2.7 mm teeth, tooth tip radius 4.5 mm, instead of

@@ -19,18 +19,28 @@ A pushing actuator gets ``+p_k U``, a clearing one ``-p_k U``.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Sequence
 
 import numpy as np
 
 from .errors import ConfigError, SimulationError
-from .motor import MotorConfig
-
-DEFAULT_PHASES_RAD = (0.0, math.pi, math.pi, 0.0)
+from .limits import (
+    AMPLITUDE_RANGE_V,
+    COMMUTATION_ADVANCE_RANGE_RAD,
+    DRIVE_PERIOD_RANGE_S,
+    HANDOFF_OVERLAP_RANGE_S,
+    PHASE_OFFSET_RANGE_RAD,
+    SERVO_GAIN_RANGE,
+    SPEED_LIMIT_RANGE_RADPS,
+    VOLTAGE_LIMIT_RANGE_V,
+)
+from .motor import ClosedLoopGains, MotorConfig
 
 
 def _finite(name: str, value: float, low: float | None = None,
             high: float | None = None) -> float:
+    """Return ``value`` as a finite float in [low, high], else ConfigError naming it."""
     x = float(value)
     if not math.isfinite(x) or (low is not None and x < low) or (high is not None and x > high):
         raise ConfigError(f'{name} = {value!r} is out of range [{low}, {high}]')
@@ -40,26 +50,27 @@ def _finite(name: str, value: float, low: float | None = None,
 class OpenLoopDrive:
     """Eq (7) phase voltages, ramped in and limited."""
 
-    def __init__(self, amplitude_v: float = 1.0, period_s: float = 12.5,
-                 phase_offsets_rad: Sequence[float] = DEFAULT_PHASES_RAD, direction: int = 1,
-                 ramp_s: float = 0.0, max_voltage_v: float = 2.5):
-        self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, 0.0, 10.0)
-        self.amplitude_v = _finite('amplitude_v', amplitude_v, 0.0, 10.0)
-        self.period_s = _finite('period_s', period_s, 1e-3, 3600.0)
+    def __init__(self, amplitude_v: float, period_s: float,
+                 phase_offsets_rad: Sequence[float], max_voltage_v: float,
+                 direction: int = 1, ramp_s: float = 0.0):
+        self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, *VOLTAGE_LIMIT_RANGE_V)
+        self.amplitude_v = _finite('amplitude_v', amplitude_v, *AMPLITUDE_RANGE_V)
+        self.period_s = _finite('period_s', period_s, *DRIVE_PERIOD_RANGE_S)
         self.ramp_s = _finite('ramp_s', ramp_s, 0.0, 3600.0)
         if direction not in (1, -1):
             raise ConfigError(f'direction = {direction!r} must be +1 or -1')
         self.direction = int(direction)
-        self.phase_offsets_rad = np.array([_finite('phase_offset', p, -10.0, 10.0)
+        self.phase_offsets_rad = np.array([_finite('phase_offset', p, *PHASE_OFFSET_RANGE_RAD)
                                            for p in phase_offsets_rad])
         self.saturated = False
 
     @classmethod
-    def from_config(cls, config: MotorConfig, **overrides: float) -> 'OpenLoopDrive':
-        """Return the paper's drive of ``config`` (its DriveDefaults), with overrides."""
+    def from_config(cls, config: MotorConfig, **overrides: Any) -> 'OpenLoopDrive':
+        """Return the paper's drive of ``config`` (its ``drive:``), with overrides."""
         d = config.drive
-        kw = dict(amplitude_v=d.amplitude_v, period_s=d.period_s,
-                  phase_offsets_rad=d.phase_offsets_rad, max_voltage_v=d.max_voltage_v)
+        kw: dict[str, Any] = dict(amplitude_v=d.amplitude_v, period_s=d.period_s,
+                                  phase_offsets_rad=d.phase_offsets_rad,
+                                  max_voltage_v=d.max_voltage_v)
         kw.update(overrides)
         return cls(**kw)
 
@@ -221,29 +232,45 @@ class ClosedLoopDrive:
     ``-p_k U``. Rotation is forward only (the pawl-like strips push one way).
     """
 
-    def __init__(self, config: MotorConfig, amplitude_v: float = 1.0,
-                 max_voltage_v: float = 2.5, command: str = 'position',
-                 kp_v_per_rad: float = 1.5, ki_v_per_rad_s: float = 0.1,
-                 kd_v_per_radps: float = 4.0,
-                 advance_rad: float = 0.0, handoff_overlap_s: float = 1.0,
-                 max_speed_radps: float = 0.5):
+    def __init__(self, config: MotorConfig, command: str, amplitude_v: float,
+                 max_voltage_v: float, gains: ClosedLoopGains, max_speed_radps: float):
         if command not in COMMANDS:
             raise ConfigError(f'command = {command!r}; allowed: {list(COMMANDS)}')
         self.config = config
         self.command = command
-        self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, 0.0, 10.0)
-        self.amplitude_v = min(_finite('amplitude_v', amplitude_v, 0.0, 10.0),
+        self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, *VOLTAGE_LIMIT_RANGE_V)
+        self.amplitude_v = min(_finite('amplitude_v', amplitude_v, *AMPLITUDE_RANGE_V),
                                self.max_voltage_v)
-        self.kp_v_per_rad = _finite('kp_v_per_rad', kp_v_per_rad, 0.0, 1e4)
-        self.ki_v_per_rad_s = _finite('ki_v_per_rad_s', ki_v_per_rad_s, 0.0, 1e4)
-        self.kd_v_per_radps = _finite('kd_v_per_radps', kd_v_per_radps, 0.0, 1e4)
-        self.advance_rad = _finite('advance_rad', advance_rad, -1.0, 1.0)
-        self.handoff_overlap_s = _finite('handoff_overlap_s', handoff_overlap_s, 0.0, 60.0)
-        self.max_speed_radps = _finite('max_speed_radps', max_speed_radps, 0.0, 100.0)
+        g = gains
+        self.kp_v_per_rad = _finite('kp_v_per_rad', g.kp_v_per_rad, *SERVO_GAIN_RANGE)
+        self.ki_v_per_rad_s = _finite('ki_v_per_rad_s', g.ki_v_per_rad_s, *SERVO_GAIN_RANGE)
+        self.kd_v_per_radps = _finite('kd_v_per_radps', g.kd_v_per_radps, *SERVO_GAIN_RANGE)
+        self.advance_rad = _finite('advance_rad', g.advance_rad,
+                                   *COMMUTATION_ADVANCE_RANGE_RAD)
+        self.handoff_overlap_s = _finite('handoff_overlap_s', g.handoff_overlap_s,
+                                         *HANDOFF_OVERLAP_RANGE_S)
+        self.max_speed_radps = _finite('max_speed_radps', max_speed_radps,
+                                       *SPEED_LIMIT_RANGE_RADPS)
         self.stage_angle_rad = config.stage_angle_rad
         self.polarity = np.array(config.stator.polarity, dtype=float)
         self.groups = push_groups(config)
         self.reset()
+
+    @classmethod
+    def from_config(cls, config: MotorConfig, command: str,
+                    **overrides: Any) -> 'ClosedLoopDrive':
+        """Return ``config``'s closed loop (its ``drive:`` and gains), with overrides.
+
+        ``overrides`` may name any constructor argument or any ClosedLoopGains field.
+        """
+        d = config.drive
+        gain_names = set(ClosedLoopGains.__dataclass_fields__)
+        gains = replace(d.closed_loop, **{k: v for k, v in overrides.items()
+                                          if k in gain_names})
+        kw: dict[str, Any] = dict(amplitude_v=d.amplitude_v, max_voltage_v=d.max_voltage_v,
+                                  max_speed_radps=d.max_speed_radps, gains=gains)
+        kw.update({k: v for k, v in overrides.items() if k not in gain_names})
+        return cls(config, command, **kw)
 
     def reset(self, angle_rad: float = 0.0) -> None:
         """Restart from rest at ``angle_rad`` with the target where the rotor is."""
@@ -324,3 +351,183 @@ class ClosedLoopDrive:
             else:
                 u[k] = -self.polarity[k] * u_amp     # bend clear
         return np.clip(u, -lim, lim)
+
+
+MODES = ('open_loop', 'closed_loop')
+
+
+@dataclass(frozen=True)
+class DriveSettings:
+    """What a driver is set to (driver_node's parameters, in SI units)."""
+
+    mode: str                    # one of MODES
+    command: str                 # one of COMMANDS: what a setpoint means
+    amplitude_v: float
+    period_s: float
+    min_period_s: float
+    phase_offsets_rad: tuple[float, ...]
+    direction: int               # +1 or -1: phase order of the open loop
+    ramp_s: float
+    max_voltage_v: float
+    max_speed_radps: float
+    gains: ClosedLoopGains
+    encoder_timeout_s: float     # closed loop: no reading for this long -> 0 V (0: off)
+
+    @classmethod
+    def from_config(cls, config: MotorConfig, *, mode: str, command: str, direction: int,
+                    ramp_s: float, encoder_timeout_s: float,
+                    **overrides: Any) -> 'DriveSettings':
+        """Return ``config``'s drive (its ``drive:`` section) in ``mode``, with overrides."""
+        d = config.drive
+        kw: dict[str, Any] = dict(
+            amplitude_v=d.amplitude_v, period_s=d.period_s, min_period_s=d.min_period_s,
+            phase_offsets_rad=d.phase_offsets_rad, max_voltage_v=d.max_voltage_v,
+            max_speed_radps=d.max_speed_radps, gains=d.closed_loop)
+        kw.update(overrides)
+        return cls(mode=mode, command=command, direction=direction, ramp_s=ramp_s,
+                   encoder_timeout_s=encoder_timeout_s, **kw)
+
+
+#: The DriveSettings fields the closed loop is built from (a change rebuilds it).
+_CLOSED_LOOP_FIELDS = ('mode', 'command', 'amplitude_v', 'max_voltage_v', 'max_speed_radps',
+                       'gains')
+
+
+class MotorDrive:
+    """A motor's drive electronics, ROS-free: what driver_node runs at every control tick.
+
+    Open loop: eq (7) through an :class:`OpenLoopPhase`, so that a velocity command changes
+    the stepping rate (its sign the phase order) and a position command steps to the
+    nearest stage boundary; no command plays the paper's drive. Closed loop: a
+    :class:`ClosedLoopDrive` started where the encoder first reads, 0 V while there is no
+    reading or the last one is older than ``encoder_timeout_s``. Disabled: 0 V and the
+    open-loop phase stops. ``state`` says which of these the last :meth:`voltages` did.
+    """
+
+    def __init__(self, config: MotorConfig, settings: DriveSettings):
+        self.config = config
+        self.settings = settings
+        self.enabled = True
+        self.state = 'starting'
+        self.speed_command: float | None = None
+        self.position_command: float | None = None
+        self.encoder: tuple[float, float] | None = None   # (angle rad, speed rad/s)
+        self._phase = OpenLoopPhase(settings.period_s, config.stage_angle_rad)
+        self._closed = self._build_closed()
+        self._closed_ready = False
+        self._open = self._build_open()
+        self._apply_command()
+
+    @property
+    def n_phases(self) -> int:
+        """Return the number of phase voltages."""
+        return self.config.n_actuators
+
+    def configure(self, settings: DriveSettings, config: MotorConfig | None = None) -> str:
+        """Take new settings (and a new motor); return a warning or ''.
+
+        A new period keeps the waveform point (no jump); a new motor restarts the phase.
+        """
+        old = self.settings
+        self.settings = settings
+        new_motor = config is not None and config is not self.config
+        if new_motor:
+            self.config = config
+            self._phase = OpenLoopPhase(settings.period_s, self.config.stage_angle_rad)
+        elif old.period_s != settings.period_s:
+            self._phase = self._phase.with_period(settings.period_s)
+        if new_motor or any(getattr(old, f) != getattr(settings, f)
+                            for f in _CLOSED_LOOP_FIELDS):
+            self._closed = self._build_closed()
+            self._closed_ready = False      # restarts at the next encoder reading
+        return self._apply_command()
+
+    def set_velocity(self, speed_radps: float) -> str:
+        """Take a velocity command (rad/s); return a warning or ''."""
+        self.speed_command = float(speed_radps)
+        return self._apply_command() if self.settings.command == 'velocity' else ''
+
+    def set_position(self, angle_rad: float) -> str:
+        """Take a position command (rad); return a warning or ''."""
+        self.position_command = float(angle_rad)
+        return self._apply_command() if self.settings.command == 'position' else ''
+
+    def open_loop_angle(self) -> float:
+        """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
+        return self._phase.open_loop_angle()
+
+    def voltages(self, t_s: float, encoder_age_s: float | None = None) -> np.ndarray:
+        """Return the phase voltages at drive time ``t_s``; ``state`` says why.
+
+        ``encoder_age_s`` is how long ago ``encoder`` was read (the caller's clock).
+        """
+        s = self.settings
+        if not self.enabled:
+            self.state = 'disabled'
+            self._phase.hold(t_s)
+            return np.zeros(self.n_phases)
+        if s.mode == 'open_loop':
+            t_eff = self._phase.advance(t_s)
+            self.state = 'running'
+            return np.asarray(self._open.voltages(t_eff), dtype=float)
+        if self.encoder is None:
+            self.state = 'waiting for encoder'
+            return np.zeros(self.n_phases)
+        if (s.encoder_timeout_s > 0.0 and encoder_age_s is not None
+                and encoder_age_s > s.encoder_timeout_s):
+            self.state = 'encoder timed out'
+            return np.zeros(self.n_phases)
+        if not self._closed_ready:     # start the commutation where the rotor is
+            self._closed.reset(self.encoder[0])
+            self._closed_ready = True
+            self._apply_command()
+        self.state = 'running'
+        return np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
+
+    @property
+    def saturated(self) -> bool:
+        """Return whether the active law clipped its last voltages."""
+        law = self._open if self.settings.mode == 'open_loop' else self._closed
+        return bool(law.saturated)
+
+    def _build_open(self) -> OpenLoopDrive:
+        s = self.settings
+        sign = -1 if (s.command == 'velocity' and self.speed_command is not None
+                      and self.speed_command < 0) else 1
+        return OpenLoopDrive(amplitude_v=s.amplitude_v, period_s=s.period_s,
+                             phase_offsets_rad=s.phase_offsets_rad,
+                             max_voltage_v=s.max_voltage_v,
+                             direction=sign * s.direction, ramp_s=s.ramp_s)
+
+    def _build_closed(self) -> ClosedLoopDrive:
+        s = self.settings
+        return ClosedLoopDrive(self.config, s.command, amplitude_v=s.amplitude_v,
+                               max_voltage_v=s.max_voltage_v, gains=s.gains,
+                               max_speed_radps=s.max_speed_radps)
+
+    def _apply_command(self) -> str:
+        """Give the current command (or the paper's drive) to both laws."""
+        s = self.settings
+        self._open = self._build_open()    # the sign of a velocity is the phase order
+        warning = ''
+        phase = self._phase
+        if s.command == 'velocity' and self.speed_command is not None:
+            ts = phase.set_speed(self.speed_command, s.min_period_s)
+            if (s.mode == 'open_loop' and math.isfinite(ts)
+                    and ts <= s.min_period_s * (1 + 1e-12)):
+                warning = (f'velocity_command {self.speed_command:g} rad/s limited to '
+                           f'{2.0 * phase.stage_angle_rad / ts:.3g} rad/s by min_period '
+                           f'{s.min_period_s:g} s (open loop)')
+        elif s.command == 'position' and self.position_command is not None:
+            phase.set_position(self.position_command, s.min_period_s, s.period_s)
+        else:   # no command: the paper's drive
+            phase.rate, phase.stop_at = 1.0, None
+        if self._closed_ready:
+            if s.command == 'velocity':
+                self._closed.set_velocity_target(
+                    self.speed_command if self.speed_command is not None
+                    else 2.0 * self.config.stage_angle_rad / s.period_s)   # the paper's
+            elif self.position_command is not None:
+                self._closed.set_position_target(self.position_command)
+            # position mode without a command: hold where the rotor was at reset
+        return warning

@@ -11,3 +11,23 @@ simulators' argument checks and the ROS parameter ranges derive from these.
 TIME_STEP_RANGE_S = (1.0e-5, 1.0e-2)
 #: Teeth on a motor's rotor (at least one to push).
 N_TEETH_RANGE = (1, 64)
+
+# The drive (model/drive.py, the motor YAML's ``drive:`` and the nodes' parameters).
+#: Phase voltage limit (V): the largest voltage a drive may put on a strip. The paper's
+#: highest is 2.5 V; past ~10 V the circuit model (no electrolysis) means nothing.
+VOLTAGE_LIMIT_RANGE_V = (0.0, 10.0)
+#: Drive amplitude U of eq (7) (V).
+AMPLITUDE_RANGE_V = VOLTAGE_LIMIT_RANGE_V
+#: Drive period Ts of eq (7) (s): two stages per period. Below 50 ms the strips' RC time
+#: (~0.1 s) leaves no bending at all; an hour is a generous slow end.
+DRIVE_PERIOD_RANGE_S = (0.05, 3600.0)
+#: Phase offsets phi_k of eq (7) (rad).
+PHASE_OFFSET_RANGE_RAD = (-6.283185307179586, 6.283185307179586)
+#: Speed limit of a velocity command (rad/s).
+SPEED_LIMIT_RANGE_RADPS = (0.0, 100.0)
+#: Closed-loop servo gains (kp V/rad, ki V/(rad s), kd V s/rad).
+SERVO_GAIN_RANGE = (0.0, 1.0e4)
+#: Commutation advance angle (rad): at most about a stage (pi / n_teeth with 1-3 teeth).
+COMMUTATION_ADVANCE_RANGE_RAD = (-1.0, 1.0)
+#: How long the previous pushers keep pushing after a stage switch (s).
+HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)

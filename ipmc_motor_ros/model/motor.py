@@ -30,6 +30,7 @@ from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
 from .limits import TIME_STEP_RANGE_S
 from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
+    ClosedLoopGains,
     ContactParams,
     DriveDefaults,
     MotorConfig,

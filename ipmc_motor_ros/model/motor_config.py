@@ -25,7 +25,18 @@ from .config import (
 )
 from .errors import ConfigError
 from .fem import RotorGeometry, StripGeometry
-from .limits import N_TEETH_RANGE, TIME_STEP_RANGE_S
+from .limits import (
+    AMPLITUDE_RANGE_V,
+    COMMUTATION_ADVANCE_RANGE_RAD,
+    DRIVE_PERIOD_RANGE_S,
+    HANDOFF_OVERLAP_RANGE_S,
+    N_TEETH_RANGE,
+    PHASE_OFFSET_RANGE_RAD,
+    SERVO_GAIN_RANGE,
+    SPEED_LIMIT_RANGE_RADPS,
+    TIME_STEP_RANGE_S,
+    VOLTAGE_LIMIT_RANGE_V,
+)
 from .reduced import MechanicsParams, load_mechanics
 
 # ---------------------------------------------------------------------------------------
@@ -68,13 +79,31 @@ class ContactParams:
 
 
 @dataclass(frozen=True)
+class ClosedLoopGains:
+    """The encoder commutation's servo, tuned for this motor (model/drive.py ClosedLoopDrive)."""
+
+    kp_v_per_rad: float
+    ki_v_per_rad_s: float
+    kd_v_per_radps: float
+    advance_rad: float
+    handoff_overlap_s: float
+
+
+@dataclass(frozen=True)
 class DriveDefaults:
-    """The paper's open-loop drive (eq 7) for this configuration."""
+    """This motor's drive: the paper's open loop (eq 7), its limits and the closed loop.
+
+    The one source of the drive's defaults: the CLI, the benchmarks and driver_node (its
+    parameter defaults) all take them from here.
+    """
 
     amplitude_v: float
     period_s: float
+    min_period_s: float          # shortest period before the motor loses steps
     phase_offsets_rad: tuple[float, ...]
     max_voltage_v: float
+    max_speed_radps: float       # fastest speed the closed loop is asked for
+    closed_loop: ClosedLoopGains
 
 
 @dataclass(frozen=True)
@@ -138,6 +167,47 @@ def load_motor_config(name_or_path: str | Path) -> MotorConfig:
                 f'unknown motor config {text!r}; shipped: {available_configs()} '
                 '(or give a path to a YAML file)')
     return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
+
+
+def _in(data: Mapping[str, Any], key: str, where: str, rng: tuple[float, float],
+        low_inclusive: bool = True) -> float:
+    return require_float(data, key, where, low=rng[0], high=rng[1],
+                         low_inclusive=low_inclusive)
+
+
+def _drive(ddata: Mapping[str, Any], w: str, n: int) -> DriveDefaults:
+    reject_unknown(ddata, {'amplitude_v', 'period_s', 'min_period_s', 'phase_offsets_rad',
+                           'max_voltage_v', 'max_speed_radps', 'closed_loop'}, w)
+    if 'phase_offsets_rad' not in ddata:
+        raise ConfigError(f'{w}: missing key \'phase_offsets_rad\'')
+    phases = ddata['phase_offsets_rad']
+    if not isinstance(phases, list) or len(phases) != n:
+        raise ConfigError(f'{w}.phase_offsets_rad: expected a list of {n} numbers, got '
+                          f'{phases!r}')
+    cdata = require_mapping(ddata, 'closed_loop', w)
+    wc = f'{w}.closed_loop'
+    reject_unknown(cdata, {'kp_v_per_rad', 'ki_v_per_rad_s', 'kd_v_per_radps',
+                           'advance_rad', 'handoff_overlap_s'}, wc)
+    gains = ClosedLoopGains(
+        kp_v_per_rad=_in(cdata, 'kp_v_per_rad', wc, SERVO_GAIN_RANGE),
+        ki_v_per_rad_s=_in(cdata, 'ki_v_per_rad_s', wc, SERVO_GAIN_RANGE),
+        kd_v_per_radps=_in(cdata, 'kd_v_per_radps', wc, SERVO_GAIN_RANGE),
+        advance_rad=_in(cdata, 'advance_rad', wc, COMMUTATION_ADVANCE_RANGE_RAD),
+        handoff_overlap_s=_in(cdata, 'handoff_overlap_s', wc, HANDOFF_OVERLAP_RANGE_S))
+    drive = DriveDefaults(
+        amplitude_v=_in(ddata, 'amplitude_v', w, AMPLITUDE_RANGE_V),
+        period_s=_in(ddata, 'period_s', w, DRIVE_PERIOD_RANGE_S),
+        min_period_s=_in(ddata, 'min_period_s', w, DRIVE_PERIOD_RANGE_S),
+        phase_offsets_rad=tuple(_in({'phase': v}, 'phase', f'{w}.phase_offsets_rad[{i}]',
+                                    PHASE_OFFSET_RANGE_RAD) for i, v in enumerate(phases)),
+        max_voltage_v=_in(ddata, 'max_voltage_v', w, VOLTAGE_LIMIT_RANGE_V,
+                          low_inclusive=False),
+        max_speed_radps=_in(ddata, 'max_speed_radps', w, SPEED_LIMIT_RANGE_RADPS),
+        closed_loop=gains)
+    if drive.amplitude_v > drive.max_voltage_v:
+        raise ConfigError(f'{w}: amplitude_v ({drive.amplitude_v} V) must be <= '
+                          f'max_voltage_v ({drive.max_voltage_v} V)')
+    return drive
 
 
 def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tuple[float, ...]:
@@ -238,16 +308,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     dt = require_float(pdata, 'time_step_s', f'{where}.physics', low=TIME_STEP_RANGE_S[0],
                        high=TIME_STEP_RANGE_S[1])
 
-    ddata = require_mapping(data, 'drive', where)
-    w = f'{where}.drive'
-    reject_unknown(ddata, {'amplitude_v', 'period_s', 'phase_offsets_deg', 'max_voltage_v'}, w)
-    drive = DriveDefaults(
-        amplitude_v=require_float(ddata, 'amplitude_v', w, low=0.0, high=10.0),
-        period_s=require_float(ddata, 'period_s', w, low=0.0, high=3600.0,
-                               low_inclusive=False),
-        phase_offsets_rad=_angles(ddata, 'phase_offsets_deg', w, n),
-        max_voltage_v=require_float(ddata, 'max_voltage_v', w, low=0.0, high=10.0,
-                                    low_inclusive=False))
+    drive = _drive(require_mapping(data, 'drive', where), f'{where}.drive', n)
     devs = data.get('deviations', [])
     if not isinstance(devs, list) or not all(isinstance(d, str) for d in devs):
         raise ConfigError(f'{where}.deviations: expected a list of strings')

@@ -3,10 +3,16 @@
 Where the values come from, in order of precedence:
 
 1. ``--ros-args -p name:=value`` and ``--ros-args --params-file FILE`` (rclpy overrides);
-2. the package's shipped ``config/<node>.yaml`` (``<node>: ros__parameters:``), which is the
-   single source of every default: the node reads it at start and declares each parameter
-   with the value it finds there. A parameter missing from the shipped file is a
-   packaging error (ConfigError at start, and a unit test checks the files).
+2. the default, from one of two places, never both:
+
+   * a parameter that describes the motor (``ParamSpec.model_default``, e.g. the drive's
+     amplitude or the voltage limit) takes its default from the motor model the node
+     loads (``model_config``), so the motor YAML is the one source of the motor's values;
+   * every other parameter from the package's shipped ``config/<node>.yaml``
+     (``<node>: ros__parameters:``): the node reads it at start and declares each
+     parameter with the value it finds there. A parameter missing from the shipped file,
+     or one there that the model supplies, is a packaging error (ConfigError at start,
+     and a unit test checks the files).
 
 What the code holds is what YAML cannot say: the type, the allowed range
 (``FloatingPointRange``/``IntegerRange`` in the ``ParameterDescriptor``, enforced by
@@ -57,6 +63,7 @@ class ParamSpec:
     length: int = 0                # required length of an array (0: any, not empty)
     elem_low: float | None = None  # element range of a double array
     elem_high: float | None = None
+    model_default: str = ''        # dotted MotorConfig attribute giving the default
 
     def descriptor(self) -> ParameterDescriptor:
         """Return the ParameterDescriptor rclpy enforces (type, range, read-only)."""
@@ -144,10 +151,37 @@ CrossCheck = Callable[[dict[str, Any]], tuple[str, tuple[str, ...]]]
 
 @dataclass
 class Declared:
-    """What :func:`declare_all` did: the values in force and every override it refused."""
+    """What :func:`declare_all` did: the values in force and every override it refused.
+
+    With a model loader: ``model`` is what it loaded and ``model_refusal`` why the
+    requested ``model_config`` was refused ('' when it was not).
+    """
 
     values: dict[str, Any] = field(default_factory=dict)
     refused: list[str] = field(default_factory=list)
+    model: Any = None
+    model_refusal: str = ''
+
+
+def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
+    """Return the defaults the motor model ``config`` gives (specs with ``model_default``)."""
+    out: dict[str, Any] = {}
+    for s in specs:
+        if not s.model_default:
+            continue
+        v: Any = config
+        for part in s.model_default.split('.'):
+            v = getattr(v, part)
+        out[s.name] = [float(x) for x in v] if s.kind == 'double_array' else (
+            float(v) if s.kind == 'double' else v)
+    return out
+
+
+def default_text(spec: ParamSpec, defaults: Mapping[str, Any]) -> str:
+    """Return how ``--help`` shows a default: the value, or where the model keeps it."""
+    if spec.model_default:
+        return f"model_config's {spec.model_default}"
+    return repr(defaults.get(spec.name, '?'))
 
 
 def shipped_params_path(node_name: str) -> Path:
@@ -175,8 +209,9 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
                   path: str | Path | None = None) -> dict[str, Any]:
     """Read the defaults of ``specs`` from a ROS parameter file (``<node>: ros__parameters``).
 
-    Every spec must have a valid value there and the file may hold no unknown key:
-    otherwise ConfigError naming the problem (the shipped files are tested for this).
+    Every spec without a ``model_default`` must have a valid value there, and the file may
+    hold no other key: otherwise ConfigError naming the problem (the shipped files are
+    tested for this).
     """
     p, params = read_parameter_file(node_name, path)
     names = {s.name for s in specs}
@@ -185,6 +220,11 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
         raise ConfigError(f'{p}: unknown parameter(s) {unknown}; known: {sorted(names)}')
     out: dict[str, Any] = {}
     for s in specs:
+        if s.model_default:
+            if s.name in params:
+                raise ConfigError(f'{p}: {s.name!r} takes its default from the motor model '
+                                  f'({s.model_default} in the model YAML); not here')
+            continue
         if s.name not in params:
             raise ConfigError(f'{p}: parameter {s.name!r} has no default')
         v = params[s.name]
@@ -200,23 +240,67 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
 
 
 def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
-                cross_check: CrossCheck | None = None) -> Declared:
-    """Declare every spec on ``node`` with its shipped default and descriptor.
+                cross_check: CrossCheck | None = None,
+                load_model: Callable[[str], Any] | None = None) -> Declared:
+    """Declare every spec on ``node`` with its default and descriptor.
 
     A user override (``-p`` or ``--params-file``) that breaks a spec, or a combination
     that ``cross_check`` refuses (it returns a reason or ''), is refused: logged as an
-    error naming the problem, recorded in ``Declared.refused``, and the shipped default is
+    error naming the problem, recorded in ``Declared.refused``, and the default is
     declared instead (for a refused combination: the parameters ``cross_check`` names).
+
+    ``load_model(name)`` returns ``(model, MotorConfig)`` or the reason it cannot load
+    ``name``. Given it, ``model_config`` is declared first and loaded (a requested model
+    that does not load is refused like a bad override, and the shipped one loaded; if that
+    fails too, ConfigError), and the specs with a ``model_default`` take their defaults
+    from the loaded model.
     """
     log = node.get_logger()
     overrides = getattr(node, '_parameter_overrides', {})
     result = Declared()
+    defaults = dict(defaults)
+    rest = list(specs)
+    if load_model is not None:
+        first = [s for s in specs if s.name == 'model_config']
+        rest = [s for s in specs if s.name != 'model_config']
+        _declare(node, first, defaults, overrides, result)
+        loaded = load_model(result.values['model_config'])
+        if isinstance(loaded, str):
+            result.model_refusal = loaded
+            result.refused.append(loaded)
+            log.error(f'model_config refused ({loaded}); using {defaults["model_config"]!r}')
+            from rclpy.parameter import Parameter
+            node.set_parameters([Parameter('model_config', value=defaults['model_config'])])
+            result.values['model_config'] = defaults['model_config']
+            loaded = load_model(defaults['model_config'])
+            if isinstance(loaded, str):
+                raise ConfigError(loaded)
+        result.model, config = loaded
+        defaults.update(model_defaults(specs, config))
+    _declare(node, rest, defaults, overrides, result)
+    if cross_check is not None:
+        reason, involved = cross_check(result.values)
+        if reason:
+            result.refused.append(reason)
+            log.error(f'parameter combination refused, using the defaults of '
+                      f'{list(involved)}: {reason}')
+            fix = [s for s in specs if s.name in involved and not s.read_only]
+            from rclpy.parameter import Parameter
+            node.set_parameters([Parameter(s.name, value=defaults[s.name]) for s in fix])
+            for s in fix:
+                result.values[s.name] = defaults[s.name]
+    return result
+
+
+def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
+             overrides: Mapping[str, Any], result: Declared) -> None:
+    log = node.get_logger()
     for s in specs:
         default = defaults[s.name]
         use_override = False
         if s.name in overrides:
             ov = overrides[s.name].value
-            reason = s.check(ov)
+            reason = s.check(_plain(ov))
             if reason:
                 result.refused.append(reason)
                 log.error(f'parameter override refused, using the default '
@@ -231,18 +315,6 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
             log.error(f'parameter override refused, using the default {default!r}: {exc}')
             p = node.declare_parameter(s.name, default, s.descriptor(), ignore_override=True)
         result.values[s.name] = _plain(p.value)
-    if cross_check is not None:
-        reason, involved = cross_check(result.values)
-        if reason:
-            result.refused.append(reason)
-            log.error(f'parameter combination refused, using the defaults of '
-                      f'{list(involved)}: {reason}')
-            fix = [s for s in specs if s.name in involved and not s.read_only]
-            from rclpy.parameter import Parameter
-            node.set_parameters([Parameter(s.name, value=defaults[s.name]) for s in fix])
-            for s in fix:
-                result.values[s.name] = defaults[s.name]
-    return result
 
 
 def check_changes(specs: Mapping[str, ParamSpec], current: Mapping[str, Any],
@@ -295,7 +367,7 @@ def usage_text(prog: str, summary: str, specs: Sequence[ParamSpec], defaults: Ma
             rng = f' one of {list(s.choices)}'
         ro = ' (read-only)' if s.read_only else ''
         unit = f' {s.unit}' if s.unit else ''
-        lines.append(f'  {s.name} ({s.kind}{unit}) = {defaults.get(s.name, "?")!r}{rng}{ro}')
+        lines.append(f'  {s.name} ({s.kind}{unit}) = {default_text(s, defaults)}{rng}{ro}')
         lines.append(f'      {s.description}')
     lines += ['', 'Topics:']
     lines += [f'  {d:4} {n} [{t}]' for d, n, t in topics]

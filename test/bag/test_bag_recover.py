@@ -104,6 +104,7 @@ while True:
 '''
 
 
+@pytest.mark.slow        # a writer process killed mid-run (about 10 s)
 def test_sigkill_then_recover(tmp_path):
     bag = tmp_path / 'killed'
     proc = subprocess.Popen([sys.executable, '-c', WRITER, str(bag), str(TEST_DIR)],

@@ -477,7 +477,7 @@ def test_no_penetration_in_closed_loop(stepping, command, load):
     sim = stepping
     sim.reset()
     sim.load_torque_nm = load
-    drive = dr.ClosedLoopDrive(sim.config, command=command)
+    drive = dr.ClosedLoopDrive.from_config(sim.config, command)
     if command == 'position':
         drive.set_position_target(math.radians(450.0))
     else:

@@ -240,8 +240,8 @@ def test_visual_geometry(stepping):
 def closed_loop(sim, t_end, target_rad=None, speed=None, load=0.0, **kw):
     sim.reset()
     sim.load_torque_nm = load
-    drive = dr.ClosedLoopDrive(sim.config, command='position' if speed is None else 'velocity',
-                               **kw)
+    drive = dr.ClosedLoopDrive.from_config(
+        sim.config, 'position' if speed is None else 'velocity', **kw)
     enc = dr.Encoder(4096)
     if speed is None:
         drive.set_position_target(target_rad)
@@ -305,20 +305,23 @@ def test_closed_loop_velocity_mode(stepping, command):
     assert speed == pytest.approx(command, rel=0.02)
     # and never backwards (the strips fighting each other would turn the rotor back)
     assert np.max(np.maximum.accumulate(a) - a) < math.radians(0.5)
-    drive = dr.ClosedLoopDrive(stepping.config, command='velocity', max_speed_radps=0.3)
+    drive = dr.ClosedLoopDrive.from_config(stepping.config, 'velocity',
+                                           max_speed_radps=0.3)
     drive.set_velocity_target(5.0)
     assert drive._velocity == 0.3    # clamped to what the actuators deliver
 
 
 def test_drive_laws_units_and_limits():
-    d = dr.OpenLoopDrive(amplitude_v=3.0, max_voltage_v=2.5, ramp_s=2.0)
+    phases = (0.0, math.pi, math.pi, 0.0)
+    d = dr.OpenLoopDrive(amplitude_v=3.0, period_s=12.5, phase_offsets_rad=phases,
+                         max_voltage_v=2.5, ramp_s=2.0)
     u = d.voltages(1.0)
     assert np.all(np.abs(u) <= 2.5)
     np.testing.assert_allclose(u, np.clip(1.5 * np.sin(2 * np.pi / 12.5 + np.array(
-        dr.DEFAULT_PHASES_RAD)), -2.5, 2.5))
+        phases)), -2.5, 2.5))
     assert d.voltages(3.125).max() == 2.5 and d.saturated
-    with pytest.raises(ConfigError):
-        dr.OpenLoopDrive(direction=2)
+    with pytest.raises(ConfigError, match='direction'):
+        dr.OpenLoopDrive(1.0, 12.5, phases, 2.5, direction=2)
     enc = dr.Encoder(counts_per_rev=8)
     assert enc.read(math.radians(44.0), 0.0)[0] == pytest.approx(math.radians(45.0))
     assert enc.read(math.radians(91.0), 1.0) == pytest.approx((math.radians(90.0),

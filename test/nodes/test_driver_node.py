@@ -73,7 +73,8 @@ def test_default_is_the_papers_open_loop_drive(harness):
     assert u.shape == (4,) and h.out[-1].layout.dim[0].label == 'actuator'
     # eq (7) with phases (0, pi, pi, 0): u1 = u4 = -u2 = -u3 = U sin(2 pi t / 12.5)
     assert np.allclose(u[0], u[3]) and np.allclose(u[1], u[2]) and np.allclose(u[0], -u[1])
-    t = h.drv._phase.t_eff
+    drive = h.drv.drive
+    t = drive.open_loop_angle() / drive.config.stage_angle_rad * 0.5 * 12.5
     assert u[0] == pytest.approx(math.sin(2 * math.pi * t / 12.5), abs=0.02)
     assert 0.0 < u[0] <= 1.0                              # first half period, U = 1 V
 
@@ -102,8 +103,8 @@ def test_bad_commands_rejected_and_counted(harness):
     for v in (math.nan, math.inf, 99.0):
         h.vel.publish(Float64(data=v))
     h.pos.publish(Float64(data=-math.inf))
-    h.until(lambda: sum(h.drv._rejected.values()) == 4, 5.0, 'the rejections')
-    assert h.drv._speed_cmd is None and h.drv._position_cmd is None   # nothing taken
+    h.until(lambda: h.drv.commands_rejected == 4, 5.0, 'the rejections')
+    assert h.drv.drive.speed_command is None and h.drv.drive.position_command is None
     level, message, values = h.diag()
     assert values['commands_rejected'] == '4'
     assert values['rejected_nonfinite'] == '3' and values['rejected_range'] == '1'
@@ -116,16 +117,14 @@ def test_velocity_command_zero_stops_open_loop(harness):
     h.until(lambda: h.vel.get_subscription_count() > 0, 5.0, 'subscription')
     h.more(3)
     h.vel.publish(Float64(data=0.0))
-    h.until(lambda: h.drv._speed_cmd == 0.0, 5.0, 'the command')
+    h.until(lambda: h.drv.drive.speed_command == 0.0, 5.0, 'the command')
     h.more(2)
     frozen = h.more(10)
     assert all(np.allclose(u, frozen[0]) for u in frozen)  # phase stopped
     h.vel.publish(Float64(data=0.2))                        # pi / 0.2 = 15.7 s period
-    h.until(lambda: h.drv._speed_cmd == 0.2, 5.0, 'the command')
-    assert h.drv._phase.rate == pytest.approx(12.5 / (math.pi / 0.2))
-    h.vel.publish(Float64(data=0.5))        # pi / 0.5 = 6.3 s: faster than min_period allows
-    h.until(lambda: h.drv._speed_cmd == 0.5, 5.0, 'the command')
-    assert h.drv._phase.rate == pytest.approx(12.5 / 11.0)  # limited to min_period 11 s
+    h.until(lambda: h.drv.drive.speed_command == 0.2, 5.0, 'the command')
+    moving = h.more(10)                                      # (the rates: test/model)
+    assert not all(np.allclose(u, moving[0]) for u in moving)
 
 
 def test_parameter_changes_validated(harness):
@@ -162,10 +161,10 @@ def test_closed_loop_waits_for_encoder_then_times_out(harness):
     enc = h.probe.create_publisher(JointState, 'encoder', 10)
     h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
     h.pos.publish(Float64(data=math.pi))
-    h.until(lambda: h.drv._position_cmd == math.pi, 5.0, 'the command')
+    h.until(lambda: h.drv.drive.position_command == math.pi, 5.0, 'the command')
     enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))
     h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to drive')
-    h.until(lambda: h.drv._state == 'encoder timed out', 3.0, 'the encoder timeout')
+    h.until(lambda: h.drv.drive.state == 'encoder timed out', 3.0, 'the encoder timeout')
     h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 3.0, '0 V')
 
 
@@ -177,15 +176,15 @@ def test_bad_encoder_readings_rejected_and_counted(harness):
     h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
     good = conv.encoder_joint_state(0.25, 0.0, conv.time_msg(0))
     enc.publish(good)
-    h.until(lambda: h.drv._encoder is not None, 5.0, 'the good reading')
+    h.until(lambda: h.drv.drive.encoder is not None, 5.0, 'the good reading')
     bad = [JointState(name=['rotor_joint'], position=[math.nan], velocity=[0.0]),  # NaN
            JointState(name=['rotor_joint'], position=[0.0], velocity=[math.inf]),  # inf
            JointState(name=['rotor_joint'], position=[]),                    # no position
            JointState(name=['other_joint'], position=[1.0])]                 # wrong joint
     for m in bad:
         enc.publish(m)
-    h.until(lambda: sum(h.drv._rejected.values()) == 4, 5.0, 'the rejections')
-    assert h.drv._encoder == (0.25, 0.0)                     # the last good reading kept
+    h.until(lambda: h.drv.commands_rejected == 4, 5.0, 'the rejections')
+    assert h.drv.drive.encoder == (0.25, 0.0)                # the last good reading kept
     level, message, values = h.diag()
     assert values['commands_rejected'] == '4' and values['rejected_nonfinite'] == '2'
     assert values['last_rejection'].startswith('encoder')
@@ -211,13 +210,38 @@ def test_gain_changes_validated(harness):
         assert not res.successful, (name, value)
     assert (d.get_parameter('kp').value, d.get_parameter('kd').value) == (1.5, 4.0)
     assert d.set_parameters([Parameter('kp', value=2.0)])[0].successful
-    assert d._closed.kp_v_per_rad == 2.0                      # the closed loop rebuilt
+    assert d.drive.settings.gains.kp_v_per_rad == 2.0         # the drive has it
 
 
 @drv_args('-p', 'period:=10.0')
 def test_period_below_min_period_is_allowed(harness):
     # min_period limits commands only: a user's faster default period is taken as given
     assert harness.drv.get_parameter('period').value == 10.0
-    assert harness.drv._phase.period_s == 10.0
+    assert harness.drv.drive.settings.period_s == 10.0
     level, message, values = harness.diag()
     assert values['parameters_refused'] == '0'
+
+
+def test_the_drive_defaults_come_from_the_model_config(rclpy_context, tmp_path):
+    # a motor YAML with another drive: the node declares that drive and plays it
+    import yaml
+
+    from ipmc_motor_ros.model.config import config_dir
+
+    src = config_dir() / 'models' / 'paper_stepping.yaml'
+    data = yaml.safe_load(src.read_text())
+    data['drive'].update(amplitude_v=0.8, period_s=10.0, max_voltage_v=2.0)
+    data['drive']['closed_loop']['kp_v_per_rad'] = 2.5
+    for key in ('actuator', 'mechanics'):
+        data[key]['config'] = str(src.parent / data[key]['config'])
+    path = tmp_path / 'motor.yaml'
+    path.write_text(yaml.safe_dump(data))
+    h = Harness(rclpy_context, '-p', f'model_config:={path}', '-p', 'period:=8.0')
+    try:
+        got = {n: h.drv.get_parameter(n).value
+               for n in ('amplitude', 'period', 'max_voltage', 'kp')}
+        assert got == {'amplitude': 0.8, 'period': 8.0, 'max_voltage': 2.0, 'kp': 2.5}
+        peak = max(float(np.max(np.abs(u))) for u in h.more(60))
+        assert 0.0 < peak <= 0.8 + 1e-12
+    finally:
+        h.close()

@@ -105,28 +105,6 @@ def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, r
 
 
 
-def test_driver_defaults_agree_with_the_model_and_the_drive_law():
-    # the driver's open-loop defaults repeat its default model's ``drive:`` section (what the
-    # ``ipmc-motor motor`` CLI and the benchmarks drive with), and its closed-loop gains are
-    # ClosedLoopDrive's defaults: the copies must not drift apart
-    import inspect
-    import math
-
-    from ipmc_motor_ros.model.drive import ClosedLoopDrive
-    from ipmc_motor_ros.model.motor import load_motor_config
-
-    p = shipped('driver_node')
-    drive = load_motor_config(p['model_config']).drive
-    assert p['amplitude'] == drive.amplitude_v and p['period'] == drive.period_s
-    assert p['max_voltage'] == drive.max_voltage_v
-    assert all(math.isclose(a, b, abs_tol=1e-12)
-               for a, b in zip(p['phase_offsets'], drive.phase_offsets_rad, strict=True))
-    sig = inspect.signature(ClosedLoopDrive).parameters
-    assert (p['kp'], p['ki'], p['kd']) == (sig['kp_v_per_rad'].default,
-                                           sig['ki_v_per_rad_s'].default,
-                                           sig['kd_v_per_radps'].default)
-
-
 @pytest.mark.ros
 def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
     from ipmc_motor_ros.ros.runtime import drop_unusable_params_files

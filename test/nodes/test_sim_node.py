@@ -119,7 +119,7 @@ def test_bad_commands_rejected_counted_last_good_kept(harness):
            [0.0, 0.0, 0.0, 11.0]]
     for b in bad:
         h.send(b)
-    h.until(lambda: sum(h.sim._rejected.values()) == 4, 5.0, 'the rejections')
+    h.until(lambda: h.sim.commands_rejected == 4, 5.0, 'the rejections')
     got = h.got['actuator_voltages']
     n = len(got)
     h.until(lambda: len(got) > n + 10, 5.0, 'ten more ticks')
@@ -187,13 +187,13 @@ def test_parameter_changes_validated(harness):
     assert 'integer multiple' in refused('publish_rate', 30.0)
     assert 'not found' in refused('model_config', '/nonexistent/motor.yaml')
     assert 'read' in refused('actuator_names', ['a', 'b', 'c', 'd']).lower()
-    assert 'reject_voltage' in refused('max_voltage', 15.0)
+    assert 'must be >= max_voltage' in refused('reject_voltage', 2.0)
     assert sim.get_parameter('publish_rate').value == 100.0     # unchanged
-    assert sim._sim.config.name == 'paper_stepping'              # model kept
+    assert sim.simulator.config.name == 'paper_stepping'              # model kept
     ok = sim.set_parameters([Parameter('load_torque', value=1e-5)])[0]
-    assert ok.successful and sim._sim.load_torque_nm == 1e-5
+    assert ok.successful and sim.simulator.load_torque_nm == 1e-5
     ok = sim.set_parameters([Parameter('publish_rate', value=50.0)])[0]
-    assert ok.successful and sim._substeps == 20
+    assert ok.successful and sim.substeps == 20
     level, message, values = h.diag()
     assert int(values['parameters_refused']) == 5   # rclpy's range/read-only refusals too
     assert float(values['load_torque_nm']) == 1e-5
@@ -230,19 +230,19 @@ def test_reset_and_pause_services(harness):
 
     assert call(pause, SetBool.Request(data=True)).success
     t_paused = h.sim.sim_time_s
-    ticks = h.sim._rate_ticks.count
+    ticks = h.sim.ticks_published
     level, message, values = h.diag()                     # up to a second passes, paused
     assert values['paused'] == 'true' and 'paused' in message
-    assert h.sim.sim_time_s == t_paused and h.sim._rate_ticks.count == ticks
+    assert h.sim.sim_time_s == t_paused and h.sim.ticks_published == ticks
     assert call(pause, SetBool.Request(data=False)).message == 'running'
     h.until(lambda: h.sim.sim_time_s > t_paused + 0.1, 5.0, 'resume')
     before = h.sim.sim_time_s
-    curv_before = np.abs(np.asarray(h.sim._state.curvature_1pm)).max()
+    curv_before = np.abs(np.asarray(h.sim.simulator.state.curvature_1pm)).max()
     assert curv_before > 0.0
     res = call(reset, Trigger.Request())
     assert res.success and 'reset' in res.message
     assert h.sim.sim_time_s >= before                     # the clock never goes back
-    assert np.abs(np.asarray(h.sim._state.curvature_1pm)).max() < curv_before
+    assert np.abs(np.asarray(h.sim.simulator.state.curvature_1pm)).max() < curv_before
 
 
 @sim_args('-p', 'model_config:=paper_literal', '-p', 'real_time_factor:=0.0',

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
@@ -177,25 +178,28 @@ def test_motor_markers():
 
 # --------------------------------------------------------------------------- ros_params
 @pytest.mark.parametrize('mod', [sim_node, driver_node])
-def test_shipped_yaml_holds_every_default(mod):
-    defaults = ros_params.load_defaults(mod.NODE_NAME, mod.SPECS)
+def test_every_default_has_one_home_and_passes_its_checks(mod):
+    # the shipped YAML holds the node's own defaults, the default motor model the motor's
+    # (drive, voltage limit); together every parameter, each valid, the set consistent
+    shipped = ros_params.load_defaults(mod.NODE_NAME, mod.SPECS)
+    from_model = ros_params.model_defaults(
+        mod.SPECS, load_motor_config(shipped['model_config']))
+    assert not set(shipped) & set(from_model)
+    defaults = {**shipped, **from_model}
     assert set(defaults) == {s.name for s in mod.SPECS}
     assert mod.cross_check(defaults) == ('', ())
     for s in mod.SPECS:
         assert s.check(defaults[s.name]) == '', s.name
 
 
-def test_issue_defaults():
-    s = ros_params.load_defaults('sim_node', sim_node.SPECS)
-    assert s['model_config'] == 'paper_stepping'
-    assert (s['physics_rate'], s['publish_rate'], s['real_time_factor']) == (1000.0, 100.0,
-                                                                             1.0)
-    assert s['command_timeout'] == 0.5 and s['visualization_rate'] == 10.0
-    assert s['actuator_names'] == ['ipmc_1', 'ipmc_2', 'ipmc_3', 'ipmc_4']
-    d = ros_params.load_defaults('driver_node', driver_node.SPECS)
-    assert (d['mode'], d['amplitude'], d['period'], d['control_rate']) == (
-        'open_loop', 1.0, 12.5, 100.0)
-    assert d['max_voltage'] == 2.5
+def test_a_model_value_in_the_node_yaml_is_refused(tmp_path):
+    bad = tmp_path / 'driver_node.yaml'
+    _, params = ros_params.read_parameter_file('driver_node')
+    bad.write_text(yaml.safe_dump({'driver_node': {'ros__parameters': {
+        **params, 'amplitude': 1.0}}}))
+    with pytest.raises(ConfigError, match="'amplitude' takes its default from the motor "
+                       r"model \(drive.amplitude_v"):
+        ros_params.load_defaults('driver_node', driver_node.SPECS, bad)
 
 
 def test_descriptor_ranges_and_read_only():

@@ -1,9 +1,9 @@
-"""sim_node's diagnostics level and message from its values, rule by rule (no DDS)."""
+"""The nodes' diagnostics level and message from their values, rule by rule (no DDS)."""
 
 import pytest
 
 from ipmc_motor_ros.ros import conversions as conv
-from ipmc_motor_ros.ros.sim_health import sim_health
+from ipmc_motor_ros.ros.health import drive_health, sim_health
 
 HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_target': 1.0,
            'real_time_factor_achieved': 1.0, 'paused': False, 'simulation_errors': 0,
@@ -50,3 +50,19 @@ def test_errors_and_what_is_not_a_problem():
     # the ratio just at the Euler load, the penetration just below the limit: no warning
     assert health(peak_compression_euler_ratio=1.0, deepest_penetration_m=0.99e-6)[0] == (
         conv.DIAG_OK)
+
+
+DRIVE_OK = {'state': 'running', 'voltage_saturated': False, 'commands_rejected': 0}
+
+
+def test_drive_health_rules():
+    assert drive_health(DRIVE_OK) == (conv.DIAG_OK, 'running')
+    for state in ('waiting for encoder', 'encoder timed out'):
+        assert drive_health({**DRIVE_OK, 'state': state}) == (conv.DIAG_WARN, state)
+    assert drive_health({**DRIVE_OK, 'state': 'disabled'}) == (conv.DIAG_OK, 'disabled')
+    assert drive_health({**DRIVE_OK, 'voltage_saturated': True}) == (
+        conv.DIAG_WARN, 'running; voltage saturated')
+    assert drive_health({**DRIVE_OK, 'commands_rejected': 2}) == (
+        conv.DIAG_OK, 'running; 2 commands rejected')
+    assert drive_health({**DRIVE_OK, 'commands_rejected': 2}, model_refused=True) == (
+        conv.DIAG_ERROR, 'running; model_config refused at start')

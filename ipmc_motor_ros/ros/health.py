@@ -1,4 +1,4 @@
-"""sim_node's health: its diagnostics level and message from the facts it reports.
+"""The nodes' health: a diagnostics level and message from the facts each reports.
 
 Plain logic over the diagnostics' values (no DDS), so that every rule is unit-tested
 without a node. Levels as ``diagnostic_msgs/DiagnosticStatus`` (``conversions.DIAG_*``).
@@ -54,3 +54,23 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
     if values['commands_rejected'] and level == OK:
         msgs.append(f"{values['commands_rejected']} commands rejected")
     return level, '; '.join(msgs) or 'ok'
+
+
+def drive_health(values: Mapping[str, Any], *, model_refused: bool = False,
+                 params_file_refused: bool = False) -> tuple[int, str]:
+    """Return ``(level, message)`` for driver_node's diagnostics ``values``.
+
+    The message starts with the drive's state. WARN: waiting for an encoder or it timed
+    out (closed loop); the output saturated. ERROR: the model or a params file was refused
+    at start. Rejected commands are mentioned when nothing else is.
+    """
+    level, msgs = OK, [str(values['state'])]
+    if values['state'] in ('encoder timed out', 'waiting for encoder'):
+        level = WARN
+    if values['voltage_saturated']:
+        level = max(level, WARN)
+        msgs.append('voltage saturated')
+    level = startup_diagnostics(level, msgs, model_refused, params_file_refused, ERROR)
+    if values['commands_rejected'] and level == OK:
+        msgs.append(f"{values['commands_rejected']} commands rejected")
+    return level, '; '.join(msgs)

@@ -1,0 +1,158 @@
+"""The drive electronics without ROS, and the motor YAML as the one source of its settings.
+
+MotorDrive's command handling, enable and encoder timeout; the drive: section's checks.
+"""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import yaml
+
+from ipmc_motor_ros.model import drive as dr
+from ipmc_motor_ros.model.config import config_dir
+from ipmc_motor_ros.model.errors import ConfigError
+from ipmc_motor_ros.model.motor import load_motor_config
+
+
+@pytest.fixture(scope='module')
+def cfg():
+    return load_motor_config('paper_stepping')
+
+
+def settings(cfg, **kw):
+    base = dict(mode='open_loop', command='velocity', direction=1, ramp_s=0.0,
+                encoder_timeout_s=0.5)
+    base.update(kw)
+    return dr.DriveSettings.from_config(cfg, **base)
+
+
+def run(drive, t0, t1, dt=0.01, age=0.0):
+    return np.array([drive.voltages(t, age) for t in np.arange(t0, t1, dt)])
+
+
+def test_no_command_is_the_papers_drive(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg))
+    ref = dr.OpenLoopDrive.from_config(cfg)
+    for t in (0.0, 0.7, 3.1, 9.9, 12.5, 20.0):
+        np.testing.assert_allclose(d.voltages(t), ref.voltages(t), atol=1e-12)
+    assert d.state == 'running'
+    # dead reckoning: two stages per period
+    assert d.open_loop_angle() == pytest.approx(2 * cfg.stage_angle_rad * 20.0 / 12.5)
+
+
+def test_velocity_command_sets_the_stepping_rate_and_direction(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg))
+    paper = 2 * cfg.stage_angle_rad / cfg.drive.period_s
+    assert d.set_velocity(paper / 2) == ''                 # half the paper's speed
+    d.voltages(0.0)
+    d.voltages(10.0)
+    assert d.open_loop_angle() == pytest.approx(paper / 2 * 10.0)
+    # backwards: the phase order reverses (eq 7 played backwards in time)
+    d.set_velocity(-paper / 2)
+    u_back = d.voltages(10.01)
+    ref = dr.OpenLoopDrive.from_config(cfg, direction=-1)
+    t_eff = d.open_loop_angle() / cfg.stage_angle_rad * 0.5 * cfg.drive.period_s
+    np.testing.assert_allclose(u_back, ref.voltages(t_eff), atol=1e-12)
+    # faster than min_period allows: limited, with a warning that says so
+    warning = d.set_velocity(10 * paper)
+    assert 'limited' in warning and 'min_period' in warning
+    a0 = d.open_loop_angle()
+    d.voltages(20.01)
+    top = 2 * cfg.stage_angle_rad / cfg.drive.min_period_s
+    assert (d.open_loop_angle() - a0) / 10.0 == pytest.approx(top)
+    d.set_velocity(0.0)
+    a0 = d.open_loop_angle()
+    d.voltages(30.0)
+    assert d.open_loop_angle() == a0                       # stopped
+
+
+def test_position_command_stops_at_a_stage_boundary_with_zero_volts(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg, command='position'))
+    d.set_position(3.2 * cfg.stage_angle_rad)              # nearest boundary: 3 stages
+    u = run(d, 0.0, 40.0)
+    assert d.open_loop_angle() == pytest.approx(3 * cfg.stage_angle_rad)
+    np.testing.assert_allclose(u[-1], 0.0, atol=1e-12)    # eq 7 at a boundary: 0 V
+    # a velocity command is kept but not applied in position mode
+    assert d.set_velocity(0.1) == '' and d.open_loop_angle() == pytest.approx(
+        3 * cfg.stage_angle_rad)
+
+
+def test_disable_holds_the_phase_and_resumes_there(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg))
+    d.voltages(0.0)
+    u_before = d.voltages(2.0)
+    d.enabled = False
+    assert not np.any(run(d, 2.01, 5.0)) and d.state == 'disabled'
+    assert not np.any(d.voltages(5.0))
+    d.enabled = True                       # the 3 s disabled did not advance the phase
+    np.testing.assert_allclose(d.voltages(5.0), u_before, atol=1e-12)
+
+
+def test_period_change_keeps_the_waveform_point(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg))
+    d.voltages(0.0)
+    u = d.voltages(4.0)
+    d.configure(settings(cfg, period_s=20.0))
+    np.testing.assert_allclose(d.voltages(4.0), u, atol=1e-12)   # no jump
+    a0 = d.open_loop_angle()
+    d.voltages(14.0)
+    assert d.open_loop_angle() - a0 == pytest.approx(cfg.stage_angle_rad)  # 20 s period
+
+
+def test_closed_loop_waits_runs_and_times_out(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position'))
+    assert not np.any(d.voltages(0.0)) and d.state == 'waiting for encoder'
+    d.encoder = (0.0, 0.0)
+    d.set_position(2 * cfg.stage_angle_rad)
+    u = d.voltages(0.01, encoder_age_s=0.0)
+    assert d.state == 'running' and np.max(np.abs(u)) == pytest.approx(cfg.drive.amplitude_v)
+    assert not np.any(d.voltages(0.02, encoder_age_s=0.6))
+    assert d.state == 'encoder timed out'
+    d.voltages(0.03, encoder_age_s=0.0)
+    assert d.state == 'running'
+
+
+def test_closed_loop_saturation_is_reported(cfg):
+    strong = replace(cfg.drive.closed_loop, kp_v_per_rad=1000.0)
+    d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position',
+                                    gains=strong))
+    d.encoder = (0.0, 0.0)
+    d.set_position(0.5 * cfg.stage_angle_rad)             # in the first stage: the servo
+    u = d.voltages(0.0, 0.0)
+    assert d.saturated and np.max(np.abs(u)) == cfg.drive.max_voltage_v
+
+
+def _motor_with_drive(tmp_path, **drive):
+    src = config_dir() / 'models' / 'paper_stepping.yaml'
+    data = yaml.safe_load(src.read_text())
+    data['drive'].update(drive)
+    for key in ('actuator', 'mechanics'):          # file names relative to the shipped dir
+        data[key]['config'] = str(src.parent / data[key]['config'])
+    p = tmp_path / 'motor.yaml'
+    p.write_text(yaml.safe_dump(data))
+    return p
+
+
+def test_the_motor_yaml_is_the_one_source_of_the_drive(tmp_path):
+    p = _motor_with_drive(tmp_path, amplitude_v=0.8, period_s=10.0)
+    c = load_motor_config(p)
+    d = dr.MotorDrive(c, settings(c))
+    d.voltages(0.0)
+    t = 1.3
+    assert d.voltages(t)[0] == pytest.approx(0.8 * math.sin(2 * math.pi * t / 10.0))
+
+
+@pytest.mark.parametrize('drive, words', [
+    ({'amplitude_v': 3.0}, 'amplitude_v (3.0 V) must be <= max_voltage_v'),
+    ({'phase_offsets_rad': [0.0, 1.0]}, 'phase_offsets_rad: expected a list of 4'),
+    ({'phase_offsets_rad': [0.0, 9.0, 0.0, 0.0]}, 'phase_offsets_rad[1]'),
+    ({'phase_offsets_deg': [0.0, 180.0, 180.0, 0.0]}, 'phase_offsets_deg'),
+    ({'period_s': 0.01}, 'period_s'),
+    ({'closed_loop': {'kp_v_per_rad': 1.0}}, 'closed_loop: missing key'),
+])
+def test_bad_drive_sections_are_refused_by_name(tmp_path, drive, words):
+    with pytest.raises(ConfigError) as exc:
+        load_motor_config(_motor_with_drive(tmp_path, **drive))
+    assert words in str(exc.value)
