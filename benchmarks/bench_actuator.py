@@ -22,6 +22,7 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from ipmc_motor_ros.model import actuator as act
+from ipmc_motor_ros.model.motor import load_motor_config
 
 PHASES = np.array([0.0, np.pi, np.pi, 0.0])
 
@@ -49,15 +50,15 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=60.0)
     args = ap.parse_args()
     params = act.load_actuator_params()
-    dt = params.time_step_s
+    dt = load_motor_config('paper_stepping').time_step_s     # the motor's physics step
     n = int(round(args.duration / dt))
     t_mid = (np.arange(n) + 0.5) * dt
     u = np.sin(2 * np.pi * t_mid[:, None] / 12.5 + PHASES[None, :])
     t_out = dt * np.arange(1, n + 1)
 
     sim = act.ActuatorSimulator(params, 4)
-    sim.run(u[:10])          # compile
-    t_heun, tr = best_of(lambda: (sim.reset(), sim.run(u))[1])
+    sim.run(u[:10], dt)          # compile
+    t_heun, tr = best_of(lambda: (sim.reset(), sim.run(u, dt))[1])
 
     def per_step():
         s = act.ActuatorSimulator(params, 4)

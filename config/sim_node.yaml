@@ -6,7 +6,8 @@ sim_node:
   ros__parameters:
     # Motor model: a shipped name (paper_stepping, paper_literal) or a path to a motor YAML.
     model_config: paper_stepping
-    physics_rate: 1000.0          # Hz of simulated time; an integer multiple of publish_rate
+    # physics_rate (Hz of simulated time, an integer multiple of publish_rate) comes from
+    # the motor model: 1 / model_config's physics.time_step_s (1000 Hz for paper_stepping).
     publish_rate: 100.0           # Hz of simulated time (state topics, /clock)
     visualization_rate: 10.0      # Hz of wall time (MarkerArray; 0.0 = off)
     visualization_full_mesh: false  # true: every surface triangle (3D); false: mid-lines

@@ -49,7 +49,8 @@ SPECS: tuple[ParamSpec, ...] = (
               'a change at run time reloads the model (back to the initial state)'),
     ParamSpec('physics_rate', 'double', 'physics step rate (simulated time); the model\'s '
               'time step range sets its range', 'Hz',
-              1.0 / TIME_STEP_RANGE_S[1], 1.0 / TIME_STEP_RANGE_S[0]),
+              1.0 / TIME_STEP_RANGE_S[1], 1.0 / TIME_STEP_RANGE_S[0],
+              model_default='physics_rate_hz'),
     ParamSpec('publish_rate', 'double', 'state publish rate (simulated time); physics_rate '
               'must be an integer multiple of it', 'Hz', 1.0, 1000.0),
     ParamSpec('visualization_rate', 'double', 'MarkerArray rate (wall clock; 0 = off)', 'Hz',

@@ -1,7 +1,7 @@
 # IPMC actuator model: the single source of its parameter defaults.
 # constants: paper Table 1, converted to SI (names carry the unit).
 # samples:   paper Table 2 (sample 1 is the default; only W and L differ between samples).
-# integrator: the fixed-step real-time integrator.
+# (The time step is the caller's: a motor's physics.time_step_s, the CLI's --time-step.)
 # Write floats with a dot and a signed exponent (6.2e+8): YAML 1.1 reads 6.2e8 as a string.
 constants:
   faraday_c_per_mol: 96487.0                 # F
@@ -25,5 +25,3 @@ samples:
   2: {length_m: 0.036, width_m: 0.005, thickness_m: 1.8e-4}
   3: {length_m: 0.033, width_m: 0.0065, thickness_m: 1.8e-4}
 default_sample: 1
-integrator:
-  time_step_s: 0.001

@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help='period in seconds for square and sine (default 15)')
     p.add_argument('--duration', type=float_in(0.0, 3600.0, low_open=True), default=30.0,
                    metavar='S', help='simulated time in seconds, (0, 3600] (default 30)')
+    p.add_argument('--time-step', type=float_in(1e-6, 0.05), default=1e-3, metavar='S',
+                   help='fixed integration step in seconds, [1e-6, 0.05] (default 0.001: '
+                        'within 0.1 %% of a tight reference solve)')
     p.add_argument('--sample', type=int, default=None, metavar='N',
                    help='IPMC sample of Table 2 (default: the config default, 1)')
     p.add_argument('--config', default=None, metavar='FILE',
@@ -47,14 +50,14 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     csv_path = writable_path(args.csv, 'CSV file') if args.csv else None
     plot_path = writable_path(args.plot, 'plot') if args.plot else None
-    dt = params.time_step_s
+    dt = args.time_step
     n = int(round(args.duration / dt))
     if n < 1:
         raise CliError(f'--duration {args.duration} is shorter than one step ({dt} s)')
     u = sample_waveform(args.waveform, args.amplitude, args.period, n, dt)
     sim = act.ActuatorSimulator(params, 1)
     try:
-        tr = {k: (v[:, 0] if v.ndim == 2 else v) for k, v in sim.run(u).items()}
+        tr = {k: (v[:, 0] if v.ndim == 2 else v) for k, v in sim.run(u, dt).items()}
     except ModelError as exc:
         raise CliError(str(exc)) from None
     print_summary(args, params, tr)

@@ -132,7 +132,7 @@ class SampleGeometry:
 
 @dataclass(frozen=True)
 class ActuatorParams:
-    """Everything one actuator needs: Table 1 constants, a Table 2 sample, the time step.
+    """Everything one actuator needs: Table 1 constants and a Table 2 sample.
 
     ``linear_capacitance_f`` replaces C1(V) by a constant (None: the nonlinear
     double-layer capacitance); it exists for the analytic RC limit and for studies.
@@ -140,7 +140,6 @@ class ActuatorParams:
 
     constants: ActuatorConstants
     geometry: SampleGeometry
-    time_step_s: float
     linear_capacitance_f: float | None = None
 
     # -- derived quantities (SI) -------------------------------------------------------
@@ -255,7 +254,7 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
     A missing key, a wrong type, NaN/inf, a non-positive resistance or capacitance
     constant, or an unknown sample raises :class:`ConfigError` naming key, value and range.
     """
-    reject_unknown(data, {'constants', 'samples', 'default_sample', 'integrator'}, where)
+    reject_unknown(data, {'constants', 'samples', 'default_sample'}, where)
     cdata = require_mapping(data, 'constants', where)
     reject_unknown(cdata, set(_CONSTANT_RANGES), f'{where}.constants')
     values = {
@@ -281,11 +280,7 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
         thickness_m=require_float(sdata, 'thickness_m', swhere, low=0.0, high=0.01,
                                   low_inclusive=False),
     )
-    idata = require_mapping(data, 'integrator', where)
-    reject_unknown(idata, {'time_step_s'}, f'{where}.integrator')
-    dt = require_float(idata, 'time_step_s', f'{where}.integrator', low=0.0, high=0.05,
-                       low_inclusive=False)
-    return ActuatorParams(constants=constants, geometry=geometry, time_step_s=dt)
+    return ActuatorParams(constants=constants, geometry=geometry)
 
 
 def load_actuator_params(path: str | Path | None = None,
@@ -730,15 +725,16 @@ class ActuatorSimulator:
             current_a=input_current_a(u, v, self.params), curvature_1pm=k,
             tip_deflection_m=tip_deflection_from_curvature(k, self.params.geometry.length_m))
 
-    def run(self, input_series_v: np.ndarray, dt_s: float | None = None
-            ) -> dict[str, np.ndarray]:
+    def run(self, input_series_v: np.ndarray, dt_s: float) -> dict[str, np.ndarray]:
         """Step through a (n_steps, N) input series in compiled code; return the trace.
 
         The trace holds ``time_s`` (n_steps,) and (n_steps, N) arrays ``input_voltage_v``,
         ``polymer_voltage_v``, ``current_a``, ``curvature_1pm``, ``tip_deflection_m``, each
         sampled at the END of each step (the current uses that step's held input).
         """
-        h = self.params.time_step_s if dt_s is None else float(dt_s)
+        h = float(dt_s)
+        if not (h > 0.0 and math.isfinite(h)):
+            raise SimulationError(f'dt_s = {dt_s!r} must be a positive finite number')
         u = np.ascontiguousarray(input_series_v, dtype=np.float64)
         if u.ndim == 1:
             u = np.repeat(u[:, None], self.n_actuators, axis=1)

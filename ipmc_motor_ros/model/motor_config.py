@@ -130,6 +130,11 @@ class MotorConfig:
         return self.stator.n_actuators
 
     @property
+    def physics_rate_hz(self) -> float:
+        """Return the physics step rate, 1 / time_step_s (sim_node's physics_rate default)."""
+        return 1.0 / self.time_step_s
+
+    @property
     def strip_geometry(self) -> StripGeometry:
         """Return the FEM strip geometry of the actuator sample."""
         g = self.actuator.geometry

@@ -31,7 +31,7 @@ def main() -> int:
     sim.strip_centerlines()                              # markers
     sim.strip_triangles()
     act = ActuatorSimulator(cfg.actuator, n)
-    act.run(np.zeros((10, n)))
+    act.run(np.zeros((10, n)), cfg.time_step_s)
     print(f'ipmc_motor_ros: kernels compiled and cached in {time.perf_counter() - t0:.1f} s')
     return 0
 

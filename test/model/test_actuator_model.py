@@ -11,7 +11,7 @@ from ipmc_motor_ros.model.errors import SimulationError
 from ipmc_motor_ros.model.waveforms import sample_waveform
 
 P = act.load_actuator_params()
-DT = P.time_step_s
+DT = 1e-3          # the shipped motors' physics step
 
 
 def test_derived_constants_match_closed_forms():
@@ -139,7 +139,7 @@ def _reference(params, u_of_t, t_end, breaks=(), t_eval=None):
 def test_fixed_step_integrator_within_0p1_percent_of_tight_reference(kind, amp, period, t_end):
     n = int(round(t_end / DT))
     u = sample_waveform(kind, amp, period, n, DT)
-    tr = {k: v[:, 0] for k, v in act.ActuatorSimulator(P, 1).run(u).items() if v.ndim == 2}
+    tr = {k: v[:, 0] for k, v in act.ActuatorSimulator(P, 1).run(u, DT).items() if v.ndim == 2}
     t = DT * np.arange(1, n + 1)
     if kind == 'square':
         def u_of_t(s):
@@ -164,10 +164,10 @@ def test_fixed_step_integrator_within_0p1_percent_of_tight_reference(kind, amp, 
 
 def initial_current_after_reversal(params, amplitude_v, period_s=15.0, periods=4):
     """Table 3 protocol: peak current at a polarity reversal from periodic steady state."""
-    dt = params.time_step_s
+    dt = DT
     n = int(round(periods * period_s / dt))
     u = sample_waveform('square', amplitude_v, period_s, n, dt)
-    tr = act.ActuatorSimulator(params, 1).run(u)
+    tr = act.ActuatorSimulator(params, 1).run(u, DT)
     i_before = int(round((periods - 0.5) * period_s / dt)) - 1  # last step at +U
     v_before = tr['polymer_voltage_v'][i_before, 0]
     u_after = u[i_before + 1]
@@ -197,7 +197,7 @@ def test_table3_sample1_matches_the_hand_analysis():
 def test_dc_current_equals_leakage_at_steady_potential(volts):
     v_ss = act.steady_polymer_voltage_v(volts, P)
     n = int(40.0 / DT)
-    tr = act.ActuatorSimulator(P, 1).run(np.full(n, volts))
+    tr = act.ActuatorSimulator(P, 1).run(np.full(n, volts), DT)
     i_dc = tr['current_a'][-1, 0]
     assert i_dc == pytest.approx((volts - v_ss) / P.resistance_ohm, rel=1e-4)
     assert i_dc == pytest.approx(float(act.leakage_current_a(v_ss, P)), rel=1e-4)
@@ -206,7 +206,7 @@ def test_dc_current_equals_leakage_at_steady_potential(volts):
 def test_step_response_current_peaks_then_decays_and_curvature_lags():
     volts = 1.25
     n = int(20.0 / DT)
-    tr = act.ActuatorSimulator(P, 1).run(np.full(n, volts))
+    tr = act.ActuatorSimulator(P, 1).run(np.full(n, volts), DT)
     i = tr['current_a'][:, 0]
     assert np.argmax(i) == 0 and i[0] == pytest.approx(volts / P.resistance_ohm, rel=2e-3)
     assert np.all(np.diff(i) <= 0) and np.all(np.diff(i[:5000]) < 0)
@@ -229,8 +229,8 @@ def test_step_response_current_peaks_then_decays_and_curvature_lags():
 def test_mirrored_input_gives_exactly_mirrored_response():
     n = int(20.0 / DT)
     u = sample_waveform('square', 1.25, 15.0, n, DT)
-    a = act.ActuatorSimulator(P, 1).run(u)
-    b = act.ActuatorSimulator(P, 1).run(-u)
+    a = act.ActuatorSimulator(P, 1).run(u, DT)
+    b = act.ActuatorSimulator(P, 1).run(-u, DT)
     for key in ('polymer_voltage_v', 'current_a', 'curvature_1pm', 'tip_deflection_m'):
         np.testing.assert_array_equal(b[key], -a[key])
 
@@ -239,7 +239,7 @@ def test_energy_balance_over_square_wave():
     n = int(30.0 / DT)
     u = sample_waveform('square', 1.25, 15.0, n, DT)
     sim = act.ActuatorSimulator(P, 1)
-    tr = sim.run(u)
+    tr = sim.run(u, DT)
     v = np.concatenate([[0.0], tr['polymer_voltage_v'][:, 0]])
     # over each step the input is held: power in and dissipation with the trapezoid rule
     # on the continuous state, I_k(t) = (u_k - V(t))/R
@@ -259,11 +259,11 @@ def test_rc_limit_matches_analytic_solution():
     consts = P.constants.__class__(**{
         **P.constants.__dict__, 'leakage_y1_a_per_v': 0.0, 'leakage_y2_a_per_v2': 0.0,
         'leakage_y3_a_per_v3': 0.0, 'adsorption_charge_c_per_m2': 0.0})
-    params = act.ActuatorParams(constants=consts, geometry=P.geometry, time_step_s=P.time_step_s,
+    params = act.ActuatorParams(constants=consts, geometry=P.geometry,
                                 linear_capacitance_f=c_f)
     volts = 1.0
     n = int(10.0 / DT)
-    tr = act.ActuatorSimulator(params, 1).run(np.full(n, volts))
+    tr = act.ActuatorSimulator(params, 1).run(np.full(n, volts), DT)
     t = tr['time_s']
     tau = params.resistance_ohm * c_f
     # Heun on y' = -y/tau: local error z^3/6 (z = h/tau), so the relative error of the
@@ -279,7 +279,7 @@ def test_rc_limit_matches_analytic_solution():
 def test_step_api_matches_batch_run_and_validates_input():
     n = 500
     u = np.column_stack([np.full(n, 1.0), np.full(n, -0.5), np.zeros(n), np.full(n, 2.5)])
-    batch = act.ActuatorSimulator(P, 4).run(u)
+    batch = act.ActuatorSimulator(P, 4).run(u, DT)
     sim = act.ActuatorSimulator(P, 4)
     for k in range(n):
         st = sim.step(DT, u[k])

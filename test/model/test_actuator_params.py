@@ -47,8 +47,6 @@ C = 'constants'
     ((C, 'resistanse_ohm'), 1.0, ['unknown key', 'resistanse_ohm']),
     (('default_sample',), 9, ['unknown sample 9', '[1, 2, 3]']),
     (('samples', 1, 'length_m'), 0.0, ['samples.1.length_m', 'out of range']),
-    (('integrator', 'time_step_s'), 1.0, ['time_step_s', 'out of range']),
-    (('integrator',), DELETE, ['missing', 'integrator']),
 ])
 def test_bad_values_raise_config_error_naming_the_problem(tmp_path, raw, path, value, words):
     data = copy.deepcopy(raw)
