@@ -20,6 +20,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -28,9 +29,18 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from ipmc_motor_ros.model import fem, reduced  # noqa: E402
+from ipmc_motor_ros.model.motor import load_motor_config  # noqa: E402
 
-GEOM = fem.StripGeometry()
-NU0 = fem.StripMaterial(poisson_ratio=0.0)
+_PAPER = load_motor_config('paper_literal')
+GEOM = _PAPER.actuator.geometry          # Table 2, sample 1
+MECH = _PAPER.mechanics                  # the material and the reduced model's settings
+NU0 = replace(MECH.material, poisson_ratio=0.0)
+
+
+def strip_model(**kw):
+    """Return the shipped strip model on the Table 2 strip, with overrides."""
+    kw.setdefault('cache_dir', None)
+    return reduced.StripModel.from_params(GEOM, MECH, **kw)
 
 STUDY = [
     ('paper (P1)', fem.RESOLUTIONS['paper']),
@@ -101,9 +111,11 @@ def convergence() -> None:
 _STARTUP = '''
 import sys, time
 t0 = time.perf_counter()
+from ipmc_motor_ros.model.fem import StripGeometry, StripMaterial
 from ipmc_motor_ros.model.reduced import StripModel
 t1 = time.perf_counter()
-m = StripModel(resolution={res!r}, cache_dir={cache!r})
+m = StripModel(StripGeometry(*{geom!r}), StripMaterial(*{mat!r}), resolution={res!r},
+               n_modes={n_modes!r}, damping_ratio={zeta!r}, cache_dir={cache!r})
 t2 = time.perf_counter()
 print(t1 - t0, t2 - t1, int(m.loaded_from_cache), int('skfem' in sys.modules))
 '''
@@ -118,8 +130,12 @@ def startup(res: str, repeats: int) -> None:
         for _ in range(repeats):
             with tempfile.TemporaryDirectory() as tmp:
                 if label == 'from cache':
-                    reduced.StripModel(resolution=res, cache_dir=tmp)
-                code = _STARTUP.format(res=res, cache=tmp)
+                    strip_model(resolution=res, cache_dir=tmp)
+                m = MECH.material
+                code = _STARTUP.format(
+                    res=res, cache=tmp, n_modes=MECH.n_modes, zeta=MECH.damping_ratio,
+                    geom=(GEOM.length_m, GEOM.width_m, GEOM.thickness_m),
+                    mat=(m.youngs_modulus_pa, m.poisson_ratio, m.density_kg_m3))
                 out = subprocess.run([sys.executable, '-c', code], cwd=ROOT, check=True,
                                      capture_output=True, text=True).stdout.split()
             imp, ctor, cached, skf = float(out[0]), float(out[1]), out[2], out[3]
@@ -132,8 +148,8 @@ def startup(res: str, repeats: int) -> None:
 
 def step_cost(res: str, n_strips: int) -> None:
     dt = 1e-3
-    red = reduced.StripModel(resolution=res, use_cache=False)
-    full = reduced.StripModel(resolution=res, mode='full')
+    red = strip_model(resolution=res)
+    full = strip_model(resolution=res, mode='full')
     rng = np.random.default_rng(0)
     k = rng.normal(size=n_strips)
     force = rng.normal(size=n_strips) * 1e-4

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         write_csv(csv_path, CSV_COLUMNS, [tr[c] for c in CSV_COLUMNS])
         print(f'wrote {csv_path}')
     if plot_path is not None:
-        plot_trace(tr, plot_path, f'IPMC sample {params.geometry.sample_id}, '
+        plot_trace(tr, plot_path, f'IPMC sample {params.sample_id}, '
                                   f'{args.waveform} {args.amplitude:g} V')
         print(f'wrote {plot_path}')
     return 0
@@ -78,7 +78,7 @@ def print_summary(args: argparse.Namespace, params: act.ActuatorParams,
     k_peak = float(np.max(np.abs(tr['curvature_1pm'])))
     v_ss = act.steady_polymer_voltage_v(abs(args.amplitude), params)
     rows = [
-        ('sample', f'{params.geometry.sample_id} (L = {params.geometry.length_m * 1e3:g} mm, '
+        ('sample', f'{params.sample_id} (L = {params.geometry.length_m * 1e3:g} mm, '
                    f'W = {params.geometry.width_m * 1e3:g} mm)'),
         ('input', f'{args.waveform}, {args.amplitude:g} V, period {args.period:g} s, '
                   f'{args.duration:g} s'),

@@ -53,6 +53,7 @@ from .config import (
     require_mapping,
 )
 from .errors import ConfigError, SimulationError
+from .fem import StripGeometry
 from .kinematics import arc_point, arc_points
 
 _SERIES_U = 0.1  # below this u = a|V| the double-layer functions use their Taylor series
@@ -108,29 +109,6 @@ _CONSTANT_RANGES: dict[str, tuple[float, bool]] = {
 
 
 @dataclass(frozen=True)
-class SampleGeometry:
-    """Paper Table 2: one IPMC strip (length along the strip, width, full thickness).
-
-    The values are in ``config/models/actuator.yaml`` (their one home).
-    """
-
-    sample_id: int
-    length_m: float
-    width_m: float
-    thickness_m: float
-
-    @property
-    def half_thickness_m(self) -> float:
-        """Return h of eqs (3), (5): half the strip thickness."""
-        return 0.5 * self.thickness_m
-
-    @property
-    def electrode_area_m2(self) -> float:
-        """Return the electrode area W L that scales C1 and Ca."""
-        return self.width_m * self.length_m
-
-
-@dataclass(frozen=True)
 class ActuatorParams:
     """Everything one actuator needs: Table 1 constants and a Table 2 sample.
 
@@ -139,7 +117,8 @@ class ActuatorParams:
     """
 
     constants: ActuatorConstants
-    geometry: SampleGeometry
+    sample_id: int               # Table 2 sample number
+    geometry: StripGeometry
     linear_capacitance_f: float | None = None
 
     # -- derived quantities (SI) -------------------------------------------------------
@@ -166,8 +145,7 @@ class ActuatorParams:
     @property
     def second_moment_m4(self) -> float:
         """Return J = (2/3) W h^3, the second moment of area of the strip."""
-        g = self.geometry
-        return 2.0 / 3.0 * g.width_m * g.half_thickness_m ** 3
+        return self.geometry.second_moment_m4
 
     @property
     def bending_stiffness_nm2(self) -> float:
@@ -183,9 +161,9 @@ class ActuatorParams:
         return self.geometry.electrode_area_m2 * c.dielectric_permittivity_f_per_m * math.sqrt(
             self.b_per_m2) / 2.0
 
-    def with_sample(self, geometry: SampleGeometry) -> 'ActuatorParams':
+    def with_sample(self, sample_id: int, geometry: StripGeometry) -> 'ActuatorParams':
         """Return a copy for another sample (only W, L, h change)."""
-        return replace(self, geometry=geometry)
+        return replace(self, sample_id=sample_id, geometry=geometry)
 
     def coefficients(self) -> np.ndarray:
         """Return the packed parameters of the compiled kernels: a header, then the tables.
@@ -271,8 +249,7 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
     sdata = require_mapping(samples, sample, f'{where}.samples')
     swhere = f'{where}.samples.{sample}'
     reject_unknown(sdata, {'length_m', 'width_m', 'thickness_m'}, swhere)
-    geometry = SampleGeometry(
-        sample_id=int(sample),
+    geometry = StripGeometry(
         length_m=require_float(sdata, 'length_m', swhere, low=0.0, high=1.0,
                                low_inclusive=False),
         width_m=require_float(sdata, 'width_m', swhere, low=0.0, high=1.0,
@@ -280,7 +257,7 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
         thickness_m=require_float(sdata, 'thickness_m', swhere, low=0.0, high=0.01,
                                   low_inclusive=False),
     )
-    return ActuatorParams(constants=constants, geometry=geometry)
+    return ActuatorParams(constants=constants, sample_id=int(sample), geometry=geometry)
 
 
 def load_actuator_params(path: str | Path | None = None,

@@ -53,11 +53,15 @@ BETA1_L = 1.8751040687119611
 
 @dataclass(frozen=True)
 class StripGeometry:
-    """Dimensions of one IPMC strip (defaults: Table 2, sample 1)."""
+    """Dimensions of one IPMC strip: length along the strip, width, full thickness.
 
-    length_m: float = 37.0e-3
-    width_m: float = 5.0e-3
-    thickness_m: float = 180.0e-6
+    The one strip-geometry class (the circuit model's and the FEM's); the paper's Table 2
+    samples are in ``config/models/actuator.yaml``.
+    """
+
+    length_m: float
+    width_m: float
+    thickness_m: float
 
     def __post_init__(self) -> None:
         for name in ('length_m', 'width_m', 'thickness_m'):
@@ -69,6 +73,11 @@ class StripGeometry:
     def half_thickness_m(self) -> float:
         """Half thickness ``h`` (the paper's h, 90 um for 180 um strips)."""
         return 0.5 * self.thickness_m
+
+    @property
+    def electrode_area_m2(self) -> float:
+        """Electrode area ``W L`` (it scales the capacitances C1 and Ca)."""
+        return self.width_m * self.length_m
 
     @property
     def cross_section_area_m2(self) -> float:
@@ -83,11 +92,14 @@ class StripGeometry:
 
 @dataclass(frozen=True)
 class StripMaterial:
-    """Linear elastic material of the strip (Ye of Table 1; nu and rho are assumptions)."""
+    """Linear elastic material of the strip (Ye of Table 1; nu and rho are assumptions).
 
-    youngs_modulus_pa: float = 6.2e8
-    poisson_ratio: float = 0.3
-    density_kg_m3: float = 2000.0
+    Values: Ye in ``config/models/actuator.yaml``, nu and rho in ``mechanics.yaml``.
+    """
+
+    youngs_modulus_pa: float
+    poisson_ratio: float
+    density_kg_m3: float
 
     def __post_init__(self) -> None:
         e, nu, rho = self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3
@@ -106,15 +118,18 @@ class StripMaterial:
 
 @dataclass(frozen=True)
 class RotorGeometry:
-    """Rotor ring (or hub) with rectangular radial teeth (defaults: Table 4)."""
+    """Rotor ring (or hub) with rectangular radial teeth.
 
-    inner_diameter_m: float = 80.0e-3
-    outer_diameter_m: float = 84.0e-3
-    thickness_m: float = 7.0e-3
-    tooth_height_m: float = 0.75e-3
-    tooth_length_m: float = 2.0e-3
-    n_teeth: int = 2
-    density_kg_m3: float = 1200.0
+    Values: each motor YAML's ``rotor:`` (Table 4's ring in ``paper_literal.yaml``).
+    """
+
+    inner_diameter_m: float
+    outer_diameter_m: float
+    thickness_m: float
+    tooth_height_m: float
+    tooth_length_m: float
+    n_teeth: int
+    density_kg_m3: float
 
     def __post_init__(self) -> None:
         for name in ('inner_diameter_m', 'outer_diameter_m', 'thickness_m', 'tooth_height_m',
@@ -530,13 +545,11 @@ def assemble_elasticity(basis: Any, lam: float, mu: float, rho: float,
     return stiffness, mass, f_curvature
 
 
-def assemble_strip(geometry: StripGeometry | None = None, material: StripMaterial | None = None,
+def assemble_strip(geometry: StripGeometry, material: StripMaterial,
                    resolution: str | Resolution = 'default') -> StripFEM:
     """Mesh and assemble one strip: stiffness, consistent mass, loads, clamp at x = 0."""
     from skfem import Basis, FacetBasis, LinearForm
 
-    geometry = geometry or StripGeometry()
-    material = material or StripMaterial()
     res = get_resolution(resolution)
     mesh = strip_mesh(geometry, res)
     elem = _element(res.element)
@@ -576,12 +589,11 @@ def assemble_strip(geometry: StripGeometry | None = None, material: StripMateria
     return fem
 
 
-def mesh_stats(geometry: StripGeometry | None = None,
+def mesh_stats(geometry: StripGeometry,
                resolution: str | Resolution = 'default') -> dict[str, int]:
     """Nodes, vertices, elements, DOFs (all and free) of a strip resolution, without assembly."""
     from skfem import Basis
 
-    geometry = geometry or StripGeometry()
     res = get_resolution(resolution)
     mesh = strip_mesh(geometry, res)
     basis = Basis(mesh, _element(res.element), intorder=1)
@@ -622,9 +634,9 @@ def _tooth_section(radius: float, height: float, length: float) -> tuple[float, 
     return area, polar
 
 
-def rotor_analytic_mass_properties(geometry: RotorGeometry | None = None) -> RotorMassProperties:
+def rotor_analytic_mass_properties(geometry: RotorGeometry) -> RotorMassProperties:
     """Closed-form mass properties: ring ``pi (Ro^2 - Ri^2) t`` plus the exact tooth sections."""
-    g = geometry or RotorGeometry()
+    g = geometry
     ri, ro, t = g.inner_radius_m, g.outer_radius_m, g.thickness_m
     area = math.pi * (ro ** 2 - ri ** 2)
     polar = 0.5 * math.pi * (ro ** 4 - ri ** 4)
@@ -654,7 +666,7 @@ def _hex_block(nr: int, nt: int, nz: int) -> np.ndarray:
     return np.array([idx(*c) for c in corners])
 
 
-def rotor_mesh(geometry: RotorGeometry | None = None, *, n_theta: int = 192, n_radial: int = 2,
+def rotor_mesh(geometry: RotorGeometry, *, n_theta: int = 192, n_radial: int = 2,
                n_axial: int = 2, n_tooth: int = 4) -> Any:
     """Build the rotor's trilinear hexahedral mesh (ring plus teeth, shared nodes).
 
@@ -664,7 +676,7 @@ def rotor_mesh(geometry: RotorGeometry | None = None, *, n_theta: int = 192, n_r
     """
     from skfem import MeshHex
 
-    g = geometry or RotorGeometry()
+    g = geometry
     if n_theta < 8 or n_radial < 1 or n_axial < 1 or n_tooth < 1:
         raise ConfigError(
             f'rotor_mesh: n_theta = {n_theta!r} (>= 8), n_radial = {n_radial!r}, '
@@ -721,12 +733,12 @@ def rotor_mesh(geometry: RotorGeometry | None = None, *, n_theta: int = 192, n_r
     return MeshHex(np.ascontiguousarray(p), np.ascontiguousarray(tcon, dtype=np.int64))
 
 
-def rotor_mass_properties(geometry: RotorGeometry | None = None,
+def rotor_mass_properties(geometry: RotorGeometry,
                           **mesh_kwargs: int) -> RotorMassProperties:
     """Integrate volume, mass and polar inertia (about z) over :func:`rotor_mesh`."""
     from skfem import Basis, ElementHex1, Functional
 
-    g = geometry or RotorGeometry()
+    g = geometry
     mesh = rotor_mesh(g, **mesh_kwargs)
     basis = Basis(mesh, ElementHex1(), intorder=3)
 

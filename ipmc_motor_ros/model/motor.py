@@ -132,10 +132,11 @@ class MotorSimulator:
         self.contact_stations_m = contact_stations(config)
         stations = tuple(float(x) for x in self.contact_stations_m)
         if strip_model is not None and strip_model.load_stations_m != stations:
-            cache_dir = cache_dir or str(strip_model.cache_dir)
+            if cache_dir is None and strip_model.cache_dir is not None:
+                cache_dir = str(strip_model.cache_dir)
             strip_model = None
         self.strip_model = strip_model or StripModel.from_params(
-            config.strip_geometry, config.mechanics, load_stations_m=stations,
+            config.actuator.geometry, config.mechanics, load_stations_m=stations,
             **({'cache_dir': cache_dir} if cache_dir else {}))
         sm = self.strip_model
         self.rotor_mass = rotor_mass_properties(config.rotor)

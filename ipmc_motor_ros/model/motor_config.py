@@ -24,7 +24,7 @@ from .config import (
     require_mapping,
 )
 from .errors import ConfigError
-from .fem import RotorGeometry, StripGeometry
+from .fem import RotorGeometry
 from .limits import (
     AMPLITUDE_RANGE_V,
     COMMUTATION_ADVANCE_RANGE_RAD,
@@ -133,12 +133,6 @@ class MotorConfig:
     def physics_rate_hz(self) -> float:
         """Return the physics step rate, 1 / time_step_s (sim_node's physics_rate default)."""
         return 1.0 / self.time_step_s
-
-    @property
-    def strip_geometry(self) -> StripGeometry:
-        """Return the FEM strip geometry of the actuator sample."""
-        g = self.actuator.geometry
-        return StripGeometry(g.length_m, g.width_m, g.thickness_m)
 
 
 def models_dir() -> Path:

@@ -65,9 +65,6 @@ FORMAT_VERSION = 2
 #: A static-correction vector whose M-norm left after removing the basis is below this share
 #: of its own is dropped as dependent.
 DEPENDENCE_TOLERANCE = 1e-7
-DEFAULT_CACHE_DIR = '~/.cache/ipmc_motor_ros'
-DEFAULT_N_MODES = 6
-DEFAULT_DAMPING_RATIO = 0.02
 MODES = ('reduced', 'full')
 
 
@@ -224,13 +221,11 @@ class StripModel:
     ``surface_vertices``; the state layouts differ (``n_state`` columns).
     """
 
-    def __init__(self, geometry: StripGeometry | None = None,
-                 material: StripMaterial | None = None, *,
-                 resolution: str = 'default', n_modes: int = DEFAULT_N_MODES,
-                 damping_ratio: float = DEFAULT_DAMPING_RATIO, mode: str = 'reduced',
+    def __init__(self, geometry: StripGeometry, material: StripMaterial, *,
+                 resolution: str, n_modes: int, damping_ratio: float, mode: str = 'reduced',
                  cache_dir: str | os.PathLike[str] | None = None,
                  use_cache: bool = True, load_stations_m: Any = ()) -> None:
-        self.geometry = geometry or StripGeometry()
+        self.geometry = geometry
         stations = tuple(float(x) for x in np.atleast_1d(np.asarray(load_stations_m, float)))
         length = self.geometry.length_m
         if not all(math.isfinite(x) and 0.0 < x <= length for x in stations):
@@ -239,7 +234,7 @@ class StripModel:
         #: Stations (m from the clamp) whose lateral point-load response the reduced basis
         #: holds exactly (static correction), for contact along the strip.
         self.load_stations_m = stations
-        self.material = material or StripMaterial()
+        self.material = material
         self.resolution = resolution
         get_resolution(resolution)
         if mode not in MODES:
@@ -252,7 +247,9 @@ class StripModel:
         self.mode = mode
         self.n_modes = n_modes
         self.damping_ratio = float(damping_ratio)
-        self.cache_dir = Path(os.path.expanduser(str(cache_dir or DEFAULT_CACHE_DIR)))
+        # no cache directory: build in memory, never read or write a cache file
+        self.cache_dir = None if cache_dir is None else Path(os.path.expanduser(str(cache_dir)))
+        use_cache = use_cache and self.cache_dir is not None
         self.cache_key = cache_key(self.geometry, self.material, resolution, n_modes,
                                    stations)
         self.loaded_from_cache = False
@@ -277,8 +274,10 @@ class StripModel:
         return cls(geometry, params.material, mode=mode, **opts)
 
     @property
-    def cache_path(self) -> Path:
-        """The cache file of this model's key."""
+    def cache_path(self) -> Path | None:
+        """The cache file of this model's key (None without a cache directory)."""
+        if self.cache_dir is None:
+            return None
         return self.cache_dir / f'strip_{self.cache_key[:24]}.npz'
 
     def _load_or_build(self, use_cache: bool) -> dict[str, np.ndarray]:

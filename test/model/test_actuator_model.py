@@ -1,6 +1,7 @@
 """Actuator model (eqs 1-6, 8) against closed forms, a tight solve_ivp and the paper."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -259,8 +260,7 @@ def test_rc_limit_matches_analytic_solution():
     consts = P.constants.__class__(**{
         **P.constants.__dict__, 'leakage_y1_a_per_v': 0.0, 'leakage_y2_a_per_v2': 0.0,
         'leakage_y3_a_per_v3': 0.0, 'adsorption_charge_c_per_m2': 0.0})
-    params = act.ActuatorParams(constants=consts, geometry=P.geometry,
-                                linear_capacitance_f=c_f)
+    params = replace(P, constants=consts, linear_capacitance_f=c_f)
     volts = 1.0
     n = int(10.0 / DT)
     tr = act.ActuatorSimulator(params, 1).run(np.full(n, volts), DT)

@@ -27,7 +27,7 @@ def test_defaults_are_the_shipped_file_and_sample1(raw):
     # the paper: Table 3's currents, the steady curvature and deflection, C1(0))
     p = act.load_actuator_params()
     assert p == act.params_from_mapping(raw)
-    assert p.geometry.sample_id == 1 and act.available_samples() == [1, 2, 3]
+    assert p.sample_id == 1 and act.available_samples() == [1, 2, 3]
     s3 = act.load_actuator_params(sample=3)
     assert s3.constants == p.constants and s3.geometry != p.geometry
 
@@ -77,4 +77,4 @@ def test_unknown_sample_argument_and_missing_file(tmp_path):
 def test_samples_differ_only_in_geometry():
     p1, p2, p3 = (act.load_actuator_params(sample=s) for s in (1, 2, 3))
     assert p1.constants == p2.constants == p3.constants
-    assert p1.with_sample(p3.geometry) == p3
+    assert p1.with_sample(3, p3.geometry) == p3

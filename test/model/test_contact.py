@@ -116,14 +116,15 @@ def test_station_compliance_is_the_fem_static_point_compliance(stepping):
     stations = stepping.contact_stations_m
     rows = sm.midline_rows(stations)
     reduced = rows @ np.diag(1.0 / sm.modal_stiffness) @ rows.T
-    strip = fem.assemble_strip(stepping.config.strip_geometry, stepping.config.mechanics.material,
-                               stepping.config.mechanics.resolution)
+    cfg = stepping.config
+    strip = fem.assemble_strip(cfg.actuator.geometry, cfg.mechanics.material,
+                               cfg.mechanics.resolution)
     mid = strip.midline_functionals().toarray()
     loads = fem.midline_interpolation(strip.midline_stations(), stations) @ mid
     full = loads @ np.array([strip.solve_static(f) for f in loads]).T
     np.testing.assert_allclose(reduced, full, rtol=1e-5)
     # and it is a cantilever's: Euler-Bernoulli (plate effect and shear within 3 %)
-    g, e = stepping.config.strip_geometry, stepping.config.mechanics.material.youngs_modulus_pa
+    g, e = stepping.config.actuator.geometry, stepping.config.mechanics.material.youngs_modulus_pa
     ei = e * g.width_m * g.thickness_m ** 3 / 12
     a, b = np.minimum.outer(stations, stations), np.maximum.outer(stations, stations)
     beam = a ** 2 * (3 * b - a) / (6 * ei)
@@ -151,7 +152,7 @@ def test_strip_pressed_by_a_tooth_corner_deflects_by_the_point_compliance(tmp_pa
     assert sorted((c.strip, c.kind) for c in contacts) == [(0, 'corner'), (2, 'corner')]
     torque = sum(c.point_m[0] * c.force_n[1] - c.point_m[1] * c.force_n[0] for c in contacts)
     assert -torque == pytest.approx(load, rel=1e-6)               # on the rotor: - sum
-    strip = fem.assemble_strip(cfg.strip_geometry, cfg.mechanics.material,
+    strip = fem.assemble_strip(cfg.actuator.geometry, cfg.mechanics.material,
                                cfg.mechanics.resolution)
     mid = strip.midline_functionals().toarray()
     bent = sim.strip_centerlines(2001)
@@ -208,7 +209,7 @@ def test_strip_bent_onto_a_fixed_flank_against_the_elastica(tmp_path):
                                            initial_angle_rad=0.0))
     length = cfg.actuator.geometry.length_m
     hh = 0.5 * cfg.actuator.geometry.thickness_m
-    strip = fem.assemble_strip(cfg.strip_geometry, cfg.mechanics.material,
+    strip = fem.assemble_strip(cfg.actuator.geometry, cfg.mechanics.material,
                                cfg.mechanics.resolution)
     load_vec = fem.midline_interpolation(strip.midline_stations(), [length]) \
         @ strip.midline_functionals().toarray()

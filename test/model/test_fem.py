@@ -3,15 +3,14 @@
 import math
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from paper_model import GEOM, MAT, NU0, TABLE4_ROTOR
 
 from ipmc_motor_ros.model import fem
 from ipmc_motor_ros.model.errors import ConfigError
-
-GEOM = fem.StripGeometry()
-NU0 = fem.StripMaterial(poisson_ratio=0.0)
 
 
 @pytest.fixture(scope='module')
@@ -21,16 +20,17 @@ def default_nu0():
 
 @pytest.fixture(scope='module')
 def default_nu03():
-    return fem.assemble_strip(GEOM, fem.StripMaterial(), 'default')
+    return fem.assemble_strip(GEOM, MAT, 'default')
 
 
-def test_defaults_are_table_values():
+def test_the_shipped_parts_are_the_papers_tables():
+    # Table 2 sample 1, Table 1's Ye, Table 4's ring: the paper's numbers
     assert GEOM.length_m == pytest.approx(37.0e-3)
     assert GEOM.width_m == pytest.approx(5.0e-3)
     assert GEOM.half_thickness_m == pytest.approx(90e-6)
     assert GEOM.second_moment_m4 == pytest.approx(2.0 / 3.0 * GEOM.width_m * 90e-6 ** 3)
-    assert fem.StripMaterial().youngs_modulus_pa == pytest.approx(0.62e9)
-    rotor = fem.RotorGeometry()
+    assert MAT.youngs_modulus_pa == pytest.approx(0.62e9)
+    rotor = TABLE4_ROTOR
     assert (rotor.inner_diameter_m, rotor.outer_diameter_m, rotor.thickness_m) == \
         pytest.approx((80e-3, 84e-3, 7e-3))
     assert rotor.tooth_tip_radius_m == pytest.approx(42.75e-3)
@@ -140,10 +140,10 @@ def test_tooth_section_closed_form_against_quadrature():
 
 
 @pytest.mark.parametrize('geometry', [
-    fem.RotorGeometry(),
-    fem.RotorGeometry(inner_diameter_m=2e-3, outer_diameter_m=7e-3, tooth_height_m=1.5e-3,
-                      tooth_length_m=2e-3),
-    fem.RotorGeometry(n_teeth=0),
+    TABLE4_ROTOR,
+    replace(TABLE4_ROTOR, inner_diameter_m=2e-3, outer_diameter_m=7e-3, tooth_height_m=1.5e-3,
+            tooth_length_m=2e-3),
+    replace(TABLE4_ROTOR, n_teeth=0),
 ])
 def test_rotor_mass_and_inertia_from_mesh(geometry):
     mesh_props = fem.rotor_mass_properties(geometry)
@@ -156,7 +156,7 @@ def test_rotor_mass_and_inertia_from_mesh(geometry):
 def test_rotor_table4_values_and_mesh_orientation():
     from skfem import Basis, ElementHex1
 
-    g = fem.RotorGeometry()
+    g = TABLE4_ROTOR
     exact = fem.rotor_analytic_mass_properties(g)
     ring = math.pi * (0.042 ** 2 - 0.040 ** 2) * 0.007 * 1200.0
     assert exact.mass_kg == pytest.approx(ring + 2 * 1200.0 * 0.007 * 2e-3 * 0.75e-3, rel=2e-3)
@@ -170,11 +170,11 @@ def test_rotor_table4_values_and_mesh_orientation():
 
 def test_validation_errors():
     with pytest.raises(ConfigError):
-        fem.StripGeometry(length_m=-1.0)
+        replace(GEOM, length_m=-1.0)
     with pytest.raises(ConfigError):
-        fem.StripMaterial(poisson_ratio=0.5)
+        replace(MAT, poisson_ratio=0.5)
     with pytest.raises(ConfigError):
-        fem.RotorGeometry(inner_diameter_m=0.09)
+        replace(TABLE4_ROTOR, inner_diameter_m=0.09)
     with pytest.raises(ConfigError):
         fem.Resolution('hex3', 4, 1, 1)
     with pytest.raises(ConfigError, match='allowed'):

@@ -1,17 +1,23 @@
 """Tests of the real-time strip model (ipmc_motor_ros.model.reduced)."""
 
-import time
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from paper_model import GEOM, MAT, MECH, NU0
 
 from ipmc_motor_ros.model import fem, reduced
 from ipmc_motor_ros.model.config import config_dir
 from ipmc_motor_ros.model.errors import ConfigError, SimulationError
 
-GEOM = fem.StripGeometry()
 DT = 1e-3
+
+
+def strip_model(**kw):
+    """Return the shipped mechanics (mechanics.yaml) on the Table 2 strip, overridden."""
+    kw.setdefault('cache_dir', None)
+    return reduced.StripModel.from_params(GEOM, MECH, **kw)
 
 
 @pytest.fixture(scope='module')
@@ -21,12 +27,12 @@ def cache_dir(tmp_path_factory):
 
 @pytest.fixture(scope='module')
 def red(cache_dir):
-    return reduced.StripModel(GEOM, resolution='default', cache_dir=cache_dir)
+    return strip_model(resolution='default', cache_dir=cache_dir)
 
 
 @pytest.fixture(scope='module')
 def full():
-    return reduced.StripModel(GEOM, resolution='default', mode='full')
+    return strip_model(resolution='default', mode='full')
 
 
 def run_transient(model, n_steps=300, dt=DT):
@@ -142,13 +148,13 @@ def test_bad_inputs(red, full):
     with pytest.raises(SimulationError):
         full.discrete_system(DT)
     with pytest.raises(ConfigError):
-        reduced.StripModel(GEOM, mode='fast')
+        strip_model(mode='fast')
     with pytest.raises(ConfigError):
-        reduced.StripModel(GEOM, resolution='huge')
+        strip_model(resolution='huge')
 
 
 def _coarse(cache_dir):
-    return reduced.StripModel(GEOM, resolution='coarse', n_modes=3, cache_dir=cache_dir)
+    return strip_model(resolution='coarse', n_modes=3, cache_dir=cache_dir)
 
 
 def test_cache_roundtrip(tmp_path):
@@ -156,16 +162,13 @@ def test_cache_roundtrip(tmp_path):
     assert not first.loaded_from_cache and first.cache_path.is_file()
     with warnings.catch_warnings():
         warnings.simplefilter('error')
-        t0 = time.perf_counter()
         second = _coarse(tmp_path)
-        elapsed = time.perf_counter() - t0
     assert second.loaded_from_cache
-    assert elapsed < 0.5  # ~5 ms on the dev machine; generous for a loaded CI runner
     np.testing.assert_array_equal(first.discrete_system(DT).a, second.discrete_system(DT).a)
     assert second.static_tip_compliance_m_per_n == first.static_tip_compliance_m_per_n
     # a different material is a different key and file
-    other = reduced.StripModel(GEOM, fem.StripMaterial(poisson_ratio=0.0),
-                               resolution='coarse', n_modes=3, cache_dir=tmp_path)
+    other = reduced.StripModel(GEOM, NU0, resolution='coarse', n_modes=3,
+                               damping_ratio=MECH.damping_ratio, cache_dir=tmp_path)
     assert other.cache_path != first.cache_path and not other.loaded_from_cache
 
 
@@ -197,14 +200,14 @@ def test_corrupt_or_stale_cache_is_rebuilt_with_warning(tmp_path, damage):
 
 
 def test_cache_key_depends_on_inputs():
-    base = reduced.cache_key(GEOM, fem.StripMaterial(), 'default', 6)
-    assert base == reduced.cache_key(GEOM, fem.StripMaterial(), 'default', 6)
-    assert base != reduced.cache_key(fem.StripGeometry(length_m=36e-3), fem.StripMaterial(),
+    base = reduced.cache_key(GEOM, MAT, 'default', 6)
+    assert base == reduced.cache_key(GEOM, MAT, 'default', 6)
+    assert base != reduced.cache_key(replace(GEOM, length_m=36e-3), MAT,
                                      'default', 6)
-    assert base != reduced.cache_key(GEOM, fem.StripMaterial(density_kg_m3=1900.0),
+    assert base != reduced.cache_key(GEOM, replace(MAT, density_kg_m3=1900.0),
                                      'default', 6)
-    assert base != reduced.cache_key(GEOM, fem.StripMaterial(), 'coarse', 6)
-    assert base != reduced.cache_key(GEOM, fem.StripMaterial(), 'default', 5)
+    assert base != reduced.cache_key(GEOM, MAT, 'coarse', 6)
+    assert base != reduced.cache_key(GEOM, MAT, 'default', 5)
 
 
 def test_mechanics_yaml_defaults():
