@@ -22,7 +22,6 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
-from rcl_interfaces.msg import IntegerRange, ParameterType
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -32,15 +31,37 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from .bag.errors import BagError
-from .bag.writer import BagWriter
+from .bag.writer import COMPRESSIONS, BagWriter
 from .ros.bag_qos import (
     import_message,
     qos_to_dict,
     subscription_qos,
 )
-from .ros.params import float_range, read_only_declarer
+from .ros.params import ParamSpec, declare_read_only_specs, params_help
 
 NODE_NAME = 'recorder_node'
+
+#: The parameters (all read-only; defaults in config/recorder_node.yaml).
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('output', 'string', 'bag directory to create (empty: runs/<timestamp>)'),
+    ParamSpec('topics', 'string_array',
+              'topics to record (relative names resolve in this namespace)'),
+    ParamSpec('all_topics', 'bool', 'record every topic that has a publisher (except rosout)'),
+    ParamSpec('chunk_size', 'integer', 'uncompressed MCAP chunk size (SIGKILL loses at most '
+              'one)', 'bytes', 4096, 64 << 20),
+    ParamSpec('chunk_interval', 'double', 'close a chunk after this long too (0: by size '
+              'only)', 's', 0.0, 3600.0),
+    ParamSpec('max_file_size', 'integer', 'start a new _<n>.mcap file after this many bytes '
+              '(0: never)', 'bytes', 0, 1 << 40),
+    ParamSpec('compression', 'string', 'chunk compression', choices=COMPRESSIONS),
+    ParamSpec('discovery_period', 'double', 'time between looks for new topics and '
+              'publishers', 's', 0.01, 60.0),
+    ParamSpec('queue_depth', 'integer', 'subscription history depth', '', 1, 100000),
+    ParamSpec('max_duration', 'double', 'stop after this much wall time (0: never)', 's',
+              0.0, 1e9),
+    ParamSpec('status_period', 'double', 'time between progress log lines (0: none)', 's',
+              0.0, 86400.0),
+)
 
 # Every topic the sim and the driver publish (relative: in the recorder's namespace).
 # Never recorded by all_topics.
@@ -75,38 +96,15 @@ class RecorderNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        declare = read_only_declarer(self, NODE_NAME)
-
-        output = declare('output', 'bag directory to create (empty: runs/<timestamp>)')
-        topics = declare('topics',
-                         'topics to record (relative names resolve in this namespace)',
-                         type=ParameterType.PARAMETER_STRING_ARRAY)
-        self.all_topics = declare('all_topics',
-                                  'record every topic that has a publisher (except rosout)')
-        chunk_size = declare('chunk_size',
-                             'uncompressed MCAP chunk size in bytes (SIGKILL loses at most one)',
-                             integer_range=[IntegerRange(from_value=4096,
-                                                         to_value=64 << 20, step=0)])
-        chunk_interval = declare('chunk_interval',
-                                 'close a chunk after this many seconds too (0: by size only)',
-                                 floating_point_range=float_range(0.0, 3600.0))
-        max_file_size = declare('max_file_size',
-                                'start a new _<n>.mcap file after this many bytes (0: never)',
-                                integer_range=[IntegerRange(from_value=0, to_value=1 << 40,
-                                                            step=0)])
-        compression = declare('compression', 'chunk compression: zstd, lz4 or none')
-        self.discovery_period = declare('discovery_period',
-                                        'seconds between looks for new topics/publishers',
-                                        floating_point_range=float_range(0.01, 60.0))
-        self.queue_depth = declare('queue_depth', 'subscription history depth',
-                                   integer_range=[IntegerRange(from_value=1, to_value=100000,
-                                                               step=0)])
-        self.max_duration = declare('max_duration',
-                                    'stop after this many seconds of wall time (0: never)',
-                                    floating_point_range=float_range(0.0, 1e9))
-        self.status_period = declare('status_period',
-                                     'seconds between progress log lines (0: none)',
-                                     floating_point_range=float_range(0.0, 86400.0))
+        p = declare_read_only_specs(self, NODE_NAME, SPECS)
+        output, topics, chunk_size = p['output'], p['topics'], p['chunk_size']
+        chunk_interval, max_file_size = p['chunk_interval'], p['max_file_size']
+        compression = p['compression']
+        self.all_topics = p['all_topics']
+        self.discovery_period = p['discovery_period']
+        self.queue_depth = p['queue_depth']
+        self.max_duration = p['max_duration']
+        self.status_period = p['status_period']
 
         self.wanted = []
         for name in topics:
@@ -276,11 +274,10 @@ class RecorderNode(Node):
 
 def _usage(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
-        prog=NODE_NAME,
-        description='Record the IPMC motor topics to a rosbag2 MCAP bag. ROS parameters '
-                    '(--ros-args -p name:=value or --params-file config/recorder_node.yaml): '
-                    'output, topics, all_topics, chunk_size, chunk_interval, max_file_size, '
-                    'compression, discovery_period, queue_depth, max_duration, status_period.')
+        prog=NODE_NAME, formatter_class=argparse.RawDescriptionHelpFormatter,
+        description='Record the IPMC motor topics to a rosbag2 MCAP bag. ROS parameters: '
+                    '--ros-args -p name:=value or --params-file FILE.',
+        epilog=params_help(NODE_NAME, SPECS))
     return parser.parse_args(argv)
 
 

@@ -17,7 +17,6 @@ import time
 from typing import Any, Callable, Iterator
 
 import rclpy
-from rcl_interfaces.msg import ParameterType
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -30,9 +29,27 @@ from .ros.bag_qos import (
     dict_to_qos,
     import_message,
 )
-from .ros.params import float_range, read_only_declarer
+from .ros.params import ParamSpec, declare_read_only_specs, params_help
 
 NODE_NAME = 'replay_node'
+
+#: The parameters (all read-only; defaults in config/replay_node.yaml).
+SPECS: tuple[ParamSpec, ...] = (
+    ParamSpec('bag', 'string', 'bag directory or .mcap file to replay (required)'),
+    ParamSpec('rate', 'double', 'playback speed factor', '', 1e-3, 1e3),
+    ParamSpec('loop', 'bool', 'start over at the end'),
+    ParamSpec('start_offset', 'double', 'skip this much of the bag', 's', 0.0, 1e9),
+    ParamSpec('topics', 'string_array', "recorded topics to replay ('' entries ignored; "
+              'none: all)', blank_entries=True),
+    ParamSpec('remap', 'string_array', "from:=to renames of recorded topics ('' entries "
+              'ignored)', blank_entries=True),
+    ParamSpec('publish_clock', 'bool', 'publish /clock (bag time) when the bag has no /clock'),
+    ParamSpec('clock_rate', 'double', 'generated /clock rate', 'Hz', 1e-3, 1e3),
+    ParamSpec('delay', 'double', 'wait this long after creating the publishers', 's',
+              0.0, 60.0),
+    ParamSpec('wait_for_matched', 'double', 'wait up to this long until every publisher has '
+              'a subscriber (0: no wait)', 's', 0.0, 3600.0),
+)
 CLOCK_TOPIC = '/clock'
 
 
@@ -55,28 +72,11 @@ class ReplayNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        declare = read_only_declarer(self, NODE_NAME)
-
-        positive = float_range(1e-3, 1e3)
-        bag = declare('bag', 'bag directory or .mcap file to replay (required)')
-        self.rate = declare('rate', 'playback speed factor', floating_point_range=positive)
-        self.loop = declare('loop', 'start over at the end')
-        self.start_offset = declare('start_offset', 'skip this many seconds of the bag',
-                                    floating_point_range=float_range(0.0, 1e9))
-        topics = declare('topics', 'recorded topics to replay (empty: all)',
-                         type=ParameterType.PARAMETER_STRING_ARRAY)
-        remaps = declare('remap', 'from:=to topic renames (recorded name := new name)',
-                         type=ParameterType.PARAMETER_STRING_ARRAY)
-        self.publish_clock = declare('publish_clock',
-                                     'publish /clock (bag time) when the bag has no /clock')
-        self.clock_rate = declare('clock_rate', 'generated /clock rate in Hz',
-                                  floating_point_range=positive)
-        self.delay = declare('delay', 'seconds to wait after creating the publishers',
-                             floating_point_range=float_range(0.0, 60.0))
-        self.wait_for_matched = declare(
-            'wait_for_matched',
-            'wait up to this many seconds until every publisher has a subscriber (0: no)',
-            floating_point_range=float_range(0.0, 3600.0))
+        p = declare_read_only_specs(self, NODE_NAME, SPECS)
+        bag, topics, remaps = p['bag'], p['topics'], p['remap']
+        self.rate, self.loop, self.start_offset = p['rate'], p['loop'], p['start_offset']
+        self.publish_clock, self.clock_rate = p['publish_clock'], p['clock_rate']
+        self.delay, self.wait_for_matched = p['delay'], p['wait_for_matched']
 
         if not bag:
             raise BagError('parameter bag is required (-p bag:=PATH)')
@@ -258,11 +258,10 @@ def main(args: list[str] | None = None) -> int:
     """Entry point of the ``replay_node`` console script."""
     argv = sys.argv if args is None else args
     parser = argparse.ArgumentParser(
-        prog=NODE_NAME,
+        prog=NODE_NAME, formatter_class=argparse.RawDescriptionHelpFormatter,
         description='Replay a rosbag2 MCAP bag with its original timing and QoS. ROS '
-                    'parameters (--ros-args -p name:=value or --params-file '
-                    'config/replay_node.yaml): bag (required), rate, loop, start_offset, '
-                    'topics, remap, publish_clock, clock_rate, delay, wait_for_matched.')
+                    'parameters: --ros-args -p name:=value or --params-file FILE.',
+        epilog=params_help(NODE_NAME, SPECS))
     try:
         parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)

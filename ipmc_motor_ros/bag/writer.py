@@ -91,6 +91,10 @@ _INCOMPLETE = ('; the file ends in an incomplete record: every complete chunk is
                '`ipmc-motor bag recover {path}` rewrites them into a valid bag')
 
 
+#: The chunk compressions a bag can have ('none': uncompressed chunks).
+COMPRESSIONS = ('zstd', 'lz4', 'none')
+
+
 class BagWriter:
     """Write serialized messages to a new rosbag2 (MCAP) bag directory.
 
@@ -108,7 +112,7 @@ class BagWriter:
         self.path = Path(path)
         self.name = name or self.path.name
         self._exist_ok = exist_ok
-        if compression not in ('zstd', 'lz4', 'none', ''):
+        if compression not in COMPRESSIONS + ('',):
             raise BagWriteError(f'unknown compression {compression!r} (zstd, lz4 or none)')
         if chunk_size < 1024:
             raise BagWriteError(f'chunk_size {chunk_size} is too small (>= 1024 bytes)')

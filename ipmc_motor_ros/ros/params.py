@@ -64,6 +64,8 @@ class ParamSpec:
     elem_low: float | None = None  # element range of a double array
     elem_high: float | None = None
     model_default: str = ''        # dotted MotorConfig attribute giving the default
+    blank_entries: bool = False    # a string array whose '' entries mean nothing (ROS
+    #                                parameter files cannot hold an empty list)
 
     def descriptor(self) -> ParameterDescriptor:
         """Return the ParameterDescriptor rclpy enforces (type, range, read-only)."""
@@ -122,6 +124,10 @@ class ParamSpec:
             return f'{self.name}: the list is empty'
         if self.length and len(items) != self.length:
             return f'{self.name}: {len(items)} values, expected {self.length}'
+        if k == 'string_array' and self.blank_entries:
+            items = [s for s in items if s != '']
+            if not all(isinstance(s, str) for s in items):
+                return f'{self.name}: every entry must be a string'
         if k == 'string_array':
             if not all(isinstance(s, str) and s for s in items):
                 return f'{self.name}: every entry must be a non-empty string'
@@ -352,13 +358,15 @@ def _plain(v: Any) -> Any:
         return v
 
 
-def usage_text(prog: str, summary: str, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
-               topics: Sequence[tuple[str, str, str]],
-               services: Sequence[tuple[str, str, str]]) -> str:
-    """Return the ``--help`` text: synopsis, parameters with defaults/ranges, topics."""
-    lines = [f'usage: {prog} [--help] [--ros-args [-p NAME:=VALUE] [--params-file FILE] '
-             '[-r FROM:=TO] ...]', '', summary, '', 'Parameters (defaults from '
-             f'{_shipped_name(prog)}):']
+def params_help(node_name: str, specs: Sequence[ParamSpec],
+                defaults: Mapping[str, Any] | None = None) -> str:
+    """Return the parameter list of a ``--help``: name, type, unit, default, range, text."""
+    if defaults is None:
+        try:
+            defaults = load_defaults(node_name, specs)
+        except ConfigError:                      # still list the parameters
+            defaults = {}
+    lines = [f'Parameters (defaults from {_shipped_name(node_name)}):']
     for s in specs:
         rng = ''
         if s.low is not None or s.high is not None:
@@ -369,6 +377,15 @@ def usage_text(prog: str, summary: str, specs: Sequence[ParamSpec], defaults: Ma
         unit = f' {s.unit}' if s.unit else ''
         lines.append(f'  {s.name} ({s.kind}{unit}) = {default_text(s, defaults)}{rng}{ro}')
         lines.append(f'      {s.description}')
+    return '\n'.join(lines)
+
+
+def usage_text(prog: str, summary: str, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
+               topics: Sequence[tuple[str, str, str]],
+               services: Sequence[tuple[str, str, str]]) -> str:
+    """Return the ``--help`` text: synopsis, parameters with defaults/ranges, topics."""
+    lines = [f'usage: {prog} [--help] [--ros-args [-p NAME:=VALUE] [--params-file FILE] '
+             '[-r FROM:=TO] ...]', '', summary, '', params_help(prog, specs, defaults)]
     lines += ['', 'Topics:']
     lines += [f'  {d:4} {n} [{t}]' for d, n, t in topics]
     lines += ['', 'Services:']
@@ -429,38 +446,25 @@ class RefusalCounting:
 # (the recorder and replay declare read-only parameters with their shipped defaults)
 
 
-def shipped_defaults(node_name: str) -> dict[str, Any]:
-    """Return the ``ros__parameters`` of the package's ``config/<node_name>.yaml``.
+def declare_read_only_specs(node: Any, node_name: str,
+                            specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Declare every spec read-only with its shipped default; return the values.
 
-    That file is the single source of the node's parameter defaults; a user file given
-    with ``--params-file`` overrides any subset.
+    For the tools that exit on a bad parameter (recorder, replay): an override rclpy
+    refuses (type, range) raises its ParameterException, one that breaks a spec's own
+    check (choices, entries) raises BagError naming it; an unusable shipped file too.
     """
     try:
-        return read_parameter_file(node_name)[1]
+        defaults = load_defaults(node_name, specs)
     except ConfigError as exc:
         raise BagError(f'shipped parameter file is unusable: {exc}') from None
-
-
-def declare_read_only(node: Any, defaults: dict[str, Any], name: str, text: str,
-                      **extra: Any) -> Any:
-    """Declare read-only parameter ``name`` with its shipped default; return its value."""
-    if name not in defaults:
-        raise BagError(f'parameter {name} has no default in the shipped YAML')
-    return node.declare_parameter(
-        name, defaults[name],
-        ParameterDescriptor(description=text, read_only=True, **extra)).value
-
-
-def read_only_declarer(node: Any, node_name: str) -> Any:
-    """Return ``declare(name, text, **extra)`` for ``node``, defaults from its shipped YAML."""
-    defaults = shipped_defaults(node_name)
-
-    def declare(name: str, text: str, **extra: Any) -> Any:
-        return declare_read_only(node, defaults, name, text, **extra)
-
-    return declare
-
-
-def float_range(low: float, high: float) -> list[Any]:
-    """Return a ParameterDescriptor ``floating_point_range`` [low, high]."""
-    return [FloatingPointRange(from_value=low, to_value=high, step=0.0)]
+    values: dict[str, Any] = {}
+    for s in specs:
+        desc = s.descriptor()
+        desc.read_only = True
+        v = _plain(node.declare_parameter(s.name, defaults[s.name], desc).value)
+        reason = s.check(v)
+        if reason:
+            raise BagError(f'parameter {reason}')
+        values[s.name] = v
+    return values

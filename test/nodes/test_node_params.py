@@ -41,6 +41,7 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
     ('recorder_node', ['-p', 'chunk_size:=100'], 'chunk_size out of range'),
     ('recorder_node', ['-p', 'max_duration:=1'], "expecting type 'DOUBLE'"),
     ('recorder_node', ['-p', 'discovery_period:=nan'], 'discovery_period out of range'),
+    ('recorder_node', ['-p', 'compression:=gzip'], "compression: 'gzip' is not one of"),
     ('recorder_node', ['--params-file', '/nonexistent/p.yaml'], "Couldn't parse params file"),
     ('replay_node', ['-p', 'rate:=0.0'], 'rate out of range'),
     ('replay_node', ['-p', 'delay:=abc'], "expecting type 'DOUBLE'"),
