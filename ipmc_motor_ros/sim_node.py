@@ -33,6 +33,7 @@ from .model.limits import TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .ros import conversions as conv
 from .ros.health import sim_health
+from .ros.markers import MotorMarkers
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.runtime import (
     node_usage,
@@ -180,8 +181,6 @@ class _Rate:
         return r
 
 
-#: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
-STRIP_LINE_WIDTH_M = 5e-4
 
 
 
@@ -281,7 +280,6 @@ class SimNode(RefusalCounting, Node):
         self._state = sim.state
         self._t_offset = getattr(self, '_t_offset', 0.0) + getattr(self, '_t_model', 0.0)
         self._t_model = 0.0
-        self._rotor_points = None     # built on the first marker message
 
     def _apply_params(self, p: dict[str, Any]) -> None:
         self._p = dict(p)
@@ -296,9 +294,9 @@ class SimNode(RefusalCounting, Node):
         self._reject_v = float(p['reject_voltage'])
         self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
                             else math.inf)
-        if bool(p['visualization_full_mesh']) != getattr(self, '_vis_full', None):
-            self._rotor_points = None
-        self._vis_full = bool(p['visualization_full_mesh'])
+        full = bool(p['visualization_full_mesh'])
+        if getattr(self, '_markers', None) is None or self._markers.full_mesh != full:
+            self._markers = MotorMarkers(full, p['frame_id'])
         self._sim.load_torque_nm = float(p['load_torque'])
         self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
                                 noise_counts=float(p['encoder_noise']),
@@ -434,24 +432,8 @@ class SimNode(RefusalCounting, Node):
             self._publish_markers(stamp)
 
     def _publish_markers(self, stamp: Any) -> None:
-        # default: rotor top faces (built once) and the strips' FEM mid-lines, about
-        # 1 ms a message; full mesh: every surface triangle (about 25 ms, 3D viewers)
-        pick = (lambda t: t) if self._vis_full else conv.top_face_triangles
         try:
-            if self._rotor_points is None:
-                self._rotor_points = conv.points_from_triangles(
-                    pick(self._sim.rotor_triangles()))
-            if self._vis_full:
-                strips = [conv.points_from_triangles(t)
-                          for t in self._sim.strip_triangles()]
-                width = None
-            else:
-                strips = [conv.points_from_polyline(line)
-                          for line in self._sim.strip_centerlines()]
-                width = STRIP_LINE_WIDTH_M
-            msg = conv.motor_markers(self._rotor_points, self._state.rotor_angle_rad,
-                                     strips, self._state.contact_force_n, stamp,
-                                     self._p['frame_id'], strip_line_width_m=width)
+            msg = self._markers.message(self._sim, stamp)
         except Exception as exc:  # never let a viewer aid stop the physics
             self.get_logger().error(f'markers not published: {exc}',
                                     throttle_duration_sec=5.0)

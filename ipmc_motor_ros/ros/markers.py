@@ -1,0 +1,43 @@
+"""sim_node's MarkerArray: the rotor and the strips of a MotorSimulator, as RViz markers.
+
+Two levels of detail: by default the rotor's top faces (built once per model) and the
+strips' FEM mid-lines as lines (about 1 ms a message); ``full_mesh`` every surface
+triangle of both (about 25 ms a message, for 3D viewers).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import conversions as conv
+
+#: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
+STRIP_LINE_WIDTH_M = 5e-4
+
+
+class MotorMarkers:
+    """Build the motor's MarkerArray from a simulator; caches the rotor's points."""
+
+    def __init__(self, full_mesh: bool, frame_id: str):
+        self.full_mesh = bool(full_mesh)
+        self.frame_id = frame_id
+        self._rotor_points: Any = None
+        self._rotor_of: Any = None
+
+    def message(self, sim: Any, stamp: Any) -> Any:
+        """Return the MarkerArray of ``sim``'s current state, stamped ``stamp``."""
+        if self._rotor_points is None or self._rotor_of is not sim:
+            tri = sim.rotor_triangles()
+            self._rotor_points = conv.points_from_triangles(
+                tri if self.full_mesh else conv.top_face_triangles(tri))
+            self._rotor_of = sim           # a reloaded model gets its own rotor
+        if self.full_mesh:
+            strips = [conv.points_from_triangles(t) for t in sim.strip_triangles()]
+            width = None
+        else:
+            strips = [conv.points_from_polyline(line) for line in sim.strip_centerlines()]
+            width = STRIP_LINE_WIDTH_M
+        state = sim.state
+        return conv.motor_markers(self._rotor_points, state.rotor_angle_rad, strips,
+                                  state.contact_force_n, stamp, self.frame_id,
+                                  strip_line_width_m=width)

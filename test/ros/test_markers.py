@@ -1,0 +1,74 @@
+"""sim_node's markers from a real simulator (no DDS).
+
+Both levels of detail, the rotor meshed once per model, the strips where the model has them.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from visualization_msgs.msg import Marker
+
+from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
+from ipmc_motor_ros.ros import conversions as conv
+from ipmc_motor_ros.ros.markers import STRIP_LINE_WIDTH_M, MotorMarkers
+
+
+@pytest.fixture(scope='module')
+def sim():
+    return MotorSimulator(load_motor_config('paper_stepping'))
+
+
+def test_midline_markers_follow_the_model(sim):
+    sim.reset()
+    sim.run(np.full((500, sim.n_actuators), 1.0))          # bend the strips, turn a bit
+    markers = MotorMarkers(full_mesh=False, frame_id='motor')
+    arr = markers.message(sim, conv.time_msg(2))
+    rotor, strips = arr.markers[0], arr.markers[1:]
+    assert rotor.type == Marker.TRIANGLE_LIST and rotor.header.frame_id == 'motor'
+    assert 2 * math.atan2(rotor.pose.orientation.z, rotor.pose.orientation.w) == \
+        pytest.approx(sim.state.rotor_angle_rad, abs=1e-9)
+    assert len(strips) == sim.n_actuators
+    for m, line in zip(strips, sim.strip_centerlines(), strict=True):
+        assert m.type == Marker.LINE_STRIP and m.scale.x == STRIP_LINE_WIDTH_M
+        pts = np.array([[p.x, p.y, p.z] for p in m.points])
+        np.testing.assert_allclose(pts[:, :line.shape[1]], line, atol=1e-12)
+
+
+class Counting:
+    """A simulator that counts how often its rotor mesh is asked for."""
+
+    def __init__(self, sim):
+        self.sim, self.rotor_calls = sim, 0
+
+    def rotor_triangles(self):
+        self.rotor_calls += 1
+        return self.sim.rotor_triangles()
+
+    def __getattr__(self, name):
+        return getattr(self.sim, name)
+
+
+def test_the_rotor_is_meshed_once_per_model(sim):
+    markers = MotorMarkers(full_mesh=False, frame_id='motor')
+    a, b = Counting(sim), Counting(MotorSimulator(load_motor_config('paper_literal')))
+    for _ in range(3):
+        markers.message(a, conv.time_msg(1))
+    assert a.rotor_calls == 1
+    literal = markers.message(b, conv.time_msg(1))       # a reloaded model: its own rotor
+    assert b.rotor_calls == 1
+    def reach(arr):
+        return max(math.hypot(p.x, p.y) for p in arr.markers[0].points)
+
+    assert reach(literal) == pytest.approx(b.config.rotor.tooth_tip_radius_m, rel=0.05)
+    assert reach(markers.message(a, conv.time_msg(1))) == pytest.approx(
+        a.config.rotor.tooth_tip_radius_m, rel=0.05)
+
+
+def test_full_mesh_markers_are_surface_triangles(sim):
+    arr = MotorMarkers(full_mesh=True, frame_id='motor').message(sim, conv.time_msg(1))
+    strips = arr.markers[1:]
+    assert all(m.type == Marker.TRIANGLE_LIST for m in strips)
+    assert len(strips[0].points) == 3 * len(sim.strip_triangles()[0])
+    top_only = MotorMarkers(full_mesh=False, frame_id='motor').message(sim, conv.time_msg(1))
+    assert len(arr.markers[0].points) > len(top_only.markers[0].points)
