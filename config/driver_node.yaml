@@ -1,6 +1,7 @@
 # driver_node parameters: the single source of its other defaults (the node reads this shipped
 # file for its declared defaults; a user file given with --ros-args --params-file overrides
-# any subset). Ranges and choices are in ipmc_motor_ros/driver_node.py (ParamSpec).
+# any subset). Types and choices are in ipmc_motor_ros/driver_node.py (ParamSpec), the
+# drive's ranges in ipmc_motor_ros/model/limits.py.
 # Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
 # The drive itself (amplitude, period, min_period, phase_offsets, max_voltage, max_speed
 # and the closed-loop gains kp, ki, kd, advance, handoff_overlap) is a property of the

@@ -1,6 +1,7 @@
-# sim_node parameters: the single source of its defaults (the node reads this shipped file
+# sim_node parameters: the single source of its node defaults (the node reads this shipped file
 # for its declared defaults; a user file given with --ros-args --params-file overrides any
-# subset). Ranges and read-only flags are in ipmc_motor_ros/sim_node.py (ParamSpec).
+# subset). Types and read-only flags are in ipmc_motor_ros/sim_node.py (ParamSpec), the
+# model's ranges in ipmc_motor_ros/model/limits.py.
 # Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
 sim_node:
   ros__parameters:
@@ -18,7 +19,8 @@ sim_node:
     # max_voltage (V, applied voltages clamped to +-max_voltage) comes from the motor
     # model: model_config's drive.max_voltage_v (2.5 V for paper_stepping).
     reject_voltage: 10.0          # V, a command with |U| above this is refused as a fault
-    load_torque: 0.0              # N m on the rotor, changeable while running
+    # load_torque (N m on the rotor, changeable while running) comes from the motor model:
+    # model_config's rotor.load_torque_nm (0 for the shipped motors).
     encoder_counts_per_rev: 4096
     encoder_noise: 0.0            # counts (standard deviation)
     encoder_seed: 0

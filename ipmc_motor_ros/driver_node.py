@@ -19,7 +19,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool
@@ -31,6 +30,7 @@ from .model.motor import ClosedLoopGains, load_motor_config
 from .ros import conversions as conv
 from .ros.health import drive_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
+from .ros.qos import RELIABLE_10
 from .ros.runtime import (
     node_usage,
     run_main,
@@ -131,8 +131,6 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     return '', ()
 
 
-#: The QoS of the node's state and command topics.
-RELIABLE_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class DriverNode(RefusalCounting, Node):

@@ -20,7 +20,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -29,12 +28,13 @@ from visualization_msgs.msg import MarkerArray
 
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
-from .model.limits import TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
+from .model.limits import LOAD_TORQUE_RANGE_NM, TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .ros import conversions as conv
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
+from .ros.qos import MARKERS, RELIABLE_10
 from .ros.runtime import (
     node_usage,
     run_main,
@@ -70,7 +70,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('reject_voltage', 'double', 'a command with any |U| above this is refused '
               'as out of range (>= max_voltage)', 'V', 0.0, 100.0),
     ParamSpec('load_torque', 'double', 'external load torque on the rotor (changeable while '
-              'running)', 'N m', -1.0, 1.0),
+              'running)', 'N m', *LOAD_TORQUE_RANGE_NM,
+              model_default='rotor_dynamics.load_torque_nm'),
     ParamSpec('encoder_counts_per_rev', 'integer', 'simulated encoder resolution', 'counts',
               4, 1 << 24),
     ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
@@ -184,8 +185,6 @@ class _Rate:
 
 
 
-#: The QoS of the node's state and command topics.
-RELIABLE_10 = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class SimNode(RefusalCounting, Node):
@@ -237,7 +236,7 @@ class SimNode(RefusalCounting, Node):
         self._pub_act = self.create_publisher(JointState, 'actuator_states', RELIABLE_10)
         self._pub_enc = self.create_publisher(JointState, 'encoder', RELIABLE_10)
         self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
-                                              QoSProfile(depth=2))
+                                              MARKERS)
         self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                RELIABLE_10)
@@ -251,8 +250,6 @@ class SimNode(RefusalCounting, Node):
         self._rate_steps = _Rate(now)
         self._rate_sim = _Rate(now)
         self._sim_total = 0.0
-        self._tick_wall: list[float] = []   # wall time of each published tick (bench)
-        self._record_ticks = False
         self._last_vis = -math.inf
         self._timer = None
         self._restart_timer()
@@ -425,8 +422,6 @@ class SimNode(RefusalCounting, Node):
             self._pub_arr[topic].publish(msg)
         self._pub_act.publish(act)
         self._pub_enc.publish(enc)
-        if self._record_ticks:
-            self._tick_wall.append(now if self._wall_driven else self._now())
         if now - self._last_vis >= self._vis_period:
             self._last_vis = now
             self._publish_markers(stamp)

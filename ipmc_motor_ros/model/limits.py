@@ -31,3 +31,6 @@ SERVO_GAIN_RANGE = (0.0, 1.0e4)
 COMMUTATION_ADVANCE_RANGE_RAD = (-1.0, 1.0)
 #: How long the previous pushers keep pushing after a stage switch (s).
 HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
+
+#: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
+LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)

@@ -30,6 +30,7 @@ from .limits import (
     COMMUTATION_ADVANCE_RANGE_RAD,
     DRIVE_PERIOD_RANGE_S,
     HANDOFF_OVERLAP_RANGE_S,
+    LOAD_TORQUE_RANGE_NM,
     N_TEETH_RANGE,
     PHASE_OFFSET_RANGE_RAD,
     SERVO_GAIN_RANGE,
@@ -275,7 +276,8 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
         viscous_friction_nms=require_float(rdata, 'viscous_friction_nms', w, low=0.0,
                                            high=1.0),
         coulomb_friction_nm=require_float(rdata, 'coulomb_friction_nm', w, low=0.0, high=1.0),
-        load_torque_nm=require_float(rdata, 'load_torque_nm', w, low=-1.0, high=1.0),
+        load_torque_nm=require_float(rdata, 'load_torque_nm', w, low=LOAD_TORQUE_RANGE_NM[0],
+                                     high=LOAD_TORQUE_RANGE_NM[1]),
         initial_angle_rad=math.radians(require_float(rdata, 'initial_angle_deg', w,
                                                      low=-360.0, high=360.0)))
 
