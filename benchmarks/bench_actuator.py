@@ -24,7 +24,6 @@ from scipy.integrate import solve_ivp
 from ipmc_motor_ros.model import actuator as act
 from ipmc_motor_ros.model.motor import load_motor_config
 
-PHASES = np.array([0.0, np.pi, np.pi, 0.0])
 
 
 @njit(cache=True)
@@ -50,10 +49,12 @@ def main() -> None:
     ap.add_argument('--duration', type=float, default=60.0)
     args = ap.parse_args()
     params = act.load_actuator_params()
-    dt = load_motor_config('paper_stepping').time_step_s     # the motor's physics step
+    cfg = load_motor_config('paper_stepping')      # the motor's step, the paper's drive
+    dt, ts = cfg.time_step_s, cfg.drive.period_s
+    phases = np.array(cfg.drive.phase_offsets_rad)
     n = int(round(args.duration / dt))
     t_mid = (np.arange(n) + 0.5) * dt
-    u = np.sin(2 * np.pi * t_mid[:, None] / 12.5 + PHASES[None, :])
+    u = np.sin(2 * np.pi * t_mid[:, None] / ts + phases[None, :])
     t_out = dt * np.arange(1, n + 1)
 
     sim = act.ActuatorSimulator(params, 4)
@@ -76,7 +77,7 @@ def main() -> None:
                                      for k in range(n)], repeat=1)
 
     def u_of_t(t):
-        return np.sin(2 * np.pi * t / 12.5 + PHASES)
+        return np.sin(2 * np.pi * t / ts + phases)
 
     def rhs(t, x):
         return act.actuator_rhs(t, x, u_of_t(t), params)

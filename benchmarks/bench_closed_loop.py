@@ -26,7 +26,6 @@ import numpy as np
 from ipmc_motor_ros.model import drive as dr
 from ipmc_motor_ros.model import motor as mm
 
-DT = 1e-3
 T_END = 50.0
 STAGES = 8
 #: The deepest penetration over every run of this script (each run is checked as it ends:
@@ -47,8 +46,9 @@ def open_loop(sim, load, shape='sine', delta_deg=0.0, period_s=None, t_end=T_END
     cfg = sim.config
     sim.reset()
     sim.load_torque_nm = load
-    n = int(t_end / DT)
-    t = (np.arange(n) + 0.5) * DT
+    dt = cfg.time_step_s
+    n = int(t_end / dt)
+    t = (np.arange(n) + 0.5) * dt
     wt = 2 * np.pi * t / (period_s or cfg.drive.period_s)
     phases = np.array(cfg.drive.phase_offsets_rad)
     phases = np.where(np.cos(phases) < 0.0, phases + math.radians(delta_deg), phases)
@@ -78,11 +78,12 @@ def closed_loop(sim, load, target_rad=None, speed=None, t_end=T_END, overlap_s=N
         drive.set_position_target(target_rad)
     else:
         drive.set_velocity_target(speed)
-    enc = dr.Encoder(4096)
+    enc = dr.Encoder(4096, velocity_filter_s=0.05)
     angles = []
-    for _ in range(int(round(t_end / 0.01))):
+    dt = cfg.time_step_s                       # control ticks of 10 physics steps
+    for _ in range(int(round(t_end / (10 * dt)))):
         pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
-        angles.append(sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel)).rotor_angle_rad)
+        angles.append(sim.advance(dt, 10, drive.voltages(sim.time_s, pos, vel)).rotor_angle_rad)
     checked(sim)
     return np.array(angles)
 

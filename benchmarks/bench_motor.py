@@ -97,16 +97,17 @@ def main() -> None:
     b_max = friction_threshold(cfg, sim)
     print(f'largest viscous friction with 90 deg stages: {b_max:.2e} N m s '
           f'(shipped {cfg.rotor_dynamics.viscous_friction_nms:.1e}, Table 4 8.0e-05)')
-    rate = ch.max_step_rate_hz(sim, 5.0, 12.5)
+    paper_ts = cfg.drive.period_s
+    rate = ch.max_step_rate_hz(sim, 5.0, paper_ts)
     print(f'highest step rate without lost steps: {rate:.3f} stages/s (Ts = {2 / rate:.2f} s)')
-    tq = ch.pull_out_torque_nm(sim, 12.5)
-    print(f'pull-out torque at Ts = 12.5 s: {tq:.2e} N m')
-    speeds = ch.speed_sweep(sim, [12.5, 16.0, 25.0])
+    tq = ch.pull_out_torque_nm(sim, paper_ts)
+    print(f'pull-out torque at Ts = {paper_ts:g} s: {tq:.2e} N m')
+    speeds = ch.speed_sweep(sim, [paper_ts, 16.0, 25.0])
     for p in speeds:
         print(f'  Ts {p.period_s:5.1f} s: {p.mean_speed_radps:.4f} rad/s, x Ts / pi = '
               f'{p.mean_speed_radps * p.period_s / np.pi:.3f}')
     print('pull-out torque against step rate:')
-    for ts in (10.5, 12.5, 16.0, 25.0):
+    for ts in (10.5, paper_ts, 16.0, 25.0):
         print(f'  Ts {ts:5.1f} s ({2 / ts:.3f} stages/s): '
               f'{ch.pull_out_torque_nm(sim, ts):.2e} N m')
     print('geometry windows (90 deg stages at the paper drive; each variant started at the '
@@ -149,7 +150,7 @@ def main() -> None:
         print(f'  mu {mu:.1f}: {"full steps" if ok else "lost"}; stages '
               + ' '.join(f'{x:.0f}' for x in inc) + ' deg')
     lit = mm.MotorSimulator(mm.load_motor_config('paper_literal'))
-    tr = ch.run_open_loop(lit, 12.5, periods=4)
+    tr = ch.run_open_loop(lit, lit.config.drive.period_s, periods=4)
     ang = np.degrees(tr['rotor_angle_rad'])
     print(f'paper_literal over 4 periods: rotor between {ang.min():.2f} and {ang.max():.2f} deg, '
           f'ends at {ang[-1]:.2f} deg; peak contact force {tr["contact_force_n"].max() * 1e3:.2f} '

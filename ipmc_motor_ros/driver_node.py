@@ -66,7 +66,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('direction', 'integer', 'phase order: +1 or -1', '', -1, 1, step=2),
     ParamSpec('ramp_time', 'double', 'amplitude ramp-in over the first seconds of the drive '
               '(waveform time; a re-enable resumes at full amplitude)', 's',
-              0.0, 600.0),
+              *lim.RAMP_RANGE_S),
     ParamSpec('max_voltage', 'double', 'output limit: every phase voltage is clamped to '
               '+-max_voltage (counted as saturation)', 'V', *_VOLT,
               model_default='drive.max_voltage_v'),

@@ -26,6 +26,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
+from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
 from .model.limits import LOAD_TORQUE_RANGE_NM, TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
@@ -73,12 +74,12 @@ SPECS: tuple[ParamSpec, ...] = (
               'running)', 'N m', *LOAD_TORQUE_RANGE_NM,
               model_default='rotor_dynamics.load_torque_nm'),
     ParamSpec('encoder_counts_per_rev', 'integer', 'simulated encoder resolution', 'counts',
-              4, 1 << 24),
+              *lim.ENCODER_COUNTS_RANGE),
     ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
-              0.0, 1000.0),
+              *lim.ENCODER_NOISE_RANGE_COUNTS),
     ParamSpec('encoder_seed', 'integer', 'seed of the encoder noise', '', 0, 2**31 - 1),
     ParamSpec('encoder_velocity_filter', 'double', 'time constant of the encoder velocity '
-              'estimate (0 = raw differences)', 's', 0.0, 100.0),
+              'estimate (0 = raw differences)', 's', *lim.ENCODER_FILTER_RANGE_S),
     ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
               read_only=True),
     ParamSpec('frame_id', 'string', 'frame of the visualization markers', read_only=True),

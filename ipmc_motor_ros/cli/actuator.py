@@ -8,6 +8,8 @@ import numpy as np
 
 from ..model import actuator as act
 from ..model.errors import ConfigError, ModelError
+from ..model.limits import TIME_STEP_RANGE_S
+from ..model.motor import load_motor_config
 from ..model.waveforms import WAVEFORMS, sample_waveform
 from . import CliError
 from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
@@ -30,9 +32,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help='period in seconds for square and sine (default 15)')
     p.add_argument('--duration', type=float_in(0.0, 3600.0, low_open=True), default=30.0,
                    metavar='S', help='simulated time in seconds, (0, 3600] (default 30)')
-    p.add_argument('--time-step', type=float_in(1e-6, 0.05), default=1e-3, metavar='S',
-                   help='fixed integration step in seconds, [1e-6, 0.05] (default 0.001: '
-                        'within 0.1 %% of a tight reference solve)')
+    p.add_argument('--time-step', type=float_in(*TIME_STEP_RANGE_S), default=None,
+                   metavar='S', help='fixed integration step in seconds (default: the '
+                                     'paper_stepping motor\'s physics.time_step_s)')
     p.add_argument('--sample', type=int, default=None, metavar='N',
                    help='IPMC sample of Table 2 (default: the config default, 1)')
     p.add_argument('--config', default=None, metavar='FILE',
@@ -50,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     csv_path = writable_path(args.csv, 'CSV file') if args.csv else None
     plot_path = writable_path(args.plot, 'plot') if args.plot else None
-    dt = args.time_step
+    dt = args.time_step if args.time_step is not None else \
+        load_motor_config('paper_stepping').time_step_s
     n = int(round(args.duration / dt))
     if n < 1:
         raise CliError(f'--duration {args.duration} is shorter than one step ({dt} s)')

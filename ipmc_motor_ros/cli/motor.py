@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model import characterize as ch
+from ..model import limits as lim
 from ..model import motor as mm
 from ..model.drive import OpenLoopDrive
 from ..model.errors import ModelError
@@ -37,13 +38,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                         'path')
     p.add_argument('--duration', type=float_in(0.0, 1000.0, low_open=True), default=50.0,
                    metavar='S', help='simulated seconds, (0, 1000] (default 50)')
-    p.add_argument('--amplitude', type=float_in(0.0, 10.0), default=None, metavar='V',
-                   help='phase voltage amplitude (default: the config\'s, 1.0 V)')
-    p.add_argument('--period', type=positive_float, default=None, metavar='S',
-                   help='period Ts of eq 7 (default: the config\'s, 12.5 s)')
-    p.add_argument('--load-torque', type=float_in(-1.0, 1.0), default=0.0, metavar='NM',
-                   help='load torque in [-1, 1] N m, positive resists the rotation (default 0; '
-                        'write a negative value with an exponent as --load-torque=-1e-7)')
+    p.add_argument('--amplitude', type=float_in(*lim.AMPLITUDE_RANGE_V), default=None,
+                   metavar='V', help='phase voltage amplitude (default: the config\'s '
+                                     'drive.amplitude_v)')
+    p.add_argument('--period', type=float_in(*lim.DRIVE_PERIOD_RANGE_S), default=None,
+                   metavar='S', help='period Ts of eq 7 (default: the config\'s drive.period_s)')
+    p.add_argument('--load-torque', type=float_in(*lim.LOAD_TORQUE_RANGE_NM), default=None,
+                   metavar='NM',
+                   help='load torque in N m, positive resists the rotation (default: the '
+                        'config\'s rotor.load_torque_nm; write a negative value with an '
+                        'exponent as --load-torque=-1e-7)')
     p.add_argument('--csv', default=None, metavar='PATH')
     p.add_argument('--plot', default=None, metavar='PATH')
     p.add_argument('--cache-dir', default=None, metavar='DIR',
@@ -84,7 +88,8 @@ def run_motor(args: argparse.Namespace) -> int:
         over['period_s'] = args.period
     try:
         drive = OpenLoopDrive.from_config(cfg, **over)
-        sim.load_torque_nm = args.load_torque
+        if args.load_torque is not None:
+            sim.load_torque_nm = args.load_torque
     except ModelError as exc:
         raise CliError(str(exc)) from None
     dt = cfg.time_step_s

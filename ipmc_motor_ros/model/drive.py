@@ -29,8 +29,12 @@ from .limits import (
     AMPLITUDE_RANGE_V,
     COMMUTATION_ADVANCE_RANGE_RAD,
     DRIVE_PERIOD_RANGE_S,
+    ENCODER_COUNTS_RANGE,
+    ENCODER_FILTER_RANGE_S,
+    ENCODER_NOISE_RANGE_COUNTS,
     HANDOFF_OVERLAP_RANGE_S,
     PHASE_OFFSET_RANGE_RAD,
+    RAMP_RANGE_S,
     SERVO_GAIN_RANGE,
     SPEED_LIMIT_RANGE_RADPS,
     VOLTAGE_LIMIT_RANGE_V,
@@ -56,7 +60,7 @@ class OpenLoopDrive:
         self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, *VOLTAGE_LIMIT_RANGE_V)
         self.amplitude_v = _finite('amplitude_v', amplitude_v, *AMPLITUDE_RANGE_V)
         self.period_s = _finite('period_s', period_s, *DRIVE_PERIOD_RANGE_S)
-        self.ramp_s = _finite('ramp_s', ramp_s, 0.0, 3600.0)
+        self.ramp_s = _finite('ramp_s', ramp_s, *RAMP_RANGE_S)
         if direction not in (1, -1):
             raise ConfigError(f'direction = {direction!r} must be +1 or -1')
         self.direction = int(direction)
@@ -167,14 +171,17 @@ class OpenLoopPhase:
 class Encoder:
     """Incremental rotor encoder: quantised angle and a filtered velocity estimate."""
 
-    def __init__(self, counts_per_rev: int = 4096, noise_counts: float = 0.0, seed: int = 0,
-                 velocity_filter_s: float = 0.05):
+    def __init__(self, counts_per_rev: int, velocity_filter_s: float,
+                 noise_counts: float = 0.0, seed: int = 0):
+        lo, hi = ENCODER_COUNTS_RANGE
         if isinstance(counts_per_rev, bool) or not isinstance(counts_per_rev, int) \
-                or not 4 <= counts_per_rev <= 1 << 24:
-            raise ConfigError(f'counts_per_rev = {counts_per_rev!r} is out of range [4, 2^24]')
+                or not lo <= counts_per_rev <= hi:
+            raise ConfigError(f'counts_per_rev = {counts_per_rev!r} is out of range '
+                              f'[{lo}, {hi}]')
         self.counts_per_rev = counts_per_rev
-        self.noise_counts = _finite('noise_counts', noise_counts, 0.0, 1e6)
-        self.velocity_filter_s = _finite('velocity_filter_s', velocity_filter_s, 0.0, 100.0)
+        self.noise_counts = _finite('noise_counts', noise_counts, *ENCODER_NOISE_RANGE_COUNTS)
+        self.velocity_filter_s = _finite('velocity_filter_s', velocity_filter_s,
+                                         *ENCODER_FILTER_RANGE_S)
         self._rng = np.random.default_rng(seed)
         self._seed = seed
         self.reset()

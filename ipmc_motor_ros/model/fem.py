@@ -39,7 +39,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 import numpy as np
 
 from .errors import ConfigError, SimulationError
-from .limits import N_TEETH_RANGE
+from .limits import N_TEETH_RANGE, POISSON_RATIO_RANGE
 
 if TYPE_CHECKING:  # scipy is imported lazily: loading a cached reduced model needs none
     import scipy.sparse as sp
@@ -105,8 +105,10 @@ class StripMaterial:
         e, nu, rho = self.youngs_modulus_pa, self.poisson_ratio, self.density_kg_m3
         if not (math.isfinite(e) and e > 0):
             raise ConfigError(f'StripMaterial.youngs_modulus_pa = {e!r} must be finite and > 0')
-        if not (math.isfinite(nu) and -1.0 < nu < 0.5):
-            raise ConfigError(f'StripMaterial.poisson_ratio = {nu!r} is out of range (-1, 0.5)')
+        lo, hi = POISSON_RATIO_RANGE
+        if not (math.isfinite(nu) and lo <= nu <= hi):
+            raise ConfigError(f'StripMaterial.poisson_ratio = {nu!r} is out of range '
+                              f'[{lo}, {hi}]')
         if not (math.isfinite(rho) and rho > 0):
             raise ConfigError(f'StripMaterial.density_kg_m3 = {rho!r} must be finite and > 0')
 

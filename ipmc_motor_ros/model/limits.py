@@ -34,3 +34,16 @@ HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
 
 #: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
 LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)
+#: Amplitude ramp-in at the start of the drive (s).
+RAMP_RANGE_S = (0.0, 600.0)
+
+# The simulated encoder (model/drive.py Encoder and sim_node's encoder_* parameters).
+#: Counts per revolution.
+ENCODER_COUNTS_RANGE = (4, 1 << 24)
+#: Count noise, standard deviation (counts).
+ENCODER_NOISE_RANGE_COUNTS = (0.0, 1000.0)
+#: Time constant of the velocity estimate (s; 0 = raw differences).
+ENCODER_FILTER_RANGE_S = (0.0, 100.0)
+
+#: Poisson's ratio of the strip (a linear elastic solid: above -1, below 0.5).
+POISSON_RATIO_RANGE = (-0.99, 0.49)

@@ -57,6 +57,7 @@ from .config import (
 )
 from .errors import CacheError, ConfigError, SimulationError
 from .fem import StripGeometry, StripMaterial, get_resolution
+from .limits import POISSON_RATIO_RANGE
 
 LOG = logging.getLogger(__name__)
 
@@ -101,7 +102,8 @@ def load_mechanics(path: str | os.PathLike[str] | None = None,
         youngs_modulus_pa = load_actuator_params().constants.youngs_modulus_pa
     material = StripMaterial(
         youngs_modulus_pa=float(youngs_modulus_pa),
-        poisson_ratio=require_float(strip, 'poisson_ratio', w, low=-0.99, high=0.49),
+        poisson_ratio=require_float(strip, 'poisson_ratio', w, low=POISSON_RATIO_RANGE[0],
+                                    high=POISSON_RATIO_RANGE[1]),
         density_kg_m3=require_float(strip, 'density_kg_m3', w, low=0.0, low_inclusive=False))
     model = require_mapping(data, 'model', where)
     w = f'{where}.model'

@@ -483,7 +483,7 @@ def test_no_penetration_in_closed_loop(stepping, command, load):
         drive.set_position_target(math.radians(450.0))
     else:
         drive.set_velocity_target(0.5)
-    enc = dr.Encoder(4096)
+    enc = dr.Encoder(4096, velocity_filter_s=0.05)
     worst = 0.0
     for i in range(3000):                           # 30 s
         pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)

@@ -242,7 +242,7 @@ def closed_loop(sim, t_end, target_rad=None, speed=None, load=0.0, **kw):
     sim.load_torque_nm = load
     drive = dr.ClosedLoopDrive.from_config(
         sim.config, 'position' if speed is None else 'velocity', **kw)
-    enc = dr.Encoder(4096)
+    enc = dr.Encoder(4096, velocity_filter_s=0.05)
     if speed is None:
         drive.set_position_target(target_rad)
     else:
@@ -322,12 +322,12 @@ def test_drive_laws_units_and_limits():
     assert d.voltages(3.125).max() == 2.5 and d.saturated
     with pytest.raises(ConfigError, match='direction'):
         dr.OpenLoopDrive(1.0, 12.5, phases, 2.5, direction=2)
-    enc = dr.Encoder(counts_per_rev=8)
+    enc = dr.Encoder(counts_per_rev=8, velocity_filter_s=0.05)
     assert enc.read(math.radians(44.0), 0.0)[0] == pytest.approx(math.radians(45.0))
     assert enc.read(math.radians(91.0), 1.0) == pytest.approx((math.radians(90.0),
                                                                 math.radians(45.0) * 1.0))
-    noisy = dr.Encoder(4096, noise_counts=2.0, seed=3)
-    again = dr.Encoder(4096, noise_counts=2.0, seed=3)
+    noisy = dr.Encoder(4096, 0.05, noise_counts=2.0, seed=3)
+    again = dr.Encoder(4096, 0.05, noise_counts=2.0, seed=3)
     assert [noisy.count(1.0) for _ in range(5)] == [again.count(1.0) for _ in range(5)]
 
 
