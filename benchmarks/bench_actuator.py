@@ -25,7 +25,6 @@ from ipmc_motor_ros.model import actuator as act
 from ipmc_motor_ros.model.motor import load_motor_config
 
 
-
 @njit(cache=True)
 def _rhs_floor(v, y, u_series, p, dv, dy):
     acc = 0.0
