@@ -29,7 +29,7 @@ from ipmc_motor_ros.model.motor import load_motor_config
 def _rhs_floor(v, y, u_series, p, dv, dy):
     acc = 0.0
     for k in range(u_series.shape[0]):
-        act._rhs_only(v, y, u_series[k], p, dv, dy, False)
+        act.rhs_arrays(v, y, u_series[k], p, dv, dy, False)
         acc += dv[0]
     return acc
 

@@ -301,7 +301,8 @@ def _double_layer(u: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _leakage(v: float, p: np.ndarray) -> float:
+def leakage_kernel(v: float, p: np.ndarray) -> float:
+    """Return the leakage current y1 V + y2 V|V| + y3 V^3 (A) with the packed ``p``."""
     av = abs(v)
     return v * (p[_P_Y1] + av * (p[_P_Y2] + av * p[_P_Y3]))
 
@@ -325,7 +326,7 @@ def _derivatives(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float,
     inv_cap = p[j] + f * (p[j + 1] - p[j])
     j += n
     y_static = math.copysign(p[j] + f * (p[j + 1] - p[j]), v)
-    dv = ((u_in - v) * p[_P_INV_R] - _leakage(v, p)) * inv_cap
+    dv = ((u_in - v) * p[_P_INV_R] - leakage_kernel(v, p)) * inv_cap
     if p[_P_TM] > 0.0:
         dy = (y_static - y) / p[_P_TM]
     else:
@@ -342,7 +343,7 @@ def _derivatives_exact(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[
     else:
         c1 = p[_P_C1_SCALE] * p[_P_SQRT_B] * gp
     cap = c1 + _adsorption_capacitance(v, p)
-    dv = ((u_in - v) * p[_P_INV_R] - _leakage(v, p)) / cap
+    dv = ((u_in - v) * p[_P_INV_R] - leakage_kernel(v, p)) / cap
     field_v = math.copysign(p[_P_SQRT_B] / p[_P_A] * g, v)
     y_static = p[_P_M_SCALE] * (p[_P_TWO_H] * field_v - v) * p[_P_INV_YEJ]
     if p[_P_TM] > 0.0:
@@ -393,8 +394,9 @@ def _run(v: np.ndarray, y: np.ndarray, u_series: np.ndarray, h: float, p: np.nda
 
 
 @njit(cache=True)
-def _rhs_only(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, p: np.ndarray,
-              dv: np.ndarray, dy: np.ndarray, exact: bool) -> None:
+def rhs_arrays(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, p: np.ndarray,
+               dv: np.ndarray, dy: np.ndarray, exact: bool) -> None:
+    """Write the right-hand side (dV/dt, dy/dt) of every actuator into ``dv``, ``dy``."""
     for i in range(v.shape[0]):
         if exact:
             dv[i], dy[i] = _derivatives_exact(v[i], y[i], u_in[i], p)
@@ -543,7 +545,7 @@ def actuator_rhs(t: float, x: np.ndarray, u: np.ndarray, params: ActuatorParams,
     u = np.broadcast_to(_arr(u), (n,))
     dv = np.empty(n)
     dy = np.empty(n)
-    _rhs_only(np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:]),
+    rhs_arrays(np.ascontiguousarray(x[:n]), np.ascontiguousarray(x[n:]),
               np.ascontiguousarray(u), params.coefficients(), dv, dy, exact)
     return np.concatenate([dv, dy])
 

@@ -414,6 +414,11 @@ class MotorSimulator:
         return build_shape(s, sm.midline_rows, sm.element_edges_m,
                            sm.static_curvature_response)
 
+    @property
+    def modal_coordinates(self) -> np.ndarray:
+        """Return a copy of the strips' modal coordinates q, shape (N, n_dofs)."""
+        return np.array(self._data.q)
+
     def strip_centerlines(self, n_points: int = 13) -> np.ndarray:
         """Return the deformed strip mid-lines (N, n_points, 3) in the motor frame (m).
 

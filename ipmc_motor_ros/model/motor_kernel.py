@@ -528,14 +528,14 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # 1. electrical (current at both ends of the step for the energy ledger)
         for k in range(n_act):
             W_i_start[k] = (u_in[k] - v[k]) * inv_r
-            W_yv_start[k] = act._leakage(v[k], coef) * v[k]
+            W_yv_start[k] = act.leakage_kernel(v[k], coef) * v[k]
         heun_step(v, y, u_in, h, coef)
         for k in range(n_act):
             i_end = (u_in[k] - v[k]) * inv_r
             D_out[k].current_a = i_end
             st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
             st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
-            st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act._leakage(v[k], coef) * v[k])
+            st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act.leakage_kernel(v[k], coef) * v[k])
         # 2. free prediction: strips ...
         kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
         for k in range(n_act):

@@ -31,16 +31,16 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
     length = sim.config.actuator.geometry.length_m
     xs, inverse = np.unique(np.clip(np.round(ref[:, 0], 12), 0.0, length), return_inverse=True)
     shape = sim.shape_at(xs)
-    data = sim._data
+    q = sim.modal_coordinates
     out = []
     pos, nu, _ = sim.midlines_at(shape)
     state = np.zeros(sm.n_state)
     for k in range(sim.n_actuators):
-        state[:sm.n_dofs] = data.q[k]
+        state[:sm.n_dofs] = q[k]
         verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
         # each vertex: its station's mid-line point, offset along the strip normal by its
         # own lateral position relative to the mid-line
-        offset = verts[:, 2] - shape.rows[inverse] @ data.q[k]
+        offset = verts[:, 2] - shape.rows[inverse] @ q[k]
         pts = pos[k][inverse] + offset[:, None] * nu[k][inverse]
         out.append(np.column_stack([pts, verts[:, 1]])[tri])
     return out

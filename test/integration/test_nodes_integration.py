@@ -10,6 +10,7 @@ node on the test's domain. Every wait has a deadline.
 import ast
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -309,10 +310,16 @@ def test_launch_file_parses():
     tree = ast.parse(path.read_text())
     names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
     assert 'generate_launch_description' in names
-    text = path.read_text()
-    for word in ('sim_node', 'driver_node', 'recorder_node', "'record'",
-                 'sim_node.yaml', 'driver_node.yaml'):
-        assert word in text
+    # every node it starts is one of the package's console scripts, every parameter file
+    # it names is shipped (a renamed node or file would break ros2 launch)
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
+    executables = {kw.value.value for c in calls for kw in c.keywords
+                   if kw.arg == 'executable' and isinstance(kw.value, ast.Constant)}
+    scripts = set(re.findall(r"'(\w+) = ipmc_motor_ros\.", (ROOT / 'setup.py').read_text()))
+    assert executables == {'sim_node', 'driver_node', 'recorder_node'} <= scripts
+    files = {a.value for c in calls if getattr(c.func, 'attr', '') == 'join'
+             for a in c.args if isinstance(a, ast.Constant) and a.value.endswith('.yaml')}
+    assert files and all((ROOT / 'config' / f).is_file() for f in files), files
 
 
 def test_launch_description_builds():

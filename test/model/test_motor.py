@@ -308,7 +308,11 @@ def test_closed_loop_velocity_mode(stepping, command):
     drive = dr.ClosedLoopDrive.from_config(stepping.config, 'velocity',
                                            max_speed_radps=0.3)
     drive.set_velocity_target(5.0)
-    assert drive._velocity == 0.3    # clamped to what the actuators deliver
+    drive.reset(0.0)
+    drive.set_velocity_target(5.0)
+    drive.voltages(0.0, 0.0)
+    drive.voltages(2.0, 0.0)         # the reference moves at the clamp, 0.3 rad/s
+    assert drive.target_rad == pytest.approx(0.6)
 
 
 def test_drive_laws_units_and_limits():

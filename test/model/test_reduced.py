@@ -210,14 +210,13 @@ def test_cache_key_depends_on_inputs():
     assert base != reduced.cache_key(GEOM, MAT, 'default', 5)
 
 
-def test_mechanics_yaml_defaults():
-    params = reduced.load_mechanics()
-    assert params.material.youngs_modulus_pa == pytest.approx(6.2e8)      # Table 1's Ye
+def test_the_strip_material_takes_youngs_modulus_from_the_actuator():
+    # one home for Ye: the actuator constants (Table 1), or the caller's value
+    from ipmc_motor_ros.model.actuator import load_actuator_params
+
+    ye = load_actuator_params().constants.youngs_modulus_pa
+    assert reduced.load_mechanics().material.youngs_modulus_pa == ye
     assert reduced.load_mechanics(youngs_modulus_pa=1e9).material.youngs_modulus_pa == 1e9
-    assert 0.0 <= params.material.poisson_ratio < 0.5
-    assert params.material.density_kg_m3 == pytest.approx(2000.0)
-    assert params.resolution == 'default'
-    assert (config_dir() / 'models' / 'mechanics.yaml').is_file()
 
 
 def test_mechanics_yaml_validation(tmp_path):

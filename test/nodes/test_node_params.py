@@ -26,7 +26,8 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
                         cli_args=['--ros-args', '-p', f'output:={tmp_path / "bag"}'])
     try:
         builtin = {'use_sim_time', 'start_type_description_service'}   # rclpy's own
-        declared = {n: p.value for n, p in node._parameters.items() if n not in builtin}
+        declared = {n: p.value for n, p in node.get_parameters_by_prefix('').items()
+                    if n not in builtin}
         want = shipped('recorder_node')
         assert set(declared) == set(want)
         assert {k: v for k, v in declared.items() if k != 'output'} == {

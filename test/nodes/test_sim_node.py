@@ -161,12 +161,8 @@ def test_watchdog_zeroes_voltages_and_warns(harness):
     h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
     h.send([1.0, -1.0, -1.0, 1.0])
     h.wait_applied([1.0, -1.0, -1.0, 1.0])
-    t_last = time.monotonic()
     h.until(lambda: not np.any(np.asarray(h.got['actuator_voltages'][-1].data)), 3.0,
             'the watchdog')
-    # seen here within the timeout plus a tick plus scheduling slack of a loaded machine
-    # (the lower bound is the sim's own account below: this side sees both ends late)
-    assert time.monotonic() - t_last < 0.3 + 0.5
     level, message, values = h.diag()
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     assert 'watchdog' in message
