@@ -6,8 +6,10 @@
 
 Both nodes read the package's shipped config/sim_node.yaml and config/driver_node.yaml
 (also passed here as --params-file, so a copy can be edited and given with
-sim_params:=/path/file.yaml / driver_params:=...). With real_time_factor != 1.0 the sim
-publishes /clock and the driver (and recorder) get use_sim_time:=true.
+sim_params:=/path/file.yaml / driver_params:=...). The arguments real_time_factor,
+model_config, mode and command override those files only when given. With a real-time
+factor other than 1.0 (argument or file) the sim publishes /clock and the driver (and
+recorder) get use_sim_time:=true.
 """
 
 import os
@@ -25,21 +27,17 @@ PACKAGE = 'ipmc_motor_ros'
 
 def _nodes(context, *args, **kwargs):
     """Build the node actions once the launch arguments are known."""
-    rtf = float(LaunchConfiguration('real_time_factor').perform(context))
-    sim_time = rtf != 1.0
-    ns = LaunchConfiguration('namespace').perform(context)
-    sim_params = [LaunchConfiguration('sim_params').perform(context),
-                  {'real_time_factor': rtf,
-                   'model_config': LaunchConfiguration('model_config').perform(context)}]
-    driver_params = [LaunchConfiguration('driver_params').perform(context),
-                     {'use_sim_time': sim_time,
-                      'mode': LaunchConfiguration('mode').perform(context),
-                      'command': LaunchConfiguration('command').perform(context),
-                      'model_config': LaunchConfiguration('model_config').perform(context)}]
-    recorder_params = [{'use_sim_time': sim_time}]
-    output = LaunchConfiguration('output').perform(context)
-    if output:
-        recorder_params.append({'output': output})
+    from ipmc_motor_ros.ros.launch_args import node_overrides
+
+    def arg(name):
+        return LaunchConfiguration(name).perform(context)
+
+    ns = arg('namespace')
+    over = node_overrides({name: arg(name) for name in (
+        'real_time_factor', 'model_config', 'mode', 'command', 'sim_params', 'output')})
+    sim_params = [arg('sim_params'), over['sim_node']]
+    driver_params = [arg('driver_params'), over['driver_node']]
+    recorder_params = [over['recorder_node']]
     return [
         Node(package=PACKAGE, executable='sim_node', name='sim_node', namespace=ns,
              parameters=sim_params, output='screen', emulate_tty=True),
@@ -56,13 +54,14 @@ def generate_launch_description():
     share = get_package_share_directory(PACKAGE)
     cfg = os.path.join(share, 'config')
     return LaunchDescription([
-        DeclareLaunchArgument('real_time_factor', default_value='1.0',
+        # empty: the parameter files decide (the shipped ones or sim_params / driver_params)
+        DeclareLaunchArgument('real_time_factor', default_value='',
                               description='1.0 wall clock, > 1 faster, 0 as fast as possible'),
-        DeclareLaunchArgument('model_config', default_value='paper_stepping',
+        DeclareLaunchArgument('model_config', default_value='',
                               description='paper_stepping, paper_literal or a motor YAML'),
-        DeclareLaunchArgument('mode', default_value='open_loop',
+        DeclareLaunchArgument('mode', default_value='',
                               description='driver mode: open_loop or closed_loop'),
-        DeclareLaunchArgument('command', default_value='velocity',
+        DeclareLaunchArgument('command', default_value='',
                               description='driver command: velocity or position'),
         DeclareLaunchArgument('namespace', default_value='',
                               description='namespace of all nodes (topics are relative)'),

@@ -1,0 +1,46 @@
+"""What the launch file passes each node, from its arguments (pure: tested without launch).
+
+An argument left empty passes nothing, so the parameter files (the shipped ones or the
+user's ``sim_params:=`` / ``driver_params:=``) decide; a given argument overrides them.
+Whether the driver and the recorder follow ``/clock`` follows the sim's real-time factor,
+from the argument or else from the sim's parameter file.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from .params import read_parameter_file
+
+
+def sim_real_time_factor(rtf_arg: str, sim_params_file: str) -> float:
+    """Return the sim's real-time factor: the argument, else its parameter file's value."""
+    if rtf_arg:
+        return float(rtf_arg)
+    _, params = read_parameter_file('sim_node', sim_params_file)
+    if 'real_time_factor' in params:
+        return float(params['real_time_factor'])
+    return float(read_parameter_file('sim_node')[1]['real_time_factor'])   # shipped
+
+
+def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
+    """Return ``{node: {parameter: value}}`` for the launch arguments ``args``.
+
+    ``args`` holds the launch arguments as strings: real_time_factor, model_config, mode,
+    command, sim_params, output ('' = not given).
+    """
+    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
+    sim_time = rtf != 1.0
+    sim: dict[str, Any] = {}
+    driver: dict[str, Any] = {'use_sim_time': sim_time}
+    recorder: dict[str, Any] = {'use_sim_time': sim_time}
+    if args.get('real_time_factor'):
+        sim['real_time_factor'] = rtf
+    if args.get('model_config'):
+        sim['model_config'] = driver['model_config'] = args['model_config']
+    for name in ('mode', 'command'):
+        if args.get(name):
+            driver[name] = args[name]
+    if args.get('output'):
+        recorder['output'] = args['output']
+    return {'sim_node': sim, 'driver_node': driver, 'recorder_node': recorder}

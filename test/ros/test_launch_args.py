@@ -1,0 +1,40 @@
+"""The launch file's argument handling (ros/launch_args, no launch needed)."""
+
+from ipmc_motor_ros.ros.launch_args import node_overrides
+from ipmc_motor_ros.ros.params import shipped_params_path
+
+
+def args(**given):
+    base = dict(real_time_factor='', model_config='', mode='', command='', output='',
+                sim_params=str(shipped_params_path('sim_node')))
+    base.update(given)
+    return base
+
+
+def test_no_arguments_leave_the_parameter_files_in_charge():
+    over = node_overrides(args())
+    assert over['sim_node'] == {}
+    assert over['driver_node'] == {'use_sim_time': False}      # the shipped sim: 1.0
+    assert over['recorder_node'] == {'use_sim_time': False}
+
+
+def test_given_arguments_override(tmp_path):
+    over = node_overrides(args(real_time_factor='5.0', model_config='paper_literal',
+                               mode='closed_loop', output=str(tmp_path / 'bag')))
+    assert over['sim_node'] == {'real_time_factor': 5.0, 'model_config': 'paper_literal'}
+    assert over['driver_node'] == {'use_sim_time': True, 'model_config': 'paper_literal',
+                                   'mode': 'closed_loop'}
+    assert over['recorder_node'] == {'use_sim_time': True, 'output': str(tmp_path / 'bag')}
+
+
+def test_a_users_sim_file_decides_the_clock(tmp_path):
+    # a faster sim set in the user's file (no argument): the others follow /clock, and
+    # nothing is passed that would override the file
+    user = tmp_path / 'sim.yaml'
+    user.write_text('sim_node:\n  ros__parameters:\n    real_time_factor: 0.0\n')
+    over = node_overrides(args(sim_params=str(user)))
+    assert over['sim_node'] == {}
+    assert over['driver_node']['use_sim_time'] and over['recorder_node']['use_sim_time']
+    # a user file without it: the shipped default (wall clock)
+    user.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
+    assert node_overrides(args(sim_params=str(user)))['driver_node'] == {'use_sim_time': False}
