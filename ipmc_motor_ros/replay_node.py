@@ -225,21 +225,16 @@ def _signals_stop(get_node: Callable[[], 'ReplayNode | None']) -> Iterator[None]
             signal.signal(s, h)
 
 
-def replay(bag: str, *, rate: float = 1.0, loop: bool = False, start: float = 0.0,
-           topics: list[str] | None = None, remaps: list[str] | None = None,
-           args: list[str] | None = None, **extra) -> int:
-    """Replay ``bag`` in this process (``ipmc-motor replay``); return the messages published."""
+def replay(bag: str, args: list[str] | None = None, **params: Any) -> int:
+    """Replay ``bag`` in this process (``ipmc-motor replay``); return the messages published.
+
+    ``params`` are replay_node parameters (the others keep their shipped defaults); a bad
+    one raises rclpy's ParameterException or BagError naming it.
+    """
     from rclpy.parameter import Parameter
 
-    overrides = [Parameter('bag', value=str(bag)), Parameter('rate', value=float(rate)),
-                 Parameter('loop', value=bool(loop)),
-                 Parameter('start_offset', value=float(start))]
-    if topics:
-        overrides.append(Parameter('topics', value=list(topics)))
-    if remaps:
-        overrides.append(Parameter('remap', value=list(remaps)))
-    for key, value in extra.items():
-        overrides.append(Parameter(key, value=value))
+    overrides = [Parameter('bag', value=str(bag))]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:

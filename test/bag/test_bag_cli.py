@@ -86,3 +86,13 @@ def test_recover_of_garbage_is_one_line(tmp_path):
     result = run_cli('bag', 'recover', str(tmp_path / 'junk'))
     assert result.returncode == 2 and 'Traceback' not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize('option, words', [(['--rate', '0'], 'rate'),
+                                           (['--wait-for-matched', '-1'], 'wait_for_matched')])
+def test_replay_options_are_judged_by_the_nodes_ranges(tmp_path, option, words):
+    # the CLI passes what was given; replay_node's parameter ranges refuse it, one line
+    result = run_cli('replay', str(good_bag(tmp_path / 'ok')), *option, timeout=60)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1, result.stderr
+    assert words in lines[0] and 'out of range' in lines[0], lines[0]
