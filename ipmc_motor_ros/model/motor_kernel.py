@@ -21,8 +21,10 @@ length h (:func:`motor_steps`, compiled, which takes many in one call):
    force acts along the contact normal of the deformed configuration and bends the strip
    through its component on the deformed strip normal. The unilateral contact with Coulomb
    friction (stick and slip) is a linear complementarity problem (:mod:`.lcp`): first the
-   previous step's contact states are tried and checked, else Lemke's method solves it
-   exactly.
+   previous step's contact states are tried and checked (an active set), else Lemke's
+   method solves it exactly (counted in ``lemke_solves``); if Lemke fails too (pivot
+   limit), projected Gauss-Seidel from zero, and a residual above 1e-9 is counted in
+   ``solver_failures`` (sim_node reports it as WARN).
 4. Commit: the rotor turns under the contact torque; the strips take the contact forces;
    the deepest penetration of the committed configuration is measured over every station
    and segment (it is reported, and the tests hold it below 1 um); where it exceeds
@@ -101,9 +103,9 @@ class MotorModel(NamedTuple):
     shape: StripShape         # the contact stations (arc length from the clamp) and their
     #                           mid-line quadrature (kinematics.StripShape)
     g_curv: np.ndarray        # (nr,) modal load of a unit curvature
-    pq: np.ndarray            # (nr,) backward-Euler update per mode
-    pv: np.ndarray
-    inv_s: np.ndarray
+    pq: np.ndarray            # (nr,) backward-Euler update per mode, with the next two:
+    pv: np.ndarray            # (nr,)   q_next = pq q + pv q_dot + inv_s modal load
+    inv_s: np.ndarray         # (nr,)   (inv_s: 1 / the mode's one-step stiffness)
     c_ax: np.ndarray          # (Nc, Nc) axial compliance at the stations (m/N)
     geo: RotorOutline         # rotor outline and contact constants
     inertia_kg_m2: float      # rotor polar inertia
@@ -522,7 +524,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     held = u_series.shape[0] == 1
     record = rec_rotor.shape[0] > 0
     tip = n_st - 1
-    rb = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
+    region_inner_m = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
         # 1. electrical (current at both ends of the step for the energy ledger)
@@ -634,21 +636,21 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # (the deepest penetration over every station and segment of every strip)
         p = W_proj
         pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
-        m2 = 0
+        n_proj = 0
         if pen > PROJECTION_TOLERANCE_M:
-            m2 = D_n_ahead[0]
-            _copy_contacts(D_ahead, p, m2)
-            if m2 > 0:
+            n_proj = D_n_ahead[0]
+            _copy_contacts(D_ahead, p, n_proj)
+            if n_proj > 0:
                 st.projections += 1
-                _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m2, 1, p.c_k, p.c_i,
-                          p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
-                z, ok = lemke(W_w[:m2, :m2].copy(), p.c_g[:m2].copy(), MAX_PIVOTS)
+                _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, n_proj, 1, p.c_k,
+                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
+                z, ok = lemke(W_w[:n_proj, :n_proj].copy(), p.c_g[:n_proj].copy(), MAX_PIVOTS)
                 if ok:
                     _zero(W_fmod)
                     for k in range(n_act):
                         W_has_force[k] = False
-                    torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m2,
-                                     1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
+                    torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force,
+                                     n_proj, 1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
                     torque += torque2
                     omega_new += h / j_eff * torque2
                     phi_new = phi0 + h * omega_new
@@ -658,8 +660,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                                    D_tau, D_axial, kappa, True)
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
                 else:
-                    m2 = 0
-        st.projection_contacts = m2
+                    n_proj = 0
+        st.projection_contacts = n_proj
         dphi = phi_new - phi0
         st.omega_radps = omega_new
         st.phi_rad = phi_new
@@ -669,10 +671,10 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         st.load_work_j += h * load * omega_new
         st.time_s += h
         work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
-        if m2 > 0:
+        if n_proj > 0:
             p = W_proj
-            work2, loss2 = _contact_work(D_pos, m2, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f, W_pos_prev,
-                                         dphi)
+            work2, loss2 = _contact_work(D_pos, n_proj, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f,
+                                         W_pos_prev, dphi)
             work += work2
             loss += loss2
         st.strip_work_j += work
@@ -685,7 +687,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             D_out[k].tip_velocity_mps = (d - W_tip_prev[k]) / h
             D_out[k].contact_force_n = math.sqrt(W_fx_sum[k] ** 2 + W_fy_sum[k] ** 2)
         for k in range(n_act):
-            if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= rb * rb:
+            if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= region_inner_m * region_inner_m:
                 st.region_exits += 1          # the strip left its contact region (see reset)
         st.penetration_m = pen
         if pen > st.deepest_penetration_m:
