@@ -34,6 +34,7 @@ from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .ros import conversions as conv
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
+from .ros.pacing import Pacer, RateCounter
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.qos import MARKERS, RELIABLE_10
 from .ros.runtime import (
@@ -118,71 +119,6 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     return '', ()
 
 
-class Pacer:
-    """Schedule of publish ticks against a steady clock: no drift, bounded catch-up.
-
-    Tick k is due at ``anchor + k * tick_s / rtf`` (wall). A late callback runs every tick
-    due since (catch-up, counted in ``late_ticks``); a backlog beyond ``max_catchup_s`` of
-    wall time is dropped and the schedule re-anchored (counted in ``overruns``: simulated
-    time then lags the wall clock). ``rtf == 0``: free running, see :meth:`due`.
-    """
-
-    def __init__(self, tick_s: float, rtf: float, max_catchup_s: float = 0.25):
-        self.tick_s = tick_s
-        self.rtf = rtf
-        self.max_catchup_s = max_catchup_s
-        self.late_ticks = 0
-        self.overruns = 0
-        self._anchor = 0.0
-        self._done = 0
-
-    @property
-    def timer_period_s(self) -> float:
-        """Return the wall period of the timer that polls this schedule."""
-        if self.rtf <= 0.0:
-            return 0.0
-        return max(self.tick_s / self.rtf, 0.002)
-
-    def start(self, now_s: float) -> None:
-        """Anchor the schedule so that ticks fall midway between timer callbacks."""
-        self._anchor = now_s - 0.5 * self.timer_period_s
-        self._done = 0
-
-    def due(self, now_s: float) -> int:
-        """Return how many ticks to run now (free running: -1, run until the budget)."""
-        if self.rtf <= 0.0:
-            return -1
-        target = math.floor((now_s - self._anchor) * self.rtf / self.tick_s + 1e-9)
-        n = target - self._done
-        limit = max(1, math.ceil(self.max_catchup_s * self.rtf / self.tick_s))
-        if n > limit:
-            self.overruns += 1
-            self._done = target - limit
-            n = limit
-        if n > 1:
-            self.late_ticks += n - 1
-        return max(n, 0)
-
-    def ran(self, n: int) -> None:
-        """Record that ``n`` ticks were run."""
-        self._done += n
-
-
-class _Rate:
-    """Counts events and reports their rate over the window since the last read."""
-
-    def __init__(self, now_s: float):
-        self.count = 0
-        self._last_count = 0
-        self._last_t = now_s
-
-    def read(self, now_s: float) -> float:
-        dt = now_s - self._last_t
-        r = (self.count - self._last_count) / dt if dt > 0 else 0.0
-        self._last_count, self._last_t = self.count, now_s
-        return r
-
-
 
 
 
@@ -247,9 +183,9 @@ class SimNode(RefusalCounting, Node):
         self.create_service(SetBool, '~/pause', self._on_pause)
 
         now = self._now()
-        self._rate_ticks = _Rate(now)
-        self._rate_steps = _Rate(now)
-        self._rate_sim = _Rate(now)
+        self._rate_ticks = RateCounter(now)
+        self._rate_steps = RateCounter(now)
+        self._rate_sim = RateCounter(now)
         self._sim_total = 0.0
         self._last_vis = -math.inf
         self._timer = None

@@ -156,3 +156,21 @@ def test_bad_drive_sections_are_refused_by_name(tmp_path, drive, words):
     with pytest.raises(ConfigError) as exc:
         load_motor_config(_motor_with_drive(tmp_path, **drive))
     assert words in str(exc.value)
+
+
+def test_phase_clock_velocity_and_position():
+    pc = dr.OpenLoopPhase(period_s=12.5, stage_angle_rad=math.pi / 2)
+    pc.advance(0.0)
+    assert pc.advance(6.25) == pytest.approx(6.25)
+    assert pc.open_loop_angle() == pytest.approx(math.pi / 2)
+    ts = pc.set_speed(math.pi / 6.25, min_period_s=1.0)     # twice the paper's speed
+    assert ts == pytest.approx(6.25)
+    pc.advance(6.25 + 3.125)
+    assert pc.open_loop_angle() == pytest.approx(math.pi)
+    assert pc.set_speed(100.0, min_period_s=2.0) == 2.0       # limited by min_period
+    pc.set_position(3 * math.pi / 2 + 0.1, min_period_s=1.0, period_s=12.5)
+    pc.advance(100.0)
+    assert pc.open_loop_angle() == pytest.approx(3 * math.pi / 2)   # stops on the stage
+    pc.set_speed(0.0, 1.0)
+    pc.advance(200.0)
+    assert pc.open_loop_angle() == pytest.approx(3 * math.pi / 2)

@@ -4,16 +4,11 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
-from ipmc_motor_ros import driver_node, sim_node
-from ipmc_motor_ros.model import drive
-from ipmc_motor_ros.model.errors import ConfigError, SimulationError
-from ipmc_motor_ros.model.motor import MotorSimulator, MotorState, load_motor_config
+from ipmc_motor_ros.model.motor import MotorState
 from ipmc_motor_ros.ros import conversions as conv
-from ipmc_motor_ros.ros import params as ros_params
 
 
 def make_state(**over):
@@ -174,118 +169,3 @@ def test_motor_markers():
     assert arr.markers[1].color.g > 0.5                                     # not in contact
     with pytest.raises(ValueError, match='shape'):
         conv.points_from_triangles(np.zeros((3, 3)))
-
-
-# --------------------------------------------------------------------------- ros_params
-@pytest.mark.parametrize('mod', [sim_node, driver_node])
-def test_every_default_has_one_home_and_passes_its_checks(mod):
-    # the shipped YAML holds the node's own defaults, the default motor model the motor's
-    # (drive, voltage limit); together every parameter, each valid, the set consistent
-    shipped = ros_params.load_defaults(mod.NODE_NAME, mod.SPECS)
-    from_model = ros_params.model_defaults(
-        mod.SPECS, load_motor_config(shipped['model_config']))
-    assert not set(shipped) & set(from_model)
-    defaults = {**shipped, **from_model}
-    assert set(defaults) == {s.name for s in mod.SPECS}
-    assert mod.cross_check(defaults) == ('', ())
-    for s in mod.SPECS:
-        assert s.check(defaults[s.name]) == '', s.name
-
-
-def test_a_model_value_in_the_node_yaml_is_refused(tmp_path):
-    bad = tmp_path / 'driver_node.yaml'
-    _, params = ros_params.read_parameter_file('driver_node')
-    bad.write_text(yaml.safe_dump({'driver_node': {'ros__parameters': {
-        **params, 'amplitude': 1.0}}}))
-    with pytest.raises(ConfigError, match="'amplitude' takes its default from the motor "
-                       r"model \(drive.amplitude_v"):
-        ros_params.load_defaults('driver_node', driver_node.SPECS, bad)
-
-
-def test_descriptor_ranges_and_read_only():
-    spec = {s.name: s for s in sim_node.SPECS}
-    d = spec['physics_rate'].descriptor()
-    # the node's rate range is the model's time-step range: every accepted rate steps
-    # (10-99 Hz used to pass the node and fail on every tick)
-    lo, hi = d.floating_point_range[0].from_value, d.floating_point_range[0].to_value
-    sim = MotorSimulator(load_motor_config('paper_stepping'))
-    for rate in (lo, hi):
-        sim.step(1.0 / rate, [0.0] * 4)
-    for rate in (0.99 * lo, 1.01 * hi):
-        with pytest.raises(SimulationError, match='out of range'):
-            sim.step(1.0 / rate, [0.0] * 4)
-    assert 'out of range' in spec['physics_rate'].check(50.0)
-    assert spec['actuator_names'].descriptor().read_only
-    assert spec['encoder_counts_per_rev'].descriptor().integer_range[0].from_value == 4
-    dspec = {s.name: s for s in driver_node.SPECS}
-    assert 'open_loop' in dspec['mode'].descriptor().additional_constraints
-
-
-def test_spec_checks_name_the_problem():
-    spec = {s.name: s for s in sim_node.SPECS}
-    assert 'out of range' in spec['publish_rate'].check(0.0)
-    assert 'with a dot' in spec['publish_rate'].check(100)
-    assert 'not finite' in spec['load_torque'].check(math.nan)
-    assert 'unique' in spec['actuator_names'].check(['a', 'a'])
-    dspec = {s.name: s for s in driver_node.SPECS}
-    assert "'fast' is not one of" in dspec['mode'].check('fast')
-    assert 'steps of 2' in dspec['direction'].check(0)
-    assert 'outside' in dspec['phase_offsets'].check([0.0, 7.0, 0.0, 0.0])
-    assert sim_node.cross_check({'physics_rate': 1000.0, 'publish_rate': 30.0,
-                                 'reject_voltage': 10.0, 'max_voltage': 2.5})[1] == (
-        'physics_rate', 'publish_rate')
-
-
-def test_load_defaults_errors(tmp_path):
-    with pytest.raises(ConfigError, match='not found'):
-        ros_params.load_defaults('sim_node', sim_node.SPECS, tmp_path / 'missing.yaml')
-    bad = tmp_path / 'bad.yaml'
-    bad.write_text('sim_node:\n  ros__parameters:\n    bogus: 1\n')
-    with pytest.raises(ConfigError, match="unknown parameter.*bogus"):
-        ros_params.load_defaults('sim_node', sim_node.SPECS, bad)
-    bad.write_text('other:\n  x: 1\n')
-    with pytest.raises(ConfigError, match='ros__parameters'):
-        ros_params.load_defaults('sim_node', sim_node.SPECS, bad)
-
-
-def test_pacer_catches_up_without_drift():
-    p = sim_node.Pacer(tick_s=0.01, rtf=1.0, max_catchup_s=0.25)
-    p.start(100.0)
-    total = 0
-    t = 100.0
-    for k in range(1, 1001):           # 10 s of callbacks, every 10 ms, with a 35 ms stall
-        t = 100.0 + 0.01 * k + (0.035 if k == 500 else 0.0)
-        n = p.due(t)
-        p.ran(n)
-        total += n
-    assert total == 1000               # every tick ran: no drift, the stall caught up
-    assert p.late_ticks == 4 and p.overruns == 0   # ticks 501-504 ran late, at 500
-
-
-def test_pacer_overrun_reanchors_and_counts():
-    p = sim_node.Pacer(tick_s=0.01, rtf=2.0, max_catchup_s=0.1)
-    p.start(0.0)
-    assert p.timer_period_s == pytest.approx(0.005)
-    n = p.due(1.0)                      # one second late: 200 ticks due, 20 allowed
-    assert n == 20 and p.overruns == 1
-    p.ran(n)
-    assert p.due(1.0) == 0
-    assert sim_node.Pacer(0.01, 0.0).due(5.0) == -1
-
-
-def test_phase_clock_velocity_and_position():
-    pc = drive.OpenLoopPhase(period_s=12.5, stage_angle_rad=math.pi / 2)
-    pc.advance(0.0)
-    assert pc.advance(6.25) == pytest.approx(6.25)
-    assert pc.open_loop_angle() == pytest.approx(math.pi / 2)
-    ts = pc.set_speed(math.pi / 6.25, min_period_s=1.0)     # twice the paper's speed
-    assert ts == pytest.approx(6.25)
-    pc.advance(6.25 + 3.125)
-    assert pc.open_loop_angle() == pytest.approx(math.pi)
-    assert pc.set_speed(100.0, min_period_s=2.0) == 2.0       # limited by min_period
-    pc.set_position(3 * math.pi / 2 + 0.1, min_period_s=1.0, period_s=12.5)
-    pc.advance(100.0)
-    assert pc.open_loop_angle() == pytest.approx(3 * math.pi / 2)   # stops on the stage
-    pc.set_speed(0.0, 1.0)
-    pc.advance(200.0)
-    assert pc.open_loop_angle() == pytest.approx(3 * math.pi / 2)

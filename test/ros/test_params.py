@@ -1,0 +1,84 @@
+"""The nodes' parameter declaration pieces (ros/params), without DDS."""
+
+import math
+
+import pytest
+import yaml
+
+from ipmc_motor_ros import driver_node, sim_node
+from ipmc_motor_ros.model.errors import ConfigError, SimulationError
+from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
+from ipmc_motor_ros.ros import params as ros_params
+
+
+@pytest.mark.parametrize('mod', [sim_node, driver_node])
+def test_every_default_has_one_home_and_passes_its_checks(mod):
+    # the shipped YAML holds the node's own defaults, the default motor model the motor's
+    # (drive, voltage limit); together every parameter, each valid, the set consistent
+    shipped = ros_params.load_defaults(mod.NODE_NAME, mod.SPECS)
+    from_model = ros_params.model_defaults(
+        mod.SPECS, load_motor_config(shipped['model_config']))
+    assert not set(shipped) & set(from_model)
+    defaults = {**shipped, **from_model}
+    assert set(defaults) == {s.name for s in mod.SPECS}
+    assert mod.cross_check(defaults) == ('', ())
+    for s in mod.SPECS:
+        assert s.check(defaults[s.name]) == '', s.name
+
+
+def test_a_model_value_in_the_node_yaml_is_refused(tmp_path):
+    bad = tmp_path / 'driver_node.yaml'
+    _, params = ros_params.read_parameter_file('driver_node')
+    bad.write_text(yaml.safe_dump({'driver_node': {'ros__parameters': {
+        **params, 'amplitude': 1.0}}}))
+    with pytest.raises(ConfigError, match="'amplitude' takes its default from the motor "
+                       r"model \(drive.amplitude_v"):
+        ros_params.load_defaults('driver_node', driver_node.SPECS, bad)
+
+
+def test_descriptor_ranges_and_read_only():
+    spec = {s.name: s for s in sim_node.SPECS}
+    d = spec['physics_rate'].descriptor()
+    # the node's rate range is the model's time-step range: every accepted rate steps
+    # (10-99 Hz used to pass the node and fail on every tick)
+    lo, hi = d.floating_point_range[0].from_value, d.floating_point_range[0].to_value
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    for rate in (lo, hi):
+        sim.step(1.0 / rate, [0.0] * 4)
+    for rate in (0.99 * lo, 1.01 * hi):
+        with pytest.raises(SimulationError, match='out of range'):
+            sim.step(1.0 / rate, [0.0] * 4)
+    assert 'out of range' in spec['physics_rate'].check(50.0)
+    assert spec['actuator_names'].descriptor().read_only
+    assert spec['encoder_counts_per_rev'].descriptor().integer_range[0].from_value == 4
+    dspec = {s.name: s for s in driver_node.SPECS}
+    assert 'open_loop' in dspec['mode'].descriptor().additional_constraints
+
+
+def test_spec_checks_name_the_problem():
+    spec = {s.name: s for s in sim_node.SPECS}
+    assert 'out of range' in spec['publish_rate'].check(0.0)
+    assert 'with a dot' in spec['publish_rate'].check(100)
+    assert 'not finite' in spec['load_torque'].check(math.nan)
+    assert 'unique' in spec['actuator_names'].check(['a', 'a'])
+    dspec = {s.name: s for s in driver_node.SPECS}
+    assert "'fast' is not one of" in dspec['mode'].check('fast')
+    assert 'steps of 2' in dspec['direction'].check(0)
+    assert 'outside' in dspec['phase_offsets'].check([0.0, 7.0, 0.0, 0.0])
+    assert sim_node.cross_check({'physics_rate': 1000.0, 'publish_rate': 30.0,
+                                 'reject_voltage': 10.0, 'max_voltage': 2.5})[1] == (
+        'physics_rate', 'publish_rate')
+
+
+def test_load_defaults_errors(tmp_path):
+    with pytest.raises(ConfigError, match='not found'):
+        ros_params.load_defaults('sim_node', sim_node.SPECS, tmp_path / 'missing.yaml')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('sim_node:\n  ros__parameters:\n    bogus: 1\n')
+    with pytest.raises(ConfigError, match="unknown parameter.*bogus"):
+        ros_params.load_defaults('sim_node', sim_node.SPECS, bad)
+    bad.write_text('other:\n  x: 1\n')
+    with pytest.raises(ConfigError, match='ros__parameters'):
+        ros_params.load_defaults('sim_node', sim_node.SPECS, bad)
+
+
