@@ -253,7 +253,7 @@ def assert_spacing(got_s, want_s, median_s=0.015):
 
     - Per gap: the median error stays below ``median_s`` (typically under 1 ms on a quiet
       machine; a starved 2-core machine wakes the replay late by several ms), the largest
-      below 0.1 s (one scheduling hiccup).
+      below 0.5 s (scheduling hiccups of a shared machine: 0.15 s seen under load).
     - The irregular pattern is kept: the long gaps are longer than the short ones by the
       recorded difference within 30 %, which a replay at a constant rate (difference 0) or
       at the wrong rate cannot pass, however loaded the machine.
@@ -263,7 +263,7 @@ def assert_spacing(got_s, want_s, median_s=0.015):
     got_s, want_s = np.asarray(got_s), np.asarray(want_s)
     assert len(got_s) == len(want_s) and len(got_s) > 5
     err = np.abs(got_s - want_s)
-    assert np.median(err) < median_s and err.max() < 0.1, (got_s, want_s)
+    assert np.median(err) < median_s and err.max() < 0.5, (got_s, want_s)
     assert_pattern(got_s, want_s)
 
 
