@@ -162,18 +162,13 @@ def main() -> None:
 
 
 def started_clear(base, sim):
-    """Return a simulator of ``base`` started at the nearest clear angle (1 deg steps)."""
-    from ipmc_motor_ros.model.errors import ConfigError
-    for step in [0] + [sign * k for k in range(1, 60) for sign in (1, -1)]:
-        dyn = dataclasses.replace(base.rotor_dynamics, initial_angle_rad=(
-            base.rotor_dynamics.initial_angle_rad + np.radians(step)))
-        try:
-            # (a strip model for other contact stations is built anew)
-            return mm.MotorSimulator(dataclasses.replace(base, rotor_dynamics=dyn),
-                                     strip_model=sim.strip_model)
-        except ConfigError:
-            continue
-    return None
+    """Return a simulator of ``base`` started at the nearest clear angle, or None."""
+    from ipmc_motor_ros.model.errors import StartInsideRotorError
+    try:
+        return mm.simulator_started_clear(base, max_shift_deg=59, strip_model=sim.strip_model)
+    except StartInsideRotorError:
+        return None
+
 
 if __name__ == '__main__':
     main()

@@ -1,4 +1,4 @@
-"""The layers: model/, bag/ and runs/ stay ROS-free; only ros/ and the nodes import rclpy.
+"""The layers: model/, bag/, runs/, studies/ stay ROS-free; only ros/ and the nodes import rclpy.
 
 Importing every module of a ROS-free package must not load rclpy or any message package,
 and no module of it may name the ROS layer.
@@ -26,7 +26,7 @@ print(bad)
 '''
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs'])
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies'])
 def test_ros_free_packages_import_no_ros(package):
     out = subprocess.run([sys.executable, '-c', CODE, f'ipmc_motor_ros.{package}'],
                          capture_output=True, text=True, check=True, timeout=120).stdout
@@ -35,7 +35,7 @@ def test_ros_free_packages_import_no_ros(package):
     assert bad == '[]', bad
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs'])
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies'])
 def test_ros_free_packages_never_name_the_ros_layer(package):
     for path in (ROOT / package).rglob('*.py'):
         text = path.read_text()

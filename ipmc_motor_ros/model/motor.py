@@ -25,7 +25,7 @@ import numpy as np
 
 from . import actuator as act
 from .contact import RotorOutline, decode_key, new_contacts
-from .errors import ConfigError, SimulationError
+from .errors import ConfigError, SimulationError, StartInsideRotorError
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
 from .limits import TIME_STEP_RANGE_S
@@ -231,9 +231,9 @@ class MotorSimulator:
         # (the first step's contact candidates with it)
         pen = measure_contacts(d.pos, 0.0, self._base.geo, d.ahead, d.n_ahead)
         if pen > 0.0:
-            raise ConfigError(
+            raise StartInsideRotorError(
                 f'{self.config.name}: at rest the strips reach {pen * 1e6:.1f} um into the '
-                'rotor; change rotor.initial_angle_deg or the stator layout')
+                'rotor; change rotor.initial_angle_deg or the stator layout', pen)
         self._u = d.snap[0]                # the applied voltages (row 0 of the snapshot)
         self._shape = (n,)
         fill_snapshot(self._u, d)
@@ -471,3 +471,29 @@ class MotorSimulator:
 
 
 _F64 = np.dtype(np.float64)
+
+
+def simulator_started_clear(config: MotorConfig, *, max_shift_deg: int = 60,
+                            strip_model: StripModel | None = None,
+                            cache_dir: str | None = None) -> MotorSimulator:
+    """Return a simulator of ``config`` started at the nearest clear rotor angle.
+
+    ``config``'s own initial angle if the strips are clear of the rotor there, else the
+    nearest whole-degree shift of it (+1, -1, +2, ...) up to ``max_shift_deg``; past that
+    the last :class:`StartInsideRotorError`. For studies and windows over the geometry,
+    where a tilt or a tooth size moves the rotor into the resting strips.
+    """
+    import dataclasses
+
+    last: StartInsideRotorError | None = None
+    for step in [0] + [s * k for k in range(1, max_shift_deg + 1) for s in (1, -1)]:
+        dyn = dataclasses.replace(config.rotor_dynamics, initial_angle_rad=(
+            config.rotor_dynamics.initial_angle_rad + math.radians(step)))
+        try:
+            return MotorSimulator(dataclasses.replace(config, rotor_dynamics=dyn),
+                                  strip_model=strip_model, cache_dir=cache_dir)
+        except StartInsideRotorError as exc:
+            last = exc
+    assert last is not None
+    raise last
+

@@ -155,17 +155,21 @@ def _is_motor_yaml(path: Path) -> bool:
     return 'stator' in data and 'rotor' in data
 
 
-def load_motor_config(name_or_path: str | Path) -> MotorConfig:
-    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
+def motor_config_path(name_or_path: str | Path) -> Path:
+    """Return the YAML file of a shipped motor name (``paper_stepping``) or a path."""
     text = str(name_or_path)
     if text.endswith(('.yaml', '.yml')) or '/' in text or Path(text).is_file():
-        path = Path(text)
-    else:
-        path = models_dir() / f'{text}.yaml'
-        if not path.is_file():
-            raise ConfigError(
-                f'unknown motor config {text!r}; shipped: {available_configs()} '
-                '(or give a path to a YAML file)')
+        return Path(text)
+    path = models_dir() / f'{text}.yaml'
+    if not path.is_file():
+        raise ConfigError(f'unknown motor config {text!r}; shipped: {available_configs()} '
+                          '(or give a path to a YAML file)')
+    return path
+
+
+def load_motor_config(name_or_path: str | Path) -> MotorConfig:
+    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
+    path = motor_config_path(name_or_path)
     return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
 
 
@@ -238,8 +242,13 @@ def _resolve(base: Path, name: str) -> Path:
 
 
 def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
-                        source: str = '') -> MotorConfig:
-    """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping."""
+                        source: str = '',
+                        actuator_data: Mapping[str, Any] | None = None) -> MotorConfig:
+    """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping.
+
+    ``actuator_data``: the parsed actuator YAML to use instead of the file the motor names
+    (a study varying a Table 1 constant).
+    """
     base = base_dir or models_dir()
     where = Path(source).name or 'motor'
     reject_unknown(data, {'name', 'description', 'actuator', 'mechanics', 'rotor', 'stator',
@@ -255,7 +264,10 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     sample = adata.get('sample')
     if sample is not None:
         sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
-    actuator = act.load_actuator_params(apath, sample=sample)
+    if actuator_data is None:
+        actuator = act.load_actuator_params(apath, sample=sample)
+    else:
+        actuator = act.params_from_mapping(actuator_data, sample=sample, where=apath.name)
 
     mdata = require_mapping(data, 'mechanics', where)
     reject_unknown(mdata, {'config'}, f'{where}.mechanics')

@@ -1,0 +1,114 @@
+"""Studies on a local Dask cluster: the table, identical results, failures, resume."""
+
+import math
+
+import pytest
+import yaml
+
+from ipmc_motor_ros.cli import main
+from ipmc_motor_ros.studies import results as rs
+from ipmc_motor_ros.studies.engine import run_study
+from ipmc_motor_ros.studies.point import METRICS, evaluate
+from ipmc_motor_ros.studies.spec import StudyError, load_spec
+
+pytestmark = pytest.mark.slow      # local clusters of worker processes (about 10 s each)
+
+SPEC = {'name': 'small', 'model_config': 'paper_stepping', 'duration_s': 7.0, 'seed': 5,
+        'grid': {'stator.tilt_deg': {'values': [6.0, 6.5]},
+                 'drive.period_s': {'values': [7.0, 14.0]}},
+        'random': {'rotor.viscous_friction_nms': {'uniform': {'low': 5e-7, 'high': 2e-6}}}}
+
+
+@pytest.fixture
+def spec_path(tmp_path):
+    path = tmp_path / 'small.yaml'
+    path.write_text(yaml.safe_dump(SPEC))
+    return path
+
+
+def metrics_of(rows):
+    return [{k: r[k] for k in ('index', *METRICS)} for r in rows]
+
+
+def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path):
+    spec = load_spec(spec_path)
+    one = run_study(spec, tmp_path / 'one.parquet', workers=1, progress=False)
+    two = run_study(spec, tmp_path / 'two.csv', workers=2, progress=False)
+    assert (one.points, one.run, one.workers, two.workers) == (4, 4, 1, 2)
+    a, b = rs.read_rows(one.out), rs.read_rows(two.out)
+    assert [r['index'] for r in a] == [0, 1, 2, 3]
+    assert not rs.journal_path(one.out).exists()            # the Parquet file is finished
+    for x, y in zip(metrics_of(a), metrics_of(b), strict=True):
+        for k in x:
+            assert x[k] == y[k] or (isinstance(x[k], float) and math.isclose(x[k], y[k],
+                                                                            rel_tol=1e-12)), k
+    # and each row is what a plain call of the point gives
+    from ipmc_motor_ros.studies.engine import prepare
+    docs, points = prepare(spec)
+    direct = evaluate(spec, docs, points[3])
+    assert {k: direct[k] for k in METRICS} == {k: a[3][k] for k in METRICS}
+    # a 14 s period in 7 s makes one stage; the metrics mean what they say
+    row = next(r for r in a if r['drive.period_s'] == 14.0 and r['stator.tilt_deg'] == 6.0)
+    assert row['stages_expected'] == 1 and row['stages_made'] == 1 and not row['failed']
+    assert row['deepest_penetration_m'] < 1e-6 and row['energy_per_stage_j'] > 0.0
+
+
+def test_a_failing_point_is_recorded_and_the_study_goes_on(tmp_path):
+    # tilt 3 deg: the strips reach into the rotor at rest, the simulator refuses the point
+    body = {**SPEC, 'grid': {'stator.tilt_deg': {'values': [3.0, 6.0]}}, 'random': {}}
+    path = tmp_path / 'fail.yaml'
+    path.write_text(yaml.safe_dump(body))
+    run = run_study(load_spec(path), tmp_path / 'fail.csv', workers=1, progress=False)
+    rows = rs.read_rows(run.out)
+    assert run.failed == 1 and len(rows) == 2
+    bad, good = rows
+    assert bad['failed'] and bad['error'].startswith('StartInsideRotorError') and \
+        'into the rotor' in bad['error']
+    assert not good['failed'] and good['stages_made'] >= 0
+
+
+def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path, capsys):
+    out = tmp_path / 'study.parquet'
+    spec = load_spec(spec_path)
+    # an interrupted study: two rows in the journal, no Parquet file yet
+    from ipmc_motor_ros.studies.engine import columns, prepare
+    docs, points = prepare(spec)
+    table = rs.ResultsTable(out, columns(spec), resume=False)
+    for p in points[:2]:
+        table.add(evaluate(spec, docs, p))
+    table._fh.close()                       # killed: never closed, the journal stays
+    assert rs.journal_path(out).exists() and not out.exists()
+    with pytest.raises(StudyError, match='--resume'):
+        run_study(spec, out, workers=1, progress=False)
+    run = run_study(spec, out, workers=1, progress=False, resume=True)
+    assert (run.skipped, run.run) == (2, 2)
+    assert [r['index'] for r in rs.read_rows(out)] == [0, 1, 2, 3]
+    # the same file for another study: refused
+    other = tmp_path / 'other.yaml'
+    other.write_text(yaml.safe_dump({**SPEC, 'seed': 6}))
+    rc = main(['sweep', str(other), '--out', str(out), '--resume', '--no-progress'])
+    assert rc == 2 and "is not this spec's" in capsys.readouterr().err
+
+
+def test_cli_runs_and_plots_a_study(spec_path, tmp_path, capsys):
+    out = tmp_path / 'r.parquet'
+    assert main(['sweep', str(spec_path), '--out', str(out), '--workers', '2',
+                 '--no-progress']) == 0
+    assert '4 points (4 run on 2 workers, 0 already done), 0 failed' in capsys.readouterr().out
+    assert main(['sweep', 'plot', str(out), '--out', str(tmp_path / 'fig')]) == 0
+    pngs = sorted(p.name for p in (tmp_path / 'fig').glob('*.png'))
+    assert pngs == ['map_stages_made.png', 'vs_drive_period_s.png',
+                    'vs_rotor_viscous_friction_nms.png', 'vs_stator_tilt_deg.png']
+
+
+def test_start_clear_runs_what_starts_inside_the_rotor(tmp_path):
+    body = {**SPEC, 'start': 'clear', 'grid': {'stator.tilt_deg': {'values': [3.0]}},
+            'random': {}}
+    path = tmp_path / 'clear.yaml'
+    path.write_text(yaml.safe_dump(body))
+    row, = rs.read_rows(run_study(load_spec(path), tmp_path / 'c.csv', workers=1,
+                                  progress=False).out)
+    assert not row['failed'] and row['deepest_penetration_m'] < 1e-6
+    from ipmc_motor_ros.model.motor import load_motor_config
+    own = math.degrees(load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad)
+    assert row['initial_angle_deg'] != pytest.approx(own)      # moved to a clear start
