@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model import characterize as ch
 from ..model import limits as lim
 from ..model import motor as mm
 from ..model.drive import OpenLoopDrive
@@ -57,13 +56,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     c = sub.add_parser(
         'characterize', help='speed vs Ts and pull-out torque curves (CSV + PNG)',
         description='Sweep the step rate and the load torque of the open-loop drive: speed '
-                    'against Ts and the pull-out curve, as a stepper-motor datasheet shows.')
-    c.add_argument('--config', default='paper_stepping', metavar='FILE')
+                    'against Ts and the pull-out curve, as a stepper-motor datasheet shows. '
+                    'Runs the shipped study config/sweeps/characterize.yaml on Dask.')
+    c.add_argument('--config', default=None, metavar='NAME',
+                   help='motor config (default: the study\'s, paper_stepping)')
     c.add_argument('--out', default='characterization', metavar='DIR')
-    c.add_argument('--periods', default='10,11,12.5,15,20,30', metavar='LIST',
-                   help='comma-separated Ts values in s (default %(default)s)')
-    c.add_argument('--max-load', type=positive_float, default=1.0e-6, metavar='NM',
-                   help='upper end of the pull-out torque bisection (default %(default)s)')
+    c.add_argument('--periods', default=None, metavar='LIST',
+                   help='comma-separated Ts values in s (default: the study\'s)')
+    c.add_argument('--max-load', type=positive_float, default=None, metavar='NM',
+                   help='top of the load grid (default: the study\'s); the grid keeps its '
+                        'count of loads')
+    c.add_argument('--workers', type=int, default=None, metavar='N',
+                   help='local Dask workers (default: one per core)')
+    c.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                   help='an existing Dask scheduler instead of a local cluster')
     c.add_argument('--cache-dir', default=None, metavar='DIR')
     c.set_defaults(func=run_characterize)
 
@@ -163,18 +169,27 @@ def plot_motor(tr: dict[str, np.ndarray], path: Path, title: str) -> None:
 
 
 def run_characterize(args: argparse.Namespace) -> int:
-    """Execute ``ipmc-motor characterize``."""
-    try:
-        periods = sorted({float(x) for x in args.periods.split(',') if x.strip()})
-    except ValueError:
-        raise CliError(f'--periods {args.periods!r}: expected comma-separated numbers') from None
-    if not periods or any(not (math.isfinite(p) and p > 0) for p in periods):
-        raise CliError(f'--periods {args.periods!r}: values must be finite and > 0')
-    sim = _simulator(args.config, args.cache_dir)
-    shortest = 20 * sim.config.time_step_s
-    if periods[0] < shortest:
-        raise CliError(f'--periods: Ts = {periods[0]:g} s is shorter than {shortest:g} s '
-                       '(20 physics steps)')
+    """Execute ``ipmc-motor characterize``: the shipped characterize study, then its curves."""
+    from ..model.config import load_yaml
+    from ..studies.engine import run_study
+    from ..studies.plot import pull_out_curve
+    from ..studies.results import read_frame
+    from ..studies.spec import StudyError, spec_from_mapping, spec_path
+
+    data = load_yaml(spec_path('characterize'))
+    if args.config:
+        data['model_config'] = args.config
+    if args.periods is not None:
+        try:
+            periods = sorted({float(x) for x in args.periods.split(',') if x.strip()})
+        except ValueError:
+            raise CliError(f'--periods {args.periods!r}: expected comma-separated numbers') \
+                from None
+        if not periods:
+            raise CliError(f'--periods {args.periods!r}: no value')
+        data['grid']['drive.period_s'] = {'values': periods}
+    if args.max_load is not None:
+        data['grid']['rotor.load_torque_nm']['stop'] = args.max_load
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -182,42 +197,48 @@ def run_characterize(args: argparse.Namespace) -> int:
         raise CliError(f'cannot create {out}: {exc.strerror or exc}') from None
     speed_csv = writable_path(out / 'speed_vs_period.csv', 'CSV file')
     pull_csv = writable_path(out / 'pull_out.csv', 'CSV file')
-    print(f'characterising {sim.config.name}: Ts = {periods} s')
+    results = out / 'results.parquet'
     try:
-        speeds = ch.speed_sweep(sim, periods)
-        pull = [ch.pull_out_torque_nm(sim, p.period_s, high_nm=args.max_load) for p in speeds]
-    except ModelError as exc:        # a bad period, or a run whose contact went wrong
+        spec = spec_from_mapping(data, source='characterize.yaml')
+        print(f'characterising {spec.model_config}: study {spec.name} -> {results}')
+        run_study(spec, results, scheduler=args.scheduler, workers=args.workers,
+                  resume=results.exists(), progress=False, cache_dir=args.cache_dir)
+        frame = read_frame(results)
+    except StudyError as exc:
         raise CliError(str(exc)) from None
-    full = [p.period_s for p in speeds if p.full_steps]
-    lost = [p.period_s for p in speeds if not p.full_steps and full and p.period_s < min(full)]
-    if full and lost:
-        rate = ch.max_step_rate_hz(sim, max(lost), min(full))
-        print(f'highest step rate without lost steps: {rate:.3f} stages/s '
-              f'(Ts = {2.0 / rate:.2f} s, bisected between {max(lost):g} and {min(full):g} s)')
+    good = frame[~frame['failed'].astype(bool)]
+    if len(good) < len(frame):
+        print(f'{len(frame) - len(good)} of {len(frame)} points failed (see {results})')
+    free = good[good['rotor.load_torque_nm'] == 0.0].sort_values('drive.period_s')
+    ts = free['drive.period_s'].to_numpy(float)
+    speed = free['steady_speed_radps'].to_numpy(float)
+    full = (free['stages_missed'] == 0).to_numpy()
+    pull_ts, pull = pull_out_curve(good)
+    pull_by_ts = dict(zip(pull_ts, pull, strict=True))
+    pull = np.array([pull_by_ts.get(t, 0.0) if f else 0.0 for t, f in zip(ts, full,
+                                                                          strict=True)])
     print(f'{"Ts [s]":>8} {"rate [1/s]":>11} {"speed [rad/s]":>14} {"full steps":>11} '
           f'{"pull-out [N m]":>15}')
-    for p, tq in zip(speeds, pull):
-        print(f'{p.period_s:8.2f} {p.step_rate_hz:11.4f} {p.mean_speed_radps:14.4f} '
-              f'{str(p.full_steps):>11} {tq:15.3e}')
+    for t, v, f, tq in zip(ts, speed, full, pull, strict=True):
+        print(f'{t:8.2f} {2.0 / t:11.4f} {v:14.4f} {str(bool(f)):>11} {tq:15.3e}')
     write_csv(speed_csv, ['period_s', 'step_rate_hz', 'mean_speed_radps', 'full_steps'],
-              [[p.period_s for p in speeds], [p.step_rate_hz for p in speeds],
-               [p.mean_speed_radps for p in speeds], [float(p.full_steps) for p in speeds]])
+              [ts, 2.0 / ts, speed, full.astype(float)])
     write_csv(pull_csv, ['period_s', 'step_rate_hz', 'pull_out_torque_nm'],
-              [[p.period_s for p in speeds], [p.step_rate_hz for p in speeds], pull])
+              [ts, 2.0 / ts, pull])
+    stage = mm.load_motor_config(spec.model_config).stage_angle_rad
     plt = pyplot()
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    ts = np.array([p.period_s for p in speeds])
-    a1.plot(ts, [p.mean_speed_radps for p in speeds], 'o-', label='simulated')
-    a1.plot(ts, sim.config.stage_angle_rad * 2 / ts, 'k--', label='full steps (pi/Ts)')
+    a1.plot(ts, speed, 'o-', label='simulated (after the first stage)')
+    a1.plot(ts, stage * 2 / ts, 'k--', label='full steps (2 stages per Ts)')
     a1.set_xlabel('Ts [s]')
     a1.set_ylabel('mean speed [rad/s]')
     a1.legend()
-    a2.plot([p.step_rate_hz for p in speeds], np.array(pull) * 1e9, 's-')
+    a2.plot(2.0 / ts, pull * 1e9, 's-')
     a2.set_xlabel('step rate [stages/s]')
     a2.set_ylabel('pull-out torque [nN m]')
     for ax in (a1, a2):
         ax.grid(True, alpha=0.3)
-    fig.suptitle(f'{sim.config.name}: open-loop characterisation')
+    fig.suptitle(f'{spec.model_config}: open-loop characterisation')
     fig.tight_layout()
     png = out / 'characterization.png'
     save_figure(fig, png)

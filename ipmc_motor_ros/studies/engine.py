@@ -16,7 +16,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from .point import METRICS, base_documents, base_values, check_paths, check_points, evaluate
+from .point import (
+    METRICS,
+    base_documents,
+    base_values,
+    check_paths,
+    check_points,
+    evaluate,
+    failed_row,
+)
 from .results import ResultsTable
 from .spec import StudyError, StudySpec, expand
 
@@ -121,12 +129,7 @@ def _run(client: Any, spec: StudySpec, docs: Any, todo: list[Any], table: Result
             try:
                 row = fut.result()
             except Exception as exc:  # noqa: BLE001  (a task that kept killing its workers)
-                row = {'index': p.index, **p.as_dict(),
-                       **{m: math.nan for m in METRICS},
-                       'failed': True, 'error': f'{type(exc).__name__}: {exc}'}
-                for m in ('stages_expected', 'stages_made', 'stages_missed',
-                          'contact_failures'):
-                    row[m] = -1
+                row = failed_row(p, f'{type(exc).__name__}: {exc}')
             table.add(row)
             failed += bool(row['failed'])
             if on_row is not None:

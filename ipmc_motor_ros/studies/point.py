@@ -22,6 +22,7 @@ from .spec import ACTUATOR_CONSTANTS, Point, StudyError, StudySpec
 
 #: The metric columns of a point, in table order (SI units in the names).
 METRICS = ('stages_expected', 'stages_made', 'stages_missed', 'mean_speed_radps',
+           'steady_speed_radps',
            'peak_current_a', 'rms_current_a', 'electrical_energy_j',
            'energy_per_stage_j', 'deepest_penetration_m', 'contact_failures',
            'initial_angle_deg', 'failed', 'error')
@@ -153,6 +154,7 @@ def measure(config: MotorConfig, duration_s: float, cache_dir: str | None,
         'stages_expected': expected, 'stages_made': made,
         'stages_missed': max(expected - made, 0),
         'mean_speed_radps': net / (n * dt),
+        'steady_speed_radps': _steady_speed(trace['rotor_angle_rad'], config, n, dt),
         'peak_current_a': float(np.max(np.abs(current))),
         'rms_current_a': float(np.sqrt(np.mean(current ** 2))),
         'electrical_energy_j': float(energy),
@@ -168,18 +170,36 @@ def measure(config: MotorConfig, duration_s: float, cache_dir: str | None,
     return out
 
 
+def _steady_speed(angle: np.ndarray, config: MotorConfig, n: int, dt: float) -> float:
+    """Return the mean speed after the first stage (the start's transient left out)."""
+    first = int(round(0.5 * config.drive.period_s / dt))
+    if first >= n:
+        return math.nan
+    return float(angle[-1] - angle[first - 1]) / ((n - first) * dt)
+
+
+#: The integer metrics (-1 in a failed point's row, NaN in the others).
+_COUNTS = ('stages_expected', 'stages_made', 'stages_missed', 'contact_failures')
+
+
+def failed_row(point: Point, error: str) -> dict[str, Any]:
+    """Return the row of a point that could not be measured."""
+    row: dict[str, Any] = {'index': point.index, **point.as_dict()}
+    row.update({m: (-1 if m in _COUNTS else math.nan) for m in METRICS})
+    row.update(failed=True, error=error)
+    return row
+
+
 def evaluate(spec: StudySpec, docs: BaseDocuments, point: Point,
              cache_dir: str | None = None) -> dict[str, Any]:
     """Return the table row of ``point``: its index, values and metrics; never raises."""
     row: dict[str, Any] = {'index': point.index, **point.as_dict()}
     try:
-        row.update(measure(point_config(docs, point), spec.duration_s, cache_dir,
+        config = point_config(docs, point)
+        row.update(measure(config, spec.duration_of(config.drive.period_s), cache_dir,
                            spec.start))
     except Exception as exc:  # noqa: BLE001  (a failed point is recorded, the study goes on)
-        row.update({m: math.nan for m in METRICS})
         last = traceback.extract_tb(exc.__traceback__)[-1:]
         at = f' (at {Path(last[0].filename).name}:{last[0].lineno})' if last else ''
-        row.update(failed=True, error=f'{type(exc).__name__}: {exc}{at}')
-        for m in ('stages_expected', 'stages_made', 'stages_missed', 'contact_failures'):
-            row[m] = -1
+        row = failed_row(point, f'{type(exc).__name__}: {exc}{at}')
     return row

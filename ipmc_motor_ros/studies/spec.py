@@ -4,7 +4,8 @@
 
     name: tilt_window
     model_config: paper_stepping      # shipped name or motor YAML path
-    duration_s: 25.0                  # simulated time of every point
+    duration_s: 25.0                  # simulated time of every point (or duration_periods:
+    #                                   this many drive periods of each point)
     start: clear                      # from the nearest rotor angle clear of the strips
     seed: 1                           # of the random draws (each point its own stream)
     samples: 1                        # random draws per grid point (with `random:`)
@@ -74,13 +75,18 @@ class StudySpec:
 
     name: str
     model_config: str
-    duration_s: float
+    duration_s: float            # simulated time of a point (0: duration_periods decides)
     seed: int
     samples: int
     grid: tuple[Axis, ...]
     random: tuple[Draw, ...]
     start: str = STARTS[0]
+    duration_periods: float = 0.0   # or: this many drive periods of the point
     source: str = ''
+
+    def duration_of(self, period_s: float) -> float:
+        """Return the simulated time of a point whose drive period is ``period_s``."""
+        return self.duration_s if self.duration_s > 0 else self.duration_periods * period_s
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -157,8 +163,8 @@ def spec_from_mapping(data: Mapping[str, Any], source: str = '') -> StudySpec:
     if not isinstance(data, Mapping):
         raise StudyError(f'{where}: expected a mapping')
     try:
-        reject_unknown(data, {'name', 'model_config', 'duration_s', 'seed', 'samples', 'grid',
-                              'random', 'start', 'description'}, where)
+        reject_unknown(data, {'name', 'model_config', 'duration_s', 'duration_periods', 'seed',
+                              'samples', 'grid', 'random', 'start', 'description'}, where)
         start = data.get('start', STARTS[0])
         if start not in STARTS:
             raise StudyError(f'{where}.start: {start!r} is not one of {list(STARTS)}')
@@ -168,8 +174,16 @@ def spec_from_mapping(data: Mapping[str, Any], source: str = '') -> StudySpec:
         model = data.get('model_config', 'paper_stepping')
         if not isinstance(model, str) or not model:
             raise StudyError(f'{where}.model_config: expected a motor name or YAML path')
-        duration = require_float(data, 'duration_s', where, low=0.0, high=3600.0,
-                                 low_inclusive=False)
+        if ('duration_s' in data) == ('duration_periods' in data):
+            raise StudyError(f'{where}: give one of duration_s (simulated seconds) or '
+                             'duration_periods (drive periods of each point)')
+        duration = periods = 0.0
+        if 'duration_s' in data:
+            duration = require_float(data, 'duration_s', where, low=0.0, high=3600.0,
+                                     low_inclusive=False)
+        else:
+            periods = require_float(data, 'duration_periods', where, low=0.0, high=1000.0,
+                                    low_inclusive=False)
         seed = require_int(data, 'seed', where, low=0) if 'seed' in data else 0
         samples = require_int(data, 'samples', where, low=1) if 'samples' in data else 1
         grid, random = [], []
@@ -200,7 +214,7 @@ def spec_from_mapping(data: Mapping[str, Any], source: str = '') -> StudySpec:
         raise StudyError(f'{where}.samples: {samples} draws of nothing (no random: section)')
     return StudySpec(name=name, model_config=model, duration_s=duration, seed=seed,
                      samples=samples, grid=tuple(grid), random=tuple(random), start=start,
-                     source=source)
+                     duration_periods=periods, source=source)
 
 
 def spec_path(name_or_path: str | Path) -> Path:

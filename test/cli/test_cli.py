@@ -212,10 +212,11 @@ def test_motor_bad_arguments(args, words, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.slow        # 123 motor runs on a local Dask cluster (the characterize study)
 def test_characterize_writes_curves(tmp_path, capsys):
     out = tmp_path / 'char'
-    rc = main(['characterize', '--periods', '8,12.5,20', '--out', str(out), '--cache-dir',
-               str(tmp_path / 'cache')])
+    rc = main(['characterize', '--periods', '8,12.5,20', '--out', str(out), '--workers', '2',
+               '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
     header, speed = read_csv(out / 'speed_vs_period.csv')
     assert header == ['period_s', 'step_rate_hz', 'mean_speed_radps', 'full_steps']

@@ -22,6 +22,13 @@ from ipmc_motor_ros.studies.spec import load_spec
 
 pytestmark = pytest.mark.slow
 
+
+def equal(a, b):
+    """Whether two table cells are the same number (NaN equal to NaN) or value."""
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-12)
+    return a == b
+
 def _start(args, log):
     return subprocess.Popen(args, stdout=log, stderr=subprocess.STDOUT,
                             start_new_session=True)
@@ -73,8 +80,7 @@ def same(a, b):
     assert [r['index'] for r in a] == [r['index'] for r in b]
     for x, y in zip(a, b, strict=True):
         for k in METRICS:
-            assert x[k] == y[k] or (isinstance(x[k], float) and math.isclose(
-                x[k], y[k], rel_tol=1e-12)), (x['index'], k)
+            assert equal(x[k], y[k]), (x['index'], k)
 
 
 def test_a_remote_cluster_gives_the_local_results(cluster, tmp_path):

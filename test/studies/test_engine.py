@@ -11,7 +11,14 @@ from ipmc_motor_ros.studies.engine import run_study
 from ipmc_motor_ros.studies.point import METRICS, evaluate
 from ipmc_motor_ros.studies.spec import StudyError, load_spec
 
-pytestmark = pytest.mark.slow      # local clusters of worker processes (about 10 s each)
+pytestmark = pytest.mark.slow
+
+
+def equal(a, b):
+    """Whether two table cells are the same number (NaN equal to NaN) or value."""
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-12)
+    return a == b      # local clusters of worker processes (about 10 s each)
 
 SPEC = {'name': 'small', 'model_config': 'paper_stepping', 'duration_s': 7.0, 'seed': 5,
         'grid': {'stator.tilt_deg': {'values': [6.0, 6.5]},
@@ -40,13 +47,12 @@ def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path):
     assert not rs.journal_path(one.out).exists()            # the Parquet file is finished
     for x, y in zip(metrics_of(a), metrics_of(b), strict=True):
         for k in x:
-            assert x[k] == y[k] or (isinstance(x[k], float) and math.isclose(x[k], y[k],
-                                                                            rel_tol=1e-12)), k
+            assert equal(x[k], y[k]), k
     # and each row is what a plain call of the point gives
     from ipmc_motor_ros.studies.engine import prepare
     docs, points = prepare(spec)
     direct = evaluate(spec, docs, points[3])
-    assert {k: direct[k] for k in METRICS} == {k: a[3][k] for k in METRICS}
+    assert all(equal(direct[k], a[3][k]) for k in METRICS)
     # a 14 s period in 7 s makes one stage; the metrics mean what they say
     row = next(r for r in a if r['drive.period_s'] == 14.0 and r['stator.tilt_deg'] == 6.0)
     assert row['stages_expected'] == 1 and row['stages_made'] == 1 and not row['failed']
