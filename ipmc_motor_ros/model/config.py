@@ -41,6 +41,10 @@ def config_dir() -> Path:
         + ', '.join(str(c) for c in candidates[:3]) + ', ...); set IPMC_MOTOR_CONFIG_DIR')
 
 
+#: The safe YAML loader, libyaml's C parser when PyYAML has it (10x faster).
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
+
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a YAML mapping from ``path``; missing, unreadable or not a mapping: ConfigError."""
     p = Path(path)
@@ -50,7 +54,7 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise ConfigError(f'config file not found: {p}')
     try:
         with p.open('r', encoding='utf-8') as fh:
-            data = yaml.safe_load(fh)
+            data = yaml.load(fh, Loader=_LOADER)   # (safe: no Python objects)
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise ConfigError(f'cannot read config file {p}: {exc}') from exc
     if not isinstance(data, dict):

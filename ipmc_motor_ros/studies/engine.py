@@ -62,18 +62,41 @@ def _same(a: Any, b: Any) -> bool:
         return a == b
 
 
+#: Worker settings of the local cluster. A point is ~70 ms of compiled and Python work in
+#: the worker's task thread; Dask's defaults slowed it by 20-45 % (benchmarks/bench_sweep.py,
+#: one task looping over 24 points: 92 ms a point against 65 ms in a plain process): its
+#: statistical profiler samples every thread every 10 ms, its system and memory monitors
+#: call psutil from the event loop every 0.5 and 0.1 s (GIL hand-overs), and a malloc trim
+#: threshold of 64 KiB returns every freed trace array to the OS. With these, 64-69 ms
+#: against 61-63 ms. Start remote workers with the same (docs/studies.md).
+WORKER_CONFIG = {
+    'distributed.worker.profile.enabled': False,
+    'distributed.admin.system-monitor.interval': '5s',
+    'distributed.worker.memory.monitor-interval': '5s',
+    'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': 128 << 20,
+}
+
+
+def local_cluster(workers: int | None = None) -> Any:
+    """Return a local Dask cluster: ``workers`` processes (default one per core), 1 thread."""
+    import dask
+    from distributed import LocalCluster
+
+    n = workers or os.cpu_count() or 1
+    with dask.config.set(WORKER_CONFIG):
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
+
+
 def _client(scheduler: str | None, workers: int | None) -> Any:
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         try:
             return Client(scheduler, timeout='20s')
         except OSError as exc:
             raise StudyError(f'--scheduler {scheduler}: cannot connect ({exc})') from None
-    n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster)
+    return Client(local_cluster(workers))
 
 
 def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
