@@ -43,8 +43,12 @@ def _spawn(name: str, params: dict[str, str], log_dir: Path, env: dict[str, str]
         args += ['-p', f'{key}:={value}']
     log = log_dir / f'{name}.log'
     fh = log.open('w')
+    # cwd: the log directory, so that `python -m` imports the installed package (the one
+    # whose kernels the install compiled), not a source tree the demo was started in; a
+    # source tree's copy has no compiled cache and spent ~50 s compiling at the sim's first
+    # tick, past the progress budget (the intermittent "no progress" failure)
     proc = subprocess.Popen(args, stdout=fh, stderr=subprocess.STDOUT, env=env,
-                            start_new_session=True)
+                            cwd=log_dir, start_new_session=True)
     fh.close()
     return Child(name, proc, log)
 

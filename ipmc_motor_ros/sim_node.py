@@ -152,6 +152,14 @@ class SimNode(RefusalCounting, Node):
             self.get_logger().error(reason)
             names = [f'ipmc_{k + 1}' for k in range(n)]
         self._names = names
+        t_compile = time.monotonic()
+        sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))   # compiled now,
+        sim.reset()                                # not at the first tick after start
+        took = time.monotonic() - t_compile
+        if took > 2.0:
+            self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s (no '
+                                   'compiled cache for this copy of the package: run '
+                                   'python -m ipmc_motor_ros.model.warmup after installing)')
         self._install_model(sim)
 
         # command state (hot path reads these attributes, never get_parameter)
