@@ -53,6 +53,12 @@ def _spawn(name: str, params: dict[str, str], log_dir: Path, env: dict[str, str]
     return Child(name, proc, log)
 
 
+def _absolute(model_config: str) -> str:
+    """Return a motor YAML path as an absolute path (a shipped name unchanged)."""
+    p = Path(model_config)
+    return str(p.resolve()) if p.suffix in ('.yaml', '.yml') or p.exists() else model_config
+
+
 def _tail(path: Path, lines: int = 15) -> str:
     try:
         text = path.read_text(errors='replace').splitlines()
@@ -117,13 +123,14 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
     try:
         # off the wall clock the sim publishes /clock and the others follow it
         sim_time = 'true' if real_time_factor != 1.0 else 'false'
-        children.append(_spawn('recorder_node', {'output': str(bag_dir),
+        # (absolute paths: the nodes run in the log directory)
+        children.append(_spawn('recorder_node', {'output': str(bag_dir.resolve()),
                                                  'use_sim_time': sim_time}, log_dir, env))
         # disabled until the sim runs, so the drive's phase starts with the simulation
         children.append(_spawn('driver_node', {'use_sim_time': sim_time,
                                                'start_enabled': 'false'}, log_dir, env))
         children.append(_spawn('sim_node', {'real_time_factor': repr(float(real_time_factor)),
-                                            'model_config': model_config,
+                                            'model_config': _absolute(model_config),
                                             'start_paused': 'true'}, log_dir, env))
 
         def check_alive() -> None:

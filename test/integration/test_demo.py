@@ -14,7 +14,7 @@ from ipmc_motor_ros.bag.reader import BagReader
 def test_demo_records_plots_and_summarises(tmp_path, ros_env):
     proc = subprocess.run(
         [sys.executable, '-m', 'ipmc_motor_ros.cli', 'demo', '--duration', '7.0',
-         '--real-time-factor', '5.0', '--runs-dir', str(tmp_path / 'runs')],
+         '--real-time-factor', '5.0', '--runs-dir', 'runs'],     # relative, as by default
         env=ros_env, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     out = proc.stdout
