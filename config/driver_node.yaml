@@ -9,7 +9,8 @@
 # (config/models/paper_stepping.yaml: the paper's drive, eq 7, U = 1.0 V, Ts = 12.5 s, so
 # no command is needed). Override them with -p or your own --params-file; the node refuses
 # to start with them in this shipped file (one source per value).
-driver_node:
+# (keyed /**/driver_node: the file applies to driver_node in any namespace)
+/**/driver_node:
   ros__parameters:
     mode: open_loop               # open_loop | closed_loop (encoder commutation)
     command: velocity             # velocity | position (velocity_command / position_command)

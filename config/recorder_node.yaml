@@ -1,5 +1,6 @@
 # recorder_node parameters (ros2 run ipmc_motor_ros recorder_node --ros-args --params-file ...)
-recorder_node:
+# (keyed /**/recorder_node: the file applies to recorder_node in any namespace)
+/**/recorder_node:
   ros__parameters:
     # Bag directory to create; empty: runs/<YYYYmmdd-HHMMSS> under the working directory.
     output: ''

@@ -1,5 +1,6 @@
 # replay_node parameters (ros2 run ipmc_motor_ros replay_node --ros-args --params-file ...)
-replay_node:
+# (keyed /**/replay_node: the file applies to replay_node in any namespace)
+/**/replay_node:
   ros__parameters:
     bag: ''                    # bag directory or .mcap file (required: -p bag:=PATH)
     rate: 1.0                  # playback speed factor

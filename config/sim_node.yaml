@@ -3,7 +3,8 @@
 # subset). Types and read-only flags are in ipmc_motor_ros/sim_node.py (ParamSpec), the
 # model's ranges in ipmc_motor_ros/model/limits.py.
 # Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
-sim_node:
+# (keyed /**/sim_node: the file applies to sim_node in any namespace)
+/**/sim_node:
   ros__parameters:
     # Motor model: a shipped name (paper_stepping, paper_literal) or a path to a motor YAML.
     model_config: paper_stepping

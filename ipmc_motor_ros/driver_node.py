@@ -313,7 +313,8 @@ class DriverNode(RefusalCounting, Node):
             values[f'rejected_{kind}'] = cnt
         level, message = drive_health(values, model_refused=self._model_fallback,
                                       params_file_refused=bool(self._params_file_refused))
-        status = conv.diagnostic_status(f'{self.get_name()}: motor drive', level, message,
+        status = conv.diagnostic_status(f'{self.get_fully_qualified_name()}: motor drive',
+                                        level, message,
                                         'ipmc_motor_drive', values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.get_clock().now().to_msg()

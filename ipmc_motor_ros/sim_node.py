@@ -182,7 +182,8 @@ class SimNode(RefusalCounting, Node):
         self._pub_enc = self.create_publisher(JointState, 'encoder', RELIABLE_10)
         self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
                                               MARKERS)
-        self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
+        self._pub_clock = None          # advertised only while it is published
+        self._advertise_clock()
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                RELIABLE_10)
         self.create_subscription(Float64MultiArray, 'phase_voltages', self._on_voltages,
@@ -244,6 +245,18 @@ class SimNode(RefusalCounting, Node):
                                 noise_counts=float(p['encoder_noise']),
                                 seed=int(p['encoder_seed']),
                                 velocity_filter_s=float(p['encoder_velocity_filter']))
+
+    def _advertise_clock(self) -> None:
+        """Have a /clock publisher exactly when the simulated time is not the wall clock.
+
+        (An advertised /clock that never publishes leaves a use_sim_time node waiting.)
+        """
+        want = not self._wall_driven
+        if want and self._pub_clock is None:
+            self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
+        elif not want and self._pub_clock is not None:
+            self.destroy_publisher(self._pub_clock)
+            self._pub_clock = None
 
     def _restart_timer(self) -> None:
         if self._timer is not None:
@@ -360,7 +373,7 @@ class SimNode(RefusalCounting, Node):
             self.get_logger().error(f'state not published: {exc}',
                                     throttle_duration_sec=1.0)
             return
-        if not self._wall_driven:
+        if self._pub_clock is not None:
             self._pub_clock.publish(conv.clock_msg(self.sim_time_s))
         self._pub_js.publish(js)
         for topic, msg in arrays.items():
@@ -429,7 +442,8 @@ class SimNode(RefusalCounting, Node):
             model_refused=bool(self._model_fallback),
             params_file_refused=bool(self._params_file_refused))
         status = conv.diagnostic_status(
-            f'{self.get_name()}: motor simulation', level, message, 'ipmc_motor_sim', values)
+            f'{self.get_fully_qualified_name()}: motor simulation', level, message,
+            'ipmc_motor_sim', values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self._stamp()
         self._pub_diag.publish(arr)
@@ -490,6 +504,7 @@ class SimNode(RefusalCounting, Node):
         timing = any(merged[k] != self._p[k] for k in
                      ('physics_rate', 'publish_rate', 'real_time_factor'))
         self._apply_params(merged)
+        self._advertise_clock()
         if timing:
             self._restart_timer()
         self.get_logger().info('parameters set: ' + ', '.join(

@@ -200,11 +200,13 @@ def read_parameter_file(node_name: str, path: str | Path | None = None
     """Return ``(path, ros__parameters)`` of a node's parameter file (default: shipped).
 
     The one reader of node parameter files: ConfigError naming the file when it is
-    missing, not YAML, or has no ``<node>: ros__parameters`` (or ``/**``) mapping.
+    missing, not YAML, or has no ``<node>``, ``/**/<node>`` or ``/**`` section with a
+    ``ros__parameters`` mapping (the first of these found).
     """
     p = Path(path) if path is not None else shipped_params_path(node_name)
     data = load_yaml(p)
-    section = data.get(node_name, data.get('/**'))
+    section = next((data[k] for k in (node_name, f'/**/{node_name}', '/**') if k in data),
+                   None)
     if not isinstance(section, Mapping) or not isinstance(
             section.get('ros__parameters'), Mapping):
         raise ConfigError(f'{p}: expected "{node_name}:\\n  ros__parameters:" mapping')

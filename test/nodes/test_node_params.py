@@ -16,7 +16,7 @@ from ipmc_motor_ros.model.config import config_dir
 
 def shipped(node):
     with (config_dir() / f'{node}.yaml').open() as fh:
-        return yaml.safe_load(fh)[node]['ros__parameters']
+        return yaml.safe_load(fh)[f'/**/{node}']['ros__parameters']
 
 
 def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_path):

@@ -260,3 +260,42 @@ def test_a_strip_beyond_its_euler_load_is_a_warning(harness):
             break
         assert time.monotonic() < deadline, 'no compression beyond the Euler load in 30 s'
     assert level == conv.DIAG_WARN and 'Euler load' in message
+
+
+def test_clock_is_advertised_only_while_published(harness):
+    # at real_time_factor 1 the stamps are the wall clock: no /clock publisher (a
+    # use_sim_time node would wait for it forever); off the wall clock, there is one
+    h = harness
+    h.until(lambda: h.got['joint_states'], 5.0, 'the node to run')
+    assert h.probe.count_publishers('/clock') == 0
+    assert h.sim.set_parameters([Parameter('real_time_factor', value=2.0)])[0].successful
+    h.until(lambda: h.probe.count_publishers('/clock') == 1, 5.0, 'a /clock publisher')
+    n = len(h.got['/clock'])
+    h.until(lambda: len(h.got['/clock']) > n + 5, 5.0, '/clock messages')
+    assert h.sim.set_parameters([Parameter('real_time_factor', value=1.0)])[0].successful
+    h.until(lambda: h.probe.count_publishers('/clock') == 0, 5.0, 'no /clock publisher')
+
+
+@sim_args('-r', '__ns:=/motor1')
+def test_diagnostics_are_named_by_the_fully_qualified_node(harness):
+    # two motors in two namespaces must not overwrite each other's status on /diagnostics
+    level, message, values = harness.diag()
+    status = harness.got['/diagnostics'][-1].status[0]
+    assert status.name == '/motor1/sim_node: motor simulation'
+
+
+def test_a_shipped_style_params_file_applies_under_a_namespace(rclpy_context, tmp_path):
+    # the shipped files are keyed /**/sim_node: a copy given with --params-file reaches a
+    # sim_node in any namespace (keyed sim_node: rcl ignored it under /motor1)
+    from ipmc_motor_ros.ros.params import shipped_params_path
+    text = shipped_params_path('sim_node').read_text()
+    assert '\n/**/sim_node:\n' in text
+    path = tmp_path / 'sim.yaml'
+    path.write_text(text.replace('publish_rate: 100.0', 'publish_rate: 50.0'))
+    node = sim_node.SimNode(context=rclpy_context, cli_args=[
+        '--ros-args', '-r', '__ns:=/motor1', '--params-file', str(path)])
+    try:
+        assert node.get_fully_qualified_name() == '/motor1/sim_node'
+        assert node.get_parameter('publish_rate').value == 50.0
+    finally:
+        node.destroy_node()
