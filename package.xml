@@ -29,10 +29,8 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
-  <exec_depend>python3-dask</exec_depend>
-  <exec_depend>python3-distributed</exec_depend>
+  <!-- no rosdep rule (pip, README): zstandard, lz4, dask, distributed, pyarrow,
+       scikit-fem, mcap, mcap-ros2-support -->
   <exec_depend>python3-pandas</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <!-- Not in rosdep: install with pip on a Jazzy system (see README). -->
