@@ -124,6 +124,7 @@ class Observer:
 
     def _on_diag(self, m):
         for st in m.status:
+            # keyed by the node's fully qualified name, as the status is named
             self.diag[st.name.split(':')[0]] = (conv.level_of(st), st.message,
                                                 {kv.key: kv.value for kv in st.values})
 
@@ -190,7 +191,7 @@ def test_open_loop_turns_in_90_degree_steps(nodes, observer):
     rests = plateaus(obs.js)
     steps = np.diff(rests) / DEG
     trace = [round(a / DEG, 1) for _, a in obs.js[::100]]
-    trips = obs.diag.get('sim_node', (0, '', {}))[2].get('watchdog_trips')
+    trips = obs.diag.get('/sim_node', (0, '', {}))[2].get('watchdog_trips')
     trace = f'{trace}; sim watchdog trips: {trips}'
     assert len(steps) >= 2, f'rests {np.round(np.array(rests) / DEG, 1)}; angles {trace}'
     assert np.all(np.abs(steps - 90.0) <= 5.0), f'steps {steps} deg; angles {trace}'
@@ -213,7 +214,7 @@ def test_closed_loop_reaches_and_holds_a_position(nodes, observer):
 
     def commanded():
         pub.publish(Float64(data=math.pi))
-        d = obs.diag.get('driver_node')
+        d = obs.diag.get('/driver_node')
         return d is not None and d[2]['position_command_rad'].startswith('3.14')
     obs.until(commanded, 10.0, 'the driver to take the command', [sim, drv])
     target, tol = math.pi, 6 * DEG
@@ -240,9 +241,9 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     # (No lower bound on this side: a CPU-starved driver may have sent its last command
     # well before the kill; the sim's own account below is the lower bound.)
     assert first_zero - t_kill < 0.5 + 0.5
-    obs.diag.pop('sim_node', None)
-    obs.until(lambda: 'sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
-    level, message, values = obs.diag['sim_node']
+    obs.diag.pop('/sim_node', None)
+    obs.until(lambda: '/sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
+    level, message, values = obs.diag['/sim_node']
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     # the sim's own account: zeroed at the first tick past command_timeout after the last
     # command it received (10 ms ticks; margin for a stalled process under load)
@@ -257,11 +258,11 @@ def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
     obs = observer()
     sim = nodes('sim_node', '--params-file', str(CONFIG / 'sim_node.yaml'),
                 '--params-file', str(user))
-    obs.until(lambda: len(obs.js) > 20 and 'sim_node' in obs.diag, 30.0, 'the sim', [sim])
+    obs.until(lambda: len(obs.js) > 20 and '/sim_node' in obs.diag, 30.0, 'the sim', [sim])
     steps = np.diff([t for t, _ in obs.js[-20:]])
     assert np.allclose(steps, 0.02, atol=1e-6)       # publish_rate 50 Hz from the user file
     assert obs.clock                                 # real_time_factor 4: /clock published
-    level, message, values = obs.diag['sim_node']
+    level, message, values = obs.diag['/sim_node']
     assert values['parameters_refused'] == '1'       # command_timeout -1.0 refused
     assert values['command_timeout_s'] == '0.5'      # the shipped default instead
     assert values['real_time_factor_target'] == '4'
