@@ -8,10 +8,9 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-import yaml
+from motor_yaml import motor_yaml
 
 from ipmc_motor_ros.model import drive as dr
-from ipmc_motor_ros.model.config import config_dir
 from ipmc_motor_ros.model.errors import ConfigError
 from ipmc_motor_ros.model.motor import load_motor_config
 
@@ -125,14 +124,7 @@ def test_closed_loop_saturation_is_reported(cfg):
 
 
 def _motor_with_drive(tmp_path, **drive):
-    src = config_dir() / 'models' / 'paper_stepping.yaml'
-    data = yaml.safe_load(src.read_text())
-    data['drive'].update(drive)
-    for key in ('actuator', 'mechanics'):          # file names relative to the shipped dir
-        data[key]['config'] = str(src.parent / data[key]['config'])
-    p = tmp_path / 'motor.yaml'
-    p.write_text(yaml.safe_dump(data))
-    return p
+    return motor_yaml(tmp_path / 'motor.yaml', lambda data: data['drive'].update(drive))
 
 
 def test_the_motor_yaml_is_the_one_source_of_the_drive(tmp_path):

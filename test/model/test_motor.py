@@ -433,16 +433,9 @@ def test_open_loop_phase_keeps_its_point_through_a_period_change():
 
 def test_a_motor_needs_a_tooth(tmp_path):
     # n_teeth 0 used to pass the FEM's and the strip model's checks (>= 0) and fail later
-    import yaml
+    from motor_yaml import motor_yaml
 
-    from ipmc_motor_ros.model.config import config_dir
-
-    src = config_dir() / 'models' / 'paper_stepping.yaml'
-    data = yaml.safe_load(src.read_text())
-    data['rotor']['n_teeth'] = 0
-    for key in ('actuator', 'mechanics'):
-        data[key]['config'] = str(src.parent / data[key]['config'])
-    path = tmp_path / 'motor.yaml'
-    path.write_text(yaml.safe_dump(data))
+    path = motor_yaml(tmp_path / 'motor.yaml',
+                      lambda data: data['rotor'].__setitem__('n_teeth', 0))
     with pytest.raises(ConfigError, match='n_teeth'):
         mm.load_motor_config(path)

@@ -220,18 +220,13 @@ def test_period_below_min_period_is_allowed(harness):
 
 def test_the_drive_defaults_come_from_the_model_config(rclpy_context, tmp_path):
     # a motor YAML with another drive: the node declares that drive and plays it
-    import yaml
+    from motor_yaml import motor_yaml
 
-    from ipmc_motor_ros.model.config import config_dir
+    def edit(data):
+        data['drive'].update(amplitude_v=0.8, period_s=10.0, max_voltage_v=2.0)
+        data['drive']['closed_loop']['kp_v_per_rad'] = 2.5
 
-    src = config_dir() / 'models' / 'paper_stepping.yaml'
-    data = yaml.safe_load(src.read_text())
-    data['drive'].update(amplitude_v=0.8, period_s=10.0, max_voltage_v=2.0)
-    data['drive']['closed_loop']['kp_v_per_rad'] = 2.5
-    for key in ('actuator', 'mechanics'):
-        data[key]['config'] = str(src.parent / data[key]['config'])
-    path = tmp_path / 'motor.yaml'
-    path.write_text(yaml.safe_dump(data))
+    path = motor_yaml(tmp_path / 'motor.yaml', edit)
     h = Harness(rclpy_context, '-p', f'model_config:={path}', '-p', 'period:=8.0')
     try:
         got = {n: h.drv.get_parameter(n).value
