@@ -1,9 +1,12 @@
 """Run a study's points on Dask: a local cluster by default, or an existing one.
 
-Every point is one task (``point.evaluate``, which never raises); rows are written as the
-tasks finish, in whatever order, and the final table is sorted by point index. A worker
-that dies mid-task has its task run again elsewhere (Dask's own rescheduling); a task that
-kills its workers repeatedly is recorded as a failed point. ``resume`` skips the points
+A task evaluates a few consecutive points (``point.evaluate_all``; ``point.evaluate`` never
+raises), about ``TASK_STEPS`` time steps of them, so that Dask's cost per task stays a small
+part of the work (a point of 10 simulated s is ~70 ms here, and a task costs its worker
+~5 ms); rows are written as the tasks finish, in whatever order, and the final table is
+sorted by point index. A worker that dies mid-task has its task run again elsewhere (Dask's
+own rescheduling); a task that kills its workers repeatedly is split into one task a point,
+and a point that still does is recorded as failed. ``resume`` skips the points
 already in the table (each must match the spec's value for that index).
 """
 
@@ -22,11 +25,11 @@ from .point import (
     base_values,
     check_paths,
     check_points,
-    evaluate,
+    evaluate_all,
     failed_row,
 )
 from .results import ResultsTable
-from .spec import StudyError, StudySpec, expand
+from .spec import Point, StudyError, StudySpec, expand
 
 
 @dataclass(frozen=True)
@@ -46,13 +49,52 @@ def columns(spec: StudySpec) -> list[str]:
     return ['index', *spec.parameters, *METRICS]
 
 
-def prepare(spec: StudySpec) -> tuple[Any, list[Any]]:
-    """Validate the whole study before anything runs; return (documents, points)."""
+@dataclass(frozen=True)
+class Prepared:
+    """A validated study: its base documents, its points and their time steps."""
+
+    docs: Any
+    points: list[Point]
+    steps: list[int]
+
+
+def prepare(spec: StudySpec) -> Prepared:
+    """Validate the whole study before anything runs."""
     docs = base_documents(spec)
     check_paths(spec, docs)
     points = expand(spec, base_values(spec, docs))
-    check_points(spec, docs, points)
-    return docs, points
+    return Prepared(docs, points, check_points(spec, docs, points))
+
+
+#: Time steps a task aims at: 4 points of 10 simulated s at 1 ms, ~0.3 s of work here.
+TASK_STEPS = 40_000
+
+
+def tasks(points: list[Point], steps: list[int], workers: int,
+          task_steps: int | None = None) -> list[list[Point]]:
+    """Group consecutive points into tasks of about ``task_steps`` steps each.
+
+    Towards the end the tasks get smaller (a task aims at no more than the work left over
+    twice the workers), so that the workers finish together: the last tasks are single
+    points. A task closes at the point that brings it to its aim.
+    """
+    cap = task_steps or TASK_STEPS
+    left = sum(steps)
+    out: list[list[Point]] = []
+    group: list[Point] = []
+    total = 0
+    aim = min(cap, left / (2 * max(workers, 1)))
+    for p, n in zip(points, steps):
+        group.append(p)
+        total += n
+        if total >= aim:
+            out.append(group)
+            left -= total
+            group, total = [], 0
+            aim = min(cap, left / (2 * max(workers, 1)))
+    if group:
+        out.append(group)
+    return out
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -62,18 +104,23 @@ def _same(a: Any, b: Any) -> bool:
         return a == b
 
 
-#: Worker settings of the local cluster. A point is ~70 ms of compiled and Python work in
-#: the worker's task thread; Dask's defaults slowed it by 20-45 % (benchmarks/bench_sweep.py,
-#: one task looping over 24 points: 92 ms a point against 65 ms in a plain process): its
-#: statistical profiler samples every thread every 10 ms, its system and memory monitors
-#: call psutil from the event loop every 0.5 and 0.1 s (GIL hand-overs), and a malloc trim
-#: threshold of 64 KiB returns every freed trace array to the OS. With these, 64-69 ms
-#: against 61-63 ms. Start remote workers with the same (docs/studies.md).
-WORKER_CONFIG = {
+#: Settings of the local cluster: less of Dask's background work, which shares the cores
+#: with the points. By default a worker's statistical profiler samples every thread every
+#: 10 ms, its system and memory monitors call psutil from the event loop every 0.5 and
+#: 0.1 s, a 64 KiB malloc trim threshold returns every freed trace array to the OS, and
+#: every process (scheduler, workers, the client in this one) ticks its event loop monitor
+#: every 20 ms and the scheduler balances work every 100 ms: an idle scheduler and client
+#: took 4-5 % of a core, 1.5-2 % with these. A point on one worker against a plain loop on
+#: the same core (benchmarks/bench_sweep.py): +1.5 and +2.7 % with these, -3.6 and +5.6 %
+#: with Dask's defaults, a difference within this host's noise. Start remote workers with
+#: the same (docs/studies.md).
+CLUSTER_CONFIG = {
     'distributed.worker.profile.enabled': False,
     'distributed.admin.system-monitor.interval': '5s',
     'distributed.worker.memory.monitor-interval': '5s',
     'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': 128 << 20,
+    'distributed.admin.tick.interval': '1s',
+    'distributed.scheduler.work-stealing-interval': '1s',
 }
 
 
@@ -83,7 +130,7 @@ def local_cluster(workers: int | None = None) -> Any:
     from distributed import LocalCluster
 
     n = workers or os.cpu_count() or 1
-    with dask.config.set(WORKER_CONFIG):
+    with dask.config.set(CLUSTER_CONFIG):
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                             dashboard_address=None, silence_logs=logging.ERROR)
 
@@ -101,10 +148,14 @@ def _client(scheduler: str | None, workers: int | None) -> Any:
 
 def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
               workers: int | None = None, resume: bool = False, progress: bool = True,
-              cache_dir: str | None = None,
+              cache_dir: str | None = None, task_steps: int | None = None,
               on_row: Callable[[dict[str, Any]], None] | None = None) -> StudyRun:
-    """Run every point of ``spec`` not yet in ``out``; return what was done."""
-    docs, points = prepare(spec)
+    """Run every point of ``spec`` not yet in ``out``; return what was done.
+
+    ``task_steps``: the time steps a task aims at (default ``TASK_STEPS``; 1: a task a point).
+    """
+    study = prepare(spec)
+    points = study.points
     table = ResultsTable(out, columns(spec), resume)
     by_index = {p.index: p for p in points}
     for row in table.done:
@@ -114,7 +165,7 @@ def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
             raise StudyError(f'{table.out}: point {row["index"]} is not this spec\'s; give '
                              'another --out')
     done = {int(r['index']) for r in table.done}
-    todo = [p for p in points if p.index not in done]
+    todo = [(p, n) for p, n in zip(points, study.steps) if p.index not in done]
     failed = sum(bool(r.get('failed')) for r in table.done)
     n_workers = 0
     try:
@@ -122,7 +173,10 @@ def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
             client = _client(scheduler, workers)
             try:
                 n_workers = len(client.scheduler_info(n_workers=-1)['workers'])
-                failed += _run(client, spec, docs, todo, table, progress, cache_dir, on_row)
+                groups = tasks([p for p, _ in todo], [n for _, n in todo], n_workers,
+                               task_steps)
+                failed += _run(client, spec, study.docs, groups, table, progress, cache_dir,
+                               on_row)
             finally:
                 cluster = getattr(client, 'cluster', None)
                 client.close()
@@ -134,30 +188,41 @@ def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
                     failed=failed, workers=n_workers)
 
 
-def _run(client: Any, spec: StudySpec, docs: Any, todo: list[Any], table: ResultsTable,
-         progress: bool, cache_dir: str | None,
+def _run(client: Any, spec: StudySpec, docs: Any, groups: list[list[Point]],
+         table: ResultsTable, progress: bool, cache_dir: str | None,
          on_row: Callable[[dict[str, Any]], None] | None) -> int:
     from distributed import as_completed
     from tqdm import tqdm
 
     spec_f, docs_f = client.scatter([spec, docs], broadcast=True)
-    futures = {client.submit(evaluate, spec_f, docs_f, p, cache_dir, pure=False): p
-               for p in todo}
+
+    def submit(group: list[Point]) -> Any:
+        fut = client.submit(evaluate_all, spec_f, docs_f, group, cache_dir, pure=False)
+        futures[fut] = group
+        return fut
+
+    futures: dict[Any, list[Point]] = {}
+    pending = as_completed([submit(g) for g in groups])
     failed = 0
-    bar = tqdm(total=len(todo), desc=spec.name, unit='point', disable=not progress,
-               dynamic_ncols=True)
+    bar = tqdm(total=sum(map(len, groups)), desc=spec.name, unit='point',
+               disable=not progress, dynamic_ncols=True)
     try:
-        for fut in as_completed(futures):
-            p = futures[fut]
+        for fut in pending:
+            group = futures.pop(fut)
             try:
-                row = fut.result()
+                rows = fut.result()
             except Exception as exc:  # noqa: BLE001  (a task that kept killing its workers)
-                row = failed_row(p, f'{type(exc).__name__}: {exc}')
-            table.add(row)
-            failed += bool(row['failed'])
-            if on_row is not None:
-                on_row(row)
-            bar.update(1)
+                if len(group) > 1:        # find which point does it: one task a point
+                    for p in group:
+                        pending.add(submit([p]))
+                    continue
+                rows = [failed_row(group[0], f'{type(exc).__name__}: {exc}')]
+            for row in rows:
+                table.add(row)
+                failed += bool(row['failed'])
+                if on_row is not None:
+                    on_row(row)
+            bar.update(len(rows))
             bar.set_postfix(failed=failed, refresh=False)
     finally:
         bar.close()

@@ -116,15 +116,26 @@ def point_config(docs: BaseDocuments, point: Point) -> MotorConfig:
                                actuator_data=actuator)
 
 
-def check_points(spec: StudySpec, docs: BaseDocuments, points: list[Point]) -> None:
-    """Build every point's config before anything runs; StudyError names the first refusal."""
+def check_points(spec: StudySpec, docs: BaseDocuments, points: list[Point]) -> list[int]:
+    """Build every point's config before anything runs; StudyError names the first refusal.
+
+    Return every point's count of time steps (what its run costs).
+    """
+    steps = []
     for p in points:
         try:
-            point_config(docs, p)
+            config = point_config(docs, p)
         except ConfigError as exc:
             values = ', '.join(f'{k} = {v:g}' for k, v in p.values)
             raise StudyError(f'point {p.index} ({values}): the model refuses it: {exc}') \
                 from None
+        steps.append(step_count(spec.duration_of(config.drive.period_s), config.time_step_s))
+    return steps
+
+
+def step_count(duration_s: float, time_step_s: float) -> int:
+    """Return the time steps of a run of ``duration_s``."""
+    return max(1, int(round(duration_s / time_step_s)))
 
 
 def measure(config: MotorConfig, duration_s: float, cache_dir: str | None,
@@ -140,7 +151,7 @@ def measure(config: MotorConfig, duration_s: float, cache_dir: str | None,
         sim = MotorSimulator(config, cache_dir=cache_dir)
     drive = OpenLoopDrive.from_config(config)
     dt = config.time_step_s
-    n = max(1, int(round(duration_s / dt)))
+    n = step_count(duration_s, dt)
     start = sim.state.rotor_angle_rad
     trace = sim.run(drive.series(n, dt), dt)
     net = float(trace['rotor_angle_rad'][-1] - start)
@@ -203,3 +214,9 @@ def evaluate(spec: StudySpec, docs: BaseDocuments, point: Point,
         at = f' (at {Path(last[0].filename).name}:{last[0].lineno})' if last else ''
         row = failed_row(point, f'{type(exc).__name__}: {exc}{at}')
     return row
+
+
+def evaluate_all(spec: StudySpec, docs: BaseDocuments, points: list[Point],
+                 cache_dir: str | None = None) -> list[dict[str, Any]]:
+    """Return the rows of ``points``, evaluated one after the other (one task of a study)."""
+    return [evaluate(spec, docs, p, cache_dir) for p in points]

@@ -43,11 +43,14 @@ def cluster(tmp_path):
                      '127.0.0.1', '--port', '0', '--no-dashboard', '--scheduler-file',
                      str(sched_file)], log)]
     deadline = time.monotonic() + 60.0
-    while not sched_file.exists() and time.monotonic() < deadline:
+    address = None
+    while address is None and time.monotonic() < deadline:
         assert procs[0].poll() is None, (tmp_path / 'dask.log').read_text()[-2000:]
-        time.sleep(0.1)
-    assert sched_file.exists(), 'no scheduler within 60 s'
-    address = json.loads(sched_file.read_text())['address']
+        try:            # the scheduler writes the file: absent, then partly written
+            address = json.loads(sched_file.read_text())['address']
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            time.sleep(0.1)
+    assert address, 'no scheduler within 60 s'
     workers = [_start([sys.executable, '-m', 'distributed.cli.dask_worker', address,
                        '--nthreads', '1', '--nworkers', '1', '--no-dashboard',
                        '--name', f'w{i}'], log) for i in range(2)]

@@ -11,14 +11,14 @@ from ipmc_motor_ros.studies.engine import run_study
 from ipmc_motor_ros.studies.point import METRICS, evaluate
 from ipmc_motor_ros.studies.spec import StudyError, load_spec
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow      # local clusters of worker processes (about 10 s each)
 
 
 def equal(a, b):
     """Whether two table cells are the same number (NaN equal to NaN) or value."""
     if isinstance(a, float) and isinstance(b, float):
         return (math.isnan(a) and math.isnan(b)) or math.isclose(a, b, rel_tol=1e-12)
-    return a == b      # local clusters of worker processes (about 10 s each)
+    return a == b
 
 SPEC = {'name': 'small', 'model_config': 'paper_stepping', 'duration_s': 7.0, 'seed': 5,
         'grid': {'stator.tilt_deg': {'values': [6.0, 6.5]},
@@ -50,7 +50,8 @@ def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path):
             assert equal(x[k], y[k]), k
     # and each row is what a plain call of the point gives
     from ipmc_motor_ros.studies.engine import prepare
-    docs, points = prepare(spec)
+    study = prepare(spec)
+    docs, points = study.docs, study.points
     direct = evaluate(spec, docs, points[3])
     assert all(equal(direct[k], a[3][k]) for k in METRICS)
     # a 14 s period in 7 s makes one stage; the metrics mean what they say
@@ -78,7 +79,8 @@ def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path
     spec = load_spec(spec_path)
     # an interrupted study: two rows in the journal, no Parquet file yet
     from ipmc_motor_ros.studies.engine import columns, prepare
-    docs, points = prepare(spec)
+    study = prepare(spec)
+    docs, points = study.docs, study.points
     table = rs.ResultsTable(out, columns(spec), resume=False)
     for p in points[:2]:
         table.add(evaluate(spec, docs, p))
@@ -118,3 +120,35 @@ def test_start_clear_runs_what_starts_inside_the_rotor(tmp_path):
     from ipmc_motor_ros.model.motor import load_motor_config
     own = math.degrees(load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad)
     assert row['initial_angle_deg'] != pytest.approx(own)      # moved to a clear start
+
+
+def _poisoned(spec, docs, points, cache_dir=None):
+    """``evaluate_all``, except that a task holding point 4 dies (as a killed worker's)."""
+    from ipmc_motor_ros.studies.point import evaluate_all
+    if any(p.index == 4 for p in points):
+        raise RuntimeError('the worker died')
+    return evaluate_all(spec, docs, points, cache_dir)
+
+
+def test_a_task_that_fails_is_split_and_only_its_bad_point_fails(tmp_path, monkeypatch):
+    from distributed import LocalCluster
+
+    from ipmc_motor_ros.studies import engine
+    # 12 points of 1 s on one worker: tasks of 6, 3, 2 and 1 points (half the work left)
+    body = {'name': 'split', 'model_config': 'paper_stepping', 'duration_s': 1.0,
+            'grid': {'drive.period_s': {'start': 7.0, 'stop': 18.0, 'count': 12}}}
+    path = tmp_path / 'split.yaml'
+    path.write_text(yaml.safe_dump(body))
+    spec = load_spec(path)
+    study = engine.prepare(spec)
+    assert [len(g) for g in engine.tasks(study.points, study.steps, 1)] == [6, 3, 2, 1]
+    monkeypatch.setattr(engine, 'evaluate_all', _poisoned)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        run = run_study(spec, tmp_path / 'split.csv', scheduler=cluster.scheduler_address,
+                        progress=False)
+    rows = rs.read_rows(run.out)
+    assert [r['index'] for r in rows] == list(range(12)) and run.failed == 1
+    assert [r['index'] for r in rows if r['failed']] == [4]
+    assert rows[4]['error'] == 'RuntimeError: the worker died'
+    assert all(r['stages_made'] >= 0 for r in rows if not r['failed'])

@@ -53,7 +53,8 @@ def test_scatter_is_about_the_base_value_and_reaches_the_model(tmp_path):
 
 def test_a_list_parameter_sets_every_entry(tmp_path):
     s = sp.load_spec(write(tmp_path, grid={'stator.tilt_deg': {'values': [5.5]}}))
-    docs, points = prepare(s)
+    study = prepare(s)
+    docs, points = study.docs, study.points
     cfg = point_config(docs, points[0])
     assert len(set(cfg.stator.tilt_rad)) == 1 and cfg.stator.tilt_rad[0] == pytest.approx(
         0.0959931, rel=1e-6)
@@ -86,3 +87,23 @@ def test_a_spec_file_that_is_not_yaml(tmp_path, capsys):
     bad.write_text('grid: [unclosed\n')
     assert main(['sweep', str(bad)]) == 2
     assert 'bad.yaml' in capsys.readouterr().err
+
+
+def test_points_are_grouped_into_tasks_of_about_task_steps():
+    from ipmc_motor_ros.studies.engine import TASK_STEPS, tasks
+    from ipmc_motor_ros.studies.spec import Point
+    pts = [Point(i, (('x', float(i)),)) for i in range(10)]
+    # 10 points of 10,000 steps on 1 worker: 4 points (TASK_STEPS) first, then at most half
+    # the work left: 3 of the 6 left, 2 of 3, the last alone; in order, none lost
+    assert TASK_STEPS == 40_000
+    groups = tasks(pts, [10_000] * 10, workers=1)
+    assert [[p.index for p in g] for g in groups] == [[0, 1, 2, 3], [4, 5, 6], [7, 8], [9]]
+    # a long study on 2 workers: TASK_STEPS decides until the last quarter of the work
+    many = [Point(i, ()) for i in range(1000)]
+    sizes = [len(g) for g in tasks(many, [10_000] * 1000, workers=2)]
+    assert sum(sizes) == 1000 and sizes[:240] == [4] * 240 and sizes[-4:] == [1] * 4
+    assert sizes == sorted(sizes, reverse=True)
+    # a point longer than the aim closes its task; tiny studies: a task a point
+    sizes = [len(g) for g in tasks(many[:9], [10_000] * 4 + [90_000] + [10_000] * 4, 1)]
+    assert sizes == [4, 1, 2, 1, 1]
+    assert [[p.index for p in g] for g in tasks(pts[:2], [5, 5], workers=8)] == [[0], [1]]
