@@ -173,7 +173,7 @@ def main() -> None:
     print(f'{n} points of 10 simulated s (paper_stepping); medians over {args.repeats} '
           'interleaved rounds of ratios within a round')
     for label in runs:
-        ms = med(lambda t: t[label, n]) / n * 1e3
+        ms = med(lambda t, k=label: t[k, n]) / n * 1e3
         lo = min(t[label, n] for t in rounds) / n * 1e3
         hi = max(t[label, n] for t in rounds) / n * 1e3
         print(f'{label:<24} {ms:6.1f} ms a point (rounds {lo:.1f}-{hi:.1f})')
@@ -186,9 +186,9 @@ def main() -> None:
           'without the fixed cost of a study run (a 1-point study): '
           f'{med(lambda t: _less_fixed(t, "1 worker", n) / _less_fixed(t, "2 workers", n)):.2f}x')
     for label in [x for x in runs if x.startswith('1 worker')]:
-        total = med(lambda t: t[label, n] / t['plain', n] - 1)
-        fixed = med(lambda t: t[label, 1] - t['plain', 1])
-        per = med(lambda t: (t[label, n] - (t[label, 1] - t['plain', 1])) / t['plain', n] - 1)
+        total = med(lambda t, k=label: t[k, n] / t['plain', n] - 1)
+        fixed = med(lambda t, k=label: t[k, 1] - t['plain', 1])
+        per = med(lambda t, k=label: (t[k, n] - (t[k, 1] - t['plain', 1])) / t['plain', n] - 1)
         print(f'{label} vs the plain loop: {per * 100:+.1f} % a point '
               f'(goal <= 5 %); {total * 100:+.1f} % with the fixed cost of a study run '
               f'({fixed:.2f} s)')

@@ -14,7 +14,7 @@ from typing import Sequence
 
 # Subcommand modules, in the order --help lists them.
 _COMMANDS = (
-    'actuator', 'motor', 'sweep', 'demo', 'bag', 'replay', 'plot',
+    'actuator', 'motor', 'sweep', 'demo', 'bag', 'replay', 'plot', 'urdf',
 )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from pathlib import Path
 
@@ -173,7 +174,7 @@ def run_characterize(args: argparse.Namespace) -> int:
     from ..model.config import load_yaml
     from ..studies.engine import run_study
     from ..studies.plot import pull_out_curve
-    from ..studies.results import read_frame
+    from ..studies.results import journal_path, read_frame
     from ..studies.spec import StudyError, spec_from_mapping, spec_path
 
     data = load_yaml(spec_path('characterize'))
@@ -201,8 +202,11 @@ def run_characterize(args: argparse.Namespace) -> int:
     try:
         spec = spec_from_mapping(data, source='characterize.yaml')
         print(f'characterising {spec.model_config}: study {spec.name} -> {results}')
+        # a rerun into the same directory resumes (a finished table, or a killed run's
+        # journal); a table of another motor or spec is refused
         run_study(spec, results, scheduler=args.scheduler, workers=args.workers,
-                  resume=results.exists(), progress=False, cache_dir=args.cache_dir)
+                  resume=results.exists() or journal_path(results).exists(),
+                  progress=sys.stderr.isatty(), cache_dir=args.cache_dir)
         frame = read_frame(results)
     except StudyError as exc:
         raise CliError(str(exc)) from None

@@ -608,12 +608,18 @@ def mesh_stats(geometry: StripGeometry,
 
 @dataclass(frozen=True)
 class RotorMassProperties:
-    """Volume (m^3), mass (kg) and polar moment of inertia about the rotor axis (kg m^2)."""
+    """Volume (m^3), mass (kg) and polar moment of inertia about the rotor axis (kg m^2).
+
+    ``transverse_inertia_kg_m2``: the moments about the rotor frame's x and y axes through
+    the centre (Ixx, Iyy; what a URDF's inertia tensor needs besides Izz, the polar one),
+    NaN where they were not integrated.
+    """
 
     volume_m3: float
     mass_kg: float
     polar_inertia_kg_m2: float
     stats: Mapping[str, int] = field(default_factory=dict)
+    transverse_inertia_kg_m2: tuple[float, float] = (math.nan, math.nan)
 
 
 def _tooth_section(radius: float, height: float, length: float) -> tuple[float, float]:
@@ -752,10 +758,21 @@ def rotor_mass_properties(geometry: RotorGeometry,
     def r2(w: Any) -> Any:
         return w.x[0] ** 2 + w.x[1] ** 2
 
+    @Functional
+    def about_x(w: Any) -> Any:
+        return w.x[1] ** 2 + w.x[2] ** 2
+
+    @Functional
+    def about_y(w: Any) -> Any:
+        return w.x[0] ** 2 + w.x[2] ** 2
+
+    rho = g.density_kg_m3
     vol = float(one.assemble(basis))
     polar = float(r2.assemble(basis))
     stats = {'nodes': int(mesh.nvertices), 'elements': int(mesh.nelements)}
-    return RotorMassProperties(vol, g.density_kg_m3 * vol, g.density_kg_m3 * polar, stats)
+    return RotorMassProperties(vol, rho * vol, rho * polar, stats,
+                               (rho * float(about_x.assemble(basis)),
+                                rho * float(about_y.assemble(basis))))
 
 
 def as_dict(obj: Any) -> dict[str, Any]:

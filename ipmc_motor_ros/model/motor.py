@@ -117,6 +117,18 @@ class Contact(NamedTuple):
     normal: np.ndarray
 
 
+def strip_mounts(stator: StatorGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Return every strip's clamp point (m) and undeformed axis (unit) in the motor frame.
+
+    Strip k is clamped at ``clamp_radius`` on the ray at its actuator angle and points
+    inwards, turned by its tilt from radial (rows of two arrays of shape (n, 2)).
+    """
+    theta = np.asarray(stator.actuator_angles_rad, dtype=float)
+    ang = theta + math.pi + np.asarray(stator.tilt_rad, dtype=float)
+    clamp = stator.clamp_radius_m * np.column_stack([np.cos(theta), np.sin(theta)])
+    return clamp, np.column_stack([np.cos(ang), np.sin(ang)])
+
+
 class MotorSimulator:
     """The whole motor, stepped deterministically: ``step(dt_s, phase_voltages_v)``.
 
@@ -140,17 +152,8 @@ class MotorSimulator:
             **({'cache_dir': cache_dir} if cache_dir else {}))
         sm = self.strip_model
         self.rotor_mass = rotor_mass_properties(config.rotor)
-        n = self.n_actuators
-        clamp = np.empty((n, 2))
-        e_dir = np.empty((n, 2))
-        n_dir = np.empty((n, 2))
-        rc = config.stator.clamp_radius_m
-        for k, (theta, tilt) in enumerate(zip(config.stator.actuator_angles_rad,
-                                              config.stator.tilt_rad)):
-            clamp[k] = rc * math.cos(theta), rc * math.sin(theta)
-            ang = theta + math.pi + tilt
-            e_dir[k] = math.cos(ang), math.sin(ang)
-            n_dir[k] = e_dir[k, 1], -e_dir[k, 0]
+        clamp, e_dir = strip_mounts(config.stator)
+        n_dir = np.column_stack([e_dir[:, 1], -e_dir[:, 0]])
         geom = config.actuator.geometry
         r = config.rotor
         geo = RotorOutline(

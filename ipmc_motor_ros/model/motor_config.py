@@ -38,7 +38,7 @@ from .limits import (
     TIME_STEP_RANGE_S,
     VOLTAGE_LIMIT_RANGE_V,
 )
-from .reduced import MechanicsParams, load_mechanics
+from .reduced import MechanicsParams, load_mechanics, mechanics_from_mapping
 
 # ---------------------------------------------------------------------------------------
 # Configuration
@@ -231,7 +231,7 @@ def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tup
     return tuple(out)
 
 
-def _resolve(base: Path, name: str) -> Path:
+def resolve_reference(base: Path, name: str) -> Path:
     """Find a referenced YAML next to the referring file, else among the shipped models."""
     p = Path(name).expanduser()
     if p.is_absolute():
@@ -243,11 +243,13 @@ def _resolve(base: Path, name: str) -> Path:
 
 def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
                         source: str = '',
-                        actuator_data: Mapping[str, Any] | None = None) -> MotorConfig:
+                        actuator_data: Mapping[str, Any] | None = None,
+                        mechanics_data: Mapping[str, Any] | None = None) -> MotorConfig:
     """Build a validated :class:`MotorConfig` from a parsed motor YAML mapping.
 
-    ``actuator_data``: the parsed actuator YAML to use instead of the file the motor names
-    (a study varying a Table 1 constant).
+    ``actuator_data``, ``mechanics_data``: the parsed actuator and mechanics YAML to use
+    instead of the files the motor names (a study varying a Table 1 constant, or run on
+    hosts that have not those files at the same paths).
     """
     base = base_dir or models_dir()
     where = Path(source).name or 'motor'
@@ -260,7 +262,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     adata = require_mapping(data, 'actuator', where)
     reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
-    apath = _resolve(base, str(adata.get('config', 'actuator.yaml')))
+    apath = resolve_reference(base, str(adata.get('config', 'actuator.yaml')))
     sample = adata.get('sample')
     if sample is not None:
         sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
@@ -271,8 +273,12 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     mdata = require_mapping(data, 'mechanics', where)
     reject_unknown(mdata, {'config'}, f'{where}.mechanics')
-    mechanics = load_mechanics(_resolve(base, str(mdata.get('config', 'mechanics.yaml'))),
-                               youngs_modulus_pa=actuator.constants.youngs_modulus_pa)
+    mpath = resolve_reference(base, str(mdata.get('config', 'mechanics.yaml')))
+    if mechanics_data is None:
+        mechanics = load_mechanics(mpath, youngs_modulus_pa=actuator.constants.youngs_modulus_pa)
+    else:
+        mechanics = mechanics_from_mapping(mechanics_data, mpath.name,
+                                           actuator.constants.youngs_modulus_pa)
 
     rdata = require_mapping(data, 'rotor', where)
     w = f'{where}.rotor'

@@ -91,8 +91,12 @@ def load_mechanics(path: str | os.PathLike[str] | None = None,
     source: ``actuator.yaml``): pass the actuator's, or the default sample's is read.
     """
     p = Path(path) if path is not None else config_dir() / 'models' / 'mechanics.yaml'
-    data = load_yaml(p)
-    where = p.name
+    return mechanics_from_mapping(load_yaml(p), p.name, youngs_modulus_pa)
+
+
+def mechanics_from_mapping(data: Any, where: str = 'mechanics.yaml',
+                           youngs_modulus_pa: float | None = None) -> MechanicsParams:
+    """Validate a parsed mechanics YAML (see :func:`load_mechanics`)."""
     reject_unknown(data, {'strip', 'model'}, where)
     strip = require_mapping(data, 'strip', where)
     w = f'{where}.strip'

@@ -44,6 +44,13 @@ class StudyRun:
     workers: int
 
 
+def identity(spec: StudySpec, docs: Any) -> dict[str, Any]:
+    """Return what a resumed table must agree on besides its points' values."""
+    return {'name': spec.name, 'documents': docs.identity(), 'duration_s': spec.duration_s,
+            'duration_periods': spec.duration_periods, 'start': spec.start,
+            'seed': spec.seed}
+
+
 def columns(spec: StudySpec) -> list[str]:
     """Return the table's columns: index, the varied parameters, the metrics."""
     return ['index', *spec.parameters, *METRICS]
@@ -156,7 +163,7 @@ def run_study(spec: StudySpec, out: str | Path, *, scheduler: str | None = None,
     """
     study = prepare(spec)
     points = study.points
-    table = ResultsTable(out, columns(spec), resume)
+    table = ResultsTable(out, columns(spec), resume, identity(spec, study.docs))
     by_index = {p.index: p for p in points}
     for row in table.done:
         p = by_index.get(int(row['index']))

@@ -7,6 +7,8 @@ duration from the motor's initial state; the metrics are what a designer compare
 from __future__ import annotations
 
 import copy
+import hashlib
+import json
 import math
 import traceback
 from dataclasses import dataclass
@@ -17,7 +19,12 @@ import numpy as np
 
 from ..model.config import load_yaml
 from ..model.errors import ConfigError
-from ..model.motor_config import MotorConfig, config_from_mapping, motor_config_path
+from ..model.motor_config import (
+    MotorConfig,
+    config_from_mapping,
+    motor_config_path,
+    resolve_reference,
+)
 from .spec import ACTUATOR_CONSTANTS, Point, StudyError, StudySpec
 
 #: The metric columns of a point, in table order (SI units in the names).
@@ -30,23 +37,39 @@ METRICS = ('stages_expected', 'stages_made', 'stages_missed', 'mean_speed_radps'
 
 @dataclass(frozen=True)
 class BaseDocuments:
-    """The parsed YAML a study varies: the motor's and its actuator's."""
+    """The parsed YAML of a study's base motor: the motor's, its actuator's and mechanics'.
+
+    Sent to the workers with the points, so that a worker reads no config file: a remote
+    host needs the package, not the client's files at the client's paths.
+    """
 
     motor: Mapping[str, Any]
     actuator: Mapping[str, Any]
+    mechanics: Mapping[str, Any]
     base_dir: Path
     source: str
 
+    def identity(self) -> str:
+        """Return a digest of the three documents (a resumed study must have the same)."""
+        text = json.dumps([self.motor, self.actuator, self.mechanics], sort_keys=True,
+                          default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
 
 def base_documents(spec: StudySpec) -> BaseDocuments:
-    """Read the study's base motor YAML and the actuator YAML it names."""
-    path = motor_config_path(spec.model_config)
-    motor = load_yaml(path)
-    adata = motor.get('actuator', {}) if isinstance(motor, Mapping) else {}
-    apath = Path(str(adata.get('config', 'actuator.yaml')))
-    if not apath.is_absolute():
-        apath = path.parent / apath
-    return BaseDocuments(motor, load_yaml(apath), path.parent, str(path))
+    """Read the study's base motor YAML and the actuator and mechanics YAML it names."""
+    where = Path(spec.source).name or spec.name
+    try:
+        path = motor_config_path(spec.model_config)
+        motor = load_yaml(path)
+        docs = []
+        for key, default in (('actuator', 'actuator.yaml'), ('mechanics', 'mechanics.yaml')):
+            section = motor.get(key, {}) if isinstance(motor, Mapping) else {}
+            name = section.get('config', default) if isinstance(section, Mapping) else default
+            docs.append(load_yaml(resolve_reference(path.parent, str(name))))
+    except (ConfigError, OSError) as exc:
+        raise StudyError(f'{where}: model_config {spec.model_config!r}: {exc}') from None
+    return BaseDocuments(motor, docs[0], docs[1], path.parent, str(path))
 
 
 def _slot(doc: Any, path: str, keys: list[str], where: str) -> tuple[Any, str]:
@@ -104,16 +127,16 @@ def _set(doc: Any, keys: list[str], value: Any) -> None:
 def point_config(docs: BaseDocuments, point: Point) -> MotorConfig:
     """Return the motor config of ``point`` (ConfigError when the model refuses a value)."""
     motor = copy.deepcopy(dict(docs.motor))
-    actuator = None
+    actuator = docs.actuator
     for path, value in point.values:
         if path.startswith(ACTUATOR_CONSTANTS):
-            if actuator is None:
+            if actuator is docs.actuator:
                 actuator = copy.deepcopy(dict(docs.actuator))
             _set(actuator, ['constants', path[len(ACTUATOR_CONSTANTS):]], value)
         else:
             _set(motor, path.split('.'), value)
     return config_from_mapping(motor, base_dir=docs.base_dir, source=docs.source,
-                               actuator_data=actuator)
+                               actuator_data=actuator, mechanics_data=docs.mechanics)
 
 
 def check_points(spec: StudySpec, docs: BaseDocuments, points: list[Point]) -> list[int]:

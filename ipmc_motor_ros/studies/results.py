@@ -5,6 +5,11 @@ stops). ``.parquet``: rows go to a journal
 beside it (``<out>.partial.jsonl``, one JSON line per point, flushed) and the Parquet file
 is written from it when the study ends or stops; a study killed outright leaves the
 journal, which ``--resume`` reads. Rows are sorted by point index in the final file.
+
+Beside the table, ``<out>.study.json`` records what the study is (its base documents'
+digest, duration, start and seed: ``identity``), so that ``--resume`` refuses a table of
+another study even where the varied values agree. A row cut short by a kill (the last
+line, without its newline) is dropped when the table is resumed.
 """
 
 from __future__ import annotations
@@ -24,6 +29,21 @@ FORMATS = ('.parquet', '.csv')
 def journal_path(out: Path) -> Path:
     """Return the journal of a Parquet results file."""
     return out.with_name(out.name + '.partial.jsonl')
+
+
+def identity_path(out: Path) -> Path:
+    """Return the file recording which study a results table is of."""
+    return out.with_name(out.name + '.study.json')
+
+
+def drop_partial_tail(path: Path) -> None:
+    """Cut a file after its last newline: a row a kill cut short, not glued to the next."""
+    if not path.exists():
+        return
+    with path.open('rb+') as fh:
+        data = fh.read()
+        if data and not data.endswith(b'\n'):
+            fh.truncate(data.rfind(b'\n') + 1)
 
 
 def _format(out: Path) -> str:
@@ -57,7 +77,7 @@ def read_rows(out: str | Path) -> list[dict[str, Any]]:
                 try:
                     rows.append(json.loads(line))
                 except json.JSONDecodeError:
-                    break                # a line cut short by a kill: the rest is lost
+                    break                # the last line, cut short by a kill
     by_index = {int(r['index']): r for r in rows}
     return [by_index[i] for i in sorted(by_index)]
 
@@ -75,7 +95,8 @@ def read_frame(out: str | Path) -> Any:
 class ResultsTable:
     """Rows of one study, written as they come; ``close()`` finishes the file."""
 
-    def __init__(self, out: str | Path, columns: Sequence[str], resume: bool):
+    def __init__(self, out: str | Path, columns: Sequence[str], resume: bool,
+                 identity: dict[str, Any] | None = None):
         self.out = Path(out)
         self.format = _format(self.out)
         self.columns = list(columns)
@@ -83,10 +104,26 @@ class ResultsTable:
         if exists and not resume:
             raise StudyError(f'{self.out} exists: --resume to continue that study, or give '
                              'another --out')
+        ident = identity_path(self.out)
+        if exists and identity is not None:
+            try:
+                recorded = json.loads(ident.read_text())
+            except (OSError, ValueError):
+                raise StudyError(f'{self.out}: no record of its study ({ident.name}); give '
+                                 'another --out') from None
+            diff = sorted(k for k in set(recorded) | set(identity)
+                          if recorded.get(k) != identity.get(k))
+            if diff:
+                raise StudyError(f'{self.out} is another study\'s ({", ".join(diff)} '
+                                 'differ); give another --out')
         try:
             self.out.parent.mkdir(parents=True, exist_ok=True)
+            if identity is not None and not exists:
+                ident.write_text(json.dumps(identity, indent=1, sort_keys=True) + '\n')
         except OSError as exc:
-            raise StudyError(f'cannot create {self.out.parent}: {exc.strerror}') from None
+            raise StudyError(f'cannot write beside {self.out}: {exc.strerror}') from None
+        if exists:
+            drop_partial_tail(self.out if self.format == '.csv' else journal_path(self.out))
         self.done = read_rows(self.out) if exists else []
         if self.done and set(self.done[0]) != set(self.columns):
             raise StudyError(f'{self.out}: its columns are another study\'s; give another '

@@ -151,6 +151,17 @@ def test_rotor_mass_and_inertia_from_mesh(geometry):
     assert mesh_props.mass_kg == pytest.approx(exact.mass_kg, rel=0.01)
     assert mesh_props.polar_inertia_kg_m2 == pytest.approx(exact.polar_inertia_kg_m2, rel=0.01)
     assert mesh_props.stats['elements'] > 0
+    # the transverse moments of an extruded body: Ixx + Iyy = Izz + 2 int rho z^2, and
+    # int rho z^2 = m t^2 / 12 for a uniform thickness t (exact, whatever the section)
+    ixx, iyy = mesh_props.transverse_inertia_kg_m2
+    z2 = mesh_props.mass_kg * geometry.thickness_m ** 2 / 12.0
+    assert ixx + iyy == pytest.approx(mesh_props.polar_inertia_kg_m2 + 2.0 * z2, rel=1e-9)
+    if geometry.n_teeth == 0:       # a hollow cylinder: Ixx = Iyy = m (3 (a^2 + b^2) + t^2) / 12
+        a, b = 0.5 * geometry.inner_diameter_m, 0.5 * geometry.outer_diameter_m
+        m = exact.mass_kg
+        assert ixx == pytest.approx(m * (3 * (a * a + b * b) + geometry.thickness_m ** 2)
+                                    / 12.0, rel=0.01)
+        assert iyy == pytest.approx(ixx, rel=1e-6)
 
 
 def test_rotor_table4_values_and_mesh_orientation():

@@ -15,6 +15,7 @@ import time
 import pytest
 import yaml
 
+from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.studies import results as rs
 from ipmc_motor_ros.studies.engine import run_study
 from ipmc_motor_ros.studies.point import METRICS
@@ -86,13 +87,16 @@ def same(a, b):
             assert equal(x[k], y[k]), (x['index'], k)
 
 
-def test_a_remote_cluster_gives_the_local_results(cluster, tmp_path):
+def test_a_remote_cluster_gives_the_local_results(cluster, tmp_path, capsys):
     address, _ = cluster
     spec = spec_file(tmp_path, 6.0)
-    remote = run_study(spec, tmp_path / 'remote.parquet', scheduler=address, progress=False)
+    remote = tmp_path / 'remote.parquet'
+    assert main(['sweep', str(tmp_path / 'cluster.yaml'), '--scheduler', address,
+                 '--out', str(remote), '--no-progress']) == 0      # as a user runs it
+    assert '10 points (10 run on 2 workers, 0 already done), 0 failed' in \
+        capsys.readouterr().out
     local = run_study(spec, tmp_path / 'local.parquet', workers=1, progress=False)
-    assert remote.workers == 2 and remote.run == 10
-    same(rs.read_rows(remote.out), rs.read_rows(local.out))
+    same(rs.read_rows(remote), rs.read_rows(local.out))
 
 
 def test_a_worker_killed_mid_study(cluster, tmp_path):

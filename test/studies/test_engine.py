@@ -78,10 +78,10 @@ def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path
     out = tmp_path / 'study.parquet'
     spec = load_spec(spec_path)
     # an interrupted study: two rows in the journal, no Parquet file yet
-    from ipmc_motor_ros.studies.engine import columns, prepare
+    from ipmc_motor_ros.studies.engine import columns, identity, prepare
     study = prepare(spec)
     docs, points = study.docs, study.points
-    table = rs.ResultsTable(out, columns(spec), resume=False)
+    table = rs.ResultsTable(out, columns(spec), resume=False, identity=identity(spec, docs))
     for p in points[:2]:
         table.add(evaluate(spec, docs, p))
     table._fh.close()                       # killed: never closed, the journal stays
@@ -94,6 +94,11 @@ def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path
     # the same file for another study: refused
     other = tmp_path / 'other.yaml'
     other.write_text(yaml.safe_dump({**SPEC, 'seed': 6}))
+    rc = main(['sweep', str(other), '--out', str(out), '--resume', '--no-progress'])
+    assert rc == 2 and "is another study's (seed differ)" in capsys.readouterr().err
+    # the same study record but other values at an index: refused too
+    other.write_text(yaml.safe_dump({**SPEC, 'grid': {**SPEC['grid'],
+                                                      'stator.tilt_deg': {'values': [5.0, 6.5]}}}))
     rc = main(['sweep', str(other), '--out', str(out), '--resume', '--no-progress'])
     assert rc == 2 and "is not this spec's" in capsys.readouterr().err
 

@@ -1,0 +1,52 @@
+"""``ipmc-motor urdf [--model NAME] [--prefix P] [--ros2-control] [--out FILE]``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import CliError
+
+
+def _urdf(args: argparse.Namespace) -> int:
+    from ..model.errors import ConfigError
+    from ..model.motor_config import load_motor_config
+    from ..ros.urdf import robot_description
+
+    try:
+        config = load_motor_config(args.model)
+    except (ConfigError, OSError) as exc:
+        raise CliError(str(exc)) from None
+    text = robot_description(config, prefix=args.prefix, ros2_control=args.ros2_control,
+                             joint_commands_topic=args.joint_commands_topic,
+                             joint_states_topic=args.joint_states_topic)
+    if args.out:
+        try:
+            Path(args.out).write_text(text)
+        except OSError as exc:
+            raise CliError(f'--out {args.out}: {exc.strerror or exc}') from None
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``urdf`` subcommand."""
+    p = subparsers.add_parser(
+        'urdf', help='print the motor\'s URDF (its model\'s geometry, mass and inertia)',
+        description='The robot description of a motor config: stator with the strips, '
+                    'rotor on the continuous rotor_joint with the inertia the model '
+                    'integrates; with --ros2-control, a <ros2_control> block for '
+                    'topic_based_ros2_control.')
+    p.add_argument('--model', default='paper_stepping', metavar='NAME',
+                   help='shipped motor config name or YAML path (default: paper_stepping)')
+    p.add_argument('--prefix', default='', help='before every link and joint name')
+    p.add_argument('--ros2-control', action='store_true',
+                   help='add the <ros2_control> block (topic_based_ros2_control)')
+    p.add_argument('--joint-commands-topic', default='joint_commands', metavar='TOPIC',
+                   help="the bridge's command topic: driver_node's (default: joint_commands)")
+    p.add_argument('--joint-states-topic', default='joint_states', metavar='TOPIC',
+                   help="the bridge's state topic: sim_node's (default: joint_states)")
+    p.add_argument('--out', default=None, metavar='FILE', help='write here, not to stdout')
+    p.set_defaults(func=_urdf)

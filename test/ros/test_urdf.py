@@ -1,0 +1,94 @@
+"""The motor's URDF: parsed and validated by yourdfpy, its numbers the model's."""
+
+import io
+import math
+
+import numpy as np
+import pytest
+import yourdfpy
+
+from ipmc_motor_ros.cli import main
+from ipmc_motor_ros.model.fem import rotor_mass_properties
+from ipmc_motor_ros.model.motor import load_motor_config, strip_mounts
+from ipmc_motor_ros.ros.conversions import ROTOR_JOINT
+from ipmc_motor_ros.ros.urdf import TOPIC_BASED_PLUGIN, robot_description
+
+
+def load(text: str) -> yourdfpy.URDF:
+    robot = yourdfpy.URDF.load(io.StringIO(text), build_scene_graph=True,
+                               load_meshes=False)
+    assert robot.validate(), robot.errors
+    return robot
+
+
+@pytest.fixture(scope='module')
+def config():
+    return load_motor_config('paper_stepping')
+
+
+def test_the_urdf_is_valid_and_holds_the_models_rotor(config):
+    robot = load(robot_description(config))
+    assert set(robot.link_map) == {'motor', 'stator', 'rotor'} and robot.base_link == 'motor'
+    joint = robot.joint_map[ROTOR_JOINT]
+    assert joint.type == 'continuous' and (joint.parent, joint.child) == ('motor', 'rotor')
+    assert np.allclose(joint.axis, [0, 0, 1])
+    mass = rotor_mass_properties(config.rotor)
+    inertial = robot.link_map['rotor'].inertial
+    assert inertial.mass == pytest.approx(mass.mass_kg, rel=1e-8)
+    ixx, iyy = mass.transverse_inertia_kg_m2
+    assert np.allclose(np.diag(inertial.inertia), [ixx, iyy, mass.polar_inertia_kg_m2],
+                       rtol=1e-8, atol=0)
+    # the rotor turns with the joint: a tooth visual follows the joint angle
+    robot.update_cfg({ROTOR_JOINT: math.pi / 2})
+    tooth = next(v for v in robot.link_map['rotor'].visuals if v.name == 'tooth_1')
+    at = robot.get_transform('rotor', 'motor') @ tooth.origin
+    assert math.atan2(at[1, 3], at[0, 3]) == pytest.approx(math.pi / 2, abs=1e-9)
+    assert math.hypot(at[0, 3], at[1, 3]) < config.rotor.tooth_tip_radius_m
+
+
+def test_the_strips_stand_where_the_simulator_clamps_them(config):
+    robot = load(robot_description(config))
+    clamps, axes = strip_mounts(config.stator)
+    g = config.actuator.geometry
+    strips = [v for v in robot.link_map['stator'].visuals if v.name.startswith('strip_')]
+    assert len(strips) == config.n_actuators == len(clamps)
+    for v, c, e in zip(strips, clamps, axes):
+        assert np.allclose(v.geometry.box.size, [g.length_m, g.thickness_m, g.width_m])
+        assert np.allclose(v.origin[:2, 3], c + 0.5 * g.length_m * e, atol=1e-12)
+        assert np.allclose(v.origin[:2, 0], e, atol=1e-9)       # its length along the axis
+
+
+def test_sim_nodes_marker_frame_is_the_root_link(config):
+    from ipmc_motor_ros.ros.params import load_defaults
+    from ipmc_motor_ros.sim_node import NODE_NAME, SPECS
+    frame = load_defaults(NODE_NAME, SPECS)['frame_id']
+    assert frame == load(robot_description(config)).base_link
+
+
+def test_ros2_control_block_for_topic_based_ros2_control(config):
+    import xml.etree.ElementTree as ET
+    text = robot_description(config, prefix='m1_', ros2_control=True,
+                             joint_commands_topic='/m1/joint_commands',
+                             joint_states_topic='/m1/joint_states')
+    robot = load(text)
+    assert set(robot.link_map) == {'m1_motor', 'm1_stator', 'm1_rotor'}
+    block = ET.fromstring(text).find('ros2_control')
+    assert block.find('hardware/plugin').text == TOPIC_BASED_PLUGIN
+    params = {p.get('name'): p.text for p in block.findall('hardware/param')}
+    assert params == {'joint_commands_topic': '/m1/joint_commands',
+                      'joint_states_topic': '/m1/joint_states'}
+    joint = block.find('joint')
+    assert joint.get('name') == f'm1_{ROTOR_JOINT}'
+    assert [c.get('name') for c in joint.findall('command_interface')] == ['position',
+                                                                           'velocity']
+
+
+def test_cli_prints_and_writes_it(tmp_path, capsys):
+    assert main(['urdf']) == 0
+    load(capsys.readouterr().out)
+    out = tmp_path / 'motor.urdf'
+    assert main(['urdf', '--ros2-control', '--out', str(out)]) == 0
+    assert '<ros2_control' in out.read_text()
+    assert main(['urdf', '--model', str(tmp_path / 'nope.yaml')]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith('ipmc-motor urdf: error:'), err
