@@ -157,3 +157,42 @@ def test_a_task_that_fails_is_split_and_only_its_bad_point_fails(tmp_path, monke
     assert [r['index'] for r in rows if r['failed']] == [4]
     assert rows[4]['error'] == 'RuntimeError: the worker died'
     assert all(r['stages_made'] >= 0 for r in rows if not r['failed'])
+
+
+def test_a_killed_sweep_resumes_from_its_journal(tmp_path):
+    """The CLI as a user runs it, SIGKILLed mid-study, then --resume: every point, once."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    body = {**SPEC, 'duration_s': 4.0, 'random': {},
+            'grid': {'stator.tilt_deg': {'values': [6.0, 6.5]},
+                     'drive.period_s': {'start': 8.0, 'stop': 16.0, 'count': 6}}}
+    path = tmp_path / 'killed.yaml'
+    path.write_text(yaml.safe_dump(body))
+    out = tmp_path / 'killed.parquet'
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, 'PYTHONPATH': str(root)}
+    cmd = [sys.executable, '-m', 'ipmc_motor_ros.cli', 'sweep', str(path), '--out', str(out),
+           '--workers', '1', '--no-progress']
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
+    journal = rs.journal_path(out)
+    deadline = time.monotonic() + 120.0
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if journal.exists() and journal.read_text().count('\n') >= 2:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, 'the study ended before it could be killed'
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)          # the client, its cluster, its workers
+        proc.wait(30)
+    done = journal.read_text().count('\n')
+    assert 2 <= done < 12 and not out.exists()
+    run = run_study(load_spec(path), out, workers=1, progress=False, resume=True)
+    assert run.skipped == done and run.run == 12 - done and run.failed == 0
+    assert [r['index'] for r in rs.read_rows(out)] == list(range(12))
