@@ -28,4 +28,5 @@
     encoder_velocity_filter: 0.05   # s, time constant of the velocity estimate
     actuator_names: [ipmc_1, ipmc_2, ipmc_3, ipmc_4]   # read-only
     frame_id: motor               # read-only; frame of the markers
+    publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only

@@ -22,7 +22,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
@@ -36,12 +36,13 @@ from .ros.health import sim_health
 from .ros.markers import MotorMarkers
 from .ros.pacing import Pacer, RateCounter
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
-from .ros.qos import MARKERS, RELIABLE_10
+from .ros.qos import LATCHED, MARKERS, RELIABLE_10
 from .ros.runtime import (
     node_usage,
     run_main,
     startup_refusals,
 )
+from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
 
 NODE_NAME = 'sim_node'
@@ -83,7 +84,11 @@ SPECS: tuple[ParamSpec, ...] = (
               'estimate (0 = raw differences)', 's', *lim.ENCODER_FILTER_RANGE_S),
     ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
               read_only=True),
-    ParamSpec('frame_id', 'string', 'frame of the visualization markers', read_only=True),
+    ParamSpec('frame_id', 'string', 'frame of the visualization markers: the URDF\'s root '
+              'link, motor, after robot_state_publisher\'s frame_prefix', read_only=True),
+    ParamSpec('publish_robot_description', 'bool', 'publish the motor\'s URDF on '
+              'robot_description (latched) so RViz shows it from joint_states alone; off '
+              'where robot_state_publisher publishes it', read_only=True),
     ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
@@ -97,6 +102,7 @@ TOPICS = (
      'contact force N'),
     ('pub', 'encoder', 'sensor_msgs/JointState: quantised rotor_joint angle, speed estimate'),
     ('pub', 'visualization', 'visualization_msgs/MarkerArray'),
+    ('pub', 'robot_description', 'std_msgs/String: the URDF (transient local)'),
     ('pub', '/clock', 'rosgraph_msgs/Clock (when real_time_factor != 1)'),
     ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray, 1 Hz'),
     ('sub', 'phase_voltages', 'std_msgs/Float64MultiArray, N values, V'),
@@ -182,6 +188,9 @@ class SimNode(RefusalCounting, Node):
         self._pub_enc = self.create_publisher(JointState, 'encoder', RELIABLE_10)
         self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
                                               MARKERS)
+        self._pub_desc = (self.create_publisher(String, 'robot_description', LATCHED)
+                          if self._p['publish_robot_description'] else None)
+        self._publish_description()
         self._pub_clock = None          # advertised only while it is published
         self._advertise_clock()
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
@@ -245,6 +254,15 @@ class SimNode(RefusalCounting, Node):
                                 noise_counts=float(p['encoder_noise']),
                                 seed=int(p['encoder_seed']),
                                 velocity_filter_s=float(p['encoder_velocity_filter']))
+
+    def _publish_description(self) -> None:
+        """Publish the model's URDF; its joint is joint_states' ``rotor_joint``.
+
+        Unprefixed, as robot_state_publisher takes a description: several motors run it
+        with ``frame_prefix`` (``<ns>/``) and sim_node with ``frame_id`` ``<ns>/motor``.
+        """
+        if self._pub_desc is not None:
+            self._pub_desc.publish(String(data=robot_description(self._sim.config)))
 
     def _advertise_clock(self) -> None:
         """Have a /clock publisher exactly when the simulated time is not the wall clock.
@@ -500,6 +518,7 @@ class SimNode(RefusalCounting, Node):
         if self._pending_sim is not None:
             self._install_model(self._pending_sim)
             self._pending_sim = None
+            self._publish_description()
             self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
         timing = any(merged[k] != self._p[k] for k in
                      ('physics_rate', 'publish_rate', 'real_time_factor'))

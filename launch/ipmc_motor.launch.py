@@ -9,7 +9,9 @@ Both nodes read the package's shipped config/sim_node.yaml and config/driver_nod
 sim_params:=/path/file.yaml / driver_params:=...). The arguments real_time_factor,
 model_config, mode and command override those files only when given. With a real-time
 factor other than 1.0 (argument or file) the sim publishes /clock and the driver (and
-recorder) get use_sim_time:=true.
+recorder) get use_sim_time:=true. Where robot_state_publisher is installed it starts too
+(robot_state_publisher:=auto) with the model's URDF (frame_prefix <namespace>/), and
+publishes robot_description in the sim's stead.
 """
 
 import os
@@ -27,18 +29,27 @@ PACKAGE = 'ipmc_motor_ros'
 
 def _nodes(context, *args, **kwargs):
     """Build the node actions once the launch arguments are known."""
-    from ipmc_motor_ros.ros.launch_args import node_overrides
+    from ament_index_python.packages import get_packages_with_prefixes
+
+    from ipmc_motor_ros.ros.launch_args import node_overrides, state_publisher
 
     def arg(name):
         return LaunchConfiguration(name).perform(context)
 
     ns = arg('namespace')
-    over = node_overrides({name: arg(name) for name in (
-        'real_time_factor', 'model_config', 'mode', 'command', 'sim_params', 'output')})
+    given = {name: arg(name) for name in (
+        'real_time_factor', 'model_config', 'mode', 'command', 'sim_params', 'output',
+        'robot_state_publisher')}
+    rsp = state_publisher(given, ns, 'robot_state_publisher' in get_packages_with_prefixes())
+    over = node_overrides({**given, 'namespace': ns,
+                           'state_publisher': 'started' if rsp else ''})
     sim_params = [arg('sim_params'), over['sim_node']]
     driver_params = [arg('driver_params'), over['driver_node']]
     recorder_params = [over['recorder_node']]
-    return [
+    extra = [] if rsp is None else [
+        Node(package='robot_state_publisher', executable='robot_state_publisher',
+             name='robot_state_publisher', namespace=ns, parameters=[rsp], output='screen')]
+    return extra + [
         Node(package=PACKAGE, executable='sim_node', name='sim_node', namespace=ns,
              parameters=sim_params, output='screen', emulate_tty=True),
         Node(package=PACKAGE, executable='driver_node', name='driver_node', namespace=ns,
@@ -72,6 +83,9 @@ def generate_launch_description():
                               description='driver_node parameter file'),
         DeclareLaunchArgument('record', default_value='false',
                               description='true: also start recorder_node (MCAP bag)'),
+        DeclareLaunchArgument('robot_state_publisher', default_value='auto',
+                              description='auto: start it with the motor\'s URDF when it is '
+                                          'installed; true; false'),
         DeclareLaunchArgument('output', default_value='',
                               description="recorder bag directory ('' = runs/<timestamp>)"),
         OpaqueFunction(function=_nodes),

@@ -23,11 +23,45 @@ def sim_real_time_factor(rtf_arg: str, sim_params_file: str) -> float:
     return float(read_parameter_file('sim_node')[1]['real_time_factor'])   # shipped
 
 
+def sim_model_config(model_arg: str, sim_params_file: str) -> str:
+    """Return the sim's motor model: the argument, else its parameter file's, else shipped."""
+    if model_arg:
+        return model_arg
+    _, params = read_parameter_file('sim_node', sim_params_file)
+    if 'model_config' in params:
+        return str(params['model_config'])
+    return str(read_parameter_file('sim_node')[1]['model_config'])
+
+
+def state_publisher(args: Mapping[str, str], namespace: str,
+                    installed: bool) -> dict[str, Any] | None:
+    """Return robot_state_publisher's parameters, or None when it is not to start.
+
+    ``args['robot_state_publisher']``: ``auto`` (start it when ``installed``), ``true``,
+    ``false``. It gets the sim's model's URDF, ``frame_prefix`` ``<ns>/`` under a namespace
+    and the sim's time base.
+    """
+    from ..model.motor_config import load_motor_config
+    from .urdf import robot_description
+
+    want = args.get('robot_state_publisher', 'auto') or 'auto'
+    if want not in ('auto', 'true', 'false'):
+        raise ValueError(f'robot_state_publisher:={want}: give auto, true or false')
+    if want == 'false' or (want == 'auto' and not installed):
+        return None
+    model = sim_model_config(args.get('model_config', ''), args['sim_params'])
+    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
+    ns = namespace.strip('/')
+    return {'robot_description': robot_description(load_motor_config(model)),
+            'frame_prefix': f'{ns}/' if ns else '', 'use_sim_time': rtf != 1.0}
+
+
 def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
     """Return ``{node: {parameter: value}}`` for the launch arguments ``args``.
 
     ``args`` holds the launch arguments as strings: real_time_factor, model_config, mode,
-    command, sim_params, output ('' = not given).
+    command, sim_params, output, namespace ('' = not given), and ``state_publisher`` =
+    ``started`` when robot_state_publisher runs beside the sim.
     """
     rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
     sim_time = rtf != 1.0
@@ -43,4 +77,10 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
             driver[name] = args[name]
     if args.get('output'):
         recorder['output'] = args['output']
+    ns = args.get('namespace', '').strip('/')
+    if args.get('state_publisher') == 'started':
+        # it publishes the description; the markers go on its prefixed root frame
+        sim['publish_robot_description'] = False
+        if ns:
+            sim['frame_id'] = f'{ns}/motor'
     return {'sim_node': sim, 'driver_node': driver, 'recorder_node': recorder}

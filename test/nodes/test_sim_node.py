@@ -299,3 +299,23 @@ def test_a_shipped_style_params_file_applies_under_a_namespace(rclpy_context, tm
         assert node.get_parameter('publish_rate').value == 50.0
     finally:
         node.destroy_node()
+
+
+def test_robot_description_is_latched_and_matches_joint_states_and_markers(harness):
+    import io
+
+    import yourdfpy
+    from std_msgs.msg import String
+
+    from ipmc_motor_ros.ros.qos import LATCHED
+    got = []
+    # a late subscriber (transient local) still gets the one message
+    harness.until(lambda: harness.got['joint_states'], 10.0, 'joint_states')
+    harness.probe.create_subscription(String, 'robot_description', got.append, LATCHED)
+    harness.until(lambda: got, 10.0, 'robot_description')
+    robot = yourdfpy.URDF.load(io.StringIO(got[0].data), load_meshes=False)
+    assert robot.validate()
+    assert set(harness.got['joint_states'][-1].name) <= set(robot.actuated_joint_names)
+    markers = harness.got['visualization']
+    harness.until(lambda: markers, 10.0, 'markers')
+    assert {m.header.frame_id for m in markers[-1].markers} == {robot.base_link}

@@ -38,3 +38,36 @@ def test_a_users_sim_file_decides_the_clock(tmp_path):
     # a user file without it: the shipped default (wall clock)
     user.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
     assert node_overrides(args(sim_params=str(user)))['driver_node'] == {'use_sim_time': False}
+
+
+def test_robot_state_publisher_gets_the_sims_models_urdf(tmp_path):
+    import io
+
+    import pytest
+    import yourdfpy
+
+    from ipmc_motor_ros.model.fem import rotor_mass_properties
+    from ipmc_motor_ros.model.motor import load_motor_config
+    from ipmc_motor_ros.ros.launch_args import state_publisher
+    assert state_publisher(args(), 'motor1', installed=False) is None        # auto
+    assert state_publisher(args(robot_state_publisher='false'), '', installed=True) is None
+    rsp = state_publisher(args(model_config='paper_literal', real_time_factor='5'),
+                          '/motor1', installed=True)
+    assert rsp['frame_prefix'] == 'motor1/' and rsp['use_sim_time'] is True
+    robot = yourdfpy.URDF.load(io.StringIO(rsp['robot_description']), load_meshes=False)
+    mass = rotor_mass_properties(load_motor_config('paper_literal').rotor).mass_kg
+    assert robot.link_map['rotor'].inertial.mass == pytest.approx(mass, rel=1e-8)
+    # the model from the user's sim file when no argument names one
+    user = tmp_path / 'sim.yaml'
+    user.write_text('/**/sim_node:\n  ros__parameters:\n    model_config: paper_literal\n')
+    rsp2 = state_publisher(args(sim_params=str(user), robot_state_publisher='true'), '',
+                           installed=False)
+    assert rsp2['robot_description'] == state_publisher(
+        args(model_config='paper_literal'), '', installed=True)['robot_description']
+    assert rsp2['frame_prefix'] == '' and rsp2['use_sim_time'] is False
+    with pytest.raises(ValueError, match='auto, true or false'):
+        state_publisher(args(robot_state_publisher='maybe'), '', installed=True)
+    # beside it the sim does not publish the description, its markers on the prefixed root
+    over = node_overrides(args(namespace='motor1', state_publisher='started'))
+    assert over['sim_node'] == {'publish_robot_description': False,
+                                'frame_id': 'motor1/motor'}
