@@ -22,11 +22,14 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool
+from trajectory_msgs.msg import JointTrajectory
 
 from .model import drive as dr
 from .model import limits as lim
 from .model.errors import ModelError
 from .model.motor import ClosedLoopGains, load_motor_config
+from .model.trajectory import TrajectoryError
+from .model.trajectory import check as check_trajectory
 from .ros import conversions as conv
 from .ros.health import drive_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
@@ -117,6 +120,12 @@ TOPICS = (
     ('sub', 'velocity_command', 'std_msgs/Float64, rad/s'),
     ('sub', 'position_command', 'std_msgs/Float64, rad'),
     ('sub', 'encoder', 'sensor_msgs/JointState (closed_loop)'),
+    ('sub', 'joint_commands', 'sensor_msgs/JointState: rotor_joint position (rad) or '
+     'velocity (rad/s), as command says (topic_based_ros2_control)'),
+    ('sub', 'joint_trajectory', 'trajectory_msgs/JointTrajectory for rotor_joint '
+     '(closed_loop, command position)'),
+    ('pub', '~/tracking_error', 'std_msgs/Float64: trajectory reference - encoder, rad, '
+     'every control tick while following'),
 )
 SERVICES = (
     ('~/enable', 'std_srvs/SetBool', 'false: 0 V (the open-loop phase stops); true: drive'),
@@ -162,6 +171,7 @@ class DriverNode(RefusalCounting, Node):
         self._ticks_read = (0, time.monotonic())
         self._t0: float | None = None
         self._last_u = np.zeros(self._n)
+        self._following = False
 
         self._pub = self.create_publisher(Float64MultiArray, 'phase_voltages', RELIABLE_10)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
@@ -171,6 +181,11 @@ class DriverNode(RefusalCounting, Node):
         self.create_subscription(Float64, 'position_command', self._on_position,
                                  RELIABLE_10)
         self.create_subscription(JointState, 'encoder', self._on_encoder, RELIABLE_10)
+        self.create_subscription(JointState, 'joint_commands', self._on_joint_command,
+                                 RELIABLE_10)
+        self.create_subscription(JointTrajectory, 'joint_trajectory', self._on_trajectory,
+                                 RELIABLE_10)
+        self._pub_err = self.create_publisher(Float64, '~/tracking_error', RELIABLE_10)
         self.create_service(SetBool, '~/enable', self._on_enable)
         self._timer = None
         self._restart_timer()
@@ -235,6 +250,47 @@ class DriverNode(RefusalCounting, Node):
             return self._reject(chk, 'position_command')
         self._warn(self._drive.set_position(chk.value))
 
+    def _on_joint_command(self, msg: Any) -> None:
+        command = self._p['command']
+        chk = conv.joint_command_from_msg(msg, command)
+        if chk.ok:
+            name, limit = (('position', self._p['max_position']) if command == 'position'
+                           else ('velocity', self._p['max_speed']))
+            chk = conv.scalar_from_msg(Float64(data=chk.value), f'joint_commands {name}',
+                                       -limit, limit)
+        if not chk.ok:
+            return self._reject(chk, 'joint_commands')
+        self._warn(self._drive.set_position(chk.value) if command == 'position'
+                   else self._drive.set_velocity(chk.value))
+
+    def _on_trajectory(self, msg: Any) -> None:
+        chk = conv.trajectory_from_msg(msg)
+        if chk.ok:
+            if self._drive.encoder is None:
+                chk = conv.Checked(reason='no encoder reading yet (the trajectory starts '
+                                   'where the rotor is)', kind='trajectory')
+            else:
+                try:
+                    traj = check_trajectory(*chk.value, start_rad=self._drive.encoder[0],
+                                            max_speed_radps=self._p['max_speed'])
+                    self._drive.follow(traj, self._drive_time())
+                except TrajectoryError as exc:
+                    chk = conv.Checked(reason=str(exc), kind='trajectory')
+        if not chk.ok:
+            self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
+            self._last_rejection = chk.reason
+            self.get_logger().warn(f'joint_trajectory refused: {chk.reason}')
+            return
+        self._following = True
+        self.get_logger().info(f'following a trajectory of {len(traj.times_s)} points, '
+                               f'{traj.duration_s:g} s, to {traj.positions_rad[-1]:.4g} rad')
+
+    def _drive_time(self) -> float:
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if self._t0 is None:
+            self._t0 = now
+        return now - self._t0
+
     def _on_encoder(self, msg: Any) -> None:
         chk = conv.encoder_from_msg(msg)
         if not chk.ok:
@@ -244,13 +300,11 @@ class DriverNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ output
     def _on_control(self) -> None:
-        now = self.get_clock().now().nanoseconds * 1e-9
-        if self._t0 is None:
-            self._t0 = now
+        t = self._drive_time()
         age = None if self._encoder_wall is None else time.monotonic() - self._encoder_wall
         before = self._drive.state
         try:
-            u = self._drive.voltages(now - self._t0, age)
+            u = self._drive.voltages(t, age)
             law_saturated = self._drive.saturated
         except ModelError as exc:
             self.get_logger().error(f'drive law failed: {exc}', throttle_duration_sec=1.0)
@@ -268,6 +322,15 @@ class DriverNode(RefusalCounting, Node):
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))
         self._ticks += 1
+        if self._following:
+            self._pub_err.publish(Float64(data=float(self._drive.tracking_error_rad)))
+            if self._drive.trajectory is None:
+                self._following = False
+                tr = self._drive.tracking
+                self.get_logger().info(
+                    f'trajectory done: tracking error RMS {tr.rms_rad:.4g} rad, max '
+                    f'{tr.max_abs_rad:.4g} rad, last {tr.last_rad:.4g} rad; holding '
+                    f'{self._drive.position_command:.4g} rad')
 
     def on_shutdown(self) -> None:
         """Publish 0 V once (called by main before the node is destroyed)."""
@@ -299,6 +362,9 @@ class DriverNode(RefusalCounting, Node):
             'velocity_command_radps': _or_none(d.speed_command),
             'position_command_rad': _or_none(d.position_command),
             'open_loop_angle_rad': d.open_loop_angle(),
+            'trajectory': 'following' if d.trajectory is not None else 'none',
+            'tracking_error_rms_rad': d.tracking.rms_rad,
+            'tracking_error_max_rad': d.tracking.max_abs_rad,
             'encoder_age_s': (now - self._encoder_wall) if self._encoder_wall else -1.0,
             'voltage_saturated': self._saturated,
             'saturated_ticks': self._saturated_ticks,

@@ -40,6 +40,7 @@ from .limits import (
     VOLTAGE_LIMIT_RANGE_V,
 )
 from .motor import ClosedLoopGains, MotorConfig
+from .trajectory import TrackingStats, Trajectory, TrajectoryError
 
 
 def _finite(name: str, value: float, low: float | None = None,
@@ -301,6 +302,12 @@ class ClosedLoopDrive:
         self._velocity = 0.0
         self._ref_time = None
 
+    def set_reference(self, angle_rad: float, speed_radps: float) -> None:
+        """Follow a moving reference (position mode); its speed is the D term's feed-forward."""
+        self._target = _finite('position reference', angle_rad, -1e6, 1e6)
+        v = _finite('reference speed', speed_radps, -1e3, 1e3)
+        self._velocity = min(max(v, 0.0), self.max_speed_radps)
+
     def set_velocity_target(self, speed_radps: float) -> None:
         """Turn at ``speed_radps`` (forward only; clamped to ``max_speed_radps``)."""
         v = _finite('velocity target', speed_radps, -1e3, 1e3)
@@ -419,6 +426,10 @@ class MotorDrive:
         self.speed_command: float | None = None
         self.position_command: float | None = None
         self.encoder: tuple[float, float] | None = None   # (angle rad, speed rad/s)
+        self.trajectory: Trajectory | None = None          # being followed
+        self.tracking = TrackingStats()     # of the trajectory followed or last followed
+        self.tracking_error_rad = math.nan  # reference - encoder at the last tick
+        self._traj_t0 = 0.0
         self._phase = OpenLoopPhase(settings.period_s, config.stage_angle_rad)
         self._closed = self._build_closed()
         self._closed_ready = False
@@ -449,13 +460,29 @@ class MotorDrive:
             self._closed_ready = False      # restarts at the next encoder reading
         return self._apply_command()
 
+    def follow(self, trajectory: Trajectory, t_s: float) -> None:
+        """Follow ``trajectory`` from drive time ``t_s`` (closed loop, position command).
+
+        Raise :class:`TrajectoryError` in another mode. A new command or trajectory ends
+        it; at its end the last point is held (it becomes the position command).
+        """
+        s = self.settings
+        if s.mode != 'closed_loop' or s.command != 'position':
+            raise TrajectoryError(f'a trajectory needs mode closed_loop and command position '
+                                  f'(the drive is {s.mode}, {s.command})')
+        self.trajectory = trajectory
+        self._traj_t0 = float(t_s)
+        self.tracking = TrackingStats()
+
     def set_velocity(self, speed_radps: float) -> str:
         """Take a velocity command (rad/s); return a warning or ''."""
+        self.trajectory = None
         self.speed_command = float(speed_radps)
         return self._apply_command() if self.settings.command == 'velocity' else ''
 
     def set_position(self, angle_rad: float) -> str:
         """Take a position command (rad); return a warning or ''."""
+        self.trajectory = None
         self.position_command = float(angle_rad)
         return self._apply_command() if self.settings.command == 'position' else ''
 
@@ -489,6 +516,17 @@ class MotorDrive:
             self._closed_ready = True
             self._apply_command()
         self.state = 'running'
+        traj = self.trajectory
+        if traj is not None:
+            ref, speed = traj.sample(t_s - self._traj_t0)
+            self._closed.set_reference(ref, speed)
+            self.tracking_error_rad = ref - self.encoder[0]
+            self.tracking.add(self.tracking_error_rad)
+            self.state = 'following trajectory'
+            if t_s - self._traj_t0 >= traj.duration_s:       # done: hold the last point
+                self.trajectory = None
+                self.position_command = traj.positions_rad[-1]
+                self._closed.set_position_target(self.position_command)
         return np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
 
     @property

@@ -207,6 +207,55 @@ def encoder_from_msg(msg: JointState, joint_name: str = ROTOR_JOINT) -> Checked:
     return Checked(value=(pos, vel))
 
 
+def joint_command_from_msg(msg: JointState, command: str,
+                           joint_name: str = ROTOR_JOINT) -> Checked:
+    """Return the ``command`` (position rad or velocity rad/s) of ``joint_name``.
+
+    The topic_based_ros2_control convention: a JointState naming the joints with the
+    commanded interface's array filled (position or velocity).
+    """
+    try:
+        i = list(msg.name).index(joint_name)
+    except ValueError:
+        return Checked(reason=f'joint command has no joint {joint_name!r} '
+                       f'(names: {list(msg.name)})', kind='name')
+    values = msg.position if command == 'position' else msg.velocity
+    if len(values) <= i:
+        return Checked(reason=f'joint command has no {command} for {joint_name!r} (the '
+                       f'drive takes {command} commands: its command parameter)',
+                       kind='interface')
+    v = float(values[i])
+    if not math.isfinite(v):
+        return Checked(reason=f'joint command {command} is {v!r}; a finite value is '
+                       'required', kind='nonfinite')
+    return Checked(value=v)
+
+
+def trajectory_from_msg(msg: Any, joint_name: str = ROTOR_JOINT) -> Checked:
+    """Return ``(times_s, positions_rad, velocities_radps or None)`` from a trajectory.
+
+    Of ``joint_name`` in a trajectory_msgs/JointTrajectory: its points' time_from_start,
+    positions and (all or none) velocities.
+    """
+    try:
+        i = list(msg.joint_names).index(joint_name)
+    except ValueError:
+        return Checked(reason=f'trajectory has no joint {joint_name!r} '
+                       f'(joint_names: {list(msg.joint_names)})', kind='name')
+    times, pos, vel = [], [], []
+    for k, pt in enumerate(msg.points):
+        if len(pt.positions) <= i:
+            return Checked(reason=f'trajectory point {k} has no position for '
+                           f'{joint_name!r}', kind='length')
+        times.append(pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec)
+        pos.append(float(pt.positions[i]))
+        vel.append(float(pt.velocities[i]) if len(pt.velocities) > i else None)
+    if any(v is None for v in vel) and not all(v is None for v in vel):
+        return Checked(reason='trajectory: velocities on some points and not others',
+                       kind='length')
+    return Checked(value=(times, pos, None if not vel or vel[0] is None else vel))
+
+
 def clamp_voltages(values: np.ndarray, limit_v: float) -> tuple[np.ndarray, bool]:
     """Clamp to [-limit_v, limit_v]; return the clamped array and whether any value was cut."""
     clipped = np.clip(values, -limit_v, limit_v)

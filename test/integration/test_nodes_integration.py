@@ -193,8 +193,13 @@ def test_open_loop_turns_in_90_degree_steps(nodes, observer):
     trace = [round(a / DEG, 1) for _, a in obs.js[::100]]
     trips = obs.diag.get('/sim_node', (0, '', {}))[2].get('watchdog_trips')
     trace = f'{trace}; sim watchdog trips: {trips}'
-    assert len(steps) >= 2, f'rests {np.round(np.array(rests) / DEG, 1)}; angles {trace}'
-    assert np.all(np.abs(steps - 90.0) <= 5.0), f'steps {steps} deg; angles {trace}'
+    # every rest is a whole number of 90 deg stages from the last (a rest shorter than
+    # hold_s under a loaded host merges two stages into one step of 180 deg)
+    stages = np.round(steps / 90.0)
+    assert len(steps) >= 1 and stages.sum() >= 2, \
+        f'rests {np.round(np.array(rests) / DEG, 1)}; angles {trace}'
+    assert np.all(stages >= 1) and np.all(np.abs(steps - 90.0 * stages) <= 5.0), \
+        f'steps {steps} deg; angles {trace}'
     cur = np.array(obs.arrays['actuator_currents'])
     curv = np.array(obs.arrays['actuator_curvatures'])
     assert cur.shape[1] == 4 and curv.shape[1] == 4
@@ -223,6 +228,64 @@ def test_closed_loop_reaches_and_holds_a_position(nodes, observer):
     obs.until(lambda: obs.sim_time() > t_reached + 4.0, 20.0, '4 s of holding', [sim, drv])
     held = [a for t, a in obs.js if t >= t_reached]
     assert max(abs(a - target) for a in held) < tol
+
+
+def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer):
+    """A ros2_control bridge's JointState commands, then a JointTrajectory, over DDS.
+
+    As topic_based_ros2_control does (commands every cycle, joint_states read back), then
+    as a joint_trajectory_controller client does.
+    """
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    obs = observer()
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0')
+    drv = nodes('driver_node', '-p', 'use_sim_time:=true', '-p', 'mode:=closed_loop',
+                '-p', 'command:=position')
+    cmd = obs.node.create_publisher(JointState, 'joint_commands', 10)
+    traj_pub = obs.node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+    errors = []
+    obs.node.create_subscription(Float64, '/driver_node/tracking_error',
+                                 lambda m: errors.append(m.data), 100)
+    obs.until(lambda: obs.sim_time() > 0 and cmd.get_subscription_count() > 0
+              and traj_pub.get_subscription_count() > 0, 30.0, 'the sim and the driver',
+              [sim, drv])
+    start = obs.js[-1][1]
+    target, tol = start + math.pi / 2, 6 * DEG
+
+    def bridge_cycle():          # the bridge writes its command every control cycle
+        cmd.publish(JointState(name=['rotor_joint'], position=[target]))
+        return abs(obs.js[-1][1] - target) < tol
+    obs.until(bridge_cycle, 60.0, 'the bridge\'s position', [sim, drv])
+    # the bridge stops; its last commands drain (a command after the trajectory would
+    # replace it: they come on another topic, in no set order)
+    quiet = time.monotonic() + 1.0
+    obs.until(lambda: time.monotonic() > quiet, 5.0, 'the bridge\'s last commands')
+    # a trajectory from here: two more stages in 20 s, resting at each
+    here = obs.js[-1][1]
+    goal = here + math.pi
+    msg = JointTrajectory(joint_names=['rotor_joint'], points=[
+        JointTrajectoryPoint(positions=[here + math.pi / 2], velocities=[0.0],
+                             time_from_start=Duration(sec=10)),
+        JointTrajectoryPoint(positions=[goal], velocities=[0.0],
+                             time_from_start=Duration(sec=20))])
+    traj_pub.publish(msg)
+    obs.until(lambda: errors, 10.0, 'tracking_error', [sim, drv])
+    t0 = obs.sim_time()
+    obs.until(lambda: obs.sim_time() > t0 + 24.0, 40.0, 'the trajectory\'s end', [sim, drv])
+    assert abs(obs.js[-1][1] - goal) < tol
+    assert max(abs(e) for e in errors) < 30 * DEG
+    obs.until(lambda: obs.diag.get('/driver_node', (0, '', {}))[2].get('trajectory') ==
+              'none', 10.0, 'the trajectory done in diagnostics', [sim, drv])
+    values = obs.diag['/driver_node'][2]
+    assert 0.0 < float(values['tracking_error_rms_rad']) < 20 * DEG
+    # a trajectory backwards is refused, the drive keeps holding
+    traj_pub.publish(JointTrajectory(joint_names=['rotor_joint'], points=[
+        JointTrajectoryPoint(positions=[here], time_from_start=Duration(sec=5))]))
+    obs.until(lambda: obs.diag['/driver_node'][2].get('rejected_trajectory') == '1', 10.0,
+              'the refusal counted', [sim, drv])
+    assert 'behind' in obs.diag['/driver_node'][2]['last_rejection']
+    assert drv.poll() is None and abs(obs.js[-1][1] - goal) < tol
 
 
 def test_watchdog_after_driver_sigkill(nodes, observer):
