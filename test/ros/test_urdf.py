@@ -92,3 +92,22 @@ def test_cli_prints_and_writes_it(tmp_path, capsys):
     assert main(['urdf', '--model', str(tmp_path / 'nope.yaml')]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('ipmc-motor urdf: error:'), err
+
+
+def test_the_shipped_controllers_fit_the_ros2_control_block(config):
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    import yaml
+    path = Path(__file__).resolve().parents[2] / 'config' / 'ros2_control' / 'controllers.yaml'
+    ctl = yaml.safe_load(path.read_text())
+    types = {k: v['type'] for k, v in ctl['controller_manager']['ros__parameters'].items()
+             if isinstance(v, dict)}
+    assert types['rotor_trajectory_controller'].startswith('joint_trajectory_controller/')
+    jtc = ctl['rotor_trajectory_controller']['ros__parameters']
+    joint = ET.fromstring(robot_description(config, ros2_control=True)).find(
+        'ros2_control/joint')
+    assert jtc['joints'] == [joint.get('name')] == [ROTOR_JOINT]
+    offered = {c.get('name') for c in joint.findall('command_interface')}
+    states = {c.get('name') for c in joint.findall('state_interface')}
+    assert set(jtc['command_interfaces']) <= offered and set(jtc['state_interfaces']) <= states
