@@ -35,6 +35,8 @@ setup(
             'ipmc-motor = ipmc_motor_ros.cli:main',
             'sim_node = ipmc_motor_ros.sim_node:main',
             'driver_node = ipmc_motor_ros.driver_node:main',
+            'sim_lifecycle_node = ipmc_motor_ros.sim_lifecycle_node:main',
+            'driver_lifecycle_node = ipmc_motor_ros.driver_lifecycle_node:main',
             'recorder_node = ipmc_motor_ros.recorder_node:main',
             'replay_node = ipmc_motor_ros.replay_node:main',
         ],

@@ -140,13 +140,20 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     return '', ()
 
 
-
-
 class DriverNode(RefusalCounting, Node):
     """A MotorDrive on the ROS graph: phase_voltages at control_rate, enable, 0 V on exit."""
 
+    #: A managed (lifecycle) subclass builds in ``on_configure`` instead (ros/lifecycle.py).
+    MANAGED = False
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        self._active = True
+        if not self.MANAGED:
+            self._build()
+
+    def _build(self) -> None:
+        """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
         decl = declare_all(self, SPECS, self._defaults, cross_check,
@@ -299,8 +306,26 @@ class DriverNode(RefusalCounting, Node):
         self._encoder_wall = time.monotonic()
 
     # ------------------------------------------------------------------ output
+    def set_active(self, active: bool) -> None:
+        """Drive (True), or publish 0 V once and then nothing (False: a managed node).
+
+        The sim keeps its last good command, 0 V. While inactive the drive's time runs on
+        and the open-loop phase is held.
+        """
+        if not active and self._active:
+            self._enabled_when_active = self._drive.enabled
+            self._drive.enabled = False
+            self.publish_zero()
+        elif active and not self._active:
+            self._drive.enabled = getattr(self, '_enabled_when_active',
+                                          bool(self._p['start_enabled']))
+        self._active = bool(active)
+
     def _on_control(self) -> None:
         t = self._drive_time()
+        if not self._active:                 # inactive: the phase held, nothing published
+            self._drive.voltages(t)
+            return
         age = None if self._encoder_wall is None else time.monotonic() - self._encoder_wall
         before = self._drive.state
         try:
@@ -332,13 +357,17 @@ class DriverNode(RefusalCounting, Node):
                     f'{tr.max_abs_rad:.4g} rad, last {tr.last_rad:.4g} rad; holding '
                     f'{self._drive.position_command:.4g} rad')
 
-    def on_shutdown(self) -> None:
-        """Publish 0 V once (called by main before the node is destroyed)."""
+    def on_exit(self) -> None:
+        """At process exit (spin_node): 0 V once, before the node is destroyed."""
+        self.publish_zero()
+
+    def publish_zero(self) -> None:
+        """Publish 0 V once and wait (bounded) until the subscribers have it."""
         self._pub.publish(conv.actuator_array(np.zeros(self._n), self._n))
         # reliable: wait (bounded) until the subscribers have it, the process exits next
         from rclpy.duration import Duration
         acked = self._pub.wait_for_all_acked(Duration(seconds=1.0))
-        self.get_logger().info('shutdown: published 0 V'
+        self.get_logger().info('published 0 V'
                                + ('' if acked else ' (not acknowledged within 1 s)'))
 
     def _on_enable(self, request: Any, response: Any) -> Any:
@@ -350,6 +379,8 @@ class DriverNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
+        if not self._active:
+            return
         now = time.monotonic()
         n0, t0 = self._ticks_read
         rate = (self._ticks - n0) / (now - t0) if now > t0 else 0.0

@@ -125,16 +125,20 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     return '', ()
 
 
-
-
-
-
-
 class SimNode(RefusalCounting, Node):
     """The simulated motor: physics in substeps of the publish tick, state topics."""
 
+    #: A managed (lifecycle) subclass builds in ``on_configure`` instead (ros/lifecycle.py).
+    MANAGED = False
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        self._active = True
+        if not self.MANAGED:
+            self._build()
+
+    def _build(self) -> None:
+        """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
         decl = declare_all(self, SPECS, self._defaults, cross_check,
@@ -337,9 +341,14 @@ class SimNode(RefusalCounting, Node):
                 f'(command_timeout {self._timeout:g} s); applying 0 V')
         return self._cmd if apply else np.zeros(self._n)
 
+    def set_active(self, active: bool) -> None:
+        """Run physics and publish (True), or neither (False: a managed node inactive)."""
+        self._active = bool(active)
+        self._pacer.start(self._now())       # no catching up on the time spent inactive
+
     def _on_tick(self) -> None:
         now = self._now()
-        if self._paused:
+        if self._paused or not self._active:
             self._pacer.start(now)
             return
         n = self._pacer.due(now)
@@ -413,6 +422,8 @@ class SimNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ diagnostics
     def _publish_diagnostics(self) -> None:
+        if not self._active:
+            return
         now = self._now()
         ticks_hz = self._rate_ticks.read(now)
         steps_hz = self._rate_steps.read(now)

@@ -304,6 +304,9 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
              overrides: Mapping[str, Any], result: Declared) -> None:
     log = node.get_logger()
     for s in specs:
+        if node.has_parameter(s.name):     # a managed node configured again: its value now
+            result.values[s.name] = _plain(node.get_parameter(s.name).value)
+            continue
         default = defaults[s.name]
         use_override = False
         if s.name in overrides:

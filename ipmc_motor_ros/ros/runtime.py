@@ -123,7 +123,7 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     environment variable ``IPMC_EXECUTOR=single`` forces the single-threaded one.
 
     rclpy's own signal handlers are off so that the context is still valid when the node's
-    ``on_shutdown`` runs (the driver publishes 0 V there); SIGINT and SIGTERM set a flag
+    ``on_exit`` runs (the driver publishes 0 V there); SIGINT and SIGTERM set a flag
     that ends the spin loop within one 50 ms spin (never an exception inside a callback).
     """
     import signal
@@ -174,12 +174,12 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
         for s, h in previous.items():
             signal.signal(s, h)
         if node is not None:
-            on_exit = getattr(node, 'on_shutdown', None)
+            on_exit = getattr(node, 'on_exit', None)
             if on_exit is not None and rclpy.ok():
                 try:
                     on_exit()
                 except Exception as exc:  # shutting down anyway
-                    print(f'warning: on_shutdown failed: {exc}', file=sys.stderr)
+                    print(f'warning: on_exit failed: {exc}', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
     return code

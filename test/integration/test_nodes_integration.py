@@ -58,7 +58,8 @@ def test_nodes_start_from_installed_console_scripts():
     # there the processes below are the real console scripts, not ``python -m``
     if not (Path(sys.prefix) / '.ipmc_requirements').is_file():
         pytest.skip('not running in the scripts/setup_venv.sh venv (package not installed)')
-    for name in ('sim_node', 'driver_node', 'recorder_node', 'replay_node'):
+    for name in ('sim_node', 'driver_node', 'recorder_node', 'replay_node',
+                 'sim_lifecycle_node', 'driver_lifecycle_node'):
         exe = installed_executable(name)
         assert exe is not None, f'{name}: no console script in {sys.prefix}'
         assert 'ipmc_motor_ros' in exe.read_text(), exe

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-EXECUTABLES = ('ipmc-motor', 'sim_node', 'driver_node', 'recorder_node', 'replay_node')
+EXECUTABLES = ('ipmc-motor', 'sim_node', 'driver_node', 'recorder_node', 'replay_node',
+               'sim_lifecycle_node', 'driver_lifecycle_node')
 NODES = ('sim_node', 'driver_node', 'recorder_node', 'replay_node')
 LAUNCH = 'launch/ipmc_motor.launch.py'
 

@@ -89,7 +89,7 @@ def test_enable_service_and_zero_on_shutdown(harness):
     fut = cli.call_async(SetBool.Request(data=True))
     h.until(fut.done, 5.0, 'enable response')
     h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the drive to resume')
-    h.drv.on_shutdown()
+    h.drv.on_exit()
     h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 5.0, '0 V on shutdown')
 
 

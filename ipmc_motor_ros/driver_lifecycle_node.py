@@ -1,0 +1,28 @@
+"""driver_lifecycle_node: driver_node as a managed (lifecycle) node.
+
+The same node, parameters and topics as ``driver_node``, under the node name ``driver_node``,
+brought up by the standard lifecycle services (``lifecycle_msgs``): configure loads the
+model and parameters, activate starts it, deactivate stops it (0 V once, then nothing
+published), cleanup and shutdown release its topics, services and timers. See
+ros/lifecycle.py and docs/nodes.md.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .driver_node import DriverNode, usage
+from .ros.lifecycle import managed
+from .ros.runtime import run_main
+
+#: DriverNode as a lifecycle node.
+ManagedDriverNode = managed(DriverNode)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script entry: ``driver_lifecycle_node [--help] [--ros-args ...]``."""
+    return run_main(args, usage, ManagedDriverNode)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,107 @@
+"""Managed (lifecycle) variants of the nodes: the same node, built by its transitions.
+
+``managed(NodeClass)`` returns a class that is both the node and an rclpy
+``LifecycleNode`` (the standard ``lifecycle_msgs`` services: ``~/change_state``,
+``~/get_state``, ``~/get_available_transitions``, ...). Constructed, it is *unconfigured*:
+no parameters beyond rclpy's, no topics. The transitions:
+
+* configure: the node's ``_build()``: parameters declared and read, the model loaded, its
+  topics, services and timers created, inactive (a build that fails: FAILURE, logged);
+* activate / deactivate: the node's ``set_active(True / False)`` (the sim runs physics and
+  publishes, or neither; the driver drives, or publishes 0 V once and then nothing);
+* cleanup and shutdown: every topic, service and timer the build made is destroyed and the
+  model dropped. The parameters stay declared (they are the node's: set them while
+  unconfigured and the next configure reads them).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
+
+
+def _entities(node: Any) -> set[tuple[str, int]]:
+    return {(kind, id(e)) for kind in ('publishers', 'subscriptions', 'services', 'timers',
+                                       'clients')
+            for e in getattr(node, kind)}
+
+
+class ManagedMixin:
+    """The lifecycle callbacks over a node's ``_build`` / ``set_active``."""
+
+    MANAGED = True
+
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Build the node, inactive."""
+        before = _entities(self)
+        try:
+            self._build()
+        except Exception as exc:  # noqa: BLE001  (a build that fails is a FAILURE, logged)
+            self.get_logger().error(f'configure failed: {type(exc).__name__}: {exc}')
+            self._release(before)
+            return TransitionCallbackReturn.FAILURE
+        self._made = _entities(self) - before
+        self._active = False
+        self.get_logger().info('configured (inactive)')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Start it."""
+        self.set_active(True)
+        self.get_logger().info('activated')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Stop it."""
+        self.set_active(False)
+        self.get_logger().info('deactivated')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Release what the build made."""
+        self._release()
+        self.get_logger().info('cleaned up (unconfigured)')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Stop and release, from any state."""
+        if getattr(self, '_made', None) is not None:
+            if self._active:
+                self.set_active(False)
+            self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_exit(self) -> None:
+        """At process exit (spin_node): deactivate what is active (the driver: 0 V)."""
+        if getattr(self, '_made', None) is not None and self._active:
+            self.set_active(False)
+
+    def _release(self, before: set[tuple[str, int]] | None = None) -> None:
+        """Destroy what the build made (or, after a failed build, all but ``before``)."""
+        made = self._made if before is None else _entities(self) - before
+        for kind, destroy in (('timers', self.destroy_timer),
+                              ('subscriptions', self.destroy_subscription),
+                              ('services', self.destroy_service),
+                              ('clients', self.destroy_client),
+                              ('publishers', self.destroy_publisher)):
+            for e in list(getattr(self, kind)):
+                if (kind, id(e)) in made:
+                    destroy(e)
+        for cb in ('_on_set_parameters',):
+            try:
+                self.remove_on_set_parameters_callback(getattr(self, cb))
+            except (ValueError, AttributeError):
+                pass
+        try:
+            self.remove_post_set_parameters_callback(self._after_set_parameters)
+        except (ValueError, AttributeError):
+            pass
+        self._made = None
+        self._active = False
+
+
+def managed(node_class: type) -> type:
+    """Return the lifecycle variant of ``node_class`` (``<name>`` the same node name)."""
+    return type(f'Managed{node_class.__name__}', (ManagedMixin, node_class, LifecycleNode),
+                {'__doc__': f'{node_class.__name__} as a lifecycle node (ros/lifecycle.py).'})

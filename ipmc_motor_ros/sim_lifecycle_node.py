@@ -1,0 +1,28 @@
+"""sim_lifecycle_node: sim_node as a managed (lifecycle) node.
+
+The same node, parameters and topics as ``sim_node``, under the node name ``sim_node``,
+brought up by the standard lifecycle services (``lifecycle_msgs``): configure loads the
+model and parameters, activate starts it, deactivate stops it (no physics, nothing
+published), cleanup and shutdown release its topics, services and timers. See
+ros/lifecycle.py and docs/nodes.md.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from .ros.lifecycle import managed
+from .ros.runtime import run_main
+from .sim_node import SimNode, usage
+
+#: SimNode as a lifecycle node.
+ManagedSimNode = managed(SimNode)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script entry: ``sim_lifecycle_node [--help] [--ros-args ...]``."""
+    return run_main(args, usage, ManagedSimNode)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,156 @@
+"""The managed nodes: every transition through the lifecycle services, and their outputs.
+
+What each state publishes, what cleanup releases, what a second configure reads.
+"""
+
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+rclpy = pytest.importorskip('rclpy')
+from lifecycle_msgs.msg import State, Transition  # noqa: E402
+from lifecycle_msgs.srv import ChangeState, GetState  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from ipmc_motor_ros.driver_lifecycle_node import ManagedDriverNode  # noqa: E402
+from ipmc_motor_ros.sim_lifecycle_node import ManagedSimNode  # noqa: E402
+
+
+class Stack:
+    """Both managed nodes and a probe on one executor; lifecycle service clients."""
+
+    def __init__(self, ctx):
+        self.sim = ManagedSimNode(context=ctx, cli_args=[
+            '--ros-args', '-p', 'visualization_rate:=0.0', '-p', 'command_timeout:=0.0'])
+        self.drv = ManagedDriverNode(context=ctx)
+        self.probe = Node('probe', context=ctx)
+        self.ex = SingleThreadedExecutor(context=ctx)
+        for n in (self.sim, self.drv, self.probe):
+            self.ex.add_node(n)
+        self.js, self.volts = [], []
+        self.probe.create_subscription(JointState, 'joint_states', self.js.append, 50)
+        self.probe.create_subscription(Float64MultiArray, 'phase_voltages',
+                                       self.volts.append, 50)
+        self.change = {n: self.probe.create_client(ChangeState, f'/{n}/change_state')
+                       for n in ('sim_node', 'driver_node')}
+        self.get = {n: self.probe.create_client(GetState, f'/{n}/get_state')
+                    for n in ('sim_node', 'driver_node')}
+
+    def until(self, pred, timeout, what):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.ex.spin_once(timeout_sec=0.02)
+            if pred():
+                return
+        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+
+    def call(self, client, request):
+        self.until(client.service_is_ready, 10.0, f'{client.srv_name}')
+        fut = client.call_async(request)
+        self.until(fut.done, 20.0, f'{client.srv_name} answer')
+        return fut.result()
+
+    def transition(self, node, tid):
+        return self.call(self.change[node], ChangeState.Request(
+            transition=Transition(id=tid))).success
+
+    def state(self, node):
+        return self.call(self.get[node], GetState.Request()).current_state.id
+
+    def quiet(self, store, seconds=0.5):
+        """Spin ``seconds`` (deadline-bound) and return how many messages came."""
+        store.clear()
+        end = time.monotonic() + seconds
+        self.until(lambda: time.monotonic() >= end, seconds + 5.0, 'quiet period')
+        return len(store)
+
+    def close(self):
+        self.ex.shutdown()
+        for n in (self.sim, self.drv, self.probe):
+            n.destroy_node()
+
+
+@pytest.fixture
+def stack(rclpy_context):
+    s = Stack(rclpy_context)
+    yield s
+    s.close()
+
+
+def test_every_transition_and_what_each_state_publishes(stack):
+    s = stack
+    # unconfigured: no parameters of ours, no topics
+    for node in ('sim_node', 'driver_node'):
+        assert s.state(node) == State.PRIMARY_STATE_UNCONFIGURED
+    assert not s.sim.has_parameter('publish_rate')
+    assert s.quiet(s.js) == 0 and s.probe.count_publishers('joint_states') == 0
+    # configure: model and parameters loaded, topics created, nothing published
+    assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
+    assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
+    assert s.state('sim_node') == State.PRIMARY_STATE_INACTIVE
+    assert s.sim.get_parameter('publish_rate').value == 100.0
+    assert s.probe.count_publishers('joint_states') == 1
+    assert s.quiet(s.js) == 0 and s.quiet(s.volts) == 0
+    # activate: physics and the drive
+    assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
+    assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
+    assert s.state('driver_node') == State.PRIMARY_STATE_ACTIVE
+    s.until(lambda: len(s.js) > 20 and len(s.volts) > 20, 10.0, 'joint_states and volts')
+    assert any(np.any(np.asarray(m.data) != 0.0) for m in s.volts)
+    t_active = s.js[-1].header.stamp
+    # deactivate the driver: 0 V once, then nothing; the sim holds that command
+    s.volts.clear()
+    assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
+    s.until(lambda: s.volts, 5.0, 'the 0 V message')
+    assert np.all(np.asarray(s.volts[-1].data) == 0.0)
+    assert s.quiet(s.volts) == 0
+    # deactivate the sim: no physics, nothing published; its clock does not jump after
+    assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
+    assert s.state('sim_node') == State.PRIMARY_STATE_INACTIVE
+    assert s.quiet(s.js) == 0
+    stopped = s.sim.sim_time_s
+    s.js.clear()
+    assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
+    s.until(lambda: len(s.js) > 5, 10.0, 'joint_states again')
+    assert s.sim.sim_time_s - stopped < 1.0 and s.js[0].header.stamp.sec >= t_active.sec
+    # cleanup (from inactive): topics released, parameters kept and read at configure
+    assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
+    assert s.transition('sim_node', Transition.TRANSITION_CLEANUP)
+    assert s.state('sim_node') == State.PRIMARY_STATE_UNCONFIGURED
+    s.until(lambda: s.probe.count_publishers('joint_states') == 0, 5.0, 'no publisher')
+    res = s.sim.set_parameters([rclpy.parameter.Parameter('publish_rate', value=50.0)])
+    assert res[0].successful, res[0].reason
+    assert s.sim.get_parameter('publish_rate').value == 50.0
+    assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
+    s.js.clear()
+    assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
+    s.until(lambda: len(s.js) > 5, 10.0, 'joint_states after a new configure')
+    assert s.sim._p['publish_rate'] == 50.0, s.sim._p['publish_rate']
+    dts = np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in s.js[-5:]])
+    assert np.mean(dts) == pytest.approx(0.02, rel=0.1)           # 50 Hz, as set
+    # shutdown from active (sim) and from inactive (driver): released, finalized
+    assert s.transition('sim_node', Transition.TRANSITION_ACTIVE_SHUTDOWN)
+    assert s.transition('driver_node', Transition.TRANSITION_INACTIVE_SHUTDOWN)
+    for node in ('sim_node', 'driver_node'):
+        assert s.state(node) == State.PRIMARY_STATE_FINALIZED
+    s.until(lambda: s.probe.count_publishers('joint_states') == 0
+            and s.probe.count_publishers('phase_voltages') == 0, 5.0, 'all released')
+
+
+def test_a_configure_that_fails_leaves_it_unconfigured(rclpy_context):
+    # a build that raises (as one whose shipped model cannot load): FAILURE, nothing left
+    node = ManagedSimNode(context=rclpy_context)
+    try:
+        from rclpy.lifecycle import TransitionCallbackReturn
+        before = len(list(node.publishers))
+        node._build = lambda: (_ for _ in ()).throw(RuntimeError('no model'))
+        assert node.on_configure(None) == TransitionCallbackReturn.FAILURE
+        assert len(list(node.publishers)) == before
+    finally:
+        node.destroy_node()
