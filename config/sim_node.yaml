@@ -30,3 +30,4 @@
     frame_id: motor               # read-only; frame of the markers
     publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only
+    wait_for_subscribers: 0.0     # read-only; s to hold t = 0 for a recorder (0 = off)

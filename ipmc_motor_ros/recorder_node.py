@@ -2,8 +2,9 @@
 
 Subscribes raw (serialized CDR, ``raw=True``) to each configured topic as soon as a publisher
 appears (late joiners and vanished publishers never stop the recording), with a QoS adapted
-to the offered ones, and writes the wire bytes with log time = receive time and publish time
-= source time (from the message info) through :class:`ipmc_motor_ros.bag.BagWriter`.
+to the offered ones, and writes the wire bytes with log time = receive time (under
+``use_sim_time``: the graph's time, the newest /clock) and publish time = source time (from
+the message info) through :class:`ipmc_motor_ros.bag.BagWriter`.
 
 Receive path: the subscriptions are not run by an executor; one wait set holds them and every
 wake-up drains each subscription (``take_message`` until empty). That keeps the message info
@@ -28,7 +29,9 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from .bag.errors import BagError
 from .bag.writer import COMPRESSIONS, BagWriter
@@ -124,6 +127,10 @@ class RecorderNode(Node):
         self.error: str | None = None
         self.stop_requested = False
         self._wake = GuardCondition(None, None, context=self.context)
+        # under use_sim_time the log time is the graph's time: the newest /clock, from the
+        # node clock or a /clock message recorded in this batch, whichever is later
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self._clock_ns = 0
         # discovery runs from run()'s loop on the monotonic clock: a timer on the node clock
         # would never fire with use_sim_time before /clock arrives
         self.get_logger().info(
@@ -196,16 +203,25 @@ class RecorderNode(Node):
         """Take and write every message waiting on every subscription; return the count."""
         write = self.writer.write
         taken = 0
+        sim_time = self._sim_time
+        if sim_time:
+            self._clock_ns = max(self._clock_ns, self.get_clock().now().nanoseconds)
         for sub, tid in self._subs:
             handle = sub.handle
             msg_type = sub.msg_type
+            is_clock = sim_time and sub.topic_name == '/clock'
             with handle:
                 while True:
                     got = handle.take_message(msg_type, True)
                     if got is None:
                         break
                     data, info = got
-                    log_time = info.get('received_timestamp') or time.time_ns()
+                    if is_clock:
+                        stamp = deserialize_message(data, ClockMsg).clock
+                        self._clock_ns = max(self._clock_ns,
+                                             stamp.sec * 1_000_000_000 + stamp.nanosec)
+                    log_time = (self._clock_ns if sim_time else
+                                info.get('received_timestamp') or time.time_ns())
                     pub_time = info.get('source_timestamp') or log_time
                     seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
                     write(tid, data, log_time, pub_time, seq)

@@ -90,6 +90,9 @@ SPECS: tuple[ParamSpec, ...] = (
               'robot_description (latched) so RViz shows it from joint_states alone; off '
               'where robot_state_publisher publishes it', read_only=True),
     ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
+    ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until every '
+              'state topic has a subscriber (a recorder: the bag then holds the run from its '
+              'start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 
@@ -204,6 +207,8 @@ class SimNode(RefusalCounting, Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
 
+        self._hold_until = (time.monotonic() + self._p['wait_for_subscribers']
+                            if self._p['wait_for_subscribers'] > 0 else None)
         now = self._now()
         self._rate_ticks = RateCounter(now)
         self._rate_steps = RateCounter(now)
@@ -346,9 +351,29 @@ class SimNode(RefusalCounting, Node):
         self._active = bool(active)
         self._pacer.start(self._now())       # no catching up on the time spent inactive
 
+    def _held(self) -> bool:
+        """Whether the start is still held for subscribers (wait_for_subscribers)."""
+        if self._hold_until is None:
+            return False
+        pubs = {'joint_states': self._pub_js, 'actuator_states': self._pub_act,
+                'encoder': self._pub_enc, **self._pub_arr}
+        if self._pub_clock is not None:
+            pubs['/clock'] = self._pub_clock
+        missing = sorted(t for t, pub in pubs.items() if pub.get_subscription_count() == 0)
+        if not missing:
+            self.get_logger().info('every state topic has a subscriber: starting')
+        elif time.monotonic() >= self._hold_until:
+            self.get_logger().warn(f'starting after wait_for_subscribers '
+                                   f'{self._p["wait_for_subscribers"]:g} s with no '
+                                   f'subscriber on {", ".join(missing)}')
+        else:
+            return True
+        self._hold_until = None
+        return False
+
     def _on_tick(self) -> None:
         now = self._now()
-        if self._paused or not self._active:
+        if self._paused or not self._active or self._held():
             self._pacer.start(now)
             return
         n = self._pacer.due(now)

@@ -11,7 +11,9 @@ model_config, mode and command override those files only when given. With a real
 factor other than 1.0 (argument or file) the sim publishes /clock and the driver (and
 recorder) get use_sim_time:=true. Where robot_state_publisher is installed it starts too
 (robot_state_publisher:=auto) with the model's URDF (frame_prefix <namespace>/), and
-publishes robot_description in the sim's stead.
+publishes robot_description in the sim's stead. With record:=true the sim holds t = 0 until
+the recorder has subscribed to its state topics (wait_for_subscribers), so the bag holds
+the run from its start.
 """
 
 import os
@@ -39,7 +41,7 @@ def _nodes(context, *args, **kwargs):
     ns = arg('namespace')
     given = {name: arg(name) for name in (
         'real_time_factor', 'model_config', 'mode', 'command', 'sim_params', 'output',
-        'robot_state_publisher')}
+        'robot_state_publisher', 'record')}
     rsp = state_publisher(given, ns, 'robot_state_publisher' in get_packages_with_prefixes())
     over = node_overrides({**given, 'namespace': ns,
                            'state_publisher': 'started' if rsp else ''})

@@ -12,6 +12,9 @@ from typing import Any, Mapping
 
 from .params import read_parameter_file
 
+#: With ``record:=true`` the sim holds t = 0 until the recorder subscribed, at most this long.
+RECORDER_WAIT_S = 30.0
+
 
 def sim_real_time_factor(rtf_arg: str, sim_params_file: str) -> float:
     """Return the sim's real-time factor: the argument, else its parameter file's value."""
@@ -60,7 +63,7 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
     """Return ``{node: {parameter: value}}`` for the launch arguments ``args``.
 
     ``args`` holds the launch arguments as strings: real_time_factor, model_config, mode,
-    command, sim_params, output, namespace ('' = not given), and ``state_publisher`` =
+    command, sim_params, output, namespace, record ('' = not given), and ``state_publisher`` =
     ``started`` when robot_state_publisher runs beside the sim.
     """
     rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
@@ -77,6 +80,8 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
             driver[name] = args[name]
     if args.get('output'):
         recorder['output'] = args['output']
+    if args.get('record') == 'true':      # the motor starts once the recorder subscribed
+        sim['wait_for_subscribers'] = RECORDER_WAIT_S
     ns = args.get('namespace', '').strip('/')
     if args.get('state_publisher') == 'started':
         # it publishes the description; the markers go on its prefixed root frame

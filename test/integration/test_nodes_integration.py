@@ -447,3 +447,30 @@ def test_namespace_and_remap_move_every_relative_topic(nodes, observer):
     for root in ('/phase_voltages', '/actuator_currents', '/joint_states', '/encoder'):
         assert obs.node.count_publishers(root) == 0, root   # (the observer subscribes there)
     assert f'{ns}/sim_node/pause' in dict(obs.node.get_service_names_and_types())
+
+
+def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
+    """Two motors at once, each under its namespace, with the same user params file.
+
+    The file applies to both, their diagnostics do not overwrite each other, no /clock.
+    """
+    obs = observer()
+    user = tmp_path / 'sim.yaml'
+    user.write_text('/**/sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n'
+                    '    visualization_rate: 0.0\n')
+    rates = {}
+    for ns in ('m1', 'm2'):
+        got = rates.setdefault(ns, [])
+        obs.node.create_subscription(JointState, f'/{ns}/joint_states', got.append, 100)
+    procs = []
+    for ns in ('m1', 'm2'):
+        procs.append(nodes('sim_node', '-r', f'__ns:=/{ns}', '--params-file', str(user)))
+        procs.append(nodes('driver_node', '-r', f'__ns:=/{ns}'))
+    obs.until(lambda: all(len(v) > 30 for v in rates.values())
+              and {'/m1/sim_node', '/m2/sim_node', '/m1/driver_node', '/m2/driver_node'}
+              <= set(obs.diag), 40.0, 'both motors and their diagnostics', procs)
+    for ns, msgs in rates.items():
+        stamps = [conv.time_to_s(m.header.stamp) for m in msgs[-20:]]
+        assert np.mean(np.diff(stamps)) == pytest.approx(0.02, rel=0.15), ns  # 50 Hz: the file
+        assert obs.diag[f'/{ns}/sim_node'][2]['publish_rate_hz'] != ''
+    assert obs.node.count_publishers('/clock') == 0      # wall clock: none advertised

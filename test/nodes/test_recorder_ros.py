@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from ros_fixtures import (
     REPO,
@@ -330,3 +331,33 @@ def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # no
                      for c, _, raw in r.messages([conns['/joint_states']])]
     assert positions == pubs.sent['/joint_states']
     assert doctor_errors(mcap_file) == []
+
+
+def test_under_use_sim_time_the_log_time_is_the_graphs_time(  # noqa: F811
+        tmp_path, ros_context, ros_env):  # noqa: F811
+    from mcap.reader import make_reader
+    bag = tmp_path / 'sim'
+    pubs = Publishers(ros_context)
+    proc = start_recorder(ros_env, bag, '-p', 'use_sim_time:=true', '-p',
+                          'topics:=[joint_states, /clock]')
+    try:
+        assert wait_until(lambda: pubs.matched(['/joint_states', '/clock']), 30.0, pubs.spin)
+        publish_ticks(pubs, TICKS)                 # /clock: tick i is i x 10 ms
+        code, _, err = stop(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    js = []
+    with (bag / 'sim_0.mcap').open('rb') as f:
+        for _, _, message in make_reader(f).iter_messages(topics=['/joint_states']):
+            js.append(message.log_time)
+    assert len(js) == TICKS
+    sim = np.array(js) * 1e-9
+    ticks = np.arange(TICKS) * 0.01
+    assert np.all(np.diff(sim) >= 0) and sim[-1] <= ticks[-1] + 1e-9   # never past /clock
+    # each tick's joint state logged at that tick's /clock (or the one before it: the
+    # recorder takes /clock after joint_states), a few ticks late at most under load
+    late = ticks - sim
+    assert np.median(late) <= 0.011 and np.percentile(late, 95) < 0.1, late

@@ -319,3 +319,39 @@ def test_robot_description_is_latched_and_matches_joint_states_and_markers(harne
     markers = harness.got['visualization']
     harness.until(lambda: markers, 10.0, 'markers')
     assert {m.header.frame_id for m in markers[-1].markers} == {robot.base_link}
+
+
+def test_wait_for_subscribers_holds_t0_until_a_recorder_subscribes(rclpy_context):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    sim = sim_node.SimNode(context=rclpy_context, cli_args=[
+        '--ros-args', '-p', 'wait_for_subscribers:=30.0', '-p', 'visualization_rate:=0.0'])
+    probe = Node('recorder_like', context=rclpy_context)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(sim)
+    ex.add_node(probe)
+
+    def spin_for(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.02)
+    try:
+        spin_for(0.5)
+        assert sim.sim_time_s == 0.0                 # held: nobody records yet
+        got = []
+        probe.create_subscription(JointState, 'joint_states', got.append, 100)
+        for topic in ('actuator_currents', 'actuator_curvatures', 'actuator_voltages'):
+            probe.create_subscription(Float64MultiArray, topic, lambda m: None, 10)
+        probe.create_subscription(JointState, 'actuator_states', lambda m: None, 10)
+        spin_for(0.5)
+        assert sim.sim_time_s == 0.0                 # one topic (encoder) still without
+        probe.create_subscription(JointState, 'encoder', lambda m: None, 10)
+        deadline = time.monotonic() + 10.0
+        while not got and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.02)
+        assert got, 'no joint_states after every topic had a subscriber'
+        assert 0.0 < sim.sim_time_s < 1.0            # the run from its start
+    finally:
+        ex.shutdown()
+        sim.destroy_node()
+        probe.destroy_node()

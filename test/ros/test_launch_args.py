@@ -71,3 +71,10 @@ def test_robot_state_publisher_gets_the_sims_models_urdf(tmp_path):
     over = node_overrides(args(namespace='motor1', state_publisher='started'))
     assert over['sim_node'] == {'publish_robot_description': False,
                                 'frame_id': 'motor1/motor'}
+
+
+def test_record_holds_the_motor_until_the_recorder_subscribed():
+    from ipmc_motor_ros.ros.launch_args import RECORDER_WAIT_S
+    assert node_overrides(args(record='true'))['sim_node'] == {
+        'wait_for_subscribers': RECORDER_WAIT_S}
+    assert 'wait_for_subscribers' not in node_overrides(args(record='false'))['sim_node']
