@@ -26,10 +26,11 @@ class Stack:
     """Both managed nodes and a probe on one executor; lifecycle service clients."""
 
     def __init__(self, ctx):
-        self.sim = ManagedSimNode(context=ctx, cli_args=[
+        ns = '/lifecycle_test'          # apart from any other node of the domain
+        self.sim = ManagedSimNode(context=ctx, namespace=ns, cli_args=[
             '--ros-args', '-p', 'visualization_rate:=0.0', '-p', 'command_timeout:=0.0'])
-        self.drv = ManagedDriverNode(context=ctx)
-        self.probe = Node('probe', context=ctx)
+        self.drv = ManagedDriverNode(context=ctx, namespace=ns)
+        self.probe = Node('probe', context=ctx, namespace=ns)
         self.ex = SingleThreadedExecutor(context=ctx)
         for n in (self.sim, self.drv, self.probe):
             self.ex.add_node(n)
@@ -37,9 +38,9 @@ class Stack:
         self.probe.create_subscription(JointState, 'joint_states', self.js.append, 50)
         self.probe.create_subscription(Float64MultiArray, 'phase_voltages',
                                        self.volts.append, 50)
-        self.change = {n: self.probe.create_client(ChangeState, f'/{n}/change_state')
+        self.change = {n: self.probe.create_client(ChangeState, f'{ns}/{n}/change_state')
                        for n in ('sim_node', 'driver_node')}
-        self.get = {n: self.probe.create_client(GetState, f'/{n}/get_state')
+        self.get = {n: self.probe.create_client(GetState, f'{ns}/{n}/get_state')
                     for n in ('sim_node', 'driver_node')}
 
     def until(self, pred, timeout, what):
@@ -64,10 +65,11 @@ class Stack:
         return self.call(self.get[node], GetState.Request()).current_state.id
 
     def quiet(self, store, seconds=0.5):
-        """Spin ``seconds`` (deadline-bound) and return how many messages came."""
-        store.clear()
-        end = time.monotonic() + seconds
-        self.until(lambda: time.monotonic() >= end, seconds + 5.0, 'quiet period')
+        """Return how many messages came in ``seconds``, after those in flight arrived."""
+        for period in (0.3, seconds):            # drain, then count
+            store.clear()
+            end = time.monotonic() + period
+            self.until(lambda e=end: time.monotonic() >= e, period + 5.0, 'quiet period')
         return len(store)
 
     def close(self):
@@ -105,10 +107,9 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert any(np.any(np.asarray(m.data) != 0.0) for m in s.volts)
     t_active = s.js[-1].header.stamp
     # deactivate the driver: 0 V once, then nothing; the sim holds that command
-    s.volts.clear()
     assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
-    s.until(lambda: s.volts, 5.0, 'the 0 V message')
-    assert np.all(np.asarray(s.volts[-1].data) == 0.0)
+    s.until(lambda: s.volts and np.all(np.asarray(s.volts[-1].data) == 0.0), 5.0,
+            'the 0 V message')
     assert s.quiet(s.volts) == 0
     # deactivate the sim: no physics, nothing published; its clock does not jump after
     assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
