@@ -87,8 +87,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('frame_id', 'string', 'frame of the visualization markers: the URDF\'s root '
               'link, motor, after robot_state_publisher\'s frame_prefix', read_only=True),
     ParamSpec('publish_robot_description', 'bool', 'publish the motor\'s URDF on '
-              'robot_description (latched) so RViz shows it from joint_states alone; off '
-              'where robot_state_publisher publishes it', read_only=True),
+              'robot_description (latched) for RViz and other model users (the poses come '
+              'from robot_state_publisher\'s TF); off where that publishes it', read_only=True),
     ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
     ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until every '
               'state topic has a subscriber (a recorder: the bag then holds the run from its '

@@ -1,4 +1,4 @@
-"""``ipmc-motor urdf [--model NAME] [--prefix P] [--ros2-control] [--out FILE]``."""
+"""``ipmc-motor urdf [--model NAME] [--ros2-control [--plugin NAME]] [--out FILE]``."""
 
 from __future__ import annotations
 
@@ -12,15 +12,16 @@ from . import CliError
 def _urdf(args: argparse.Namespace) -> int:
     from ..model.errors import ConfigError
     from ..model.motor_config import load_motor_config
-    from ..ros.urdf import robot_description
+    from ..ros.urdf import TOPIC_BASED_PLUGIN, robot_description
 
     try:
         config = load_motor_config(args.model)
     except (ConfigError, OSError) as exc:
         raise CliError(str(exc)) from None
-    text = robot_description(config, prefix=args.prefix, ros2_control=args.ros2_control,
+    text = robot_description(config, ros2_control=args.ros2_control,
                              joint_commands_topic=args.joint_commands_topic,
-                             joint_states_topic=args.joint_states_topic)
+                             joint_states_topic=args.joint_states_topic,
+                             plugin=args.plugin or TOPIC_BASED_PLUGIN)
     if args.out:
         try:
             Path(args.out).write_text(text)
@@ -41,9 +42,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     'topic_based_ros2_control.')
     p.add_argument('--model', default='paper_stepping', metavar='NAME',
                    help='shipped motor config name or YAML path (default: paper_stepping)')
-    p.add_argument('--prefix', default='', help='before every link and joint name')
     p.add_argument('--ros2-control', action='store_true',
                    help='add the <ros2_control> block (topic_based_ros2_control)')
+    p.add_argument('--plugin', default=None, metavar='NAME',
+                   help="the hardware plugin (default: topic_based_ros2_control's "
+                        'TopicBasedSystem; README: its successor)')
     p.add_argument('--joint-commands-topic', default='joint_commands', metavar='TOPIC',
                    help="the bridge's command topic: driver_node's (default: joint_commands)")
     p.add_argument('--joint-states-topic', default='joint_states', metavar='TOPIC',

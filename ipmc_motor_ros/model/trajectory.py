@@ -7,7 +7,9 @@ curve between points with velocities, straight lines without; before the first p
 line from where the rotor was when the trajectory was taken; after the last, that point
 held. :func:`check` refuses what the motor cannot do (:class:`TrajectoryError`, naming
 the point): the strips push the teeth one way like pawls, so positions never decrease
-and velocities are never negative; no segment is faster than the drive's top speed.
+and velocities are never negative; no segment is faster than the drive's top speed, and
+with velocities the cubic between two points (sampled at 63 inner points) neither runs
+backwards nor exceeds that speed.
 :class:`TrackingStats` sums up the error between the reference and the encoder.
 """
 
@@ -102,8 +104,21 @@ def check(times_s: Sequence[float], positions_rad: Sequence[float],
             raise TrajectoryError(f'point {i}: {max(speed, v):.4g} rad/s is faster than the '
                                   f'drive\'s max_speed {max_speed_radps:g} rad/s')
         prev_t, prev_p = t, p
-    return Trajectory(tuple(ts), tuple(ps), None if vs is None else tuple(vs),
+    traj = Trajectory(tuple(ts), tuple(ps), None if vs is None else tuple(vs),
                       float(start_rad))
+    if vs is not None:       # the cubic between the points: never backwards, never too fast
+        for i in range(len(ts)):
+            t0 = ts[i - 1] if i else 0.0
+            speeds = [traj.sample(t0 + (ts[i] - t0) * k / 64)[1] for k in range(1, 64)]
+            if min(speeds) < -1e-9:
+                raise TrajectoryError(f'point {i}: the curve to it runs backwards '
+                                      f'({min(speeds):.4g} rad/s; the motor turns one way: '
+                                      'lower the velocities at its ends)')
+            if max(speeds) > max_speed_radps * (1 + 1e-9):
+                raise TrajectoryError(f'point {i}: the curve to it reaches {max(speeds):.4g} '
+                                      f'rad/s, faster than the drive\'s max_speed '
+                                      f'{max_speed_radps:g} rad/s')
+    return traj
 
 
 class TrackingStats:

@@ -80,7 +80,7 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
             driver[name] = args[name]
     if args.get('output'):
         recorder['output'] = args['output']
-    if args.get('record') == 'true':      # the motor starts once the recorder subscribed
+    if args.get('record', '').lower() in ('true', '1', 'yes', 'on'):   # as launch reads it
         sim['wait_for_subscribers'] = RECORDER_WAIT_S
     ns = args.get('namespace', '').strip('/')
     if args.get('state_publisher') == 'started':

@@ -9,9 +9,10 @@ no parameters beyond rclpy's, no topics. The transitions:
   topics, services and timers created, inactive (a build that fails: FAILURE, logged);
 * activate / deactivate: the node's ``set_active(True / False)`` (the sim runs physics and
   publishes, or neither; the driver drives, or publishes 0 V once and then nothing);
-* cleanup and shutdown: every topic, service and timer the build made is destroyed and the
-  model dropped. The parameters stay declared (they are the node's: set them while
-  unconfigured and the next configure reads them).
+* cleanup and shutdown: every topic, service and timer made since configure (by the build,
+  or at run time, as a timer for a new rate) is destroyed and the model dropped. The
+  parameters stay declared (they are the node's: set them while unconfigured and the next
+  configure reads them; the model's defaults of the drive parameters are not taken again).
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ class ManagedMixin:
             self.get_logger().error(f'configure failed: {type(exc).__name__}: {exc}')
             self._release(before)
             return TransitionCallbackReturn.FAILURE
-        self._made = _entities(self) - before
+        self._before = before           # all made since is the build's (also at run time)
+        self._made = True
         self._active = False
         self.get_logger().info('configured (inactive)')
         return TransitionCallbackReturn.SUCCESS
@@ -78,8 +80,11 @@ class ManagedMixin:
             self.set_active(False)
 
     def _release(self, before: set[tuple[str, int]] | None = None) -> None:
-        """Destroy what the build made (or, after a failed build, all but ``before``)."""
-        made = self._made if before is None else _entities(self) - before
+        """Destroy every topic, service and timer made since configure began; drop the model.
+
+        The build's, and those made at run time (a new timer for a new rate).
+        """
+        made = _entities(self) - (self._before if before is None else before)
         for kind, destroy in (('timers', self.destroy_timer),
                               ('subscriptions', self.destroy_subscription),
                               ('services', self.destroy_service),
@@ -97,6 +102,9 @@ class ManagedMixin:
             self.remove_post_set_parameters_callback(self._after_set_parameters)
         except (ValueError, AttributeError):
             pass
+        for name in ('_sim', '_drive', '_pending_sim', '_pending_cfg', '_markers'):
+            if hasattr(self, name):
+                setattr(self, name, None)
         self._made = None
         self._active = False
 

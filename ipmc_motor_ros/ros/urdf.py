@@ -12,8 +12,10 @@ and teeth, the strips where the simulator clamps them (``motor.strip_mounts``). 
 ``ros2_control=True`` adds a ``<ros2_control>`` block for ``topic_based_ros2_control``:
 its TopicBasedSystem sends ``sensor_msgs/JointState`` commands (position or velocity of
 ``rotor_joint``) to driver_node's ``joint_commands`` topic and reads sim_node's
-``joint_states``. ``prefix`` goes before every link and joint name (several motors in one
-description). No rclpy here: ``ipmc-motor urdf`` prints it, sim_node publishes it on
+``joint_states`` (or the same with its successor, ``JOINT_STATE_TOPIC_PLUGIN``).
+``prefix`` goes before every link and joint name, for a description of several motors;
+the nodes name their joint ``rotor_joint`` (no prefix), so a bridge needs the unprefixed
+description. No rclpy here: ``ipmc-motor urdf`` prints it, sim_node publishes it on
 ``robot_description``, the launch file gives it to robot_state_publisher.
 """
 
@@ -27,8 +29,10 @@ from ..model.motor import strip_mounts
 from ..model.motor_config import MotorConfig
 from .conversions import ROTOR_JOINT
 
-#: topic_based_ros2_control's hardware plugin.
+#: topic_based_ros2_control's hardware plugin, and its successor in ros-controls'
+#: topic_based_hardware_interfaces (the same parameters and topics; newer Jazzy installs).
 TOPIC_BASED_PLUGIN = 'topic_based_ros2_control/TopicBasedSystem'
+JOINT_STATE_TOPIC_PLUGIN = 'joint_state_topic_hardware_interface/JointStateTopicSystem'
 
 _COLORS = {'stator': (0.55, 0.55, 0.6, 1.0), 'strip': (0.85, 0.7, 0.2, 1.0),
            'rotor': (0.25, 0.45, 0.8, 1.0)}
@@ -56,7 +60,8 @@ def _box(*size: float) -> ET.Element:
 
 def robot_description(config: MotorConfig, *, prefix: str = '', ros2_control: bool = False,
                       joint_commands_topic: str = 'joint_commands',
-                      joint_states_topic: str = 'joint_states') -> str:
+                      joint_states_topic: str = 'joint_states',
+                      plugin: str = TOPIC_BASED_PLUGIN) -> str:
     """Return the URDF of ``config``'s motor as an XML string."""
     robot = ET.Element('robot', name=config.name)
     for name, rgba in _COLORS.items():
@@ -109,17 +114,19 @@ def robot_description(config: MotorConfig, *, prefix: str = '', ros2_control: bo
     ET.SubElement(joint, 'dynamics', damping=_num(config.rotor_dynamics.viscous_friction_nms),
                   friction=_num(config.rotor_dynamics.coulomb_friction_nm))
     if ros2_control:
-        robot.append(ros2_control_block(prefix, joint_commands_topic, joint_states_topic))
+        robot.append(ros2_control_block(prefix, joint_commands_topic, joint_states_topic,
+                                        plugin))
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding='unicode') + '\n'
 
 
 def ros2_control_block(prefix: str = '', joint_commands_topic: str = 'joint_commands',
-                       joint_states_topic: str = 'joint_states') -> ET.Element:
-    """Return the ``<ros2_control>`` element for topic_based_ros2_control."""
+                       joint_states_topic: str = 'joint_states',
+                       plugin: str = TOPIC_BASED_PLUGIN) -> ET.Element:
+    """Return the ``<ros2_control>`` element for topic_based_ros2_control (or ``plugin``)."""
     block = ET.Element('ros2_control', name=f'{prefix}ipmc_motor', type='system')
     hw = ET.SubElement(block, 'hardware')
-    ET.SubElement(hw, 'plugin').text = TOPIC_BASED_PLUGIN
+    ET.SubElement(hw, 'plugin').text = plugin
     for name, value in (('joint_commands_topic', joint_commands_topic),
                         ('joint_states_topic', joint_states_topic)):
         ET.SubElement(hw, 'param', name=name).text = value

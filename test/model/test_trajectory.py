@@ -16,7 +16,7 @@ def test_hermite_points_reproduce_a_cubic_exactly():
     p = lambda t: t ** 3 / 30 + t / 10            # noqa: E731
     v = lambda t: t ** 2 / 10 + 0.1               # noqa: E731
     traj = check(ts, [p(t) for t in ts], [v(t) for t in ts], start_rad=p(0.0),
-                 max_speed_radps=2.0)
+                 max_speed_radps=2.0)    # (from the start at rest: a cubic of its own)
     for t in np.linspace(1.0, 3.99, 37):
         pos, vel = traj.sample(t)
         assert pos == pytest.approx(p(t), abs=1e-12) and vel == pytest.approx(v(t), abs=1e-12)
@@ -40,6 +40,9 @@ def test_without_velocities_the_reference_is_straight_lines_from_the_start():
     ([1.0, 2.0], [0.1], None, '1 positions for 2 points'),
     ([1.0, 2.0], [0.1, 0.2], [0.0], '1 velocities for 2 points'),
     ([1.0], [-0.1], None, 'behind 0 rad'),
+    # the Hermite curve between legal points: backwards, or past max_speed in the middle
+    ([1.0, 2.0], [0.25, 0.3], [0.5, 0.5], 'point 1: the curve to it runs backwards'),
+    ([1.0], [0.5], [0.0], r'point 0: the curve to it reaches 0.75 rad/s, faster'),
 ])
 def test_what_the_motor_cannot_follow_is_refused_naming_the_point(times, pos, vel, match):
     with pytest.raises(TrajectoryError, match=match):

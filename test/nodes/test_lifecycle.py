@@ -120,6 +120,9 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
     s.until(lambda: len(s.js) > 5, 10.0, 'joint_states again')
     assert s.sim.sim_time_s - stopped < 1.0 and s.js[0].header.stamp.sec >= t_active.sec
+    # a run-time change that makes a new timer (publish_rate): cleanup releases it too
+    res = s.sim.set_parameters([rclpy.parameter.Parameter('publish_rate', value=200.0)])
+    assert res[0].successful, res[0].reason
     # cleanup (from inactive): topics released, parameters kept and read at configure
     assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
     assert s.transition('sim_node', Transition.TRANSITION_CLEANUP)
@@ -135,6 +138,20 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.sim._p['publish_rate'] == 50.0, s.sim._p['publish_rate']
     dts = np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in s.js[-5:]])
     assert np.mean(dts) == pytest.approx(0.02, rel=0.1)           # 50 Hz, as set
+    # the driver: a new control_rate at run time, cleanup, configure again: one timer
+    assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
+    res = s.drv.set_parameters([rclpy.parameter.Parameter('control_rate', value=50.0)])
+    assert res[0].successful, res[0].reason
+    assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
+    assert s.transition('driver_node', Transition.TRANSITION_CLEANUP)
+    assert s.state('driver_node') == State.PRIMARY_STATE_UNCONFIGURED
+    assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
+    assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
+    s.quiet(s.volts, 0.0)
+    t0 = time.monotonic()
+    s.until(lambda: time.monotonic() - t0 >= 2.0, 10.0, '2 s of phase_voltages')
+    assert 60 <= len(s.volts) <= 120, len(s.volts)     # 50 Hz: not also the old 100 Hz timer
+    assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
     # shutdown from active (sim) and from inactive (driver): released, finalized
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVE_SHUTDOWN)
     assert s.transition('driver_node', Transition.TRANSITION_INACTIVE_SHUTDOWN)

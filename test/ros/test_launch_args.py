@@ -77,4 +77,6 @@ def test_record_holds_the_motor_until_the_recorder_subscribed():
     from ipmc_motor_ros.ros.launch_args import RECORDER_WAIT_S
     assert node_overrides(args(record='true'))['sim_node'] == {
         'wait_for_subscribers': RECORDER_WAIT_S}
+    assert node_overrides(args(record='True'))['sim_node'] == node_overrides(
+        args(record='1'))['sim_node'] == {'wait_for_subscribers': RECORDER_WAIT_S}
     assert 'wait_for_subscribers' not in node_overrides(args(record='false'))['sim_node']
