@@ -11,12 +11,20 @@ from __future__ import annotations
 
 import sys
 
-from .driver_node import DriverNode, usage
+from .driver_node import DriverNode
+from .driver_node import usage as plain_usage
 from .ros.lifecycle import managed
 from .ros.runtime import run_main
 
 #: DriverNode as a lifecycle node.
 ManagedDriverNode = managed(DriverNode)
+
+
+def usage() -> str:
+    """Return the ``--help`` text: the plain node's, as a managed node."""
+    return ('driver_lifecycle_node: driver_node as a lifecycle node (unconfigured at start; '
+            'configure, activate, deactivate, cleanup, shutdown through ~/change_state)\n\n'
+            + plain_usage())
 
 
 def main(args: list[str] | None = None) -> int:

@@ -13,10 +13,18 @@ import sys
 
 from .ros.lifecycle import managed
 from .ros.runtime import run_main
-from .sim_node import SimNode, usage
+from .sim_node import SimNode
+from .sim_node import usage as plain_usage
 
 #: SimNode as a lifecycle node.
 ManagedSimNode = managed(SimNode)
+
+
+def usage() -> str:
+    """Return the ``--help`` text: the plain node's, as a managed node."""
+    return ('sim_lifecycle_node: sim_node as a lifecycle node (unconfigured at start; '
+            'configure, activate, deactivate, cleanup, shutdown through ~/change_state)\n\n'
+            + plain_usage())
 
 
 def main(args: list[str] | None = None) -> int:

@@ -19,7 +19,10 @@ RECORDER_WAIT_S = 30.0
 def sim_real_time_factor(rtf_arg: str, sim_params_file: str) -> float:
     """Return the sim's real-time factor: the argument, else its parameter file's value."""
     if rtf_arg:
-        return float(rtf_arg)
+        try:
+            return float(rtf_arg)
+        except ValueError:
+            raise ValueError(f'real_time_factor:={rtf_arg}: not a number') from None
     _, params = read_parameter_file('sim_node', sim_params_file)
     if 'real_time_factor' in params:
         return float(params['real_time_factor'])

@@ -80,3 +80,9 @@ def test_record_holds_the_motor_until_the_recorder_subscribed():
     assert node_overrides(args(record='True'))['sim_node'] == node_overrides(
         args(record='1'))['sim_node'] == {'wait_for_subscribers': RECORDER_WAIT_S}
     assert 'wait_for_subscribers' not in node_overrides(args(record='false'))['sim_node']
+
+
+def test_a_bad_real_time_factor_is_named():
+    import pytest
+    with pytest.raises(ValueError, match=r'real_time_factor:=abc: not a number'):
+        node_overrides(args(real_time_factor='abc'))
