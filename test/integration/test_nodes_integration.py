@@ -476,3 +476,33 @@ def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
         assert np.mean(np.diff(stamps)) == pytest.approx(0.02, rel=0.15), ns  # 50 Hz: the file
         assert obs.diag[f'/{ns}/sim_node'][2]['publish_rate_hz'] != ''
     assert obs.node.count_publishers('/clock') == 0      # wall clock: none advertised
+
+
+def test_a_recorded_run_starts_at_t0_and_logs_sim_time(nodes, observer, tmp_path):
+    """A held sim and a recorder under use_sim_time: the bag starts at t = 0, on sim time.
+
+    sim_node waits (wait_for_subscribers) until recorder_node subscribed to every topic.
+    """
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    obs = observer()
+    bag = tmp_path / 'bag'
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0',
+                '-p', 'wait_for_subscribers:=30.0')
+    # the recorder starts late: the sim must not have run meanwhile
+    obs.until(lambda: obs.node.count_publishers('joint_states') > 0, 30.0, 'the sim', [sim])
+    assert obs.js == []            # held: the observer does not subscribe to every topic
+    rec = nodes('recorder_node', '-p', f'output:={bag}', '-p', 'use_sim_time:=true',
+                '-p', 'discovery_period:=0.05')
+    obs.until(lambda: obs.sim_time() > 3.0, 60.0, '3 s of simulated time', [sim, rec])
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=30) == 0, rec.log_path.read_text()[-2000:]
+    first_stamp, first_log = None, None
+    with next(bag.glob('*.mcap')).open('rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, _, message, m in reader.iter_decoded_messages(topics=['/joint_states']):
+            first_stamp = conv.time_to_s(m.header.stamp)
+            first_log = message.log_time * 1e-9
+            break
+    assert first_stamp is not None and first_stamp <= 0.05, first_stamp   # from t = 0
+    assert first_log <= 0.1, first_log                   # sim time, not the wall clock
