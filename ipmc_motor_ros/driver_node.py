@@ -284,10 +284,7 @@ class DriverNode(RefusalCounting, Node):
                 except TrajectoryError as exc:
                     chk = conv.Checked(reason=str(exc), kind='trajectory')
         if not chk.ok:
-            self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
-            self._last_rejection = chk.reason
-            self.get_logger().warn(f'joint_trajectory refused: {chk.reason}')
-            return
+            return self._reject(chk, 'joint_trajectory')
         self._following = True
         self.get_logger().info(f'following a trajectory of {len(traj.times_s)} points, '
                                f'{traj.duration_s:g} s, to {traj.positions_rad[-1]:.4g} rad')

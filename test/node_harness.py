@@ -13,13 +13,13 @@ from typing import Any
 class NodeHarness:
     """A node under test plus a probe node on one executor; waits with deadlines."""
 
-    def __init__(self, ctx: Any, node: Any) -> None:
+    def __init__(self, ctx: Any, node: Any, namespace: str | None = None) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
 
         self.ctx = ctx
         self.node = node
-        self.probe = Node('probe', context=ctx)
+        self.probe = Node('probe', context=ctx, namespace=namespace)
         self.ex = SingleThreadedExecutor(context=ctx)
         self.ex.add_node(node)
         self.ex.add_node(self.probe)

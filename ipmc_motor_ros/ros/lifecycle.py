@@ -93,15 +93,12 @@ class ManagedMixin:
             for e in list(getattr(self, kind)):
                 if (kind, id(e)) in made:
                     destroy(e)
-        for cb in ('_on_set_parameters',):
+        for remove, cb in ((self.remove_on_set_parameters_callback, '_on_set_parameters'),
+                           (self.remove_post_set_parameters_callback, '_after_set_parameters')):
             try:
-                self.remove_on_set_parameters_callback(getattr(self, cb))
-            except (ValueError, AttributeError):
+                remove(getattr(self, cb))
+            except ValueError:          # not added: the build failed before it
                 pass
-        try:
-            self.remove_post_set_parameters_callback(self._after_set_parameters)
-        except (ValueError, AttributeError):
-            pass
         for name in ('_sim', '_drive', '_pending_sim', '_pending_cfg', '_markers'):
             if hasattr(self, name):
                 setattr(self, name, None)

@@ -13,8 +13,7 @@ pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip('rclpy')
 from lifecycle_msgs.msg import State, Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState, GetState  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from node_harness import NodeHarness  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
@@ -22,18 +21,16 @@ from ipmc_motor_ros.driver_lifecycle_node import ManagedDriverNode  # noqa: E402
 from ipmc_motor_ros.sim_lifecycle_node import ManagedSimNode  # noqa: E402
 
 
-class Stack:
+class Stack(NodeHarness):
     """Both managed nodes and a probe on one executor; lifecycle service clients."""
 
     def __init__(self, ctx):
         ns = '/lifecycle_test'          # apart from any other node of the domain
         self.sim = ManagedSimNode(context=ctx, namespace=ns, cli_args=[
             '--ros-args', '-p', 'visualization_rate:=0.0', '-p', 'command_timeout:=0.0'])
+        super().__init__(ctx, self.sim, namespace=ns)
         self.drv = ManagedDriverNode(context=ctx, namespace=ns)
-        self.probe = Node('probe', context=ctx, namespace=ns)
-        self.ex = SingleThreadedExecutor(context=ctx)
-        for n in (self.sim, self.drv, self.probe):
-            self.ex.add_node(n)
+        self.ex.add_node(self.drv)
         self.js, self.volts = [], []
         self.probe.create_subscription(JointState, 'joint_states', self.js.append, 50)
         self.probe.create_subscription(Float64MultiArray, 'phase_voltages',
@@ -42,14 +39,6 @@ class Stack:
                        for n in ('sim_node', 'driver_node')}
         self.get = {n: self.probe.create_client(GetState, f'{ns}/{n}/get_state')
                     for n in ('sim_node', 'driver_node')}
-
-    def until(self, pred, timeout, what):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.ex.spin_once(timeout_sec=0.02)
-            if pred():
-                return
-        raise AssertionError(f'timed out after {timeout} s waiting for {what}')
 
     def call(self, client, request):
         self.until(client.service_is_ready, 10.0, f'{client.srv_name}')
@@ -73,9 +62,8 @@ class Stack:
         return len(store)
 
     def close(self):
-        self.ex.shutdown()
-        for n in (self.sim, self.drv, self.probe):
-            n.destroy_node()
+        super().close()
+        self.drv.destroy_node()
 
 
 @pytest.fixture
