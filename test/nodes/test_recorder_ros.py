@@ -118,19 +118,26 @@ def publish_ticks(pubs, n, rate=150.0):
             pubs.spin(max(0.0, min(0.005, target - time.monotonic())))
 
 
-def test_record_round_trip(tmp_path, ros_context, ros_env):  # noqa: F811
-    bag = tmp_path / 'rec'
-    pubs = Publishers(ros_context)
-    proc = start_recorder(ros_env, bag, '-p',
-                          'topics:=[joint_states, actuator_currents, /clock, /diagnostics]')
+def record_ticks(env, bag, pubs, topics, *params):
+    """Record ``TICKS`` ticks of ``topics`` (once subscribed) and stop; return (code, err)."""
+    proc = start_recorder(env, bag, '-p', f'topics:=[{", ".join(topics)}]', *params)
     try:
-        assert wait_until(pubs.matched, 30.0, pubs.spin), 'recorder never subscribed'
+        assert wait_until(lambda: pubs.matched(['/' + t.lstrip('/') for t in topics]), 30.0,
+                          pubs.spin), 'recorder never subscribed'
         publish_ticks(pubs, TICKS)
         code, _, err = stop(proc)
     finally:
         if proc.poll() is None:
             proc.kill()
         pubs.close()
+    return code, err
+
+
+def test_record_round_trip(tmp_path, ros_context, ros_env):  # noqa: F811
+    bag = tmp_path / 'rec'
+    pubs = Publishers(ros_context)
+    code, err = record_ticks(ros_env, bag, pubs,
+                             ['joint_states', 'actuator_currents', '/clock', '/diagnostics'])
     assert code == 0, err
     assert f'{bag}:' in err
 
@@ -338,16 +345,9 @@ def test_under_use_sim_time_the_log_time_is_the_graphs_time(  # noqa: F811
     from mcap.reader import make_reader
     bag = tmp_path / 'sim'
     pubs = Publishers(ros_context)
-    proc = start_recorder(ros_env, bag, '-p', 'use_sim_time:=true', '-p',
-                          'topics:=[joint_states, /clock]')
-    try:
-        assert wait_until(lambda: pubs.matched(['/joint_states', '/clock']), 30.0, pubs.spin)
-        publish_ticks(pubs, TICKS)                 # /clock: tick i is i x 10 ms
-        code, _, err = stop(proc)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        pubs.close()
+    # /clock: tick i is i x 10 ms
+    code, err = record_ticks(ros_env, bag, pubs, ['joint_states', '/clock'],
+                             '-p', 'use_sim_time:=true')
     assert code == 0, err
     js = []
     with (bag / 'sim_0.mcap').open('rb') as f:
