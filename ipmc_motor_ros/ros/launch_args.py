@@ -16,24 +16,27 @@ from .params import read_parameter_file
 RECORDER_WAIT_S = 30.0
 
 
-def sim_real_time_factor(rtf_arg: str, sim_params_file: str) -> float:
-    """Return the sim's real-time factor: the argument, else its parameter file's value."""
+def sim_real_time_factor(rtf_arg: str, sim_params_file: str, namespace: str = '') -> float:
+    """Return the sim's real-time factor: the argument, else its parameter file's value.
+
+    The file's sections that apply to the sim in ``namespace`` (as rcl reads them).
+    """
     if rtf_arg:
         try:
             return float(rtf_arg)
         except ValueError:
             raise ValueError(f'real_time_factor:={rtf_arg}: not a number') from None
-    _, params = read_parameter_file('sim_node', sim_params_file)
+    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
     if 'real_time_factor' in params:
         return float(params['real_time_factor'])
     return float(read_parameter_file('sim_node')[1]['real_time_factor'])   # shipped
 
 
-def sim_model_config(model_arg: str, sim_params_file: str) -> str:
+def sim_model_config(model_arg: str, sim_params_file: str, namespace: str = '') -> str:
     """Return the sim's motor model: the argument, else its parameter file's, else shipped."""
     if model_arg:
         return model_arg
-    _, params = read_parameter_file('sim_node', sim_params_file)
+    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
     if 'model_config' in params:
         return str(params['model_config'])
     return str(read_parameter_file('sim_node')[1]['model_config'])
@@ -55,8 +58,9 @@ def state_publisher(args: Mapping[str, str], namespace: str,
         raise ValueError(f'robot_state_publisher:={want}: give auto, true or false')
     if want == 'false' or (want == 'auto' and not installed):
         return None
-    model = sim_model_config(args.get('model_config', ''), args['sim_params'])
-    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
+    model = sim_model_config(args.get('model_config', ''), args['sim_params'], namespace)
+    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'],
+                               namespace)
     ns = namespace.strip('/')
     return {'robot_description': robot_description(load_motor_config(model)),
             'frame_prefix': f'{ns}/' if ns else '', 'use_sim_time': rtf != 1.0}
@@ -69,7 +73,8 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
     command, sim_params, output, namespace, record ('' = not given), and ``state_publisher`` =
     ``started`` when robot_state_publisher runs beside the sim.
     """
-    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'])
+    rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'],
+                               args.get('namespace', ''))
     sim_time = rtf != 1.0
     sim: dict[str, Any] = {}
     driver: dict[str, Any] = {'use_sim_time': sim_time}

@@ -27,6 +27,7 @@ No rclpy import at module level beyond the message types, so ``--help`` stays fa
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
@@ -195,22 +196,39 @@ def shipped_params_path(node_name: str) -> Path:
     return config_dir() / f'{node_name}.yaml'
 
 
-def read_parameter_file(node_name: str, path: str | Path | None = None
-                        ) -> tuple[Path, dict[str, Any]]:
+def section_matches(key: str, fully_qualified_name: str) -> bool:
+    """Whether a parameter file's node key applies to the node ``fully_qualified_name``.
+
+    As rcl reads the file: a key without a leading ``/`` is absolute (``sim_node`` is
+    ``/sim_node``), ``/**`` stands for any number of namespace levels, ``/*`` for one name.
+    """
+    key = key if key.startswith('/') else '/' + key
+    pattern = re.escape(key).replace(r'/\*\*', r'(?:/[^/]+)*').replace(r'/\*', r'/[^/]+')
+    return re.fullmatch(pattern, fully_qualified_name) is not None
+
+
+def read_parameter_file(node_name: str, path: str | Path | None = None,
+                        namespace: str = '') -> tuple[Path, dict[str, Any]]:
     """Return ``(path, ros__parameters)`` of a node's parameter file (default: shipped).
 
-    The one reader of node parameter files: ConfigError naming the file when it is
-    missing, not YAML, or has no ``<node>``, ``/**/<node>`` or ``/**`` section with a
-    ``ros__parameters`` mapping (the first of these found).
+    The one reader of node parameter files: the ``ros__parameters`` of every section that
+    applies to ``<namespace>/<node_name>`` (``section_matches``), merged in file order as
+    rcl does. ConfigError naming the file when it is missing, not YAML, or has no such
+    section with a ``ros__parameters`` mapping.
     """
     p = Path(path) if path is not None else shipped_params_path(node_name)
     data = load_yaml(p)
-    section = next((data[k] for k in (node_name, f'/**/{node_name}', '/**') if k in data),
-                   None)
-    if not isinstance(section, Mapping) or not isinstance(
-            section.get('ros__parameters'), Mapping):
-        raise ConfigError(f'{p}: expected "{node_name}:\\n  ros__parameters:" mapping')
-    return p, dict(section['ros__parameters'])
+    ns = namespace.strip('/')
+    fqn = f'/{ns}/{node_name}' if ns else f'/{node_name}'
+    sections = [v for k, v in data.items() if isinstance(k, str) and section_matches(k, fqn)]
+    if not sections or not all(isinstance(v, Mapping) and isinstance(
+            v.get('ros__parameters'), Mapping) for v in sections):
+        raise ConfigError(f'{p}: expected a "{node_name}:" (or "/**/{node_name}:") section '
+                          f'with a "ros__parameters:" mapping for {fqn}')
+    merged: dict[str, Any] = {}
+    for v in sections:
+        merged.update(v['ros__parameters'])
+    return p, merged
 
 
 def load_defaults(node_name: str, specs: Sequence[ParamSpec],

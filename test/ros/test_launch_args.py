@@ -1,5 +1,8 @@
 """The launch file's argument handling (ros/launch_args, no launch needed)."""
 
+import pytest
+
+from ipmc_motor_ros.model.errors import ConfigError
 from ipmc_motor_ros.ros.launch_args import node_overrides
 from ipmc_motor_ros.ros.params import shipped_params_path
 
@@ -86,3 +89,16 @@ def test_a_bad_real_time_factor_is_named():
     import pytest
     with pytest.raises(ValueError, match=r'real_time_factor:=abc: not a number'):
         node_overrides(args(real_time_factor='abc'))
+
+
+def test_a_sim_file_keyed_by_its_namespace_applies_there(tmp_path):
+    # the keys rcl accepts for /motor1/sim_node: the launch helper reads the same ones
+    user = tmp_path / 'sim.yaml'
+    for key in ('/motor1/sim_node', 'motor1/sim_node', '/*/sim_node', '/**', '/motor1/*'):
+        user.write_text(f'{key}:\n  ros__parameters:\n    real_time_factor: 2.0\n')
+        over = node_overrides(args(sim_params=str(user), namespace='motor1'))
+        assert over['driver_node']['use_sim_time'], key
+    # a file for another motor does not apply to this one: named, not ignored
+    user.write_text('/motor2/sim_node:\n  ros__parameters:\n    real_time_factor: 2.0\n')
+    with pytest.raises(ConfigError, match='/motor1/sim_node'):
+        node_overrides(args(sim_params=str(user), namespace='motor1'))
