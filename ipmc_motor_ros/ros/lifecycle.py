@@ -12,7 +12,10 @@ no parameters beyond rclpy's, no topics. The transitions:
 * cleanup and shutdown: every topic, service and timer made since configure (by the build,
   or at run time, as a timer for a new rate) is destroyed and the model dropped. The
   parameters stay declared (they are the node's: set them while unconfigured and the next
-  configure reads them; the model's defaults of the drive parameters are not taken again).
+  configure reads them; one still at the default it was declared with takes the default
+  of the model configured next, as when another ``model_config`` was set).
+
+Diagnostics follow the topics: 1 Hz while active, nothing while inactive or unconfigured.
 """
 
 from __future__ import annotations

@@ -321,11 +321,22 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
 def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
              overrides: Mapping[str, Any], result: Declared) -> None:
     log = node.get_logger()
+    declared_with = node.__dict__.setdefault('_declared_defaults', {})
     for s in specs:
-        if node.has_parameter(s.name):     # a managed node configured again: its value now
-            result.values[s.name] = _plain(node.get_parameter(s.name).value)
-            continue
         default = defaults[s.name]
+        if node.has_parameter(s.name):     # a managed node configured again: its value now
+            value = _plain(node.get_parameter(s.name).value)
+            if (not s.read_only and s.name in declared_with
+                    and value == declared_with[s.name] and value != default):
+                # still at the default it was declared with, which changed (another
+                # model_config set while unconfigured): it follows the new default
+                from rclpy.parameter import Parameter
+                node.set_parameters([Parameter(s.name, value=default)])
+                value = default
+                log.info(f'{s.name}: {default!r}, the default of the model now configured')
+            declared_with[s.name] = default
+            result.values[s.name] = value
+            continue
         use_override = False
         if s.name in overrides:
             ov = overrides[s.name].value
@@ -343,6 +354,7 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
             result.refused.append(f'{s.name}: {exc}')
             log.error(f'parameter override refused, using the default {default!r}: {exc}')
             p = node.declare_parameter(s.name, default, s.descriptor(), ignore_override=True)
+        declared_with[s.name] = default
         result.values[s.name] = _plain(p.value)
 
 

@@ -11,8 +11,10 @@ import pytest
 pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from lifecycle_msgs.msg import State, Transition  # noqa: E402
 from lifecycle_msgs.srv import ChangeState, GetState  # noqa: E402
+from motor_yaml import motor_yaml  # noqa: E402
 from node_harness import NodeHarness  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
@@ -32,13 +34,26 @@ class Stack(NodeHarness):
         self.drv = ManagedDriverNode(context=ctx, namespace=ns)
         self.ex.add_node(self.drv)
         self.js, self.volts = [], []
+        self.diag = {'sim_node': [], 'driver_node': []}     # their status levels, in order
         self.probe.create_subscription(JointState, 'joint_states', self.js.append, 50)
+        self.probe.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 50)
         self.probe.create_subscription(Float64MultiArray, 'phase_voltages',
                                        self.volts.append, 50)
         self.change = {n: self.probe.create_client(ChangeState, f'{ns}/{n}/change_state')
                        for n in ('sim_node', 'driver_node')}
         self.get = {n: self.probe.create_client(GetState, f'{ns}/{n}/get_state')
                     for n in ('sim_node', 'driver_node')}
+
+    def _on_diag(self, msg):
+        for st in msg.status:
+            for node, seen in self.diag.items():
+                if st.name.startswith(f'/lifecycle_test/{node}:'):
+                    seen.append(st)
+
+    def diagnostics_in(self, node, seconds=2.5):
+        """Return the statuses ``node`` published in ``seconds`` (1 Hz when it publishes)."""
+        self.quiet(self.diag[node], seconds)
+        return list(self.diag[node])
 
     def call(self, client, request):
         self.until(client.service_is_ready, 10.0, f'{client.srv_name}')
@@ -80,6 +95,7 @@ def test_every_transition_and_what_each_state_publishes(stack):
         assert s.state(node) == State.PRIMARY_STATE_UNCONFIGURED
     assert not s.sim.has_parameter('publish_rate')
     assert s.quiet(s.js) == 0 and s.probe.count_publishers('joint_states') == 0
+    assert s.diagnostics_in('sim_node') == [] and s.diagnostics_in('driver_node') == []
     # configure: model and parameters loaded, topics created, nothing published
     assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
     assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
@@ -87,22 +103,30 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.sim.get_parameter('publish_rate').value == 100.0
     assert s.probe.count_publishers('joint_states') == 1
     assert s.quiet(s.js) == 0 and s.quiet(s.volts) == 0
+    assert s.diagnostics_in('sim_node') == [] and s.diagnostics_in('driver_node') == []
     # activate: physics and the drive
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
     assert s.state('driver_node') == State.PRIMARY_STATE_ACTIVE
     s.until(lambda: len(s.js) > 20 and len(s.volts) > 20, 10.0, 'joint_states and volts')
     assert any(np.any(np.asarray(m.data) != 0.0) for m in s.volts)
+    for node in ('sim_node', 'driver_node'):        # active: 1 Hz, named by the full name
+        # (the first second after activating may still be slow: the kernels warm up)
+        seen = s.diagnostics_in(node)
+        assert len(seen) >= 2 and seen[-1].level == seen[-1].OK, \
+            [(st.level, st.message) for st in seen]
     t_active = s.js[-1].header.stamp
     # deactivate the driver: 0 V once, then nothing; the sim holds that command
     assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
     s.until(lambda: s.volts and np.all(np.asarray(s.volts[-1].data) == 0.0), 5.0,
             'the 0 V message')
     assert s.quiet(s.volts) == 0
+    assert s.diagnostics_in('driver_node') == []       # inactive: silent, as its topics
     # deactivate the sim: no physics, nothing published; its clock does not jump after
     assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
     assert s.state('sim_node') == State.PRIMARY_STATE_INACTIVE
     assert s.quiet(s.js) == 0
+    assert s.diagnostics_in('sim_node') == []
     stopped = s.sim.sim_time_s
     s.js.clear()
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
@@ -160,3 +184,26 @@ def test_a_configure_that_fails_leaves_it_unconfigured(rclpy_context):
         assert len(list(node.publishers)) == before
     finally:
         node.destroy_node()
+
+
+def test_another_model_set_while_unconfigured_gives_its_drive_defaults(tmp_path, stack):
+    # the drive parameters still at the model's defaults follow the model configured next;
+    # one the user set stays as set
+    s = stack
+    slow = motor_yaml(tmp_path / 'slow.yaml', lambda d: d['drive'].update(
+        amplitude_v=0.8, period_s=20.0))
+    assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
+    assert s.drv.get_parameter('amplitude').value == 1.0          # paper_stepping's
+    res = s.drv.set_parameters([rclpy.parameter.Parameter('ramp_time', value=3.0)])
+    assert res[0].successful, res[0].reason
+    assert s.transition('driver_node', Transition.TRANSITION_CLEANUP)
+    res = s.drv.set_parameters([
+        rclpy.parameter.Parameter('model_config', value=str(slow)),
+        rclpy.parameter.Parameter('period', value=15.0)])          # the user's own period
+    assert all(r.successful for r in res), [r.reason for r in res]
+    assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
+    assert s.drv.get_parameter('amplitude').value == 0.8          # the new model's
+    assert s.drv.get_parameter('period').value == 15.0            # as the user set it
+    assert s.drv.get_parameter('ramp_time').value == 3.0
+    assert s.drv._p['amplitude'] == 0.8 and s.drv._p['model_config'] == str(slow)
+    assert s.drv._drive.settings.period_s == 15.0
