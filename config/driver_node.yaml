@@ -21,3 +21,4 @@
     max_position: 10000.0         # rad, largest |position_command| accepted
     encoder_timeout: 0.5          # s without an encoder reading in closed loop -> 0 V
     start_enabled: true           # read-only
+    wait_for_encoder: false       # read-only; true: nothing until the first encoder reading

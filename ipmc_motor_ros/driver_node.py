@@ -95,6 +95,9 @@ SPECS: tuple[ParamSpec, ...] = (
               '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
     ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
               '~/enable true)', read_only=True),
+    ParamSpec('wait_for_encoder', 'bool', 'publish nothing and hold the drive\'s time at 0 '
+              'until the first encoder reading: the drive starts with the motor (a sim held '
+              'at t = 0 for a recorder, or paused)', read_only=True),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 
@@ -318,7 +321,12 @@ class DriverNode(RefusalCounting, Node):
                                           bool(self._p['start_enabled']))
         self._active = bool(active)
 
+    def _waiting_for_encoder(self) -> bool:
+        return bool(self._p['wait_for_encoder']) and self._drive.encoder is None
+
     def _on_control(self) -> None:
+        if self._waiting_for_encoder():      # the drive's time starts with the motor
+            return
         t = self._drive_time()
         if not self._active:                 # inactive: the phase held, nothing published
             self._drive.voltages(t)
@@ -385,7 +393,8 @@ class DriverNode(RefusalCounting, Node):
         d = self._drive
         values = {
             'mode': self._p['mode'], 'command': self._p['command'],
-            'enabled': d.enabled, 'state': d.state,
+            'enabled': d.enabled,
+            'state': 'waiting for encoder' if self._waiting_for_encoder() else d.state,
             'control_rate_hz': rate,
             'velocity_command_radps': _or_none(d.speed_command),
             'position_command_rad': _or_none(d.position_command),

@@ -13,7 +13,8 @@ recorder) get use_sim_time:=true. Where robot_state_publisher is installed it st
 (robot_state_publisher:=auto) with the model's URDF (frame_prefix <namespace>/), and
 publishes robot_description in the sim's stead. With record:=true the sim holds t = 0 until
 the recorder has subscribed to its state topics (wait_for_subscribers), so the bag holds
-the run from its start.
+the run from its start; the driver's waveform starts with the motor, at its first encoder
+reading (wait_for_encoder).
 """
 
 import os

@@ -90,6 +90,9 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
         recorder['output'] = args['output']
     if args.get('record', '').lower() in ('true', '1', 'yes', 'on'):   # as launch reads it
         sim['wait_for_subscribers'] = RECORDER_WAIT_S
+    # the sim starts when it has compiled (and, recording, when the recorder is there): the
+    # drive's waveform starts with it, from its first encoder reading
+    driver['wait_for_encoder'] = True
     ns = args.get('namespace', '').strip('/')
     if args.get('state_publisher') == 'started':
         # it publishes the description; the markers go on its prefixed root frame

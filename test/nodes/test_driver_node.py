@@ -236,3 +236,24 @@ def test_the_drive_defaults_come_from_the_model_config(rclpy_context, tmp_path):
         assert 0.0 < peak <= 0.8 + 1e-12
     finally:
         h.close()
+
+
+@drv_args('-p', 'wait_for_encoder:=true', '-p', 'ramp_time:=0.0')
+def test_wait_for_encoder_starts_the_waveform_with_the_motor(harness):
+    # nothing until the first encoder reading; then the open-loop waveform from its t = 0
+    from sensor_msgs.msg import JointState
+    h = harness
+    h.until(lambda: h.diags, 5.0, 'diagnostics')
+    level, message, values = h.diag()
+    assert level == conv.DIAG_WARN and values['state'] == 'waiting for encoder'
+    assert h.out == []
+    enc = h.probe.create_publisher(JointState, 'encoder', 10)
+    h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
+    enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))
+    first = h.more(1)[0]
+    # eq (7) U sin(2 pi t / Ts + phi_k) at the drive's time: its first tick, not the >= 1 s
+    # since the node started (that would be |u| >= sin(2 pi / 12.5) = 0.48 V)
+    period = h.drv.get_parameter('period').value
+    t_first = math.asin(min(1.0, np.abs(first).max())) * period / (2 * math.pi)
+    assert t_first < 0.2, (first, t_first)
+    h.until(lambda: h.diag()[2]['state'] == 'running', 5.0, 'the state running')

@@ -17,7 +17,8 @@ def args(**given):
 def test_no_arguments_leave_the_parameter_files_in_charge():
     over = node_overrides(args())
     assert over['sim_node'] == {}
-    assert over['driver_node'] == {'use_sim_time': False}      # the shipped sim: 1.0
+    # the shipped sim: 1.0; the drive starts with the motor (its first encoder reading)
+    assert over['driver_node'] == {'use_sim_time': False, 'wait_for_encoder': True}
     assert over['recorder_node'] == {'use_sim_time': False}
 
 
@@ -26,7 +27,7 @@ def test_given_arguments_override(tmp_path):
                                mode='closed_loop', output=str(tmp_path / 'bag')))
     assert over['sim_node'] == {'real_time_factor': 5.0, 'model_config': 'paper_literal'}
     assert over['driver_node'] == {'use_sim_time': True, 'model_config': 'paper_literal',
-                                   'mode': 'closed_loop'}
+                                   'mode': 'closed_loop', 'wait_for_encoder': True}
     assert over['recorder_node'] == {'use_sim_time': True, 'output': str(tmp_path / 'bag')}
 
 
@@ -40,7 +41,7 @@ def test_a_users_sim_file_decides_the_clock(tmp_path):
     assert over['driver_node']['use_sim_time'] and over['recorder_node']['use_sim_time']
     # a user file without it: the shipped default (wall clock)
     user.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
-    assert node_overrides(args(sim_params=str(user)))['driver_node'] == {'use_sim_time': False}
+    assert not node_overrides(args(sim_params=str(user)))['driver_node']['use_sim_time']
 
 
 def test_robot_state_publisher_gets_the_sims_models_urdf(tmp_path):
