@@ -199,6 +199,7 @@ class SimNode(RefusalCounting, Node):
                           if self._p['publish_robot_description'] else None)
         self._publish_description()
         self._pub_clock = None          # advertised only while it is published
+        self._clock_rivals_logged: set[str] = set()
         self._advertise_clock()
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                RELIABLE_10)
@@ -446,6 +447,23 @@ class SimNode(RefusalCounting, Node):
         self._pub_vis.publish(msg)
 
     # ------------------------------------------------------------------ diagnostics
+    def _other_clock_publishers(self) -> list[str]:
+        """Return the other nodes publishing /clock while this one does (two time bases).
+
+        Logged once each: a use_sim_time node would follow both clocks, back and forth.
+        """
+        if self._pub_clock is None:
+            return []
+        me = self.get_fully_qualified_name()
+        others = sorted({f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                         for i in self.get_publishers_info_by_topic('/clock')} - {me})
+        for name in set(others) - self._clock_rivals_logged:
+            self.get_logger().warn(
+                f'{name} also publishes /clock: use_sim_time nodes see two time bases; '
+                'run one motor at real_time_factor != 1 per ROS graph (or domain)')
+        self._clock_rivals_logged.update(others)
+        return others
+
     def _publish_diagnostics(self) -> None:
         if not self._active:
             return
@@ -488,6 +506,7 @@ class SimNode(RefusalCounting, Node):
             'peak_compression_euler_ratio': compression,
             'contacts_in_force': contact['active_contacts'],
             'contact_solver_failures': contact['solver_failures'],
+            'other_clock_publishers': ' '.join(self._other_clock_publishers()),
         }
         for kind, cnt in sorted(self._rejected.items()):
             values[f'rejected_{kind}'] = cnt

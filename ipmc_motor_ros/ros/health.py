@@ -21,7 +21,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
 
     WARN: the watchdog timed out or no command came yet; the applied voltages are
     saturated; the real-time factor is below 90 % of a positive target (not while paused);
-    a penetration at the limit or a failed contact solve; a strip beyond its Euler load.
+    a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
+    another node publishing /clock beside this one.
     ERROR: the model or a params file was refused at start; simulation errors. Rejected
     commands are mentioned when nothing else is.
     """
@@ -51,6 +52,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
     ratio = values['peak_compression_euler_ratio']
     if ratio > 1.0:
         warn(f'a strip carried {ratio:.1f} x its Euler load (it would buckle; not modelled)')
+    if values.get('other_clock_publishers'):
+        warn(f"/clock also published by {values['other_clock_publishers']}: two time bases")
     if values['commands_rejected'] and level == OK:
         msgs.append(f"{values['commands_rejected']} commands rejected")
     return level, '; '.join(msgs) or 'ok'

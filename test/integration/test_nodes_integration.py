@@ -454,7 +454,8 @@ def test_namespace_and_remap_move_every_relative_topic(nodes, observer):
 def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
     """Two motors at once, each under its namespace, with the same user params file.
 
-    The file applies to both, their diagnostics do not overwrite each other, no /clock.
+    The file applies to both, their diagnostics do not overwrite each other, no /clock;
+    both at real_time_factor 2 each reports the other's /clock.
     """
     obs = observer()
     user = tmp_path / 'sim.yaml'
@@ -476,6 +477,21 @@ def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
         assert np.mean(np.diff(stamps)) == pytest.approx(0.02, rel=0.15), ns  # 50 Hz: the file
         assert obs.diag[f'/{ns}/sim_node'][2]['publish_rate_hz'] != ''
     assert obs.node.count_publishers('/clock') == 0      # wall clock: none advertised
+    # both faster than the wall clock: two /clock sources, each names the other
+    from rclpy.parameter_client import AsyncParameterClient
+    for ns in ('m1', 'm2'):
+        client = AsyncParameterClient(obs.node, f'/{ns}/sim_node')
+        assert client.wait_for_services(timeout_sec=10.0)
+        fut = client.set_parameters([Parameter('real_time_factor', value=2.0)])
+        obs.until(fut.done, 10.0, 'set_parameters', procs)
+        assert fut.result().results[0].successful, fut.result().results[0].reason
+
+    def both_warn():
+        return all(obs.diag[f'/{ns}/sim_node'][2]['other_clock_publishers'] == f'/{other}/sim_node'
+                   and obs.diag[f'/{ns}/sim_node'][0] >= conv.DIAG_WARN
+                   for ns, other in (('m1', 'm2'), ('m2', 'm1')))
+    obs.until(both_warn, 20.0, 'each sim naming the other /clock', procs)
+    assert 'two time bases' in obs.diag['/m1/sim_node'][1]
 
 
 def test_a_recorded_run_starts_at_t0_and_logs_sim_time(nodes, observer, tmp_path):

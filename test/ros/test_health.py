@@ -8,7 +8,8 @@ from ipmc_motor_ros.ros.health import drive_health, sim_health
 HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_target': 1.0,
            'real_time_factor_achieved': 1.0, 'paused': False, 'simulation_errors': 0,
            'deepest_penetration_m': 1e-9, 'contact_solver_failures': 0,
-           'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0}
+           'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0,
+           'other_clock_publishers': ''}
 
 
 def health(**changes):
@@ -27,6 +28,8 @@ def test_healthy_is_ok():
     ({'deepest_penetration_m': 1e-6}, 'contact: penetration 1.00 um, 0 failed solves'),
     ({'contact_solver_failures': 2}, '2 failed solves'),
     ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load'),
+    ({'other_clock_publishers': '/motor2/sim_node'},
+     '/clock also published by /motor2/sim_node: two time bases'),
 ])
 def test_each_warning(changes, words):
     level, message = health(**changes)
