@@ -5,6 +5,9 @@
 # the block those topics (--joint-commands-topic /motor/joint_commands
 # --joint-states-topic /motor/joint_states), so that joint_state_broadcaster's
 # /joint_states is not the sim's. driver_node: mode closed_loop, command position.
+# rotor_joint is continuous: this controller shifts the rotor's angle by whole turns to
+# within pi of a trajectory's first point, so keep the first point less than pi ahead (the
+# motor turns one way, 90 deg a stage; later points may go on).
 controller_manager:
   ros__parameters:
     update_rate: 100                      # Hz, the driver's control_rate

@@ -115,24 +115,37 @@ def robot_description(config: MotorConfig, *, prefix: str = '', ros2_control: bo
                   friction=_num(config.rotor_dynamics.coulomb_friction_nm))
     if ros2_control:
         robot.append(ros2_control_block(prefix, joint_commands_topic, joint_states_topic,
-                                        plugin))
+                                        plugin, config.rotor_dynamics.initial_angle_rad))
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding='unicode') + '\n'
 
 
 def ros2_control_block(prefix: str = '', joint_commands_topic: str = 'joint_commands',
                        joint_states_topic: str = 'joint_states',
-                       plugin: str = TOPIC_BASED_PLUGIN) -> ET.Element:
-    """Return the ``<ros2_control>`` element for topic_based_ros2_control (or ``plugin``)."""
+                       plugin: str = TOPIC_BASED_PLUGIN,
+                       initial_angle_rad: float = 0.0) -> ET.Element:
+    """Return the ``<ros2_control>`` element for topic_based_ros2_control (or ``plugin``).
+
+    The bridge publishes a command only while the position command differs from the
+    position state by more than ``trigger_joint_command_threshold`` (its default 1e-5),
+    judged on the position interface even when a velocity controller writes: -1 sends every
+    cycle, so velocity commands reach the drive. Its commands start at the state
+    interfaces' ``initial_value``: the rotor's initial angle, so that before a controller
+    writes, the bridge commands where the rotor is, not 0 rad.
+    """
     block = ET.Element('ros2_control', name=f'{prefix}ipmc_motor', type='system')
     hw = ET.SubElement(block, 'hardware')
     ET.SubElement(hw, 'plugin').text = plugin
     for name, value in (('joint_commands_topic', joint_commands_topic),
-                        ('joint_states_topic', joint_states_topic)):
+                        ('joint_states_topic', joint_states_topic),
+                        ('trigger_joint_command_threshold', '-1')):
         ET.SubElement(hw, 'param', name=name).text = value
     joint = ET.SubElement(block, 'joint', name=f'{prefix}{ROTOR_JOINT}')
     for iface in ('position', 'velocity'):
         ET.SubElement(joint, 'command_interface', name=iface)
-    for iface in ('position', 'velocity', 'effort'):
-        ET.SubElement(joint, 'state_interface', name=iface)
+    for iface, initial in (('position', initial_angle_rad), ('velocity', 0.0),
+                           ('effort', None)):
+        state = ET.SubElement(joint, 'state_interface', name=iface)
+        if initial is not None:
+            ET.SubElement(state, 'param', name='initial_value').text = _num(initial)
     return block

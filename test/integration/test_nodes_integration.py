@@ -23,6 +23,7 @@ import pytest
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 rclpy = pytest.importorskip('rclpy')
+from bridges import TopicBasedBridge  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
@@ -32,6 +33,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
+from ipmc_motor_ros.model.motor import load_motor_config  # noqa: E402
 from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -243,21 +245,27 @@ def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer)
     sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0')
     drv = nodes('driver_node', '-p', 'use_sim_time:=true', '-p', 'mode:=closed_loop',
                 '-p', 'command:=position')
-    cmd = obs.node.create_publisher(JointState, 'joint_commands', 10)
     traj_pub = obs.node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
     errors = []
     obs.node.create_subscription(Float64, '/driver_node/tracking_error',
                                  lambda m: errors.append(m.data), 100)
-    obs.until(lambda: obs.sim_time() > 0 and cmd.get_subscription_count() > 0
-              and traj_pub.get_subscription_count() > 0, 30.0, 'the sim and the driver',
-              [sim, drv])
-    start = obs.js[-1][1]
+    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
+    bridge = TopicBasedBridge(obs.node, 'rotor_joint', 'joint_commands', 'joint_states',
+                              threshold=-1.0, initial_position=init)   # the shipped block's
+    obs.until(lambda: obs.sim_time() > 0 and bridge.pub.get_subscription_count() > 0
+              and traj_pub.get_subscription_count() > 0 and bridge.latest is not None,
+              30.0, 'the sim and the driver', [sim, drv])
+    bridge.read()
+    start = bridge.state['position']
+    assert start == pytest.approx(obs.js[-1][1], abs=0.05)    # best effort reads the sim
     target, tol = start + math.pi / 2, 6 * DEG
 
-    def bridge_cycle():          # the bridge writes its command every control cycle
-        cmd.publish(JointState(name=['rotor_joint'], position=[target]))
-        return abs(obs.js[-1][1] - target) < tol
+    def bridge_cycle():          # the bridge writes the controller's command every cycle
+        bridge.command['position'] = target
+        bridge.cycle()
+        return abs(bridge.state['position'] - target) < tol
     obs.until(bridge_cycle, 60.0, 'the bridge\'s position', [sim, drv])
+    assert abs(obs.js[-1][1] - target) < tol
     # the bridge stops; its last commands drain (a command after the trajectory would
     # replace it: they come on another topic, in no set order)
     quiet = time.monotonic() + 1.0
@@ -287,6 +295,38 @@ def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer)
               'the refusal counted', [sim, drv])
     assert 'behind' in obs.diag['/driver_node'][2]['last_rejection']
     assert drv.poll() is None and abs(obs.js[-1][1] - goal) < tol
+
+
+def test_a_ros2_control_bridge_commands_the_speed(nodes, observer):
+    """A velocity controller behind the bridge: the open-loop drive turns at that speed.
+
+    The bridge sends position (still its initial value) and velocity every cycle (the
+    shipped block's threshold -1: with the default 1e-5 it would judge on the position
+    alone); the driver, ``command: velocity``, takes the velocity.
+    """
+    obs = observer()
+    sim = nodes('sim_node', '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0',
+                '-p', 'command_timeout:=2.0')
+    drv = nodes('driver_node', '-p', 'use_sim_time:=true', '-p', 'command:=velocity',
+                '-p', 'wait_for_encoder:=true')
+    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
+    bridge = TopicBasedBridge(obs.node, 'rotor_joint', 'joint_commands', 'joint_states',
+                              threshold=-1.0, initial_position=init)
+    speed = 0.2                                   # rad/s: Ts = pi / 0.2 = 15.7 s
+    bridge.command['velocity'] = speed
+
+    def cycle():
+        bridge.cycle()
+        got = obs.diag.get('/driver_node', (0, '', {}))[2].get('velocity_command_radps')
+        return bool(obs.js) and got not in (None, 'none') and float(got) == pytest.approx(speed)
+    obs.until(cycle, 40.0, 'the driver to take the bridge\'s speed', [sim, drv])
+    t0, a0 = obs.js[-1]
+    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + 2 * math.pi / speed,
+              60.0, 'two drive periods', [sim, drv])
+    t1, a1 = obs.js[-1]
+    mean = (a1 - a0) / (t1 - t0)
+    assert mean == pytest.approx(speed, rel=0.1), mean      # measured 0.2000 over 31.4 s
+    assert bridge.published > 100 and drv.poll() is None
 
 
 def test_watchdog_after_driver_sigkill(nodes, observer):

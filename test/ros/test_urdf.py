@@ -76,11 +76,18 @@ def test_ros2_control_block_for_topic_based_ros2_control(config):
     assert block.find('hardware/plugin').text == TOPIC_BASED_PLUGIN
     params = {p.get('name'): p.text for p in block.findall('hardware/param')}
     assert params == {'joint_commands_topic': '/m1/joint_commands',
-                      'joint_states_topic': '/m1/joint_states'}
+                      'joint_states_topic': '/m1/joint_states',
+                      'trigger_joint_command_threshold': '-1'}     # every cycle
     joint = block.find('joint')
     assert joint.get('name') == f'm1_{ROTOR_JOINT}'
     assert [c.get('name') for c in joint.findall('command_interface')] == ['position',
                                                                            'velocity']
+    # the bridge's commands start where the model's rotor starts, not at 0 rad
+    initial = {s.get('name'): s.find('param[@name="initial_value"]')
+               for s in joint.findall('state_interface')}
+    assert float(initial['position'].text) == pytest.approx(
+        config.rotor_dynamics.initial_angle_rad, rel=1e-8)
+    assert float(initial['velocity'].text) == 0.0 and initial['effort'] is None
 
 
 def test_cli_prints_and_writes_it(tmp_path, capsys):
