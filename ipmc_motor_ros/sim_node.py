@@ -377,17 +377,8 @@ class SimNode(RefusalCounting, Node):
         if self._paused or not self._active or self._held():
             self._pacer.start(now)
             return
-        n = self._pacer.due(now)
-        if n < 0:   # free running: ticks until a 10 ms budget is used
-            deadline = now + 0.01
-            while True:
-                self._run_tick(self._now())
-                if self._now() >= deadline:
-                    break
-            return
-        for _ in range(n):
-            self._run_tick(now)
-        self._pacer.ran(n)
+        # the ticks due (free running: as many as fit), within the pacer's wall budget
+        self._pacer.run(now, lambda: self._run_tick(self._now()), self._now)
 
     def _run_tick(self, now: float) -> None:
         u = self._applied_voltages(now)

@@ -3,6 +3,16 @@
 from __future__ import annotations
 
 import math
+from typing import Callable
+
+#: Wall time one timer callback may spend running ticks: services, parameter sets and the
+#: other timers are served between callbacks, so they answer within a few of these.
+TICK_BUDGET_S = 0.02
+
+#: Bounds of the poll timer's period: at least 2 ms (a faster rclpy timer only adds jitter),
+#: at most 50 ms (a slow real-time factor polls a schedule rather than waiting a tick out,
+#: so every factor down to 1e-300 is a period a timer can express).
+TIMER_PERIOD_RANGE_S = (0.002, 0.05)
 
 
 class Pacer:
@@ -12,6 +22,8 @@ class Pacer:
     due since (catch-up, counted in ``late_ticks``); a backlog beyond ``max_catchup_s`` of
     wall time is dropped and the schedule re-anchored (counted in ``overruns``: simulated
     time then lags the wall clock). ``rtf == 0``: free running, see :meth:`due`.
+    :meth:`run` runs what is due within ``TICK_BUDGET_S`` of wall time and drops the rest
+    (an overrun), so that at any factor one callback ends within the budget and a tick.
     """
 
     def __init__(self, tick_s: float, rtf: float, max_catchup_s: float = 0.25):
@@ -28,7 +40,8 @@ class Pacer:
         """Return the wall period of the timer that polls this schedule."""
         if self.rtf <= 0.0:
             return 0.0
-        return max(self.tick_s / self.rtf, 0.002)
+        lo, hi = TIMER_PERIOD_RANGE_S
+        return min(max(self.tick_s / self.rtf, lo), hi)
 
     def start(self, now_s: float) -> None:
         """Anchor the schedule so that ticks fall midway between timer callbacks."""
@@ -53,6 +66,30 @@ class Pacer:
     def ran(self, n: int) -> None:
         """Record that ``n`` ticks were run."""
         self._done += n
+
+    def run(self, now_s: float, tick: Callable[[], None], clock: Callable[[], float],
+            budget_s: float = TICK_BUDGET_S) -> int:
+        """Run the ticks due at ``now_s`` (``clock`` reads the same steady clock); return how many.
+
+        At most ``budget_s`` of wall time (checked after each tick): what is left is dropped
+        and counted as an overrun. Free running: ticks until the budget is used.
+        """
+        n = self.due(now_s)
+        if n < 0:
+            k = 0
+            while True:
+                tick()
+                k += 1
+                if clock() - now_s >= budget_s:
+                    return k
+        for k in range(n):
+            tick()
+            if k + 1 < n and clock() - now_s >= budget_s:
+                self.overruns += 1
+                self._done += n
+                return k + 1
+        self._done += n
+        return n
 
 
 class RateCounter:
