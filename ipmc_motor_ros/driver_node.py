@@ -34,11 +34,7 @@ from .ros import conversions as conv
 from .ros.health import drive_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.qos import RELIABLE_10
-from .ros.runtime import (
-    node_usage,
-    run_main,
-    startup_refusals,
-)
+from .ros.runtime import node_usage, run_main
 
 NODE_NAME = 'driver_node'
 
@@ -161,13 +157,8 @@ class DriverNode(RefusalCounting, Node):
         self._defaults = load_defaults(NODE_NAME, SPECS)
         decl = declare_all(self, SPECS, self._defaults, cross_check,
                            load_model=lambda name: _pair(self._try_config(name)))
-        self._refused_params = len(decl.refused)
-        self._last_refusal = decl.refused[-1] if decl.refused else ''
-        self._model_fallback = bool(decl.model_refusal)
-        self._params_file_refused = startup_refusals()   # dropped --params-file
-        for reason in self._params_file_refused:
-            self._refuse(reason)
-            self.get_logger().error(reason)
+        self._refused_params = 0
+        self._last_refusal = ''
         self._p = decl.values
         self._drive = dr.MotorDrive(decl.model, drive_settings(self._p))
         self._drive.enabled = bool(self._p['start_enabled'])
@@ -414,8 +405,7 @@ class DriverNode(RefusalCounting, Node):
         }
         for kind, cnt in sorted(self._rejected.items()):
             values[f'rejected_{kind}'] = cnt
-        level, message = drive_health(values, model_refused=self._model_fallback,
-                                      params_file_refused=bool(self._params_file_refused))
+        level, message = drive_health(values)
         status = conv.diagnostic_status(f'{self.get_fully_qualified_name()}: motor drive',
                                         level, message,
                                         'ipmc_motor_drive', values)

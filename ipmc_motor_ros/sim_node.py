@@ -31,17 +31,21 @@ from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
 from .model.limits import LOAD_TORQUE_RANGE_NM, TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
+from .model.scales import implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
 from .ros.pacing import Pacer, RateCounter
-from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
-from .ros.qos import LATCHED, MARKERS, RELIABLE_10
-from .ros.runtime import (
-    node_usage,
-    run_main,
-    startup_refusals,
+from .ros.params import (
+    ParamSpec,
+    RefusalCounting,
+    StartupError,
+    check_changes,
+    declare_all,
+    load_defaults,
 )
+from .ros.qos import LATCHED, MARKERS, RELIABLE_10
+from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
 
@@ -116,6 +120,15 @@ SERVICES = (
 )
 
 
+def model_check(v: dict[str, Any], config: Any) -> str:
+    """Return why sim_node parameters do not fit the motor model ``config``, or ''."""
+    limit = load_torque_limit_nm(config)
+    if abs(v['load_torque']) > limit:
+        return (f'load_torque {v["load_torque"]:.4g} N m is beyond the {limit:.3g} N m all '
+                f'strips of {config.name!r} together hold (its blocking torque)')
+    return ''
+
+
 def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     """Return why a combination of sim_node parameters is not allowed and which, or ''."""
     ratio = v['physics_rate'] / v['publish_rate']
@@ -145,26 +158,21 @@ class SimNode(RefusalCounting, Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
         decl = declare_all(self, SPECS, self._defaults, cross_check,
-                           load_model=self._try_load)
+                           load_model=self._try_load, model_check=model_check)
         self._p = decl.values
-        self._refused_params = len(decl.refused)
-        self._errors: list[str] = list(decl.refused)
-        self._params_file_refused = startup_refusals()   # dropped --params-file
-        for reason in self._params_file_refused:
-            self._refused_params += 1
-            self._count_refusal(reason)
-            self.get_logger().error(reason)
-        self._model_fallback = decl.model_refusal
+        self._refused_params = 0
+        self._errors: list[str] = []
         sim = decl.model
         n = sim.n_actuators
         names = list(self._p['actuator_names'])
         if len(names) != n:
-            reason = (f'actuator_names has {len(names)} entries but the model has {n} '
-                      f'actuators; using ipmc_1..ipmc_{n}')
-            self._count_refusal(reason)
-            self.get_logger().error(reason)
-            names = [f'ipmc_{k + 1}' for k in range(n)]
+            if names != list(self._defaults['actuator_names']):
+                raise StartupError(f'parameters refused: actuator_names has {len(names)} '
+                                   f'entries, the model {sim.config.name!r} {n} actuators')
+            names = [f'ipmc_{k + 1}' for k in range(n)]      # the shipped names' pattern
+            self.get_logger().info(f'actuators named {", ".join(names)}')
         self._names = names
+        self._describe_load_range(sim.config)
         t_compile = time.monotonic()
         sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))   # compiled now,
         sim.reset()                                # not at the first tick after start
@@ -242,6 +250,7 @@ class SimNode(RefusalCounting, Node):
         self._state = sim.state
         self._t_offset = getattr(self, '_t_offset', 0.0) + getattr(self, '_t_model', 0.0)
         self._t_model = 0.0
+        self._stopped = ''               # why the physics stopped (an implausible state)
 
     def _apply_params(self, p: dict[str, Any]) -> None:
         self._p = dict(p)
@@ -260,10 +269,21 @@ class SimNode(RefusalCounting, Node):
         if getattr(self, '_markers', None) is None or self._markers.full_mesh != full:
             self._markers = MotorMarkers(full, p['frame_id'])
         self._sim.load_torque_nm = float(p['load_torque'])
+        self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
         self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
                                 noise_counts=float(p['encoder_noise']),
                                 seed=int(p['encoder_seed']),
                                 velocity_filter_s=float(p['encoder_velocity_filter']))
+
+    def _describe_load_range(self, config: Any) -> None:
+        """Give load_torque the range of ``config``: +- its blocking torque."""
+        from rcl_interfaces.msg import FloatingPointRange
+        limit = load_torque_limit_nm(config)
+        d = SPEC_BY_NAME['load_torque'].descriptor()
+        d.floating_point_range = [FloatingPointRange(from_value=-limit, to_value=limit,
+                                                     step=0.0)]
+        d.description += f' (+-{limit:.3g} N m: the blocking torque of {config.name!r})'
+        self.set_descriptor('load_torque', d)
 
     def _publish_description(self) -> None:
         """Publish the model's URDF; its joint is joint_states' ``rotor_joint``.
@@ -374,7 +394,7 @@ class SimNode(RefusalCounting, Node):
 
     def _on_tick(self) -> None:
         now = self._now()
-        if self._paused or not self._active or self._held():
+        if self._paused or not self._active or self._stopped or self._held():
             self._pacer.start(now)
             return
         # the ticks due (free running: as many as fit), within the pacer's wall budget
@@ -393,6 +413,13 @@ class SimNode(RefusalCounting, Node):
                                     throttle_duration_sec=1.0)
             return
         self._t_model = float(self._sim.time_s)
+        why = implausible(self._state, self._limits)
+        if why:                      # no motion of this motor: stop, never publish it
+            self._stopped = why
+            self._sim_errors += 1
+            self.get_logger().error(f'physics stopped at t = {self.sim_time_s:.3f} s: {why}; '
+                                    '~/reset restarts from the initial state')
+            return
         self._rate_steps.count += self._substeps
         self._rate_ticks.count += 1
         self._sim_total += self._tick_s
@@ -498,13 +525,11 @@ class SimNode(RefusalCounting, Node):
             'contacts_in_force': contact['active_contacts'],
             'contact_solver_failures': contact['solver_failures'],
             'other_clock_publishers': ' '.join(self._other_clock_publishers()),
+            'physics_stopped': self._stopped,
         }
         for kind, cnt in sorted(self._rejected.items()):
             values[f'rejected_{kind}'] = cnt
-        level, message = sim_health(
-            values, penetration_limit_m=PENETRATION_LIMIT_M,
-            model_refused=bool(self._model_fallback),
-            params_file_refused=bool(self._params_file_refused))
+        level, message = sim_health(values, penetration_limit_m=PENETRATION_LIMIT_M)
         status = conv.diagnostic_status(
             f'{self.get_fully_qualified_name()}: motor simulation', level, message,
             'ipmc_motor_sim', values)
@@ -519,6 +544,7 @@ class SimNode(RefusalCounting, Node):
         self._t_model = float(self._sim.time_s)
         self._t_offset += before - self._t_model   # the node's clock never goes back
         self._state = self._sim.state
+        self._stopped = ''
         self._apply_params(self._p)      # fresh encoder
         response.success = True
         response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
@@ -548,6 +574,9 @@ class SimNode(RefusalCounting, Node):
                           f'(actuator_names is read-only)')
             else:
                 self._pending_sim = sim
+        if not reason:
+            config = (self._pending_sim or self._sim).config
+            reason = model_check(merged, config)
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
         return SetParametersResult(successful=not reason, reason=reason)
 
@@ -565,6 +594,7 @@ class SimNode(RefusalCounting, Node):
             self._install_model(self._pending_sim)
             self._pending_sim = None
             self._publish_description()
+            self._describe_load_range(self._sim.config)
             self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
         timing = any(merged[k] != self._p[k] for k in
                      ('physics_rate', 'publish_rate', 'real_time_factor'))

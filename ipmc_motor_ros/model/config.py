@@ -17,7 +17,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, excerpt
 
 PACKAGE = 'ipmc_motor_ros'
 
@@ -45,18 +45,33 @@ def config_dir() -> Path:
 _LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
+#: The largest config file read (the shipped ones are a few KB): a bigger one is refused
+#: before it is parsed.
+MAX_CONFIG_BYTES = 1 << 20
+
+
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Read a YAML mapping from ``path``; missing, unreadable or not a mapping: ConfigError."""
+    """Read a YAML mapping from ``path``; ConfigError when it cannot be one.
+
+    Missing, a directory, not a regular file (a FIFO or a device is never opened), larger
+    than ``MAX_CONFIG_BYTES``, unreadable, not YAML or not a mapping.
+    """
     p = Path(path)
     if p.is_dir():
         raise ConfigError(f'config path {p} is a directory, not a YAML file')
-    if not p.is_file():
+    if not p.exists():
         raise ConfigError(f'config file not found: {p}')
+    if not p.is_file():
+        raise ConfigError(f'config path {p} is not a regular file')
+    size = p.stat().st_size
+    if size > MAX_CONFIG_BYTES:
+        raise ConfigError(f'config file {p} is {size} bytes, more than the '
+                          f'{MAX_CONFIG_BYTES} a config file may have')
     try:
         with p.open('r', encoding='utf-8') as fh:
             data = yaml.load(fh, Loader=_LOADER)   # (safe: no Python objects)
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError(f'cannot read config file {p}: {exc}') from exc
+        raise ConfigError(f'cannot read config file {p}: {excerpt(str(exc), 200)}') from exc
     if not isinstance(data, dict):
         raise ConfigError(f'config file {p} must hold a mapping, not {type(data).__name__}')
     return data
@@ -91,18 +106,18 @@ def require_float(
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(
-            f'{where}.{key}: expected a number, got {value!r} ({type(value).__name__});'
+            f'{where}.{key}: expected a number, got {excerpt(value)} ({type(value).__name__});'
             ' note YAML reads 1e9 as a string, write 1.0e+9')
     x = float(value)
     if not math.isfinite(x):
-        raise ConfigError(f'{where}.{key}: must be finite, got {value!r}')
+        raise ConfigError(f'{where}.{key}: must be finite, got {excerpt(value)}')
     lo_ok = low is None or (x >= low if low_inclusive else x > low)
     hi_ok = high is None or x <= high
     if not (lo_ok and hi_ok):
         lo = '-inf' if low is None else repr(low)
         hi = 'inf' if high is None else repr(high)
         bracket = '[' if low_inclusive else '('
-        raise ConfigError(f'{where}.{key} = {value!r} is out of range {bracket}{lo}, {hi}]')
+        raise ConfigError(f'{where}.{key} = {excerpt(value)} is out of range {bracket}{lo}, {hi}]')
     return x
 
 
@@ -115,9 +130,9 @@ def require_int(
         raise ConfigError(f'{where}: missing key {key!r}')
     value = data[key]
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f'{where}.{key}: expected an integer, got {value!r}')
+        raise ConfigError(f'{where}.{key}: expected an integer, got {excerpt(value)}')
     if (low is not None and value < low) or (high is not None and value > high):
-        raise ConfigError(f'{where}.{key} = {value!r} is out of range [{low}, {high}]')
+        raise ConfigError(f'{where}.{key} = {excerpt(value)} is out of range [{low}, {high}]')
     return value
 
 

@@ -188,6 +188,15 @@ class MotorSimulator:
 
     # -- parameters --------------------------------------------------------------------
     @property
+    def load_torque_limit_nm(self) -> float:
+        """Return the largest |load torque| this motor takes (scales.load_torque_limit_nm)."""
+        limit = self.__dict__.get('_load_limit')
+        if limit is None:
+            from .scales import load_torque_limit_nm
+            limit = self.__dict__['_load_limit'] = load_torque_limit_nm(self.config)
+        return limit
+
+    @property
     def load_torque_nm(self) -> float:
         """Return the external load torque (N m; positive resists positive rotation)."""
         return self._load_torque
@@ -197,6 +206,10 @@ class MotorSimulator:
         x = float(value)
         if not math.isfinite(x):
             raise SimulationError(f'load torque must be finite, got {value!r}')
+        if abs(x) > self.load_torque_limit_nm:
+            raise SimulationError(f'load torque {x:.4g} N m is beyond the '
+                                  f'{self.load_torque_limit_nm:.3g} N m all strips together '
+                                  'hold (the blocking torque)')
         self._load_torque = x
         self._data.st[0]['load_torque_nm'] = x
 

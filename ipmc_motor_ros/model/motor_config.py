@@ -331,11 +331,18 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     devs = data.get('deviations', [])
     if not isinstance(devs, list) or not all(isinstance(d, str) for d in devs):
         raise ConfigError(f'{where}.deviations: expected a list of strings')
-    return MotorConfig(
+    config = MotorConfig(
         name=name, description=description, actuator=actuator, mechanics=mechanics,
         rotor=rotor, rotor_dynamics=dyn, stator=stator, contact=contact, drive=drive,
         time_step_s=dt,
         stage_angle_rad=math.pi / rotor.n_teeth,
         deviations=tuple(devs), source=source)
+    from .scales import load_torque_limit_nm  # (scales reads a MotorConfig)
+    limit = load_torque_limit_nm(config)
+    if abs(dyn.load_torque_nm) > limit:
+        raise ConfigError(f'{where}.rotor.load_torque_nm = {dyn.load_torque_nm!r} is beyond '
+                          f'the {limit:.3g} N m all strips together hold (the blocking '
+                          'torque): no load beyond it tests this motor')
+    return config
 
 

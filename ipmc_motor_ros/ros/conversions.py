@@ -9,6 +9,7 @@ Units are REP 103: rad, rad/s, N m, m, m/s, N, V, A, 1/m, s.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -20,6 +21,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, Header, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
+
+from ..model.errors import excerpt
 
 ROTOR_JOINT = 'rotor_joint'
 ACTUATOR_DIM_LABEL = 'actuator'
@@ -56,11 +59,16 @@ def header(stamp: Time, frame_id: str = '') -> Header:
 
 
 # --------------------------------------------------------------------------- state -> msgs
+#: The smallest normal double: a published value below it in magnitude (a subnormal, the
+#: tail of a decay at standstill, as 2.3e-315 rad/s) is published as 0.
+_TINY = sys.float_info.min
+
+
 def _finite(x: float, name: str) -> float:
     v = float(x)
     if not math.isfinite(v):
         raise ValueError(f'{name} is {v!r}; the model produced a non-finite value')
-    return v
+    return v if abs(v) >= _TINY else 0.0
 
 
 def _finite_array(a: Any, n: int, name: str) -> np.ndarray:
@@ -68,7 +76,10 @@ def _finite_array(a: Any, n: int, name: str) -> np.ndarray:
     if arr.shape != (n,):
         raise ValueError(f'{name} has {arr.size} values, expected {n}')
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f'{name} holds a non-finite value: {arr.tolist()}')
+        raise ValueError(f'{name} holds a non-finite value: {excerpt(arr.tolist())}')
+    tiny = np.abs(arr) < _TINY
+    if tiny.any():
+        arr = np.where(tiny, 0.0, arr)
     return arr
 
 
@@ -137,6 +148,10 @@ def state_arrays(state: Any, n: int) -> dict[str, Float64MultiArray]:
 
 
 # --------------------------------------------------------------------------- msgs -> inputs
+#: The longest reason a refusal keeps (a 2000-dimension layout is named, not listed).
+MAX_REASON_CHARS = 200
+
+
 @dataclass(frozen=True)
 class Checked:
     """Result of validating an incoming command: ``value`` when ok, else ``reason``."""
@@ -144,6 +159,11 @@ class Checked:
     value: Any = None
     reason: str = ''
     kind: str = ''   # class of the rejection: 'length', 'layout', 'nonfinite', 'range', ...
+
+    def __post_init__(self) -> None:
+        # a reason goes into every diagnostics message until the next one: bounded
+        if len(self.reason) > MAX_REASON_CHARS:
+            object.__setattr__(self, 'reason', self.reason[:MAX_REASON_CHARS - 3] + '...')
 
     @property
     def ok(self) -> bool:
@@ -164,12 +184,13 @@ def voltages_from_msg(msg: Float64MultiArray, n: int, reject_above_v: float) -> 
     dims = list(msg.layout.dim)
     if dims and (len(dims) != 1 or int(dims[0].size) != n):
         return Checked(reason='phase_voltages layout must be one dimension of size '
-                       f'{n}, got {[(d.label, int(d.size)) for d in dims]}',
+                       f'{n}, got {len(dims)}: '
+                       f'{excerpt([(d.label[:20], int(d.size)) for d in dims[:4]])}',
                        kind='layout')
     if not np.all(np.isfinite(data)):
         bad = [i for i, v in enumerate(data) if not math.isfinite(v)]
         return Checked(reason=f'phase_voltages holds non-finite values at index {bad}: '
-                       f'{data.tolist()}', kind='nonfinite')
+                       f'{excerpt(data.tolist())}', kind='nonfinite')
     peak = float(np.max(np.abs(data)))
     if peak > reject_above_v:
         return Checked(reason=f'phase_voltages out of range: |U| = {peak:.6g} V > '

@@ -11,19 +11,16 @@ from typing import Any, Mapping
 from .conversions import DIAG_ERROR as ERROR
 from .conversions import DIAG_OK as OK
 from .conversions import DIAG_WARN as WARN
-from .runtime import startup_diagnostics
 
 
-def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
-               model_refused: bool = False, params_file_refused: bool = False
-               ) -> tuple[int, str]:
+def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tuple[int, str]:
     """Return ``(level, message)`` for sim_node's diagnostics ``values``.
 
     WARN: the watchdog timed out or no command came yet; the applied voltages are
     saturated; the real-time factor is below 90 % of a positive target (not while paused);
     a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
     another node publishing /clock beside this one.
-    ERROR: the model or a params file was refused at start; simulation errors. Rejected
+    ERROR: the physics stopped on an implausible state; simulation errors. Rejected
     commands are mentioned when nothing else is.
     """
     level, msgs = OK, []
@@ -38,9 +35,12 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
     if values['voltage_saturated']:
         warn('voltage saturated')
     target, rtf = values['real_time_factor_target'], values['real_time_factor_achieved']
-    if not values['paused'] and target > 0 and rtf < 0.9 * target:
+    if (not values['paused'] and not values.get('physics_stopped') and target > 0
+            and rtf < 0.9 * target):
         warn(f'real-time factor {rtf:.3g} < {target:g}')
-    level = startup_diagnostics(level, msgs, model_refused, params_file_refused, ERROR)
+    if values.get('physics_stopped'):     # first: the news that matters
+        level = ERROR
+        msgs.insert(0, f"physics stopped: {values['physics_stopped']} (~/reset)")
     if values['simulation_errors']:
         level = ERROR
         msgs.append(f"{values['simulation_errors']} simulation errors")
@@ -59,13 +59,12 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float,
     return level, '; '.join(msgs) or 'ok'
 
 
-def drive_health(values: Mapping[str, Any], *, model_refused: bool = False,
-                 params_file_refused: bool = False) -> tuple[int, str]:
+def drive_health(values: Mapping[str, Any]) -> tuple[int, str]:
     """Return ``(level, message)`` for driver_node's diagnostics ``values``.
 
     The message starts with the drive's state. WARN: waiting for an encoder or it timed
-    out (closed loop); the output saturated. ERROR: the model or a params file was refused
-    at start. Rejected commands are mentioned when nothing else is.
+    out (closed loop); the output saturated. Rejected commands are mentioned when nothing
+    else is. (A node refused at start does not run: no diagnostics for that.)
     """
     level, msgs = OK, [str(values['state'])]
     if values['state'] in ('encoder timed out', 'waiting for encoder'):
@@ -73,7 +72,6 @@ def drive_health(values: Mapping[str, Any], *, model_refused: bool = False,
     if values['voltage_saturated']:
         level = max(level, WARN)
         msgs.append('voltage saturated')
-    level = startup_diagnostics(level, msgs, model_refused, params_file_refused, ERROR)
     if values['commands_rejected'] and level == OK:
         msgs.append(f"{values['commands_rejected']} commands rejected")
     return level, '; '.join(msgs)

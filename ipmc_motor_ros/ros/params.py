@@ -36,7 +36,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 
 from ..bag.errors import BagError
 from ..model.config import config_dir, load_yaml
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, excerpt
 
 _TYPES = {
     'double': ParameterType.PARAMETER_DOUBLE,
@@ -97,22 +97,22 @@ class ParamSpec:
         if k == 'double':
             if isinstance(value, bool) or not isinstance(value, float):
                 hint = ' (write it with a dot, e.g. 1.0)' if isinstance(value, int) else ''
-                return f'{self.name}: expected a double, got {value!r}{hint}'
+                return f'{self.name}: expected a double, got {excerpt(value)}{hint}'
             if not math.isfinite(value):
-                return f'{self.name}: {value!r} is not finite'
+                return f'{self.name}: {excerpt(value)} is not finite'
             return self._range(value)
         if k == 'integer':
             if isinstance(value, bool) or not isinstance(value, int):
-                return f'{self.name}: expected an integer, got {value!r}'
+                return f'{self.name}: expected an integer, got {excerpt(value)}'
             msg = self._range(value)
             if not msg and self.step and self.low is not None and (value - self.low) % self.step:
                 msg = f'{self.name}: {value} not in steps of {self.step} from {self.low}'
             return msg
         if k == 'string':
             if not isinstance(value, str):
-                return f'{self.name}: expected a string, got {value!r}'
+                return f'{self.name}: expected a string, got {excerpt(value)}'
             if self.choices and value not in self.choices:
-                return f'{self.name}: {value!r} is not one of {list(self.choices)}'
+                return f'{self.name}: {excerpt(value)} is not one of {list(self.choices)}'
             return ''
         if k == 'bool':
             return '' if isinstance(value, bool) else f'{self.name}: expected true/false'
@@ -120,7 +120,7 @@ class ParamSpec:
         try:
             items = list(value)
         except TypeError:
-            return f'{self.name}: expected a list, got {value!r}'
+            return f'{self.name}: expected a list, got {excerpt(value)}'
         if not items:
             return f'{self.name}: the list is empty'
         if self.length and len(items) != self.length:
@@ -133,11 +133,11 @@ class ParamSpec:
             if not all(isinstance(s, str) and s for s in items):
                 return f'{self.name}: every entry must be a non-empty string'
             if len(set(items)) != len(items):
-                return f'{self.name}: entries must be unique, got {items}'
+                return f'{self.name}: entries must be unique, got {excerpt(items)}'
             return ''
         for v in items:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                return f'{self.name}: every entry must be a finite number, got {items}'
+                return f'{self.name}: every entry must be a finite number, got {excerpt(items)}'
             if ((self.elem_low is not None and v < self.elem_low)
                     or (self.elem_high is not None and v > self.elem_high)):
                 return (f'{self.name}: entry {v} outside [{self.elem_low}, '
@@ -156,18 +156,20 @@ class ParamSpec:
 CrossCheck = Callable[[dict[str, Any]], tuple[str, tuple[str, ...]]]
 
 
+class StartupError(ConfigError):
+    """A node cannot start on what it was given: a parameter, a params file, its model."""
+
+
+#: Parameters rclpy declares or reads on every node: overrides of these are not unknown.
+RCLPY_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
+
+
 @dataclass
 class Declared:
-    """What :func:`declare_all` did: the values in force and every override it refused.
-
-    With a model loader: ``model`` is what it loaded and ``model_refusal`` why the
-    requested ``model_config`` was refused ('' when it was not).
-    """
+    """What :func:`declare_all` declared: the values in force and the model it loaded."""
 
     values: dict[str, Any] = field(default_factory=dict)
-    refused: list[str] = field(default_factory=list)
     model: Any = None
-    model_refusal: str = ''
 
 
 def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
@@ -265,56 +267,57 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
     return out
 
 
+# A check of a value set against the loaded model: returns a reason, or '' when it fits.
+ModelCheck = Callable[[dict[str, Any], Any], str]
+
+
 def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
                 cross_check: CrossCheck | None = None,
-                load_model: Callable[[str], Any] | None = None) -> Declared:
-    """Declare every spec on ``node`` with its default and descriptor.
+                load_model: Callable[[str], Any] | None = None,
+                model_check: ModelCheck | None = None) -> Declared:
+    """Declare every spec on ``node`` with its default and descriptor; refuse a bad start.
 
-    A user override (``-p`` or ``--params-file``) that breaks a spec, or a combination
-    that ``cross_check`` refuses (it returns a reason or ''), is refused: logged as an
-    error naming the problem, recorded in ``Declared.refused``, and the default is
-    declared instead (for a refused combination: the parameters ``cross_check`` names).
+    As an rcl node refuses a bad argument, the node does not start on a bad one:
+    StartupError naming the problem for a user override (``-p`` or ``--params-file``)
+    that breaks a spec, a combination ``cross_check`` refuses (it returns a reason or ''),
+    a ``model_config`` that does not load, or values the loaded model refuses
+    (``model_check(values, config)``). An override no spec declares is logged as a warning
+    naming it (rclpy would ignore it silently).
 
     ``load_model(name)`` returns ``(model, MotorConfig)`` or the reason it cannot load
-    ``name``. Given it, ``model_config`` is declared first and loaded (a requested model
-    that does not load is refused like a bad override, and the shipped one loaded; if that
-    fails too, ConfigError), and the specs with a ``model_default`` take their defaults
-    from the loaded model.
+    ``name``. Given it, ``model_config`` is declared first and loaded, and the specs with a
+    ``model_default`` take their defaults from the loaded model.
     """
-    log = node.get_logger()
     overrides = getattr(node, '_parameter_overrides', {})
+    names = {s.name for s in specs}
+    unknown = sorted(k for k in overrides if k not in names and k not in RCLPY_PARAMETERS
+                     and not k.startswith('qos_overrides.'))
+    if unknown:
+        node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
+                               f'{node.get_name()} has no such parameter; ignored '
+                               '(--help lists them)')
     result = Declared()
     defaults = dict(defaults)
     rest = list(specs)
+    config = None
     if load_model is not None:
         first = [s for s in specs if s.name == 'model_config']
         rest = [s for s in specs if s.name != 'model_config']
         _declare(node, first, defaults, overrides, result)
         loaded = load_model(result.values['model_config'])
         if isinstance(loaded, str):
-            result.model_refusal = loaded
-            result.refused.append(loaded)
-            log.error(f'model_config refused ({loaded}); using {defaults["model_config"]!r}')
-            from rclpy.parameter import Parameter
-            node.set_parameters([Parameter('model_config', value=defaults['model_config'])])
-            result.values['model_config'] = defaults['model_config']
-            loaded = load_model(defaults['model_config'])
-            if isinstance(loaded, str):
-                raise ConfigError(loaded)
+            raise StartupError(loaded)
         result.model, config = loaded
         defaults.update(model_defaults(specs, config))
     _declare(node, rest, defaults, overrides, result)
     if cross_check is not None:
-        reason, involved = cross_check(result.values)
+        reason, _ = cross_check(result.values)
         if reason:
-            result.refused.append(reason)
-            log.error(f'parameter combination refused, using the defaults of '
-                      f'{list(involved)}: {reason}')
-            fix = [s for s in specs if s.name in involved and not s.read_only]
-            from rclpy.parameter import Parameter
-            node.set_parameters([Parameter(s.name, value=defaults[s.name]) for s in fix])
-            for s in fix:
-                result.values[s.name] = defaults[s.name]
+            raise StartupError(f'parameters refused: {reason}')
+    if model_check is not None and config is not None:
+        reason = model_check(result.values, config)
+        if reason:
+            raise StartupError(f'parameters refused: {reason}')
     return result
 
 
@@ -337,23 +340,15 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
             declared_with[s.name] = default
             result.values[s.name] = value
             continue
-        use_override = False
         if s.name in overrides:
-            ov = overrides[s.name].value
-            reason = s.check(_plain(ov))
+            reason = s.check(_plain(overrides[s.name].value))
             if reason:
-                result.refused.append(reason)
-                log.error(f'parameter override refused, using the default '
-                          f'{default!r}: {reason}')
-            else:
-                use_override = True
+                raise StartupError(f'parameter override refused: {reason}')
         try:
-            p = node.declare_parameter(s.name, default, s.descriptor(),
-                                       ignore_override=not use_override)
+            p = node.declare_parameter(s.name, default, s.descriptor())
         except Exception as exc:  # rclpy's own checks (type, range) as a last line
-            result.refused.append(f'{s.name}: {exc}')
-            log.error(f'parameter override refused, using the default {default!r}: {exc}')
-            p = node.declare_parameter(s.name, default, s.descriptor(), ignore_override=True)
+            raise StartupError(f'parameter override refused: {s.name}: '
+                               f'{excerpt(str(exc), 200)}') from None
         declared_with[s.name] = default
         result.values[s.name] = _plain(p.value)
 

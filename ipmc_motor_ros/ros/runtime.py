@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import re
 import sys
+import time
 from typing import Any, Callable, Sequence
 
 from .params import ParamSpec, load_defaults, usage_text
@@ -32,14 +33,19 @@ def run_main(args: list[str] | None, usage: Callable[[], str],
     return spin_node(make_node, args, events_executor=events_executor)
 
 
-_STARTUP_REFUSALS: list[str] = []
+class _quiet_stderr:
+    """Send file descriptor 2 (C code's stderr too) to /dev/null while inside."""
 
+    def __enter__(self) -> None:
+        sys.stderr.flush()
+        self._saved = os.dup(2)
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 2)
+        os.close(null)
 
-def startup_refusals() -> list[str]:
-    """Return, once, what :func:`spin_node` dropped from the command line (for the node)."""
-    taken = list(_STARTUP_REFUSALS)
-    _STARTUP_REFUSALS.clear()
-    return taken
+    def __exit__(self, *exc: Any) -> None:
+        os.dup2(self._saved, 2)
+        os.close(self._saved)
 
 
 def _params_file_problem(path: str) -> str:
@@ -55,7 +61,9 @@ def _params_file_problem(path: str) -> str:
 
     probe = Context()        # rcl itself is the judge of the file's format
     try:
-        rclpy.init(args=['params_probe', '--ros-args', '--params-file', path], context=probe)
+        with _quiet_stderr():    # (rcl logs its own "Failed to parse" line: ours says why)
+            rclpy.init(args=['params_probe', '--ros-args', '--params-file', path],
+                       context=probe)
     except Exception as exc:  # rcl's RCLError (a RuntimeError) with the parser's message
         text = str(exc).replace('failed to initialize rcl: ', '')
         text = re.sub(r', at [^,]*\.c:\d+', '', text)          # rcl's source locations
@@ -65,47 +73,60 @@ def _params_file_problem(path: str) -> str:
     return ''
 
 
-def startup_diagnostics(level: int, msgs: list[str], model_fallback: Any,
-                        params_file_refused: Any, error_level: int) -> int:
-    """Add the start-up refusals to a node's diagnostics; return the new level."""
-    if model_fallback:
-        level = error_level
-        msgs.append('model_config refused at start')
-    if params_file_refused:
-        level = error_level
-        msgs.append('params file refused at start')
-    return level
-
-
-def drop_unusable_params_files(argv: list[str]) -> tuple[list[str], list[str]]:
-    """Remove each ``--params-file FILE`` that rcl would refuse; return (kept args, reasons).
-
-    rcl refuses the whole command line for a missing, unreadable or malformed parameter file
-    ("Couldn't parse params file") and the node could not start. The long-running nodes
-    keep running on bad input instead: the file is dropped, the node starts on its shipped
-    defaults and reports the problem (log line, ``parameters_refused``, ERROR diagnostics).
-    Each file is tried alone with rcl in a scratch context, so the verdict is rcl's own.
-    """
-    kept: list[str] = []
-    reasons: list[str] = []
-    in_ros = False
-    i = 0
-    while i < len(argv):
-        a = argv[i]
+def params_files(argv: Sequence[str]) -> list[str]:
+    """Return the ``--params-file`` paths of the ``--ros-args`` part of ``argv``."""
+    out, in_ros = [], False
+    for i, a in enumerate(argv):
         if a == '--ros-args':
             in_ros = True
         elif a == '--':
             in_ros = False
         elif in_ros and a == '--params-file' and i + 1 < len(argv):
-            path = argv[i + 1]
-            reason = _params_file_problem(path)
-            if reason:
-                reasons.append(f'--params-file {path}: {reason}; ignored, shipped defaults used')
-                i += 2
-                continue
-        kept.append(a)
-        i += 1
-    return kept, reasons
+            out.append(argv[i + 1])
+    return out
+
+
+def params_file_problems(argv: Sequence[str]) -> list[str]:
+    """Return why each ``--params-file`` of ``argv`` that rcl would refuse is refused.
+
+    rcl's own verdict (each file tried alone in a scratch context), in one line each.
+    """
+    return [f'--params-file {path}: {reason}' for path in params_files(argv)
+            if (reason := _params_file_problem(path))]
+
+
+def warn_files_without_section(node: Any, argv: Sequence[str]) -> None:
+    """Warn for each ``--params-file`` with no section for ``node`` (rcl ignores them)."""
+    from ..model.config import load_yaml
+    from ..model.errors import ConfigError
+    from .params import section_matches
+    fqn = node.get_fully_qualified_name()
+    for path in params_files(argv):
+        try:
+            keys = [k for k in load_yaml(path) if isinstance(k, str)]
+        except ConfigError:
+            continue                    # rcl took it; not ours to judge further
+        if not any(section_matches(k, fqn) for k in keys):
+            node.get_logger().warn(f'--params-file {path} has no section for {fqn} (keys: '
+                                   f'{", ".join(keys[:5])}); nothing in it applies: key it '
+                                   f'/**/{node.get_name()} to apply it in any namespace')
+
+
+def one_line(text: str, limit: int = 400) -> str:
+    """Return ``text`` on one line, at most ``limit`` characters."""
+    flat = ' '.join(str(text).split())
+    return flat if len(flat) <= limit else flat[:limit - 3] + '...'
+
+
+#: How long after its start a node looks for another node of its own name: found in that
+#: time it is the newcomer and does not start (an older one only warns).
+DUPLICATE_WINDOW_S = 3.0
+
+
+def duplicates_of(node: Any) -> int:
+    """Return how many other nodes in the graph have ``node``'s fully qualified name."""
+    me = (node.get_name(), node.get_namespace())
+    return sum(1 for n in node.get_node_names_and_namespaces() if n == me) - 1
 
 
 def wants_help(argv: list[str]) -> bool:
@@ -125,6 +146,11 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     rclpy's own signal handlers are off so that the context is still valid when the node's
     ``on_exit`` runs (the driver publishes 0 V there); SIGINT and SIGTERM set a flag
     that ends the spin loop within one 50 ms spin (never an exception inside a callback).
+
+    A bad start exits 2 with one line on stderr, as an rcl node refuses bad arguments: a
+    ``--params-file`` rcl cannot read, a bad override or model (StartupError from the
+    node), another node of the same name found within ``DUPLICATE_WINDOW_S`` of the start.
+    A params file with no section for the node, an unknown override: a warning.
     """
     import signal
 
@@ -132,27 +158,30 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from ..model.errors import ConfigError
+    from ..model.errors import ModelError
+    from .params import StartupError
 
     stop: list[int] = []
 
     def _interrupt(signum: int, frame: Any) -> None:
         stop.append(signum)
 
-    kept, reasons = drop_unusable_params_files(list(sys.argv if args is None else args))
-    _STARTUP_REFUSALS[:] = reasons
-    for reason in reasons:
-        print(f'error: {reason}', file=sys.stderr)
+    argv = list(sys.argv if args is None else args)
+    problems = params_file_problems(argv)
+    if problems:                     # rcl would refuse the command line: say why, once
+        print(f'error: {one_line(problems[0])}', file=sys.stderr)
+        return 2
     try:
-        rclpy.init(args=kept, signal_handler_options=SignalHandlerOptions.NO)
-    except RuntimeError as exc:      # rcl: bad --ros-args, a missing --params-file
-        print(f'error: {exc}'.strip(), file=sys.stderr)
+        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    except RuntimeError as exc:      # rcl: bad --ros-args
+        print(f'error: {one_line(exc)}', file=sys.stderr)
         return 2
     previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     code = 0
     try:
         node = make_node()
+        warn_files_without_section(node, argv)
         executor = None
         if events_executor and os.environ.get('IPMC_EXECUTOR', '') != 'single':
             try:
@@ -163,25 +192,33 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
         if executor is None:
             executor = SingleThreadedExecutor()
         executor.add_node(node)
+        started = time.monotonic()
+        next_look = started + 0.5
         while rclpy.ok() and not stop:
             executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if next_look is not None and now >= next_look:
+                if duplicates_of(node) > 0:
+                    raise StartupError(f'another node named {node.get_fully_qualified_name()} '
+                                       'runs in this ROS domain; give this one another name '
+                                       '(-r __node:=NAME) or namespace (-r __ns:=/NS)')
+                next_look = now + 0.5 if now - started < DUPLICATE_WINDOW_S else None
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ConfigError as exc:
-        print(f'error: {exc}', file=sys.stderr)
+    except ModelError as exc:        # StartupError, ConfigError: a bad start, in one line
+        print(f'error: {one_line(exc)}', file=sys.stderr)
         code = 2
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
-        if node is not None:
+        if node is not None and code == 0:   # (a node refused at start sends nothing)
             on_exit = getattr(node, 'on_exit', None)
             if on_exit is not None and rclpy.ok():
                 try:
                     on_exit()
                 except Exception as exc:  # shutting down anyway
-                    print(f'warning: on_exit failed: {exc}', file=sys.stderr)
+                    print(f'warning: on_exit failed: {one_line(exc)}', file=sys.stderr)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return code
-
-

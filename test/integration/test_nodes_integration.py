@@ -358,7 +358,7 @@ def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
     from rclpy.parameter_client import AsyncParameterClient
     user = tmp_path / 'user.yaml'
     user.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n'
-                    '    real_time_factor: 4.0\n    command_timeout: -1.0\n')
+                    '    real_time_factor: 4.0\n    command_timeout: 0.7\n')
     obs = observer()
     sim = nodes('sim_node', '--params-file', str(CONFIG / 'sim_node.yaml'),
                 '--params-file', str(user))
@@ -367,8 +367,8 @@ def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
     assert np.allclose(steps, 0.02, atol=1e-6)       # publish_rate 50 Hz from the user file
     assert obs.clock                                 # real_time_factor 4: /clock published
     level, message, values = obs.diag['/sim_node']
-    assert values['parameters_refused'] == '1'       # command_timeout -1.0 refused
-    assert values['command_timeout_s'] == '0.5'      # the shipped default instead
+    assert values['parameters_refused'] == '0'
+    assert values['command_timeout_s'] == '0.7'      # the user file's, after the shipped
     assert values['real_time_factor_target'] == '4'
     client = AsyncParameterClient(obs.node, 'sim_node')
     assert client.wait_for_services(timeout_sec=10.0)

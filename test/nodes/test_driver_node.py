@@ -1,6 +1,7 @@
 """driver_node in-process on a per-test Context: drive output, enable, bad input, params."""
 
 import math
+import re
 import subprocess
 import sys
 
@@ -187,16 +188,15 @@ def test_bad_encoder_readings_rejected_and_counted(harness):
     assert len(h.more(5)) >= 5                               # still publishing
 
 
-@drv_args('-p', 'model_config:=/no/such/motor.yaml', '-p', 'kp:=-1.0')
-def test_bad_start_parameters_fall_back_and_are_reported(harness):
-    h = harness
-    assert h.drv.get_parameter('model_config').value == 'paper_stepping'
-    assert h.drv.get_parameter('kp').value == 1.5             # shipped default
-    u = h.more(5)[-1]
-    assert u.shape == (4,)                                     # still the paper's drive
-    level, message, values = h.diag()
-    assert int(values['parameters_refused']) == 2             # one line each in the log
-    assert level == conv.DIAG_ERROR and 'model_config refused at start' in message
+@pytest.mark.parametrize('args, words', [
+    (['-p', 'model_config:=/no/such/motor.yaml'], "model_config '/no/such/motor.yaml'"),
+    (['-p', 'kp:=-1.0'], 'kp: -1.0 out of range'),
+    (['-p', 'amplitude:=3.0'], 'amplitude (3.0 V) must be <= max_voltage'),
+])
+def test_a_bad_start_is_refused_naming_it(rclpy_context, args, words):
+    from ipmc_motor_ros.ros.params import StartupError
+    with pytest.raises(StartupError, match=re.escape(words)):
+        driver_node.DriverNode(context=rclpy_context, cli_args=['--ros-args', *args])
 
 
 def test_gain_changes_validated(harness):

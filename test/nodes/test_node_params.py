@@ -1,7 +1,8 @@
 """Every node: defaults come from its shipped YAML; bad parameters are refused clearly.
 
-The recorder and replay tools exit 2 with one line; the long-running sim and driver nodes
-keep running on their shipped defaults and report the problem.
+Every node refuses a bad start as an rcl node does: exit 2 with one line naming the
+problem (a bad override, a params file rcl cannot read, a model that does not load, a
+duplicate name); an unknown override or a params file with nothing for the node: a warning.
 """
 
 import subprocess
@@ -47,6 +48,12 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
     ('replay_node', ['-p', 'rate:=0.0'], 'rate out of range'),
     ('replay_node', ['-p', 'delay:=abc'], "expecting type 'DOUBLE'"),
     ('replay_node', ['-p', 'bag:=/nonexistent/bag'], 'no such bag'),
+    ('sim_node', ['-p', 'real_time_factor:=1e9'], 'real_time_factor: 1000000000.0 out of'),
+    ('sim_node', ['-p', 'model_config:=/no/motor.yaml'], "model_config '/no/motor.yaml'"),
+    ('sim_node', ['-p', 'load_torque:=0.5'], 'load_torque 0.5 N m is beyond'),
+    ('sim_node', ['--params-file', '/nonexistent/p.yaml'], 'no such file'),
+    ('driver_node', ['-p', 'kp:=-1.0'], 'kp: -1.0 out of range'),
+    ('driver_node', ['-p', 'mode:=fast'], "mode: 'fast' is not one of"),
 ])
 def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_path):
     if node == 'recorder_node' and '--params-file' not in args:
@@ -62,54 +69,77 @@ def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_
 @pytest.mark.ros
 @pytest.mark.parametrize('node, bad', [
     ('sim_node', 'missing'), ('driver_node', 'missing'), ('sim_node', 'not yaml'),
-    ('driver_node', 'no ros__parameters')])
-def test_unusable_params_file_keeps_the_node_running(node, bad, rclpy_context, ros_env,
-                                                       tmp_path):
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-
-    from ipmc_motor_ros.ros import conversions as conv
-
+    ('driver_node', 'no ros__parameters'), ('sim_node', 'wrong type')])
+def test_an_unusable_params_file_stops_the_start(node, bad, ros_env, tmp_path):
     path = tmp_path / 'p.yaml'
     if bad == 'not yaml':
         path.write_text('sim_node: {ros__parameters: [unclosed\n')
     elif bad == 'no ros__parameters':                # valid YAML that rcl refuses
         path.write_text('driver_node:\n  amplitude: 2.0\n')
-    proc = subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args',
-                             '--params-file', str(path)], env=ros_env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    observer = Node('params_file_observer', context=rclpy_context)
-    got = []
-    observer.create_subscription(DiagnosticArray, '/diagnostics', got.append, 10)
-    ex = SingleThreadedExecutor(context=rclpy_context)
-    ex.add_node(observer)
+    elif bad == 'wrong type':                        # rcl takes it; the node cannot
+        path.write_text('/**/sim_node:\n  ros__parameters:\n    publish_rate: fast\n')
+    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args',
+                           '--params-file', str(path)], env=ros_env, cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith('error: '), proc.stderr
+    want = {'missing': f'--params-file {path}: no such file',
+            'not yaml': f'--params-file {path}: not a ROS parameter file (',
+            'no ros__parameters': f'--params-file {path}: not a ROS parameter file (',
+            'wrong type': "publish_rate: expected a double, got 'fast'"}[bad]
+    assert want in lines[0], lines[0]
+
+
+@pytest.mark.ros
+def test_unknown_overrides_and_files_for_other_nodes_are_named(rclpy_context, ros_env,
+                                                              tmp_path):
+    # both are ignored by rclpy without a word: here a warning names each, and it runs
+    other = tmp_path / 'other.yaml'
+    other.write_text('/motor2/sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
+    proc = subprocess.Popen(
+        [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args', '-p', 'publsh_rate:=5.0',
+         '--params-file', str(other), '-p', 'visualization_rate:=0.0'],
+        env=ros_env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines = []
     try:
         deadline = time.monotonic() + 60.0
-        while not got and time.monotonic() < deadline and proc.poll() is None:
-            ex.spin_once(timeout_sec=0.05)
-        assert proc.poll() is None, proc.communicate()[0][-2000:]     # still running
-        assert got, 'no diagnostics within 60 s'
-        status = got[-1].status[0]
-        values = {kv.key: kv.value for kv in status.values}
-        assert conv.level_of(status) == conv.DIAG_ERROR, status
-        assert 'params file refused' in status.message
-        assert values['parameters_refused'] == '1'
+        while time.monotonic() < deadline and not any('has no section for' in x for x in lines):
+            line = proc.stdout.readline()
+            if not line:
+                break
+            lines.append(line)
+        assert proc.poll() is None, ''.join(lines)[-2000:]      # running
     finally:
-        ex.shutdown()
-        observer.destroy_node()
         proc.send_signal(2)
-        out = proc.communicate(timeout=20)[0]
-    assert proc.returncode == 0, out[-2000:]
-    want = 'no such file' if bad == 'missing' else 'not a ROS parameter file ('
-    assert f'--params-file {path}: {want}' in out and 'shipped defaults used' in out, out
-    assert 'Traceback' not in out
+        rest = proc.communicate(timeout=30)[0]
+    out = ''.join(lines) + rest
+    assert "unknown parameter override(s) ['publsh_rate']" in out, out[-2000:]
+    assert f'--params-file {other} has no section for /sim_node' in out
+    assert proc.returncode == 0 and 'Traceback' not in out
 
+
+@pytest.mark.ros
+def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, tmp_path):
+    from rclpy.node import Node
+    first = Node('driver_node', context=rclpy_context)      # already in the graph
+    try:
+        proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+                              env=ros_env, cwd=tmp_path, capture_output=True, text=True,
+                              timeout=120)
+    finally:
+        first.destroy_node()
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    errors = [x for x in proc.stderr.splitlines() if not x.startswith('[INFO]')]
+    assert errors == ['error: another node named /driver_node runs in this ROS domain; give '
+                      'this one another name (-r __node:=NAME) or namespace (-r __ns:=/NS)'], \
+        proc.stderr
+    assert 'published 0 V' not in proc.stdout + proc.stderr    # a refused node sends nothing
 
 
 @pytest.mark.ros
 def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
-    from ipmc_motor_ros.ros.runtime import drop_unusable_params_files
+    from ipmc_motor_ros.ros.runtime import params_file_problems
 
     good = tmp_path / 'good.yaml'
     good.write_text('sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
@@ -117,14 +147,11 @@ def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
     empty.write_text('')                                     # rcl takes an empty file
     bad = tmp_path / 'bad.yaml'
     bad.write_text('sim_node:\n  publish_rate: 50.0\n')      # no ros__parameters
-    argv = ['sim_node', '--params-file', str(bad),          # not a ROS argument: kept
+    argv = ['sim_node', '--params-file', str(bad),          # not a ROS argument: not judged
             '--ros-args', '--params-file', str(good), '--params-file', str(empty),
             '--params-file', str(bad), '--params-file', str(tmp_path / 'none.yaml'),
             '-p', 'load_torque:=0.0']
-    kept, reasons = drop_unusable_params_files(argv)
-    assert kept == ['sim_node', '--params-file', str(bad), '--ros-args',
-                    '--params-file', str(good), '--params-file', str(empty),
-                    '-p', 'load_torque:=0.0']
+    reasons = params_file_problems(argv)
     assert len(reasons) == 2
     assert reasons[0].startswith(f'--params-file {bad}: not a ROS parameter file (')
     assert 'ros__parameters' in reasons[0] and '.c:' not in reasons[0]

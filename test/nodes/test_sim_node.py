@@ -1,6 +1,7 @@
 """sim_node in-process on a per-test Context: topics, stamps, bad input, parameters, services."""
 
 import math
+import re
 import subprocess
 import sys
 import time
@@ -197,17 +198,18 @@ def test_parameter_changes_validated(harness):
     assert float(values['load_torque_nm']) == 1e-5
 
 
-@sim_args('-p', 'model_config:=/nonexistent/motor.yaml', '-p',
-                      'real_time_factor:=-2.0', '-p', 'command_timeout:=1.0')
-def test_bad_start_parameters_fall_back_to_defaults(harness):
-    h = harness
-    assert h.sim.get_parameter('model_config').value == 'paper_stepping'
-    assert h.sim.get_parameter('real_time_factor').value == 1.0
-    assert h.sim.get_parameter('command_timeout').value == 1.0     # a good override kept
-    h.until(lambda: h.got['joint_states'], 5.0, 'the node to run')
-    level, message, values = h.diag()
-    assert level == conv.DIAG_ERROR and 'model_config refused' in message
-    assert values['parameters_refused'] == '2'
+@pytest.mark.parametrize('args, words', [
+    (['-p', 'model_config:=/nonexistent/motor.yaml'], "model_config '/nonexistent/motor.yaml'"),
+    (['-p', 'real_time_factor:=-2.0'], 'real_time_factor: -2.0 out of range'),
+    (['-p', 'publish_rate:=30.0'], 'must be an integer multiple of publish_rate'),
+    (['-p', 'load_torque:=1e-3'], 'beyond the 1.44e-05 N m all strips'),
+    (['-p', 'actuator_names:=[a, b, c]'], 'actuator_names has 3 entries'),
+])
+def test_a_bad_start_is_refused_naming_it(rclpy_context, args, words):
+    # as rcl nodes refuse a bad argument: the node is not built (spin_node exits 2)
+    from ipmc_motor_ros.ros.params import StartupError
+    with pytest.raises(StartupError, match=re.escape(words)):
+        sim_node.SimNode(context=rclpy_context, cli_args=['--ros-args', *args])
 
 
 @sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
@@ -355,3 +357,41 @@ def test_wait_for_subscribers_holds_t0_until_a_recorder_subscribes(rclpy_context
         ex.shutdown()
         sim.destroy_node()
         probe.destroy_node()
+
+
+def test_the_load_torque_range_is_the_models_blocking_torque(harness):
+    from ipmc_motor_ros.model.scales import load_torque_limit_nm
+    h = harness
+    limit = load_torque_limit_nm(h.sim.simulator.config)
+    rng = h.sim.describe_parameter('load_torque').floating_point_range[0]
+    assert (rng.from_value, rng.to_value) == (-limit, limit)
+    res = h.sim.set_parameters([Parameter('load_torque', value=1.5 * limit)])[0]
+    assert not res.successful                     # rclpy's range check, from the model
+    res = h.sim.set_parameters([Parameter('load_torque', value=0.5 * limit)])[0]
+    assert res.successful and h.sim.simulator.load_torque_nm == 0.5 * limit
+
+
+@sim_args('-p', 'command_timeout:=0.0')
+def test_an_implausible_state_stops_the_physics_until_reset(harness):
+    # the detection is model/scales' (tested there); here the node's reaction to it
+    from ipmc_motor_ros.model.scales import StateLimits
+    h = harness
+    h.until(lambda: len(h.got['joint_states']) > 5, 10.0, 'joint_states')
+    h.send([1.0, -1.0, -1.0, 1.0])
+    h.sim._limits = StateLimits(max_speed_radps=1e-12, max_tip_deflection_m=1.0)
+    h.until(lambda: h.sim._stopped, 10.0, 'the stop')
+    assert h.sim._stopped.startswith('rotor speed')
+    h.until(lambda: h.got['/diagnostics'] and conv.level_of(
+        h.got['/diagnostics'][-1].status[0]) == conv.DIAG_ERROR, 5.0, 'ERROR diagnostics')
+    st = h.got['/diagnostics'][-1].status[0]
+    assert st.message.startswith('physics stopped: rotor speed')
+    n = len(h.got['joint_states'])
+    t = h.sim.sim_time_s
+    h.until(lambda: h.got['/diagnostics'] and len(h.got['/diagnostics']) > 3, 5.0, 'time')
+    assert len(h.got['joint_states']) == n and h.sim.sim_time_s == t   # nothing after
+    reset = h.probe.create_client(Trigger, 'sim_node/reset')
+    assert reset.wait_for_service(timeout_sec=5.0)
+    fut = reset.call_async(Trigger.Request())
+    h.until(fut.done, 5.0, 'reset')
+    assert fut.result().success and h.sim._stopped == ''
+    h.until(lambda: len(h.got['joint_states']) > n + 5, 5.0, 'joint_states again')

@@ -9,7 +9,7 @@ HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_targe
            'real_time_factor_achieved': 1.0, 'paused': False, 'simulation_errors': 0,
            'deepest_penetration_m': 1e-9, 'contact_solver_failures': 0,
            'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0,
-           'other_clock_publishers': ''}
+           'other_clock_publishers': '', 'physics_stopped': ''}
 
 
 def health(**changes):
@@ -38,10 +38,8 @@ def test_each_warning(changes, words):
 
 def test_errors_and_what_is_not_a_problem():
     assert health(simulation_errors=3) == (conv.DIAG_ERROR, '3 simulation errors')
-    level, message = sim_health(HEALTHY, penetration_limit_m=1e-6, model_refused=True,
-                                params_file_refused=True)
-    assert level == conv.DIAG_ERROR
-    assert message == 'model_config refused at start; params file refused at start'
+    assert health(physics_stopped='rotor speed 1e9 rad/s is beyond 15 rad/s') == (
+        conv.DIAG_ERROR, 'physics stopped: rotor speed 1e9 rad/s is beyond 15 rad/s (~/reset)')
     # a slow real-time factor while paused, or at full speed (target 0), is no warning
     assert health(paused=True, real_time_factor_achieved=0.0) == (conv.DIAG_OK, 'paused')
     assert health(real_time_factor_target=0.0, real_time_factor_achieved=30.0)[0] == (
@@ -67,5 +65,4 @@ def test_drive_health_rules():
         conv.DIAG_WARN, 'running; voltage saturated')
     assert drive_health({**DRIVE_OK, 'commands_rejected': 2}) == (
         conv.DIAG_OK, 'running; 2 commands rejected')
-    assert drive_health({**DRIVE_OK, 'commands_rejected': 2}, model_refused=True) == (
-        conv.DIAG_ERROR, 'running; model_config refused at start')
+
