@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from motor_yaml import motor_yaml
 
 from ipmc_motor_ros.model import actuator as act
 from ipmc_motor_ros.model.errors import ConfigError, SimulationError
@@ -16,7 +17,6 @@ from ipmc_motor_ros.model.scales import (
     load_torque_limit_nm,
     state_limits,
 )
-from motor_yaml import motor_yaml
 
 
 @pytest.fixture(scope='module')
