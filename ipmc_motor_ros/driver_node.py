@@ -165,6 +165,7 @@ class DriverNode(RefusalCounting, Node):
         self._n = self._drive.n_phases
         self._rejected: dict[str, int] = {}
         self._last_rejection = ''
+        self._last_joint_command: tuple[str, float] | None = None
         self._encoder_wall: float | None = None
         self._saturated = False
         self._saturated_ticks = 0
@@ -261,6 +262,11 @@ class DriverNode(RefusalCounting, Node):
                                        -limit, limit)
         if not chk.ok:
             return self._reject(chk, 'joint_commands')
+        # a bridge repeats its command every control cycle: only a new value is a new
+        # command (so that an idle bridge does not cancel a trajectory sent meanwhile)
+        if self._last_joint_command == (command, chk.value):
+            return
+        self._last_joint_command = (command, chk.value)
         self._warn(self._drive.set_position(chk.value) if command == 'position'
                    else self._drive.set_velocity(chk.value))
 
@@ -274,7 +280,7 @@ class DriverNode(RefusalCounting, Node):
                 try:
                     traj = check_trajectory(*chk.value, start_rad=self._drive.encoder[0],
                                             max_speed_radps=self._p['max_speed'])
-                    self._drive.follow(traj, self._drive_time())
+                    self._drive.follow(traj, self._drive_time() + self._start_delay(msg))
                 except TrajectoryError as exc:
                     chk = conv.Checked(reason=str(exc), kind='trajectory')
         if not chk.ok:
@@ -282,6 +288,19 @@ class DriverNode(RefusalCounting, Node):
         self._following = True
         self.get_logger().info(f'following a trajectory of {len(traj.times_s)} points, '
                                f'{traj.duration_s:g} s, to {traj.positions_rad[-1]:.4g} rad')
+
+    def _start_delay(self, msg: Any) -> float:
+        """Return how long from now a trajectory starts: its header.stamp (0: now).
+
+        As joint_trajectory_controller reads it; a stamp already past starts it now.
+        """
+        stamp = conv.time_to_s(msg.header.stamp)
+        if stamp == 0.0:
+            return 0.0
+        delay = stamp - self.get_clock().now().nanoseconds * 1e-9
+        if delay < 0.0:
+            self.get_logger().info(f'trajectory stamped {-delay:.3g} s ago: starting now')
+        return max(delay, 0.0)
 
     def _drive_time(self) -> float:
         now = self.get_clock().now().nanoseconds * 1e-9

@@ -5,8 +5,10 @@ A :class:`Trajectory` is what ``trajectory_msgs/JointTrajectory`` carries for
 start (s). :meth:`Trajectory.sample` gives the reference at any time: a cubic Hermite
 curve between points with velocities, straight lines without; before the first point a
 line from where the rotor was when the trajectory was taken; after the last, that point
-held. :func:`check` refuses what the motor cannot do (:class:`TrajectoryError`, naming
-the point): the strips push the teeth one way like pawls, so positions never decrease
+held. A point at time 0 is the start state: within ``START_TOLERANCE_RAD`` of the rotor,
+where the reference starts. :func:`check` refuses what the motor cannot do
+(:class:`TrajectoryError`, naming the point): the strips push the teeth one way like
+pawls, so positions never decrease (the first within ``START_TOLERANCE_RAD`` of the rotor)
 and velocities are never negative; no segment is faster than the drive's top speed, and
 with velocities the cubic between two points (sampled at 63 inner points) neither runs
 backwards nor exceeds that speed.
@@ -20,6 +22,11 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from .errors import ModelError
+
+#: How far behind the rotor's reading a trajectory may start (rad): the encoder's
+#: quantisation and noise (a 4096-count encoder reads within 1.5e-3 rad) must not make a
+#: trajectory from "where the rotor is" look like one that runs backwards.
+START_TOLERANCE_RAD = 0.01
 
 
 class TrajectoryError(ModelError):
@@ -41,11 +48,16 @@ class Trajectory:
         return self.times_s[-1]
 
     def sample(self, t_s: float) -> tuple[float, float]:
-        """Return the reference (position rad, velocity rad/s) at ``t_s`` from the start."""
+        """Return the reference (position rad, velocity rad/s) at ``t_s`` from the start.
+
+        Before the start (``t_s`` <= 0) the start, held; after the last point that point, held.
+        """
         ts, ps = self.times_s, self.positions_rad
         vs = self.velocities_radps
         if t_s >= ts[-1]:
             return ps[-1], 0.0
+        if t_s <= 0.0:                  # not started yet (a stamp ahead): hold the start
+            return self.start_rad, 0.0
         t0, p0, v0 = 0.0, self.start_rad, 0.0
         for i, t1 in enumerate(ts):
             if t_s < t1:
@@ -84,38 +96,52 @@ def check(times_s: Sequence[float], positions_rad: Sequence[float],
         if len(vs) != len(ts):
             raise TrajectoryError(f'{len(vs)} velocities for {len(ts)} points (give one '
                                   'a point, or none)')
-    prev_t, prev_p = 0.0, float(start_rad)
+    start = float(start_rad)
+    k0 = 0                   # the message's point numbers are the message's
+    if ts and ts[0] == 0.0:
+        # a point at time 0 is the start state (joint_trajectory_controller and MoveIt send
+        # one): where the rotor must be, within the tolerance; the reference starts there
+        if not abs(ps[0] - start) <= START_TOLERANCE_RAD:
+            raise TrajectoryError(f'point 0: at 0 s it is at {ps[0]:g} rad, the rotor at '
+                                  f'{start:g} rad (more than {START_TOLERANCE_RAD:g} rad '
+                                  'apart: a trajectory starts where the rotor is)')
+        start, k0 = ps[0], 1
+        ts, ps = ts[1:], ps[1:]
+        if vs is not None:
+            vs = vs[1:]
+        if not ts:
+            raise TrajectoryError('only a point at 0 s: nowhere to go')
+    prev_t, prev_p = 0.0, start
     for i, (t, p) in enumerate(zip(ts, ps)):
         v = vs[i] if vs is not None else 0.0
         if not (math.isfinite(t) and math.isfinite(p) and math.isfinite(v)):
-            raise TrajectoryError(f'point {i}: not a finite number')
+            raise TrajectoryError(f'point {i + k0}: not a finite number')
         if t <= prev_t:
-            raise TrajectoryError(f'point {i}: time_from_start {t:g} s is not after '
+            raise TrajectoryError(f'point {i + k0}: time_from_start {t:g} s is not after '
                                   f'{prev_t:g} s')
-        if p < prev_p - 1e-12:
-            raise TrajectoryError(f'point {i}: position {p:g} rad is behind {prev_p:g} rad '
+        if p < prev_p - (START_TOLERANCE_RAD if i == 0 else 1e-12):
+            raise TrajectoryError(f'point {i + k0}: position {p:g} rad is behind {prev_p:g} rad '
                                   '(the motor turns one way: its strips push the teeth '
                                   'like pawls)')
         if v < 0.0:
-            raise TrajectoryError(f'point {i}: velocity {v:g} rad/s is negative (the motor '
+            raise TrajectoryError(f'point {i + k0}: velocity {v:g} rad/s is negative (the motor '
                                   'turns one way)')
         speed = (p - prev_p) / (t - prev_t)
         if speed > max_speed_radps * (1 + 1e-9) or v > max_speed_radps * (1 + 1e-9):
-            raise TrajectoryError(f'point {i}: {max(speed, v):.4g} rad/s is faster than the '
+            raise TrajectoryError(f'point {i + k0}: {max(speed, v):.4g} rad/s is faster than the '
                                   f'drive\'s max_speed {max_speed_radps:g} rad/s')
         prev_t, prev_p = t, p
-    traj = Trajectory(tuple(ts), tuple(ps), None if vs is None else tuple(vs),
-                      float(start_rad))
+    traj = Trajectory(tuple(ts), tuple(ps), None if vs is None else tuple(vs), start)
     if vs is not None:       # the cubic between the points: never backwards, never too fast
         for i in range(len(ts)):
             t0 = ts[i - 1] if i else 0.0
             speeds = [traj.sample(t0 + (ts[i] - t0) * k / 64)[1] for k in range(1, 64)]
             if min(speeds) < -1e-9:
-                raise TrajectoryError(f'point {i}: the curve to it runs backwards '
+                raise TrajectoryError(f'point {i + k0}: the curve to it runs backwards '
                                       f'({min(speeds):.4g} rad/s; the motor turns one way: '
                                       'lower the velocities at its ends)')
             if max(speeds) > max_speed_radps * (1 + 1e-9):
-                raise TrajectoryError(f'point {i}: the curve to it reaches {max(speeds):.4g} '
+                raise TrajectoryError(f'point {i + k0}: the curve to it reaches {max(speeds):.4g} '
                                       f'rad/s, faster than the drive\'s max_speed '
                                       f'{max_speed_radps:g} rad/s')
     return traj

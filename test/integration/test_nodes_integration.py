@@ -265,23 +265,29 @@ def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer)
         bridge.cycle()
         return abs(bridge.state['position'] - target) < tol
     obs.until(bridge_cycle, 60.0, 'the bridge\'s position', [sim, drv])
-    assert abs(obs.js[-1][1] - target) < tol
-    # the bridge stops; its last commands drain (a command after the trajectory would
-    # replace it: they come on another topic, in no set order)
-    quiet = time.monotonic() + 1.0
-    obs.until(lambda: time.monotonic() > quiet, 5.0, 'the bridge\'s last commands')
-    # a trajectory from here: two more stages in 20 s, resting at each
+    t_reached = obs.sim_time()
+    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t_reached + 3.0, 20.0,
+              '3 s of holding', [sim, drv])
+    assert abs(obs.js[-1][1] - target) < tol and abs(bridge.state['position'] - target) < tol
+    # the bridge goes on repeating its command every cycle (no controller writes a new
+    # one): that is no new command, so a trajectory sent meanwhile is followed.
+    # A trajectory as joint_trajectory_controller's clients send one: a point at 0 s where
+    # joint_states says the rotor is, then two more stages in 20 s, resting at each
     here = obs.js[-1][1]
     goal = here + math.pi
     msg = JointTrajectory(joint_names=['rotor_joint'], points=[
+        JointTrajectoryPoint(positions=[here], velocities=[0.0],
+                             time_from_start=Duration(sec=0)),
         JointTrajectoryPoint(positions=[here + math.pi / 2], velocities=[0.0],
                              time_from_start=Duration(sec=10)),
         JointTrajectoryPoint(positions=[goal], velocities=[0.0],
                              time_from_start=Duration(sec=20))])
     traj_pub.publish(msg)
-    obs.until(lambda: errors, 10.0, 'tracking_error', [sim, drv])
+    obs.until(lambda: bridge.cycle() is not None and errors, 10.0, 'tracking_error',
+              [sim, drv])
     t0 = obs.sim_time()
-    obs.until(lambda: obs.sim_time() > t0 + 24.0, 40.0, 'the trajectory\'s end', [sim, drv])
+    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + 24.0, 40.0,
+              'the trajectory\'s end', [sim, drv])
     assert abs(obs.js[-1][1] - goal) < tol
     assert max(abs(e) for e in errors) < 30 * DEG
     obs.until(lambda: obs.diag.get('/driver_node', (0, '', {}))[2].get('trajectory') ==

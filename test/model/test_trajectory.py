@@ -40,6 +40,9 @@ def test_without_velocities_the_reference_is_straight_lines_from_the_start():
     ([1.0, 2.0], [0.1], None, '1 positions for 2 points'),
     ([1.0, 2.0], [0.1, 0.2], [0.0], '1 velocities for 2 points'),
     ([1.0], [-0.1], None, 'behind 0 rad'),
+    ([0.0, 1.0], [0.05, 0.3], None, r'point 0: at 0 s it is at 0.05 rad, the rotor at 0 rad'),
+    ([0.0], [0.0], None, 'only a point at 0 s'),
+    ([0.0, 1.0, 1.0], [0.0, 0.1, 0.2], None, 'point 2: time_from_start 1 s is not after'),
     # the Hermite curve between legal points: backwards, or past max_speed in the middle
     ([1.0, 2.0], [0.25, 0.3], [0.5, 0.5], 'point 1: the curve to it runs backwards'),
     ([1.0], [0.5], [0.0], r'point 0: the curve to it reaches 0.75 rad/s, faster'),
@@ -47,6 +50,25 @@ def test_without_velocities_the_reference_is_straight_lines_from_the_start():
 def test_what_the_motor_cannot_follow_is_refused_naming_the_point(times, pos, vel, match):
     with pytest.raises(TrajectoryError, match=match):
         check(times, pos, vel, start_rad=0.0, max_speed_radps=0.5)
+
+
+def test_a_start_point_at_time_zero_and_the_encoders_quantisation_are_taken():
+    # what joint_trajectory_controller and MoveIt send: point 0 at 0 s where the rotor
+    # is, as read from joint_states; the encoder reads it up to a count (1.5e-3 rad) off
+    from ipmc_motor_ros.model.trajectory import START_TOLERANCE_RAD
+    encoder = -0.679553                       # the true angle -0.68, quantised
+    traj = check([0.0, 5.0], [-0.68, -0.68 + 1.0], None, start_rad=encoder,
+                 max_speed_radps=0.5)
+    assert traj.start_rad == -0.68 and traj.times_s == (5.0,)
+    assert traj.sample(0.0) == (-0.68, 0.0) and traj.sample(2.5) == (
+        pytest.approx(-0.18), pytest.approx(0.2))
+    # without the point at 0 s, a first point a hair behind the reading is taken too
+    traj = check([5.0], [encoder - 0.5 * START_TOLERANCE_RAD], None, start_rad=encoder,
+                 max_speed_radps=0.5)
+    assert traj.positions_rad[0] < encoder
+    with pytest.raises(TrajectoryError, match='point 0: position'):
+        check([5.0], [encoder - 2 * START_TOLERANCE_RAD], None, start_rad=encoder,
+              max_speed_radps=0.5)
 
 
 def test_tracking_stats():

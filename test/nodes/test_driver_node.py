@@ -257,3 +257,38 @@ def test_wait_for_encoder_starts_the_waveform_with_the_motor(harness):
     t_first = math.asin(min(1.0, np.abs(first).max())) * period / (2 * math.pi)
     assert t_first < 0.2, (first, t_first)
     h.until(lambda: h.diag()[2]['state'] == 'running', 5.0, 'the state running')
+
+
+@drv_args('-p', 'mode:=closed_loop', '-p', 'command:=position')
+def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(harness):
+    from builtin_interfaces.msg import Duration
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    h = harness
+    enc = h.probe.create_publisher(JointState, 'encoder', 10)
+    traj = h.probe.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+    bridge = h.probe.create_publisher(JointState, 'joint_commands', 10)
+    h.until(lambda: enc.get_subscription_count() and traj.get_subscription_count()
+            and bridge.get_subscription_count(), 5.0, 'subscriptions')
+    enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))
+    h.until(lambda: h.drv.drive.encoder is not None, 5.0, 'the encoder reading')
+    # a bridge's command, repeated (as every control cycle)
+    for _ in range(3):
+        bridge.publish(JointState(name=['rotor_joint'], position=[0.2]))
+    h.until(lambda: h.drv.drive.position_command == 0.2, 5.0, 'the bridge command')
+    now = h.drv.get_clock().now().nanoseconds * 1e-9
+    msg = JointTrajectory(joint_names=['rotor_joint'], points=[
+        JointTrajectoryPoint(positions=[0.0], time_from_start=Duration(sec=0)),
+        JointTrajectoryPoint(positions=[1.0], time_from_start=Duration(sec=4))])
+    msg.header.stamp = conv.time_msg(now + 2.0)            # start in 2 s
+    traj.publish(msg)
+    h.until(lambda: h.drv.drive.trajectory is not None, 5.0, 'the trajectory')
+    assert h.drv.drive._traj_t0 - h.drv._drive_time() == pytest.approx(2.0, abs=0.3)
+    assert h.drv.drive.trajectory.sample(-1.0) == (0.0, 0.0)  # held at the start till then
+    for _ in range(3):                                          # the bridge repeats itself
+        bridge.publish(JointState(name=['rotor_joint'], position=[0.2]))
+    h.more(10)
+    assert h.drv.drive.trajectory is not None                   # still following
+    bridge.publish(JointState(name=['rotor_joint'], position=[0.3]))   # a new command
+    h.until(lambda: h.drv.drive.trajectory is None, 5.0, 'the new command to end it')
+    assert h.drv.drive.position_command == 0.3
