@@ -22,3 +22,4 @@
     encoder_timeout: 0.5          # s without an encoder reading in closed loop -> 0 V
     start_enabled: true           # read-only
     wait_for_encoder: false       # read-only; true: nothing until the first encoder reading
+    joint_prefix: ''              # read-only; m1_: joint m1_rotor_joint (urdf --prefix)

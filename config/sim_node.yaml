@@ -28,6 +28,7 @@
     encoder_velocity_filter: 0.05   # s, time constant of the velocity estimate
     actuator_names: [ipmc_1, ipmc_2, ipmc_3, ipmc_4]   # read-only
     frame_id: motor               # read-only; frame of the markers
+    joint_prefix: ''              # read-only; m1_: joint m1_rotor_joint (urdf --prefix)
     publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only
     wait_for_subscribers: 0.0     # read-only; s to hold t = 0 for a recorder (0 = off)

@@ -91,6 +91,9 @@ SPECS: tuple[ParamSpec, ...] = (
               '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
     ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
               '~/enable true)', read_only=True),
+    ParamSpec('joint_prefix', 'string', 'prefix of the joint name the encoder, '
+              'joint_commands and joint_trajectory name: the sim\'s joint_prefix',
+              read_only=True),
     ParamSpec('wait_for_encoder', 'bool', 'publish nothing and hold the drive\'s time at 0 '
               'until the first encoder reading: the drive starts with the motor (a sim held '
               'at t = 0 for a recorder, or paused)', read_only=True),
@@ -166,6 +169,7 @@ class DriverNode(RefusalCounting, Node):
         self._rejected: dict[str, int] = {}
         self._last_rejection = ''
         self._last_joint_command: tuple[str, float] | None = None
+        self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
         self._encoder_wall: float | None = None
         self._saturated = False
         self._saturated_ticks = 0
@@ -254,7 +258,7 @@ class DriverNode(RefusalCounting, Node):
 
     def _on_joint_command(self, msg: Any) -> None:
         command = self._p['command']
-        chk = conv.joint_command_from_msg(msg, command)
+        chk = conv.joint_command_from_msg(msg, command, self._joint)
         if chk.ok:
             name, limit = (('position', self._p['max_position']) if command == 'position'
                            else ('velocity', self._p['max_speed']))
@@ -271,7 +275,7 @@ class DriverNode(RefusalCounting, Node):
                    else self._drive.set_velocity(chk.value))
 
     def _on_trajectory(self, msg: Any) -> None:
-        chk = conv.trajectory_from_msg(msg)
+        chk = conv.trajectory_from_msg(msg, self._joint)
         if chk.ok:
             if self._drive.encoder is None:
                 chk = conv.Checked(reason='no encoder reading yet (the trajectory starts '
@@ -309,7 +313,7 @@ class DriverNode(RefusalCounting, Node):
         return now - self._t0
 
     def _on_encoder(self, msg: Any) -> None:
-        chk = conv.encoder_from_msg(msg)
+        chk = conv.encoder_from_msg(msg, self._joint)
         if not chk.ok:
             return self._reject(chk, 'encoder')
         self._drive.encoder = chk.value

@@ -90,6 +90,10 @@ SPECS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('frame_id', 'string', 'frame of the visualization markers: the URDF\'s root '
               'link, motor, after robot_state_publisher\'s frame_prefix', read_only=True),
+    ParamSpec('joint_prefix', 'string', 'prefix of the joint name in joint_states and '
+              'encoder (and of the links in robot_description): two motors in one robot '
+              'description, as ipmc-motor urdf --prefix; the markers\' frame is frame_id',
+              read_only=True),
     ParamSpec('publish_robot_description', 'bool', 'publish the motor\'s URDF on '
               'robot_description (latched) for RViz and other model users (the poses come '
               'from robot_state_publisher\'s TF); off where that publishes it', read_only=True),
@@ -173,6 +177,7 @@ class SimNode(RefusalCounting, Node):
             self.get_logger().info(f'actuators named {", ".join(names)}')
         self._names = names
         self._describe_load_range(sim.config)
+        self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
         t_compile = time.monotonic()
         sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))   # compiled now,
         sim.reset()                                # not at the first tick after start
@@ -288,11 +293,13 @@ class SimNode(RefusalCounting, Node):
     def _publish_description(self) -> None:
         """Publish the model's URDF; its joint is joint_states' ``rotor_joint``.
 
-        Unprefixed, as robot_state_publisher takes a description: several motors run it
-        with ``frame_prefix`` (``<ns>/``) and sim_node with ``frame_id`` ``<ns>/motor``.
+        With ``joint_prefix`` on its names. Under the launch file several motors run
+        robot_state_publisher with ``frame_prefix`` (``<ns>/``) and sim_node with
+        ``frame_id`` ``<ns>/motor`` instead.
         """
         if self._pub_desc is not None:
-            self._pub_desc.publish(String(data=robot_description(self._sim.config)))
+            self._pub_desc.publish(String(data=robot_description(
+                self._sim.config, prefix=self._p['joint_prefix'])))
 
     def _advertise_clock(self) -> None:
         """Have a /clock publisher exactly when the simulated time is not the wall clock.
@@ -434,11 +441,11 @@ class SimNode(RefusalCounting, Node):
         st = self._state
         stamp = self._stamp()
         try:
-            js = conv.rotor_joint_state(st, stamp)
+            js = conv.rotor_joint_state(st, stamp, self._joint)
             arrays = conv.state_arrays(st, self._n)
             act = conv.actuator_joint_state(st, self._names, stamp)
             pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
-            enc = conv.encoder_joint_state(pos, vel, stamp)
+            enc = conv.encoder_joint_state(pos, vel, stamp, self._joint)
         except (ValueError, ModelError) as exc:
             self._sim_errors += 1
             self.get_logger().error(f'state not published: {exc}',

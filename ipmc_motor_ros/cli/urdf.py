@@ -1,4 +1,4 @@
-"""``ipmc-motor urdf [--model NAME] [--ros2-control [--plugin NAME]] [--out FILE]``."""
+"""``ipmc-motor urdf [--model M] [--prefix P] [--ros2-control [--plugin N]] [--out FILE]``."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def _urdf(args: argparse.Namespace) -> int:
         config = load_motor_config(args.model)
     except (ConfigError, OSError) as exc:
         raise CliError(str(exc)) from None
-    text = robot_description(config, ros2_control=args.ros2_control,
+    text = robot_description(config, prefix=args.prefix, ros2_control=args.ros2_control,
                              joint_commands_topic=args.joint_commands_topic,
                              joint_states_topic=args.joint_states_topic,
                              plugin=args.plugin or TOPIC_BASED_PLUGIN)
@@ -42,6 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     'topic_based_ros2_control.')
     p.add_argument('--model', default='paper_stepping', metavar='NAME',
                    help='shipped motor config name or YAML path (default: paper_stepping)')
+    p.add_argument('--prefix', default='', metavar='PREFIX',
+                   help='prefix of every link and joint name (two motors in one robot: '
+                        'm1_, m2_; give sim_node and driver_node the same joint_prefix)')
     p.add_argument('--ros2-control', action='store_true',
                    help='add the <ros2_control> block (topic_based_ros2_control)')
     p.add_argument('--plugin', default=None, metavar='NAME',

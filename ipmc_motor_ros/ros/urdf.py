@@ -13,9 +13,9 @@ and teeth, the strips where the simulator clamps them (``motor.strip_mounts``). 
 its TopicBasedSystem sends ``sensor_msgs/JointState`` commands (position or velocity of
 ``rotor_joint``) to driver_node's ``joint_commands`` topic and reads sim_node's
 ``joint_states`` (or the same with its successor, ``JOINT_STATE_TOPIC_PLUGIN``).
-``prefix`` goes before every link and joint name, for a description of several motors;
-the nodes name their joint ``rotor_joint`` (no prefix), so a bridge needs the unprefixed
-description. No rclpy here: ``ipmc-motor urdf`` prints it, sim_node publishes it on
+``prefix`` goes before every link and joint name, for a description of several motors:
+sim_node and driver_node take the same ``joint_prefix`` and name their joint
+``<prefix>rotor_joint``. No rclpy here: ``ipmc-motor urdf`` prints it, sim_node publishes it on
 ``robot_description``, the launch file gives it to robot_state_publisher.
 """
 

@@ -303,6 +303,42 @@ def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer)
     assert drv.poll() is None and abs(obs.js[-1][1] - goal) < tol
 
 
+def test_two_prefixed_motors_behind_their_bridges(nodes, observer):
+    """Two motors of one robot description (urdf --prefix m1_ / m2_), each in its namespace.
+
+    Each sim and driver take the joint_prefix; each bridge (one <ros2_control> block per
+    motor) reads its motor's prefixed joint and drives it to its own target.
+    """
+    obs = observer()
+    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
+    procs, bridges = [], {}
+    for ns in ('m1', 'm2'):
+        procs.append(nodes('sim_node', '-r', f'__ns:=/{ns}', '-p', f'joint_prefix:={ns}_',
+                           '-p', 'real_time_factor:=5.0', '-p', 'visualization_rate:=0.0'))
+        procs.append(nodes('driver_node', '-r', f'__ns:=/{ns}', '-p', f'joint_prefix:={ns}_',
+                           '-p', 'use_sim_time:=true', '-p', 'mode:=closed_loop',
+                           '-p', 'command:=position'))
+        bridges[ns] = TopicBasedBridge(obs.node, f'{ns}_rotor_joint', f'/{ns}/joint_commands',
+                                       f'/{ns}/joint_states', threshold=-1.0,
+                                       initial_position=init)
+    obs.until(lambda: all(b.latest is not None and b.pub.get_subscription_count()
+                          for b in bridges.values()), 40.0, 'both motors', procs)
+    for b in bridges.values():
+        b.read()
+    targets = {'m1': bridges['m1'].state['position'] + math.pi / 2,
+               'm2': bridges['m2'].state['position'] + math.pi}
+    tol = 6 * DEG
+
+    def cycle():
+        for ns, b in bridges.items():
+            b.command['position'] = targets[ns]
+            b.cycle()
+        return all(abs(b.state['position'] - targets[ns]) < tol for ns, b in bridges.items())
+    obs.until(cycle, 90.0, 'each motor at its own target', procs)
+    assert bridges['m1'].latest.name == ['m1_rotor_joint']
+    assert bridges['m2'].latest.name == ['m2_rotor_joint']
+
+
 def test_a_ros2_control_bridge_commands_the_speed(nodes, observer):
     """A velocity controller behind the bridge: the open-loop drive turns at that speed.
 

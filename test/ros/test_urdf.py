@@ -96,6 +96,9 @@ def test_cli_prints_and_writes_it(tmp_path, capsys):
     out = tmp_path / 'motor.urdf'
     assert main(['urdf', '--ros2-control', '--out', str(out)]) == 0
     assert '<ros2_control' in out.read_text()
+    assert main(['urdf', '--prefix', 'm1_', '--ros2-control']) == 0
+    robot = load(capsys.readouterr().out)
+    assert 'm1_rotor_joint' in robot.joint_map and robot.base_link == 'm1_motor'
     assert main(['urdf', '--model', str(tmp_path / 'nope.yaml')]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith('ipmc-motor urdf: error:'), err
