@@ -98,9 +98,9 @@ SPECS: tuple[ParamSpec, ...] = (
               'robot_description (latched) for RViz and other model users (the poses come '
               'from robot_state_publisher\'s TF); off where that publishes it', read_only=True),
     ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
-    ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until every '
-              'state topic has a subscriber (a recorder: the bag then holds the run from its '
-              'start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
+    ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until one node '
+              'subscribes to every state topic (a recorder: the bag then holds the run from '
+              'its start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
 )
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 
@@ -380,20 +380,31 @@ class SimNode(RefusalCounting, Node):
         self._pacer.start(self._now())       # no catching up on the time spent inactive
 
     def _held(self) -> bool:
-        """Whether the start is still held for subscribers (wait_for_subscribers)."""
+        """Whether the start is still held for a recorder (wait_for_subscribers).
+
+        Held until one node subscribes to every state topic (and /clock when published):
+        robot_state_publisher on joint_states or a driver on encoder alone do not start it.
+        """
         if self._hold_until is None:
             return False
         pubs = {'joint_states': self._pub_js, 'actuator_states': self._pub_act,
                 'encoder': self._pub_enc, **self._pub_arr}
         if self._pub_clock is not None:
             pubs['/clock'] = self._pub_clock
-        missing = sorted(t for t, pub in pubs.items() if pub.get_subscription_count() == 0)
-        if not missing:
-            self.get_logger().info('every state topic has a subscriber: starting')
+        readers = None
+        for pub in pubs.values():
+            subs = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                    for i in self.get_subscriptions_info_by_topic(pub.topic_name)}
+            readers = subs if readers is None else readers & subs
+        if readers:
+            self.get_logger().info(f'{", ".join(sorted(readers))} subscribes to every state '
+                                   'topic: starting')
         elif time.monotonic() >= self._hold_until:
+            none = sorted(t for t, pub in pubs.items() if pub.get_subscription_count() == 0)
             self.get_logger().warn(f'starting after wait_for_subscribers '
-                                   f'{self._p["wait_for_subscribers"]:g} s with no '
-                                   f'subscriber on {", ".join(missing)}')
+                                   f'{self._p["wait_for_subscribers"]:g} s with no node '
+                                   'subscribed to every state topic'
+                                   + (f' (none on {", ".join(none)})' if none else ''))
         else:
             return True
         self._hold_until = None

@@ -7,7 +7,9 @@ and teeth, the strips where the simulator clamps them (``motor.strip_mounts``). 
 * ``motor``: the root, the frame of sim_node's markers (its ``frame_id``);
 * ``stator`` (fixed to ``motor``): the strips as boxes at rest and their clamps;
 * ``rotor`` on the continuous ``rotor_joint`` about +z, the joint sim_node publishes on
-  ``joint_states`` (rotor frame: tooth k at 2 pi k / n_teeth from +x, as in the model).
+  ``joint_states``: the rotation since the start, 0 at t = 0; the joint's origin turns the
+  rotor frame by the model's initial angle (rotor frame: tooth k at 2 pi k / n_teeth from
+  +x), so tooth k stands at initial angle + joint + 2 pi k / n_teeth, as in the model.
 
 ``ros2_control=True`` adds a ``<ros2_control>`` block for ``topic_based_ros2_control``:
 its TopicBasedSystem sends ``sensor_msgs/JointState`` commands (position or velocity of
@@ -109,29 +111,31 @@ def robot_description(config: MotorConfig, *, prefix: str = '', ros2_control: bo
     joint = ET.SubElement(robot, 'joint', name=f'{prefix}{ROTOR_JOINT}', type='continuous')
     ET.SubElement(joint, 'parent', link=f'{prefix}motor')
     ET.SubElement(joint, 'child', link=f'{prefix}rotor')
-    ET.SubElement(joint, 'origin', xyz='0 0 0', rpy='0 0 0')
+    # joint_states' rotor_joint is the rotation since the start (0 at t = 0); the model's
+    # tooth 1 starts at rotor.initial_angle_deg: the joint's origin turns the rotor there
+    ET.SubElement(joint, 'origin', xyz='0 0 0',
+                  rpy=_vec(0.0, 0.0, config.rotor_dynamics.initial_angle_rad))
     ET.SubElement(joint, 'axis', xyz='0 0 1')
     ET.SubElement(joint, 'dynamics', damping=_num(config.rotor_dynamics.viscous_friction_nms),
                   friction=_num(config.rotor_dynamics.coulomb_friction_nm))
     if ros2_control:
         robot.append(ros2_control_block(prefix, joint_commands_topic, joint_states_topic,
-                                        plugin, config.rotor_dynamics.initial_angle_rad))
+                                        plugin))
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding='unicode') + '\n'
 
 
 def ros2_control_block(prefix: str = '', joint_commands_topic: str = 'joint_commands',
                        joint_states_topic: str = 'joint_states',
-                       plugin: str = TOPIC_BASED_PLUGIN,
-                       initial_angle_rad: float = 0.0) -> ET.Element:
+                       plugin: str = TOPIC_BASED_PLUGIN) -> ET.Element:
     """Return the ``<ros2_control>`` element for topic_based_ros2_control (or ``plugin``).
 
     The bridge publishes a command only while the position command differs from the
     position state by more than ``trigger_joint_command_threshold`` (its default 1e-5),
     judged on the position interface even when a velocity controller writes: -1 sends every
     cycle, so velocity commands reach the drive. Its commands start at the state
-    interfaces' ``initial_value``: the rotor's initial angle, so that before a controller
-    writes, the bridge commands where the rotor is, not 0 rad.
+    interfaces' ``initial_value``, 0: where joint_states starts (the joint is the rotation
+    since the start), so that before a controller writes it commands where the rotor is.
     """
     block = ET.Element('ros2_control', name=f'{prefix}ipmc_motor', type='system')
     hw = ET.SubElement(block, 'hardware')
@@ -143,7 +147,7 @@ def ros2_control_block(prefix: str = '', joint_commands_topic: str = 'joint_comm
     joint = ET.SubElement(block, 'joint', name=f'{prefix}{ROTOR_JOINT}')
     for iface in ('position', 'velocity'):
         ET.SubElement(joint, 'command_interface', name=iface)
-    for iface, initial in (('position', initial_angle_rad), ('velocity', 0.0),
+    for iface, initial in (('position', 0.0), ('velocity', 0.0),
                            ('effort', None)):
         state = ET.SubElement(joint, 'state_interface', name=iface)
         if initial is not None:

@@ -33,7 +33,6 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 
-from ipmc_motor_ros.model.motor import load_motor_config  # noqa: E402
 from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -249,9 +248,8 @@ def test_a_ros2_control_bridge_and_a_trajectory_drive_the_motor(nodes, observer)
     errors = []
     obs.node.create_subscription(Float64, '/driver_node/tracking_error',
                                  lambda m: errors.append(m.data), 100)
-    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
     bridge = TopicBasedBridge(obs.node, 'rotor_joint', 'joint_commands', 'joint_states',
-                              threshold=-1.0, initial_position=init)   # the shipped block's
+                              threshold=-1.0)      # the shipped block's (initial_value 0)
     obs.until(lambda: obs.sim_time() > 0 and bridge.pub.get_subscription_count() > 0
               and traj_pub.get_subscription_count() > 0 and bridge.latest is not None,
               30.0, 'the sim and the driver', [sim, drv])
@@ -310,7 +308,6 @@ def test_two_prefixed_motors_behind_their_bridges(nodes, observer):
     motor) reads its motor's prefixed joint and drives it to its own target.
     """
     obs = observer()
-    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
     procs, bridges = [], {}
     for ns in ('m1', 'm2'):
         procs.append(nodes('sim_node', '-r', f'__ns:=/{ns}', '-p', f'joint_prefix:={ns}_',
@@ -319,8 +316,7 @@ def test_two_prefixed_motors_behind_their_bridges(nodes, observer):
                            '-p', 'use_sim_time:=true', '-p', 'mode:=closed_loop',
                            '-p', 'command:=position'))
         bridges[ns] = TopicBasedBridge(obs.node, f'{ns}_rotor_joint', f'/{ns}/joint_commands',
-                                       f'/{ns}/joint_states', threshold=-1.0,
-                                       initial_position=init)
+                                       f'/{ns}/joint_states', threshold=-1.0)
     obs.until(lambda: all(b.latest is not None and b.pub.get_subscription_count()
                           for b in bridges.values()), 40.0, 'both motors', procs)
     for b in bridges.values():
@@ -351,9 +347,8 @@ def test_a_ros2_control_bridge_commands_the_speed(nodes, observer):
                 '-p', 'command_timeout:=2.0')
     drv = nodes('driver_node', '-p', 'use_sim_time:=true', '-p', 'command:=velocity',
                 '-p', 'wait_for_encoder:=true')
-    init = load_motor_config('paper_stepping').rotor_dynamics.initial_angle_rad
     bridge = TopicBasedBridge(obs.node, 'rotor_joint', 'joint_commands', 'joint_states',
-                              threshold=-1.0, initial_position=init)
+                              threshold=-1.0)
     speed = 0.2                                   # rad/s: Ts = pi / 0.2 = 15.7 s
     bridge.command['velocity'] = speed
 
@@ -574,6 +569,56 @@ def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
                    for ns, other in (('m1', 'm2'), ('m2', 'm1')))
     obs.until(both_warn, 20.0, 'each sim naming the other /clock', procs)
     assert 'two time bases' in obs.diag['/m1/sim_node'][1]
+
+
+def test_two_namespaced_motors_each_held_for_its_own_recorder(nodes, observer, tmp_path):
+    """Two held motors: a driver and a viewer together on every topic do not start one.
+
+    As under the launch file: the driver reads encoder (and /clock), a viewer joint_states
+    and the rest; only one node subscribing to all of them (its recorder) starts a motor,
+    and each bag then holds its run from the first tick.
+    """
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    obs = observer()
+    procs, seen = [], {}
+    for ns in ('m1', 'm2'):
+        procs.append(nodes('sim_node', '-r', f'__ns:=/{ns}', '-p', 'visualization_rate:=0.0',
+                           '-p', 'wait_for_subscribers:=60.0'))
+        procs.append(nodes('driver_node', '-r', f'__ns:=/{ns}', '-p', 'wait_for_encoder:=true'))
+        seen[ns] = []
+        for topic in ('joint_states', 'actuator_states', 'actuator_currents',
+                      'actuator_curvatures', 'actuator_voltages'):       # a viewer: all
+            typ = JointState if topic.endswith('states') else Float64MultiArray
+            obs.node.create_subscription(typ, f'/{ns}/{topic}', seen[ns].append, 10)
+    # every topic has a subscriber (viewer + driver), for a while: still held
+    obs.until(lambda: all(obs.node.count_subscribers(f'/{ns}/encoder') > 0
+                          and obs.node.count_publishers(f'/{ns}/joint_states') > 0
+                          for ns in ('m1', 'm2')), 40.0, 'both motors and drivers', procs)
+    quiet = time.monotonic() + 2.0
+    obs.until(lambda: time.monotonic() > quiet, 5.0, 'two held seconds', procs)
+    assert seen == {'m1': [], 'm2': []}
+    bags = {ns: tmp_path / f'bag_{ns}' for ns in ('m1', 'm2')}
+    recs = [nodes('recorder_node', '-r', f'__ns:=/{ns}', '-p', f'output:={bags[ns]}',
+                  '-p', 'discovery_period:=0.05') for ns in ('m1', 'm2')]
+    obs.until(lambda: all(len(v) > 500 for v in seen.values()), 60.0, 'both running',
+              procs + recs)
+    for rec in recs:
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=30) == 0, rec.log_path.read_text()[-2000:]
+    for ns, bag in bags.items():
+        with next(bag.glob('*.mcap')).open('rb') as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            first = {}
+            for _, channel, _, m in reader.iter_decoded_messages(
+                    topics=[f'/{ns}/joint_states', f'/{ns}/actuator_voltages']):
+                first.setdefault(channel.topic, m)
+        # the first tick's state: at rest where it starts (the joint is the rotation since
+        # t = 0), before the driver's first command (it waits for the first encoder
+        # reading): a bag missing the start would begin with the waveform running
+        js, volts = first[f'/{ns}/joint_states'], first[f'/{ns}/actuator_voltages']
+        assert js.position[0] == 0.0 and js.velocity[0] == 0.0, (ns, js)
+        assert list(volts.data) == [0.0] * 4, (ns, volts.data)
 
 
 def test_a_recorded_run_starts_at_t0_and_logs_sim_time(nodes, observer, tmp_path):

@@ -38,12 +38,20 @@ def test_the_urdf_is_valid_and_holds_the_models_rotor(config):
     ixx, iyy = mass.transverse_inertia_kg_m2
     assert np.allclose(np.diag(inertial.inertia), [ixx, iyy, mass.polar_inertia_kg_m2],
                        rtol=1e-8, atol=0)
-    # the rotor turns with the joint: a tooth visual follows the joint angle
-    robot.update_cfg({ROTOR_JOINT: math.pi / 2})
-    tooth = next(v for v in robot.link_map['rotor'].visuals if v.name == 'tooth_1')
-    at = robot.get_transform('rotor', 'motor') @ tooth.origin
-    assert math.atan2(at[1, 3], at[0, 3]) == pytest.approx(math.pi / 2, abs=1e-9)
-    assert math.hypot(at[0, 3], at[1, 3]) < config.rotor.tooth_tip_radius_m
+    # the rotor turns with the joint from where the model starts it: tooth 1 at the
+    # model's initial angle + the joint (render.rotor_triangles draws the model's teeth)
+    from ipmc_motor_ros.model.render import rotor_triangles
+    tris = rotor_triangles(config).reshape(-1, 3)
+    tips = tris[np.hypot(tris[:, 0], tris[:, 1]) > 0.999 * config.rotor.tooth_tip_radius_m]
+    ang = np.arctan2(tips[:, 1], tips[:, 0])
+    ang = ang[np.abs(ang - config.rotor_dynamics.initial_angle_rad) < 0.5]   # tooth 1's tip
+    tooth1 = 0.5 * (ang.min() + ang.max())               # the middle of its tip edge
+    for q in (0.0, math.pi / 2):
+        robot.update_cfg({ROTOR_JOINT: q})
+        tooth = next(v for v in robot.link_map['rotor'].visuals if v.name == 'tooth_1')
+        at = robot.get_transform('rotor', 'motor') @ tooth.origin
+        assert math.atan2(at[1, 3], at[0, 3]) == pytest.approx(tooth1 + q, abs=1e-9)
+        assert math.hypot(at[0, 3], at[1, 3]) < config.rotor.tooth_tip_radius_m
 
 
 def test_the_strips_stand_where_the_simulator_clamps_them(config):
@@ -82,11 +90,10 @@ def test_ros2_control_block_for_topic_based_ros2_control(config):
     assert joint.get('name') == f'm1_{ROTOR_JOINT}'
     assert [c.get('name') for c in joint.findall('command_interface')] == ['position',
                                                                            'velocity']
-    # the bridge's commands start where the model's rotor starts, not at 0 rad
+    # the bridge's commands start where joint_states starts: 0, the rotation since t = 0
     initial = {s.get('name'): s.find('param[@name="initial_value"]')
                for s in joint.findall('state_interface')}
-    assert float(initial['position'].text) == pytest.approx(
-        config.rotor_dynamics.initial_angle_rad, rel=1e-8)
+    assert float(initial['position'].text) == 0.0
     assert float(initial['velocity'].text) == 0.0 and initial['effort'] is None
 
 
