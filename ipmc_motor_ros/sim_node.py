@@ -212,6 +212,7 @@ class SimNode(RefusalCounting, Node):
                           if self._p['publish_robot_description'] else None)
         self._publish_description()
         self._pub_clock = None          # advertised only while it is published
+        self._still_clock = -math.inf   # when /clock was last published standing still
         self._clock_rivals_logged: set[str] = set()
         self._advertise_clock()
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
@@ -306,7 +307,7 @@ class SimNode(RefusalCounting, Node):
 
         (An advertised /clock that never publishes leaves a use_sim_time node waiting.)
         """
-        want = not self._wall_driven
+        want = not self._wall_driven and self._active
         if want and self._pub_clock is None:
             self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
         elif not want and self._pub_clock is not None:
@@ -378,6 +379,7 @@ class SimNode(RefusalCounting, Node):
         """Run physics and publish (True), or neither (False: a managed node inactive)."""
         self._active = bool(active)
         self._pacer.start(self._now())       # no catching up on the time spent inactive
+        self._advertise_clock()              # /clock only while it is published
 
     def _held(self) -> bool:
         """Whether the start is still held for a recorder (wait_for_subscribers).
@@ -414,6 +416,9 @@ class SimNode(RefusalCounting, Node):
         now = self._now()
         if self._paused or not self._active or self._stopped or self._held():
             self._pacer.start(now)
+            if self._pub_clock is not None and now - self._still_clock >= 0.1:
+                self._still_clock = now      # the time stands still, but it is there (10 Hz)
+                self._pub_clock.publish(conv.clock_msg(self.sim_time_s))
             return
         # the ticks due (free running: as many as fit), within the pacer's wall budget
         self._pacer.run(now, lambda: self._run_tick(self._now()), self._now)

@@ -39,6 +39,7 @@ class ManagedMixin:
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         """Build the node, inactive."""
         before = _entities(self)
+        self._active = False            # built inactive: nothing advertised to publish yet
         try:
             self._build()
         except Exception as exc:  # noqa: BLE001  (a build that fails is a FAILURE, logged)

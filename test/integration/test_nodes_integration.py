@@ -635,6 +635,8 @@ def test_a_recorded_run_starts_at_t0_and_logs_sim_time(nodes, observer, tmp_path
     # the recorder starts late: the sim must not have run meanwhile
     obs.until(lambda: obs.node.count_publishers('joint_states') > 0, 30.0, 'the sim', [sim])
     assert obs.js == []            # held: the observer does not subscribe to every topic
+    obs.until(lambda: obs.clock, 10.0, '/clock while held', [sim])
+    assert set(obs.clock) == {0.0}  # the time is there, standing at 0
     rec = nodes('recorder_node', '-p', f'output:={bag}', '-p', 'use_sim_time:=true',
                 '-p', 'discovery_period:=0.05')
     obs.until(lambda: obs.sim_time() > 3.0, 60.0, '3 s of simulated time', [sim, rec])

@@ -207,3 +207,25 @@ def test_another_model_set_while_unconfigured_gives_its_drive_defaults(tmp_path,
     assert s.drv.get_parameter('ramp_time').value == 3.0
     assert s.drv._p['amplitude'] == 0.8 and s.drv._p['model_config'] == str(slow)
     assert s.drv._drive.settings.period_s == 15.0
+
+
+def test_clock_is_advertised_only_while_active(rclpy_context):
+    # faster than the wall clock: /clock, but only while it is published (an inactive
+    # sim's advertised /clock would leave use_sim_time nodes waiting on nothing)
+    from rclpy.node import Node
+    sim = ManagedSimNode(context=rclpy_context, namespace='/clock_test', cli_args=[
+        '--ros-args', '-p', 'real_time_factor:=2.0', '-p', 'visualization_rate:=0.0'])
+    probe = Node('clock_probe', context=rclpy_context)
+    try:
+        from rclpy.lifecycle import TransitionCallbackReturn
+        assert sim.on_configure(None) == TransitionCallbackReturn.SUCCESS
+        assert not any(i.node_namespace == '/clock_test'
+                       for i in probe.get_publishers_info_by_topic('/clock'))
+        assert sim._pub_clock is None
+        sim.on_activate(None)
+        assert sim._pub_clock is not None
+        sim.on_deactivate(None)
+        assert sim._pub_clock is None
+    finally:
+        probe.destroy_node()
+        sim.destroy_node()
