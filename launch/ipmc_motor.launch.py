@@ -11,8 +11,10 @@ model_config, mode and command override those files only when given. With a real
 factor other than 1.0 (argument or file) the sim publishes /clock and the driver (and
 recorder) get use_sim_time:=true. Where robot_state_publisher is installed it starts too
 (robot_state_publisher:=auto) with the model's URDF (frame_prefix <namespace>/), and
-publishes robot_description in the sim's stead. With record:=true the sim holds t = 0 until
-the recorder has subscribed to its state topics (wait_for_subscribers), so the bag holds
+publishes robot_description in the sim's stead; parent_frame:=base_link (mount_pose:="x y z
+roll pitch yaw") mounts the motor's root frame on a frame of your robot. With record:=true
+the sim holds t = 0 until the recorder has subscribed to its state topics
+(wait_for_subscribers), so the bag holds
 the run from its start; the driver's waveform starts with the motor, at its first encoder
 reading (wait_for_encoder).
 """
@@ -34,7 +36,7 @@ def _nodes(context, *args, **kwargs):
     """Build the node actions once the launch arguments are known."""
     from ament_index_python.packages import get_packages_with_prefixes
 
-    from ipmc_motor_ros.ros.launch_args import node_overrides, state_publisher
+    from ipmc_motor_ros.ros.launch_args import mount_transform, node_overrides, state_publisher
 
     def arg(name):
         return LaunchConfiguration(name).perform(context)
@@ -52,6 +54,10 @@ def _nodes(context, *args, **kwargs):
     extra = [] if rsp is None else [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              name='robot_state_publisher', namespace=ns, parameters=[rsp], output='screen')]
+    mount = mount_transform(arg('parent_frame'), arg('mount_pose'), ns)
+    if mount is not None:     # the motor on a frame of the robot (one TF tree)
+        extra.append(Node(package='tf2_ros', executable='static_transform_publisher',
+                          name='motor_mount', namespace=ns, arguments=mount, output='screen'))
     return extra + [
         Node(package=PACKAGE, executable='sim_node', name='sim_node', namespace=ns,
              parameters=sim_params, output='screen', emulate_tty=True),
@@ -89,6 +95,12 @@ def generate_launch_description():
         DeclareLaunchArgument('robot_state_publisher', default_value='auto',
                               description='auto: start it with the motor\'s URDF when it is '
                                           'installed; true; false'),
+        DeclareLaunchArgument('parent_frame', default_value='',
+                              description='a frame of your robot: the motor\'s root frame '
+                                          'is mounted on it (tf2_ros static transform)'),
+        DeclareLaunchArgument('mount_pose', default_value='0 0 0 0 0 0',
+                              description='the motor on parent_frame: x y z roll pitch yaw '
+                                          '(m, rad)'),
         DeclareLaunchArgument('output', default_value='',
                               description="recorder bag directory ('' = runs/<timestamp>)"),
         OpaqueFunction(function=_nodes),

@@ -12,16 +12,19 @@ from . import CliError
 def _urdf(args: argparse.Namespace) -> int:
     from ..model.errors import ConfigError
     from ..model.motor_config import load_motor_config
-    from ..ros.urdf import TOPIC_BASED_PLUGIN, robot_description
+    from ..ros.urdf import TOPIC_BASED_PLUGIN, robot_description, xacro_macro
 
     try:
         config = load_motor_config(args.model)
     except (ConfigError, OSError) as exc:
         raise CliError(str(exc)) from None
-    text = robot_description(config, prefix=args.prefix, ros2_control=args.ros2_control,
-                             joint_commands_topic=args.joint_commands_topic,
-                             joint_states_topic=args.joint_states_topic,
-                             plugin=args.plugin or TOPIC_BASED_PLUGIN)
+    if args.xacro:
+        text = xacro_macro(config)
+    else:
+        text = robot_description(config, prefix=args.prefix, ros2_control=args.ros2_control,
+                                 joint_commands_topic=args.joint_commands_topic,
+                                 joint_states_topic=args.joint_states_topic,
+                                 plugin=args.plugin or TOPIC_BASED_PLUGIN)
     if args.out:
         try:
             Path(args.out).write_text(text)
@@ -54,5 +57,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="the bridge's command topic: driver_node's (default: joint_commands)")
     p.add_argument('--joint-states-topic', default='joint_states', metavar='TOPIC',
                    help="the bridge's state topic: sim_node's (default: joint_states)")
+    p.add_argument('--xacro', action='store_true',
+                   help='a xacro macro <xacro:ipmc_motor prefix parent *origin '
+                        'ros2_control ...> instead (the shipped urdf/ipmc_motor.urdf.xacro)')
     p.add_argument('--out', default=None, metavar='FILE', help='write here, not to stdout')
     p.set_defaults(func=_urdf)

@@ -100,3 +100,27 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
         if ns:
             sim['frame_id'] = f'{ns}/motor'
     return {'sim_node': sim, 'driver_node': driver, 'recorder_node': recorder}
+
+
+def mount_transform(parent_frame: str, mount_pose: str, namespace: str) -> list[str] | None:
+    """Return tf2_ros static_transform_publisher's arguments, or None without a parent.
+
+    From ``parent_frame`` (a frame of the robot the motor is on) to the motor's root frame
+    (``<ns>/motor`` under a namespace, as robot_state_publisher's frame_prefix names it),
+    at ``mount_pose`` "x y z roll pitch yaw" (m, rad).
+    """
+    if not parent_frame:
+        return None
+    try:
+        pose = [float(x) for x in mount_pose.split()]
+    except ValueError:
+        pose = []
+    if len(pose) != 6:
+        raise ValueError(f'mount_pose:={mount_pose!r}: give six numbers, '
+                         '"x y z roll pitch yaw" (m, rad)')
+    ns = namespace.strip('/')
+    out: list[str] = []
+    for name, v in zip(('x', 'y', 'z', 'roll', 'pitch', 'yaw'), pose):
+        out += [f'--{name}', repr(v)]
+    return out + ['--frame-id', parent_frame, '--child-frame-id',
+                  f'{ns}/motor' if ns else 'motor']

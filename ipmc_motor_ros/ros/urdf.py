@@ -121,6 +121,47 @@ def robot_description(config: MotorConfig, *, prefix: str = '', ros2_control: bo
     if ros2_control:
         robot.append(ros2_control_block(prefix, joint_commands_topic, joint_states_topic,
                                         plugin))
+    for m in robot.iter('material'):      # names of their own in a robot of many parts
+        m.set('name', f'{prefix}ipmc_{m.get("name")}')
+    ET.indent(robot)
+    return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding='unicode') + '\n'
+
+
+#: The xacro macro's parameters and their defaults (the shipped file's interface).
+XACRO_PARAMS = ("prefix:='' parent *origin ros2_control:=false "
+                'joint_commands_topic:=joint_commands joint_states_topic:=joint_states '
+                f'plugin:={TOPIC_BASED_PLUGIN}')
+
+
+def xacro_macro(config: MotorConfig) -> str:
+    """Return a xacro file defining ``<xacro:ipmc_motor>``: the motor, mounted on ``parent``.
+
+    The links, joints and materials of :func:`robot_description` with the prefix, the
+    optional ``<ros2_control>`` block and its topics as macro parameters, plus the fixed
+    ``${prefix}mount_joint`` from ``parent`` to ``${prefix}motor`` at the ``origin``
+    block. The shipped ``urdf/ipmc_motor.urdf.xacro`` is this for paper_stepping.
+    """
+    text = robot_description(config, prefix='${prefix}', ros2_control=True,
+                             joint_commands_topic='${joint_commands_topic}',
+                             joint_states_topic='${joint_states_topic}', plugin='${plugin}')
+    parts = ET.fromstring(text)
+    robot = ET.Element('robot', {'xmlns:xacro': 'http://www.ros.org/wiki/xacro'})
+    robot.append(ET.Comment(
+        f' The {config.name} motor of ipmc_motor_ros, made from its model (ipmc-motor '
+        'urdf, its xacro option): include it and call '
+        '<xacro:ipmc_motor prefix="m1_" parent="base_link"><origin xyz="0 0 0"/>'
+        '</xacro:ipmc_motor>; ros2_control="true" adds the topic_based_ros2_control '
+        'block. '))
+    macro = ET.SubElement(robot, 'xacro:macro', name='ipmc_motor', params=XACRO_PARAMS)
+    mount = ET.SubElement(macro, 'joint', name='${prefix}mount_joint', type='fixed')
+    ET.SubElement(mount, 'parent', link='${parent}')
+    ET.SubElement(mount, 'child', link='${prefix}motor')
+    ET.SubElement(mount, 'xacro:insert_block', name='origin')
+    for el in parts:
+        if el.tag == 'ros2_control':
+            ET.SubElement(macro, 'xacro:if', value='${ros2_control}').append(el)
+        else:
+            macro.append(el)
     ET.indent(robot)
     return '<?xml version="1.0"?>\n' + ET.tostring(robot, encoding='unicode') + '\n'
 

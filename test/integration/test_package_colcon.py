@@ -71,7 +71,8 @@ def test_colcon_build_installs_index_share_and_executables(tmp_path):
     assert {'config/models/actuator.yaml', 'config/models/mechanics.yaml',
             'config/models/paper_stepping.yaml', 'config/models/paper_literal.yaml'} <= set(
         models)
-    wanted = [f'config/{node}.yaml' for node in NODES] + models + [LAUNCH]
+    wanted = ([f'config/{node}.yaml' for node in NODES] + models + [LAUNCH]
+              + ['urdf/ipmc_motor.urdf.xacro'])
     missing = [rel for rel in wanted if not (share / rel).is_file()]
     assert not missing, f'not installed under {share}: {missing}'
     for rel in wanted:

@@ -103,3 +103,14 @@ def test_a_sim_file_keyed_by_its_namespace_applies_there(tmp_path):
     user.write_text('/motor2/sim_node:\n  ros__parameters:\n    real_time_factor: 2.0\n')
     with pytest.raises(ConfigError, match='/motor1/sim_node'):
         node_overrides(args(sim_params=str(user), namespace='motor1'))
+
+
+def test_the_motor_is_mounted_on_a_parent_frame_when_one_is_given():
+    from ipmc_motor_ros.ros.launch_args import mount_transform
+    assert mount_transform('', '0 0 0 0 0 0', 'm1') is None
+    assert mount_transform('base_link', '0.1 0 0.02 0 0 1.5708', 'm1') == [
+        '--x', '0.1', '--y', '0.0', '--z', '0.02', '--roll', '0.0', '--pitch', '0.0',
+        '--yaw', '1.5708', '--frame-id', 'base_link', '--child-frame-id', 'm1/motor']
+    assert mount_transform('base_link', '0 0 0 0 0 0', '')[-1] == 'motor'
+    with pytest.raises(ValueError, match='six numbers'):
+        mount_transform('base_link', '0 0 0', '')

@@ -128,3 +128,46 @@ def test_the_shipped_controllers_fit_the_ros2_control_block(config):
     offered = {c.get('name') for c in joint.findall('command_interface')}
     states = {c.get('name') for c in joint.findall('state_interface')}
     assert set(jtc['command_interfaces']) <= offered and set(jtc['state_interfaces']) <= states
+
+
+def test_the_shipped_xacro_is_current_and_mounts_two_motors(config, tmp_path):
+    # the shipped macro is the generator's output for paper_stepping; expanded by xacro
+    # into a robot with two motors on its base_link, it parses and holds both, each as
+    # robot_description(prefix) has it, one of them with the ros2_control block
+    from pathlib import Path
+
+    import xacro
+
+    from ipmc_motor_ros.ros.urdf import xacro_macro
+    shipped = Path(__file__).resolve().parents[2] / 'urdf' / 'ipmc_motor.urdf.xacro'
+    assert shipped.read_text() == xacro_macro(config), \
+        'regenerate: ipmc-motor urdf --xacro --out urdf/ipmc_motor.urdf.xacro'
+    robot_file = tmp_path / 'robot.urdf.xacro'
+    robot_file.write_text(f'''<?xml version="1.0"?>
+<robot name="two_motors" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <xacro:include filename="{shipped}"/>
+  <link name="base_link"/>
+  <xacro:ipmc_motor prefix="m1_" parent="base_link"><origin xyz="0.1 0 0" rpy="0 0 0"/>
+  </xacro:ipmc_motor>
+  <xacro:ipmc_motor prefix="m2_" parent="base_link" ros2_control="true"
+      joint_commands_topic="/m2/joint_commands" joint_states_topic="/m2/joint_states">
+    <origin xyz="-0.1 0 0" rpy="0 0 1.5708"/>
+  </xacro:ipmc_motor>
+</robot>
+''')
+    text = xacro.process_file(str(robot_file)).toxml()
+    robot = load(text)
+    assert robot.base_link == 'base_link'
+    for p in ('m1_', 'm2_'):
+        alone = load(robot_description(config, prefix=p))
+        assert set(alone.link_map) <= set(robot.link_map)
+        assert robot.joint_map[f'{p}mount_joint'].parent == 'base_link'
+        assert robot.joint_map[f'{p}{ROTOR_JOINT}'].type == 'continuous'
+    at = robot.get_transform('m1_motor', 'base_link')
+    assert np.allclose(at[:3, 3], [0.1, 0, 0])
+    import xml.etree.ElementTree as ET
+    blocks = ET.fromstring(text).findall('ros2_control')
+    assert [b.get('name') for b in blocks] == ['m2_ipmc_motor']
+    params = {p.get('name'): p.text for p in blocks[0].findall('hardware/param')}
+    assert params['joint_commands_topic'] == '/m2/joint_commands'
+    assert blocks[0].find('joint').get('name') == f'm2_{ROTOR_JOINT}'
