@@ -79,8 +79,11 @@ def test_tracking_stats():
     assert s.rms_rad == pytest.approx(math.sqrt((0.01 + 0.09 + 0.04) / 3))
 
 
-def closed_loop(cfg, start):
-    """Run the closed loop on the simulator for 30 s; ``start(drive, a0)`` at t = 0.01 s."""
+def closed_loop(cfg, start, each=None):
+    """Run the closed loop on the simulator for 30 s; ``start(drive, a0)`` at t = 0.01 s.
+
+    ``each(drive, ref, t)``, if given, runs every control tick after that.
+    """
     sim = MotorSimulator(cfg)
     d = dr.MotorDrive(cfg, dr.DriveSettings.from_config(
         cfg, mode='closed_loop', command='position', direction=1, ramp_s=0.0,
@@ -95,6 +98,8 @@ def closed_loop(cfg, start):
         d.encoder = enc.read(sim.state.rotor_angle_rad, sim.time_s)
         if i == 1:
             start(d, ref, t)
+        elif i > 1 and each is not None:
+            each(d, ref, t)
         sim.advance(cfg.time_step_s, 10, d.voltages(t, 0.0))
         err.append(ref.sample(t)[0] - sim.state.rotor_angle_rad)
     return np.array(err), d, sim, ref
@@ -114,6 +119,20 @@ def test_the_closed_loop_follows_a_two_stage_trajectory_better_than_a_step():
     # the drive's own account of the error (reference - encoder) agrees
     assert d.tracking.rms_rad == pytest.approx(rms, rel=0.2)
     assert sim.deepest_penetration_m < 1e-6
+
+
+def test_following_the_trajectory_beats_streaming_its_samples_as_commands():
+    # what joint_trajectory_controller behind the bridge sends: the interpolated position,
+    # a new position command every control cycle. The drive's own follow() (the whole
+    # trajectory, its speed as feed-forward) against that stream, on the same trajectory
+    cfg = load_motor_config('paper_stepping')
+    err, *_ = closed_loop(cfg, lambda d, ref, t: d.follow(ref, t))
+    stream, *_ = closed_loop(cfg, lambda d, ref, t: d.set_position(ref.sample(t)[0]),
+                             each=lambda d, ref, t: d.set_position(ref.sample(t)[0]))
+    rms, rms_stream = (math.degrees(math.sqrt(np.mean(e ** 2))) for e in (err, stream))
+    assert rms < 0.7 * rms_stream, (rms, rms_stream)
+    # the figures the README quotes (about 10 and 22 deg RMS)
+    assert 5.0 < rms < 15.0 and 15.0 < rms_stream < 30.0, (rms, rms_stream)
 
 
 def test_a_trajectory_needs_the_closed_loop_on_position():
