@@ -34,10 +34,10 @@ setup(
     entry_points={
         'console_scripts': [
             'ipmc-motor = ipmc_motor_ros.cli:main',
-            'sim_node = ipmc_motor_ros.sim_node:main',
-            'driver_node = ipmc_motor_ros.driver_node:main',
-            'sim_lifecycle_node = ipmc_motor_ros.sim_lifecycle_node:main',
-            'driver_lifecycle_node = ipmc_motor_ros.driver_lifecycle_node:main',
+            'sim_node = ipmc_motor_ros.entry:sim_node',
+            'driver_node = ipmc_motor_ros.entry:driver_node',
+            'sim_lifecycle_node = ipmc_motor_ros.entry:sim_lifecycle_node',
+            'driver_lifecycle_node = ipmc_motor_ros.entry:driver_lifecycle_node',
             'recorder_node = ipmc_motor_ros.recorder_node:main',
             'replay_node = ipmc_motor_ros.replay_node:main',
         ],

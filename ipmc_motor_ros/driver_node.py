@@ -431,7 +431,8 @@ class DriverNode(RefusalCounting, Node):
         level, message = drive_health(values)
         status = conv.diagnostic_status(f'{self.get_fully_qualified_name()}: motor drive',
                                         level, message,
-                                        'ipmc_motor_drive', values)
+                                        f'ipmc_motor_drive:{self.get_fully_qualified_name()}',
+                                        values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(arr)

@@ -555,7 +555,7 @@ class SimNode(RefusalCounting, Node):
         level, message = sim_health(values, penetration_limit_m=PENETRATION_LIMIT_M)
         status = conv.diagnostic_status(
             f'{self.get_fully_qualified_name()}: motor simulation', level, message,
-            'ipmc_motor_sim', values)
+            f'ipmc_motor_sim:{self.get_fully_qualified_name()}', values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self._stamp()
         self._pub_diag.publish(arr)

@@ -36,7 +36,12 @@ def _nodes(context, *args, **kwargs):
     """Build the node actions once the launch arguments are known."""
     from ament_index_python.packages import get_packages_with_prefixes
 
-    from ipmc_motor_ros.ros.launch_args import mount_transform, node_overrides, state_publisher
+    from ipmc_motor_ros.ros.launch_args import (
+        executables,
+        mount_transform,
+        node_overrides,
+        state_publisher,
+    )
 
     def arg(name):
         return LaunchConfiguration(name).perform(context)
@@ -54,14 +59,15 @@ def _nodes(context, *args, **kwargs):
     extra = [] if rsp is None else [
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              name='robot_state_publisher', namespace=ns, parameters=[rsp], output='screen')]
+    exe = executables(arg('managed'))
     mount = mount_transform(arg('parent_frame'), arg('mount_pose'), ns)
     if mount is not None:     # the motor on a frame of the robot (one TF tree)
         extra.append(Node(package='tf2_ros', executable='static_transform_publisher',
                           name='motor_mount', namespace=ns, arguments=mount, output='screen'))
     return extra + [
-        Node(package=PACKAGE, executable='sim_node', name='sim_node', namespace=ns,
+        Node(package=PACKAGE, executable=exe['sim_node'], name='sim_node', namespace=ns,
              parameters=sim_params, output='screen', emulate_tty=True),
-        Node(package=PACKAGE, executable='driver_node', name='driver_node', namespace=ns,
+        Node(package=PACKAGE, executable=exe['driver_node'], name='driver_node', namespace=ns,
              parameters=driver_params, output='screen', emulate_tty=True),
         Node(package=PACKAGE, executable='recorder_node', name='recorder_node',
              namespace=ns, parameters=recorder_params, output='screen', emulate_tty=True,
@@ -95,6 +101,9 @@ def generate_launch_description():
         DeclareLaunchArgument('robot_state_publisher', default_value='auto',
                               description='auto: start it with the motor\'s URDF when it is '
                                           'installed; true; false'),
+        DeclareLaunchArgument('managed', default_value='false',
+                              description='true: the lifecycle nodes, unconfigured, for '
+                                          'your lifecycle manager'),
         DeclareLaunchArgument('parent_frame', default_value='',
                               description='a frame of your robot: the motor\'s root frame '
                                           'is mounted on it (tf2_ros static transform)'),

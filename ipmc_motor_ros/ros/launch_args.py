@@ -124,3 +124,16 @@ def mount_transform(parent_frame: str, mount_pose: str, namespace: str) -> list[
         out += [f'--{name}', repr(v)]
     return out + ['--frame-id', parent_frame, '--child-frame-id',
                   f'{ns}/motor' if ns else 'motor']
+
+
+def executables(managed: str) -> dict[str, str]:
+    """Return the executables of sim_node and driver_node: plain, or the lifecycle ones.
+
+    ``managed`` as launch reads a boolean argument; the lifecycle nodes start unconfigured,
+    for the stack that manages them (``ros2 lifecycle set``, a lifecycle manager).
+    """
+    on = managed.lower() in ('true', '1', 'yes', 'on')
+    if not on and managed.lower() not in ('false', '0', 'no', 'off', ''):
+        raise ValueError(f'managed:={managed}: give true or false')
+    return {n: f'{n.split("_")[0]}_lifecycle_node' if on else n
+            for n in ('sim_node', 'driver_node')}

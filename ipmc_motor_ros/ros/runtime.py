@@ -152,20 +152,16 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     node), another node of the same name found within ``DUPLICATE_WINDOW_S`` of the start.
     A params file with no section for the node, an unknown override: a warning.
     """
-    import signal
-
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
+    from .. import signals
     from ..model.errors import ModelError
     from .params import StartupError
 
-    stop: list[int] = []
-
-    def _interrupt(signum: int, frame: Any) -> None:
-        stop.append(signum)
-
+    signals.install()                # (a console script installed it before its imports)
+    stop = signals.STOP
     argv = list(sys.argv if args is None else args)
     problems = params_file_problems(argv)
     if problems:                     # rcl would refuse the command line: say why, once
@@ -176,7 +172,6 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     except RuntimeError as exc:      # rcl: bad --ros-args
         print(f'error: {one_line(exc)}', file=sys.stderr)
         return 2
-    previous = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     node = None
     code = 0
     try:
@@ -208,9 +203,7 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     except ModelError as exc:        # StartupError, ConfigError: a bad start, in one line
         print(f'error: {one_line(exc)}', file=sys.stderr)
         code = 2
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
+    finally:                         # (the handlers stay: a second Ctrl-C changes nothing)
         if node is not None and code == 0:   # (a node refused at start sends nothing)
             on_exit = getattr(node, 'on_exit', None)
             if on_exit is not None and rclpy.ok():
@@ -221,4 +214,5 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        signals.install()            # (rclpy's shutdown puts back the handlers it found)
     return code

@@ -114,3 +114,17 @@ def test_the_motor_is_mounted_on_a_parent_frame_when_one_is_given():
     assert mount_transform('base_link', '0 0 0 0 0 0', '')[-1] == 'motor'
     with pytest.raises(ValueError, match='six numbers'):
         mount_transform('base_link', '0 0 0', '')
+
+
+def test_managed_starts_the_lifecycle_nodes():
+    from ipmc_motor_ros.ros.launch_args import executables
+    from ipmc_motor_ros.ros.params import shipped_params_path
+    assert executables('false') == {'sim_node': 'sim_node', 'driver_node': 'driver_node'}
+    assert executables('true') == {'sim_node': 'sim_lifecycle_node',
+                                   'driver_node': 'driver_lifecycle_node'}
+    setup = (shipped_params_path('sim_node').parents[1] / 'setup.py')
+    if setup.is_file():                     # (the source tree: each is a console script)
+        for exe in executables('true').values():
+            assert f"'{exe} = " in setup.read_text()
+    with pytest.raises(ValueError, match='managed:=maybe'):
+        executables('maybe')

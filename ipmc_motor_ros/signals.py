@@ -1,0 +1,41 @@
+"""The stop flag of the long-running nodes: SIGINT and SIGTERM set it, nothing raises.
+
+Imports nothing heavy, so that a console script installs it on its first line
+(``entry.py``), before numpy, numba or rclpy load: a Ctrl-C to the process group (what a
+terminal and ``ros2 launch`` send, often twice) during the imports, the kernel compile,
+the spin or the 0 V on exit then ends the node cleanly, never as a KeyboardInterrupt
+inside rclpy's C++ (which aborts the process) or a traceback.
+"""
+
+from __future__ import annotations
+
+import signal
+from typing import Any
+
+#: The signals received, in order (a list: appending is safe in a handler).
+STOP: list[int] = []
+
+
+def _flag(signum: int, frame: Any) -> None:
+    STOP.append(signum)
+
+
+def install() -> None:
+    """Make SIGINT and SIGTERM set :data:`STOP` (and nothing else) from now on."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, _flag)
+
+
+def stopped() -> bool:
+    """Return whether a stop was asked for."""
+    return bool(STOP)
+
+
+def ignore() -> None:
+    """Ignore SIGINT and SIGTERM from now on: the process is exiting.
+
+    (Python's finalization resets its own handlers to the default, which kills the
+    process on a second Ctrl-C during the last teardown; an ignored signal stays ignored.)
+    """
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
