@@ -458,9 +458,13 @@ def test_launch_file_parses():
     executables = {kw.value.value for c in calls for kw in c.keywords
                    if kw.arg == 'executable' and isinstance(kw.value, ast.Constant)}
     scripts = set(re.findall(r"'(\w+) = ipmc_motor_ros\.", (ROOT / 'setup.py').read_text()))
-    # (and robot_state_publisher, another package's, where it is installed)
-    assert executables - {'robot_state_publisher'} == {'sim_node', 'driver_node',
-                                                       'recorder_node'} <= scripts
+    # (and robot_state_publisher, static_transform_publisher: other packages')
+    assert executables - {'robot_state_publisher', 'static_transform_publisher'} == {
+        'recorder_node'} <= scripts
+    # sim_node and driver_node: plain or managed, from launch_args.executables
+    from ipmc_motor_ros.ros.launch_args import executables as exes
+    for managed in ('false', 'true'):
+        assert set(exes(managed).values()) <= scripts
     files = {a.value for c in calls if getattr(c.func, 'attr', '') == 'join'
              for a in c.args if isinstance(a, ast.Constant) and a.value.endswith('.yaml')}
     assert files and all((ROOT / 'config' / f).is_file() for f in files), files
