@@ -103,6 +103,10 @@ class OpenLoopDrive:
         return np.clip(u, -self.max_voltage_v, self.max_voltage_v)
 
 
+#: A rotor within this fraction of a stage past a boundary counts as at it (align).
+ALIGN_EPS = 0.05
+
+
 class OpenLoopPhase:
     """The open-loop drive's phase, integrated so that a new speed never jumps the phase.
 
@@ -132,6 +136,19 @@ class OpenLoopPhase:
             step = max(-abs(step), min(abs(step), gap)) if gap else 0.0
         self.t_eff += step
         return self.t_eff
+
+    def align(self, angle_rad: float) -> None:
+        """Put the waveform at the stage boundary of ``angle_rad`` (the rotor's angle).
+
+        For a switch into the open loop: the waveform continues from where the rotor is
+        (the stage it is in, from its start), not from where the open loop left off
+        before, and the clock restarts at the next :meth:`advance` (no jump).
+        """
+        stages = math.floor(angle_rad / self.stage_angle_rad + ALIGN_EPS)
+        self.t_eff = stages * 0.5 * self.period_s
+        self._last = None
+        if self.stop_at is not None and self.rate == 0.0:
+            self.stop_at = None
 
     def hold(self, t_s: float) -> None:
         """Let clock time pass without advancing the phase (drive disabled)."""
@@ -444,10 +461,17 @@ class MotorDrive:
     def configure(self, settings: DriveSettings, config: MotorConfig | None = None) -> str:
         """Take new settings (and a new motor); return a warning or ''.
 
-        A new period keeps the waveform point (no jump); a new motor restarts the phase.
+        A new period keeps the waveform point (no jump); a new motor restarts the phase;
+        from the closed loop into the open loop the waveform continues from the stage the
+        encoder reads (``OpenLoopPhase.align``).
         """
         old = self.settings
         self.settings = settings
+        if (old.mode == 'closed_loop' and settings.mode == 'open_loop'
+                and self.encoder is not None):
+            # the open loop's waveform stood still meanwhile while the rotor went on:
+            # continue it from the rotor's stage, not from where it was left
+            self._phase.align(self.encoder[0])
         new_motor = config is not None and config is not self.config
         if new_motor:
             self.config = config

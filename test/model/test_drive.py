@@ -166,3 +166,58 @@ def test_phase_clock_velocity_and_position():
     pc.set_speed(0.0, 1.0)
     pc.advance(200.0)
     assert pc.open_loop_angle() == pytest.approx(3 * math.pi / 2)
+
+
+def test_the_open_loop_phase_aligns_to_a_stage_boundary(cfg):
+    stage = cfg.stage_angle_rad
+    ph = dr.OpenLoopPhase(12.5, stage)
+    ph.advance(0.0)
+    ph.advance(30.0)                       # the open loop ran 30 s, then stood still
+    ph.align(2.6 * stage)                  # the rotor went on to 2.6 stages
+    assert ph.t_eff == 2 * 6.25            # the boundary of the stage it is in
+    assert ph.advance(100.0) == 2 * 6.25   # the clock restarts there: no jump
+    assert ph.advance(101.0) == pytest.approx(2 * 6.25 + 1.0)
+    ph.align(2.97 * stage)                 # just short of a boundary: that boundary
+    assert ph.t_eff == 3 * 6.25
+
+
+def progress_after_switch(cfg, t_closed, t_open, seconds=40.0):
+    """Open loop, closed loop from ``t_closed``, open loop again from ``t_open``.
+
+    Return the rotation in the ``seconds`` after the switch back and the longest rest.
+    """
+    from ipmc_motor_ros.model.motor import MotorSimulator
+    sim = MotorSimulator(cfg)
+    s = settings(cfg, encoder_timeout_s=0.0)
+    d = dr.MotorDrive(cfg, s)
+    enc = dr.Encoder(4096, velocity_filter_s=0.05)
+    angles = []
+    for i in range(int(round((t_open + seconds) / 0.01))):
+        t = 0.01 * i
+        d.encoder = enc.read(sim.state.rotor_angle_rad, sim.time_s)
+        if i == round(t_closed / 0.01):
+            d.configure(replace(s, mode='closed_loop'))
+        if i == round(t_open / 0.01):
+            d.configure(replace(s, mode='open_loop'))
+        sim.advance(cfg.time_step_s, 10, d.voltages(t, 0.0))
+        if t >= t_open:
+            angles.append(sim.state.rotor_angle_rad)
+    a = np.array(angles)
+    rest, longest, ref = 0, 0, a[0]
+    for x in a:
+        if abs(x - ref) < math.radians(1.0):
+            rest += 1
+        else:
+            ref, longest, rest = x, max(longest, rest), 0
+    return a[-1] - a[0], 0.01 * max(longest, rest)
+
+
+@pytest.mark.parametrize('t_closed, t_open', [(8.0, 23.0), (3.0, 30.0)])
+def test_back_from_the_closed_loop_the_open_loop_steps_on(cfg, t_closed, t_open):
+    # without the alignment these two switches made 430 and 387 deg in 40 s, one resting
+    # 8.9 s: the waveform went on from where the open loop had left it. Aligned, every
+    # switch measured made 510-568 deg (the open loop's own pace: 6.4 stages, 576 deg)
+    # and rested at most 3.7 s, as the open loop does between its stages
+    turned, rest = progress_after_switch(cfg, t_closed, t_open)
+    assert math.degrees(turned) > 0.85 * 576.0, math.degrees(turned)
+    assert rest < 4.5, rest

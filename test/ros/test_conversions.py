@@ -51,6 +51,27 @@ def test_rotor_joint_state_never_nan():
         conv.rotor_joint_state(make_state(rotor_speed_radps=math.nan), conv.time_msg(0))
 
 
+def test_a_subnormal_is_published_as_zero():
+    # the tail of a decay at standstill: 2.3e-315 rad/s read as a speed by any consumer
+    st = make_state(rotor_speed_radps=2.3e-315, tip_velocity_mps=np.array(
+        [5e-320, 1e-3, -4e-310, 0.0]), rotor_torque_nm=-1e-310)
+    js = conv.rotor_joint_state(st, conv.time_msg(0))
+    assert list(js.velocity) == [0.0] and list(js.effort) == [0.0]
+    act = conv.actuator_joint_state(st, ['a', 'b', 'c', 'd'], conv.time_msg(0))
+    assert list(act.velocity) == [0.0, 1e-3, 0.0, 0.0]
+    assert conv.rotor_joint_state(make_state(rotor_speed_radps=2.3e-308),
+                                  conv.time_msg(0)).velocity[0] == 2.3e-308   # normal
+
+
+def test_a_refusal_reason_is_bounded():
+    # a 2000-dimension layout: the reason names it, it does not list it
+    from std_msgs.msg import MultiArrayLayout
+    msg = Float64MultiArray(data=[0.0] * 4, layout=MultiArrayLayout(dim=[
+        MultiArrayDimension(label='x' * 50, size=1, stride=1) for _ in range(2000)]))
+    chk = conv.voltages_from_msg(msg, 4, 3.0)
+    assert not chk.ok and 'got 2000' in chk.reason and len(chk.reason) <= conv.MAX_REASON_CHARS
+
+
 def test_actuator_joint_state_maps_tip_fields():
     names = ['a', 'b', 'c', 'd']
     st = make_state()
