@@ -33,7 +33,7 @@ from .model.trajectory import check as check_trajectory
 from .ros import conversions as conv
 from .ros.health import drive_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
-from .ros.qos import RELIABLE_10
+from .ros.qos import RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
 
 NODE_NAME = 'driver_node'
@@ -179,7 +179,7 @@ class DriverNode(RefusalCounting, Node):
         self._last_u = np.zeros(self._n)
         self._following = False
 
-        self._pub = self.create_publisher(Float64MultiArray, 'phase_voltages', RELIABLE_10)
+        self._pub = self.create_publisher(Float64MultiArray, 'phase_voltages', STATE)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics',
                                                RELIABLE_10)
         self.create_subscription(Float64, 'velocity_command', self._on_velocity,

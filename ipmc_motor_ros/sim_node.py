@@ -44,7 +44,7 @@ from .ros.params import (
     declare_all,
     load_defaults,
 )
-from .ros.qos import LATCHED, MARKERS, RELIABLE_10
+from .ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
@@ -200,12 +200,12 @@ class SimNode(RefusalCounting, Node):
         self._paused = bool(self._p['start_paused'])
         self._apply_params(self._p)
 
-        self._pub_js = self.create_publisher(JointState, 'joint_states', RELIABLE_10)
-        self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, RELIABLE_10)
+        self._pub_js = self.create_publisher(JointState, 'joint_states', STATE)
+        self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, STATE)
                          for t in ('actuator_currents', 'actuator_curvatures',
                                    'actuator_voltages')}
-        self._pub_act = self.create_publisher(JointState, 'actuator_states', RELIABLE_10)
-        self._pub_enc = self.create_publisher(JointState, 'encoder', RELIABLE_10)
+        self._pub_act = self.create_publisher(JointState, 'actuator_states', STATE)
+        self._pub_enc = self.create_publisher(JointState, 'encoder', STATE)
         self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
                                               MARKERS)
         self._pub_desc = (self.create_publisher(String, 'robot_description', LATCHED)
@@ -309,7 +309,7 @@ class SimNode(RefusalCounting, Node):
         """
         want = not self._wall_driven and self._active
         if want and self._pub_clock is None:
-            self._pub_clock = self.create_publisher(ClockMsg, '/clock', RELIABLE_10)
+            self._pub_clock = self.create_publisher(ClockMsg, '/clock', STATE)
         elif not want and self._pub_clock is not None:
             self.destroy_publisher(self._pub_clock)
             self._pub_clock = None
