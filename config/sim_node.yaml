@@ -27,7 +27,7 @@
     encoder_seed: 0
     encoder_velocity_filter: 0.05   # s, time constant of the velocity estimate
     actuator_names: [ipmc_1, ipmc_2, ipmc_3, ipmc_4]   # read-only
-    frame_id: motor               # read-only; frame of the markers
+    frame_id: ''                  # read-only; markers' frame ('': <joint_prefix>motor)
     joint_prefix: ''              # read-only; m1_: joint m1_rotor_joint (urdf --prefix)
     publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only

@@ -38,6 +38,9 @@ from .ros.runtime import node_usage, run_main
 
 NODE_NAME = 'driver_node'
 
+#: The furthest ahead a trajectory's header.stamp may start it (s): beyond is another clock.
+MAX_START_DELAY_S = 3600.0
+
 _VOLT, _PERIOD, _PHASE = lim.VOLTAGE_LIMIT_RANGE_V, lim.DRIVE_PERIOD_RANGE_S, \
     lim.PHASE_OFFSET_RANGE_RAD
 
@@ -276,6 +279,9 @@ class DriverNode(RefusalCounting, Node):
 
     def _on_trajectory(self, msg: Any) -> None:
         chk = conv.trajectory_from_msg(msg, self._joint)
+        if chk.ok and not self._active:
+            chk = conv.Checked(reason='the driver is inactive (a managed node: activate it '
+                               'first)', kind='trajectory')
         if chk.ok:
             if self._drive.encoder is None:
                 chk = conv.Checked(reason='no encoder reading yet (the trajectory starts '
@@ -302,6 +308,10 @@ class DriverNode(RefusalCounting, Node):
         if stamp == 0.0:
             return 0.0
         delay = stamp - self.get_clock().now().nanoseconds * 1e-9
+        if delay > MAX_START_DELAY_S:
+            raise TrajectoryError(f'header.stamp is {delay:.3g} s ahead of this node\'s clock '
+                                  f'(more than {MAX_START_DELAY_S:g} s: a stamp on another '
+                                  'clock? use_sim_time differs; 0 starts on arrival)')
         if delay < 0.0:
             self.get_logger().info(f'trajectory stamped {-delay:.3g} s ago: starting now')
         return max(delay, 0.0)

@@ -88,11 +88,12 @@ SPECS: tuple[ParamSpec, ...] = (
               'estimate (0 = raw differences)', 's', *lim.ENCODER_FILTER_RANGE_S),
     ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
               read_only=True),
-    ParamSpec('frame_id', 'string', 'frame of the visualization markers: the URDF\'s root '
-              'link, motor, after robot_state_publisher\'s frame_prefix', read_only=True),
+    ParamSpec('frame_id', 'string', 'frame of the visualization markers; \'\' = the URDF\'s '
+              'root link, <joint_prefix>motor (under the launch file: robot_state_publisher\'s '
+              'frame_prefix before it)', read_only=True),
     ParamSpec('joint_prefix', 'string', 'prefix of the joint name in joint_states and '
               'encoder (and of the links in robot_description): two motors in one robot '
-              'description, as ipmc-motor urdf --prefix; the markers\' frame is frame_id',
+              'description, as ipmc-motor urdf --prefix)',
               read_only=True),
     ParamSpec('publish_robot_description', 'bool', 'publish the motor\'s URDF on '
               'robot_description (latched) for RViz and other model users (the poses come '
@@ -222,8 +223,11 @@ class SimNode(RefusalCounting, Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
 
-        self._hold_until = (time.monotonic() + self._p['wait_for_subscribers']
-                            if self._p['wait_for_subscribers'] > 0 else None)
+        # (a managed node's hold starts when it is activated: set_active)
+        self._hold_until = None
+        self._hold_armed = self._p['wait_for_subscribers'] > 0
+        if self._active:
+            self._arm_hold()
         now = self._now()
         self._rate_ticks = RateCounter(now)
         self._rate_steps = RateCounter(now)
@@ -273,7 +277,7 @@ class SimNode(RefusalCounting, Node):
                             else math.inf)
         full = bool(p['visualization_full_mesh'])
         if getattr(self, '_markers', None) is None or self._markers.full_mesh != full:
-            self._markers = MotorMarkers(full, p['frame_id'])
+            self._markers = MotorMarkers(full, p['frame_id'] or f"{p['joint_prefix']}motor")
         self._sim.load_torque_nm = float(p['load_torque'])
         self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
         self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
@@ -375,9 +379,17 @@ class SimNode(RefusalCounting, Node):
                 f'(command_timeout {self._timeout:g} s); applying 0 V')
         return self._cmd if apply else np.zeros(self._n)
 
+    def _arm_hold(self) -> None:
+        """Start the wait_for_subscribers deadline (once: at start, or the first activate)."""
+        if self._hold_armed:
+            self._hold_armed = False
+            self._hold_until = time.monotonic() + self._p['wait_for_subscribers']
+
     def set_active(self, active: bool) -> None:
         """Run physics and publish (True), or neither (False: a managed node inactive)."""
         self._active = bool(active)
+        if self._active:
+            self._arm_hold()
         self._pacer.start(self._now())       # no catching up on the time spent inactive
         self._advertise_clock()              # /clock only while it is published
 

@@ -40,6 +40,7 @@ def _nodes(context, *args, **kwargs):
         executables,
         mount_transform,
         node_overrides,
+        sim_joint_prefix,
         state_publisher,
     )
 
@@ -49,7 +50,7 @@ def _nodes(context, *args, **kwargs):
     ns = arg('namespace')
     given = {name: arg(name) for name in (
         'real_time_factor', 'model_config', 'mode', 'command', 'sim_params', 'output',
-        'robot_state_publisher', 'record')}
+        'robot_state_publisher', 'record', 'joint_prefix')}
     rsp = state_publisher(given, ns, 'robot_state_publisher' in get_packages_with_prefixes())
     over = node_overrides({**given, 'namespace': ns,
                            'state_publisher': 'started' if rsp else ''})
@@ -60,7 +61,8 @@ def _nodes(context, *args, **kwargs):
         Node(package='robot_state_publisher', executable='robot_state_publisher',
              name='robot_state_publisher', namespace=ns, parameters=[rsp], output='screen')]
     exe = executables(arg('managed'))
-    mount = mount_transform(arg('parent_frame'), arg('mount_pose'), ns)
+    mount = mount_transform(arg('parent_frame'), arg('mount_pose'), ns,
+                            sim_joint_prefix(given['joint_prefix'], given['sim_params'], ns))
     if mount is not None:     # the motor on a frame of the robot (one TF tree)
         extra.append(Node(package='tf2_ros', executable='static_transform_publisher',
                           name='motor_mount', namespace=ns, arguments=mount, output='screen'))
@@ -101,6 +103,9 @@ def generate_launch_description():
         DeclareLaunchArgument('robot_state_publisher', default_value='auto',
                               description='auto: start it with the motor\'s URDF when it is '
                                           'installed; true; false'),
+        DeclareLaunchArgument('joint_prefix', default_value='',
+                              description='m1_: the joint m1_rotor_joint, the links m1_...'
+                                          ' (two motors in one robot description)'),
         DeclareLaunchArgument('managed', default_value='false',
                               description='true: the lifecycle nodes, unconfigured, for '
                                           'your lifecycle manager'),

@@ -42,6 +42,20 @@ def sim_model_config(model_arg: str, sim_params_file: str, namespace: str = '') 
     return str(read_parameter_file('sim_node')[1]['model_config'])
 
 
+def sim_joint_prefix(prefix_arg: str, sim_params_file: str, namespace: str = '') -> str:
+    """Return the sim's joint_prefix: the argument, else its parameter file's, else ''."""
+    if prefix_arg:
+        return prefix_arg
+    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
+    return str(params.get('joint_prefix', ''))
+
+
+def root_frame(namespace: str, joint_prefix: str) -> str:
+    """Return the motor's root frame as robot_state_publisher names it: ``<ns>/<prefix>motor``."""
+    ns = namespace.strip('/')
+    return f'{ns}/{joint_prefix}motor' if ns else f'{joint_prefix}motor'
+
+
 def state_publisher(args: Mapping[str, str], namespace: str,
                     installed: bool) -> dict[str, Any] | None:
     """Return robot_state_publisher's parameters, or None when it is not to start.
@@ -61,8 +75,9 @@ def state_publisher(args: Mapping[str, str], namespace: str,
     model = sim_model_config(args.get('model_config', ''), args['sim_params'], namespace)
     rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'],
                                namespace)
+    prefix = sim_joint_prefix(args.get('joint_prefix', ''), args['sim_params'], namespace)
     ns = namespace.strip('/')
-    return {'robot_description': robot_description(load_motor_config(model)),
+    return {'robot_description': robot_description(load_motor_config(model), prefix=prefix),
             'frame_prefix': f'{ns}/' if ns else '', 'use_sim_time': rtf != 1.0}
 
 
@@ -70,7 +85,8 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
     """Return ``{node: {parameter: value}}`` for the launch arguments ``args``.
 
     ``args`` holds the launch arguments as strings: real_time_factor, model_config, mode,
-    command, sim_params, output, namespace, record ('' = not given), and ``state_publisher`` =
+    command, sim_params, output, namespace, record, joint_prefix ('' = not given), and
+    ``state_publisher`` =
     ``started`` when robot_state_publisher runs beside the sim.
     """
     rtf = sim_real_time_factor(args.get('real_time_factor', ''), args['sim_params'],
@@ -94,19 +110,23 @@ def node_overrides(args: Mapping[str, str]) -> dict[str, dict[str, Any]]:
     # drive's waveform starts with it, from its first encoder reading
     driver['wait_for_encoder'] = True
     ns = args.get('namespace', '').strip('/')
+    if args.get('joint_prefix'):
+        sim['joint_prefix'] = driver['joint_prefix'] = args['joint_prefix']
     if args.get('state_publisher') == 'started':
         # it publishes the description; the markers go on its prefixed root frame
         sim['publish_robot_description'] = False
         if ns:
-            sim['frame_id'] = f'{ns}/motor'
+            sim['frame_id'] = root_frame(ns, sim_joint_prefix(
+                args.get('joint_prefix', ''), args['sim_params'], ns))
     return {'sim_node': sim, 'driver_node': driver, 'recorder_node': recorder}
 
 
-def mount_transform(parent_frame: str, mount_pose: str, namespace: str) -> list[str] | None:
+def mount_transform(parent_frame: str, mount_pose: str, namespace: str,
+                    joint_prefix: str = '') -> list[str] | None:
     """Return tf2_ros static_transform_publisher's arguments, or None without a parent.
 
     From ``parent_frame`` (a frame of the robot the motor is on) to the motor's root frame
-    (``<ns>/motor`` under a namespace, as robot_state_publisher's frame_prefix names it),
+    (``root_frame``: ``<ns>/<joint_prefix>motor``, as robot_state_publisher names it),
     at ``mount_pose`` "x y z roll pitch yaw" (m, rad).
     """
     if not parent_frame:
@@ -118,12 +138,11 @@ def mount_transform(parent_frame: str, mount_pose: str, namespace: str) -> list[
     if len(pose) != 6:
         raise ValueError(f'mount_pose:={mount_pose!r}: give six numbers, '
                          '"x y z roll pitch yaw" (m, rad)')
-    ns = namespace.strip('/')
     out: list[str] = []
     for name, v in zip(('x', 'y', 'z', 'roll', 'pitch', 'yaw'), pose):
         out += [f'--{name}', repr(v)]
     return out + ['--frame-id', parent_frame, '--child-frame-id',
-                  f'{ns}/motor' if ns else 'motor']
+                  root_frame(namespace, joint_prefix)]
 
 
 def executables(managed: str) -> dict[str, str]:

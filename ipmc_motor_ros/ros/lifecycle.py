@@ -106,6 +106,7 @@ class ManagedMixin:
         for name in ('_sim', '_drive', '_pending_sim', '_pending_cfg', '_markers'):
             if hasattr(self, name):
                 setattr(self, name, None)
+        self.__dict__.pop('_enabled_when_active', None)   # the next configure: start_enabled
         self._made = None
         self._active = False
 

@@ -229,3 +229,27 @@ def test_clock_is_advertised_only_while_active(rclpy_context):
     finally:
         probe.destroy_node()
         sim.destroy_node()
+
+
+def test_a_new_configure_starts_the_drive_as_start_enabled_says(rclpy_context):
+    # disabled by ~/enable, deactivated, cleaned up: the next configure starts afresh
+    drv = ManagedDriverNode(context=rclpy_context, namespace='/enable_test')
+    try:
+        from rclpy.lifecycle import TransitionCallbackReturn
+        assert drv.on_configure(None) == TransitionCallbackReturn.SUCCESS
+        drv.on_activate(None)
+        drv._drive.enabled = False                 # as ~/enable false does
+        drv.on_deactivate(None)
+        drv.on_cleanup(None)
+        assert drv.on_configure(None) == TransitionCallbackReturn.SUCCESS
+        drv.on_activate(None)
+        assert drv._drive.enabled is True          # start_enabled: true
+        # an inactive driver refuses a trajectory
+        drv.on_deactivate(None)
+        from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+        drv._on_trajectory(JointTrajectory(joint_names=['rotor_joint'], points=[
+            JointTrajectoryPoint(positions=[1.0])]))
+        assert drv._rejected.get('trajectory') == 1
+        assert 'inactive' in drv._last_rejection
+    finally:
+        drv.destroy_node()

@@ -395,3 +395,22 @@ def test_an_implausible_state_stops_the_physics_until_reset(harness):
     h.until(fut.done, 5.0, 'reset')
     assert fut.result().success and h.sim._stopped == ''
     h.until(lambda: len(h.got['joint_states']) > n + 5, 5.0, 'joint_states again')
+
+
+@sim_args('-p', 'joint_prefix:=m1_', '-p', 'visualization_rate:=20.0')
+def test_a_joint_prefix_names_the_joint_the_description_and_the_markers(harness):
+    import yourdfpy
+    from std_msgs.msg import String
+
+    from ipmc_motor_ros.ros.qos import LATCHED
+    h = harness
+    desc = []
+    h.probe.create_subscription(String, 'robot_description', desc.append, LATCHED)
+    h.until(lambda: desc and h.got['joint_states'] and h.got['encoder']
+            and h.got['visualization'], 10.0, 'the description, state and markers')
+    robot = yourdfpy.URDF.load(__import__('io').StringIO(desc[-1].data),
+                               load_meshes=False, build_scene_graph=True)
+    assert robot.base_link == 'm1_motor' and 'm1_rotor_joint' in robot.joint_map
+    assert list(h.got['joint_states'][-1].name) == ['m1_rotor_joint']
+    assert list(h.got['encoder'][-1].name) == ['m1_rotor_joint']
+    assert {m.header.frame_id for m in h.got['visualization'][-1].markers} == {'m1_motor'}

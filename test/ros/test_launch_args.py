@@ -128,3 +128,19 @@ def test_managed_starts_the_lifecycle_nodes():
             assert f"'{exe} = " in setup.read_text()
     with pytest.raises(ValueError, match='managed:=maybe'):
         executables('maybe')
+
+
+def test_a_joint_prefix_names_the_description_the_frames_and_the_mount(tmp_path):
+    from ipmc_motor_ros.ros.launch_args import mount_transform, state_publisher
+    # given as an argument, or in the sim's parameter file
+    user = tmp_path / 'sim.yaml'
+    user.write_text('/**/sim_node:\n  ros__parameters:\n    joint_prefix: m1_\n')
+    for given in (args(joint_prefix='m1_'), args(sim_params=str(user))):
+        rsp = state_publisher({**given, 'robot_state_publisher': 'true'}, 'motor1', True)
+        assert 'name="m1_rotor_joint"' in rsp['robot_description']
+        over = node_overrides({**given, 'namespace': 'motor1', 'state_publisher': 'started'})
+        assert over['sim_node']['frame_id'] == 'motor1/m1_motor'
+        assert mount_transform('base_link', '0 0 0 0 0 0', 'motor1',
+                               'm1_')[-1] == 'motor1/m1_motor'
+    over = node_overrides(args(joint_prefix='m1_'))
+    assert over['sim_node']['joint_prefix'] == over['driver_node']['joint_prefix'] == 'm1_'

@@ -69,8 +69,10 @@ def test_the_strips_stand_where_the_simulator_clamps_them(config):
 def test_sim_nodes_marker_frame_is_the_root_link(config):
     from ipmc_motor_ros.ros.params import load_defaults
     from ipmc_motor_ros.sim_node import NODE_NAME, SPECS
-    frame = load_defaults(NODE_NAME, SPECS)['frame_id']
-    assert frame == load(robot_description(config)).base_link
+    p = load_defaults(NODE_NAME, SPECS)
+    assert p['frame_id'] == ''                  # '': the root link, <joint_prefix>motor
+    assert f"{p['joint_prefix']}motor" == load(robot_description(config)).base_link
+    assert load(robot_description(config, prefix='m1_')).base_link == 'm1_motor'
 
 
 def test_ros2_control_block_for_topic_based_ros2_control(config):
