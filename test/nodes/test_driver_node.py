@@ -293,7 +293,7 @@ def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(h
     h.until(lambda: h.drv.drive.trajectory is None, 5.0, 'the new command to end it')
     assert h.drv.drive.position_command == 0.3
     # a stamp on another clock (the wall clock to a use_sim_time driver): refused
-    msg.header.stamp = conv.time_msg(now + 1.7e9)
+    msg.header.stamp = conv.time_msg(now + 1.0e6)
     traj.publish(msg)
     h.until(lambda: h.drv._rejected.get('trajectory'), 5.0, 'the refusal')
     assert 'ahead of this node' in h.drv._last_rejection and h.drv.drive.trajectory is None
