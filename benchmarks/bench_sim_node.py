@@ -79,7 +79,7 @@ class Probe:
 
     def _on_diag(self, m):
         for st in m.status:
-            if st.name.startswith('sim_node'):
+            if st.name.startswith('/sim_node:'):     # the fully qualified name
                 self.diag.append({kv.key: kv.value for kv in st.values})
 
     def _on_js(self, m):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import sys
+import threading
 import time
 from typing import Any
 
@@ -35,7 +36,7 @@ from .model.scales import implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
-from .ros.pacing import Pacer, RateCounter
+from .ros.pacing import STALE_EVENT_S, Pacer, RateCounter
 from .ros.params import (
     ParamSpec,
     RefusalCounting,
@@ -50,6 +51,9 @@ from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
 
 NODE_NAME = 'sim_node'
+
+#: A start that has not loaded the compiled kernels after this long is compiling them.
+COMPILE_NOTICE_S = 2.0
 
 SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('model_config', 'string',
@@ -180,13 +184,22 @@ class SimNode(RefusalCounting, Node):
         self._describe_load_range(sim.config)
         self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
         t_compile = time.monotonic()
-        sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))   # compiled now,
-        sim.reset()                                # not at the first tick after start
+        # compiled now, not at the first tick after start; a compile (no cache for this
+        # copy of the package) takes about a minute: say so while it runs, not only after
+        notice = threading.Timer(COMPILE_NOTICE_S, lambda: self.get_logger().warn(
+            'compiling the motor kernels (no compiled cache for this copy of the package; '
+            'about a minute, once: python -m ipmc_motor_ros.model.warmup after installing '
+            'does it ahead) ...'))
+        notice.daemon = True
+        notice.start()
+        try:
+            sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
+        finally:
+            notice.cancel()
+        sim.reset()
         took = time.monotonic() - t_compile
-        if took > 2.0:
-            self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s (no '
-                                   'compiled cache for this copy of the package: run '
-                                   'python -m ipmc_motor_ros.model.warmup after installing)')
+        if took > COMPILE_NOTICE_S:
+            self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s')
         self._install_model(sim)
 
         # command state (hot path reads these attributes, never get_parameter)
@@ -212,6 +225,7 @@ class SimNode(RefusalCounting, Node):
         self._pub_desc = (self.create_publisher(String, 'robot_description', LATCHED)
                           if self._p['publish_robot_description'] else None)
         self._publish_description()
+        self._tick_end = -math.inf      # when the last tick callback ended
         self._pub_clock = None          # advertised only while it is published
         self._still_clock = -math.inf   # when /clock was last published standing still
         self._clock_rivals_logged: set[str] = set()
@@ -426,6 +440,14 @@ class SimNode(RefusalCounting, Node):
 
     def _on_tick(self) -> None:
         now = self._now()
+        if now - self._tick_end < STALE_EVENT_S:      # queued while the last one ran
+            return
+        try:
+            self._tick(now)
+        finally:
+            self._tick_end = self._now()
+
+    def _tick(self, now: float) -> None:
         if self._paused or not self._active or self._stopped or self._held():
             self._pacer.start(now)
             if self._pub_clock is not None and now - self._still_clock >= 0.1:

@@ -9,6 +9,11 @@ from typing import Callable
 #: other timers are served between callbacks, so they answer within a few of these.
 TICK_BUDGET_S = 0.02
 
+#: A tick callback that starts sooner than this after the last one ended is a timer event
+#: queued while that one ran (the events executor queues one per expiry): it returns at
+#: once, so that a backlog drains in microseconds and the other callbacks are served.
+STALE_EVENT_S = 0.0005
+
 #: Bounds of the poll timer's period: at least 2 ms (a faster rclpy timer only adds jitter),
 #: at most 50 ms (a slow real-time factor polls a schedule rather than waiting a tick out,
 #: so every factor down to 1e-300 is a period a timer can express).
