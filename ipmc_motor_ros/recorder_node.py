@@ -167,7 +167,12 @@ class RecorderNode(Node):
                                         type_hash='' if type_hash == 'INVALID' else type_hash)
         except BagError as exc:
             self._failed.add(topic)
+            self._failure = f'{topic}: {exc}'
             self.get_logger().error(f'not recording {topic}: {exc}')
+            if not self.all_topics and set(self.wanted) <= self._failed:
+                self.error = f'cannot record any of its topics ({self._failure})'
+                self.get_logger().error(self.error)
+                self.request_stop()
             return
         qos = subscription_qos(offered, self.queue_depth)
         sub = self.create_subscription(cls, topic, _ignore, qos, raw=True,
@@ -285,6 +290,9 @@ class RecorderNode(Node):
               flush=True)
         for error in result.errors:
             print(f'[{NODE_NAME}] error: {error}', file=sys.stderr, flush=True)
+        if self._failed and not self._subscribed and not self.error:
+            self.error = f'recorded none of its topics ({getattr(self, "_failure", "")})'
+            print(f'[{NODE_NAME}] error: {self.error}', file=sys.stderr, flush=True)
         return 1 if (self.error or result.errors) else 0
 
 

@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from ..model.errors import excerpt
 from .errors import BagReadError, BagWriteError
 
 METADATA_FILE = 'metadata.yaml'
@@ -166,13 +167,25 @@ def write_metadata(bag_dir: Path | str, metadata: dict[str, Any]) -> Path:
         tmp.write_text(dump_metadata(metadata), encoding='utf-8')
         os.replace(tmp, path)
     except OSError as exc:
+        try:
+            tmp.unlink()                 # (a disk full leaves no temporary file behind)
+        except OSError:
+            pass
         raise BagWriteError(f'cannot write {path}: {exc.strerror or exc}') from None
     return path
+
+
+#: A metadata.yaml larger than this is not one (a bag's is a few KB).
+MAX_METADATA_BYTES = 1 << 22
 
 
 def read_metadata(bag_dir: Path | str) -> dict[str, Any]:
     """Read and check ``metadata.yaml``; return its ``rosbag2_bagfile_information`` mapping."""
     path = Path(bag_dir) / METADATA_FILE
+    if path.exists() and not path.is_file():
+        raise BagReadError(f'{path} is not a regular file')
+    if path.exists() and path.stat().st_size > MAX_METADATA_BYTES:
+        raise BagReadError(f'{path} is {path.stat().st_size} bytes: not a metadata file')
     try:
         doc = yaml.safe_load(path.read_text(encoding='utf-8'))
     except OSError as exc:
@@ -187,9 +200,18 @@ def read_metadata(bag_dir: Path | str) -> dict[str, Any]:
         if key not in info:
             raise BagReadError(f'{path} lacks the key {key!r}')
     if info['storage_identifier'] != STORAGE_ID:
-        raise BagReadError(
-            f'{path}: storage {info["storage_identifier"]!r} is not supported (only mcap)')
-    if (info.get('compression_mode') or '').lower() not in ('', 'none'):
-        raise BagReadError(f'{path}: compressed bags ({info["compression_mode"]}) '
-                           'are not supported')
+        raise BagReadError(f'{path}: storage {excerpt(info["storage_identifier"])} is not '
+                           'supported (only mcap)')
+    files = info['relative_file_paths']
+    if not isinstance(files, list) or not all(isinstance(f, str) and f for f in files):
+        raise BagReadError(f'{path}: relative_file_paths must be a list of file names, got '
+                           f'{excerpt(files)}')
+    mode = info.get('compression_mode')
+    if mode is not None and not isinstance(mode, str):
+        raise BagReadError(f'{path}: compression_mode must be a string, got {excerpt(mode)}')
+    if (mode or '').lower() not in ('', 'none'):
+        raise BagReadError(f'{path}: compressed bags ({excerpt(mode)}) are not supported')
+    for key in ('topics_with_message_count', 'files'):
+        if key in info and info[key] is not None and not isinstance(info[key], list):
+            raise BagReadError(f'{path}: {key} must be a list, got {excerpt(info[key])}')
     return info

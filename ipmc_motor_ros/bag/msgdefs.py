@@ -8,8 +8,10 @@ prefix of ``AMENT_PREFIX_PATH`` (a ROS install or a venv with the PyPI ROS wheel
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Iterable
 
@@ -44,9 +46,27 @@ def _short(full: str) -> str:
 
 
 def default_search_path() -> list[Path]:
-    """Return the ``share`` directories of every prefix of ``AMENT_PREFIX_PATH``."""
-    prefixes = [p for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
-    return [Path(p) / 'share' for p in prefixes]
+    """Return the ``share`` directories holding message definitions.
+
+    Those of every prefix of ``AMENT_PREFIX_PATH``, then (for an environment that does not
+    set it, as the PyPI ROS wheels do not) the prefix of this Python and the prefix the
+    installed message packages came with (``<prefix>/lib/pythonX.Y/site-packages/std_msgs``
+    has its ``.msg`` files in ``<prefix>/share/std_msgs/msg``).
+    """
+    prefixes = [Path(p) for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+                if p]
+    prefixes.append(Path(sys.prefix))
+    spec = importlib.util.find_spec('std_msgs')
+    if spec is not None and spec.origin:
+        site = Path(spec.origin).resolve().parents[1]          # .../site-packages
+        if site.parent.name.startswith('python') and site.parent.parent.name == 'lib':
+            prefixes.append(site.parents[2])
+    out: list[Path] = []
+    for p in prefixes:
+        share = p / 'share'
+        if share not in out:
+            out.append(share)
+    return out
 
 
 def field_types(text: str, package: str) -> list[str]:

@@ -58,11 +58,17 @@ def locate_bag(path: Path | str) -> BagFiles:
     path = Path(path)
     if not path.exists():
         raise BagReadError(f'{path}: no such bag directory or file')
+    if not (path.is_file() or path.is_dir()):
+        raise BagReadError(f'{path}: not a regular file or a directory (a FIFO or a device '
+                           'is never opened)')
     if path.is_file():
         return BagFiles(path.parent, [path], None)
     if (path / md.METADATA_FILE).is_file():
         info = md.read_metadata(path)
         files = [path / Path(p).name for p in info['relative_file_paths']]
+        odd = [str(f) for f in files if f.exists() and not f.is_file()]
+        if odd:
+            raise BagReadError(f'{path}: not a regular file: {", ".join(odd)}')
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
             raise BagReadError(f'{path}: metadata.yaml lists missing files: {", ".join(missing)}')
@@ -72,6 +78,9 @@ def locate_bag(path: Path | str) -> BagFiles:
     files = sorted(path.glob('*.mcap'), key=_file_order)
     if not files:
         raise BagReadError(f'{path}: neither metadata.yaml nor .mcap files in this directory')
+    odd = [str(f) for f in files if not f.is_file()]
+    if odd:
+        raise BagReadError(f'{path}: not a regular file: {", ".join(odd)}')
     return BagFiles(path, files, None)
 
 
@@ -113,7 +122,7 @@ class _McapFile:
         except BagReadError:
             self.stream.close()
             raise
-        except READ_ERRORS as exc:
+        except READ_ERRORS + (OSError,) as exc:   # (OSError: an offset past any file)
             self.stream.close()
             raise BagReadError(f'{path}: not a valid MCAP file ({_why(exc)})') from None
 

@@ -1,10 +1,14 @@
 """Recover a bag whose writer was killed (SIGKILL, power loss) or whose files are damaged.
 
-Every record of the MCAP data section is read in order; each complete chunk whose CRC checks
-is unpacked and its messages rewritten, with their schemas and channels, into a valid MCAP
-file (summary, indexes); a truncated tail or a damaged chunk is skipped and counted. Then
-``metadata.yaml`` is rebuilt from the valid files, so rosbag2, rosbags and this package read
-the bag again.
+A file is intact only when its summary reads and every chunk's CRC checks. Otherwise each
+chunk whose CRC checks is unpacked and its messages rewritten, with their schemas and
+channels, into a valid MCAP file (summary, indexes); a damaged chunk or a truncated tail is
+skipped and counted. The chunks are found, in order of preference: from the summary's
+chunk index (a file whose writer finished; the schemas and channels of the summary stand in
+for those of a damaged chunk); by reading the records in order (a killed writer: no
+summary); by scanning for chunk records whose CRC checks (a damaged header as well). Then
+``metadata.yaml`` is rebuilt from the valid files, so rosbag2, rosbags and this package
+read the bag again.
 """
 
 from __future__ import annotations
@@ -15,11 +19,13 @@ import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.data_stream import ReadDataStream
+from mcap.reader import SeekingReader
 from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import metadata as md
-from .errors import BagError, BagReadError
+from .errors import BagError, BagReadError, BagWriteError
 from .reader import READ_ERRORS, BagReader, _file_order, _McapFile, _why
 from .writer import BagWriter
 
@@ -74,6 +80,88 @@ class RecoveryReport:
         return out
 
 
+_CHUNK_OPCODE = 0x06
+_COMPRESSIONS = ('', 'zstd', 'lz4')
+
+
+@dataclass
+class _Summary:
+    schemas: dict[int, Schema]
+    channels: dict[int, Channel]
+    chunk_offsets: list[int]
+
+
+def _summary(path: Path) -> _Summary | None:
+    """Return the file's summary (schemas, channels, chunk offsets), or None if unreadable."""
+    try:
+        with path.open('rb') as stream:
+            summary = SeekingReader(stream, record_size_limit=RECORD_LIMIT).get_summary()
+    except READ_ERRORS + (OSError,):
+        return None
+    if summary is None:
+        return None
+    return _Summary(dict(summary.schemas), dict(summary.channels),
+                    sorted(ci.chunk_start_offset for ci in summary.chunk_indexes))
+
+
+def _chunk_at(stream: object, offset: int, size: int) -> Chunk | None:
+    """Return the chunk record at ``offset``, or None if there is none that can be one."""
+    stream.seek(offset)                                    # type: ignore[attr-defined]
+    head = stream.read(9)                                  # type: ignore[attr-defined]
+    if len(head) < 9 or head[0] != _CHUNK_OPCODE:
+        return None
+    length = struct.unpack('<Q', head[1:])[0]
+    if not 40 <= length <= min(RECORD_LIMIT, size - offset - 9):
+        return None
+    try:
+        chunk = Chunk.read(ReadDataStream(stream))        # type: ignore[arg-type]
+    except READ_ERRORS:
+        return None
+    if (chunk.compression not in _COMPRESSIONS or chunk.message_start_time
+            > chunk.message_end_time or chunk.uncompressed_size > RECORD_LIMIT):
+        return None
+    return chunk
+
+
+def _unpack(chunk: Chunk) -> list[object] | None:
+    """Return the records of a chunk whose CRC checks, or None."""
+    try:
+        return list(breakup_chunk(chunk, validate_crc=True))
+    except READ_ERRORS:
+        return None
+
+
+def _scan_chunks(path: Path) -> list[int]:
+    """Return the offsets of every chunk record in ``path`` whose CRC checks (a full scan)."""
+    data = path.read_bytes()
+    size = len(data)
+    found: list[int] = []
+    with path.open('rb') as stream:
+        i = data.find(bytes([_CHUNK_OPCODE]), 8)
+        while i != -1:
+            chunk = _chunk_at(stream, i, size)
+            if chunk is not None and _unpack(chunk) is not None:
+                found.append(i)
+                i = data.find(bytes([_CHUNK_OPCODE]), stream.tell())
+            else:
+                i = data.find(bytes([_CHUNK_OPCODE]), i + 1)
+    return found
+
+
+def chunks_intact(path: Path) -> tuple[bool, str]:
+    """Return whether every chunk of the file's summary reads and its CRC checks."""
+    summary = _summary(path)
+    if summary is None:
+        return False, 'no readable summary'
+    size = path.stat().st_size
+    with path.open('rb') as stream:
+        for k, offset in enumerate(summary.chunk_offsets):
+            chunk = _chunk_at(stream, offset, size)
+            if chunk is None or _unpack(chunk) is None:
+                return False, f'chunk {k} at byte {offset} is damaged (CRC or format)'
+    return True, ''
+
+
 class _Salvage:
     """Copy every message of every complete chunk of one file into a BagWriter."""
 
@@ -113,9 +201,54 @@ class _Salvage:
         self.topic_ids[channel_id] = tid
         return tid
 
+    def _chunk(self, chunk: Chunk | None, report: FileReport) -> None:
+        records = None if chunk is None else _unpack(chunk)
+        if records is None:
+            report.bad_chunks += 1
+            report.reason = 'damaged chunk (CRC or format)'
+            return
+        report.chunks += 1
+        for rec in records:
+            self._record(rec, report)
+
     def run(self, path: Path) -> FileReport:
         report = FileReport(path, 'recovered')
         size = path.stat().st_size
+        summary = _summary(path)
+        if summary is not None and summary.chunk_offsets:
+            # a finished file: its chunks by the index, its schemas and channels from the
+            # summary (they stand in for those of a damaged chunk)
+            self.schemas.update(summary.schemas)
+            self.channels.update(summary.channels)
+            with path.open('rb') as stream:
+                for offset in summary.chunk_offsets:
+                    self._chunk(_chunk_at(stream, offset, size), report)
+            return report
+        try:
+            return self._stream(path, report, size)
+        except BagReadError:
+            if not self._header_damaged(path):
+                raise
+        # a damaged header and no summary: every chunk whose CRC checks, found by a scan
+        report = FileReport(path, 'recovered', reason='damaged header: chunks found by a scan')
+        offsets = _scan_chunks(path)
+        if not offsets:
+            raise BagReadError(f'{path}: not a readable MCAP file (no intact chunk found)')
+        with path.open('rb') as stream:
+            for offset in offsets:
+                self._chunk(_chunk_at(stream, offset, size), report)
+        return report
+
+    @staticmethod
+    def _header_damaged(path: Path) -> bool:
+        """Whether ``path`` looks like an MCAP file whose start is damaged (not another file)."""
+        with path.open('rb') as stream:
+            head = stream.read(1 << 16)
+        return head.find(bytes([_CHUNK_OPCODE])) != -1 and (
+            head.startswith(b'\x89MCAP') or b'ros2' in head[:64] or _scan_chunks(path) != [])
+
+    def _stream(self, path: Path, report: FileReport, size: int) -> FileReport:
+        """Read the records in order (a file without a summary: its writer was killed)."""
         with path.open('rb') as stream:
             reader = StreamReader(stream, emit_chunks=True, record_size_limit=RECORD_LIMIT)
             good_end = 8
@@ -126,15 +259,7 @@ class _Salvage:
                             raise BagReadError(f'{path}: not a ROS 2 bag (MCAP profile '
                                                f'{record.profile!r}, expected ros2)')
                     elif isinstance(record, Chunk):
-                        try:
-                            inner = breakup_chunk(record, validate_crc=True)
-                        except READ_ERRORS as exc:
-                            report.bad_chunks += 1
-                            report.reason = f'damaged chunk: {_why(exc)}'
-                        else:
-                            report.chunks += 1
-                            for rec in inner:
-                                self._record(rec, report)
+                        self._chunk(record, report)
                     elif isinstance(record, (DataEnd, Footer)):
                         good_end = size
                         break
@@ -159,7 +284,8 @@ def _is_intact(path: Path) -> tuple[bool, int, str]:
         return False, 0, str(exc)
     count = file.message_count
     file.close()
-    return True, count, ''
+    ok, why = chunks_intact(path)        # a summary that reads is not enough: the CRCs
+    return ok, count, why
 
 
 def rebuild_metadata(bag_dir: Path) -> Path:
@@ -187,6 +313,11 @@ def recover_bag(path: Path | str, out: Path | str | None = None) -> RecoveryRepo
     if not path.exists():
         raise BagReadError(f'{path}: no such bag directory or file')
     files = [path] if path.is_file() else sorted(path.glob('*.mcap'), key=_file_order)
+    odd = [str(f) for f in files if not f.is_file()] if path.is_dir() else (
+        [] if path.is_file() else [str(path)])
+    if odd:
+        raise BagReadError(f'not a regular file: {", ".join(odd)} (a FIFO or a device is '
+                           'never opened)')
     bag_dir = path if path.is_dir() else path.parent
 
     if out is not None:
@@ -211,20 +342,37 @@ def recover_bag(path: Path | str, out: Path | str | None = None) -> RecoveryRepo
         tmp_dir = bag_dir / f'.recover-{file.stem}'
         if tmp_dir.exists():
             shutil.rmtree(tmp_dir)
-        writer = BagWriter(tmp_dir, name='recovered', chunk_size=1 << 20)
         try:
-            file_report = _Salvage(writer).run(file)
-        except BaseException:
-            writer.close()
+            writer = BagWriter(tmp_dir, name='recovered', chunk_size=1 << 20)
+            try:
+                file_report = _Salvage(writer).run(file)
+            finally:
+                writer.close()
+            backup = file.with_name(file.name + '.truncated')
+            os.replace(file, backup)
+            try:
+                os.replace(writer.files[0], file)
+            except OSError:
+                os.replace(backup, file)   # the damaged file back where it was
+                raise
+        except OSError as exc:           # a disk full, a read-only directory
+            raise BagWriteError(f'cannot recover {file} in place: '
+                                f'{exc.strerror or exc}') from None
+        finally:                         # no .recover-* left behind, on any path
             shutil.rmtree(tmp_dir, ignore_errors=True)
-            raise
-        writer.close()
-        backup = file.with_name(file.name + '.truncated')
-        os.replace(file, backup)
-        os.replace(writer.files[0], file)
-        shutil.rmtree(tmp_dir, ignore_errors=True)
         report.files.append(file_report)
-    if path.is_dir() and (report.recovered_files or not (bag_dir / md.METADATA_FILE).exists()):
+    if path.is_dir() and (report.recovered_files or not _metadata_readable(bag_dir)):
         rebuild_metadata(bag_dir)
         report.metadata_written = True
     return report
+
+
+def _metadata_readable(bag_dir: Path) -> bool:
+    """Whether the bag's metadata.yaml exists and reads (a malformed one is rebuilt)."""
+    if not (bag_dir / md.METADATA_FILE).exists():
+        return False
+    try:
+        md.read_metadata(bag_dir)
+    except BagReadError:
+        return False
+    return True

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from typing import Sequence
 
@@ -44,6 +45,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CliError as exc:
         print(f'ipmc-motor {args.command}: error: {exc}', file=sys.stderr)
         return 2
+    except BrokenPipeError:              # `ipmc-motor bag info | head`: the reader left
+        try:
+            sys.stdout = open(os.devnull, 'w')     # (no second error flushing at exit)
+        except OSError:
+            pass
+        return 0
     except KeyboardInterrupt:
         return 130
 

@@ -10,36 +10,24 @@ import time
 from pathlib import Path
 
 import pytest
+from bag_helpers import write_positions
 from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
 from ros_fixtures import (
-    JS,
-    T0,
     ament_env,  # noqa: F401 (fixture)
     base_env,
-    cdr,
     complete_chunk_messages,
     doctor_errors,
-    joint_state,
     run_cli,
 )
 
-from ipmc_motor_ros.bag import BagReader, BagReadError, BagWriter
+from ipmc_motor_ros.bag import BagReader, BagReadError
 from ipmc_motor_ros.bag.recover import recover_bag
 
 TEST_DIR = Path(__file__).resolve().parents[1]     # the shared helpers (ros_fixtures)
 
 pytestmark = pytest.mark.usefixtures('ament_env')
-
-
-def write_positions(path, n: int, chunk_size: int = 4096):
-    with BagWriter(path, chunk_size=chunk_size) as w:
-        tid = w.add_topic('/joint_states', JS)
-        for i in range(n):
-            t = T0 + i * 1_000_000
-            w.write(tid, cdr(joint_state(t, ['rotor_joint'], [float(i)], [0.0], [0.0]), JS),
-                    t, t)
 
 
 def positions(bag) -> list[float]:
@@ -166,3 +154,62 @@ def test_recover_refuses_non_mcap(tmp_path):
     with pytest.raises(BagReadError, match='no such'):
         recover_bag(tmp_path / 'missing')
     shutil.rmtree(tmp_path / 'junk')
+
+
+def chunk_message_counts(path) -> list[int]:
+    """Messages per chunk of a finished file, by mcap's own summary and reader."""
+    from mcap.data_stream import ReadDataStream
+    counts = []
+    with open(path, 'rb') as f:
+        for ci in make_reader(f).get_summary().chunk_indexes:
+            f.seek(ci.chunk_start_offset + 9)
+            counts.append(sum(isinstance(r, Message) for r in breakup_chunk(
+                Chunk.read(ReadDataStream(f)), validate_crc=True)))
+    return counts
+
+
+def flip(path, offset):
+    data = bytearray(path.read_bytes())
+    data[offset] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize('which', [0, 3])
+def test_one_flipped_byte_in_a_chunk_is_found_and_every_other_chunk_kept(tmp_path, which):
+    # chunk 0 also carries the schema and channel records: the summary's copies stand in
+    bag = tmp_path / 'flipped'
+    write_positions(bag, 1000)
+    path = bag / 'flipped_0.mcap'
+    counts = chunk_message_counts(path)
+    with open(path, 'rb') as f:
+        victim = make_reader(f).get_summary().chunk_indexes[which]
+    flip(path, victim.chunk_start_offset + victim.chunk_length - 20)
+    from ipmc_motor_ros.bag.recover import chunks_intact
+    ok, why = chunks_intact(path)
+    assert not ok and f'chunk {which}' in why
+    report = recover_bag(bag, out=tmp_path / 'fixed')
+    assert report.files[0].bad_chunks == 1 and report.files[0].chunks == len(counts) - 1
+    got = positions(tmp_path / 'fixed')
+    assert len(got) == sum(counts) - counts[which]
+    # in place: not called intact; the bag reads again, the damaged file kept aside
+    report = recover_bag(bag)
+    assert report.files[0].status == 'recovered'
+    assert len(positions(bag)) == sum(counts) - counts[which]
+    assert (bag / 'flipped_0.mcap.truncated').is_file()
+
+
+@pytest.mark.parametrize('finished', [True, False])
+def test_a_damaged_header_keeps_every_intact_chunk(tmp_path, finished):
+    bag = tmp_path / 'header'
+    write_positions(bag, 600)
+    path = bag / 'header_0.mcap'
+    counts = chunk_message_counts(path)
+    if not finished:          # a killed writer: no summary, no footer
+        with open(path, 'rb') as f:
+            summary_start = make_reader(f).get_summary().chunk_indexes[-1]
+        data = path.read_bytes()
+        path.write_bytes(data[:summary_start.chunk_start_offset + summary_start.chunk_length])
+    flip(path, 12)            # inside the header record (its profile string)
+    flip(path, 2)             # and the magic
+    report = recover_bag(bag, out=tmp_path / 'fixed')
+    assert len(positions(tmp_path / 'fixed')) == sum(counts), report.lines()

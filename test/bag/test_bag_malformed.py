@@ -1,0 +1,94 @@
+"""Malformed bags: every one gives exit 2 and one line, quickly, and leaves nothing behind."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+import yaml
+from bag_helpers import write_positions
+from ros_fixtures import ament_env, base_env  # noqa: F401 (fixtures)
+
+from ipmc_motor_ros.bag.metadata import METADATA_FILE
+
+pytestmark = pytest.mark.usefixtures('ament_env')
+
+
+def cli(*args, timeout=30):
+    return subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', *args],
+                          capture_output=True, text=True, timeout=timeout, env=base_env())
+
+
+def edit_metadata(bag, change):
+    path = bag / METADATA_FILE
+    doc = yaml.safe_load(path.read_text())
+    change(doc['rosbag2_bagfile_information'])
+    path.write_text(yaml.safe_dump(doc))
+
+
+@pytest.mark.slow                       # (15 command runs)
+@pytest.mark.parametrize('field, value, words', [
+    ('relative_file_paths', 5, 'relative_file_paths must be a list of file names, got 5'),
+    ('relative_file_paths', None, 'relative_file_paths must be a list of file names'),
+    ('relative_file_paths', [5], 'relative_file_paths must be a list of file names, got [5]'),
+    ('compression_mode', ['zstd'], "compression_mode must be a string, got ['zstd']"),
+    ('topics_with_message_count', 7, 'topics_with_message_count must be a list'),
+])
+def test_malformed_metadata_is_one_line_in_every_command(tmp_path, field, value, words):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 50)
+    edit_metadata(bag, lambda info: info.__setitem__(field, value))
+    for command in (['bag', 'info', str(bag)], ['plot', str(bag), '--out', str(tmp_path)],
+                    ['replay', str(bag)]):
+        proc = cli(*command)
+        assert proc.returncode == 2, (command, proc.stderr[-1500:])
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0], (command, proc.stderr)
+    # recover rebuilds it from the files: the bag reads again
+    proc = cli('bag', 'recover', str(bag))
+    assert proc.returncode == 0, proc.stderr
+    assert cli('bag', 'info', str(bag)).returncode == 0
+
+
+def test_a_fifo_in_place_of_the_file_is_refused_not_opened(tmp_path):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 10)
+    mcap = next(bag.glob('*.mcap'))
+    mcap.unlink()
+    os.mkfifo(mcap)                      # opening it would block forever
+    for command in (['bag', 'info', str(bag)], ['bag', 'recover', str(bag)],
+                    ['plot', str(bag), '--out', str(tmp_path)], ['bag', 'info', str(mcap)]):
+        proc = cli(*command, timeout=20)
+        assert proc.returncode == 2, (command, proc.stderr[-1500:])
+        assert 'not a regular file' in proc.stderr and 'Traceback' not in proc.stderr
+    assert not list(bag.glob('.recover-*'))
+
+
+def test_an_absurd_summary_offset_is_one_line(tmp_path):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 50)
+    mcap = next(bag.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    # the footer (the last record before the closing magic): opcode, length, then the
+    # summary_start u64
+    footer = len(data) - 8 - (1 + 8 + 20)
+    data[footer + 9:footer + 17] = (1 << 62).to_bytes(8, 'little')
+    mcap.write_bytes(bytes(data))
+    for command in (['bag', 'info', str(bag)], ['plot', str(bag), '--out', str(tmp_path)]):
+        proc = cli(*command)
+        assert proc.returncode == 2, (command, proc.stderr[-1500:])
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and 'Traceback' not in proc.stderr, proc.stderr
+        assert 'figure' not in lines[0]          # a bag problem, named as one
+
+
+def test_bag_info_into_a_closed_pipe_is_quiet(tmp_path):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 50)
+    proc = subprocess.run(f'{sys.executable} -m ipmc_motor_ros.cli bag info {bag} | head -1',
+                          shell=True, capture_output=True, text=True, timeout=30,
+                          env=base_env())
+    assert proc.stdout.strip() and 'Traceback' not in proc.stderr and \
+        'BrokenPipe' not in proc.stderr, proc.stderr
