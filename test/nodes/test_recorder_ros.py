@@ -361,3 +361,47 @@ def test_under_use_sim_time_the_log_time_is_the_graphs_time(  # noqa: F811
     # recorder takes /clock after joint_states), a few ticks late at most under load
     late = ticks - sim
     assert np.median(late) <= 0.011 and np.percentile(late, 95) < 0.1, late
+
+
+def test_without_ament_prefix_path_the_definitions_are_still_found(  # noqa: F811
+        tmp_path, ros_context, ros_env):  # noqa: F811
+    # the PyPI wheels set no AMENT_PREFIX_PATH: the installed message packages' own share
+    env = {k: v for k, v in ros_env.items() if k != 'AMENT_PREFIX_PATH'}
+    bag = tmp_path / 'rec'
+    pubs = Publishers(ros_context)
+    code, err = record_ticks(env, bag, pubs, ['joint_states', 'actuator_currents'])
+    assert code == 0, err
+    assert 'no message definition' not in err
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as reader:
+        assert {t: i.message_count for t, i in reader.topics.items()} == {
+            '/joint_states': TICKS, '/actuator_currents': TICKS}
+
+
+def test_a_recorder_that_can_record_none_of_its_topics_fails(tmp_path, ros_env):  # noqa: F811
+    # every definition lookup fails (an empty search path): exit 1 naming why, not 0
+    env = dict(ros_env, AMENT_PREFIX_PATH='')
+    code = (
+        'import sys, ipmc_motor_ros.bag.msgdefs as m\n'
+        'm.default_search_path = lambda: []\n'
+        'import ipmc_motor_ros.recorder_node as r\n'
+        'sys.exit(r.main())\n')
+    import rclpy
+    from rclpy.node import Node  # noqa: F401 (the publisher below is this test's)
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, domain_id=int(ros_env['ROS_DOMAIN_ID']))
+    node = rclpy.create_node('none_publisher', context=ctx)
+    from sensor_msgs.msg import JointState
+    pub = node.create_publisher(JointState, 'joint_states', 10)
+    try:
+        proc = subprocess.run(
+            [sys.executable, '-c', code, '--ros-args', '-p',
+             f'output:={tmp_path / "rec"}', '-p', 'topics:=[joint_states]', '-p',
+             'discovery_period:=0.05', '-p', 'max_duration:=20.0'],
+            env=env, cwd=REPO, capture_output=True, text=True, timeout=60)
+    finally:
+        pub.destroy()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    assert 'cannot record any of its topics' in proc.stderr
