@@ -77,45 +77,33 @@ def _nodes(context, *args, **kwargs):
     ]
 
 
+#: The launch arguments: name, default ('' leaves the parameter files in charge), meaning.
+ARGUMENTS = (
+    ('real_time_factor', '', '1.0 wall clock, > 1 faster, 0 as fast as possible'),
+    ('model_config', '', 'paper_stepping, paper_literal or a motor YAML'),
+    ('mode', '', 'driver mode: open_loop or closed_loop'),
+    ('command', '', 'driver command: velocity or position'),
+    ('namespace', '', 'namespace of all nodes (topics are relative)'),
+    ('sim_params', '<config>/sim_node.yaml', 'sim_node parameter file'),
+    ('driver_params', '<config>/driver_node.yaml', 'driver_node parameter file'),
+    ('record', 'false', 'true: also start recorder_node (MCAP bag)'),
+    ('robot_state_publisher', 'auto',
+     "auto: start it with the motor's URDF when it is installed; true; false"),
+    ('joint_prefix', '', 'm1_: the joint m1_rotor_joint, the links m1_... (two motors in one '
+     'robot description)'),
+    ('managed', 'false', 'true: the lifecycle nodes, unconfigured, for your lifecycle manager'),
+    ('parent_frame', '', "a frame of your robot: the motor's root frame is mounted on it "
+     '(tf2_ros static transform)'),
+    ('mount_pose', '0 0 0 0 0 0', 'the motor on parent_frame: x y z roll pitch yaw (m, rad)'),
+    ('output', '', "recorder bag directory ('' = runs/<timestamp>)"),
+)
+
+
 def generate_launch_description():
     """Return the launch description (arguments, then the nodes)."""
-    share = get_package_share_directory(PACKAGE)
-    cfg = os.path.join(share, 'config')
+    cfg = os.path.join(get_package_share_directory(PACKAGE), 'config')
     return LaunchDescription([
-        # empty: the parameter files decide (the shipped ones or sim_params / driver_params)
-        DeclareLaunchArgument('real_time_factor', default_value='',
-                              description='1.0 wall clock, > 1 faster, 0 as fast as possible'),
-        DeclareLaunchArgument('model_config', default_value='',
-                              description='paper_stepping, paper_literal or a motor YAML'),
-        DeclareLaunchArgument('mode', default_value='',
-                              description='driver mode: open_loop or closed_loop'),
-        DeclareLaunchArgument('command', default_value='',
-                              description='driver command: velocity or position'),
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of all nodes (topics are relative)'),
-        DeclareLaunchArgument('sim_params', default_value=os.path.join(cfg, 'sim_node.yaml'),
-                              description='sim_node parameter file'),
-        DeclareLaunchArgument('driver_params',
-                              default_value=os.path.join(cfg, 'driver_node.yaml'),
-                              description='driver_node parameter file'),
-        DeclareLaunchArgument('record', default_value='false',
-                              description='true: also start recorder_node (MCAP bag)'),
-        DeclareLaunchArgument('robot_state_publisher', default_value='auto',
-                              description='auto: start it with the motor\'s URDF when it is '
-                                          'installed; true; false'),
-        DeclareLaunchArgument('joint_prefix', default_value='',
-                              description='m1_: the joint m1_rotor_joint, the links m1_...'
-                                          ' (two motors in one robot description)'),
-        DeclareLaunchArgument('managed', default_value='false',
-                              description='true: the lifecycle nodes, unconfigured, for '
-                                          'your lifecycle manager'),
-        DeclareLaunchArgument('parent_frame', default_value='',
-                              description='a frame of your robot: the motor\'s root frame '
-                                          'is mounted on it (tf2_ros static transform)'),
-        DeclareLaunchArgument('mount_pose', default_value='0 0 0 0 0 0',
-                              description='the motor on parent_frame: x y z roll pitch yaw '
-                                          '(m, rad)'),
-        DeclareLaunchArgument('output', default_value='',
-                              description="recorder bag directory ('' = runs/<timestamp>)"),
+        *(DeclareLaunchArgument(name, default_value=default.replace('<config>', cfg),
+                                description=text) for name, default, text in ARGUMENTS),
         OpaqueFunction(function=_nodes),
     ])

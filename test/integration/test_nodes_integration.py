@@ -465,9 +465,11 @@ def test_launch_file_parses():
     from ipmc_motor_ros.ros.launch_args import executables as exes
     for managed in ('false', 'true'):
         assert set(exes(managed).values()) <= scripts
-    files = {a.value for c in calls if getattr(c.func, 'attr', '') == 'join'
-             for a in c.args if isinstance(a, ast.Constant) and a.value.endswith('.yaml')}
-    assert files and all((ROOT / 'config' / f).is_file() for f in files), files
+    files = {a.value.replace('<config>/', '') for a in ast.walk(tree)
+             if isinstance(a, ast.Constant) and isinstance(a.value, str)
+             and a.value.startswith('<config>/')}
+    assert files == {'sim_node.yaml', 'driver_node.yaml'}
+    assert all((ROOT / 'config' / f).is_file() for f in files), files
 
 
 def test_launch_description_builds():

@@ -1,7 +1,6 @@
 """driver_node in-process on a per-test Context: drive output, enable, bad input, params."""
 
 import math
-import re
 import subprocess
 import sys
 
@@ -186,17 +185,6 @@ def test_bad_encoder_readings_rejected_and_counted(harness):
     assert values['commands_rejected'] == '4' and values['rejected_nonfinite'] == '2'
     assert values['last_rejection'].startswith('encoder')
     assert len(h.more(5)) >= 5                               # still publishing
-
-
-@pytest.mark.parametrize('args, words', [
-    (['-p', 'model_config:=/no/such/motor.yaml'], "model_config '/no/such/motor.yaml'"),
-    (['-p', 'kp:=-1.0'], 'kp: -1.0 out of range'),
-    (['-p', 'amplitude:=3.0'], 'amplitude (3.0 V) must be <= max_voltage'),
-])
-def test_a_bad_start_is_refused_naming_it(rclpy_context, args, words):
-    from ipmc_motor_ros.ros.params import StartupError
-    with pytest.raises(StartupError, match=re.escape(words)):
-        driver_node.DriverNode(context=rclpy_context, cli_args=['--ros-args', *args])
 
 
 def test_gain_changes_validated(harness):

@@ -156,3 +156,28 @@ def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
     assert reasons[0].startswith(f'--params-file {bad}: not a ROS parameter file (')
     assert 'ros__parameters' in reasons[0] and '.c:' not in reasons[0]
     assert reasons[1].startswith(f'--params-file {tmp_path / "none.yaml"}: no such file')
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('node, args, words', [
+    ('sim_node', ['-p', 'model_config:=/nonexistent/motor.yaml'],
+     "model_config '/nonexistent/motor.yaml'"),
+    ('sim_node', ['-p', 'real_time_factor:=-2.0'], 'real_time_factor: -2.0 out of range'),
+    ('sim_node', ['-p', 'publish_rate:=30.0'], 'must be an integer multiple of publish_rate'),
+    ('sim_node', ['-p', 'load_torque:=1e-3'], 'beyond the 1.44e-05 N m all strips'),
+    ('sim_node', ['-p', 'actuator_names:=[a, b, c]'], 'actuator_names has 3 entries'),
+    ('driver_node', ['-p', 'model_config:=/no/such/motor.yaml'],
+     "model_config '/no/such/motor.yaml'"),
+    ('driver_node', ['-p', 'kp:=-1.0'], 'kp: -1.0 out of range'),
+    ('driver_node', ['-p', 'amplitude:=3.0'], 'amplitude (3.0 V) must be <= max_voltage'),
+])
+def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
+    # as rcl nodes refuse a bad argument: the node is not built (spin_node exits 2)
+    import importlib
+    import re
+
+    from ipmc_motor_ros.ros.params import StartupError
+    mod = importlib.import_module(f'ipmc_motor_ros.{node}')
+    cls = mod.SimNode if node == 'sim_node' else mod.DriverNode
+    with pytest.raises(StartupError, match=re.escape(words)):
+        cls(context=rclpy_context, cli_args=['--ros-args', *args])

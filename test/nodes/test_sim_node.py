@@ -1,7 +1,6 @@
 """sim_node in-process on a per-test Context: topics, stamps, bad input, parameters, services."""
 
 import math
-import re
 import subprocess
 import sys
 import time
@@ -196,20 +195,6 @@ def test_parameter_changes_validated(harness):
     level, message, values = h.diag()
     assert int(values['parameters_refused']) == 5   # rclpy's range/read-only refusals too
     assert float(values['load_torque_nm']) == 1e-5
-
-
-@pytest.mark.parametrize('args, words', [
-    (['-p', 'model_config:=/nonexistent/motor.yaml'], "model_config '/nonexistent/motor.yaml'"),
-    (['-p', 'real_time_factor:=-2.0'], 'real_time_factor: -2.0 out of range'),
-    (['-p', 'publish_rate:=30.0'], 'must be an integer multiple of publish_rate'),
-    (['-p', 'load_torque:=1e-3'], 'beyond the 1.44e-05 N m all strips'),
-    (['-p', 'actuator_names:=[a, b, c]'], 'actuator_names has 3 entries'),
-])
-def test_a_bad_start_is_refused_naming_it(rclpy_context, args, words):
-    # as rcl nodes refuse a bad argument: the node is not built (spin_node exits 2)
-    from ipmc_motor_ros.ros.params import StartupError
-    with pytest.raises(StartupError, match=re.escape(words)):
-        sim_node.SimNode(context=rclpy_context, cli_args=['--ros-args', *args])
 
 
 @sim_args('-p', 'real_time_factor:=2.0', '-p', 'command_timeout:=0.0')
