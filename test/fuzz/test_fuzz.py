@@ -9,6 +9,7 @@ wide fuzz runs in benchmarks/; these are bounded to a few seconds each.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -18,7 +19,9 @@ from hypothesis import strategies as st
 from ipmc_motor_ros import driver_node, sim_node
 from ipmc_motor_ros.ros import conversions as conv
 
-FAST = settings(max_examples=300, deadline=None,
+#: Examples per property: a few hundred in the suite; benchmarks/fuzz_wide.py sets more.
+EXAMPLES = int(os.environ.get('IPMC_FUZZ_EXAMPLES', '300'))
+FAST = settings(max_examples=EXAMPLES, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)
 values = st.recursive(
@@ -114,7 +117,7 @@ def small_bag(tmp_path_factory):
     return bag
 
 
-@settings(max_examples=120, deadline=None,
+@settings(max_examples=max(EXAMPLES // 3, 1), deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(flips=st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(1, 255)), max_size=6),
        cut=st.one_of(st.none(), st.floats(0.0, 1.0)))
