@@ -375,13 +375,15 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     drv.send_signal(signal.SIGKILL)
     drv.wait(timeout=5)
     t_kill = time.monotonic()
-    obs.until(lambda: not np.any(obs.volts[-1][1]), 3.0, 'the watchdog', [sim])
+    obs.until(lambda: not np.any(obs.volts[-1][1]), 10.0, 'the watchdog', [sim])
     first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
-    # seen here: at most command_timeout after the kill (the last command came before it),
-    # plus a tick, the DDS hop to this observer and scheduling slack of a loaded machine.
+    # seen here: command_timeout after the kill (the last command came before it), plus a
+    # tick, the DDS hop and this observer's own lag: the sim keeps every state message for
+    # a slower reader (1000 deep), so a busy test process sees them late, not never. The
+    # precise figure is the sim's own account below; this bound only says "soon".
     # (No lower bound on this side: a CPU-starved driver may have sent its last command
-    # well before the kill; the sim's own account below is the lower bound.)
-    assert first_zero - t_kill < 0.5 + 0.5
+    # well before the kill.)
+    assert first_zero - t_kill < 0.5 + 2.5
     obs.diag.pop('/sim_node', None)
     obs.until(lambda: '/sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['/sim_node']
