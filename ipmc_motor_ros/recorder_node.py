@@ -16,6 +16,7 @@ executor between batches. SIGINT/SIGTERM finish the bag (summary, ``metadata.yam
 from __future__ import annotations
 
 import argparse
+import bisect
 import signal
 import sys
 import time
@@ -205,13 +206,22 @@ class RecorderNode(Node):
             time.sleep(0.01)
 
     def drain(self) -> int:
-        """Take and write every message waiting on every subscription; return the count."""
+        """Take and write every message waiting on every subscription; return the count.
+
+        Under use_sim_time a message's log time is the newest /clock received before it
+        (by the DDS receive times): the /clock messages waiting are taken first, so a batch
+        of data that came in before them is not logged at a clock of the past, or after.
+        """
         write = self.writer.write
         taken = 0
         sim_time = self._sim_time
+        clocks: list[tuple[int, int]] = []          # (received ns, clock ns) of this batch
         if sim_time:
             self._clock_ns = max(self._clock_ns, self.get_clock().now().nanoseconds)
-        for sub, tid in self._subs:
+        subs = self._subs
+        if sim_time:
+            subs = sorted(subs, key=lambda st: st[0].topic_name != '/clock')
+        for sub, tid in subs:
             handle = sub.handle
             msg_type = sub.msg_type
             is_clock = sim_time and sub.topic_name == '/clock'
@@ -221,16 +231,23 @@ class RecorderNode(Node):
                     if got is None:
                         break
                     data, info = got
+                    received = info.get('received_timestamp') or time.time_ns()
                     if is_clock:
                         stamp = deserialize_message(data, ClockMsg).clock
-                        self._clock_ns = max(self._clock_ns,
-                                             stamp.sec * 1_000_000_000 + stamp.nanosec)
-                    log_time = (self._clock_ns if sim_time else
-                                info.get('received_timestamp') or time.time_ns())
+                        clocks.append((received, stamp.sec * 1_000_000_000 + stamp.nanosec))
+                        log_time = clocks[-1][1]
+                    elif sim_time:
+                        k = bisect.bisect_right(clocks, (received, 1 << 63))
+                        log_time = max(self._clock_ns, clocks[k - 1][1]) if k else \
+                            self._clock_ns
+                    else:
+                        log_time = received
                     pub_time = info.get('source_timestamp') or log_time
                     seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
                     write(tid, data, log_time, pub_time, seq)
                     taken += 1
+        if clocks:
+            self._clock_ns = max(self._clock_ns, max(c for _, c in clocks))
         return taken
 
     def run(self, executor: SingleThreadedExecutor | None = None) -> None:
