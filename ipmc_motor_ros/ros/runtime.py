@@ -173,6 +173,7 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
         print(f'error: {one_line(exc)}', file=sys.stderr)
         return 2
     node = None
+    executor = None
     code = 0
     try:
         node = make_node()
@@ -211,6 +212,11 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
                     on_exit()
                 except Exception as exc:  # shutting down anyway
                     print(f'warning: on_exit failed: {one_line(exc)}', file=sys.stderr)
+        if executor is not None:         # before the node goes (the events executor's
+            try:                         # thread must not hold it: a hang otherwise)
+                executor.shutdown(timeout_sec=2.0)
+            except Exception:  # noqa: BLE001 (shutting down anyway)
+                pass
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
