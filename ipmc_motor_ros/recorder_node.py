@@ -178,7 +178,8 @@ class RecorderNode(Node):
         qos = subscription_qos(offered, self.queue_depth)
         sub = self.create_subscription(cls, topic, _ignore, qos, raw=True,
                                        callback_group=self._group)
-        self._subs.append((sub, tid))
+        # /clock first: drain() takes the waiting clock messages before the data
+        self._subs.insert(0 if topic == '/clock' else len(self._subs), (sub, tid))
         self._subscribed.add(topic)
         self._changed = True
         self.get_logger().info(
@@ -218,10 +219,7 @@ class RecorderNode(Node):
         clocks: list[tuple[int, int]] = []          # (received ns, clock ns) of this batch
         if sim_time:
             self._clock_ns = max(self._clock_ns, self.get_clock().now().nanoseconds)
-        subs = self._subs
-        if sim_time:
-            subs = sorted(subs, key=lambda st: st[0].topic_name != '/clock')
-        for sub, tid in subs:
+        for sub, tid in self._subs:          # (/clock first: _subscribe puts it there)
             handle = sub.handle
             msg_type = sub.msg_type
             is_clock = sim_time and sub.topic_name == '/clock'
