@@ -32,22 +32,24 @@ def sim_real_time_factor(rtf_arg: str, sim_params_file: str, namespace: str = ''
     return float(read_parameter_file('sim_node')[1]['real_time_factor'])   # shipped
 
 
+def _sim_param(name: str, arg: str, sim_params_file: str, namespace: str,
+               fallback: str) -> str:
+    """Return a sim parameter: the launch argument, else the sim's file, else ``fallback``."""
+    if arg:
+        return arg
+    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
+    return str(params.get(name, fallback))
+
+
 def sim_model_config(model_arg: str, sim_params_file: str, namespace: str = '') -> str:
     """Return the sim's motor model: the argument, else its parameter file's, else shipped."""
-    if model_arg:
-        return model_arg
-    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
-    if 'model_config' in params:
-        return str(params['model_config'])
-    return str(read_parameter_file('sim_node')[1]['model_config'])
+    return _sim_param('model_config', model_arg, sim_params_file, namespace,
+                      str(read_parameter_file('sim_node')[1]['model_config']))
 
 
 def sim_joint_prefix(prefix_arg: str, sim_params_file: str, namespace: str = '') -> str:
     """Return the sim's joint_prefix: the argument, else its parameter file's, else ''."""
-    if prefix_arg:
-        return prefix_arg
-    _, params = read_parameter_file('sim_node', sim_params_file, namespace)
-    return str(params.get('joint_prefix', ''))
+    return _sim_param('joint_prefix', prefix_arg, sim_params_file, namespace, '')
 
 
 def root_frame(namespace: str, joint_prefix: str) -> str:
