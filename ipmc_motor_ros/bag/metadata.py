@@ -16,7 +16,8 @@ from typing import Any
 
 import yaml
 
-from ..model.errors import excerpt
+from ..model.config import parse_yaml
+from ..model.errors import ConfigError, excerpt
 from .errors import BagReadError, BagWriteError
 
 METADATA_FILE = 'metadata.yaml'
@@ -74,9 +75,12 @@ def qos_from_yaml(text: str | list | None) -> list[dict[str, Any]]:
     if isinstance(text, list):
         return text
     try:
-        value = yaml.safe_load(text)
+        value = parse_yaml(text, 'offered_qos_profiles')
     except yaml.YAMLError as exc:
-        raise BagReadError(f'offered_qos_profiles is not valid YAML: {exc}') from None
+        raise BagReadError('offered_qos_profiles is not valid YAML: '
+                           f'{excerpt(str(exc))}') from None
+    except ConfigError as exc:
+        raise BagReadError(str(exc)) from None
     return value if isinstance(value, list) else []
 
 
@@ -187,7 +191,9 @@ def read_metadata(bag_dir: Path | str) -> dict[str, Any]:
     if path.exists() and path.stat().st_size > MAX_METADATA_BYTES:
         raise BagReadError(f'{path} is {path.stat().st_size} bytes: not a metadata file')
     try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8'))
+        doc = parse_yaml(path.read_text(encoding='utf-8'), str(path))
+    except ConfigError as exc:
+        raise BagReadError(str(exc)) from None
     except OSError as exc:
         raise BagReadError(f'cannot read {path}: {exc.strerror or exc}') from None
     except (yaml.YAMLError, UnicodeDecodeError) as exc:

@@ -9,7 +9,7 @@ from typing import Sequence
 import numpy as np
 
 from .drive import OpenLoopDrive
-from .errors import ConfigError, SimulationError
+from .errors import ConfigError, SimulationError, excerpt
 from .motor import PENETRATION_LIMIT_M, MotorSimulator
 
 STEP_TOLERANCE_RAD = math.radians(5.0)
@@ -51,7 +51,8 @@ def stage_increments_rad(trace: dict[str, np.ndarray], period_s: float,
     """Return the rotor advance of each stage (half period) of an open-loop run."""
     per = int(round(0.5 * period_s / dt_s))
     if per < 1:
-        raise ConfigError(f'period_s = {period_s!r} is shorter than two steps of {dt_s!r} s')
+        raise ConfigError(f'period_s = {excerpt(period_s)} is shorter than two steps '
+                          f'of {excerpt(dt_s)} s')
     ends = trace['rotor_angle_rad'][per - 1::per]
     return np.diff(np.concatenate([[0.0], ends]))
 

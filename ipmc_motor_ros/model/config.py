@@ -49,6 +49,34 @@ _LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 #: before it is parsed.
 MAX_CONFIG_BYTES = 1 << 20
 
+#: The most values (mappings, lists, keys and scalars, counted each time an alias repeats
+#: them) a parsed YAML document may hold: the shipped files hold about 100, and a few KB
+#: of nested aliases (a "billion laughs") would otherwise expand to billions.
+MAX_YAML_VALUES = 100_000
+
+
+def parse_yaml(stream: Any, where: str) -> Any:
+    """Parse one YAML document (text or an open file) with the safe loader, bounded.
+
+    ``yaml.YAMLError`` propagates; a document whose values, with every alias expanded,
+    number more than ``MAX_YAML_VALUES`` is a ConfigError naming ``where``. The count
+    stops at the bound, so a bomb costs no more than the bound to refuse.
+    """
+    data = yaml.load(stream, Loader=_LOADER)   # (safe: no Python objects)
+    pending, seen = [data], 0
+    while pending:
+        value = pending.pop()
+        seen += 1
+        if seen > MAX_YAML_VALUES:
+            raise ConfigError(f'{where} expands to more than {MAX_YAML_VALUES} values '
+                              '(nested YAML aliases?); refused')
+        if isinstance(value, dict):
+            pending.extend(value.keys())
+            pending.extend(value.values())
+        elif isinstance(value, list):
+            pending.extend(value)
+    return data
+
 
 def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a YAML mapping from ``path``; ConfigError when it cannot be one.
@@ -69,7 +97,7 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
                           f'{MAX_CONFIG_BYTES} a config file may have')
     try:
         with p.open('r', encoding='utf-8') as fh:
-            data = yaml.load(fh, Loader=_LOADER)   # (safe: no Python objects)
+            data = parse_yaml(fh, f'config file {p}')
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise ConfigError(f'cannot read config file {p}: {excerpt(str(exc), 200)}') from exc
     if not isinstance(data, dict):

@@ -24,7 +24,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .errors import ConfigError, SimulationError
+from .errors import ConfigError, SimulationError, excerpt
 from .limits import (
     AMPLITUDE_RANGE_V,
     COMMUTATION_ADVANCE_RANGE_RAD,
@@ -48,7 +48,7 @@ def _finite(name: str, value: float, low: float | None = None,
     """Return ``value`` as a finite float in [low, high], else ConfigError naming it."""
     x = float(value)
     if not math.isfinite(x) or (low is not None and x < low) or (high is not None and x > high):
-        raise ConfigError(f'{name} = {value!r} is out of range [{low}, {high}]')
+        raise ConfigError(f'{name} = {excerpt(value)} is out of range [{low}, {high}]')
     return x
 
 
@@ -63,7 +63,7 @@ class OpenLoopDrive:
         self.period_s = _finite('period_s', period_s, *DRIVE_PERIOD_RANGE_S)
         self.ramp_s = _finite('ramp_s', ramp_s, *RAMP_RANGE_S)
         if direction not in (1, -1):
-            raise ConfigError(f'direction = {direction!r} must be +1 or -1')
+            raise ConfigError(f'direction = {excerpt(direction)} must be +1 or -1')
         self.direction = int(direction)
         self.phase_offsets_rad = np.array([_finite('phase_offset', p, *PHASE_OFFSET_RANGE_RAD)
                                            for p in phase_offsets_rad])
@@ -194,7 +194,7 @@ class Encoder:
         lo, hi = ENCODER_COUNTS_RANGE
         if isinstance(counts_per_rev, bool) or not isinstance(counts_per_rev, int) \
                 or not lo <= counts_per_rev <= hi:
-            raise ConfigError(f'counts_per_rev = {counts_per_rev!r} is out of range '
+            raise ConfigError(f'counts_per_rev = {excerpt(counts_per_rev)} is out of range '
                               f'[{lo}, {hi}]')
         self.counts_per_rev = counts_per_rev
         self.noise_counts = _finite('noise_counts', noise_counts, *ENCODER_NOISE_RANGE_COUNTS)
@@ -260,7 +260,7 @@ class ClosedLoopDrive:
     def __init__(self, config: MotorConfig, command: str, amplitude_v: float,
                  max_voltage_v: float, gains: ClosedLoopGains, max_speed_radps: float):
         if command not in COMMANDS:
-            raise ConfigError(f'command = {command!r}; allowed: {list(COMMANDS)}')
+            raise ConfigError(f'command = {excerpt(command)}; allowed: {list(COMMANDS)}')
         self.config = config
         self.command = command
         self.max_voltage_v = _finite('max_voltage_v', max_voltage_v, *VOLTAGE_LIMIT_RANGE_V)

@@ -23,7 +23,7 @@ from .config import (
     require_int,
     require_mapping,
 )
-from .errors import ConfigError
+from .errors import ConfigError, excerpt
 from .fem import RotorGeometry
 from .limits import (
     AMPLITUDE_RANGE_V,
@@ -187,7 +187,7 @@ def _drive(ddata: Mapping[str, Any], w: str, n: int) -> DriveDefaults:
     phases = ddata['phase_offsets_rad']
     if not isinstance(phases, list) or len(phases) != n:
         raise ConfigError(f'{w}.phase_offsets_rad: expected a list of {n} numbers, got '
-                          f'{phases!r}')
+                          f'{excerpt(phases)}')
     cdata = require_mapping(ddata, 'closed_loop', w)
     wc = f'{w}.closed_loop'
     reject_unknown(cdata, {'kp_v_per_rad', 'ki_v_per_rad_s', 'kd_v_per_radps',
@@ -214,6 +214,19 @@ def _drive(ddata: Mapping[str, Any], w: str, n: int) -> DriveDefaults:
     return drive
 
 
+#: The longest model ``name`` (it names the model in logs and diagnostics).
+MAX_NAME_CHARS = 100
+#: The longest model ``description``.
+MAX_DESCRIPTION_CHARS = 4000
+
+
+def _file_name(data: Mapping[str, Any], default: str, where: str) -> str:
+    value = data.get('config', default)
+    if not isinstance(value, str) or not value or len(value) > 4096:
+        raise ConfigError(f'{where}.config: expected a file name, got {excerpt(value)}')
+    return value
+
+
 def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tuple[float, ...]:
     if key not in data:
         raise ConfigError(f'{where}: missing key {key!r}')
@@ -221,7 +234,7 @@ def _angles(data: Mapping[str, Any], key: str, where: str, n: int | None) -> tup
     if isinstance(value, (int, float)) and not isinstance(value, bool) and n is not None:
         value = [value] * n
     if not isinstance(value, list) or not value:
-        raise ConfigError(f'{where}.{key}: expected a list of numbers, got {value!r}')
+        raise ConfigError(f'{where}.{key}: expected a list of numbers, got {excerpt(value)}')
     if n is not None and len(value) != n:
         raise ConfigError(f'{where}.{key}: expected {n} values, got {len(value)}')
     out = []
@@ -258,11 +271,17 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     name = data.get('name')
     if not isinstance(name, str) or not name:
         raise ConfigError(f'{where}: missing or empty key \'name\'')
-    description = str(data.get('description', ''))
+    if len(name) > MAX_NAME_CHARS:
+        raise ConfigError(f'{where}.name: {excerpt(name)} is longer than {MAX_NAME_CHARS} '
+                          'characters')
+    description = data.get('description', '')
+    if not isinstance(description, str) or len(description) > MAX_DESCRIPTION_CHARS:
+        raise ConfigError(f'{where}.description: expected a text of at most '
+                          f'{MAX_DESCRIPTION_CHARS} characters, got {excerpt(description)}')
 
     adata = require_mapping(data, 'actuator', where)
     reject_unknown(adata, {'config', 'sample'}, f'{where}.actuator')
-    apath = resolve_reference(base, str(adata.get('config', 'actuator.yaml')))
+    apath = resolve_reference(base, _file_name(adata, 'actuator.yaml', f'{where}.actuator'))
     sample = adata.get('sample')
     if sample is not None:
         sample = require_int(adata, 'sample', f'{where}.actuator', low=1)
@@ -273,7 +292,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
 
     mdata = require_mapping(data, 'mechanics', where)
     reject_unknown(mdata, {'config'}, f'{where}.mechanics')
-    mpath = resolve_reference(base, str(mdata.get('config', 'mechanics.yaml')))
+    mpath = resolve_reference(base, _file_name(mdata, 'mechanics.yaml', f'{where}.mechanics'))
     if mechanics_data is None:
         mechanics = load_mechanics(mpath, youngs_modulus_pa=actuator.constants.youngs_modulus_pa)
     else:
@@ -306,7 +325,7 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     n = len(angles)
     pol = sdata.get('polarity')
     if not (isinstance(pol, list) and len(pol) == n and all(p in (-1, 1) for p in pol)):
-        raise ConfigError(f'{w}.polarity: expected {n} values of +1 or -1, got {pol!r}')
+        raise ConfigError(f'{w}.polarity: expected {n} values of +1 or -1, got {excerpt(pol)}')
     stator = StatorGeometry(
         clamp_radius_m=require_float(sdata, 'clamp_radius_m', w, low=0.0, high=1.0,
                                      low_inclusive=False),

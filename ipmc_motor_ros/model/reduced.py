@@ -55,7 +55,7 @@ from .config import (
     require_int,
     require_mapping,
 )
-from .errors import CacheError, ConfigError, SimulationError
+from .errors import CacheError, ConfigError, SimulationError, excerpt
 from .fem import StripGeometry, StripMaterial, get_resolution
 from .limits import POISSON_RATIO_RANGE
 
@@ -114,11 +114,11 @@ def mechanics_from_mapping(data: Any, where: str = 'mechanics.yaml',
     reject_unknown(model, {'resolution', 'n_modes', 'damping_ratio', 'cache_dir'}, w)
     resolution = model.get('resolution')
     if not isinstance(resolution, str):
-        raise ConfigError(f'{w}.resolution: expected a resolution name, got {resolution!r}')
+        raise ConfigError(f'{w}.resolution: expected a resolution name, got {excerpt(resolution)}')
     get_resolution(resolution)
     cache = model.get('cache_dir')
     if not isinstance(cache, str) or not cache:
-        raise ConfigError(f'{w}.cache_dir: expected a directory path, got {cache!r}')
+        raise ConfigError(f'{w}.cache_dir: expected a directory path, got {excerpt(cache)}')
     return MechanicsParams(
         material=material, resolution=resolution,
         n_modes=require_int(model, 'n_modes', f'{where}.model', low=1, high=64),
@@ -244,11 +244,11 @@ class StripModel:
         self.resolution = resolution
         get_resolution(resolution)
         if mode not in MODES:
-            raise ConfigError(f'StripModel mode = {mode!r}; allowed: {MODES}')
+            raise ConfigError(f'StripModel mode = {excerpt(mode)}; allowed: {MODES}')
         if isinstance(n_modes, bool) or not isinstance(n_modes, int) or not 1 <= n_modes <= 64:
-            raise ConfigError(f'StripModel n_modes = {n_modes!r} is out of range [1, 64]')
+            raise ConfigError(f'StripModel n_modes = {excerpt(n_modes)} is out of range [1, 64]')
         if not (math.isfinite(damping_ratio) and 0.0 <= damping_ratio <= 1.0):
-            raise ConfigError(f'StripModel damping_ratio = {damping_ratio!r} is out of '
+            raise ConfigError(f'StripModel damping_ratio = {excerpt(damping_ratio)} is out of '
                               'range [0, 1]')
         self.mode = mode
         self.n_modes = n_modes
@@ -311,7 +311,7 @@ class StripModel:
                              ) from exc
         for name in ('key', 'format_version', *_ARRAYS):
             if name not in raw:
-                raise CacheError(f'cache file {path} lacks {name!r}')
+                raise CacheError(f'cache file {path} lacks {excerpt(name)}')
         if int(raw['format_version']) != FORMAT_VERSION:
             raise CacheError(f'cache file {path} has format {int(raw["format_version"])}, '
                              f'expected {FORMAT_VERSION}')
@@ -479,7 +479,7 @@ class StripModel:
     def _check_dt(dt_s: float) -> float:
         dt = float(dt_s)
         if not (math.isfinite(dt) and 0.0 < dt <= 1.0):
-            raise SimulationError(f'dt_s = {dt_s!r} is out of range (0, 1] s')
+            raise SimulationError(f'dt_s = {excerpt(dt_s)} is out of range (0, 1] s')
         return dt
 
     def discrete_system(self, dt_s: float) -> StripDiscreteSystem:
@@ -579,7 +579,7 @@ class StripModel:
         """Return a zero (undeformed, at rest) state of shape ``(n_strips, n_state)``."""
         if isinstance(n_strips, bool) or not isinstance(n_strips, (int, np.integer)) \
                 or n_strips < 1:
-            raise SimulationError(f'n_strips = {n_strips!r} must be a positive integer')
+            raise SimulationError(f'n_strips = {excerpt(n_strips)} must be a positive integer')
         return np.zeros((int(n_strips), self.n_state))
 
     def _check_state(self, state: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, excerpt
 
 WAVEFORMS = ('step', 'square', 'sine')
 
@@ -19,12 +19,12 @@ def sample_waveform(kind: str, amplitude_v: float, period_s: float, n_steps: int
     step boundary when the half period is a multiple of the step.
     """
     if kind not in WAVEFORMS:
-        raise ConfigError(f'unknown waveform {kind!r}; allowed: {list(WAVEFORMS)}')
+        raise ConfigError(f'unknown waveform {excerpt(kind)}; allowed: {list(WAVEFORMS)}')
     t = (np.arange(n_steps) + 0.5) * dt_s
     if kind == 'step':
         return np.full(n_steps, float(amplitude_v))
     if not period_s > 0.0:
-        raise ConfigError(f'period_s = {period_s!r} must be > 0 for a {kind} wave')
+        raise ConfigError(f'period_s = {excerpt(period_s)} must be > 0 for a {kind} wave')
     if kind == 'square':
         return np.where(np.mod(t, period_s) < 0.5 * period_s, amplitude_v, -amplitude_v)
     return amplitude_v * np.sin(2.0 * np.pi * t / period_s)

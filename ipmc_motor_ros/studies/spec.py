@@ -34,7 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..model.config import config_dir, load_yaml, reject_unknown, require_float, require_int
-from ..model.errors import ConfigError
+from ..model.errors import ConfigError, excerpt
 
 ACTUATOR_CONSTANTS = 'actuator.constants.'
 DISTRIBUTIONS = ('normal', 'uniform', 'scatter')
@@ -109,7 +109,7 @@ class Point:
 def _number(value: Any, where: str) -> Any:
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not math.isfinite(value):
-        raise StudyError(f'{where}: expected a finite number, got {value!r}')
+        raise StudyError(f'{where}: expected a finite number, got {excerpt(value)}')
     return value
 
 
@@ -167,7 +167,7 @@ def spec_from_mapping(data: Mapping[str, Any], source: str = '') -> StudySpec:
                               'samples', 'grid', 'random', 'start', 'description'}, where)
         start = data.get('start', STARTS[0])
         if start not in STARTS:
-            raise StudyError(f'{where}.start: {start!r} is not one of {list(STARTS)}')
+            raise StudyError(f'{where}.start: {excerpt(start)} is not one of {list(STARTS)}')
         name = data.get('name')
         if not isinstance(name, str) or not name:
             raise StudyError(f'{where}: missing or empty key \'name\'')
@@ -226,7 +226,7 @@ def spec_path(name_or_path: str | Path) -> Path:
     path = shipped / f'{text}.yaml'
     if not path.is_file():
         names = sorted(p.stem for p in shipped.glob('*.yaml'))
-        raise StudyError(f'unknown study {text!r}; shipped: {names} (or give a spec file)')
+        raise StudyError(f'unknown study {excerpt(text)}; shipped: {names} (or give a spec file)')
     return path
 
 

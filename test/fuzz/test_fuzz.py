@@ -95,18 +95,69 @@ def test_every_parameter_check_answers_any_value_briefly(mod):
     check()
 
 
-def test_a_yaml_alias_bomb_as_model_config_is_refused_in_bounded_words(tmp_path):
+def _alias_nest(levels: int) -> str:
+    """A flow YAML value of nested aliases: 9**levels leaves in a few hundred bytes."""
+    parts = ['&a0 [x, x, x, x, x, x, x, x, x]']
+    for k in range(1, levels + 1):
+        parts.append(f'&a{k} [' + ', '.join([f'*a{k - 1}'] * 9) + ']')
+    return '[' + ', '.join(parts) + ']'
+
+
+#: Every place of a model file where a list or a text is taken (and so could be quoted).
+MODEL_KEYS = [('name',), ('description',), ('actuator', 'config'), ('mechanics', 'config'),
+              ('drive', 'phase_offsets_rad'), ('stator', 'polarity'),
+              ('stator', 'actuator_angles_deg'), ('stator', 'tilt_deg'),
+              ('rotor', 'n_teeth'), ('physics', 'time_step_s')]
+
+
+@pytest.mark.parametrize('levels', [9, 4], ids=['bomb', 'below-the-bound'])
+@pytest.mark.parametrize('keys', MODEL_KEYS, ids=['.'.join(k) for k in MODEL_KEYS])
+def test_a_nested_alias_value_under_any_model_key_is_refused_in_bounded_words(
+        tmp_path, keys, levels):
+    """Nine levels (387M values) are refused while parsing; four (8k, under the bound)
+    reach the key's own check, which quotes an excerpt. Either way in bounded memory."""
+    import shutil
+    import tracemalloc
+
+    import yaml
+
+    from ipmc_motor_ros.model.config import config_dir
     from ipmc_motor_ros.model.errors import ConfigError
     from ipmc_motor_ros.model.motor import load_motor_config
+    for f in (config_dir() / 'models').glob('*.yaml'):
+        shutil.copy(f, tmp_path / f.name)
+    data = yaml.safe_load((tmp_path / 'paper_stepping.yaml').read_text())
+    node = data
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = 'BOMB_HERE'
     bomb = tmp_path / 'bomb.yaml'
-    lines = ['a0: &a0 [x, x, x, x, x, x, x, x, x]']
-    for k in range(1, 9):
-        lines.append(f'a{k}: &a{k} [' + ', '.join([f'*a{k - 1}'] * 9) + ']')
-    lines.append('rotor: *a8')
-    bomb.write_text('\n'.join(lines) + '\n')
-    with pytest.raises(ConfigError) as exc:
-        load_motor_config(str(bomb))
-    assert len(str(exc.value)) < 600
+    bomb.write_text(yaml.safe_dump(data).replace('BOMB_HERE', _alias_nest(levels)))
+    assert bomb.stat().st_size < 6000
+    tracemalloc.start()
+    try:
+        with pytest.raises(ConfigError) as exc:
+            load_motor_config(str(bomb))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(str(exc.value)) < 600, str(exc.value)[:300]
+    assert peak < 64e6, peak
+    if levels == 9:
+        assert 'values' in str(exc.value) and 'bomb.yaml' in str(exc.value)
+    else:
+        assert keys[-1] in str(exc.value)
+
+
+def test_a_yaml_alias_bomb_as_bag_metadata_is_one_bounded_error(tmp_path):
+    from ipmc_motor_ros.bag.errors import BagReadError
+    from ipmc_motor_ros.bag.metadata import read_metadata
+    (tmp_path / 'metadata.yaml').write_text(
+        'rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n'
+        f'  relative_file_paths: {_alias_nest(9)}\n')
+    with pytest.raises(BagReadError) as exc:
+        read_metadata(tmp_path)
+    assert 'values' in str(exc.value) and len(str(exc.value)) < 600
 
 
 @pytest.fixture(scope='module')
