@@ -32,7 +32,7 @@ from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
 from .model.limits import LOAD_TORQUE_RANGE_NM, TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
-from .model.scales import implausible, load_torque_limit_nm, state_limits
+from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
@@ -294,6 +294,7 @@ class SimNode(RefusalCounting, Node):
             self._markers = MotorMarkers(full, p['frame_id'] or f"{p['joint_prefix']}motor")
         self._sim.load_torque_nm = float(p['load_torque'])
         self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
+        self._back_drive = BackDrive()   # a new load or a reset: a new history
         self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
                                 noise_counts=float(p['encoder_noise']),
                                 seed=int(p['encoder_seed']),
@@ -552,6 +553,8 @@ class SimNode(RefusalCounting, Node):
         contact = self._sim.contact_stats
         compression = self._sim.peak_compression_n / self._sim.euler_load_n
         target = self._rtf
+        with_load = self._back_drive.update(self.sim_time_s, self._state.rotor_angle_rad,
+                                            self._p['load_torque'])
         values = {
             'model_config': self._sim.config.name,
             'sim_time_s': self.sim_time_s,
@@ -576,6 +579,8 @@ class SimNode(RefusalCounting, Node):
             'parameters_refused': self._refused_params,
             'simulation_errors': self._sim_errors,
             'load_torque_nm': self._p['load_torque'],
+            'rotation_with_load_rad': with_load,
+            'back_driven': with_load >= self._sim.config.stage_angle_rad,
             'penetration_m': self._sim.penetration_m,
             'deepest_penetration_m': self._sim.deepest_penetration_m,
             'peak_compression_euler_ratio': compression,

@@ -81,3 +81,40 @@ def implausible(state: MotorState, limits: StateLimits) -> str:
         return (f'a strip tip moved {tip:.4g} m, beyond {limits.max_tip_deflection_m:.4g} m '
                 f'({PLAUSIBILITY_MARGIN:g} x the strip length)')
     return ''
+
+
+#: The span of simulated time over which ``BackDrive`` judges the rotor's rotation (s).
+BACK_DRIVE_WINDOW_S = 10.0
+
+
+class BackDrive:
+    """How far the rotor turned the way its load torque pushes it, over a time window.
+
+    The load range is the blocking torque, the most the strips hold still; a stepping
+    drive loses its steps well below that (the pull-out torque), and the load then turns
+    the rotor: a true motion, but the load's, not the drive's. A positive load torque
+    opposes a positive rotation (it pushes the rotor towards negative angles). ``update``
+    returns the rotation in the load's sense over the last ``window_s`` of model time; at
+    one ``config.stage_angle_rad`` or more the load drives the motor (sim_node WARNs).
+    """
+
+    def __init__(self, window_s: float = BACK_DRIVE_WINDOW_S) -> None:
+        from collections import deque
+        self.window_s = float(window_s)
+        self._samples: deque[tuple[float, float]] = deque()
+
+    def reset(self) -> None:
+        """Forget the history (a reset, a new model, a load change)."""
+        self._samples.clear()
+
+    def update(self, t_s: float, angle_rad: float, load_torque_nm: float) -> float:
+        """Add a sample; return the rotation with the load over the window (rad, >= 0)."""
+        s = self._samples
+        if s and t_s < s[-1][0]:            # the time went back: a reset
+            s.clear()
+        s.append((float(t_s), float(angle_rad)))
+        while len(s) > 2 and s[1][0] <= t_s - self.window_s:
+            s.popleft()
+        if load_torque_nm == 0.0:
+            return 0.0
+        return max(0.0, -math.copysign(1.0, load_torque_nm) * (s[-1][1] - s[0][1]))

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+from ..model.scales import BACK_DRIVE_WINDOW_S
 from .conversions import DIAG_ERROR as ERROR
 from .conversions import DIAG_OK as OK
 from .conversions import DIAG_WARN as WARN
@@ -19,7 +20,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     WARN: the watchdog timed out or no command came yet; the applied voltages are
     saturated; the real-time factor is below 90 % of a positive target (not while paused);
     a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
-    another node publishing /clock beside this one.
+    another node publishing /clock beside this one; the load torque turning the rotor its
+    way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive).
     ERROR: the physics stopped on an implausible state; simulation errors. Rejected
     commands are mentioned when nothing else is.
     """
@@ -52,6 +54,10 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     ratio = values['peak_compression_euler_ratio']
     if ratio > 1.0:
         warn(f'a strip carried {ratio:.1f} x its Euler load (it would buckle; not modelled)')
+    if values.get('back_driven'):
+        turned = values['rotation_with_load_rad']
+        warn(f'back-driven: the load torque turned the rotor {turned:.3g} rad its way in '
+             f'{BACK_DRIVE_WINDOW_S:g} s (it exceeds the pull-out torque)')
     if values.get('other_clock_publishers'):
         warn(f"/clock also published by {values['other_clock_publishers']}: two time bases")
     if values['commands_rejected'] and level == OK:

@@ -96,7 +96,7 @@ def test_every_parameter_check_answers_any_value_briefly(mod):
 
 
 def _alias_nest(levels: int) -> str:
-    """A flow YAML value of nested aliases: 9**levels leaves in a few hundred bytes."""
+    """Return a flow YAML value of nested aliases: 9**levels leaves in a few hundred bytes."""
     parts = ['&a0 [x, x, x, x, x, x, x, x, x]']
     for k in range(1, levels + 1):
         parts.append(f'&a{k} [' + ', '.join([f'*a{k - 1}'] * 9) + ']')
@@ -114,8 +114,10 @@ MODEL_KEYS = [('name',), ('description',), ('actuator', 'config'), ('mechanics',
 @pytest.mark.parametrize('keys', MODEL_KEYS, ids=['.'.join(k) for k in MODEL_KEYS])
 def test_a_nested_alias_value_under_any_model_key_is_refused_in_bounded_words(
         tmp_path, keys, levels):
-    """Nine levels (387M values) are refused while parsing; four (8k, under the bound)
-    reach the key's own check, which quotes an excerpt. Either way in bounded memory."""
+    """Refuse nine levels (387M values) while parsing; four (8k) reach the key's check.
+
+    The key's own check quotes an excerpt. Either way in bounded memory.
+    """
     import shutil
     import tracemalloc
 

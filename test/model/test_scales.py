@@ -12,6 +12,7 @@ from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
 from ipmc_motor_ros.model.motor_state import MotorState
 from ipmc_motor_ros.model.scales import (
     PLAUSIBILITY_MARGIN,
+    BackDrive,
     blocking_torque_nm,
     implausible,
     load_torque_limit_nm,
@@ -84,3 +85,31 @@ def test_the_papers_drive_stays_plausible(config):
     for k in range(0, 5000, 100):
         sim.advance(config.time_step_s, 100, u[k])
         assert implausible(sim.state, limits) == ''
+
+
+def test_back_drive_is_the_rotation_the_loads_way_over_the_window():
+    bd = BackDrive(window_s=10.0)
+    assert bd.update(0.0, 0.0, 1e-6) == 0.0
+    assert bd.update(5.0, -2.0, 1e-6) == 2.0        # a positive load pushes to negative
+    assert bd.update(5.0, -2.0, -1e-6) == 0.0       # the other load: against it
+    assert bd.update(5.0, -2.0, 0.0) == 0.0         # no load, nothing drives
+    bd.update(15.0, -3.0, 1e-6)
+    assert bd.update(20.0, -3.0, 1e-6) == pytest.approx(1.0)  # the window: since t = 5 s
+    assert bd.update(1.0, 0.0, 1e-6) == 0.0         # time went back (a reset): forgotten
+
+
+def test_a_load_the_drive_holds_is_not_back_driving_and_a_larger_one_is(config):
+    """The paper's open-loop drive, 3 periods: below its pull-out torque (0.3 % of the
+    blocking torque, benchmarks/bench_motor.py) the rotor steps on; at 30 % of the
+    blocking torque the load turns it backwards by many stages."""
+    from ipmc_motor_ros.model.characterize import run_open_loop
+    sim = MotorSimulator(config)
+    lim = load_torque_limit_nm(config)
+    worst = {}
+    for frac in (0.001, 0.3):
+        tr = run_open_loop(sim, config.drive.period_s, 3, frac * lim)
+        bd = BackDrive()
+        worst[frac] = max(bd.update(t, a, frac * lim) for t, a in
+                          zip(tr['time_s'][::500], tr['rotor_angle_rad'][::500]))
+    assert worst[0.001] < 0.05 * config.stage_angle_rad
+    assert worst[0.3] > 5 * config.stage_angle_rad

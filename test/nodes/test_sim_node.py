@@ -357,6 +357,24 @@ def test_the_load_torque_range_is_the_models_blocking_torque(harness):
 
 
 @sim_args('-p', 'command_timeout:=0.0')
+def test_a_load_that_turns_the_rotor_its_way_is_a_back_driven_warning(harness):
+    from ipmc_motor_ros.model.scales import load_torque_limit_nm
+    h = harness
+    limit = load_torque_limit_nm(h.sim.simulator.config)
+    assert h.sim.set_parameters([Parameter('load_torque', value=0.3 * limit)])[0].successful
+    h.send([0.0, 0.0, 0.0, 0.0])                 # strips straight: nothing holds the load
+
+    def warned():
+        d = h.got['/diagnostics']
+        return d and 'back-driven' in d[-1].status[0].message
+    h.until(warned, 15.0, 'the back-driven WARN')
+    status = h.got['/diagnostics'][-1].status[0]
+    assert conv.level_of(status) == conv.DIAG_WARN
+    values = {kv.key: kv.value for kv in status.values}
+    assert float(values['rotation_with_load_rad']) >= h.sim.simulator.config.stage_angle_rad
+
+
+@sim_args('-p', 'command_timeout:=0.0')
 def test_an_implausible_state_stops_the_physics_until_reset(harness):
     # the detection is model/scales' (tested there); here the node's reaction to it
     from ipmc_motor_ros.model.scales import StateLimits

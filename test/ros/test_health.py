@@ -28,6 +28,8 @@ def test_healthy_is_ok():
     ({'deepest_penetration_m': 1e-6}, 'contact: penetration 1.00 um, 0 failed solves'),
     ({'contact_solver_failures': 2}, '2 failed solves'),
     ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load'),
+    ({'back_driven': True, 'rotation_with_load_rad': 3.2},
+     'back-driven: the load torque turned the rotor 3.2 rad its way in 10 s'),
     ({'other_clock_publishers': '/motor2/sim_node'},
      '/clock also published by /motor2/sim_node: two time bases'),
 ])
