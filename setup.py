@@ -38,8 +38,8 @@ setup(
             'driver_node = ipmc_motor_ros.entry:driver_node',
             'sim_lifecycle_node = ipmc_motor_ros.entry:sim_lifecycle_node',
             'driver_lifecycle_node = ipmc_motor_ros.entry:driver_lifecycle_node',
-            'recorder_node = ipmc_motor_ros.recorder_node:main',
-            'replay_node = ipmc_motor_ros.replay_node:main',
+            'recorder_node = ipmc_motor_ros.entry:recorder_node',
+            'replay_node = ipmc_motor_ros.entry:replay_node',
         ],
     },
 )

@@ -1,4 +1,4 @@
-"""Console-script entry points of the long-running nodes: the stop flag first, then the node.
+"""Console-script entry points of the nodes: the stop flag first, then the node.
 
 ``sim_node`` = ``ipmc_motor_ros.entry:sim_node`` and so on: the signal handlers of
 ``signals.py`` are in place before the node's module (numpy, numba, rclpy) is imported.
@@ -38,3 +38,13 @@ def sim_lifecycle_node() -> None:
 def driver_lifecycle_node() -> None:
     """Run driver_lifecycle_node."""
     sys.exit(_run('driver_lifecycle_node'))
+
+
+def recorder_node() -> None:
+    """Run recorder_node."""
+    sys.exit(_run('recorder_node'))
+
+
+def replay_node() -> None:
+    """Run replay_node."""
+    sys.exit(_run('replay_node'))

@@ -34,6 +34,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from . import signals
 from .bag.errors import BagError
 from .bag.writer import COMPRESSIONS, BagWriter
 from .ros.bag_qos import (
@@ -324,7 +325,9 @@ def main(args: list[str] | None = None) -> int:
     """Entry point of the ``recorder_node`` console script."""
     argv = sys.argv if args is None else args
     # Own SIGINT/SIGTERM handlers: the context must outlive the signal so that the messages
-    # still in flight are drained and the bag is finished cleanly.
+    # still in flight are drained and the bag is finished cleanly. Until the node exists a
+    # signal only sets the stop flag (the console script set it before its imports).
+    signals.install()
     try:
         _usage(rclpy.utilities.remove_ros_args(argv)[1:])
         rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
@@ -337,6 +340,8 @@ def main(args: list[str] | None = None) -> int:
         node = RecorderNode()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, node.request_stop)
+        if signals.stopped():        # asked for while it started: an empty bag, closed
+            node.request_stop()
         node.run()
     except KeyboardInterrupt:
         pass

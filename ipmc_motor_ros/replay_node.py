@@ -23,6 +23,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
+from . import signals
 from .bag.errors import BagError
 from .bag.reader import BagReader
 from .ros.bag_qos import (
@@ -207,15 +208,11 @@ def _signals_stop(get_node: Callable[[], 'ReplayNode | None']) -> Iterator[None]
     So the printed count is exactly what was published. rclpy's own handlers are off
     (``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``).
     """
-    stop: list[int] = []
-
     def handler(signum: int, frame: Any) -> None:
-        stop.append(signum)
+        signals.STOP.append(signum)
         node = get_node()
-        if node is not None:
+        if node is not None:      # (still starting: the flag, read once the node exists)
             node.stop_requested = True
-        else:                     # still starting: behave as before
-            raise KeyboardInterrupt
 
     previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -240,6 +237,7 @@ def replay(bag: str, args: list[str] | None = None, **params: Any) -> int:
     try:
         with _signals_stop(lambda: node):
             node = ReplayNode(parameter_overrides=overrides)
+            node.stop_requested = signals.stopped()
             return node.run()
     except (KeyboardInterrupt, ExternalShutdownException):
         return node.published if node else 0
@@ -252,6 +250,7 @@ def replay(bag: str, args: list[str] | None = None, **params: Any) -> int:
 def main(args: list[str] | None = None) -> int:
     """Entry point of the ``replay_node`` console script."""
     argv = sys.argv if args is None else args
+    signals.install()                # (a signal while it starts: the flag, never a raise)
     parser = argparse.ArgumentParser(
         prog=NODE_NAME, formatter_class=argparse.RawDescriptionHelpFormatter,
         description='Replay a rosbag2 MCAP bag with its original timing and QoS. ROS '
@@ -268,6 +267,7 @@ def main(args: list[str] | None = None) -> int:
     try:
         with _signals_stop(lambda: node):
             node = ReplayNode()
+            node.stop_requested = signals.stopped()
             count = node.run()
         print(f'[{NODE_NAME}] published {count} messages', file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):

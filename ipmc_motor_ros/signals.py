@@ -39,3 +39,40 @@ def ignore() -> None:
     """
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop asked for during a long pure-Python step (the kernel compile), raised there."""
+
+
+class interruptible:  # noqa: N801 (a context manager, named as one is used)
+    """Make SIGINT and SIGTERM raise :class:`Interrupted` inside, at once.
+
+    A stop already asked for raises on entry; outside, the signals only set :data:`STOP`.
+
+    Only where :func:`install` put the stop flag (a node's process, not a test's or a
+    library user's) and for long steps in pure Python (numba's compiler): never around
+    rclpy calls, where an exception raised by a handler inside the C++ aborts the process.
+    """
+
+    def __init__(self, enabled: bool = True) -> None:
+        self.enabled = enabled and signal.getsignal(signal.SIGINT) is _flag
+
+    def __enter__(self) -> None:
+        if not self.enabled:
+            return
+        if STOP:
+            raise Interrupted()
+        self._previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        for s in self._previous:
+            signal.signal(s, _raise)
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.enabled:
+            for s, h in self._previous.items():
+                signal.signal(s, h)
+
+
+def _raise(signum: int, frame: Any) -> None:
+    STOP.append(signum)
+    raise Interrupted()

@@ -27,6 +27,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
+from . import signals
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
@@ -192,8 +193,9 @@ class SimNode(RefusalCounting, Node):
             'does it ahead) ...'))
         notice.daemon = True
         notice.start()
-        try:
-            sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
+        try:                 # (a Ctrl-C ends the compile at once, not after it: pure Python,
+            with signals.interruptible(enabled=not self.MANAGED):   # outside any executor)
+                sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
         finally:
             notice.cancel()
         sim.reset()

@@ -289,13 +289,7 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
     ``model_default`` take their defaults from the loaded model.
     """
     overrides = getattr(node, '_parameter_overrides', {})
-    names = {s.name for s in specs}
-    unknown = sorted(k for k in overrides if k not in names and k not in RCLPY_PARAMETERS
-                     and not k.startswith('qos_overrides.'))
-    if unknown:
-        node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
-                               f'{node.get_name()} has no such parameter; ignored '
-                               '(--help lists them)')
+    warn_unknown_overrides(node, specs)
     result = Declared()
     defaults = dict(defaults)
     rest = list(specs)
@@ -476,18 +470,33 @@ class RefusalCounting:
 # (the recorder and replay declare read-only parameters with their shipped defaults)
 
 
+def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec]) -> list[str]:
+    """Log a warning naming the overrides no spec declares (rclpy ignores them); return them."""
+    names = {s.name for s in specs}
+    unknown = sorted(k for k in getattr(node, '_parameter_overrides', {})
+                     if k not in names and k not in RCLPY_PARAMETERS
+                     and not k.startswith('qos_overrides.'))
+    if unknown:
+        node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
+                               f'{node.get_name()} has no such parameter; ignored '
+                               '(--help lists them)')
+    return unknown
+
+
 def declare_read_only_specs(node: Any, node_name: str,
                             specs: Sequence[ParamSpec]) -> dict[str, Any]:
     """Declare every spec read-only with its shipped default; return the values.
 
-    For the tools that exit on a bad parameter (recorder, replay): an override rclpy
-    refuses (type, range) raises its ParameterException, one that breaks a spec's own
-    check (choices, entries) raises BagError naming it; an unusable shipped file too.
+    For the tools that exit on a bad parameter (recorder, replay): an unknown override is
+    a warning naming it (as in ``declare_all``), an override rclpy refuses (type, range)
+    raises its ParameterException, one that breaks a spec's own check (choices, entries)
+    raises BagError naming it; an unusable shipped file too.
     """
     try:
         defaults = load_defaults(node_name, specs)
     except ConfigError as exc:
         raise BagError(f'shipped parameter file is unusable: {exc}') from None
+    warn_unknown_overrides(node, specs)
     values: dict[str, Any] = {}
     for s in specs:
         desc = s.descriptor()

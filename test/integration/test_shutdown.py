@@ -104,3 +104,55 @@ def test_signals_to_the_group_while_starting(delay_s, ros_env, tmp_path):
     time.sleep(0.05)
     os.killpg(pgid, signal.SIGINT)
     assert_clean(finish(procs, tmp_path))
+
+
+@pytest.fixture(scope='module')
+def short_bag(tmp_path_factory):
+    from bag_helpers import write_positions
+    bag = tmp_path_factory.mktemp('replayed') / 'bag'
+    write_positions(bag, 3000)                  # 3 s of joint_states
+    return bag
+
+
+@pytest.mark.parametrize('delay_s', [0.15, 0.6])
+@pytest.mark.parametrize('node', ['recorder_node', 'replay_node'])
+def test_the_bag_tools_signalled_while_starting(node, delay_s, short_bag, ros_env, tmp_path):
+    # a signal during the imports or the start sets the stop flag: a clean, short exit
+    args = (['-p', f'output:={tmp_path / "rec"}'] if node == 'recorder_node'
+            else ['-p', f'bag:={short_bag}'])
+    log = open(tmp_path / f'{node}.log', 'w')
+    proc = subprocess.Popen(console(node) + ['--ros-args'] + args, stdout=log,
+                            stderr=subprocess.STDOUT, env=ros_env, cwd=tmp_path,
+                            process_group=0)
+    time.sleep(delay_s)                      # (when to signal: the point of the test)
+    os.killpg(proc.pid, signal.SIGINT)
+    time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    assert_clean(finish({node: proc}, tmp_path))
+
+
+def test_a_signal_during_the_kernel_compile_ends_it_at_once(ros_env, tmp_path):
+    # an empty numba cache: the compile of a first run from a fresh install (~a minute)
+    env = dict(ros_env, NUMBA_CACHE_DIR=str(tmp_path / 'empty_cache'))
+    log_path = tmp_path / 'sim_node.log'
+    with open(log_path, 'w') as log:
+        proc = subprocess.Popen(console('sim_node'), stdout=log, stderr=subprocess.STDOUT,
+                                env=env, cwd=tmp_path, process_group=0)
+    try:
+        deadline = time.monotonic() + 60.0
+        while (time.monotonic() < deadline and proc.poll() is None
+               and 'compiling the motor kernels' not in log_path.read_text()):
+            time.sleep(0.05)                 # (polling the log, with a deadline)
+        assert 'compiling the motor kernels (' in log_path.read_text(), log_path.read_text()
+        asked = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=30)
+        took = time.monotonic() - asked
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = {'sim_node': (proc.returncode, log_path.read_text())}
+    assert_clean(out)
+    assert took < 5.0, f'the compile went on {took:.1f} s after the signal'
+    assert 'compiling the motor kernels took' not in out['sim_node'][1]

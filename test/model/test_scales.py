@@ -99,9 +99,12 @@ def test_back_drive_is_the_rotation_the_loads_way_over_the_window():
 
 
 def test_a_load_the_drive_holds_is_not_back_driving_and_a_larger_one_is(config):
-    """The paper's open-loop drive, 3 periods: below its pull-out torque (0.3 % of the
-    blocking torque, benchmarks/bench_motor.py) the rotor steps on; at 30 % of the
-    blocking torque the load turns it backwards by many stages."""
+    """Run the paper's open-loop drive 3 periods under a small and a large load.
+
+    Below its pull-out torque (0.3 % of the blocking torque, benchmarks/bench_motor.py)
+    the rotor steps on; at 30 % of the blocking torque the load turns it backwards by many
+    stages.
+    """
     from ipmc_motor_ros.model.characterize import run_open_loop
     sim = MotorSimulator(config)
     lim = load_torque_limit_nm(config)

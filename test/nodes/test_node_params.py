@@ -120,6 +120,20 @@ def test_unknown_overrides_and_files_for_other_nodes_are_named(rclpy_context, ro
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize('node, args', [
+    ('recorder_node', ['-p', 'chunk_size:=100', '-p', 'outptu:=/tmp/x']),
+    ('replay_node', ['-p', 'bag:=/nonexistent/bag', '-p', 'outptu:=/tmp/x']),
+])
+def test_the_bag_tools_name_an_unknown_override_too(node, args, ros_env, tmp_path):
+    # (then stop on the bad value beside it: the warning comes first)
+    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args']
+                          + args, env=ros_env, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "unknown parameter override(s) ['outptu']" in proc.stderr, proc.stderr[-2000:]
+
+
+@pytest.mark.ros
 def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, tmp_path):
     from rclpy.node import Node
     first = Node('driver_node', context=rclpy_context)      # already in the graph
