@@ -30,9 +30,20 @@ def _size(nbytes: int) -> str:
 
 
 def bag_info(path: Path | str) -> dict:
-    """Return a bag's description as a dictionary (what ``bag info`` prints)."""
+    """Return a bag's description as a dictionary (what ``bag info`` prints).
+
+    ``damage`` lists, per file, the first chunk whose CRC or format fails (every chunk is
+    read: a summary that reads is no proof that the data does).
+    """
+    from .recover import chunks_intact
     with BagReader(path) as bag:
+        damage = []
+        for f in bag.files:
+            ok, why = chunks_intact(f)
+            if not ok:
+                damage.append(f'{f.name}: {why}')
         return {
+            'damage': damage,
             'path': str(bag.path),
             'files': [{'path': str(f), 'size': f.stat().st_size} for f in bag.files],
             'has_metadata': bag.metadata is not None,
@@ -63,6 +74,9 @@ def format_info(info: dict) -> str:
     if info['message_count']:
         lines.append(f"Start:      {_stamp(info['start_ns'])}")
         lines.append(f"End:        {_stamp(info['end_ns'])}")
+    lines.append('Integrity:  ' + ('every chunk reads and its CRC checks' if not info['damage']
+                                   else 'DAMAGED: ' + '; '.join(info['damage'])
+                                   + ' (ipmc-motor bag recover BAG salvages the rest)'))
     lines.append(f"Topics:     {len(info['topics'])}")
     if info['topics']:
         wname = max(len(t['name']) for t in info['topics'])

@@ -173,7 +173,8 @@ class _McapFile:
                 yield BagMessage(channel.topic, schema.name if schema else '', msg.log_time,
                                  msg.publish_time, msg.sequence, msg.data)
         except READ_ERRORS as exc:
-            raise BagReadError(f'{self.path}: corrupt data ({_why(exc)})') from None
+            raise BagReadError(f'{self.path}: corrupt data ({_why(exc)}); try: ipmc-motor bag '
+                               'recover BAG') from None
 
     def close(self) -> None:
         self.stream.close()

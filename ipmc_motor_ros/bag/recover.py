@@ -38,7 +38,7 @@ class FileReport:
     """What recovery found in one MCAP file."""
 
     path: Path
-    status: str  # 'intact', 'recovered' or 'unreadable'
+    status: str  # 'intact', 'copied' (intact, into --out), 'recovered' or 'unreadable'
     messages: int = 0
     chunks: int = 0
     bad_chunks: int = 0
@@ -68,8 +68,9 @@ class RecoveryReport:
         """Human-readable report, one line per file and a total."""
         out = []
         for f in self.files:
-            if f.status == 'intact':
-                out.append(f'{f.path.name}: intact, {f.messages} messages')
+            if f.status in ('intact', 'copied'):
+                out.append(f'{f.path.name}: intact, {f.messages} messages'
+                           + (' copied' if f.status == 'copied' else ''))
             else:
                 out.append(
                     f'{f.path.name}: {f.status}, {f.messages} messages from {f.chunks} complete '
@@ -131,20 +132,50 @@ def _unpack(chunk: Chunk) -> list[object] | None:
         return None
 
 
+#: The window a chunk scan reads at a time: the scan of a file of any size holds this much.
+SCAN_BLOCK = 1 << 24
+
+
+class _OpcodeFinder:
+    """The next chunk opcode at or after an offset, read through a window of the file."""
+
+    def __init__(self, stream: object, size: int) -> None:
+        self.stream, self.size = stream, size
+        self.start, self.buf = 0, b''
+
+    def next(self, pos: int) -> int:
+        """Return the offset of the next chunk opcode at or after ``pos``, or -1."""
+        opcode = bytes([_CHUNK_OPCODE])
+        while pos < self.size:
+            if not self.start <= pos < self.start + len(self.buf):
+                self.stream.seek(pos)                      # type: ignore[attr-defined]
+                self.start, self.buf = pos, self.stream.read(SCAN_BLOCK)  # type: ignore
+                if not self.buf:
+                    return -1
+            i = self.buf.find(opcode, pos - self.start)
+            if i != -1:
+                return self.start + i
+            pos = self.start + len(self.buf)
+        return -1
+
+
 def _scan_chunks(path: Path) -> list[int]:
-    """Return the offsets of every chunk record in ``path`` whose CRC checks (a full scan)."""
-    data = path.read_bytes()
-    size = len(data)
+    """Return the offsets of every chunk record in ``path`` whose CRC checks (a full scan).
+
+    Read through a window of ``SCAN_BLOCK`` bytes: a file of any size costs no more.
+    """
+    size = path.stat().st_size
     found: list[int] = []
-    with path.open('rb') as stream:
-        i = data.find(bytes([_CHUNK_OPCODE]), 8)
+    with path.open('rb') as stream, path.open('rb') as window:
+        finder = _OpcodeFinder(window, size)
+        i = finder.next(8)
         while i != -1:
             chunk = _chunk_at(stream, i, size)
             if chunk is not None and _unpack(chunk) is not None:
                 found.append(i)
-                i = data.find(bytes([_CHUNK_OPCODE]), stream.tell())
+                i = finder.next(stream.tell())
             else:
-                i = data.find(bytes([_CHUNK_OPCODE]), i + 1)
+                i = finder.next(i + 1)
     return found
 
 
@@ -327,7 +358,11 @@ def recover_bag(path: Path | str, out: Path | str | None = None) -> RecoveryRepo
         salvage = _Salvage(writer)
         try:
             for file in files:
-                report.files.append(salvage.run(file))
+                intact = _is_intact(file)[0]
+                file_report = salvage.run(file)
+                if intact and not (file_report.bad_chunks or file_report.lost_bytes):
+                    file_report.status = 'copied'
+                report.files.append(file_report)
         finally:
             writer.close()
         report.metadata_written = True
@@ -361,18 +396,23 @@ def recover_bag(path: Path | str, out: Path | str | None = None) -> RecoveryRepo
         finally:                         # no .recover-* left behind, on any path
             shutil.rmtree(tmp_dir, ignore_errors=True)
         report.files.append(file_report)
-    if path.is_dir() and (report.recovered_files or not _metadata_readable(bag_dir)):
+    if path.is_dir() and (report.recovered_files or not _metadata_matches(bag_dir, files)):
         rebuild_metadata(bag_dir)
         report.metadata_written = True
     return report
 
 
-def _metadata_readable(bag_dir: Path) -> bool:
-    """Whether the bag's metadata.yaml exists and reads (a malformed one is rebuilt)."""
+def _metadata_matches(bag_dir: Path, files: list[Path]) -> bool:
+    """Whether the bag's metadata.yaml reads and lists exactly its .mcap files.
+
+    A malformed one, or one listing a missing or odd file (``/dev/zero``, ``..``), is
+    rebuilt from the files there are.
+    """
     if not (bag_dir / md.METADATA_FILE).exists():
         return False
     try:
-        md.read_metadata(bag_dir)
+        listed = md.read_metadata(bag_dir)['relative_file_paths']
     except BagReadError:
         return False
-    return True
+    return (isinstance(listed, list) and all(isinstance(x, str) for x in listed)
+            and sorted(listed) == sorted(f.name for f in files))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from . import CliError
 
@@ -12,9 +13,14 @@ def _info(args: argparse.Namespace) -> int:
     from ..bag.info import bag_info, format_info
 
     try:
-        print(format_info(bag_info(args.bag)))
+        info = bag_info(args.bag)
     except BagError as exc:
         raise CliError(str(exc)) from None
+    print(format_info(info))
+    if info['damage']:              # (exit 1: damaged, the rest described above)
+        print(f'error: {args.bag}: damaged: {info["damage"][0]}; try: ipmc-motor bag recover '
+              f'{args.bag}', file=sys.stderr)
+        return 1
     return 0
 
 

@@ -92,3 +92,60 @@ def test_bag_info_into_a_closed_pipe_is_quiet(tmp_path):
                           env=base_env())
     assert proc.stdout.strip() and 'Traceback' not in proc.stderr and \
         'BrokenPipe' not in proc.stderr, proc.stderr
+
+
+def test_a_flipped_chunk_byte_is_named_by_info_and_plot_points_to_recover(tmp_path):
+    from mcap.reader import make_reader
+    bag = tmp_path / 'bag'
+    write_positions(bag, 1000)
+    path = bag / 'bag_0.mcap'
+    with open(path, 'rb') as f:
+        victim = make_reader(f).get_summary().chunk_indexes[2]
+    data = bytearray(path.read_bytes())
+    data[victim.chunk_start_offset + victim.chunk_length - 20] ^= 0xFF
+    path.write_bytes(bytes(data))
+    proc = cli('bag', 'info', str(bag))
+    assert proc.returncode == 1, proc.stderr
+    assert f'DAMAGED: bag_0.mcap: chunk 2 at byte {victim.chunk_start_offset}' in proc.stdout
+    assert 'Topics:     1' in proc.stdout                  # the rest still described
+    assert proc.stderr.count('\n') == 1 and 'try: ipmc-motor bag recover' in proc.stderr
+    proc = cli('plot', str(bag), '--out', str(tmp_path / 'fig'))
+    assert proc.returncode == 2 and 'try: ipmc-motor bag recover' in proc.stderr, proc.stderr
+    assert cli('bag', 'recover', str(bag)).returncode == 0
+    proc = cli('bag', 'info', str(bag))
+    assert proc.returncode == 0 and 'every chunk reads and its CRC checks' in proc.stdout
+
+
+@pytest.mark.parametrize('listed', [['/dev/zero'], ['..'], ['bag_0.mcap', 'gone_1.mcap']])
+def test_recover_rebuilds_metadata_that_lists_odd_or_missing_files(tmp_path, listed):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 50)
+    edit_metadata(bag, lambda info: info.__setitem__('relative_file_paths', listed))
+    assert cli('bag', 'info', str(bag)).returncode == 2
+    proc = cli('bag', 'recover', str(bag))
+    assert proc.returncode == 0 and 'metadata.yaml unchanged' not in proc.stdout, proc.stdout
+    proc = cli('bag', 'info', str(bag))
+    assert proc.returncode == 0 and 'Messages:   50' in proc.stdout, proc.stderr
+
+
+def test_recover_out_of_an_intact_bag_says_copied(tmp_path):
+    bag = tmp_path / 'bag'
+    write_positions(bag, 50)
+    proc = cli('bag', 'recover', str(bag), '--out', str(tmp_path / 'copy'))
+    assert proc.returncode == 0 and 'bag_0.mcap: intact, 50 messages copied' in proc.stdout
+
+
+@pytest.mark.slow                       # (a 1 GiB scan)
+def test_the_chunk_scan_of_a_huge_file_reads_it_through_a_window(tmp_path):
+    # 1 GiB, sparse (no disk): reading it whole would need 1 GiB of memory
+    import resource
+
+    from ipmc_motor_ros.bag.recover import _scan_chunks
+    path = tmp_path / 'huge.mcap'
+    with open(path, 'wb') as f:
+        f.write(b'\x89MCAP0\r\n')
+        f.truncate(1 << 30)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    assert _scan_chunks(path) == []
+    grew_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert grew_kib < 200_000, grew_kib
