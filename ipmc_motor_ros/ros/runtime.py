@@ -121,6 +121,56 @@ def one_line(text: str, limit: int = 400) -> str:
 #: How long after its start a node looks for another node of its own name: found in that
 #: time it is the newcomer and does not start (an older one only warns).
 DUPLICATE_WINDOW_S = 3.0
+#: Before its first spin (no timer has run, nothing is published) a node waits this long
+#: for the graph (localhost discovery takes about 0.1 s here) and looks for a namesake.
+DISCOVERY_WAIT_S = 0.3
+#: How often a node looks within the window (s), and after it for its whole life.
+DUPLICATE_LOOK_S = (0.25, 2.0)
+
+
+class DuplicateWatch:
+    """Watch the graph for another node of ``node``'s fully qualified name.
+
+    Found before the spin or within ``DUPLICATE_WINDOW_S`` of the start, this node is the
+    newcomer: StartupError (it stops). Later, another one arrived: a warning (once while it
+    stays), since both now share every topic, service and ``set_parameters`` call.
+    """
+
+    def __init__(self, node: Any, started_s: float) -> None:
+        self.node, self.started_s = node, started_s
+        self.next_s = started_s
+        self.warned = False
+
+    def refuse(self) -> None:
+        """Raise the newcomer's StartupError."""
+        from .params import StartupError
+        raise StartupError(f'another node named {self.node.get_fully_qualified_name()} runs '
+                           'in this ROS domain; give this one another name (-r __node:=NAME) '
+                           'or namespace (-r __ns:=/NS)')
+
+    def before_spin(self, stop: Sequence[int]) -> None:
+        """Wait up to ``DISCOVERY_WAIT_S`` for the graph; refuse on a namesake."""
+        end = time.monotonic() + DISCOVERY_WAIT_S
+        while time.monotonic() < end and not stop:
+            if duplicates_of(self.node) > 0:
+                self.refuse()
+            time.sleep(0.02)            # (a poll of the graph, bounded by DISCOVERY_WAIT_S)
+
+    def look(self, now_s: float) -> None:
+        """Look when due: refuse within the window, warn once after it."""
+        if now_s < self.next_s:
+            return
+        young = now_s - self.started_s < DUPLICATE_WINDOW_S
+        self.next_s = now_s + DUPLICATE_LOOK_S[0 if young else 1]
+        others = duplicates_of(self.node)
+        if others > 0 and young:
+            self.refuse()
+        if others > 0 and not self.warned:
+            self.node.get_logger().warn(
+                f'another node named {self.node.get_fully_qualified_name()} joined this ROS '
+                'domain: both now take its topics, services and set_parameters calls (one '
+                'of ours refuses to start beside a running one; this one runs on)')
+        self.warned = others > 0
 
 
 def duplicates_of(node: Any) -> int:
@@ -149,8 +199,9 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
 
     A bad start exits 2 with one line on stderr, as an rcl node refuses bad arguments: a
     ``--params-file`` rcl cannot read, a bad override or model (StartupError from the
-    node), another node of the same name found within ``DUPLICATE_WINDOW_S`` of the start.
-    A params file with no section for the node, an unknown override: a warning.
+    node), another node of the same name found before the first spin or within
+    ``DUPLICATE_WINDOW_S`` of the start (``DuplicateWatch``). A params file with no section
+    for the node, an unknown override, a namesake arriving later: a warning.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -158,7 +209,6 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
 
     from .. import signals
     from ..model.errors import ModelError
-    from .params import StartupError
 
     signals.install()                # (a console script installed it before its imports)
     stop = signals.STOP
@@ -187,18 +237,12 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
                 executor = None
         if executor is None:
             executor = SingleThreadedExecutor()
+        watch = DuplicateWatch(node, time.monotonic())
+        watch.before_spin(stop)
         executor.add_node(node)
-        started = time.monotonic()
-        next_look = started + 0.5
         while rclpy.ok() and not stop:
             executor.spin_once(timeout_sec=0.05)
-            now = time.monotonic()
-            if next_look is not None and now >= next_look:
-                if duplicates_of(node) > 0:
-                    raise StartupError(f'another node named {node.get_fully_qualified_name()} '
-                                       'runs in this ROS domain; give this one another name '
-                                       '(-r __node:=NAME) or namespace (-r __ns:=/NS)')
-                next_look = now + 0.5 if now - started < DUPLICATE_WINDOW_S else None
+            watch.look(time.monotonic())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ModelError as exc:        # StartupError, ConfigError: a bad start, in one line

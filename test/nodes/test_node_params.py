@@ -152,6 +152,37 @@ def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, t
 
 
 @pytest.mark.ros
+def test_a_running_node_warns_when_a_namesake_joins(rclpy_context, ros_env, tmp_path):
+    # one that stays (ours refuse to start beside a running one; another's may not)
+    from rclpy.node import Node
+    probe = Node('namesake_probe', context=rclpy_context)
+    log = tmp_path / 'first.log'
+    with open(log, 'w') as out:
+        first = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+                                 env=ros_env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
+    namesake = None
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and ('driver_node', '/') not in \
+                probe.get_node_names_and_namespaces():
+            time.sleep(0.05)                          # (polling the graph, with a deadline)
+        time.sleep(3.5)       # (past the first one's DUPLICATE_WINDOW_S: it is the older)
+        namesake = Node('driver_node', context=rclpy_context)
+        deadline = time.monotonic() + 15.0
+        while time.monotonic() < deadline and 'joined this ROS domain' not in log.read_text():
+            time.sleep(0.05)
+        assert first.poll() is None, log.read_text()[-2000:]      # the older one runs on
+    finally:
+        first.send_signal(2)
+        first.wait(timeout=30)
+        if namesake is not None:
+            namesake.destroy_node()
+        probe.destroy_node()
+    assert 'another node named /driver_node joined this ROS domain' in log.read_text()
+    assert first.returncode == 0
+
+
+@pytest.mark.ros
 def test_params_files_are_judged_by_rcl(tmp_path, ros_env):
     from ipmc_motor_ros.ros.runtime import params_file_problems
 
