@@ -137,14 +137,20 @@ class OpenLoopPhase:
         self.t_eff += step
         return self.t_eff
 
-    def align(self, angle_rad: float) -> None:
+    def align(self, angle_rad: float, direction: int = 1) -> None:
         """Put the waveform at the stage boundary of ``angle_rad`` (the rotor's angle).
 
         For a switch into the open loop: the waveform continues from where the rotor is
         (the stage it is in, from its start), not from where the open loop left off
         before, and the clock restarts at the next :meth:`advance` (no jump).
+        ``direction`` is the open loop's phase order. The tilted strips turn the rotor
+        forward in either order, but the reversed order loses its first stage: there the
+        waveform runs one stage ahead of the rotor (the voltages repeat every two stages,
+        so ahead or behind is the same).
         """
         stages = math.floor(angle_rad / self.stage_angle_rad + ALIGN_EPS)
+        if direction == -1:
+            stages += 1
         self.t_eff = stages * 0.5 * self.period_s
         self._last = None
         if self.stop_at is not None and self.rate == 0.0:
@@ -471,7 +477,7 @@ class MotorDrive:
                 and self.encoder is not None):
             # the open loop's waveform stood still meanwhile while the rotor went on:
             # continue it from the rotor's stage, not from where it was left
-            self._phase.align(self.encoder[0])
+            self._phase.align(self.encoder[0], self._build_open().direction)
         new_motor = config is not None and config is not self.config
         if new_motor:
             self.config = config

@@ -179,16 +179,18 @@ def test_the_open_loop_phase_aligns_to_a_stage_boundary(cfg):
     assert ph.advance(101.0) == pytest.approx(2 * 6.25 + 1.0)
     ph.align(2.97 * stage)                 # just short of a boundary: that boundary
     assert ph.t_eff == 3 * 6.25
+    ph.align(2.6 * stage, direction=-1)    # the reversed order: one stage ahead
+    assert ph.t_eff == 3 * 6.25
 
 
-def progress_after_switch(cfg, t_closed, t_open, seconds=40.0):
+def progress_after_switch(cfg, t_closed, t_open, seconds=40.0, direction=1):
     """Open loop, closed loop from ``t_closed``, open loop again from ``t_open``.
 
     Return the rotation in the ``seconds`` after the switch back and the longest rest.
     """
     from ipmc_motor_ros.model.motor import MotorSimulator
     sim = MotorSimulator(cfg)
-    s = settings(cfg, encoder_timeout_s=0.0)
+    s = settings(cfg, encoder_timeout_s=0.0, direction=direction)
     d = dr.MotorDrive(cfg, s)
     enc = dr.Encoder(4096, velocity_filter_s=0.05)
     angles = []
@@ -212,12 +214,16 @@ def progress_after_switch(cfg, t_closed, t_open, seconds=40.0):
     return a[-1] - a[0], 0.01 * max(longest, rest)
 
 
+@pytest.mark.parametrize('direction', [1, -1])
 @pytest.mark.parametrize('t_closed, t_open', [(8.0, 23.0), (3.0, 30.0)])
-def test_back_from_the_closed_loop_the_open_loop_steps_on(cfg, t_closed, t_open):
+def test_back_from_the_closed_loop_the_open_loop_steps_on(cfg, t_closed, t_open, direction):
     # without the alignment these two switches made 430 and 387 deg in 40 s, one resting
     # 8.9 s: the waveform went on from where the open loop had left it. Aligned, every
     # switch measured made 510-568 deg (the open loop's own pace: 6.4 stages, 576 deg)
-    # and rested at most 3.7 s, as the open loop does between its stages
-    turned, rest = progress_after_switch(cfg, t_closed, t_open)
+    # and rested at most 3.7 s, as the open loop does between its stages. In the reversed
+    # phase order (the rotor still turns forward, one stage lost) the waveform is one stage
+    # ahead: aligned as the forward order, these switches rested 8.1 and 7.9 s and made
+    # 461 and 480 deg; aligned one stage ahead, 508-570 deg and at most 3.7 s (six tried)
+    turned, rest = progress_after_switch(cfg, t_closed, t_open, direction=direction)
     assert math.degrees(turned) > 0.85 * 576.0, math.degrees(turned)
     assert rest < 4.5, rest
