@@ -31,7 +31,7 @@ from . import signals
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
-from .model.limits import LOAD_TORQUE_RANGE_NM, TIME_STEP_RANGE_S, VOLTAGE_LIMIT_RANGE_V
+from .model.limits import LOAD_TORQUE_RANGE_NM, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
@@ -62,7 +62,7 @@ SPECS: tuple[ParamSpec, ...] = (
               'a change at run time reloads the model (back to the initial state)'),
     ParamSpec('physics_rate', 'double', 'physics step rate (simulated time); the model\'s '
               'time step range sets its range', 'Hz',
-              1.0 / TIME_STEP_RANGE_S[1], 1.0 / TIME_STEP_RANGE_S[0],
+              *lim.PHYSICS_RATE_RANGE_HZ,
               model_default='physics_rate_hz'),
     ParamSpec('publish_rate', 'double', 'state publish rate (simulated time); physics_rate '
               'must be an integer multiple of it', 'Hz', 1.0, 1000.0),
@@ -564,6 +564,9 @@ class SimNode(RefusalCounting, Node):
             'publish_rate_hz': ticks_hz,
             'real_time_factor_target': target,
             'real_time_factor_achieved': rtf,
+            # (judged only where a diagnostics second holds a few ticks: at 1e-6 a tick
+            # comes every few hours, and its absence from one second says nothing)
+            'real_time_factor_measurable': target * 1.0 / self._tick_s >= 5.0,
             'late_ticks': self._pacer.late_ticks,
             'overruns': self._pacer.overruns,
             'paused': self._paused,

@@ -9,6 +9,10 @@ simulators' argument checks and the ROS parameter ranges derive from these.
 #: step, well inside that margin, and the Heun step's error (2e-7 of the peak at 1 ms,
 #: growing as h^2) stays below 1e-4. Below 10 us nothing is gained.
 TIME_STEP_RANGE_S = (1.0e-5, 1.0e-2)
+#: Physics step rate (Hz): the time step range inverted (rounded: 1 / 1e-5 is not 100000.0
+#: in floating point, and a rate of 100000 Hz must be accepted).
+PHYSICS_RATE_RANGE_HZ = (round(1.0 / TIME_STEP_RANGE_S[1], 6),
+                         round(1.0 / TIME_STEP_RANGE_S[0], 6))
 #: Teeth on a motor's rotor (at least one to push).
 N_TEETH_RANGE = (1, 64)
 

@@ -18,7 +18,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     """Return ``(level, message)`` for sim_node's diagnostics ``values``.
 
     WARN: the watchdog timed out or no command came yet; the applied voltages are
-    saturated; the real-time factor is below 90 % of a positive target (not while paused);
+    saturated; the real-time factor is below 90 % of a positive target (not while paused,
+    nor at a factor so small that a second of wall time holds fewer than 5 ticks);
     a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
     another node publishing /clock beside this one; the load torque turning the rotor its
     way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive).
@@ -38,7 +39,7 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
         warn('voltage saturated')
     target, rtf = values['real_time_factor_target'], values['real_time_factor_achieved']
     if (not values['paused'] and not values.get('physics_stopped') and target > 0
-            and rtf < 0.9 * target):
+            and values.get('real_time_factor_measurable', True) and rtf < 0.9 * target):
         warn(f'real-time factor {rtf:.3g} < {target:g}')
     if values.get('physics_stopped'):     # first: the news that matters
         level = ERROR

@@ -344,6 +344,18 @@ def test_wait_for_subscribers_holds_t0_until_a_recorder_subscribes(rclpy_context
         probe.destroy_node()
 
 
+def test_the_physics_rate_range_ends_are_accepted(harness):
+    h = harness
+    rng = h.sim.describe_parameter('physics_rate').floating_point_range[0]
+    assert (rng.from_value, rng.to_value) == (100.0, 100000.0)
+    for rate in (100000.0, 100.0):
+        res = h.sim.set_parameters([Parameter('physics_rate', value=rate)])[0]
+        assert res.successful, res.reason
+        n = len(h.got['joint_states'])
+        h.until(lambda n=n: len(h.got['joint_states']) > n + 3, 10.0, f'ticks at {rate} Hz')
+    assert h.sim.substeps == 1
+
+
 def test_the_load_torque_range_is_the_models_blocking_torque(harness):
     from ipmc_motor_ros.model.scales import load_torque_limit_nm
     h = harness

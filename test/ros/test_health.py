@@ -38,6 +38,14 @@ def test_each_warning(changes, words):
     assert level == conv.DIAG_WARN and words in message
 
 
+def test_a_factor_too_small_to_measure_in_a_second_is_not_judged():
+    assert health(real_time_factor_target=1e-300, real_time_factor_achieved=0.0,
+                  real_time_factor_measurable=False) == (conv.DIAG_OK, 'ok')
+    level, _ = health(real_time_factor_target=0.5, real_time_factor_achieved=0.1,
+                      real_time_factor_measurable=True)
+    assert level == conv.DIAG_WARN
+
+
 def test_errors_and_what_is_not_a_problem():
     assert health(simulation_errors=3) == (conv.DIAG_ERROR, '3 simulation errors')
     assert health(physics_stopped='rotor speed 1e9 rad/s is beyond 15 rad/s') == (
