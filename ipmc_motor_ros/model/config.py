@@ -166,6 +166,7 @@ def require_int(
 
 def reject_unknown(data: Mapping[str, Any], allowed: set[str], where: str) -> None:
     """Raise ConfigError if ``data`` has keys outside ``allowed`` (catches typos)."""
-    unknown = sorted(set(data) - allowed)
+    unknown = sorted(set(data) - allowed, key=repr)      # (keys of any type: YAML's)
     if unknown:
-        raise ConfigError(f'{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}')
+        raise ConfigError(f'{where}: unknown key(s) {excerpt(unknown, 120)}; allowed: '
+                          f'{sorted(allowed)}')

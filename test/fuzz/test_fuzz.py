@@ -203,3 +203,70 @@ def test_a_damaged_bag_reads_recovers_or_says_why(small_bag, tmp_path_factory, f
         with BagReader(work / 'fixed') as reader:         # what recover wrote reads
             assert sum(1 for _ in reader.messages()) == report.messages
     assert not list(bag.glob('.recover-*'))
+
+
+def _leaves(node, path=()):
+    """Yield the key paths of every value in a parsed YAML mapping (its leaves and lists)."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield path + (k,)
+            yield from _leaves(v, path + (k,))
+    elif isinstance(node, list):
+        for i in range(len(node)):
+            yield path + (i,)
+
+
+@pytest.fixture(scope='module')
+def model_dir(tmp_path_factory):
+    import shutil
+
+    from ipmc_motor_ros.model.config import config_dir
+    d = tmp_path_factory.mktemp('models')
+    for f in (config_dir() / 'models').glob('*.yaml'):
+        shutil.copy(f, d / f.name)
+    return d
+
+
+@pytest.mark.parametrize('name', ['paper_stepping', 'actuator', 'mechanics'])
+def test_a_model_file_with_any_value_changed_loads_or_names_the_problem(model_dir, name):
+    import copy
+
+    import yaml
+
+    from ipmc_motor_ros.model.errors import ConfigError
+    from ipmc_motor_ros.model.motor import load_motor_config
+    base = yaml.safe_load((model_dir / f'{name}.yaml').read_text())
+    paths = sorted(set(_leaves(base)), key=str)
+
+    keys = st.text(max_size=8) | st.integers(-3, 3) | st.booleans() | st.none()
+    mappings = st.dictionaries(keys, values, max_size=12)
+
+    @settings(max_examples=max(10, EXAMPLES // 3), deadline=None,
+              suppress_health_check=[HealthCheck.too_slow])
+    @given(path=st.sampled_from(paths),
+           value=values | floats | st.integers(-10, 10) | mappings, drop=st.booleans())
+    def check(path, value, drop):
+        data = copy.deepcopy(base)
+        node = data
+        for k in path[:-1]:
+            node = node[k]
+        if drop and isinstance(node, dict):
+            del node[path[-1]]
+        else:
+            node[path[-1]] = value
+        target = model_dir / f'fuzz_{name}.yaml'
+        target.write_text(yaml.safe_dump(data))
+        motor = model_dir / 'fuzz_motor.yaml'
+        if name == 'paper_stepping':
+            motor = target
+        else:                                # the motor file that refers to it
+            m = yaml.safe_load((model_dir / 'paper_stepping.yaml').read_text())
+            m[name]['config'] = target.name
+            motor.write_text(yaml.safe_dump(m))
+        try:
+            cfg = load_motor_config(str(motor))
+        except ConfigError as exc:      # (the longest: an excerpt and the allowed keys)
+            assert 0 < len(str(exc)) <= 800, str(exc)[:300]
+            return
+        assert cfg.n_actuators >= 1 and math.isfinite(cfg.time_step_s)
+    check()
