@@ -2,8 +2,8 @@
 
 Usage: ``python benchmarks/fuzz_wide.py [--examples N]`` (default 20,000 per property; the
 suite runs 300; the model-file properties take a third of N, the running-node parameter
-sets of test_fuzz_nodes.py a fifth). Prints each property's outcome and the time taken; exits 1 on a failure
-(hypothesis prints the smallest failing example).
+sets of test_fuzz_nodes.py a fifth). Prints each property's outcome and the time taken;
+exits 1 on a failure (hypothesis prints the smallest failing example).
 """
 
 from __future__ import annotations
