@@ -4,7 +4,8 @@ Domain ids: each test that asks for ``ros_env`` gets the next id of the pool
 ``IPMC_TEST_DOMAIN_BASE`` .. ``IPMC_TEST_DOMAIN_BASE + IPMC_TEST_DOMAIN_SPAN - 1``
 (default: the run's ``ROS_DOMAIN_ID``, or 0, and a span of 1), so that concurrent runs
 stay apart when each is given its own base, and tests in one run use distinct domains
-when a span is given. Discovery is always localhost-only.
+when a span is given. Under pytest-xdist each worker's pool follows the previous one's
+(worker k: base + k * span). Discovery is always localhost-only.
 """
 
 from __future__ import annotations
@@ -36,6 +37,13 @@ def pytest_collection_modifyitems(config, items):
 
 _BASE = int(os.environ.get('IPMC_TEST_DOMAIN_BASE', os.environ.get('ROS_DOMAIN_ID', '0')))
 _SPAN = max(1, int(os.environ.get('IPMC_TEST_DOMAIN_SPAN', '1')))
+# pytest-xdist: each worker (gw0, gw1, ...) a pool of its own, the next one up, so that
+# one worker's nodes (of the same names) never meet another's; the environment too, for
+# every helper that reads ROS_DOMAIN_ID itself. (Fast DDS domains go up to 232.)
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _WORKER.startswith('gw') and _WORKER[2:].isdigit():
+    _BASE = (_BASE + int(_WORKER[2:]) * _SPAN) % 233
+    os.environ['ROS_DOMAIN_ID'] = str(_BASE)
 _NEXT = itertools.count()
 
 
