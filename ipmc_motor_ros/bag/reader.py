@@ -29,7 +29,7 @@ except ImportError:  # pragma: no cover
 
 # Everything the mcap library can raise on a damaged file.
 READ_ERRORS = (McapError, struct.error, ValueError, EOFError, KeyError, IndexError,
-               UnicodeDecodeError, ZstdError, MemoryError, TypeError)
+               UnicodeDecodeError, ZstdError, MemoryError, TypeError, OverflowError)
 
 _INDEX = re.compile(r'_(\d+)\.mcap$')
 
@@ -124,7 +124,8 @@ class _McapFile:
             raise
         except READ_ERRORS + (OSError,) as exc:   # (OSError: an offset past any file)
             self.stream.close()
-            raise BagReadError(f'{path}: not a valid MCAP file ({_why(exc)})') from None
+            raise BagReadError(f'{path}: not a valid MCAP file ({_why(exc)}); try: ipmc-motor '
+                               'bag recover BAG') from None
 
     def _open(self) -> None:
         if self.path.stat().st_size == 0:
@@ -147,6 +148,13 @@ class _McapFile:
         if summary is None:
             raise BagReadError(f'{self.path}: MCAP file has no summary (writer killed?); '
                                'try: ipmc-motor bag recover BAG')
+        size = self.path.stat().st_size
+        for ci in summary.chunk_indexes:   # (mcap seeks them as they are: check first)
+            if not 0 < ci.chunk_start_offset < size or \
+                    ci.chunk_start_offset + ci.chunk_length > size:
+                raise BagReadError(f'{self.path}: the summary\'s chunk index points past the '
+                                   f'file (a chunk at byte {ci.chunk_start_offset} of {size})'
+                                   '; try: ipmc-motor bag recover BAG')
         self.summary = summary
         self.schemas: dict[int, Schema] = dict(summary.schemas)
         self.channels: dict[int, Channel] = dict(summary.channels)

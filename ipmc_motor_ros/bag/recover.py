@@ -105,8 +105,48 @@ def _summary(path: Path) -> _Summary | None:
                     sorted(ci.chunk_start_offset for ci in summary.chunk_indexes))
 
 
+#: The footer record and the closing magic: the last bytes of a finished MCAP file.
+_FOOTER_BYTES = 9 + 20 + 8
+
+
+def _summary_records(path: Path, size: int) -> tuple[dict[int, Schema], dict[int, Channel]]:
+    """Return the schemas and channels of the summary the footer points to ({} if none).
+
+    Read without the file's start (its magic or header may be what is damaged): the
+    footer's ``summary_start``, then the summary section's records up to the footer.
+    """
+    import io
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    if size < 8 + _FOOTER_BYTES:
+        return schemas, channels
+    with path.open('rb') as stream:
+        stream.seek(size - _FOOTER_BYTES)
+        tail = stream.read(_FOOTER_BYTES)
+        if tail[0] != 0x02 or tail[-8:] != b'\x89MCAP0\r\n':
+            return schemas, channels
+        start = struct.unpack_from('<Q', tail, 9)[0]
+        end = size - _FOOTER_BYTES
+        if not 8 <= start < end or end - start > RECORD_LIMIT:
+            return schemas, channels
+        stream.seek(start)
+        section = stream.read(end - start)
+    try:
+        for record in StreamReader(io.BytesIO(section), skip_magic=True,
+                                   record_size_limit=RECORD_LIMIT).records:
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                channels[record.id] = record
+    except READ_ERRORS:
+        pass                         # what was read before the damage is kept
+    return schemas, channels
+
+
 def _chunk_at(stream: object, offset: int, size: int) -> Chunk | None:
     """Return the chunk record at ``offset``, or None if there is none that can be one."""
+    if not 0 <= offset < size - 9:
+        return None
     stream.seek(offset)                                    # type: ignore[attr-defined]
     head = stream.read(9)                                  # type: ignore[attr-defined]
     if len(head) < 9 or head[0] != _CHUNK_OPCODE:
@@ -251,8 +291,12 @@ class _Salvage:
             # summary (they stand in for those of a damaged chunk)
             self.schemas.update(summary.schemas)
             self.channels.update(summary.channels)
+            offsets = summary.chunk_offsets
+            if any(not 0 < o < size for o in offsets):
+                report.reason = 'the chunk index points past the file: chunks found by a scan'
+                offsets = _scan_chunks(path)
             with path.open('rb') as stream:
-                for offset in summary.chunk_offsets:
+                for offset in offsets:
                     self._chunk(_chunk_at(stream, offset, size), report)
             return report
         try:
@@ -260,8 +304,12 @@ class _Salvage:
         except BagReadError:
             if not self._header_damaged(path):
                 raise
-        # a damaged header and no summary: every chunk whose CRC checks, found by a scan
+        # a damaged header and no summary: every chunk whose CRC checks, found by a scan;
+        # the summary's schemas and channels, if its footer still leads to them
         report = FileReport(path, 'recovered', reason='damaged header: chunks found by a scan')
+        schemas, channels = _summary_records(path, size)
+        self.schemas.update(schemas)
+        self.channels.update(channels)
         offsets = _scan_chunks(path)
         if not offsets:
             raise BagReadError(f'{path}: not a readable MCAP file (no intact chunk found)')
@@ -353,18 +401,29 @@ def recover_bag(path: Path | str, out: Path | str | None = None) -> RecoveryRepo
 
     if out is not None:
         out = Path(out)
+        created = not out.exists()
         writer = BagWriter(out, chunk_size=1 << 20)
         report = RecoveryReport(out)
         salvage = _Salvage(writer)
         try:
-            for file in files:
-                intact = _is_intact(file)[0]
-                file_report = salvage.run(file)
-                if intact and not (file_report.bad_chunks or file_report.lost_bytes):
-                    file_report.status = 'copied'
-                report.files.append(file_report)
-        finally:
-            writer.close()
+            try:
+                for file in files:
+                    intact = _is_intact(file)[0]
+                    file_report = salvage.run(file)
+                    if intact and not (file_report.bad_chunks or file_report.lost_bytes):
+                        file_report.status = 'copied'
+                    report.files.append(file_report)
+            finally:
+                result = writer.close()
+            if result.errors:
+                raise BagWriteError(f'cannot write the recovered bag {out}: {result.errors[0]}')
+        except (BagError, OSError) as exc:   # (a full disk: no half-written bag left)
+            if created:
+                shutil.rmtree(out, ignore_errors=True)
+            if isinstance(exc, OSError):
+                raise BagWriteError(f'cannot write the recovered bag {out}: '
+                                    f'{exc.strerror or exc}') from None
+            raise
         report.metadata_written = True
         return report
 

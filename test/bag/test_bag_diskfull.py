@@ -53,3 +53,24 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeyp
     assert report.messages == len(got) > 0
     assert got == list(range(len(got)))
     assert 0 < len(got) <= written
+
+
+def test_recover_out_onto_a_full_disk_leaves_no_output(tmp_path, monkeypatch):
+    from bag_helpers import write_positions
+    bag = tmp_path / 'bag'
+    write_positions(bag, 3000)
+    budget = {'bytes': 20_000}
+    real_write = os.write
+
+    def limited_write(fd, data):
+        if budget['bytes'] <= 0:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        n = real_write(fd, bytes(data[:budget['bytes']]))
+        budget['bytes'] -= n
+        return n
+
+    monkeypatch.setattr(writer_mod.os, 'write', limited_write)
+    with pytest.raises(BagWriteError) as info:
+        recover_bag(bag, out=tmp_path / 'out')
+    assert 'cannot write the recovered bag' in str(info.value) or 'disk full' in str(info.value)
+    assert not (tmp_path / 'out').exists()          # no half-written bag, no empty file

@@ -149,3 +149,72 @@ def test_the_chunk_scan_of_a_huge_file_reads_it_through_a_window(tmp_path):
     assert _scan_chunks(path) == []
     grew_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
     assert grew_kib < 200_000, grew_kib
+
+
+def _chunk_index_offsets(path):
+    """Return the byte positions of each chunk index record's chunk_start_offset field."""
+    import struct
+    data = path.read_bytes()
+    summary_start = struct.unpack_from('<Q', data, len(data) - 37 + 9)[0]
+    p, out = summary_start, []
+    while p < len(data) - 37:
+        op, length = data[p], struct.unpack_from('<Q', data, p + 1)[0]
+        if op == 0x08:                          # ChunkIndex: start, end, chunk_start_offset
+            out.append(p + 9 + 16)
+        p += 9 + length
+    return out
+
+
+def test_an_absurd_chunk_offset_in_the_summary_is_one_line_and_recovers(tmp_path):
+    import struct
+    bag = tmp_path / 'bag'
+    write_positions(bag, 1000)
+    path = bag / 'bag_0.mcap'
+    data = bytearray(path.read_bytes())
+    field = _chunk_index_offsets(path)[1]
+    struct.pack_into('<Q', data, field, 2**62)
+    path.write_bytes(bytes(data))
+    for command in (['bag', 'info', str(bag)], ['plot', str(bag), '--out', str(tmp_path)],
+                    ['replay', str(bag)]):
+        proc = cli(*command)
+        assert proc.returncode == 2, (command, proc.stderr[-1500:])
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and 'chunk index points past the file' in lines[0], proc.stderr
+    proc = cli('bag', 'recover', str(bag))
+    assert proc.returncode == 0 and 'chunks found by a scan' in proc.stdout, proc.stderr
+    proc = cli('bag', 'info', str(bag))
+    assert proc.returncode == 0 and 'Messages:   1000' in proc.stdout, proc.stderr
+
+
+@pytest.mark.parametrize('damage', ['byte 0', 'byte 3', 'bytes 0-8', 'a false chunk'])
+def test_a_damaged_magic_keeps_every_chunk(tmp_path, damage):
+    # a damaged start sends recover to a scan for chunk opcodes: a stray one whose fields
+    # are garbage (a records length beyond any index) is skipped, never an OverflowError
+    import struct
+    bag = tmp_path / 'bag'
+    write_positions(bag, 1000)
+    path = bag / 'bag_0.mcap'
+    data = bytearray(path.read_bytes())
+    if damage == 'byte 0':
+        data[0] ^= 0xFF
+    elif damage == 'byte 3':
+        data[3] ^= 0xFF
+    elif damage == 'bytes 0-8':
+        data[0:9] = bytes(x ^ 0xFF for x in data[0:9])
+    else:                                   # a chunk opcode at byte 8, absurd inside
+        data[0] ^= 0xFF
+        fake = b'\x06' + struct.pack('<Q', 60) + struct.pack('<QQQI', 0, 0, 0, 0) \
+            + struct.pack('<I', 0) + struct.pack('<Q', 2**63 + 5)
+        data[8:8 + len(fake)] = fake
+    path.write_bytes(bytes(data))
+    proc = cli('bag', 'info', str(bag))
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    proc = cli('bag', 'recover', str(bag), '--out', str(tmp_path / 'fixed'))
+    assert proc.returncode == 0, proc.stderr
+    proc = cli('bag', 'info', str(tmp_path / 'fixed'))
+    assert proc.returncode == 0, proc.stderr
+    got = int(proc.stdout.split('Messages:')[1].split()[0])
+    if damage == 'a false chunk':   # it overwrote the first chunk (schemas and channels
+        assert 900 < got < 1000     # in it): the rest, by the summary's copies
+    else:
+        assert got == 1000, proc.stdout

@@ -1,0 +1,520 @@
+"""Fit the actuator's parameters to measured voltage, current and curvature (no ROS).
+
+The paper identified Y1-Y3, the resistances and the curvature lag Tm from measured
+currents and curvatures of real strips; :func:`identify` does the same for a user's own
+strips. One or more :class:`Measurement` (time, applied voltage, current and, where
+measured, curvature or tip deflection) are fitted together by weighted least squares
+(``scipy.optimize.least_squares``, bounded, from the start values of Table 1 or a given
+actuator YAML), each channel weighted by its own noise level estimated from the data.
+
+What can be fitted, and what cannot be told apart (``STRUCTURAL``, always held):
+
+* ``resistance_ohm``: Ra + Rc. Only the sum enters eqs (1) and (6); the fitted sum is
+  split between Ra and Rc as in the start values.
+* ``leakage_y1/y2/y3``: the leakage Y(V) of eq (2), seen in the steady current.
+* ``anion_concentration_mol_per_m3`` (C-) and ``dielectric_permittivity_f_per_m``
+  (kappa_e): the double layer's charge, seen in the current's transient. C1(V) depends on
+  them almost only through their product (kappa_e appears alone only in the moment's
+  ``-V`` term, a few 1e-4 of it), so the data identify the product and
+  :func:`identify` holds one of them, saying so.
+* ``youngs_modulus_pa`` (Ye) and ``mechanical_time_constant_s`` (Tm): the curvature's
+  gain and lag (eq 5). The gain is ``alpha0 / Ye`` only, so alpha0 is held.
+
+Free parameters the data cannot identify (a 95 % interval wider than a factor of
+``MAX_CI_FACTOR``, or a correlation beyond ``MAX_CORRELATION`` with another) are held at
+their start values one at a time and the fit repeated; the result says which and why.
+The confidence intervals come from the Jacobian at the optimum (the covariance
+``s^2 (J^T J)^-1`` of the fitted log values), with the weighted residual variance s^2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from .actuator import ActuatorParams, ActuatorSimulator
+from .errors import ConfigError, ModelError, excerpt
+from .fem import StripGeometry
+
+
+class DataError(ModelError, ValueError):
+    """Measured data that cannot be fitted (missing columns, NaN, time not increasing)."""
+
+
+#: The parameters :func:`identify` can fit, in the order they are reported.
+PARAMETERS = ('resistance_ohm', 'leakage_y1_a_per_v', 'leakage_y2_a_per_v2',
+              'leakage_y3_a_per_v3', 'anion_concentration_mol_per_m3',
+              'dielectric_permittivity_f_per_m', 'youngs_modulus_pa',
+              'mechanical_time_constant_s')
+#: Those that need a curvature or tip-deflection channel.
+MECHANICAL = ('youngs_modulus_pa', 'mechanical_time_constant_s')
+#: Units for the report.
+UNITS = {'resistance_ohm': 'ohm', 'leakage_y1_a_per_v': 'A/V', 'leakage_y2_a_per_v2': 'A/V^2',
+         'leakage_y3_a_per_v3': 'A/V^3', 'anion_concentration_mol_per_m3': 'mol/m^3',
+         'dielectric_permittivity_f_per_m': 'F/m', 'youngs_modulus_pa': 'Pa',
+         'mechanical_time_constant_s': 's'}
+#: Held always, with the reason.
+STRUCTURAL = {
+    'electrode_resistance_ohm, diffusion_resistance_ohm':
+        'only their sum Ra + Rc enters eqs (1) and (6): the sum is fitted '
+        '(resistance_ohm), split as in the start values',
+    'coupling_constant_j_per_c':
+        'the curvature scales with alpha0 / Ye only: Ye is fitted, alpha0 held',
+    'adsorption_charge_c_per_m2, adsorption_constant_m3_per_mol, '
+    'proton_concentration_mol_per_m3':
+        'the adsorption capacitance Ca is about 0.2 uF against C1\'s 43 mF: no measurable '
+        'effect on current or curvature',
+    'faraday_c_per_mol, gas_constant_j_per_mol_k, temperature_k':
+        'physical constants and the rig\'s temperature, not properties of the strip',
+}
+#: When two free parameters cannot be told apart, the first of the pair in this order is
+#: held (kappa_e before C-: the data see their product).
+HOLD_FIRST = ('dielectric_permittivity_f_per_m', 'leakage_y3_a_per_v3', 'leakage_y2_a_per_v2',
+              'anion_concentration_mol_per_m3', 'youngs_modulus_pa', 'leakage_y1_a_per_v',
+              'mechanical_time_constant_s', 'resistance_ohm')
+#: A free parameter whose 95 % interval spans more than this factor either way is not
+#: identified by the data.
+MAX_CI_FACTOR = 2.0
+#: Two free parameters correlated beyond this are not told apart by the data.
+MAX_CORRELATION = 0.995
+#: A fitted log value may move this far from its start (a factor of e^7 ~ 1100).
+LOG_SPAN = 7.0
+#: The longest Tm fitted (s).
+MAX_TM_S = 100.0
+#: The fewest samples a measurement may have.
+MIN_SAMPLES = 50
+#: The integration step of the fit's simulations, at most (s).
+MAX_STEP_S = 1e-3
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One measured run of one strip, SI units; every array the length of ``time_s``.
+
+    ``curvature_1pm`` and ``tip_deflection_m`` are optional (None: not measured; one of
+    them is needed to fit Ye and Tm). The strip is taken to be at rest (discharged,
+    straight) one sample period before the first sample.
+    """
+
+    name: str
+    time_s: np.ndarray
+    input_voltage_v: np.ndarray
+    current_a: np.ndarray
+    curvature_1pm: np.ndarray | None = None
+    tip_deflection_m: np.ndarray | None = None
+
+    @property
+    def mechanical(self) -> str | None:
+        """Return the name of the measured mechanical channel, or None."""
+        if self.curvature_1pm is not None:
+            return 'curvature_1pm'
+        return 'tip_deflection_m' if self.tip_deflection_m is not None else None
+
+
+def measurement(name: str, columns: Mapping[str, Any]) -> Measurement:
+    """Return a checked :class:`Measurement` from named columns; DataError naming the problem.
+
+    Needs ``time_s``, ``input_voltage_v`` and ``current_a``; takes ``curvature_1pm`` and
+    ``tip_deflection_m`` when present. Refused: a missing column, fewer than
+    ``MIN_SAMPLES`` rows, a NaN or infinite value (the first row is named), a time that
+    does not increase, a voltage beyond 10 V.
+    """
+    missing = [c for c in ('time_s', 'input_voltage_v', 'current_a') if c not in columns]
+    if missing:
+        raise DataError(f'{name}: missing column(s) {missing}; has {excerpt(sorted(columns))}')
+    arrays: dict[str, np.ndarray | None] = {}
+    for key in ('time_s', 'input_voltage_v', 'current_a', 'curvature_1pm',
+                'tip_deflection_m'):
+        if key not in columns or columns[key] is None:
+            arrays[key] = None
+            continue
+        try:
+            arr = np.asarray(columns[key], dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise DataError(f'{name}: column {key} is not numbers') from None
+        arrays[key] = arr
+    n = arrays['time_s'].size
+    for key, arr in arrays.items():
+        if arr is None:
+            continue
+        if arr.size != n:
+            raise DataError(f'{name}: column {key} has {arr.size} values, time_s {n}')
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            raise DataError(f'{name}: {key} is not a finite number in row {bad[0] + 1} '
+                            f'({bad.size} such rows)')
+    if n < MIN_SAMPLES:
+        raise DataError(f'{name}: {n} samples; a fit needs at least {MIN_SAMPLES}')
+    t = arrays['time_s']
+    steps = np.diff(t)
+    if np.any(steps <= 0.0):
+        k = int(np.flatnonzero(steps <= 0.0)[0])
+        raise DataError(f'{name}: time_s does not increase at row {k + 2} '
+                        f'({t[k]:.6g} s, then {t[k + 1]:.6g} s)')
+    if np.max(np.abs(arrays['input_voltage_v'])) > 10.0:
+        raise DataError(f'{name}: input_voltage_v reaches '
+                        f'{np.max(np.abs(arrays["input_voltage_v"])):.3g} V, beyond the '
+                        'model\'s 10 V')
+    return Measurement(name, t, arrays['input_voltage_v'], arrays['current_a'],
+                       arrays['curvature_1pm'], arrays['tip_deflection_m'])
+
+
+def load_csv(path: str | Path) -> Measurement:
+    """Read a CSV in the ``ipmc-motor actuator --csv`` layout (a header row of names)."""
+    import pandas as pd
+
+    p = Path(path)
+    if not p.is_file():
+        raise DataError(f'{p}: no such file' if not p.exists() else f'{p}: not a regular file')
+    try:
+        frame = pd.read_csv(p)
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError,
+            pd.errors.EmptyDataError) as exc:
+        raise DataError(f'{p}: not a readable CSV file ({excerpt(str(exc), 120)})') from None
+    return measurement(p.name, {str(c).strip(): frame[c].to_numpy() for c in frame.columns})
+
+
+# --------------------------------------------------------------------------- the model
+def _with(start: ActuatorParams, values: Mapping[str, float]) -> ActuatorParams:
+    """Return ``start`` with the fitted ``values`` (resistance_ohm split as in ``start``)."""
+    c = start.constants
+    changes = {k: float(v) for k, v in values.items() if k != 'resistance_ohm'}
+    if 'resistance_ohm' in values:
+        r0 = c.electrode_resistance_ohm + c.diffusion_resistance_ohm
+        share = c.electrode_resistance_ohm / r0
+        changes['electrode_resistance_ohm'] = float(values['resistance_ohm']) * share
+        changes['diffusion_resistance_ohm'] = float(values['resistance_ohm']) * (1 - share)
+    return replace(start, constants=replace(c, **changes))
+
+
+def start_value(params: ActuatorParams, name: str) -> float:
+    """Return parameter ``name`` of ``params`` (``resistance_ohm``: Ra + Rc)."""
+    if name == 'resistance_ohm':
+        return params.resistance_ohm
+    return float(getattr(params.constants, name))
+
+
+def simulate(params: ActuatorParams, data: Measurement,
+             max_step_s: float = MAX_STEP_S) -> dict[str, np.ndarray]:
+    """Return the model's current, curvature and tip deflection at ``data``'s times.
+
+    The input is held over each sample interval ``(t[k-1], t[k]]`` at ``u[k]`` (the
+    ``ipmc-motor actuator`` CSV's own convention, reproduced exactly for uniform samples),
+    integrated on a uniform grid of at most ``max_step_s``; outputs are interpolated.
+    """
+    t = data.time_s
+    period = float(np.median(np.diff(t)))
+    t0 = t[0] - period                                  # at rest one period before
+    sub = max(1, int(math.ceil(period / max_step_s - 1e-9)))
+    h = period / sub
+    n = int(math.ceil((t[-1] - t0) / h - 1e-6))
+    grid = t0 + h * np.arange(1, n + 1)                  # step ends
+    idx = np.minimum(np.searchsorted(t, grid - 1e-9 * h, side='left'), t.size - 1)
+    u = data.input_voltage_v[idx]
+    tr = ActuatorSimulator(params, 1).run(u, h)
+    out = {}
+    for key in ('current_a', 'curvature_1pm', 'tip_deflection_m'):
+        out[key] = np.interp(t, grid, tr[key][:, 0])
+    return out
+
+
+def noise_level(x: np.ndarray) -> float:
+    """Return a robust estimate of the white noise on ``x`` (from its second differences).
+
+    Floored at 1 % of the channel's RMS, so that noise-free data weigh their channels by
+    their size rather than by rounding.
+    """
+    d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
+    sigma = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
+    rms = float(np.sqrt(np.mean(x * x)))
+    return max(sigma, 0.01 * rms, 1e-300)
+
+
+# --------------------------------------------------------------------------- the fit
+@dataclass(frozen=True)
+class Estimate:
+    """One fitted parameter: value, 95 % interval, start value; ``free`` or why held."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+    start: float
+    free: bool
+    reason: str = ''
+
+
+@dataclass
+class FitResult:
+    """The outcome of :func:`identify`."""
+
+    params: ActuatorParams
+    estimates: dict[str, Estimate]
+    correlation: np.ndarray          # of the free parameters, in ``free`` order
+    free: list[str]
+    held: dict[str, str]             # parameter -> why it was held
+    rms: dict[str, float]            # channel -> RMS error over all the data
+    mse_without_lag: float | None    # the mechanical channel's MSE refitted with Tm = 0
+    mse_with_lag: float | None
+    evaluations: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def lines(self) -> list[str]:
+        """Return the report: each parameter, the holds, correlations, errors."""
+        out = ['parameter                              value        95 % interval'
+               '                  start']
+        for name in PARAMETERS:
+            e = self.estimates[name]
+            if e.free:
+                ci = f'[{e.low:.4g}, {e.high:.4g}]'
+            else:
+                ci = 'held'
+            out.append(f'  {name:<36} {e.value:<12.5g} {ci:<30} {e.start:.4g} '
+                       f'{UNITS[name]}')
+        for name, why in self.held.items():
+            out.append(f'held {name}: {why}')
+        for names, why in STRUCTURAL.items():
+            out.append(f'held {names}: {why}')
+        if len(self.free) > 1:
+            out.append('correlation of the free parameters:')
+            for i, a in enumerate(self.free):
+                row = ' '.join(f'{self.correlation[i, j]:+.2f}' for j in range(len(self.free)))
+                out.append(f'  {a:<36} {row}')
+        for ch, v in self.rms.items():
+            out.append(f'rms error {ch}: {v:.4g}')
+        if self.mse_with_lag is not None and self.mse_without_lag is not None:
+            gain = 100.0 * (1.0 - self.mse_with_lag / self.mse_without_lag) \
+                if self.mse_without_lag > 0 else 0.0
+            out.append(f'mean-square error of the mechanical channel: {self.mse_with_lag:.4g} '
+                       f'with G(s) (Tm fitted), {self.mse_without_lag:.4g} without (Tm = 0, '
+                       f'refitted): G(s) lowers it by {gain:.1f} %')
+        out.extend(self.notes)
+        return out
+
+
+class _Problem:
+    """The weighted residuals of a set of measurements as a function of the free values."""
+
+    def __init__(self, start: ActuatorParams, data: Sequence[Measurement],
+                 free: Sequence[str], fixed: Mapping[str, float]) -> None:
+        self.start, self.data, self.free, self.fixed = start, list(data), list(free), fixed
+        self.sigma = []
+        for d in self.data:
+            s = {'current_a': noise_level(d.current_a)}
+            if d.mechanical:
+                s[d.mechanical] = noise_level(getattr(d, d.mechanical))
+            self.sigma.append(s)
+        self.evaluations = 0
+
+    @staticmethod
+    def is_log(name: str) -> bool:
+        return name != 'mechanical_time_constant_s'
+
+    def to_x(self, values: Mapping[str, float]) -> np.ndarray:
+        return np.array([math.log(max(values[n], 1e-300)) if self.is_log(n) else values[n]
+                         for n in self.free])
+
+    def from_x(self, x: np.ndarray) -> dict[str, float]:
+        vals = dict(self.fixed)
+        for n, xi in zip(self.free, x):
+            vals[n] = math.exp(xi) if self.is_log(n) else float(xi)
+        return vals
+
+    def params(self, x: np.ndarray) -> ActuatorParams:
+        return _with(self.start, self.from_x(x))
+
+    def residuals(self, x: np.ndarray) -> np.ndarray:
+        self.evaluations += 1
+        p = self.params(x)
+        parts = []
+        for d, sig in zip(self.data, self.sigma):
+            try:
+                sim = simulate(p, d)
+            except ModelError:
+                return np.full(self.size, 1e6)
+            for ch, s in sig.items():
+                parts.append((sim[ch] - getattr(d, ch)) / s)
+        r = np.concatenate(parts)
+        return np.where(np.isfinite(r), r, 1e6)
+
+    @property
+    def size(self) -> int:
+        return sum(d.time_s.size * len(s) for d, s in zip(self.data, self.sigma))
+
+
+def _solve(problem: _Problem, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    from scipy.optimize import least_squares
+
+    lo = np.array([x - LOG_SPAN if problem.is_log(n) else 0.0
+                   for n, x in zip(problem.free, x0)])
+    hi = np.array([x + LOG_SPAN if problem.is_log(n) else MAX_TM_S
+                   for n, x in zip(problem.free, x0)])
+    x0 = np.clip(x0, lo, hi)
+    res = least_squares(problem.residuals, x0, bounds=(lo, hi), method='trf',
+                        x_scale='jac', diff_step=1e-4, xtol=1e-10, ftol=1e-10,
+                        gtol=1e-10, max_nfev=200 * (len(x0) + 1))
+    return res.x, res.jac, float(2.0 * res.cost)
+
+
+def _uncertainty(jac: np.ndarray, sse: float, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Return (standard errors, correlation) of the fitted values from the Jacobian."""
+    n = jac.shape[1]
+    s2 = sse / max(1, m - n)
+    cov = np.linalg.pinv(jac.T @ jac) * s2
+    se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid='ignore', divide='ignore'):
+        corr = cov / np.outer(se, se)
+    corr = np.where(np.isfinite(corr), corr, 0.0)
+    np.fill_diagonal(corr, 1.0)
+    return se, corr
+
+
+def _worst(problem: _Problem, x: np.ndarray, se: np.ndarray,
+           corr: np.ndarray) -> tuple[str, str] | None:
+    """Return (parameter to hold, why), or None when every free one is identified."""
+    free = problem.free
+    pairs = [(abs(corr[i, j]), i, j) for i in range(len(free)) for j in range(i + 1, len(free))
+             if abs(corr[i, j]) > MAX_CORRELATION]
+    if pairs:
+        c, i, j = max(pairs)
+        a, b = free[i], free[j]
+        hold = a if HOLD_FIRST.index(a) < HOLD_FIRST.index(b) else b
+        other = b if hold == a else a
+        return hold, (f'not told apart from {other} by the data (correlation '
+                      f'{corr[i, j]:+.4f}): held at its start value, {other} fitted')
+    spans = []
+    for k, n in enumerate(free):
+        half = 1.96 * se[k]
+        if problem.is_log(n):
+            factor = math.exp(half)
+        else:                        # (Tm, fitted as itself: its interval against its value)
+            factor = (x[k] + half) / x[k] if x[k] > 0 else math.inf
+        if factor > MAX_CI_FACTOR:
+            spans.append((factor, n))
+    if spans:
+        factor, n = max(spans)
+        return n, (f'not identified by the data (its 95 % interval spans a factor of '
+                   f'{factor:.3g}): held at its start value')
+    return None
+
+
+def identify(data: Sequence[Measurement], start: ActuatorParams,
+             free: Iterable[str] | None = None,
+             fixed: Mapping[str, float] | None = None) -> FitResult:
+    """Fit ``start``'s parameters to ``data``; return the estimates and the report.
+
+    ``free``: the parameters to fit (default: every one of ``PARAMETERS`` the data can
+    identify); ``fixed``: parameters held at given values. A parameter in neither is held
+    at its start value. ConfigError for an unknown name, DataError for no data.
+    """
+    data = list(data)
+    if not data:
+        raise DataError('no measurements to fit')
+    fixed = dict(fixed or {})
+    for n in list(fixed) + list(free or []):
+        if n not in PARAMETERS:
+            raise ConfigError(f'unknown parameter {excerpt(n)}; fittable: {list(PARAMETERS)}')
+    candidates = [n for n in (PARAMETERS if free is None else free) if n not in fixed]
+    held: dict[str, str] = {}
+    if not any(d.mechanical for d in data):
+        for n in MECHANICAL:
+            if n in candidates:
+                candidates.remove(n)
+                held[n] = 'no curvature or tip deflection in the data: nothing shows it'
+    if free is not None:
+        for n in PARAMETERS:
+            if n not in candidates and n not in fixed and n not in held:
+                held[n] = 'held by request'
+    for n, v in fixed.items():
+        held[n] = f'fixed by request at {v:g}'
+    values = {n: start_value(start, n) for n in PARAMETERS}
+    values.update(fixed)
+    evaluations = 0
+    while True:
+        problem = _Problem(start, data, candidates,
+                           {n: values[n] for n in PARAMETERS if n not in candidates})
+        if not candidates:
+            x, jac, sse = np.zeros(0), np.zeros((problem.size, 0)), float(
+                np.sum(problem.residuals(np.zeros(0)) ** 2))
+            se, corr = np.zeros(0), np.zeros((0, 0))
+            break
+        x, jac, sse = _solve(problem, problem.to_x(values))
+        evaluations += problem.evaluations
+        se, corr = _uncertainty(jac, sse, problem.size)
+        worst = _worst(problem, x, se, corr)
+        if worst is None:
+            break
+        name, why = worst
+        held[name] = why
+        candidates.remove(name)
+        values = {**values, **problem.from_x(x)}
+        values[name] = start_value(start, name) if name not in fixed else fixed[name]
+    fitted_values = problem.from_x(x)
+    params = _with(start, fitted_values)
+    estimates = {}
+    for n in PARAMETERS:
+        v = fitted_values[n]
+        if n in candidates:
+            k = candidates.index(n)
+            half = 1.96 * se[k]
+            lo, hi = ((v * math.exp(-half), v * math.exp(half)) if problem.is_log(n)
+                      else (max(0.0, v - half), v + half))
+            estimates[n] = Estimate(n, v, lo, hi, start_value(start, n), True)
+        else:
+            estimates[n] = Estimate(n, v, v, v, start_value(start, n), False, held.get(n, ''))
+    rms = _rms(params, data)
+    mse_with = mse_without = None
+    mech = [d for d in data if d.mechanical]
+    if mech and 'mechanical_time_constant_s' in candidates:
+        mse_with = _mse_mechanical(params, mech)
+        others = [n for n in candidates if n != 'mechanical_time_constant_s']
+        nolag = _Problem(start, data, others,
+                         {**{n: fitted_values[n] for n in PARAMETERS if n not in others},
+                          'mechanical_time_constant_s': 0.0})
+        if others:
+            x2, _, _ = _solve(nolag, nolag.to_x(fitted_values))
+            evaluations += nolag.evaluations
+        else:
+            x2 = np.zeros(0)
+        mse_without = _mse_mechanical(nolag.params(x2), mech)
+    return FitResult(params, estimates, corr, list(candidates), held, rms, mse_without,
+                     mse_with, evaluations)
+
+
+def _rms(params: ActuatorParams, data: Sequence[Measurement]) -> dict[str, float]:
+    sums: dict[str, list[float]] = {}
+    for d in data:
+        sim = simulate(params, d)
+        for ch in ('current_a', d.mechanical):
+            if ch is None:
+                continue
+            err = sim[ch] - getattr(d, ch)
+            sums.setdefault(ch, []).extend(err.tolist())
+    return {ch: float(np.sqrt(np.mean(np.square(v)))) for ch, v in sums.items()}
+
+
+def _mse_mechanical(params: ActuatorParams, data: Sequence[Measurement]) -> float:
+    errs = []
+    for d in data:
+        sim = simulate(params, d)
+        errs.append(sim[d.mechanical] - getattr(d, d.mechanical))
+    return float(np.mean(np.square(np.concatenate(errs))))
+
+
+def prediction_error(params: ActuatorParams, data: Measurement) -> dict[str, float]:
+    """Return the RMS error of ``params``' prediction of ``data`` per channel (held-out)."""
+    return _rms(params, [data])
+
+
+def fitted_mapping(result: FitResult, geometry: StripGeometry) -> dict[str, Any]:
+    """Return the actuator YAML mapping of the fitted parameters (the shipped layout)."""
+    c = result.params.constants
+    constants = {k: float(getattr(c, k)) for k in c.__dataclass_fields__}
+    return {'constants': constants,
+            'samples': {1: {'length_m': geometry.length_m, 'width_m': geometry.width_m,
+                            'thickness_m': geometry.thickness_m}},
+            'default_sample': 1}
