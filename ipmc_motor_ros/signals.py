@@ -51,8 +51,10 @@ class interruptible:  # noqa: N801 (a context manager, named as one is used)
     A stop already asked for raises on entry; outside, the signals only set :data:`STOP`.
 
     Only where :func:`install` put the stop flag (a node's process, not a test's or a
-    library user's) and for long steps in pure Python (numba's compiler): never around
-    rclpy calls, where an exception raised by a handler inside the C++ aborts the process.
+    library user's) and for long steps run from Python (the model's build and numba's
+    compiler, in a constructor or in a managed node's configure on the Python
+    single-threaded executor): never in a callback the events executor's C++ thread
+    calls, where an exception raised by a handler aborts the process.
     """
 
     def __init__(self, enabled: bool = True) -> None:

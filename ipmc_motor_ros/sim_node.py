@@ -167,12 +167,33 @@ class SimNode(RefusalCounting, Node):
         """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
-        decl = declare_all(self, SPECS, self._defaults, cross_check,
-                           load_model=self._try_load, model_check=model_check)
+        t_compile = time.monotonic()
+        # the model's build and the kernels' compile (about a minute without a compiled
+        # cache for this copy of the package): said while it runs, not only after; a
+        # Ctrl-C ends it at once (Python code all through: this runs in the constructor,
+        # or in a managed node's configure on the Python single-threaded executor, where
+        # an exception leaves spin_once; never on the events executor's C++ thread)
+        notice = threading.Timer(COMPILE_NOTICE_S, lambda: self.get_logger().warn(
+            'compiling the motor kernels (no compiled cache for this copy of the package; '
+            'about a minute, once: python -m ipmc_motor_ros.model.warmup after installing '
+            'does it ahead) ...'))
+        notice.daemon = True
+        notice.start()
+        try:
+            with signals.interruptible():
+                decl = declare_all(self, SPECS, self._defaults, cross_check,
+                                   load_model=self._try_load, model_check=model_check)
+                sim = decl.model
+                sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
+        finally:
+            notice.cancel()
+        sim.reset()
+        took = time.monotonic() - t_compile
+        if took > COMPILE_NOTICE_S:
+            self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s')
         self._p = decl.values
         self._refused_params = 0
         self._errors: list[str] = []
-        sim = decl.model
         n = sim.n_actuators
         names = list(self._p['actuator_names'])
         if len(names) != n:
@@ -184,24 +205,6 @@ class SimNode(RefusalCounting, Node):
         self._names = names
         self._describe_load_range(sim.config)
         self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
-        t_compile = time.monotonic()
-        # compiled now, not at the first tick after start; a compile (no cache for this
-        # copy of the package) takes about a minute: say so while it runs, not only after
-        notice = threading.Timer(COMPILE_NOTICE_S, lambda: self.get_logger().warn(
-            'compiling the motor kernels (no compiled cache for this copy of the package; '
-            'about a minute, once: python -m ipmc_motor_ros.model.warmup after installing '
-            'does it ahead) ...'))
-        notice.daemon = True
-        notice.start()
-        try:                 # (a Ctrl-C ends the compile at once, not after it: pure Python,
-            with signals.interruptible(enabled=not self.MANAGED):   # outside any executor)
-                sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
-        finally:
-            notice.cancel()
-        sim.reset()
-        took = time.monotonic() - t_compile
-        if took > COMPILE_NOTICE_S:
-            self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s')
         self._install_model(sim)
 
         # command state (hot path reads these attributes, never get_parameter)

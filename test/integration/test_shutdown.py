@@ -131,14 +131,28 @@ def test_the_bag_tools_signalled_while_starting(node, delay_s, short_bag, ros_en
     assert_clean(finish({node: proc}, tmp_path))
 
 
-def test_a_signal_during_the_kernel_compile_ends_it_at_once(ros_env, tmp_path):
-    # an empty numba cache: the compile of a first run from a fresh install (~a minute)
+@pytest.mark.parametrize('node', ['sim_node', 'sim_lifecycle_node'])
+def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, ros_env, tmp_path):
+    # an empty numba cache: the compile of a first run from a fresh install (~a minute);
+    # the managed node compiles in its configure, asked for here
     env = dict(ros_env, NUMBA_CACHE_DIR=str(tmp_path / 'empty_cache'))
     log_path = tmp_path / 'sim_node.log'
     with open(log_path, 'w') as log:
-        proc = subprocess.Popen(console('sim_node'), stdout=log, stderr=subprocess.STDOUT,
+        proc = subprocess.Popen(console(node), stdout=log, stderr=subprocess.STDOUT,
                                 env=env, cwd=tmp_path, process_group=0)
+    ctx = client = None
     try:
+        if node == 'sim_lifecycle_node':
+            from lifecycle_msgs.msg import Transition
+            from lifecycle_msgs.srv import ChangeState
+            from rclpy.context import Context
+            ctx = Context()
+            rclpy.init(context=ctx, domain_id=int(ros_env['ROS_DOMAIN_ID']))
+            client = Node('configure_probe', context=ctx)
+            cli = client.create_client(ChangeState, '/sim_node/change_state')
+            assert cli.wait_for_service(timeout_sec=60.0), 'no change_state service'
+            cli.call_async(ChangeState.Request(
+                transition=Transition(id=Transition.TRANSITION_CONFIGURE)))
         deadline = time.monotonic() + 60.0
         while (time.monotonic() < deadline and proc.poll() is None
                and 'compiling the motor kernels' not in log_path.read_text()):
@@ -152,7 +166,11 @@ def test_a_signal_during_the_kernel_compile_ends_it_at_once(ros_env, tmp_path):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    out = {'sim_node': (proc.returncode, log_path.read_text())}
+        if client is not None:
+            client.destroy_node()
+        if ctx is not None:
+            rclpy.try_shutdown(context=ctx)
+    out = {node: (proc.returncode, log_path.read_text())}
     assert_clean(out)
     assert took < 5.0, f'the compile went on {took:.1f} s after the signal'
-    assert 'compiling the motor kernels took' not in out['sim_node'][1]
+    assert 'compiling the motor kernels took' not in out[node][1]
