@@ -558,8 +558,9 @@ class SimNode(RefusalCounting, Node):
         contact = self._sim.contact_stats
         compression = self._sim.peak_compression_n / self._sim.euler_load_n
         target = self._rtf
-        with_load = self._back_drive.update(self.sim_time_s, self._state.rotor_angle_rad,
-                                            self._p['load_torque'])
+        with_load, back_driven = self._back_drive.driven(
+            self.sim_time_s, self._state.rotor_angle_rad, self._p['load_torque'],
+            self._sim.config.stage_angle_rad)
         values = {
             'model_config': self._sim.config.name,
             'sim_time_s': self.sim_time_s,
@@ -588,7 +589,7 @@ class SimNode(RefusalCounting, Node):
             'simulation_errors': self._sim_errors,
             'load_torque_nm': self._p['load_torque'],
             'rotation_with_load_rad': with_load,
-            'back_driven': with_load >= self._sim.config.stage_angle_rad,
+            'back_driven': back_driven,
             'penetration_m': self._sim.penetration_m,
             'deepest_penetration_m': self._sim.deepest_penetration_m,
             'peak_compression_euler_ratio': compression,

@@ -102,16 +102,31 @@ class BackDrive:
         from collections import deque
         self.window_s = float(window_s)
         self._samples: deque[tuple[float, float]] = deque()
+        self._driven_at = -math.inf
 
     def reset(self) -> None:
         """Forget the history (a reset, a new model, a load change)."""
         self._samples.clear()
+        self._driven_at = -math.inf
+
+    def driven(self, t_s: float, angle_rad: float, load_torque_nm: float,
+               stage_rad: float) -> tuple[float, bool]:
+        """Add a sample; return (rotation with the load, back-driven).
+
+        Back-driven from a window's rotation of ``stage_rad`` or more until a whole window
+        has passed without one (a stick-slip rotor's slower windows do not flicker it).
+        """
+        turned = self.update(t_s, angle_rad, load_torque_nm)
+        if turned >= stage_rad:
+            self._driven_at = t_s
+        return turned, t_s - self._driven_at < self.window_s
 
     def update(self, t_s: float, angle_rad: float, load_torque_nm: float) -> float:
         """Add a sample; return the rotation with the load over the window (rad, >= 0)."""
         s = self._samples
         if s and t_s < s[-1][0]:            # the time went back: a reset
             s.clear()
+            self._driven_at = -math.inf
         s.append((float(t_s), float(angle_rad)))
         while len(s) > 2 and s[1][0] <= t_s - self.window_s:
             s.popleft()

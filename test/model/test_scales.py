@@ -98,6 +98,16 @@ def test_back_drive_is_the_rotation_the_loads_way_over_the_window():
     assert bd.update(1.0, 0.0, 1e-6) == 0.0         # time went back (a reset): forgotten
 
 
+def test_back_driven_holds_for_a_window_after_the_last_stage():
+    bd = BackDrive(window_s=10.0)
+    assert bd.driven(0.0, 0.0, 1e-6, 1.0) == (0.0, False)
+    assert bd.driven(5.0, -1.5, 1e-6, 1.0) == (1.5, True)
+    assert bd.driven(8.0, -1.5, 1e-6, 1.0) == (1.5, True)
+    turned, back = bd.driven(15.5, -1.55, 1e-6, 1.0)  # a slow window (stick-slip)
+    assert turned < 1.0 and back                      # within 10 s of the last stage
+    assert bd.driven(30.0, -1.6, 1e-6, 1.0)[1] is False
+
+
 def test_a_load_the_drive_holds_is_not_back_driving_and_a_larger_one_is(config):
     """Run the paper's open-loop drive 3 periods under a small and a large load.
 
