@@ -119,42 +119,97 @@ def one_line(text: str, limit: int = 400) -> str:
 
 
 #: How long after its start a node looks for another node of its own name: found in that
-#: time it is the newcomer and does not start (an older one only warns).
+#: time, the younger of the two does not start (an older one only warns).
 DUPLICATE_WINDOW_S = 3.0
 #: Before its first spin (no timer has run, nothing is published) a node waits this long
 #: for the graph (localhost discovery takes about 0.1 s here) and looks for a namesake.
 DISCOVERY_WAIT_S = 0.3
+#: How long a namesake may be seen without its start mark before it counts as older (its
+#: mark, a topic, is discovered a little after its node; a node not of this package has
+#: none).
+MARK_WAIT_S = 1.0
 #: How often a node looks within the window (s), and after it for its whole life.
 DUPLICATE_LOOK_S = (0.25, 2.0)
+#: The start marks: a hidden topic per node, ``/_ipmc_started/t<start ns>_p<pid>``.
+MARK_PREFIX = '/_ipmc_started/'
 
 
 class DuplicateWatch:
     """Watch the graph for another node of ``node``'s fully qualified name.
 
-    Found before the spin or within ``DUPLICATE_WINDOW_S`` of the start, this node is the
-    newcomer: StartupError (it stops). Later, another one arrived: a warning (once while it
-    stays), since both now share every topic, service and ``set_parameters`` call.
+    Each node of this package marks its start in the graph (a hidden topic named after
+    its start time and process id, ``MARK_PREFIX``), so that of two namesakes the younger
+    knows it is: found before the spin or within ``DUPLICATE_WINDOW_S`` of its start,
+    a namesake with an older mark, or without one for ``MARK_WAIT_S`` (not ours), stops
+    this node (StartupError); two started at the same moment keep the older. Later, a
+    namesake that arrives and stays is a warning (once while it stays), since both then
+    share every topic, service and ``set_parameters`` call.
     """
 
     def __init__(self, node: Any, started_s: float) -> None:
+        import os
+
+        from std_msgs.msg import Empty
         self.node, self.started_s = node, started_s
         self.next_s = started_s
-        self.warned = False
+        self.warned = self.seen = False
+        self.key = (time.time_ns(), os.getpid())
+        self.mark = f'{MARK_PREFIX}t{self.key[0]}_p{self.key[1]}'
+        self._mark_pub = node.create_publisher(Empty, self.mark, 1)
+        self._unmarked_since: float | None = None
 
     def refuse(self) -> None:
-        """Raise the newcomer's StartupError."""
+        """Raise the younger node's StartupError."""
         from .params import StartupError
         raise StartupError(f'another node named {self.node.get_fully_qualified_name()} runs '
                            'in this ROS domain; give this one another name (-r __node:=NAME) '
                            'or namespace (-r __ns:=/NS)')
 
+    def _marks(self) -> list[tuple[int, int]]:
+        """Return the start marks of the namesakes in the graph (not this node's)."""
+        me = (self.node.get_name(), self.node.get_namespace())
+        keys = []
+        for topic, _ in self.node.get_topic_names_and_types():
+            if not topic.startswith(MARK_PREFIX) or topic == self.mark:
+                continue
+            for info in self.node.get_publishers_info_by_topic(topic):
+                if (info.node_name, info.node_namespace) == me:
+                    try:
+                        t, pid = topic[len(MARK_PREFIX) + 1:].split('_p')
+                        keys.append((int(t), int(pid)))
+                    except ValueError:
+                        pass
+        return keys
+
+    def _younger(self, now_s: float) -> bool:
+        """Return whether a namesake in the graph is older than this node (or not ours)."""
+        others = duplicates_of(self.node)
+        if others <= 0:
+            self._unmarked_since = None
+            return False
+        marks = self._marks()
+        if any(k < self.key for k in marks):
+            return True
+        if len(marks) >= others:
+            self._unmarked_since = None
+            return False                  # every namesake is younger: they stop
+        if self._unmarked_since is None:
+            self._unmarked_since = now_s
+        return now_s - self._unmarked_since >= MARK_WAIT_S
+
     def before_spin(self, stop: Sequence[int]) -> None:
-        """Wait up to ``DISCOVERY_WAIT_S`` for the graph; refuse on a namesake."""
+        """Wait for the graph, then refuse when this node is the younger.
+
+        ``DISCOVERY_WAIT_S``, longer while a namesake's mark is awaited (``MARK_WAIT_S``).
+        """
         end = time.monotonic() + DISCOVERY_WAIT_S
-        while time.monotonic() < end and not stop:
-            if duplicates_of(self.node) > 0:
+        while not stop:
+            now = time.monotonic()
+            if self._younger(now):
                 self.refuse()
-            time.sleep(0.02)            # (a poll of the graph, bounded by DISCOVERY_WAIT_S)
+            if now >= end and self._unmarked_since is None:
+                return
+            time.sleep(0.02)            # (a poll of the graph, bounded: see _younger)
 
     def look(self, now_s: float) -> None:
         """Look when due: refuse within the window, warn once after it."""
@@ -162,15 +217,21 @@ class DuplicateWatch:
             return
         young = now_s - self.started_s < DUPLICATE_WINDOW_S
         self.next_s = now_s + DUPLICATE_LOOK_S[0 if young else 1]
+        if young or self._unmarked_since is not None:
+            if self._younger(now_s) and (young or now_s - self.started_s
+                                         < DUPLICATE_WINDOW_S + MARK_WAIT_S):
+                self.refuse()
+            return
         others = duplicates_of(self.node)
-        if others > 0 and young:
-            self.refuse()
-        if others > 0 and not self.warned:
-            self.node.get_logger().warn(
+        if others > 0 and self.seen and not self.warned:    # (seen twice: it stays; one
+            self.node.get_logger().warn(                     # of ours would have gone)
                 f'another node named {self.node.get_fully_qualified_name()} joined this ROS '
                 'domain: both now take its topics, services and set_parameters calls (one '
                 'of ours refuses to start beside a running one; this one runs on)')
-        self.warned = others > 0
+            self.warned = True
+        if others <= 0:
+            self.warned = False
+        self.seen = others > 0
 
 
 def duplicates_of(node: Any) -> int:

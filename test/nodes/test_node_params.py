@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from ipmc_motor_ros.model.config import config_dir
+from ipmc_motor_ros.ros.runtime import DUPLICATE_WINDOW_S
 
 
 def shipped(node):
@@ -149,6 +150,30 @@ def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, t
                       'this one another name (-r __node:=NAME) or namespace (-r __ns:=/NS)'], \
         proc.stderr
     assert 'published 0 V' not in proc.stdout + proc.stderr    # a refused node sends nothing
+
+
+@pytest.mark.ros
+def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
+    # each marks its start in the graph: the younger stops, never both (before: 1 in 8)
+    for trial in range(3):
+        procs = [subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+                                  env=ros_env, cwd=tmp_path, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True) for _ in range(2)]
+        try:
+            deadline = time.monotonic() + 30.0
+            while time.monotonic() < deadline and all(p.poll() is None for p in procs):
+                time.sleep(0.05)                  # (polling the processes, with a deadline)
+            gone = [k for k, p in enumerate(procs) if p.poll() is not None]
+            assert len(gone) == 1, f'trial {trial}: {len(gone)} of 2 stopped'
+            time.sleep(DUPLICATE_WINDOW_S)        # (past the survivor's window)
+            assert sum(p.poll() is None for p in procs) == 1, f'trial {trial}'
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    p.send_signal(2)
+            outs = [p.communicate(timeout=30)[0] for p in procs]
+        assert procs[gone[0]].returncode == 2 and 'runs in this ROS domain' in outs[gone[0]]
+        assert procs[1 - gone[0]].returncode == 0, outs[1 - gone[0]][-2000:]
 
 
 @pytest.mark.ros
