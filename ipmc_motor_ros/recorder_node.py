@@ -51,7 +51,8 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('output', 'string', 'bag directory to create (empty: runs/<timestamp>)'),
     ParamSpec('topics', 'string_array',
               'topics to record (relative names resolve in this namespace)'),
-    ParamSpec('all_topics', 'bool', 'record every topic that has a publisher (except rosout)'),
+    ParamSpec('all_topics', 'bool', 'record every topic that has a publisher (except '
+              'rosout, parameter_events and hidden topics: a name part starting with _)'),
     ParamSpec('chunk_size', 'integer', 'uncompressed MCAP chunk size (SIGKILL loses at most '
               'one)', 'bytes', 4096, 64 << 20),
     ParamSpec('chunk_interval', 'double', 'close a chunk after this long too (0: by size '
@@ -144,7 +145,8 @@ class RecorderNode(Node):
         """Subscribe to every wanted topic that has a publisher and is not yet recorded."""
         names_types = dict(self.get_topic_names_and_types())
         if self.all_topics:
-            candidates = [t for t in names_types if t not in _SKIP_ALWAYS]
+            candidates = [t for t in names_types if t not in _SKIP_ALWAYS
+                          and not any(part.startswith('_') for part in t.split('/'))]
         else:
             candidates = [t for t in self.wanted if t in names_types]
         for topic in candidates:

@@ -265,6 +265,30 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
     assert counts == {'/joint_states': 50, '/actuator_efforts': 40}
 
 
+def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, ros_context,  # noqa: F811
+                                                            ros_env):  # noqa: F811
+    from std_msgs.msg import Empty
+    bag = tmp_path / 'all'
+    pubs = Publishers(ros_context)
+    hidden = pubs.node.create_publisher(Empty, '/_ipmc_started/t1_p1', 10)
+    proc = start_recorder(ros_env, bag, '-p', 'all_topics:=true')
+    try:
+        assert wait_until(lambda: pubs.matched(), 30.0, pubs.spin)
+        publish_ticks(pubs, 20)
+        hidden.publish(Empty())
+        code, _, err = stop(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as r:
+        topics = set(r.topics)
+    assert '/joint_states' in topics and '/actuator_currents' in topics
+    assert not any('_ipmc_started' in t for t in topics), topics
+
+
 def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # noqa: F811
     import yaml
     from mcap.reader import make_reader
