@@ -41,40 +41,50 @@ def ignore() -> None:
         signal.signal(s, signal.SIG_IGN)
 
 
-class Interrupted(KeyboardInterrupt):
-    """A stop asked for during a long pure-Python step (the kernel compile), raised there."""
-
-
 class interruptible:  # noqa: N801 (a context manager, named as one is used)
-    """Make SIGINT and SIGTERM raise :class:`Interrupted` inside, at once.
+    """Inside, SIGINT and SIGTERM end the process at once: ``cleanup()``, then exit 0.
 
-    A stop already asked for raises on entry; outside, the signals only set :data:`STOP`.
+    For the one step no exception may cut short: numba's compiler, interrupted by an
+    exception, leaves its state broken (a later compile fails with a RuntimeError and a
+    traceback). So a stop asked for while the kernels compile (on entry, or during) runs
+    ``cleanup`` (the node leaves the ROS graph: its context is shut down), says so on
+    stderr and exits the process with status 0, without unwinding. numba writes each
+    cache file whole or not at all, so the next start compiles what is missing.
 
     Only where :func:`install` put the stop flag (a node's process, not a test's or a
-    library user's) and for long steps run from Python (the model's build and numba's
-    compiler, in a constructor or in a managed node's configure on the Python
-    single-threaded executor): never in a callback the events executor's C++ thread
-    calls, where an exception raised by a handler aborts the process.
+    library user's); outside, the signals only set :data:`STOP`.
     """
 
-    def __init__(self, enabled: bool = True) -> None:
+    def __init__(self, enabled: bool = True, cleanup: Any = None,
+                 what: str = 'the start') -> None:
         self.enabled = enabled and signal.getsignal(signal.SIGINT) is _flag
+        self.cleanup, self.what = cleanup, what
+
+    def _exit(self, *_: Any) -> None:
+        import os
+        import sys
+        try:
+            if self.cleanup is not None:
+                self.cleanup()
+        except BaseException:  # noqa: BLE001 (exiting anyway)
+            pass
+        try:
+            sys.stdout.flush()
+            sys.stderr.write(f'stopped during {self.what} (signal)\n')
+            sys.stderr.flush()
+        finally:
+            os._exit(0)
 
     def __enter__(self) -> None:
         if not self.enabled:
             return
         if STOP:
-            raise Interrupted()
+            self._exit()
         self._previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
         for s in self._previous:
-            signal.signal(s, _raise)
+            signal.signal(s, self._exit)
 
     def __exit__(self, *exc: Any) -> None:
         if self.enabled:
             for s, h in self._previous.items():
                 signal.signal(s, h)
-
-
-def _raise(signum: int, frame: Any) -> None:
-    STOP.append(signum)
-    raise Interrupted()

@@ -170,22 +170,24 @@ class SimNode(RefusalCounting, Node):
         t_compile = time.monotonic()
         # the model's build and the kernels' compile (about a minute without a compiled
         # cache for this copy of the package): said while it runs, not only after; a
-        # Ctrl-C ends it at once (Python code all through: this runs in the constructor,
-        # or in a managed node's configure on the Python single-threaded executor, where
-        # an exception leaves spin_once; never on the events executor's C++ thread)
+        # Ctrl-C ends the process at once (signals.interruptible: numba's compiler must
+        # not be cut short by an exception)
         notice = threading.Timer(COMPILE_NOTICE_S, lambda: self.get_logger().warn(
             'compiling the motor kernels (no compiled cache for this copy of the package; '
             'about a minute, once: python -m ipmc_motor_ros.model.warmup after installing '
             'does it ahead) ...'))
         notice.daemon = True
         notice.start()
+        self._building = True            # (_try_load: the model's build interruptible)
         try:
-            with signals.interruptible():
-                decl = declare_all(self, SPECS, self._defaults, cross_check,
-                                   load_model=self._try_load, model_check=model_check)
-                sim = decl.model
+            decl = declare_all(self, SPECS, self._defaults, cross_check,
+                               load_model=self._try_load, model_check=model_check)
+            sim = decl.model
+            with signals.interruptible(cleanup=self.context.try_shutdown,
+                                       what='the kernels\' compile'):
                 sim.advance(sim.config.time_step_s, 1, np.zeros(sim.n_actuators))
         finally:
+            self._building = False
             notice.cancel()
         sim.reset()
         took = time.monotonic() - t_compile
@@ -267,8 +269,11 @@ class SimNode(RefusalCounting, Node):
     # ------------------------------------------------------------------ setup
     def _try_load(self, name: str) -> Any:
         """Return ``(MotorSimulator, MotorConfig)`` for ``name``, or why it cannot be built."""
-        try:
-            sim = MotorSimulator(load_motor_config(name))
+        try:                             # (at start only: never in an executor callback)
+            with signals.interruptible(enabled=getattr(self, '_building', False),
+                                       cleanup=self.context.try_shutdown,
+                                       what='the model\'s build'):
+                sim = MotorSimulator(load_motor_config(name))
             return sim, sim.config
         except (ModelError, OSError, ValueError) as exc:
             return f'model_config {name!r}: {exc}'

@@ -216,10 +216,10 @@ class DuplicateWatch:
         if now_s < self.next_s:
             return
         young = now_s - self.started_s < DUPLICATE_WINDOW_S
-        self.next_s = now_s + DUPLICATE_LOOK_S[0 if young else 1]
-        if young or self._unmarked_since is not None:
-            if self._younger(now_s) and (young or now_s - self.started_s
-                                         < DUPLICATE_WINDOW_S + MARK_WAIT_S):
+        pending = self._unmarked_since is not None   # (seen in the window, mark awaited)
+        self.next_s = now_s + DUPLICATE_LOOK_S[0 if young or pending else 1]
+        if young or pending:
+            if self._younger(now_s):
                 self.refuse()
             return
         others = duplicates_of(self.node)

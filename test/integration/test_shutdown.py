@@ -131,10 +131,13 @@ def test_the_bag_tools_signalled_while_starting(node, delay_s, short_bag, ros_en
     assert_clean(finish({node: proc}, tmp_path))
 
 
-@pytest.mark.parametrize('node', ['sim_node', 'sim_lifecycle_node'])
-def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, ros_env, tmp_path):
+@pytest.mark.parametrize('node, later_s', [('sim_node', 0.0), ('sim_node', 4.0),
+                                            ('sim_lifecycle_node', 0.0)])
+def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, later_s, ros_env, tmp_path):
     # an empty numba cache: the compile of a first run from a fresh install (~a minute);
-    # the managed node compiles in its configure, asked for here
+    # the managed node compiles in its configure, asked for here. Signalled as the notice
+    # comes and 4 s later (another kernel): the process ends at once, never a traceback
+    # (an exception cut numba's compile short and broke it: a RuntimeError at exit)
     env = dict(ros_env, NUMBA_CACHE_DIR=str(tmp_path / 'empty_cache'))
     log_path = tmp_path / 'sim_node.log'
     with open(log_path, 'w') as log:
@@ -158,9 +161,14 @@ def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, ros_env, tmp_p
                and 'compiling the motor kernels' not in log_path.read_text()):
             time.sleep(0.05)                 # (polling the log, with a deadline)
         assert 'compiling the motor kernels (' in log_path.read_text(), log_path.read_text()
+        time.sleep(later_s)                  # (when to signal: the point of the test)
+        assert proc.poll() is None, log_path.read_text()
         asked = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
-        proc.wait(timeout=30)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'{node} still ran 30 s after SIGINT:\n{log_path.read_text()[-3000:]}')
         took = time.monotonic() - asked
     finally:
         if proc.poll() is None:
@@ -174,3 +182,5 @@ def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, ros_env, tmp_p
     assert_clean(out)
     assert took < 5.0, f'the compile went on {took:.1f} s after the signal'
     assert 'compiling the motor kernels took' not in out[node][1]
+    assert 'stopped during the model\'s build (signal)' in out[node][1] or \
+        'stopped during the kernels\' compile (signal)' in out[node][1]
