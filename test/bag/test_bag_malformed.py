@@ -94,6 +94,7 @@ def test_bag_info_into_a_closed_pipe_is_quiet(tmp_path):
         'BrokenPipe' not in proc.stderr, proc.stderr
 
 
+@pytest.mark.slow                       # (command runs in subprocesses)
 def test_a_flipped_chunk_byte_is_named_by_info_and_plot_points_to_recover(tmp_path):
     from mcap.reader import make_reader
     bag = tmp_path / 'bag'
@@ -116,6 +117,7 @@ def test_a_flipped_chunk_byte_is_named_by_info_and_plot_points_to_recover(tmp_pa
     assert proc.returncode == 0 and 'every chunk reads and its CRC checks' in proc.stdout
 
 
+@pytest.mark.slow                       # (command runs in subprocesses)
 @pytest.mark.parametrize('listed', [['/dev/zero'], ['..'], ['bag_0.mcap', 'gone_1.mcap']])
 def test_recover_rebuilds_metadata_that_lists_odd_or_missing_files(tmp_path, listed):
     bag = tmp_path / 'bag'
@@ -165,6 +167,7 @@ def _chunk_index_offsets(path):
     return out
 
 
+@pytest.mark.slow                       # (command runs in subprocesses)
 def test_an_absurd_chunk_offset_in_the_summary_is_one_line_and_recovers(tmp_path):
     import struct
     bag = tmp_path / 'bag'
@@ -186,6 +189,7 @@ def test_an_absurd_chunk_offset_in_the_summary_is_one_line_and_recovers(tmp_path
     assert proc.returncode == 0 and 'Messages:   1000' in proc.stdout, proc.stderr
 
 
+@pytest.mark.slow                       # (command runs in subprocesses)
 @pytest.mark.parametrize('damage', ['byte 0', 'byte 3', 'bytes 0-8', 'a false chunk'])
 def test_a_damaged_magic_keeps_every_chunk(tmp_path, damage):
     # a damaged start sends recover to a scan for chunk opcodes: a stray one whose fields
