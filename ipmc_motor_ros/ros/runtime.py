@@ -182,10 +182,13 @@ class DuplicateWatch:
         return keys
 
     def _younger(self, now_s: float) -> bool:
-        """Return whether a namesake in the graph is older than this node (or not ours)."""
+        """Return whether a namesake in the graph is older than this node (or not ours).
+
+        A namesake seen without a mark starts the ``MARK_WAIT_S`` clock, which a graph
+        query that misses it for a moment (under load) does not reset.
+        """
         others = duplicates_of(self.node)
         if others <= 0:
-            self._unmarked_since = None
             return False
         marks = self._marks()
         if any(k < self.key for k in marks):
@@ -207,8 +210,9 @@ class DuplicateWatch:
             now = time.monotonic()
             if self._younger(now):
                 self.refuse()
-            if now >= end and self._unmarked_since is None:
-                return
+            if now >= end and (self._unmarked_since is None
+                               or now - self._unmarked_since >= 2 * MARK_WAIT_S):
+                return                  # (a namesake gone meanwhile: look() goes on)
             time.sleep(0.02)            # (a poll of the graph, bounded: see _younger)
 
     def look(self, now_s: float) -> None:
@@ -216,7 +220,8 @@ class DuplicateWatch:
         if now_s < self.next_s:
             return
         young = now_s - self.started_s < DUPLICATE_WINDOW_S
-        pending = self._unmarked_since is not None   # (seen in the window, mark awaited)
+        pending = (self._unmarked_since is not None  # (seen in the window, mark awaited)
+                   and now_s - self._unmarked_since < 4 * MARK_WAIT_S)
         self.next_s = now_s + DUPLICATE_LOOK_S[0 if young or pending else 1]
         if young or pending:
             if self._younger(now_s):

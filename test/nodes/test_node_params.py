@@ -134,16 +134,38 @@ def test_the_bag_tools_name_an_unknown_override_too(node, args, ros_env, tmp_pat
     assert "unknown parameter override(s) ['outptu']" in proc.stderr, proc.stderr[-2000:]
 
 
+#: A node of the same name that is not one of ours (no start mark), in its own process.
+FOREIGN = (
+    'import sys, rclpy\n'
+    'from rclpy.executors import ExternalShutdownException\n'
+    'rclpy.init()\n'
+    'node = rclpy.create_node("driver_node")\n'
+    'print("up", flush=True)\n'
+    'try:\n'
+    '    rclpy.spin(node)\n'
+    'except (KeyboardInterrupt, ExternalShutdownException):\n'
+    '    pass\n')
+
+
 @pytest.mark.ros
 def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, tmp_path):
     from rclpy.node import Node
-    first = Node('driver_node', context=rclpy_context)      # already in the graph
+    probe = Node('graph_probe', context=rclpy_context)
+    first = subprocess.Popen([sys.executable, '-c', FOREIGN], env=ros_env, cwd=tmp_path,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and ('driver_node', '/') not in \
+                probe.get_node_names_and_namespaces():
+            time.sleep(0.05)                          # (polling the graph, with a deadline)
+        assert first.poll() is None, first.stdout.read()
         proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
                               env=ros_env, cwd=tmp_path, capture_output=True, text=True,
                               timeout=120)
     finally:
-        first.destroy_node()
+        first.send_signal(2)
+        first.communicate(timeout=30)
+        probe.destroy_node()
     assert proc.returncode == 2, proc.stderr[-2000:]
     errors = [x for x in proc.stderr.splitlines() if not x.startswith('[INFO]')]
     assert errors == ['error: another node named /driver_node runs in this ROS domain; give '
