@@ -15,7 +15,7 @@ from typing import Sequence
 
 # Subcommand modules, in the order --help lists them.
 _COMMANDS = (
-    'actuator', 'motor', 'sweep', 'demo', 'bag', 'replay', 'plot', 'urdf',
+    'actuator', 'identify', 'motor', 'sweep', 'demo', 'bag', 'replay', 'plot', 'urdf',
 )
 
 

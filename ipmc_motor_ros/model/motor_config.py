@@ -167,10 +167,26 @@ def motor_config_path(name_or_path: str | Path) -> Path:
     return path
 
 
+#: The motor an actuator file alone (``ipmc-motor identify``'s output) is mounted in.
+DEFAULT_MOTOR = 'paper_stepping'
+
+
 def load_motor_config(name_or_path: str | Path) -> MotorConfig:
-    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path."""
+    """Load a shipped configuration by name (``paper_stepping``) or a YAML file by path.
+
+    An actuator file (``constants`` and ``samples``, no ``rotor``: what ``ipmc-motor
+    identify`` writes) is taken as ``DEFAULT_MOTOR`` with that actuator and its default
+    sample, named ``<DEFAULT_MOTOR>+<file stem>``.
+    """
     path = motor_config_path(name_or_path)
-    return config_from_mapping(load_yaml(path), base_dir=path.parent, source=str(path))
+    data = load_yaml(path)
+    if 'constants' in data and 'samples' in data and 'rotor' not in data:
+        base = motor_config_path(DEFAULT_MOTOR)
+        motor = dict(load_yaml(base))
+        motor['name'] = f'{DEFAULT_MOTOR}+{path.stem}'
+        motor['actuator'] = {'config': str(path.resolve())}
+        return config_from_mapping(motor, base_dir=base.parent, source=str(path))
+    return config_from_mapping(data, base_dir=path.parent, source=str(path))
 
 
 def _in(data: Mapping[str, Any], key: str, where: str, rng: tuple[float, float],
