@@ -21,6 +21,7 @@ def cli(argv, capsys):
     return rc, out.out, out.err
 
 
+@pytest.mark.slow                       # (two runs, a fit and a plot)
 def test_csvs_from_the_actuator_command_fit_back_to_table_1(tmp_path, capsys):
     # the actuator command's own CSV (Table 1, no noise): the fit returns Table 1, and its
     # output loads as an actuator config and as a model config
