@@ -15,8 +15,9 @@ from ipmc_motor_ros.bag.recover import recover_bag
 pytestmark = pytest.mark.usefixtures('ament_env')
 
 
-def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeypatch):
-    budget = {'bytes': 40_000}      # the "disk" takes this much, then ENOSPC
+def disk_of(nbytes):
+    """Return an ``os.write`` for a "disk" that takes ``nbytes``, then ENOSPC."""
+    budget = {'bytes': nbytes}
     real_write = os.write
 
     def limited_write(fd, data):
@@ -25,6 +26,12 @@ def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeyp
         n = real_write(fd, bytes(data[:budget['bytes']]))
         budget['bytes'] -= n
         return n
+    return limited_write
+
+
+def test_disk_full_stops_cleanly_and_keeps_the_complete_chunks(tmp_path, monkeypatch):
+    real_write = os.write
+    limited_write = disk_of(40_000)
 
     bag = tmp_path / 'full'
     w = BagWriter(bag, chunk_size=4096, chunk_interval=0.0)
@@ -59,17 +66,7 @@ def test_recover_out_onto_a_full_disk_leaves_no_output(tmp_path, monkeypatch):
     from bag_helpers import write_positions
     bag = tmp_path / 'bag'
     write_positions(bag, 3000)
-    budget = {'bytes': 20_000}
-    real_write = os.write
-
-    def limited_write(fd, data):
-        if budget['bytes'] <= 0:
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        n = real_write(fd, bytes(data[:budget['bytes']]))
-        budget['bytes'] -= n
-        return n
-
-    monkeypatch.setattr(writer_mod.os, 'write', limited_write)
+    monkeypatch.setattr(writer_mod.os, 'write', disk_of(20_000))
     with pytest.raises(BagWriteError) as info:
         recover_bag(bag, out=tmp_path / 'out')
     assert 'cannot write the recovered bag' in str(info.value) or 'disk full' in str(info.value)

@@ -43,6 +43,13 @@ def stop(proc, sig=signal.SIGINT, timeout=20.0):
     return proc.returncode, out, err
 
 
+def topic_counts(bag):
+    """Return {topic: message count} of a recorded bag."""
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as r:
+        return {t: i.message_count for t, i in r.topics.items()}
+
+
 class Publishers:
     """The four message kinds the suite records, published from the test process."""
 
@@ -259,10 +266,7 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
             proc.kill()
         pubs.close()
     assert code == 0, err
-    from ipmc_motor_ros.bag import BagReader
-    with BagReader(bag) as r:
-        counts = {t: i.message_count for t, i in r.topics.items()}
-    assert counts == {'/joint_states': 50, '/actuator_efforts': 40}
+    assert topic_counts(bag) == {'/joint_states': 50, '/actuator_efforts': 40}
 
 
 def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, ros_context,  # noqa: F811
@@ -276,15 +280,13 @@ def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, ros_contex
         assert wait_until(lambda: pubs.matched(), 30.0, pubs.spin)
         publish_ticks(pubs, 20)
         hidden.publish(Empty())
-        code, _, err = stop(proc)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-        pubs.close()
+        try:
+            code, _, err = stop(proc)
+        finally:
+            pubs.close()
     assert code == 0, err
-    from ipmc_motor_ros.bag import BagReader
-    with BagReader(bag) as r:
-        topics = set(r.topics)
+    topics = set(topic_counts(bag))
     assert '/joint_states' in topics and '/actuator_currents' in topics
     assert not any('_ipmc_started' in t for t in topics), topics
 
