@@ -52,7 +52,7 @@ from .config import (
     require_int,
     require_mapping,
 )
-from .errors import ConfigError, SimulationError
+from .errors import ConfigError, SimulationError, excerpt
 from .fem import StripGeometry
 from .kinematics import arc_point, arc_points
 
@@ -244,8 +244,8 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
     if sample is None:
         sample = require_int(data, 'default_sample', where, low=1)
     if sample not in samples:
-        raise ConfigError(
-            f'{where}: unknown sample {sample!r}; allowed: {sorted(samples)}')
+        raise ConfigError(f'{where}: unknown sample {excerpt(sample)}; allowed: '
+                          f'{excerpt(sorted(samples, key=repr))}')   # (keys of any type)
     sdata = require_mapping(samples, sample, f'{where}.samples')
     swhere = f'{where}.samples.{sample}'
     reject_unknown(sdata, {'length_m', 'width_m', 'thickness_m'}, swhere)
@@ -270,7 +270,8 @@ def load_actuator_params(path: str | Path | None = None,
 def available_samples(path: str | Path | None = None) -> list[int]:
     """Return the sample numbers defined in the actuator YAML."""
     p = Path(path) if path is not None else default_config_path()
-    return sorted(require_mapping(load_yaml(p), 'samples', p.name))
+    return sorted(k for k in require_mapping(load_yaml(p), 'samples', p.name)
+                  if isinstance(k, int) and not isinstance(k, bool))
 
 
 # ---------------------------------------------------------------------------------------

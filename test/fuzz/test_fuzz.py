@@ -270,3 +270,13 @@ def test_a_model_file_with_any_value_changed_loads_or_names_the_problem(model_di
             return
         assert cfg.n_actuators >= 1 and math.isfinite(cfg.time_step_s)
     check()
+
+
+def test_samples_keyed_by_mixed_types_are_a_config_error():
+    # found by benchmarks/fuzz_wide.py (1000 examples): sorting the keys raised TypeError
+    from ipmc_motor_ros.model.actuator import default_config_path, params_from_mapping
+    from ipmc_motor_ros.model.config import load_yaml
+    from ipmc_motor_ros.model.errors import ConfigError
+    data = dict(load_yaml(default_config_path()), samples={'': None, 0: None})
+    with pytest.raises(ConfigError, match='unknown sample'):
+        params_from_mapping(data)
