@@ -130,7 +130,7 @@ DISCOVERY_WAIT_S = 0.3
 MARK_WAIT_S = 1.0
 #: How often a node looks within the window (s), and after it for its whole life.
 DUPLICATE_LOOK_S = (0.25, 2.0)
-#: The start marks: a hidden topic per node, ``/_ipmc_started/t<start ns>_p<pid>``.
+#: The start marks: a hidden topic per node, ``/_ipmc_started/<ns>/<name>/t<start ns>_p<pid>``.
 MARK_PREFIX = '/_ipmc_started/'
 
 
@@ -154,7 +154,10 @@ class DuplicateWatch:
         self.next_s = started_s
         self.warned = self.seen = False
         self.key = (time.time_ns(), os.getpid())
-        self.mark = f'{MARK_PREFIX}t{self.key[0]}_p{self.key[1]}'
+        # (the node's own name in the mark's name: namesakes' marks are found from the
+        # topic names alone, never through the heavier per-topic endpoint queries)
+        self._mine = MARK_PREFIX + node.get_fully_qualified_name().strip('/') + '/t'
+        self.mark = f'{self._mine}{self.key[0]}_p{self.key[1]}'
         self._mark_pub = node.create_publisher(Empty, self.mark, 1)
         self._unmarked_since: float | None = None
 
@@ -167,18 +170,15 @@ class DuplicateWatch:
 
     def _marks(self) -> list[tuple[int, int]]:
         """Return the start marks of the namesakes in the graph (not this node's)."""
-        me = (self.node.get_name(), self.node.get_namespace())
         keys = []
         for topic, _ in self.node.get_topic_names_and_types():
-            if not topic.startswith(MARK_PREFIX) or topic == self.mark:
+            if not topic.startswith(self._mine) or topic == self.mark:
                 continue
-            for info in self.node.get_publishers_info_by_topic(topic):
-                if (info.node_name, info.node_namespace) == me:
-                    try:
-                        t, pid = topic[len(MARK_PREFIX) + 1:].split('_p')
-                        keys.append((int(t), int(pid)))
-                    except ValueError:
-                        pass
+            try:
+                t, pid = topic[len(self._mine):].split('_p')
+                keys.append((int(t), int(pid)))
+            except ValueError:
+                pass
         return keys
 
     def _younger(self, now_s: float) -> bool:
