@@ -119,8 +119,10 @@ def one_line(text: str, limit: int = 400) -> str:
 
 
 #: How long after its start a node looks for another node of its own name: found in that
-#: time, the younger of the two does not start (an older one only warns).
-DUPLICATE_WINDOW_S = 3.0
+#: time, the younger of the two does not start (an older one only warns). Discovery takes
+#: about 0.1 s here, but under load a missed first announcement waits for the next one
+#: (seen: more than 3 s in a full test run), hence the margin.
+DUPLICATE_WINDOW_S = 10.0
 #: Before its first spin (no timer has run, nothing is published) a node waits this long
 #: for the graph (localhost discovery takes about 0.1 s here) and looks for a namesake.
 DISCOVERY_WAIT_S = 0.3

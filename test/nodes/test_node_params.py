@@ -213,7 +213,7 @@ def test_a_running_node_warns_when_a_namesake_joins(rclpy_context, ros_env, tmp_
         while time.monotonic() < deadline and ('driver_node', '/') not in \
                 probe.get_node_names_and_namespaces():
             time.sleep(0.05)                          # (polling the graph, with a deadline)
-        time.sleep(3.5)       # (past the first one's DUPLICATE_WINDOW_S: it is the older)
+        time.sleep(DUPLICATE_WINDOW_S + 0.5)   # (past the first one's window: the older)
         namesake = Node('driver_node', context=rclpy_context)
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline and 'joined this ROS domain' not in log.read_text():
