@@ -466,11 +466,12 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
             estimates[n] = Estimate(n, v, lo, hi, start_value(start, n), True)
         else:
             estimates[n] = Estimate(n, v, v, v, start_value(start, n), False, held.get(n, ''))
-    rms = _rms(params, data)
+    errors = _errors(params, data)          # (one run per file for both figures)
+    rms = _rms(errors)
     mse_with = mse_without = None
     mech = [d for d in data if d.mechanical]
     if mech and 'mechanical_time_constant_s' in candidates:
-        mse_with = _mse_mechanical(params, mech)
+        mse_with = _mse_mechanical(errors)
         others = [n for n in candidates if n != 'mechanical_time_constant_s']
         nolag = _Problem(start, data, others,
                          {**{n: fitted_values[n] for n in PARAMETERS if n not in others},
@@ -480,34 +481,34 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
             evaluations += nolag.evaluations
         else:
             x2 = np.zeros(0)
-        mse_without = _mse_mechanical(nolag.params(x2), mech)
+        mse_without = _mse_mechanical(_errors(nolag.params(x2), mech))
     return FitResult(params, estimates, corr, list(candidates), held, rms, mse_without,
                      mse_with, evaluations)
 
 
-def _rms(params: ActuatorParams, data: Sequence[Measurement]) -> dict[str, float]:
-    sums: dict[str, list[float]] = {}
+def _errors(params: ActuatorParams, data: Sequence[Measurement]) -> dict[str, np.ndarray]:
+    """Return each channel's model-minus-measured errors over ``data`` (one run per file)."""
+    errs: dict[str, list[np.ndarray]] = {}
     for d in data:
         sim = simulate(params, d)
         for ch in ('current_a', d.mechanical):
-            if ch is None:
-                continue
-            err = sim[ch] - getattr(d, ch)
-            sums.setdefault(ch, []).extend(err.tolist())
-    return {ch: float(np.sqrt(np.mean(np.square(v)))) for ch, v in sums.items()}
+            if ch is not None:
+                errs.setdefault(ch, []).append(sim[ch] - getattr(d, ch))
+    return {ch: np.concatenate(v) for ch, v in errs.items()}
 
 
-def _mse_mechanical(params: ActuatorParams, data: Sequence[Measurement]) -> float:
-    errs = []
-    for d in data:
-        sim = simulate(params, d)
-        errs.append(sim[d.mechanical] - getattr(d, d.mechanical))
-    return float(np.mean(np.square(np.concatenate(errs))))
+def _rms(errors: Mapping[str, np.ndarray]) -> dict[str, float]:
+    return {ch: float(np.sqrt(np.mean(np.square(e)))) for ch, e in errors.items()}
+
+
+def _mse_mechanical(errors: Mapping[str, np.ndarray]) -> float:
+    mech = [e for ch, e in errors.items() if ch != 'current_a']
+    return float(np.mean(np.square(np.concatenate(mech))))
 
 
 def prediction_error(params: ActuatorParams, data: Measurement) -> dict[str, float]:
     """Return the RMS error of ``params``' prediction of ``data`` per channel (held-out)."""
-    return _rms(params, [data])
+    return _rms(_errors(params, [data]))
 
 
 def fitted_mapping(result: FitResult, geometry: StripGeometry) -> dict[str, Any]:
