@@ -3,12 +3,14 @@
 A bag of the suite (or of a real rig publishing the same topics) holds, per motor
 namespace, ``actuator_voltages`` (the applied voltages), ``actuator_currents`` and,
 where measured, ``actuator_curvatures``: ``std_msgs/Float64MultiArray``, one value per
-actuator, published together each tick. The n-th message of each topic belongs to the
-n-th tick; its log time (sim time under ``use_sim_time``) is the sample's time.
+actuator, published together each tick. The voltages' log times (sim time under
+``use_sim_time``) are the samples' times; the other topics' messages are paired with them
+by log time (:func:`_paired`), so a message lost on one topic drops one sample.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Sequence
 
@@ -55,13 +57,13 @@ def actuator_measurements(path: str | Path,
         raise DataError(str(exc)) from None
     out = []
     for ns in sorted(series):
-        n = min(len(v) for v in series[ns].values())
-        if n == 0:
+        if any(len(v) == 0 for v in series[ns].values()):
             raise DataError(f'{path}: {ns or "/"}: the actuator topics hold no messages')
-        width = min(len(row) for v in series[ns].values() for row in v[:n])
-        arrays = {k: np.array([row[:width] for row in v[:n]], dtype=float)
-                  for k, v in series[ns].items()}
-        t = np.array(times[ns]['actuator_voltages'][:n], dtype=float) * 1e-9
+        t, arrays = _paired(series[ns], times[ns])
+        if t.size == 0:
+            raise DataError(f'{path}: {ns or "/"}: no actuator_currents message within half '
+                            'a sample period of an actuator_voltages message')
+        width = min(a.shape[1] for a in arrays.values())
         picked = range(width) if actuators is None else actuators
         for a in picked:
             if not 0 <= a < width:
@@ -73,3 +75,41 @@ def actuator_measurements(path: str | Path,
                 cols['curvature_1pm'] = arrays['actuator_curvatures'][:, a]
             out.append(measurement(f'{path.name}{ns}[{a}]', cols))
     return out
+
+
+def _paired(series: dict[str, list], times: dict[str, list]) -> tuple[np.ndarray, dict]:
+    """Return the times and the rows of every channel that belong to one sample.
+
+    The voltages' log times are the samples; each other channel's message nearest in log
+    time (after the channel's median lag behind the voltages) within half the median
+    sample period is its row: a message lost on one topic drops that sample, it never
+    shifts the rest against each other.
+    """
+    t = np.array(times['actuator_voltages'], dtype=float) * 1e-9
+    order = np.argsort(t, kind='stable')
+    t = t[order]
+    period = float(np.median(np.diff(t))) if t.size > 1 else math.inf
+    keep = np.ones(t.size, dtype=bool)
+    rows: dict[str, np.ndarray] = {}
+    for key, values in series.items():
+        width = min(len(r) for r in values)
+        arr = np.array([r[:width] for r in values], dtype=float)
+        if key == 'actuator_voltages':
+            rows[key] = arr[order]
+            continue
+        tk = np.array(times[key], dtype=float) * 1e-9
+        ok = np.argsort(tk, kind='stable')
+        tk, arr = tk[ok], arr[ok]
+        lag = float(np.median(tk[_nearest(tk, t)] - t))   # the recorder's steady lag
+        j = _nearest(tk, t + lag)
+        keep &= np.abs(tk[j] - t - lag) <= 0.5 * period
+        rows[key] = arr[j]
+    return t[keep], {k: v[keep] for k, v in rows.items()}
+
+
+def _nearest(sorted_t: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Return the index of the value of ``sorted_t`` nearest each of ``t``."""
+    if sorted_t.size == 1:
+        return np.zeros(t.size, dtype=int)
+    j = np.clip(np.searchsorted(sorted_t, t), 1, sorted_t.size - 1)
+    return np.where(np.abs(sorted_t[j - 1] - t) <= np.abs(sorted_t[j] - t), j - 1, j)

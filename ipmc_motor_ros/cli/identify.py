@@ -98,6 +98,9 @@ def run(args: argparse.Namespace) -> int:
         if unknown:
             raise CliError(f'{flag} {unknown[0]}: not a fittable parameter; fittable: '
                            f'{", ".join(idf.PARAMETERS)}')
+    both = [n for n in hold + list(fixed) if n in (free or [])]
+    if both:
+        raise CliError(f'{both[0]} is in both --free and --fix: say one of them')
     if hold:
         base = free if free is not None else list(idf.PARAMETERS)
         free = [n for n in base if n not in hold]
@@ -119,8 +122,12 @@ def run(args: argparse.Namespace) -> int:
     header = ['# IPMC actuator fitted by ipmc-motor identify to: '
               + ', '.join(d.name for d in data)]
     header += [f'# {line}' for line in result.lines()]
-    text = '\n'.join(header) + '\n' + yaml.safe_dump(
-        idf.fitted_mapping(result, start.geometry), sort_keys=False)
+    mapping = idf.fitted_mapping(result, start.geometry)
+    try:
+        act.params_from_mapping(mapping)     # (what is written loads)
+    except ConfigError as exc:
+        raise CliError(f'the fitted parameters do not make an actuator: {exc}') from None
+    text = '\n'.join(header) + '\n' + yaml.safe_dump(mapping, sort_keys=False)
     try:
         out.write_text(text)
     except OSError as exc:

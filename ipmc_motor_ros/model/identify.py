@@ -16,13 +16,16 @@ What can be fitted, and what cannot be told apart (``STRUCTURAL``, always held):
   (kappa_e): the double layer's charge, seen in the current's transient. C1(V) depends on
   them almost only through their product (kappa_e appears alone only in the moment's
   ``-V`` term, a few 1e-4 of it), so the data identify the product and
-  :func:`identify` holds one of them, saying so.
+  :func:`identify` holds kappa_e unless both are freed by name (``HELD_BY_DEFAULT``).
 * ``youngs_modulus_pa`` (Ye) and ``mechanical_time_constant_s`` (Tm): the curvature's
   gain and lag (eq 5). The gain is ``alpha0 / Ye`` only, so alpha0 is held.
 
 Free parameters the data cannot identify (a 95 % interval wider than a factor of
-``MAX_CI_FACTOR``, or a correlation beyond ``MAX_CORRELATION`` with another) are held at
-their start values one at a time and the fit repeated; the result says which and why.
+``MAX_CI_FACTOR``, a fit onto its bound, or a correlation beyond ``MAX_CORRELATION``
+with another: of the pair the one that moves the fit less, ``_effect``) are held at their
+start values one at a time and the fit repeated; the result says which and why. A held
+parameter's start value is an assumption the other intervals rest on: a start far from
+the strip's truth biases them (the report says so).
 The confidence intervals come from the Jacobian at the optimum (the covariance
 ``s^2 (J^T J)^-1`` of the fitted log values), with the weighted residual variance s^2.
 """
@@ -36,7 +39,7 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .actuator import ActuatorParams, ActuatorSimulator
+from .actuator import CONSTANT_RANGES, ActuatorParams, ActuatorSimulator
 from .errors import ConfigError, ModelError, excerpt
 from .fem import StripGeometry
 
@@ -71,16 +74,22 @@ STRUCTURAL = {
     'faraday_c_per_mol, gas_constant_j_per_mol_k, temperature_k':
         'physical constants and the rig\'s temperature, not properties of the strip',
 }
-#: When two free parameters cannot be told apart, the first of the pair in this order is
-#: held (kappa_e before C-: the data see their product).
-HOLD_FIRST = ('dielectric_permittivity_f_per_m', 'leakage_y3_a_per_v3', 'leakage_y2_a_per_v2',
-              'anion_concentration_mol_per_m3', 'youngs_modulus_pa', 'leakage_y1_a_per_v',
-              'mechanical_time_constant_s', 'resistance_ohm')
+#: Held unless freed by name, with the reason: what no current or curvature record
+#: separates from another fitted parameter.
+HELD_BY_DEFAULT = {
+    'dielectric_permittivity_f_per_m':
+        'C1(V) depends on kappa_e and C- almost only through their product (kappa_e alone '
+        'is a few 1e-4 of the moment): the data identify the product, so kappa_e is held '
+        'and C- fitted (free both with --free to see the correlation)',
+}
 #: A free parameter whose 95 % interval spans more than this factor either way is not
 #: identified by the data.
 MAX_CI_FACTOR = 2.0
 #: Two free parameters correlated beyond this are not told apart by the data.
 MAX_CORRELATION = 0.995
+#: A free parameter whose 95 % interval is within this fraction of its value either way is
+#: pinned by the data; a wider one (up to MAX_CI_FACTOR) is fitted but loosely determined.
+PINNED = 0.02
 #: A fitted log value may move this far from its start (a factor of e^7 ~ 1100).
 LOG_SPAN = 7.0
 #: The longest Tm fitted (s).
@@ -178,6 +187,28 @@ def load_csv(path: str | Path) -> Measurement:
     return measurement(p.name, {str(c).strip(): frame[c].to_numpy() for c in frame.columns})
 
 
+def synthetic_measurement(params: ActuatorParams, name: str, input_voltage_v: np.ndarray,
+                          dt_s: float, seed: int, noise: float = 0.01,
+                          mechanical: str | None = 'curvature_1pm',
+                          substeps: int = 20) -> Measurement:
+    """Return a simulated rig run: ``params``' response plus white noise (tests, studies).
+
+    The strip is solved ``substeps`` times finer than it is sampled (a converged solve,
+    not the fit's own discretisation); each channel gets Gaussian noise of ``noise``
+    times its peak. ``input_voltage_v[k]`` is held over sample interval k.
+    """
+    u = np.asarray(input_voltage_v, dtype=float)
+    tr = ActuatorSimulator(params, 1).run(np.repeat(u, substeps), dt_s / substeps)
+    rng = np.random.default_rng(seed)
+    cols: dict[str, Any] = {'time_s': tr['time_s'][substeps - 1::substeps],
+                            'input_voltage_v': u}
+    for ch in ('current_a', mechanical):
+        if ch is not None:
+            x = tr[ch][substeps - 1::substeps, 0]
+            cols[ch] = x + rng.normal(0.0, noise * float(np.max(np.abs(x))), x.size)
+    return measurement(name, cols)
+
+
 # --------------------------------------------------------------------------- the model
 def _with(start: ActuatorParams, values: Mapping[str, float]) -> ActuatorParams:
     """Return ``start`` with the fitted ``values`` (resistance_ohm split as in ``start``)."""
@@ -225,13 +256,13 @@ def simulate(params: ActuatorParams, data: Measurement,
 def noise_level(x: np.ndarray) -> float:
     """Return a robust estimate of the white noise on ``x`` (from its second differences).
 
-    Floored at 1 % of the channel's RMS, so that noise-free data weigh their channels by
-    their size rather than by rounding.
+    Floored at 1e-9 of the channel's RMS (noise-free data); the intervals do not rest on
+    it, each channel's variance being re-estimated from its residuals at the optimum.
     """
     d2 = x[2:] - 2.0 * x[1:-1] + x[:-2]
     sigma = 1.4826 * float(np.median(np.abs(d2 - np.median(d2)))) / math.sqrt(6.0)
     rms = float(np.sqrt(np.mean(x * x)))
-    return max(sigma, 0.01 * rms, 1e-300)
+    return max(sigma, 1e-9 * rms, 1e-300)
 
 
 # --------------------------------------------------------------------------- the fit
@@ -246,6 +277,16 @@ class Estimate:
     start: float
     free: bool
     reason: str = ''
+
+    @property
+    def half_width(self) -> float:
+        """Return the 95 % interval's half width relative to the value (0 when held)."""
+        return 0.5 * (self.high - self.low) / self.value if self.value else math.inf
+
+    @property
+    def pinned(self) -> bool:
+        """Return whether the data pin this free parameter to within ``PINNED``."""
+        return self.free and self.half_width <= PINNED
 
 
 @dataclass
@@ -273,8 +314,10 @@ class FitResult:
                 ci = f'[{e.low:.4g}, {e.high:.4g}]'
             else:
                 ci = 'held'
+            loose = '' if not e.free or e.pinned else \
+                f'  (loosely determined: +-{100 * e.half_width:.2g} %)'
             out.append(f'  {name:<36} {e.value:<12.5g} {ci:<30} {e.start:.4g} '
-                       f'{UNITS[name]}')
+                       f'{UNITS[name]}{loose}')
         for name, why in self.held.items():
             out.append(f'held {name}: {why}')
         for names, why in STRUCTURAL.items():
@@ -289,9 +332,11 @@ class FitResult:
         if self.mse_with_lag is not None and self.mse_without_lag is not None:
             gain = 100.0 * (1.0 - self.mse_with_lag / self.mse_without_lag) \
                 if self.mse_without_lag > 0 else 0.0
+            tm = self.estimates['mechanical_time_constant_s']
+            how = 'fitted' if tm.free else 'held'
             out.append(f'mean-square error of the mechanical channel: {self.mse_with_lag:.4g} '
-                       f'with G(s) (Tm fitted), {self.mse_without_lag:.4g} without (Tm = 0, '
-                       f'refitted): G(s) lowers it by {gain:.1f} %')
+                       f'with G(s) (Tm {how}, {tm.value:.4g} s), {self.mse_without_lag:.4g} '
+                       f'without (Tm = 0, refitted): G(s) lowers it by {gain:.1f} %')
         out.extend(self.notes)
         return out
 
@@ -341,30 +386,58 @@ class _Problem:
         r = np.concatenate(parts)
         return np.where(np.isfinite(r), r, 1e6)
 
+    def blocks(self) -> list[slice]:
+        """Return the slice of the residual vector of each channel of each file."""
+        out, at = [], 0
+        for d, sig in zip(self.data, self.sigma):
+            for _ in sig:
+                out.append(slice(at, at + d.time_s.size))
+                at += d.time_s.size
+        return out
+
     @property
     def size(self) -> int:
         return sum(d.time_s.size * len(s) for d, s in zip(self.data, self.sigma))
 
 
-def _solve(problem: _Problem, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+def _bounds(problem: _Problem, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return the fit's bounds: ``LOG_SPAN`` about the start values (Tm: 0 to MAX_TM_S)."""
+    lo = np.array([c - LOG_SPAN if problem.is_log(n) else 0.0
+                   for n, c in zip(problem.free, centre)])
+    hi = np.array([c + LOG_SPAN if problem.is_log(n) else MAX_TM_S
+                   for n, c in zip(problem.free, centre)])
+    return lo, hi
+
+
+def _solve(problem: _Problem, x0: np.ndarray,
+           centre: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (x, Jacobian, weighted residuals) of the bounded fit from ``x0``."""
     from scipy.optimize import least_squares
 
-    lo = np.array([x - LOG_SPAN if problem.is_log(n) else 0.0
-                   for n, x in zip(problem.free, x0)])
-    hi = np.array([x + LOG_SPAN if problem.is_log(n) else MAX_TM_S
-                   for n, x in zip(problem.free, x0)])
+    lo, hi = _bounds(problem, centre)
     x0 = np.clip(x0, lo, hi)
     res = least_squares(problem.residuals, x0, bounds=(lo, hi), method='trf',
                         x_scale='jac', diff_step=1e-4, xtol=1e-10, ftol=1e-10,
                         gtol=1e-10, max_nfev=200 * (len(x0) + 1))
-    return res.x, res.jac, float(2.0 * res.cost)
+    return res.x, res.jac, res.fun
 
 
-def _uncertainty(jac: np.ndarray, sse: float, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """Return (standard errors, correlation) of the fitted values from the Jacobian."""
-    n = jac.shape[1]
-    s2 = sse / max(1, m - n)
-    cov = np.linalg.pinv(jac.T @ jac) * s2
+def _uncertainty(problem: _Problem, jac: np.ndarray,
+                 fun: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (standard errors, correlation) of the fitted values from the Jacobian.
+
+    Each channel of each file gets its own residual variance at the optimum (its rows
+    of J rescaled by it), so a channel whose noise the first estimate got wrong neither
+    narrows nor widens the intervals of the parameters the other channels pin.
+    """
+    m, n = jac.shape
+    dof = m / max(1, m - n)
+    w = np.ones(m)
+    for block in problem.blocks():
+        r = fun[block]
+        w[block] = 1.0 / math.sqrt(max(float(np.mean(r * r)) * dof, 1e-300))
+    jw = jac * w[:, None]
+    cov = np.linalg.pinv(jw.T @ jw)
     se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid='ignore', divide='ignore'):
         corr = cov / np.outer(se, se)
@@ -373,32 +446,52 @@ def _uncertainty(jac: np.ndarray, sse: float, m: int) -> tuple[np.ndarray, np.nd
     return se, corr
 
 
-def _worst(problem: _Problem, x: np.ndarray, se: np.ndarray,
-           corr: np.ndarray) -> tuple[str, str] | None:
-    """Return (parameter to hold, why), or None when every free one is identified."""
+def _effect(problem: _Problem, x: np.ndarray, jac: np.ndarray, name: str) -> float:
+    """Return how much the weighted residuals move per relative change of ``name``.
+
+    The Jacobian column of its log value (Tm: times its value): of two parameters the data
+    cannot tell apart, the one of smaller effect is held (a wrong start value of it biases
+    the fit the least).
+    """
+    k = problem.free.index(name)
+    norm = float(np.linalg.norm(jac[:, k]))
+    return norm if problem.is_log(name) else norm * abs(float(x[k]))
+
+
+def _worst(problem: _Problem, x: np.ndarray, se: np.ndarray, corr: np.ndarray,
+           centre: np.ndarray, jac: np.ndarray) -> tuple[tuple[str, ...], str] | None:
+    """Return (the parameters one of which to hold, why), or None when all are identified.
+
+    Two free parameters the data cannot tell apart come as a pair (the caller holds the
+    one of smaller ``_effect``); otherwise, of those with too wide an interval or on a
+    bound, the one of smallest effect (the least informed, whose wrong start value biases
+    the others least).
+    """
     free = problem.free
+    lo, hi = _bounds(problem, centre)
+    span = hi - lo
+    at_bound = [bool(min(x[k] - lo[k], hi[k] - x[k]) < 1e-6 * span[k]) for k in range(len(x))]
     pairs = [(abs(corr[i, j]), i, j) for i in range(len(free)) for j in range(i + 1, len(free))
              if abs(corr[i, j]) > MAX_CORRELATION]
     if pairs:
         c, i, j = max(pairs)
-        a, b = free[i], free[j]
-        hold = a if HOLD_FIRST.index(a) < HOLD_FIRST.index(b) else b
-        other = b if hold == a else a
-        return hold, (f'not told apart from {other} by the data (correlation '
-                      f'{corr[i, j]:+.4f}): held at its start value, {other} fitted')
+        return (free[i], free[j]), f'{corr[i, j]:+.4f}'
     spans = []
     for k, n in enumerate(free):
         half = 1.96 * se[k]
         if problem.is_log(n):
-            factor = math.exp(half)
+            factor = math.exp(min(half, 700.0))
         else:                        # (Tm, fitted as itself: its interval against its value)
             factor = (x[k] + half) / x[k] if x[k] > 0 else math.inf
-        if factor > MAX_CI_FACTOR:
-            spans.append((factor, n))
-    if spans:
-        factor, n = max(spans)
-        return n, (f'not identified by the data (its 95 % interval spans a factor of '
-                   f'{factor:.3g}): held at its start value')
+        if factor > MAX_CI_FACTOR or at_bound[k]:
+            spans.append((_effect(problem, x, jac, n), math.inf if at_bound[k] else factor, n))
+    if spans:                            # the one that moves the fit least
+        _, factor, n = min(spans)
+        if math.isinf(factor):
+            return (n,), ('not identified by the data (the fit ran onto its bound): held at '
+                          'its start value')
+        return (n,), (f'not identified by the data (its 95 % interval spans a factor of '
+                      f'{factor:.3g}): held at its start value')
     return None
 
 
@@ -418,8 +511,17 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
     for n in list(fixed) + list(free or []):
         if n not in PARAMETERS:
             raise ConfigError(f'unknown parameter {excerpt(n)}; fittable: {list(PARAMETERS)}')
-    candidates = [n for n in (PARAMETERS if free is None else free) if n not in fixed]
+    both = [n for n in fixed if n in (free or [])]
+    if both:
+        raise ConfigError(f'{both[0]} is both free and fixed: say one of them')
+    for n, v in fixed.items():
+        check_value(n, v)
     held: dict[str, str] = {}
+    if free is None:
+        candidates = [n for n in PARAMETERS if n not in fixed and n not in HELD_BY_DEFAULT]
+        held.update({n: why for n, why in HELD_BY_DEFAULT.items() if n not in fixed})
+    else:
+        candidates = [n for n in free if n not in fixed]
     if not any(d.mechanical for d in data):
         for n in MECHANICAL:
             if n in candidates:
@@ -431,28 +533,45 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
                 held[n] = 'held by request'
     for n, v in fixed.items():
         held[n] = f'fixed by request at {v:g}'
-    values = {n: start_value(start, n) for n in PARAMETERS}
-    values.update(fixed)
+    starts = {n: start_value(start, n) for n in PARAMETERS}
+    values = {**starts, **fixed}
     evaluations = 0
+
+    def fit(free_now: list[str], vals: Mapping[str, float]) -> tuple:
+        nonlocal evaluations
+        pr = _Problem(start, data, free_now, {n: vals[n] for n in PARAMETERS
+                                              if n not in free_now})
+        if not free_now:
+            return pr, np.zeros(0), None, None
+        xs, jac, fun = _solve(pr, pr.to_x(vals), pr.to_x(starts))
+        evaluations += pr.evaluations
+        return pr, xs, jac, fun
+
+    problem, x, jac, fun = fit(candidates, values)
     while True:
-        problem = _Problem(start, data, candidates,
-                           {n: values[n] for n in PARAMETERS if n not in candidates})
         if not candidates:
-            x, jac, sse = np.zeros(0), np.zeros((problem.size, 0)), float(
-                np.sum(problem.residuals(np.zeros(0)) ** 2))
             se, corr = np.zeros(0), np.zeros((0, 0))
             break
-        x, jac, sse = _solve(problem, problem.to_x(values))
-        evaluations += problem.evaluations
-        se, corr = _uncertainty(jac, sse, problem.size)
-        worst = _worst(problem, x, se, corr)
+        se, corr = _uncertainty(problem, jac, fun)
+        worst = _worst(problem, x, se, corr, problem.to_x(starts), jac)
         if worst is None:
             break
-        name, why = worst
-        held[name] = why
-        candidates.remove(name)
+        names, why = worst
         values = {**values, **problem.from_x(x)}
-        values[name] = start_value(start, name) if name not in fixed else fixed[name]
+        if len(names) == 2:             # of a pair, hold the one that matters less
+            e0, e1 = (_effect(problem, x, jac, n) for n in names)
+            name, other = (names[0], names[1]) if e0 <= e1 else (names[1], names[0])
+            ratio = min(e0, e1) / max(e0, e1, 1e-300)
+            held[name] = (f'not told apart from {other} by the data (correlation {why}): '
+                          f'held at its start value, {other} fitted ({name} moves the fit '
+                          f'{ratio:.2g} x as much as {other}; the intervals of the others '
+                          'assume its start value)')
+        else:
+            name = names[0]
+            held[name] = why
+        candidates = [n for n in candidates if n != name]
+        problem, x, jac, fun = fit(candidates, {**values, name: starts[name]})
+        values[name] = starts[name]
     fitted_values = problem.from_x(x)
     params = _with(start, fitted_values)
     estimates = {}
@@ -463,27 +582,42 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
             half = 1.96 * se[k]
             lo, hi = ((v * math.exp(-half), v * math.exp(half)) if problem.is_log(n)
                       else (max(0.0, v - half), v + half))
-            estimates[n] = Estimate(n, v, lo, hi, start_value(start, n), True)
+            estimates[n] = Estimate(n, v, lo, hi, starts[n], True)
         else:
-            estimates[n] = Estimate(n, v, v, v, start_value(start, n), False, held.get(n, ''))
+            estimates[n] = Estimate(n, v, v, v, starts[n], False, held.get(n, ''))
     errors = _errors(params, data)          # (one run per file for both figures)
     rms = _rms(errors)
     mse_with = mse_without = None
     mech = [d for d in data if d.mechanical]
-    if mech and 'mechanical_time_constant_s' in candidates:
+    if mech:                                # G(s) against none, the rest refitted
         mse_with = _mse_mechanical(errors)
         others = [n for n in candidates if n != 'mechanical_time_constant_s']
         nolag = _Problem(start, data, others,
                          {**{n: fitted_values[n] for n in PARAMETERS if n not in others},
                           'mechanical_time_constant_s': 0.0})
-        if others:
-            x2, _, _ = _solve(nolag, nolag.to_x(fitted_values))
-            evaluations += nolag.evaluations
+        if fitted_values['mechanical_time_constant_s'] == 0.0:
+            mse_without = mse_with
         else:
             x2 = np.zeros(0)
-        mse_without = _mse_mechanical(_errors(nolag.params(x2), mech))
+            if others:
+                x2, _, _ = _solve(nolag, nolag.to_x(fitted_values), nolag.to_x(starts))
+                evaluations += nolag.evaluations
+            mse_without = _mse_mechanical(_errors(nolag.params(x2), mech))
     return FitResult(params, estimates, corr, list(candidates), held, rms, mse_without,
                      mse_with, evaluations)
+
+
+def check_value(name: str, value: float) -> None:
+    """Raise ConfigError unless ``value`` is a value parameter ``name`` may take."""
+    keys = ('electrode_resistance_ohm',) if name == 'resistance_ohm' else (name,)
+    low, inclusive = CONSTANT_RANGES[keys[0]]
+    ok = math.isfinite(value) and (value >= low if inclusive else value > low)
+    if name == 'mechanical_time_constant_s':
+        ok = ok and value <= MAX_TM_S
+    if not ok:
+        bound = f'>= {low:g}' if inclusive else f'> {low:g}'
+        top = f' and <= {MAX_TM_S:g}' if name == 'mechanical_time_constant_s' else ''
+        raise ConfigError(f'{name} = {value:g}: must be {bound}{top} {UNITS[name]}')
 
 
 def _errors(params: ActuatorParams, data: Sequence[Measurement]) -> dict[str, np.ndarray]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 from ros_fixtures import FA, T0, ament_env, cdr, multi_array  # noqa: F401 (fixture)
@@ -10,6 +11,11 @@ from ros_fixtures import FA, T0, ament_env, cdr, multi_array  # noqa: F401 (fixt
 from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.model import actuator as act
 from ipmc_motor_ros.model import identify as idf
+
+
+def ok_columns(n=100):
+    t = 0.01 * np.arange(1, n + 1)
+    return {'time_s': t, 'input_voltage_v': np.ones(n), 'current_a': np.ones(n) * 1e-3}
 
 
 def cli(argv, capsys):
@@ -49,7 +55,8 @@ def test_csvs_from_the_actuator_command_fit_back_to_table_1(tmp_path, capsys):
     assert yaml.safe_load(out.read_text())['default_sample'] == 1
 
 
-def write_actuator_bag(path, params, seconds=20.0, rate=100.0, n=2):
+def write_actuator_bag(path, params, seconds=20.0, rate=100.0, n=2, drop_currents=(),
+                       current_lag_ns=0):
     from ipmc_motor_ros.bag import BagWriter
     from ipmc_motor_ros.model.waveforms import sample_waveform
     steps = int(seconds * rate)
@@ -63,7 +70,10 @@ def write_actuator_bag(path, params, seconds=20.0, rate=100.0, n=2):
             t = T0 + int(round(tr['time_s'][i] * 1e9))
             for k, key in (('voltages', 'input_voltage_v'), ('currents', 'current_a'),
                            ('curvatures', 'curvature_1pm')):
-                w.write(ids[k], cdr(multi_array(list(tr[key][i])), FA), t, t)
+                if k == 'currents' and i in drop_currents:
+                    continue                          # lost on the way to the recorder
+                tk = t + (current_lag_ns if k == 'currents' else 0)
+                w.write(ids[k], cdr(multi_array(list(tr[key][i])), FA), tk, tk)
 
 
 @pytest.mark.usefixtures('ament_env')
@@ -85,11 +95,33 @@ def test_a_bag_of_the_actuator_topics_fits_every_actuator(tmp_path, capsys):
 
 
 @pytest.mark.usefixtures('ament_env')
+def test_a_bag_with_lost_and_late_messages_pairs_samples_by_time(tmp_path):
+    # currents logged 3 ms after the voltages, and three of them lost: every sample kept
+    # pairs a voltage with the current of its own tick (by index they would shift)
+    truth = idf._with(act.load_actuator_params(), {'resistance_ohm': 40.0})
+    write_actuator_bag(tmp_path / 'bag', truth, n=1, drop_currents=(100, 101, 700),
+                       current_lag_ns=3_000_000)
+    from ipmc_motor_ros.bag.series import actuator_measurements
+    (m,) = actuator_measurements(tmp_path / 'bag')
+    assert m.time_s.size == 2000 - 3
+    # the bag's own series (write_actuator_bag's run), sample by sample
+    from ipmc_motor_ros.model.waveforms import sample_waveform
+    u = sample_waveform('square', 1.25, 10.0, 2000, 0.01)[:, None]
+    tr = act.ActuatorSimulator(truth, 1).run(u, 0.01)
+    k = np.rint((m.time_s - T0 * 1e-9) / 0.01).astype(int) - 1      # each sample's tick
+    assert sorted(set(range(2000)) - set(k)) == [100, 101, 700]
+    assert np.array_equal(m.current_a, tr['current_a'][k, 0])       # its own tick's current
+    assert np.array_equal(m.input_voltage_v, u[k, 0])
+
+
+@pytest.mark.usefixtures('ament_env')
 @pytest.mark.parametrize('make, words', [
     ('bag without topics', 'no actuator_voltages and actuator_currents topics'),
     ('missing column', "missing column(s) ['current_a']"),
     ('no file', 'no such file'),
     ('bad fix', '--fix youngs: not a fittable parameter'),
+    ('negative fix', 'resistance_ohm = -5: must be > 0'),
+    ('free and fixed', 'resistance_ohm is in both --free and --fix'),
 ])
 def test_bad_input_is_one_line(tmp_path, capsys, make, words):
     args = ['identify']
@@ -103,8 +135,14 @@ def test_bad_input_is_one_line(tmp_path, capsys, make, words):
         args.append(str(tmp_path / 'x.csv'))
     elif make == 'no file':
         args.append(str(tmp_path / 'none.csv'))
-    else:
+    elif make == 'bad fix':
         args += [str(tmp_path / 'none.csv'), '--fix', 'youngs']
+    else:
+        pd.DataFrame(ok_columns()).to_csv(tmp_path / 'ok.csv', index=False)
+        args += [str(tmp_path / 'ok.csv'), '--fix', 'resistance_ohm=-5']
+        if make == 'free and fixed':
+            args[-1] = 'resistance_ohm=40'
+            args += ['--free', 'resistance_ohm']
     rc, _, err = cli(args + ['--out', str(tmp_path / 'f.yaml')], capsys)
     assert rc == 2 and words in err, err
     assert len(err.strip().splitlines()) == 1 and 'Traceback' not in err

@@ -33,52 +33,72 @@ def truth(start):
 def rig(params, kind, amplitude, period, seconds, seed, noise=0.01, dt=0.01,
         mechanical='curvature_1pm'):
     """Return a measured run: the model's response plus white noise of ``noise`` x its peak."""
-    n = int(round(seconds / dt))
-    u = sample_waveform(kind, amplitude, period, n, dt)
-    tr = act.ActuatorSimulator(params, 1).run(u, dt)
-    rng = np.random.default_rng(seed)
-    cols = {'time_s': tr['time_s'], 'input_voltage_v': u}
-    for ch in ('current_a', mechanical):
-        if ch is None:
-            continue
-        x = tr[ch][:, 0]
-        cols[ch] = x + rng.normal(0.0, noise * np.max(np.abs(x)), n)
-    return idf.measurement(f'{kind}-{amplitude:g}V', cols)
+    u = sample_waveform(kind, amplitude, period, int(round(seconds / dt)), dt)
+    return idf.synthetic_measurement(params, f'{kind}-{amplitude:g}V', u, dt, seed, noise,
+                                     mechanical)
+
+
+#: The rig's runs: square waves at 1 V and 2 V, a 3 V sine (amplitude, period, seconds).
+RUNS = (('square', 1.0, 15.0, 30.0), ('square', 2.0, 15.0, 30.0), ('sine', 3.0, 10.0, 30.0))
 
 
 @pytest.fixture(scope='module')
 def fitted(start, truth):
-    data = [rig(truth, 'square', 1.25, 15.0, 30.0, seed=1),
-            rig(truth, 'sine', 2.0, 10.0, 30.0, seed=2)]
+    data = [rig(truth, k, a, ts, dur, seed=i + 1) for i, (k, a, ts, dur) in enumerate(RUNS)]
     return idf.identify(data, start)
 
 
 @pytest.mark.slow                       # (fits of 30 s runs)
 def test_the_fit_finds_the_truth_within_its_intervals_and_2_percent(fitted, truth):
     free = [n for n, e in fitted.estimates.items() if e.free]
+    pinned = {n for n in free if fitted.estimates[n].pinned}
     assert {'resistance_ohm', 'anion_concentration_mol_per_m3', 'youngs_modulus_pa',
-            'mechanical_time_constant_s'} <= set(free), fitted.held
+            'mechanical_time_constant_s'} <= pinned, fitted.estimates
     for name in free:
         e, true = fitted.estimates[name], idf.start_value(truth, name)
         assert e.low <= true <= e.high, (name, e, true)
-        if (e.high - e.low) / (2 * e.value) < 0.02:           # pinned by the data
-            assert abs(e.value - true) <= 0.02 * true, (name, e.value, true)
-    for name in ('resistance_ohm', 'anion_concentration_mol_per_m3', 'youngs_modulus_pa',
-                 'mechanical_time_constant_s'):
-        assert fitted.estimates[name].value == pytest.approx(
-            idf.start_value(truth, name), rel=0.02), name
+        if e.pinned:                    # within 2 %, as the interval says
+            assert abs(e.value - true) <= idf.PINNED * true, (name, e.value, true)
+    # the loosely determined ones are fitted and said to be loose
+    text = '\n'.join(fitted.lines())
+    for name in set(free) - pinned:
+        line = next(x for x in text.splitlines() if x.strip().startswith(name))
+        assert 'loosely determined' in line, line
+
+
+@pytest.mark.slow                       # (12 fits of 20 s runs)
+def test_the_intervals_hold_the_truth_as_often_as_they_say(start, truth):
+    # over 6 noise draws, the 95 % intervals of every free parameter: a correct interval
+    # misses about 1 in 20 (benchmarks/identify_coverage.py runs 30 draws)
+    inside = total = 0
+    for seed in range(6):
+        data = [rig(truth, 'square', 1.0, 10.0, 20.0, seed=50 + 2 * seed),
+                rig(truth, 'sine', 3.0, 10.0, 20.0, seed=51 + 2 * seed)]
+        result = idf.identify(data, start)
+        for name, e in result.estimates.items():
+            if e.free:
+                total += 1
+                inside += e.low <= idf.start_value(truth, name) <= e.high
+    assert total >= 30
+    assert total - inside <= 5, (inside, total)   # P(more than 5 of 36 miss) ~ 4 %
 
 
 @pytest.mark.slow                       # (fits of 30 s runs)
-def test_what_the_data_cannot_tell_apart_is_held_and_said(fitted):
-    # kappa_e and C- enter the current (nearly) only as their product
+def test_what_the_data_cannot_tell_apart_is_held_and_said(start, truth, fitted):
+    # by default kappa_e is held: the current sees it and C- only as their product
     why = fitted.held['dielectric_permittivity_f_per_m']
-    assert 'anion_concentration_mol_per_m3' in why and 'correlation' in why
-    assert not fitted.estimates['dielectric_permittivity_f_per_m'].free
+    assert 'product' in why and not fitted.estimates['dielectric_permittivity_f_per_m'].free
     text = '\n'.join(fitted.lines())
     assert 'alpha0' in text and 'Ra + Rc' in text            # the structural holds
     assert 'G(s) lowers it by' in text
     assert fitted.mse_with_lag < fitted.mse_without_lag      # the lag is real here
+    # freed by name, the fit finds the pair it cannot tell apart and holds one of them
+    data = [rig(truth, 'square', 1.0, 15.0, 20.0, seed=9)]
+    both = idf.identify(data, start, free=['resistance_ohm', 'anion_concentration_mol_per_m3',
+                                           'dielectric_permittivity_f_per_m'])
+    held = [n for n in ('anion_concentration_mol_per_m3', 'dielectric_permittivity_f_per_m')
+            if not both.estimates[n].free]
+    assert len(held) == 1 and 'correlation' in both.held[held[0]], both.held
 
 
 @pytest.mark.slow                       # (fits of 30 s runs)
@@ -115,6 +135,14 @@ def test_fixed_and_requested_parameters_are_held(start, truth):
     assert 'held by request' in result.held['leakage_y1_a_per_v']
     with pytest.raises(idf.ConfigError, match='unknown parameter'):
         idf.identify(data, start, free=['youngs'])
+    with pytest.raises(idf.ConfigError, match='resistance_ohm = -5: must be > 0'):
+        idf.identify(data, start, fixed={'resistance_ohm': -5.0})
+    with pytest.raises(idf.ConfigError, match='both free and fixed'):
+        idf.identify(data, start, free=['resistance_ohm'], fixed={'resistance_ohm': 40.0})
+    with pytest.raises(idf.ConfigError, match='mechanical_time_constant_s = 200'):
+        idf.identify(data, start, fixed={'mechanical_time_constant_s': 200.0})
+    # with Tm held, the report still weighs G(s) against none
+    assert result.mse_with_lag is not None and result.mse_without_lag is not None
 
 
 def ok_columns(n=100):
