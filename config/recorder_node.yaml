@@ -16,6 +16,7 @@
       - phase_voltages
       - /clock
       - /diagnostics
+      - /parameter_events       # every parameter change (fault.* injections among them)
     all_topics: false          # record every topic with a publisher instead
     chunk_size: 262144         # bytes of uncompressed chunk; SIGKILL loses at most one chunk
     chunk_interval: 1.0        # s; a chunk is also closed after this long (0: by size only)

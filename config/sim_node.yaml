@@ -32,3 +32,11 @@
     publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only
     wait_for_subscribers: 0.0     # read-only; s to hold t = 0 for a recorder (0 = off)
+    # Faults to inject (all changeable at run time with ros2 param set; docs/faults.md).
+    # Per actuator (defaults: healthy): fault.<actuator name>.resistance_factor (1.0),
+    # .open_circuit, .short_circuit, .stuck (false), .dehydration_rate (0.0, 1/s).
+    fault:
+      encoder_dropout: false      # the encoder publishes nothing
+      encoder_frozen: false       # it repeats one count
+      encoder_noise: 0.0          # counts, on top of encoder_noise
+      command_delay: 0.0          # s (simulated) from a phase_voltages to its effect

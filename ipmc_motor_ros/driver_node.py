@@ -92,6 +92,10 @@ SPECS: tuple[ParamSpec, ...] = (
               0.0, 1.0e6),
     ParamSpec('encoder_timeout', 'double', 'closed loop: no encoder reading for this long '
               '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
+    ParamSpec('stall_timeout', 'double', 'closed loop: the rotor gains less than a quarter '
+              'stage toward its target for this long -> stalled: 0 V and ERROR on '
+              '/diagnostics until a new command, a parameter change or ~/enable (0 = off)',
+              's', *lim.STALL_TIMEOUT_RANGE_S),
     ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
               '~/enable true)', read_only=True),
     ParamSpec('joint_prefix', 'string', 'prefix of the joint name the encoder, '
@@ -116,7 +120,8 @@ def drive_settings(p: dict[str, Any]) -> dr.DriveSettings:
                               kd_v_per_radps=float(p['kd']),
                               advance_rad=float(p['advance']),
                               handoff_overlap_s=float(p['handoff_overlap'])),
-        encoder_timeout_s=float(p['encoder_timeout']))
+        encoder_timeout_s=float(p['encoder_timeout']),
+        stall_timeout_s=float(p['stall_timeout']))
 
 
 TOPICS = (
@@ -366,6 +371,12 @@ class DriverNode(RefusalCounting, Node):
         if self._drive.state == 'encoder timed out' and before != 'encoder timed out':
             self.get_logger().warn(f'no encoder reading for {self._p["encoder_timeout"]:g} '
                                    's; applying 0 V')
+        if self._drive.state == 'stalled' and before != 'stalled':
+            self.get_logger().error(
+                f'stalled: the rotor gained less than a quarter stage toward its target in '
+                f'{self._p["stall_timeout"]:g} s (at {self._drive.encoder[0]:.4g} rad, target '
+                f'{self._drive.target_rad:.4g} rad); applying 0 V until a new command or '
+                '~/enable')
         if u.shape != (self._n,) or not np.all(np.isfinite(u)):
             self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                     throttle_duration_sec=1.0)
@@ -401,6 +412,8 @@ class DriverNode(RefusalCounting, Node):
 
     def _on_enable(self, request: Any, response: Any) -> Any:
         self._drive.enabled = bool(request.data)
+        if self._drive.enabled:
+            self._drive.clear_stall()
         response.success = True
         response.message = 'enabled' if self._drive.enabled else 'disabled: 0 V'
         self.get_logger().info(response.message)
@@ -424,6 +437,8 @@ class DriverNode(RefusalCounting, Node):
             'position_command_rad': _or_none(d.position_command),
             'open_loop_angle_rad': d.open_loop_angle(),
             'trajectory': 'following' if d.trajectory is not None else 'none',
+            'stalled': d.stalled,
+            'stall_timeout_s': self._p['stall_timeout'],
             'tracking_error_rms_rad': d.tracking.rms_rad,
             'tracking_error_max_rad': d.tracking.max_abs_rad,
             'encoder_age_s': (now - self._encoder_wall) if self._encoder_wall else -1.0,

@@ -31,10 +31,13 @@ from . import signals
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
+from .model.faults import CommandDelay, FaultyEncoder
 from .model.limits import LOAD_TORQUE_RANGE_NM, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
+from .ros import fault_params as fp
+from .ros.fault_params import fault_check
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
 from .ros.pacing import STALE_EVENT_S, Pacer, RateCounter
@@ -107,8 +110,11 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until one node '
               'subscribes to every state topic (a recorder: the bag then holds the run from '
               'its start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
-)
+) + fp.GLOBAL_SPECS
 SPEC_BY_NAME = {s.name: s for s in SPECS}
+#: The parameters that make the encoder (a change: a new encoder, with a new history).
+ENCODER_PARAMS = ('encoder_counts_per_rev', 'encoder_noise', 'encoder_seed',
+                  'encoder_velocity_filter')
 
 TOPICS = (
     ('pub', 'joint_states', 'sensor_msgs/JointState: rotor_joint rad, rad/s, N m'),
@@ -148,7 +154,25 @@ def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     if v['reject_voltage'] < v['max_voltage']:
         return (f'reject_voltage ({v["reject_voltage"]} V) must be >= max_voltage '
                 f'({v["max_voltage"]} V)', ('reject_voltage', 'max_voltage'))
-    return '', ()
+    return fault_check(v)
+
+
+def resolve_names(values: dict[str, Any], defaults: dict[str, Any], sim: Any,
+                  log: Any = None) -> list[str]:
+    """Return the actuator names: ``actuator_names``, or the shipped pattern for ``sim``.
+
+    StartupError when a user's actuator_names does not have one entry per actuator.
+    """
+    n = sim.n_actuators
+    names = list(values['actuator_names'])
+    if len(names) != n:
+        if names != list(defaults['actuator_names']):
+            raise StartupError(f'parameters refused: actuator_names has {len(names)} '
+                               f'entries, the model {sim.config.name!r} {n} actuators')
+        names = [f'ipmc_{k + 1}' for k in range(n)]      # the shipped names' pattern
+        if log is not None:
+            log.info(f'actuators named {", ".join(names)}')
+    return names
 
 
 class SimNode(RefusalCounting, Node):
@@ -180,8 +204,11 @@ class SimNode(RefusalCounting, Node):
         notice.start()
         self._building = True            # (_try_load: the model's build interruptible)
         try:
-            decl = declare_all(self, SPECS, self._defaults, cross_check,
-                               load_model=self._try_load, model_check=model_check)
+            decl = declare_all(
+                self, SPECS, self._defaults, cross_check, load_model=self._try_load,
+                model_check=model_check, more_prefix=fp.PREFIX,
+                more_specs=lambda values, sim: self._fault_specs(
+                    resolve_names(values, self._defaults, sim)))
             sim = decl.model
             with signals.interruptible(cleanup=self.context.try_shutdown,
                                        what='the kernels\' compile'):
@@ -197,14 +224,8 @@ class SimNode(RefusalCounting, Node):
         self._refused_params = 0
         self._errors: list[str] = []
         n = sim.n_actuators
-        names = list(self._p['actuator_names'])
-        if len(names) != n:
-            if names != list(self._defaults['actuator_names']):
-                raise StartupError(f'parameters refused: actuator_names has {len(names)} '
-                                   f'entries, the model {sim.config.name!r} {n} actuators')
-            names = [f'ipmc_{k + 1}' for k in range(n)]      # the shipped names' pattern
-            self.get_logger().info(f'actuators named {", ".join(names)}')
-        self._names = names
+        self._names = resolve_names(self._p, self._defaults, sim, self.get_logger())
+        self._spec_by_name = {s.name: s for s in decl.specs}
         self._describe_load_range(sim.config)
         self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
         self._install_model(sim)
@@ -267,6 +288,10 @@ class SimNode(RefusalCounting, Node):
             f'real_time_factor {self._rtf:g}')
 
     # ------------------------------------------------------------------ setup
+    @staticmethod
+    def _fault_specs(names: list[str]) -> tuple[list[ParamSpec], dict[str, Any]]:
+        return fp.actuator_fault_specs(names), fp.actuator_fault_defaults(names)
+
     def _try_load(self, name: str) -> Any:
         """Return ``(MotorSimulator, MotorConfig)`` for ``name``, or why it cannot be built."""
         try:                             # (at start only: never in an executor callback)
@@ -305,10 +330,33 @@ class SimNode(RefusalCounting, Node):
         self._sim.load_torque_nm = float(p['load_torque'])
         self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
         self._back_drive = BackDrive()   # a new load or a reset: a new history
-        self._encoder = Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
-                                noise_counts=float(p['encoder_noise']),
-                                seed=int(p['encoder_seed']),
-                                velocity_filter_s=float(p['encoder_velocity_filter']))
+        enc = tuple(p[k] for k in ENCODER_PARAMS)
+        if getattr(self, '_encoder_params', None) != enc:     # (a new encoder: a new history)
+            self._encoder_params = enc
+            self._encoder = FaultyEncoder(
+                Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
+                        noise_counts=float(p['encoder_noise']), seed=int(p['encoder_seed']),
+                        velocity_filter_s=float(p['encoder_velocity_filter'])),
+                seed=int(p['encoder_seed']) + 1)
+        self._apply_faults(p)
+
+    def _apply_faults(self, p: dict[str, Any]) -> None:
+        """Inject the ``fault.*`` parameters' faults (the model's, the encoder's, the delay)."""
+        faults = fp.faults_from_params(p, self._names)
+        before = self._sim.faults
+        self._sim.set_faults(faults)
+        self._encoder.set_fault(faults.encoder)
+        if getattr(self, '_delay', None) is None:
+            self._delay = CommandDelay(faults.command_delay_s, self._cmd)
+        else:
+            self._delay.set_delay(faults.command_delay_s)
+        text = faults.describe(self._names)
+        if faults != before or getattr(self, '_faults_text', None) is None:
+            if text:
+                self.get_logger().warn(f'faults injected: {text}')
+            elif getattr(self, '_faults_text', ''):
+                self.get_logger().info('faults cleared: the motor is healthy')
+        self._faults_text = text
 
     def _describe_load_range(self, config: Any) -> None:
         """Give load_torque the range of ``config``: +- its blocking torque."""
@@ -392,11 +440,13 @@ class SimNode(RefusalCounting, Node):
             self.get_logger().warn(f'command refused, keeping the last good one: '
                                    f'{chk.reason}', throttle_duration_sec=1.0)
             return
-        self._cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
+        cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
+        self._delay.send(self.sim_time_s, cmd)
         self._watchdog.command(self._now(), self.sim_time_s)
         self._n_cmd += 1
 
     def _applied_voltages(self, now: float) -> np.ndarray:
+        self._cmd = self._delay.at(self.sim_time_s)     # (fault.command_delay: a late one)
         apply, tripped = self._watchdog.check(now, self.sim_time_s)
         if tripped:
             self.get_logger().warn(
@@ -505,8 +555,9 @@ class SimNode(RefusalCounting, Node):
             js = conv.rotor_joint_state(st, stamp, self._joint)
             arrays = conv.state_arrays(st, self._n)
             act = conv.actuator_joint_state(st, self._names, stamp)
-            pos, vel = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
-            enc = conv.encoder_joint_state(pos, vel, stamp, self._joint)
+            reading = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
+            enc = None if reading is None else conv.encoder_joint_state(
+                *reading, stamp, self._joint)           # (None: fault.encoder_dropout)
         except (ValueError, ModelError) as exc:
             self._sim_errors += 1
             self.get_logger().error(f'state not published: {exc}',
@@ -518,7 +569,8 @@ class SimNode(RefusalCounting, Node):
         for topic, msg in arrays.items():
             self._pub_arr[topic].publish(msg)
         self._pub_act.publish(act)
-        self._pub_enc.publish(enc)
+        if enc is not None:
+            self._pub_enc.publish(enc)
         if now - self._last_vis >= self._vis_period:
             self._last_vis = now
             self._publish_markers(stamp)
@@ -602,6 +654,9 @@ class SimNode(RefusalCounting, Node):
             'contact_solver_failures': contact['solver_failures'],
             'other_clock_publishers': ' '.join(self._other_clock_publishers()),
             'physics_stopped': self._stopped,
+            'faults_injected': self._faults_text,
+            'hydration': ' '.join(f'{x:.4g}' for x in self._sim.hydration),
+            'commands_in_flight': self._delay.in_flight,
         }
         for kind, cnt in sorted(self._rejected.items()):
             values[f'rejected_{kind}'] = cnt
@@ -621,7 +676,8 @@ class SimNode(RefusalCounting, Node):
         self._t_offset += before - self._t_model   # the node's clock never goes back
         self._state = self._sim.state
         self._stopped = ''
-        self._apply_params(self._p)      # fresh encoder
+        self._apply_params(self._p)
+        self._encoder.reset()            # a fresh encoder (a frozen one reads anew)
         response.success = True
         response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
         self.get_logger().info(response.message)
@@ -637,7 +693,7 @@ class SimNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, params: list[Any]) -> Any:
-        merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+        merged, reason = check_changes(self._spec_by_name, self._p, params, cross_check)
         self._pending_sim = None
         if not reason and merged['model_config'] != self._p['model_config']:
             loaded = self._try_load(merged['model_config'])
@@ -665,7 +721,7 @@ class SimNode(RefusalCounting, Node):
                                throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
-        merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
+        merged, _ = check_changes(self._spec_by_name, self._p, params)
         if self._pending_sim is not None:
             self._install_model(self._pending_sim)
             self._pending_sim = None

@@ -10,9 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..model import faults as fl
 from ..model import limits as lim
 from ..model import motor as mm
-from ..model.drive import OpenLoopDrive
+from ..model.drive import Encoder, OpenLoopDrive
 from ..model.errors import ModelError
 from . import CliError
 from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
@@ -48,6 +49,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help='load torque in N m, positive resists the rotation (default: the '
                         'config\'s rotor.load_torque_nm; write a negative value with an '
                         'exponent as --load-torque=-1e-7)')
+    p.add_argument('--fault', action='append', default=[], metavar='TARGET:WORD[=V][@T]',
+                   help='inject a fault from simulated time T (default 0; repeatable): '
+                        'K:resistance=F, K:open, K:short, K:dehydration=RATE, K:stuck for '
+                        'actuator K (1-based; K:open=false clears), encoder:dropout, '
+                        'encoder:frozen, encoder:noise=COUNTS, command:delay=S; the CSV '
+                        'then has an encoder_angle_rad column (docs/faults.md)')
     p.add_argument('--csv', default=None, metavar='PATH')
     p.add_argument('--plot', default=None, metavar='PATH')
     p.add_argument('--cache-dir', default=None, metavar='DIR',
@@ -82,6 +89,16 @@ def _simulator(config: str, cache_dir: str | None) -> mm.MotorSimulator:
         raise CliError(str(exc)) from None
 
 
+def _shipped_encoder() -> Encoder:
+    """Return the encoder sim_node simulates by default (its shipped parameters)."""
+    from ..model.config import config_dir, load_yaml
+    params = load_yaml(config_dir() / 'sim_node.yaml')['/**/sim_node']['ros__parameters']
+    return Encoder(int(params['encoder_counts_per_rev']),
+                   velocity_filter_s=float(params['encoder_velocity_filter']),
+                   noise_counts=float(params['encoder_noise']),
+                   seed=int(params['encoder_seed']))
+
+
 def run_motor(args: argparse.Namespace) -> int:
     """Execute ``ipmc-motor motor``."""
     csv_path = writable_path(args.csv, 'CSV file') if args.csv else None
@@ -103,8 +120,15 @@ def run_motor(args: argparse.Namespace) -> int:
     n = int(round(args.duration / dt))
     if n < 1:
         raise CliError(f'--duration {args.duration} is shorter than one step ({dt} s)')
+    try:
+        timed = [fl.parse_fault(text, cfg.n_actuators) for text in args.fault]
+    except ModelError as exc:
+        raise CliError(str(exc)) from None
     t0 = time.perf_counter()
-    tr = sim.run(drive.series(n, dt), dt)
+    if timed:
+        tr = fl.run_with_faults(sim, drive.series(n, dt), dt, timed, _shipped_encoder())
+    else:
+        tr = sim.run(drive.series(n, dt), dt)
     wall = time.perf_counter() - t0
     ang = tr['rotor_angle_rad']
     print(f'config            {cfg.name} ({Path(cfg.source).name})')
@@ -116,6 +140,14 @@ def run_motor(args: argparse.Namespace) -> int:
           f'({ang[-1] / cfg.stage_angle_rad:.2f} stages of '
           f'{math.degrees(cfg.stage_angle_rad):g} deg)')
     print(f'mean speed        {ang[-1] / tr["time_s"][-1]:.4f} rad/s')
+    for f in timed:
+        what = f'actuator {f.index + 1}' if f.target == 'actuator' else f.target
+        print(f'fault             from {f.at_s:g} s: {what} {f.name} = {f.value}')
+    if timed:
+        enc = tr['encoder_angle_rad']
+        seen = enc[np.isfinite(enc)]
+        print(f'encoder           last reading {math.degrees(seen[-1]):.1f} deg'
+              if seen.size else 'encoder           no reading (dropout)')
     print(f'peak |current|    {np.max(np.abs(tr["current_a"])) * 1e3:.2f} mA')
     print(f'peak contact      {np.max(tr["contact_force_n"]) * 1e3:.4f} mN')
     print(f'deepest penetration {sim.deepest_penetration_m * 1e6:.3f} um '
@@ -136,7 +168,10 @@ def run_motor(args: argparse.Namespace) -> int:
             cols += [tr['input_voltage_v'][:, k], tr['current_a'][:, k],
                      tr['curvature_1pm'][:, k], tr['tip_deflection_m'][:, k],
                      tr['contact_force_n'][:, k]]
-        write_csv(csv_path, motor_csv_header(cfg.n_actuators), cols)
+        header = motor_csv_header(cfg.n_actuators)
+        if timed:
+            header, cols = header + ['encoder_angle_rad'], cols + [tr['encoder_angle_rad']]
+        write_csv(csv_path, header, cols)
         print(f'wrote {csv_path}')
     if plot_path is not None:
         plot_motor(tr, plot_path, f'{cfg.name}: U = {drive.amplitude_v:g} V, '

@@ -88,7 +88,7 @@ class ActuatorConstants:
 # (key, low, low_inclusive): what each constant may be. Resistances and everything that
 # defines a capacitance must be strictly positive; the leakage and adsorption terms may be
 # switched off with 0 (the RC limit); the time constant may be 0 (no lag).
-_CONSTANT_RANGES: dict[str, tuple[float, bool]] = {
+CONSTANT_RANGES: dict[str, tuple[float, bool]] = {
     'faraday_c_per_mol': (0.0, False),
     'gas_constant_j_per_mol_k': (0.0, False),
     'temperature_k': (0.0, False),
@@ -234,10 +234,10 @@ def params_from_mapping(data: Mapping[str, Any], sample: int | None = None,
     """
     reject_unknown(data, {'constants', 'samples', 'default_sample'}, where)
     cdata = require_mapping(data, 'constants', where)
-    reject_unknown(cdata, set(_CONSTANT_RANGES), f'{where}.constants')
+    reject_unknown(cdata, set(CONSTANT_RANGES), f'{where}.constants')
     values = {
         key: require_float(cdata, key, f'{where}.constants', low=low, low_inclusive=incl)
-        for key, (low, incl) in _CONSTANT_RANGES.items()
+        for key, (low, incl) in CONSTANT_RANGES.items()
     }
     constants = ActuatorConstants(**values)
     samples = require_mapping(data, 'samples', where)
@@ -317,17 +317,28 @@ def _adsorption_capacitance(v: float, p: np.ndarray) -> float:
 @njit(cache=True)
 def _derivatives(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float, float]:
     """Return (dV/dt, dy/dt) of eqs (1) and (5), reading the tables of ``p``."""
+    return derivatives_with(v, y, u_in, p, p[_P_INV_R], 1.0)
+
+
+@njit(cache=True)
+def derivatives_with(v: float, y: float, u_in: float, p: np.ndarray, inv_r: float,
+                     gain: float) -> tuple[float, float]:
+    """Return (dV/dt, dy/dt) with the series conductance ``inv_r`` and curvature ``gain``.
+
+    ``inv_r`` replaces 1/(Ra + Rc) (0: an open circuit); the static curvature is scaled
+    by ``gain`` (1: the strip as identified). Reads the tables of ``p``.
+    """
     n = int(p[_P_TAB_N])
     x = abs(v) * p[_P_TAB_INV_DV]
     i = int(x)
     if i >= n - 1:
-        return _derivatives_exact(v, y, u_in, p)
+        return _derivatives_exact_with(v, y, u_in, p, inv_r, gain)
     f = x - i
     j = _P_SIZE + i
     inv_cap = p[j] + f * (p[j + 1] - p[j])
     j += n
-    y_static = math.copysign(p[j] + f * (p[j + 1] - p[j]), v)
-    dv = ((u_in - v) * p[_P_INV_R] - leakage_kernel(v, p)) * inv_cap
+    y_static = gain * math.copysign(p[j] + f * (p[j + 1] - p[j]), v)
+    dv = ((u_in - v) * inv_r - leakage_kernel(v, p)) * inv_cap
     if p[_P_TM] > 0.0:
         dy = (y_static - y) / p[_P_TM]
     else:
@@ -338,15 +349,22 @@ def _derivatives(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float,
 @njit(cache=True)
 def _derivatives_exact(v: float, y: float, u_in: float, p: np.ndarray) -> tuple[float, float]:
     """Return (dV/dt, dy/dt) of eqs (1) and (5) from the closed forms."""
+    return _derivatives_exact_with(v, y, u_in, p, p[_P_INV_R], 1.0)
+
+
+@njit(cache=True)
+def _derivatives_exact_with(v: float, y: float, u_in: float, p: np.ndarray, inv_r: float,
+                            gain: float) -> tuple[float, float]:
+    """Return (dV/dt, dy/dt) from the closed forms (``inv_r``, ``gain`` as above)."""
     g, gp = _double_layer(p[_P_A] * abs(v))
     if p[_P_LINEAR_C] >= 0.0:
         c1 = p[_P_LINEAR_C]
     else:
         c1 = p[_P_C1_SCALE] * p[_P_SQRT_B] * gp
     cap = c1 + _adsorption_capacitance(v, p)
-    dv = ((u_in - v) * p[_P_INV_R] - leakage_kernel(v, p)) / cap
+    dv = ((u_in - v) * inv_r - leakage_kernel(v, p)) / cap
     field_v = math.copysign(p[_P_SQRT_B] / p[_P_A] * g, v)
-    y_static = p[_P_M_SCALE] * (p[_P_TWO_H] * field_v - v) * p[_P_INV_YEJ]
+    y_static = gain * p[_P_M_SCALE] * (p[_P_TWO_H] * field_v - v) * p[_P_INV_YEJ]
     if p[_P_TM] > 0.0:
         dy = (y_static - y) / p[_P_TM]
     else:
@@ -372,16 +390,19 @@ def heun_step(v: np.ndarray, y: np.ndarray, u_in: np.ndarray, h: float,
     static value M/(Ye J) instantly.
     """
     for i in range(v.shape[0]):
-        v0 = v[i]
-        y0 = y[i]
-        ui = u_in[i]
-        k1v, k1y = _derivatives(v0, y0, ui, p)
-        k2v, k2y = _derivatives(v0 + h * k1v, y0 + h * k1y, ui, p)
-        v[i] = v0 + 0.5 * h * (k1v + k2v)
-        if p[_P_TM] > 0.0:
-            y[i] = y0 + 0.5 * h * (k1y + k2y)
-        else:
-            y[i] = _static_curvature(v[i], p)
+        v[i], y[i] = heun_one(v[i], y[i], u_in[i], h, p, p[_P_INV_R], 1.0)
+
+
+@njit(cache=True)
+def heun_one(v0: float, y0: float, ui: float, h: float, p: np.ndarray, inv_r: float,
+             gain: float) -> tuple[float, float]:
+    """Return one actuator's (V, y) one Heun step on (``derivatives_with``'s arguments)."""
+    k1v, k1y = derivatives_with(v0, y0, ui, p, inv_r, gain)
+    k2v, k2y = derivatives_with(v0 + h * k1v, y0 + h * k1y, ui, p, inv_r, gain)
+    v1 = v0 + 0.5 * h * (k1v + k2v)
+    if p[_P_TM] > 0.0:
+        return v1, y0 + 0.5 * h * (k1y + k2y)
+    return v1, gain * _static_curvature(v1, p)
 
 
 @njit(cache=True)

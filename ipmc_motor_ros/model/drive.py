@@ -37,6 +37,7 @@ from .limits import (
     RAMP_RANGE_S,
     SERVO_GAIN_RANGE,
     SPEED_LIMIT_RANGE_RADPS,
+    STALL_TIMEOUT_RANGE_S,
     VOLTAGE_LIMIT_RANGE_V,
 )
 from .motor import ClosedLoopGains, MotorConfig
@@ -171,6 +172,16 @@ class OpenLoopPhase:
         new._last = self._last
         return new
 
+    @property
+    def target_rad(self) -> float:
+        """Return the closed loop's position reference (rad)."""
+        return self._closed.target_rad
+
+    def clear_stall(self) -> None:
+        """Drive again after a stall (a new command, a re-enable, new settings do it too)."""
+        self.stalled = False
+        self.stall.reset()
+
     def open_loop_angle(self) -> float:
         """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
         return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad
@@ -240,6 +251,39 @@ class Encoder:
             self._velocity += a * (raw - self._velocity)
         self._last = (t_s, pos)
         return pos, self._velocity
+
+
+class StallDetector:
+    """Closed loop: a rotor that does not advance toward its target is stalled.
+
+    While the target lies more than ``progress_rad`` ahead of the encoder, the encoder
+    must gain ``progress_rad`` on the best angle it had within every ``timeout_s``;
+    otherwise :meth:`update` says stalled. A rotor at its target (within ``progress_rad``)
+    restarts the watch. ``timeout_s = 0``: never stalled.
+    """
+
+    def __init__(self, timeout_s: float, progress_rad: float):
+        self.timeout_s = _finite('stall_timeout_s', timeout_s, *STALL_TIMEOUT_RANGE_S)
+        self.progress_rad = _finite('stall progress_rad', progress_rad, 0.0, 1e3)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the watch (a new command)."""
+        self._t0: float | None = None
+        self._best = -math.inf
+        self.stalled_for_s = 0.0
+
+    def update(self, t_s: float, angle_rad: float, target_rad: float) -> bool:
+        """Return whether the rotor is stalled at time ``t_s`` (encoder and target angle)."""
+        if self.timeout_s <= 0.0 or target_rad - angle_rad <= self.progress_rad:
+            self.reset()
+            return False
+        if self._t0 is None or angle_rad >= self._best + self.progress_rad:
+            self._t0, self._best = t_s, angle_rad
+            self.stalled_for_s = 0.0
+            return False
+        self.stalled_for_s = t_s - self._t0
+        return self.stalled_for_s >= self.timeout_s
 
 
 def push_groups(config: MotorConfig) -> np.ndarray:
@@ -409,6 +453,7 @@ class DriveSettings:
     max_speed_radps: float
     gains: ClosedLoopGains
     encoder_timeout_s: float     # closed loop: no reading for this long -> 0 V (0: off)
+    stall_timeout_s: float = 0.0  # closed loop: no progress for this long -> stalled (0: off)
 
     @classmethod
     def from_config(cls, config: MotorConfig, *, mode: str, command: str, direction: int,
@@ -437,7 +482,9 @@ class MotorDrive:
     the stepping rate (its sign the phase order) and a position command steps to the
     nearest stage boundary; no command plays the paper's drive. Closed loop: a
     :class:`ClosedLoopDrive` started where the encoder first reads, 0 V while there is no
-    reading or the last one is older than ``encoder_timeout_s``. Disabled: 0 V and the
+    reading or the last one is older than ``encoder_timeout_s``, and 0 V once it is
+    stalled (:class:`StallDetector`: no progress toward the target for
+    ``stall_timeout_s``) until a new command, new settings or a re-enable. Disabled: 0 V and the
     open-loop phase stops. ``state`` says which of these the last :meth:`voltages` did.
     """
 
@@ -457,6 +504,8 @@ class MotorDrive:
         self._closed = self._build_closed()
         self._closed_ready = False
         self._open = self._build_open()
+        self.stall = self._build_stall()
+        self.stalled = False        # the closed loop found no progress: 0 V until a command
         self._apply_command()
 
     @property
@@ -488,6 +537,8 @@ class MotorDrive:
                             for f in _CLOSED_LOOP_FIELDS):
             self._closed = self._build_closed()
             self._closed_ready = False      # restarts at the next encoder reading
+        if new_motor or old.stall_timeout_s != settings.stall_timeout_s:
+            self.stall = self._build_stall()
         return self._apply_command()
 
     def follow(self, trajectory: Trajectory, t_s: float) -> None:
@@ -503,6 +554,7 @@ class MotorDrive:
         self.trajectory = trajectory
         self._traj_t0 = float(t_s)
         self.tracking = TrackingStats()
+        self.clear_stall()
 
     def set_velocity(self, speed_radps: float) -> str:
         """Take a velocity command (rad/s); return a warning or ''."""
@@ -515,6 +567,16 @@ class MotorDrive:
         self.trajectory = None
         self.position_command = float(angle_rad)
         return self._apply_command() if self.settings.command == 'position' else ''
+
+    @property
+    def target_rad(self) -> float:
+        """Return the closed loop's position reference (rad)."""
+        return self._closed.target_rad
+
+    def clear_stall(self) -> None:
+        """Drive again after a stall (a new command, a re-enable, new settings do it too)."""
+        self.stalled = False
+        self.stall.reset()
 
     def open_loop_angle(self) -> float:
         """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
@@ -545,6 +607,9 @@ class MotorDrive:
             self._closed.reset(self.encoder[0])
             self._closed_ready = True
             self._apply_command()
+        if self.stalled:
+            self.state = 'stalled'
+            return np.zeros(self.n_phases)
         self.state = 'running'
         traj = self.trajectory
         if traj is not None:
@@ -557,7 +622,13 @@ class MotorDrive:
                 self.trajectory = None
                 self.position_command = traj.positions_rad[-1]
                 self._closed.set_position_target(self.position_command)
-        return np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
+        u = np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
+        if self.stall.update(t_s, self.encoder[0], self._closed.target_rad):
+            self.stalled = True            # no pushing on against what holds the rotor
+            self.trajectory = None
+            self.state = 'stalled'
+            return np.zeros(self.n_phases)
+        return u
 
     @property
     def saturated(self) -> bool:
@@ -574,6 +645,10 @@ class MotorDrive:
                              max_voltage_v=s.max_voltage_v,
                              direction=sign * s.direction, ramp_s=s.ramp_s)
 
+    def _build_stall(self) -> StallDetector:
+        # a quarter stage: a healthy push gains it in a fraction of a stage time
+        return StallDetector(self.settings.stall_timeout_s, 0.25 * self.config.stage_angle_rad)
+
     def _build_closed(self) -> ClosedLoopDrive:
         s = self.settings
         return ClosedLoopDrive(self.config, s.command, amplitude_v=s.amplitude_v,
@@ -583,6 +658,7 @@ class MotorDrive:
     def _apply_command(self) -> str:
         """Give the current command (or the paper's drive) to both laws."""
         s = self.settings
+        self.clear_stall()
         self._open = self._build_open()    # the sign of a velocity is the phase order
         warning = ''
         phase = self._phase

@@ -38,6 +38,9 @@ HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
 
 #: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
 LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)
+#: Closed loop: how long the rotor may gain less than a quarter stage toward its target
+#: before the drive calls it stalled and stops pushing (s; 0 = never).
+STALL_TIMEOUT_RANGE_S = (0.0, 3600.0)
 #: Amplitude ramp-in at the start of the drive (s).
 RAMP_RANGE_S = (0.0, 600.0)
 
@@ -51,3 +54,14 @@ ENCODER_FILTER_RANGE_S = (0.0, 100.0)
 
 #: Poisson's ratio of the strip (a linear elastic solid: above -1, below 0.5).
 POISSON_RATIO_RANGE = (-0.99, 0.49)
+
+# Injected faults (model/faults.py, sim_node's fault.* parameters, ipmc-motor motor --fault).
+#: Factor on a strip's electrode resistance Ra (cracked electrodes raise it; below 1 a
+#: repaired or better-plated strip). Past 1e4 the strip is all but open: say open_circuit.
+RESISTANCE_FACTOR_RANGE = (0.01, 1.0e4)
+#: Dehydration rate (1/s): the strip's water, and with it its bending, falls as
+#: exp(-rate t). 1/s empties it in seconds; a strip in room air loses its water over
+#: minutes (rates near 1e-3 to 1e-2 1/s).
+DEHYDRATION_RATE_RANGE_PER_S = (0.0, 1.0)
+#: Delay of the phase-voltage commands (s).
+COMMAND_DELAY_RANGE_S = (0.0, 10.0)

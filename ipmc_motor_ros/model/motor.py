@@ -26,6 +26,7 @@ import numpy as np
 from . import actuator as act
 from .contact import RotorOutline, decode_key, new_contacts
 from .errors import ConfigError, SimulationError, StartInsideRotorError
+from .faults import Faults, series_resistance_ohm
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
 from .limits import TIME_STEP_RANGE_S
@@ -54,6 +55,7 @@ from .motor_kernel import (  # noqa: F401  (re-exported)
     measure_contacts,
     motor_hold,
     motor_run,
+    new_faults,
     new_work,
 )
 from .motor_state import STATE_ARRAYS, EnergyLedger, MotorState, _new_state
@@ -184,6 +186,7 @@ class MotorSimulator:
         self._models: dict[float, MotorModel] = {}
         self._load_torque = config.rotor_dynamics.load_torque_nm
         self._centerline_shapes: dict[int, StripShape] = {}
+        self._faults = Faults()
         self.reset()
 
     # -- parameters --------------------------------------------------------------------
@@ -240,6 +243,7 @@ class MotorSimulator:
             n_contacts=np.zeros(1, dtype=np.int64), ahead=new_contacts(mc, nt, n_st),
             n_ahead=np.zeros(1, dtype=np.int64), snap=np.zeros((SNAPSHOT_ROWS, n)),
             axial=np.zeros((n, n_st)),
+            faults=new_faults(n, 1.0 / self.config.actuator.resistance_ohm),
             work=new_work(n, n_st, nr, mc, self._base.shape.lin_t.shape[1], nt))
         d = self._data
         d.st[0]['load_torque_nm'] = self._load_torque
@@ -252,7 +256,52 @@ class MotorSimulator:
                 'rotor; change rotor.initial_angle_deg or the stator layout', pen)
         self._u = d.snap[0]                # the applied voltages (row 0 of the snapshot)
         self._shape = (n,)
+        self.set_faults(self._faults)      # (kept over a reset; a dried strip is wet again)
         fill_snapshot(self._u, d)
+
+    # -- faults ------------------------------------------------------------------------
+    @property
+    def faults(self) -> Faults:
+        """Return the injected faults (:mod:`.faults`).
+
+        The encoder's and the command path's are the caller's to apply
+        (:class:`.faults.FaultyEncoder`, :class:`.faults.CommandDelay`).
+        """
+        return self._faults
+
+    def set_faults(self, faults: Faults) -> None:
+        """Inject ``faults`` into the actuators from now on (ConfigError: not for this motor).
+
+        A new short discharges its polymer into the short (the stored energy booked as
+        leakage loss); a strip newly stuck keeps its present shape; a dehydration rate
+        acts on the hydration the strip has now.
+        """
+        if not isinstance(faults, Faults):
+            raise ConfigError(f'faults must be a Faults, got {type(faults).__name__}')
+        per = faults.for_actuators(self.n_actuators)
+        c = self.config.actuator.constants
+        f = self._data.faults
+        st = self._data.st[0]
+        v = self._data.v
+        for k, a in enumerate(per):
+            r = series_resistance_ohm(a, c.electrode_resistance_ohm, c.diffusion_resistance_ohm)
+            f.inv_r[k] = 0.0 if math.isinf(r) else 1.0 / r
+            if a.short_circuit and not f.short[k]:
+                st['leakage_loss_j'] += float(act.stored_energy_j(
+                    np.array([v[k]]), self.config.actuator)[0])
+                v[k] = 0.0
+            f.short[k] = a.short_circuit
+            if a.stuck and not f.stuck[k]:
+                f.stuck_kappa[k] = self._base.polarity[k] * self._data.y[k]
+                self._data.qd[k] = 0.0
+            f.stuck[k] = a.stuck
+            f.dehydration_rate[k] = a.dehydration_rate_per_s
+        self._faults = faults
+
+    @property
+    def hydration(self) -> np.ndarray:
+        """Return each strip's hydration (1 wet, as identified; falls while drying)."""
+        return self._data.faults.hydration.copy()
 
     @property
     def time_s(self) -> float:
@@ -469,8 +518,9 @@ class MotorSimulator:
         nu = np.empty_like(pos)
         tau = np.empty_like(pos)
         vals = np.empty(shape.lin_t.shape[1])
+        f = self._data.faults
         for k in range(n_act):
-            kap = float(b.polarity[k] * self._data.y[k])
+            kap = float(f.stuck_kappa[k] if f.stuck[k] else b.polarity[k] * self._data.y[k])
             place_strip(kap, self._data.q, k, shape, b.clamp, b.e_dir, b.n_dir, pos, nu, tau,
                         vals)
         return pos, nu, tau

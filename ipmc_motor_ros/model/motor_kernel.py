@@ -5,7 +5,8 @@ data (:class:`MotorData`), as MuJoCo's ``step(model, data)``; both are named bun
 arrays and scalars (the data's scalars one record of :data:`STATE_DTYPE`). One step of
 length h (:func:`motor_steps`, compiled, which takes many in one call):
 
-1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_step``).
+1. Electrochemistry and curvature lag of every actuator: Heun (``actuator.heun_one``), each
+   with its injected faults (:class:`FaultData`, :mod:`.faults`).
 2. Free prediction: each strip's reduced modal state advanced by backward Euler under its
    eigen-curvature with no contact force (``reduced.modal_predict``), its contact
    stations placed by the kinematics; the rotor advanced under viscous and regularised
@@ -43,7 +44,7 @@ import numpy as np
 from numba import njit
 
 from . import actuator as act
-from .actuator import heun_step
+from .actuator import heun_one
 from .contact import Contacts, RotorOutline, bounding_radius, find_contacts, new_contacts
 from .kinematics import StripShape, place_strip, strip_jacobian
 from .lcp import (
@@ -116,6 +117,24 @@ class MotorModel(NamedTuple):
     friction_coefficient: float   # strip-tooth Coulomb friction
 
 
+class FaultData(NamedTuple):
+    """The actuators' injected faults (:mod:`.faults`), as the step reads them."""
+
+    inv_r: np.ndarray         # (N,) series conductance 1/(factor Ra + Rc); 0: open circuit
+    short: np.ndarray         # (N,) bool: shorted (polymer voltage 0)
+    stuck: np.ndarray         # (N,) bool: the strip does not move (rigid where it stuck)
+    hydration: np.ndarray     # (N,) the strip's water, 1 healthy: scales its bending
+    dehydration_rate: np.ndarray   # (N,) 1/s: d hydration / dt = -rate hydration
+    stuck_kappa: np.ndarray   # (N,) geometric curvature the strip stuck with
+
+
+def new_faults(n: int, inv_r: float) -> FaultData:
+    """Return the fault data of n healthy actuators of series conductance ``inv_r``."""
+    return FaultData(inv_r=np.full(n, inv_r), short=np.zeros(n, dtype=np.bool_),
+                     stuck=np.zeros(n, dtype=np.bool_), hydration=np.ones(n),
+                     dehydration_rate=np.zeros(n), stuck_kappa=np.zeros(n))
+
+
 class MotorData(NamedTuple):
     """The changing part of a motor (mutated in place by the compiled step)."""
 
@@ -137,6 +156,7 @@ class MotorData(NamedTuple):
     n_ahead: np.ndarray       # (1,)  step's (found with the penetration measure)
     snap: np.ndarray          # (SNAPSHOT_ROWS, N) the MotorState rows
     axial: np.ndarray         # (N, Nc) axial (tangential) contact loads of the last step (N)
+    faults: FaultData         # the injected faults (a faulted strip is a changed plant)
     work: 'Work'              # scratch arrays of the step (no allocation per step)
 
 
@@ -268,12 +288,14 @@ def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
 def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,
               shape: StripShape, dl: Delassus, m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
-              kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float) -> None:
+              kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float,
+              stuck: np.ndarray) -> None:
     """Fill ``dl.dirs``, ``dl.arm``, ``dl.gen``, ``dl.axl`` and the Delassus matrix ``dl.w``.
 
     Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
     holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
-    share along the strip's tangent per station weight.
+    share along the strip's tangent per station weight. A stuck strip is rigid: its rows
+    have no modal or axial part.
     """
     dirs, arm, gen, axl, has, jac, w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
                                             dl.w, dl.ab)
@@ -292,13 +314,15 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
     for c in range(m):
         has[c_k[c]] = True
     for k in range(n_act):
-        if has[k]:
+        if has[k] and not stuck[k]:
             strip_jacobian(kappa[k], k, shape, e_dir, n_dir, nu, jac, ab)
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
     for r in range(nrow):
         c = r if r < m else r - m
         k = c_k[c]
+        if stuck[k]:
+            continue
         for a in range(2):
             i = c_i[c, a]
             wa = c_w[c, a]
@@ -406,16 +430,21 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
                    jac: np.ndarray, q_free: np.ndarray, pos_f: np.ndarray, nu_f: np.ndarray,
                    tau_f: np.ndarray, q: np.ndarray, qd: np.ndarray, pos: np.ndarray,
                    nu: np.ndarray, tau: np.ndarray, axial: np.ndarray, kappa: np.ndarray,
-                   only_forced: bool) -> None:
+                   only_forced: bool, stuck: np.ndarray) -> None:
     """Strip states ``q``, ``qd`` from ``q_base`` and the modal forces; move the strips.
 
     A strip with contact force moves from its free prediction by ``dp/dq (q - q_free)``,
     exact (the mid-line is affine in q at the step's curvature, whose normals and tangents
     it keeps; the jacobian is the one the contact solve used), plus its axial stretch.
+    A stuck strip stays where it is, at rest.
     """
     n_st = pos.shape[1]
     nr = q.shape[1]
     for k in range(kappa.size):
+        if stuck[k]:
+            for mm in range(nr):
+                qd[k, mm] = 0.0
+            continue
         if only_forced and not has_force[k]:
             continue
         modal_commit(inv_s, q_base, fmod, q_prev, k, h, q, qd)
@@ -475,6 +504,13 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     D_warm_key = data.warm_key
     D_warm_status = data.warm_status
     D_y = data.y
+    F = data.faults
+    F_inv_r = F.inv_r
+    F_short = F.short
+    F_stuck = F.stuck
+    F_hydration = F.hydration
+    F_rate = F.dehydration_rate
+    F_kappa = F.stuck_kappa
     M_clamp = model.clamp
     M_c_ax = model.c_ax
     M_e_dir = model.e_dir
@@ -519,28 +555,44 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     y = D_y
     n_act = v.shape[0]
     n_st = M_shape.s.size
-    res = model.resistance_ohm
-    inv_r = 1.0 / res
     held = u_series.shape[0] == 1
     record = rec_rotor.shape[0] > 0
     tip = n_st - 1
     region_inner_m = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
-        # 1. electrical (current at both ends of the step for the energy ledger)
+        # 1. electrical (current at both ends of the step for the energy ledger), each
+        # actuator with its faults: its series conductance (0: open), a short holding
+        # its polymer at 0 V, its hydration scaling its bending (and drying)
         for k in range(n_act):
+            inv_r = F_inv_r[k]
             W_i_start[k] = (u_in[k] - v[k]) * inv_r
             W_yv_start[k] = act.leakage_kernel(v[k], coef) * v[k]
-        heun_step(v, y, u_in, h, coef)
-        for k in range(n_act):
+            if F_short[k]:
+                v[k], y[k] = heun_one(0.0, y[k], 0.0, h, coef, 0.0, F_hydration[k])
+            else:
+                v[k], y[k] = heun_one(v[k], y[k], u_in[k], h, coef, inv_r, F_hydration[k])
+            if F_rate[k] > 0.0:
+                F_hydration[k] *= math.exp(-F_rate[k] * h)
             i_end = (u_in[k] - v[k]) * inv_r
             D_out[k].current_a = i_end
             st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
-            st.resistive_loss_j += 0.5 * h * res * (W_i_start[k] ** 2 + i_end ** 2)
+            if inv_r > 0.0:
+                st.resistive_loss_j += 0.5 * h / inv_r * (W_i_start[k] ** 2 + i_end ** 2)
             st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act.leakage_kernel(v[k], coef) * v[k])
         # 2. free prediction: strips ...
         kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
         for k in range(n_act):
+            if F_stuck[k]:                  # where it is, as it is
+                kappa[k] = F_kappa[k]
+                for mm in range(q_free.shape[1]):
+                    q_free[k, mm] = D_q[k, mm]
+                for i in range(n_st):
+                    for a in range(2):
+                        pos_f[k, i, a] = D_pos[k, i, a]
+                        nu_f[k, i, a] = D_nu[k, i, a]
+                        tau_f[k, i, a] = D_tau[k, i, a]
+                continue
             kappa[k] = M_polarity[k] * y[k]
             modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
                           kappa[k], q_free)
@@ -583,7 +635,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         status[:] = OPEN
         if closing:
             _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w,
-                      c_n, c_x, kappa, nu_f, tau_f, beta)
+                      c_n, c_x, kappa, nu_f, tau_f, beta, F_stuck)
             w = W_w[:2 * m, :2 * m]
             # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
             n_warm = D_n_warm[0]
@@ -628,7 +680,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         for k in range(n_act):
             W_tip_prev[k] = D_out[k].tip_deflection_m
         _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, W_dl.jac, q_free,
-                       pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False)
+                       pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False,
+                       F_stuck)
         omega_new = omega_free + h / j_eff * torque
         phi_new = phi0 + h * omega_new
         # 5. projection: where the committed configuration still penetrates (the linearised
@@ -643,7 +696,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             if n_proj > 0:
                 st.projections += 1
                 _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, n_proj, 1, p.c_k,
-                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta)
+                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta, F_stuck)
                 z, ok = lemke(W_w[:n_proj, :n_proj].copy(), p.c_g[:n_proj].copy(), MAX_PIVOTS)
                 if ok:
                     _zero(W_fmod)
@@ -657,7 +710,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     _copy(D_q, W_q_base)
                     _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
                                    W_dl.jac, q_free, pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu,
-                                   D_tau, D_axial, kappa, True)
+                                   D_tau, D_axial, kappa, True, F_stuck)
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
                 else:
                     n_proj = 0

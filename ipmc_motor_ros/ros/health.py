@@ -22,7 +22,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     nor at a factor so small that a second of wall time holds fewer than 5 ticks);
     a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
     another node publishing /clock beside this one; the load torque turning the rotor its
-    way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive).
+    way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive);
+    faults injected (``fault.*`` parameters, named).
     ERROR: the physics stopped on an implausible state; simulation errors. Rejected
     commands are mentioned when nothing else is.
     """
@@ -59,6 +60,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
         turned = values['rotation_with_load_rad']
         warn(f'back-driven: the load torque turned the rotor {turned:.3g} rad its way in '
              f'{BACK_DRIVE_WINDOW_S:g} s (it exceeds the pull-out torque)')
+    if values.get('faults_injected'):
+        warn(f"faults injected: {values['faults_injected']}")
     if values.get('other_clock_publishers'):
         warn(f"/clock also published by {values['other_clock_publishers']}: two time bases")
     if values['commands_rejected'] and level == OK:
@@ -70,12 +73,17 @@ def drive_health(values: Mapping[str, Any]) -> tuple[int, str]:
     """Return ``(level, message)`` for driver_node's diagnostics ``values``.
 
     The message starts with the drive's state. WARN: waiting for an encoder or it timed
-    out (closed loop); the output saturated. Rejected commands are mentioned when nothing
+    out (closed loop); the output saturated. ERROR: stalled (the closed loop found no
+    progress toward its target and stopped pushing). Rejected commands are mentioned when nothing
     else is. (A node refused at start does not run: no diagnostics for that.)
     """
     level, msgs = OK, [str(values['state'])]
     if values['state'] in ('encoder timed out', 'waiting for encoder'):
         level = WARN
+    if values.get('stalled'):
+        level = ERROR
+        msgs[0] = (f"stalled: no progress toward the target in {values['stall_timeout_s']:g} s;"
+                   ' 0 V until a new command or ~/enable')
     if values['voltage_saturated']:
         level = max(level, WARN)
         msgs.append('voltage saturated')

@@ -170,6 +170,7 @@ class Declared:
 
     values: dict[str, Any] = field(default_factory=dict)
     model: Any = None
+    specs: list[ParamSpec] = field(default_factory=list)    # every one declared
 
 
 def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
@@ -229,8 +230,23 @@ def read_parameter_file(node_name: str, path: str | Path | None = None,
                           f'with a "ros__parameters:" mapping for {fqn}')
     merged: dict[str, Any] = {}
     for v in sections:
-        merged.update(v['ros__parameters'])
+        merged.update(flatten_parameters(v['ros__parameters']))
     return p, merged
+
+
+def flatten_parameters(params: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Return ``ros__parameters`` with nested mappings as dotted names, as rcl reads them.
+
+    ``fault: {encoder_dropout: false}`` is the parameter ``fault.encoder_dropout``.
+    """
+    out: dict[str, Any] = {}
+    for k, v in params.items():
+        name = f'{prefix}{k}'
+        if isinstance(v, Mapping):
+            out.update(flatten_parameters(v, f'{name}.'))
+        else:
+            out[name] = v
+    return out
 
 
 def load_defaults(node_name: str, specs: Sequence[ParamSpec],
@@ -269,12 +285,15 @@ def load_defaults(node_name: str, specs: Sequence[ParamSpec],
 
 # A check of a value set against the loaded model: returns a reason, or '' when it fits.
 ModelCheck = Callable[[dict[str, Any], Any], str]
+# Specs that depend on the declared values and the model, with their defaults.
+MoreSpecs = Callable[[dict[str, Any], Any], tuple[Sequence['ParamSpec'], Mapping[str, Any]]]
 
 
 def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
                 cross_check: CrossCheck | None = None,
                 load_model: Callable[[str], Any] | None = None,
-                model_check: ModelCheck | None = None) -> Declared:
+                model_check: ModelCheck | None = None,
+                more_specs: MoreSpecs | None = None, more_prefix: str = '') -> Declared:
     """Declare every spec on ``node`` with its default and descriptor; refuse a bad start.
 
     As an rcl node refuses a bad argument, the node does not start on a bad one:
@@ -287,9 +306,15 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
     ``load_model(name)`` returns ``(model, MotorConfig)`` or the reason it cannot load
     ``name``. Given it, ``model_config`` is declared first and loaded, and the specs with a
     ``model_default`` take their defaults from the loaded model.
+
+    ``more_specs(values, model)`` returns specs that depend on the others (sim_node's
+    per-actuator faults, named by ``actuator_names``) and their defaults; they are
+    declared last, checked by ``cross_check`` and ``model_check`` with the rest, and
+    their names all start with ``more_prefix`` (an unknown override under it is warned
+    about once they are known).
     """
     overrides = getattr(node, '_parameter_overrides', {})
-    warn_unknown_overrides(node, specs)
+    warn_unknown_overrides(node, specs, skip_prefix=more_prefix)
     result = Declared()
     defaults = dict(defaults)
     rest = list(specs)
@@ -304,6 +329,18 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
         result.model, config = loaded
         defaults.update(model_defaults(specs, config))
     _declare(node, rest, defaults, overrides, result)
+    result.specs = list(specs)
+    if more_specs is not None:
+        extra, extra_defaults = more_specs(result.values, result.model)
+        _declare(node, extra, extra_defaults, overrides, result)
+        result.specs += list(extra)
+        known = {sp.name for sp in result.specs}
+        unknown = sorted(k for k in overrides if more_prefix and k.startswith(more_prefix)
+                         and k not in known)
+        if unknown:
+            node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
+                                   f'{node.get_name()} has no such parameter; ignored '
+                                   '(--help lists them)')
     if cross_check is not None:
         reason, _ = cross_check(result.values)
         if reason:
@@ -470,12 +507,17 @@ class RefusalCounting:
 # (the recorder and replay declare read-only parameters with their shipped defaults)
 
 
-def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec]) -> list[str]:
-    """Log a warning naming the overrides no spec declares (rclpy ignores them); return them."""
+def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec],
+                           skip_prefix: str = '') -> list[str]:
+    """Log a warning naming the overrides no spec declares (rclpy ignores them); return them.
+
+    Names under ``skip_prefix`` are left to the caller (declared later).
+    """
     names = {s.name for s in specs}
     unknown = sorted(k for k in getattr(node, '_parameter_overrides', {})
                      if k not in names and k not in RCLPY_PARAMETERS
-                     and not k.startswith('qos_overrides.'))
+                     and not k.startswith('qos_overrides.')
+                     and not (skip_prefix and k.startswith(skip_prefix)))
     if unknown:
         node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
                                f'{node.get_name()} has no such parameter; ignored '

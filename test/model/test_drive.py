@@ -113,6 +113,38 @@ def test_closed_loop_waits_runs_and_times_out(cfg):
     assert d.state == 'running'
 
 
+def test_a_stall_is_no_progress_toward_the_target_for_the_timeout():
+    s = dr.StallDetector(timeout_s=2.0, progress_rad=0.1)
+    assert not s.update(0.0, 0.0, 1.0)                 # the watch starts
+    assert not s.update(1.9, 0.09, 1.0)                # less than the progress, in time
+    assert s.update(2.0, 0.09, 1.0)                    # 2 s without 0.1 rad: stalled
+    s.reset()
+    assert not s.update(3.0, 0.0, 1.0)
+    assert not s.update(4.5, 0.1, 1.0)                 # progress: the watch restarts
+    assert not s.update(6.4, 0.15, 1.0) and s.update(6.5, 0.15, 1.0)
+    assert not s.update(7.0, 0.95, 1.0)                # at the target: nothing to push for
+    assert not s.update(99.0, 0.95, 1.0)
+    off = dr.StallDetector(timeout_s=0.0, progress_rad=0.1)
+    assert not off.update(0.0, 0.0, 1.0) and not off.update(1e6, 0.0, 1.0)
+
+
+def test_a_stalled_closed_loop_stops_pushing_until_a_new_command(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position',
+                                    stall_timeout_s=5.0))
+    d.encoder = (0.0, 0.0)                             # a rotor that never moves
+    d.set_position(3 * cfg.stage_angle_rad)
+    u = run(d, 0.0, 4.99)
+    assert d.state == 'running' and np.any(u[-1]) and not d.stalled
+    u = run(d, 5.0, 6.0)
+    assert d.state == 'stalled' and d.stalled and not np.any(u)
+    d.set_position(3 * cfg.stage_angle_rad)            # a command: it tries again
+    assert np.any(d.voltages(6.0, 0.0)) and d.state == 'running'
+    run(d, 6.01, 11.1)
+    assert d.stalled
+    d.clear_stall()                                    # (driver_node: ~/enable true)
+    assert np.any(d.voltages(11.2, 0.0))
+
+
 def test_closed_loop_saturation_is_reported(cfg):
     strong = replace(cfg.drive.closed_loop, kp_v_per_rad=1000.0)
     d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position',

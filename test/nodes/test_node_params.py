@@ -213,6 +213,10 @@ def test_a_running_node_warns_when_a_namesake_joins(rclpy_context, ros_env, tmp_
         while time.monotonic() < deadline and ('driver_node', '/') not in \
                 probe.get_node_names_and_namespaces():
             time.sleep(0.05)                          # (polling the graph, with a deadline)
+        # its window starts when it is built (its start line), which under load comes
+        # well after it shows in the graph
+        while time.monotonic() < deadline and 'open_loop drive' not in log.read_text():
+            time.sleep(0.05)
         time.sleep(DUPLICATE_WINDOW_S + 0.5)   # (past the first one's window: the older)
         namesake = Node('driver_node', context=rclpy_context)
         deadline = time.monotonic() + 15.0

@@ -429,3 +429,67 @@ def test_a_joint_prefix_names_the_joint_the_description_and_the_markers(harness)
     assert list(h.got['joint_states'][-1].name) == ['m1_rotor_joint']
     assert list(h.got['encoder'][-1].name) == ['m1_rotor_joint']
     assert {m.header.frame_id for m in h.got['visualization'][-1].markers} == {'m1_motor'}
+
+
+@sim_args('-p', 'command_timeout:=0.0', '-p', 'fault.ipmc_4.short_circuit:=true')
+def test_faults_are_parameters_set_at_start_and_at_run_time(harness):
+    h = harness
+    sim = h.sim
+    c = sim.simulator.config.actuator.constants
+    r = c.electrode_resistance_ohm + c.diffusion_resistance_ohm
+    assert sim.simulator.faults.actuator(3).short_circuit          # from the command line
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    h.send([1.0, 1.0, 1.0, 1.0])
+    h.wait_applied([1.0, 1.0, 1.0, 1.0])
+    cur = h.got['actuator_currents']
+    h.until(lambda: cur and abs(cur[-1].data[3] - 1.0 / r) < 1e-12, 5.0, 'U / R in the short')
+    level, message, values = h.diag()
+    assert level == conv.DIAG_WARN and 'faults injected: ipmc_4: short circuit' in message
+    # at run time: open actuator 1, drop the encoder out
+    res = sim.set_parameters([Parameter('fault.ipmc_1.open_circuit', value=True),
+                              Parameter('fault.encoder_dropout', value=True)])
+    assert all(x.successful for x in res), res
+    h.until(lambda: cur and cur[-1].data[0] == 0.0, 5.0, 'no current in the open strip')
+    h.got['encoder'].clear()
+    n = len(h.got['joint_states'])
+    h.until(lambda: len(h.got['joint_states']) > n + 20, 5.0, 'state ticks')
+    assert not h.got['encoder']                                     # dropped out
+    level, message, values = h.diag()
+    assert 'ipmc_1: open circuit' in values['faults_injected']
+    assert 'encoder: dropout' in values['faults_injected']
+    # refused: open and short together, an out-of-range factor; the node runs on
+    res = sim.set_parameters([Parameter('fault.ipmc_4.open_circuit', value=True)])[0]
+    assert not res.successful and 'open or shorted, not both' in res.reason
+    res = sim.set_parameters([Parameter('fault.ipmc_2.resistance_factor', value=0.0)])[0]
+    assert not res.successful
+    assert not sim.simulator.faults.actuator(3).open_circuit
+    # cleared: healthy again, the encoder back
+    res = sim.set_parameters([Parameter('fault.ipmc_1.open_circuit', value=False),
+                              Parameter('fault.ipmc_4.short_circuit', value=False),
+                              Parameter('fault.encoder_dropout', value=False)])
+    assert all(x.successful for x in res)
+    h.until(lambda: h.got['encoder'], 5.0, 'the encoder back')
+    assert sim.simulator.faults.describe() == ''
+
+
+@sim_args('-p', 'command_timeout:=0.0', '-p', 'fault.command_delay:=0.3')
+def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
+    h = harness
+    h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+    volts = h.got['actuator_voltages']
+    h.send([0.5, 0.5, 0.5, 0.5])
+    sent = h.sim.sim_time_s
+    h.wait_applied([0.5, 0.5, 0.5, 0.5])
+    # the first tick that applied it came 0.3 s (simulated) after it arrived
+    applied = h.sim.sim_time_s
+    assert 0.3 - 0.011 <= applied - sent < 0.3 + 0.5, (sent, applied)
+    assert volts[0].data[0] == 0.0
+
+
+def test_an_unknown_fault_parameter_is_named(rclpy_context, capfd):
+    h = Harness(rclpy_context, '-p', 'fault.ipmc_9.stuck:=true')
+    try:
+        assert not h.sim.simulator.faults.describe()
+    finally:
+        h.close()
+    assert "unknown parameter override(s) ['fault.ipmc_9.stuck']" in capfd.readouterr().err
