@@ -78,8 +78,8 @@ def main() -> None:
             sim.step(dt, u[k])
     t_step = timed(per_step, repeat=1)
     asim = act.ActuatorSimulator(cfg.actuator, 4)
-    asim.run(u[:10])
-    t_act = timed(lambda: (asim.reset(), asim.run(u)))
+    asim.run(u[:10], cfg.time_step_s)
+    t_act = timed(lambda: (asim.reset(), asim.run(u, cfg.time_step_s)))
     us = 1e6 / n
     print(f'# paper_stepping, {n} steps of {dt * 1e3:g} ms; simulator built in {t_build:.2f} s '
           f'(strip model from cache: {sim.strip_model.loaded_from_cache})')

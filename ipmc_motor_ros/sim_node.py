@@ -31,7 +31,7 @@ from . import signals
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
-from .model.faults import CommandDelay, FaultyEncoder
+from .model.faults import HEALTHY, CommandDelay, FaultyEncoder
 from .model.limits import LOAD_TORQUE_RANGE_NM, VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
@@ -741,7 +741,13 @@ class SimNode(RefusalCounting, Node):
 
 def usage() -> str:
     """Return the ``--help`` text."""
-    return node_usage(NODE_NAME, __doc__, SPECS, TOPICS, SERVICES)
+    per_actuator = '\n'.join(
+        f'  fault.<actuator>.{leaf} ({kw["kind"]}, default {getattr(HEALTHY, attr)!r}): '
+        f'{kw["description"]}' for leaf, attr, kw in fp.ACTUATOR_FAULTS)
+    return (node_usage(NODE_NAME, __doc__, SPECS, TOPICS, SERVICES)
+            + '\nPer-actuator faults (<actuator>: an actuator_names entry, e.g. '
+            'fault.ipmc_2.open_circuit; changeable at run time; docs/faults.md):\n'
+            + per_actuator + '\n')
 
 
 def main(args: list[str] | None = None) -> int:

@@ -3,6 +3,7 @@
 import math
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -285,3 +286,26 @@ def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(h
     traj.publish(msg)
     h.until(lambda: h.drv._rejected.get('trajectory'), 5.0, 'the refusal')
     assert 'ahead of this node' in h.drv._last_rejection and h.drv.drive.trajectory is None
+
+
+@drv_args('-p', 'mode:=closed_loop', '-p', 'command:=position', '-p', 'stall_timeout:=1.0',
+          '-p', 'encoder_timeout:=0.0')
+def test_a_rotor_that_does_not_advance_is_a_stall_on_diagnostics_and_0_v(harness):
+    from sensor_msgs.msg import JointState
+    h = harness
+    enc = h.probe.create_publisher(JointState, 'encoder', 10)
+    h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
+    h.pos.publish(Float64(data=math.pi))
+    h.until(lambda: h.drv.drive.position_command == math.pi, 5.0, 'the command')
+    enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))   # and never again
+    h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to push')
+    t0 = time.monotonic()
+    h.until(lambda: h.drv.drive.state == 'stalled', 5.0, 'the stall')
+    assert time.monotonic() - t0 >= 1.0 - 0.05          # not before stall_timeout
+    h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 3.0, '0 V')
+    level, message, values = h.diag()
+    assert level == conv.DIAG_ERROR and message.startswith('stalled: no progress')
+    assert values['stalled'] == 'true'
+    assert all(not np.any(u) for u in h.more(10))        # it does not push on
+    h.pos.publish(Float64(data=math.pi + 0.1))           # a new command: it tries again
+    h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'a new push')

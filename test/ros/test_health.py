@@ -32,6 +32,8 @@ def test_healthy_is_ok():
      'back-driven: the load torque turned the rotor 3.2 rad its way in 10 s'),
     ({'other_clock_publishers': '/motor2/sim_node'},
      '/clock also published by /motor2/sim_node: two time bases'),
+    ({'faults_injected': 'ipmc_2: open circuit; encoder: frozen'},
+     'faults injected: ipmc_2: open circuit; encoder: frozen'),
 ])
 def test_each_warning(changes, words):
     level, message = health(**changes)
@@ -75,4 +77,8 @@ def test_drive_health_rules():
         conv.DIAG_WARN, 'running; voltage saturated')
     assert drive_health({**DRIVE_OK, 'commands_rejected': 2}) == (
         conv.DIAG_OK, 'running; 2 commands rejected')
-
+    level, message = drive_health({**DRIVE_OK, 'state': 'stalled', 'stalled': True,
+                                   'stall_timeout_s': 10.0})
+    assert level == conv.DIAG_ERROR
+    assert message == 'stalled: no progress toward the target in 10 s; 0 V until a new ' \
+                      'command or ~/enable'
