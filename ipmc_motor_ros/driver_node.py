@@ -93,8 +93,9 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('encoder_timeout', 'double', 'closed loop: no encoder reading for this long '
               '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
     ParamSpec('stall_timeout', 'double', 'closed loop: the rotor gains less than a quarter '
-              'stage toward its target for this long -> stalled: 0 V and ERROR on '
-              '/diagnostics until a new command, a parameter change or ~/enable (0 = off)',
+              'stage toward its target for this long while pushing -> stalled: it holds '
+              'where it is (no pushing on) and reports ERROR on /diagnostics until a new '
+              'command, a parameter change or ~/enable (0 = off)',
               's', *lim.STALL_TIMEOUT_RANGE_S),
     ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
               '~/enable true)', read_only=True),
@@ -375,8 +376,8 @@ class DriverNode(RefusalCounting, Node):
             self.get_logger().error(
                 f'stalled: the rotor gained less than a quarter stage toward its target in '
                 f'{self._p["stall_timeout"]:g} s (at {self._drive.encoder[0]:.4g} rad, target '
-                f'{self._drive.target_rad:.4g} rad); applying 0 V until a new command or '
-                '~/enable')
+                f'{self._drive.target_rad:.4g} rad); holding there, not pushing on, until a '
+                'new command or ~/enable')
         if u.shape != (self._n,) or not np.all(np.isfinite(u)):
             self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                     throttle_duration_sec=1.0)

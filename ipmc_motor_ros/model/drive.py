@@ -375,6 +375,13 @@ class ClosedLoopDrive:
         v = _finite('reference speed', speed_radps, -1e3, 1e3)
         self._velocity = min(max(v, 0.0), self.max_speed_radps)
 
+    def hold_at(self, angle_rad: float) -> None:
+        """Hold at ``angle_rad`` (the servo's target there, at rest, its integral cleared)."""
+        self._target = _finite('hold angle', angle_rad, -1e6, 1e6)
+        self._velocity = 0.0
+        self._ref_time = None
+        self._integral = 0.0
+
     def set_velocity_target(self, speed_radps: float) -> None:
         """Turn at ``speed_radps`` (forward only; clamped to ``max_speed_radps``)."""
         v = _finite('velocity target', speed_radps, -1e3, 1e3)
@@ -482,9 +489,10 @@ class MotorDrive:
     the stepping rate (its sign the phase order) and a position command steps to the
     nearest stage boundary; no command plays the paper's drive. Closed loop: a
     :class:`ClosedLoopDrive` started where the encoder first reads, 0 V while there is no
-    reading or the last one is older than ``encoder_timeout_s``, and 0 V once it is
-    stalled (:class:`StallDetector`: no progress toward the target for
-    ``stall_timeout_s``) until a new command, new settings or a re-enable. Disabled: 0 V and the
+    reading or the last one is older than ``encoder_timeout_s``. Stalled
+    (:class:`StallDetector`: no progress toward the target for ``stall_timeout_s`` while
+    pushing): it holds where it stalled instead of pushing on, until a new command, new
+    settings or a re-enable. Disabled: 0 V and the
     open-loop phase stops. ``state`` says which of these the last :meth:`voltages` did.
     """
 
@@ -557,15 +565,25 @@ class MotorDrive:
         self.clear_stall()
 
     def set_velocity(self, speed_radps: float) -> str:
-        """Take a velocity command (rad/s); return a warning or ''."""
+        """Take a velocity command (rad/s); return a warning or ''.
+
+        The command in force sent again changes nothing (a publisher repeating its
+        setpoint neither restarts the stall watch nor ends a stall).
+        """
+        v = float(speed_radps)
+        if v == self.speed_command and self.trajectory is None:
+            return ''
         self.trajectory = None
-        self.speed_command = float(speed_radps)
+        self.speed_command = v
         return self._apply_command() if self.settings.command == 'velocity' else ''
 
     def set_position(self, angle_rad: float) -> str:
-        """Take a position command (rad); return a warning or ''."""
+        """Take a position command (rad); return a warning or '' (a repeat changes nothing)."""
+        a = float(angle_rad)
+        if a == self.position_command and self.trajectory is None:
+            return ''
         self.trajectory = None
-        self.position_command = float(angle_rad)
+        self.position_command = a
         return self._apply_command() if self.settings.command == 'position' else ''
 
     @property
@@ -591,6 +609,7 @@ class MotorDrive:
         if not self.enabled:
             self.state = 'disabled'
             self._phase.hold(t_s)
+            self.stall.reset()             # (the watch runs only while the drive pushes)
             return np.zeros(self.n_phases)
         if s.mode == 'open_loop':
             t_eff = self._phase.advance(t_s)
@@ -598,18 +617,20 @@ class MotorDrive:
             return np.asarray(self._open.voltages(t_eff), dtype=float)
         if self.encoder is None:
             self.state = 'waiting for encoder'
+            self.stall.reset()
             return np.zeros(self.n_phases)
         if (s.encoder_timeout_s > 0.0 and encoder_age_s is not None
                 and encoder_age_s > s.encoder_timeout_s):
             self.state = 'encoder timed out'
+            self.stall.reset()
             return np.zeros(self.n_phases)
         if not self._closed_ready:     # start the commutation where the rotor is
             self._closed.reset(self.encoder[0])
             self._closed_ready = True
             self._apply_command()
-        if self.stalled:
+        if self.stalled:               # holding where it stalled
             self.state = 'stalled'
-            return np.zeros(self.n_phases)
+            return np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
         self.state = 'running'
         traj = self.trajectory
         if traj is not None:
@@ -624,10 +645,13 @@ class MotorDrive:
                 self._closed.set_position_target(self.position_command)
         u = np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
         if self.stall.update(t_s, self.encoder[0], self._closed.target_rad):
-            self.stalled = True            # no pushing on against what holds the rotor
+            # no pushing on against what holds the rotor: hold where it is (a release
+            # would let a load turn it back)
+            self.stalled = True
             self.trajectory = None
             self.state = 'stalled'
-            return np.zeros(self.n_phases)
+            self._closed.hold_at(self.encoder[0])
+            return np.asarray(self._closed.voltages(t_s, *self.encoder), dtype=float)
         return u
 
     @property

@@ -11,11 +11,13 @@ what it does to the circuit of eqs (1)-(2) and to the bending of eq (5):
 * **open circuit** (a broken lead or a torn electrode): no current reaches the polymer:
   ``i = 0``. The double layer keeps its charge but for the leakage Y(V), through which it
   discharges; the curvature follows that voltage.
-* **short circuit** (the electrodes touching through a tear): a conductor across the
-  polymer, behind the series resistance. The polymer's voltage is 0 (the charge the double
-  layer held is dissipated in the short, booked as leakage loss), the drive's current is
-  ``U / (factor * Ra + Rc)``, and with no voltage across the polymer the strip bends
-  nothing: its curvature relaxes to 0 with the lag Tm of eq (5).
+* **short circuit** (the electrodes touching through a tear): a metallic bridge between
+  the two electrodes. The drive's current flows through the electrodes and the bridge,
+  not through the polymer: ``U / (factor * Ra)`` (Ra is the electrodes' resistance; Rc,
+  the ion diffusion resistance, is the polymer's own path). The polymer, its terminals
+  bridged, discharges through its Rc into the short (``dV/dt = (-V / Rc - Y(V)) / C``) and
+  then holds 0 V: a strip shorted at rest bends nothing, a bent one relaxes as it
+  discharges and with the lag Tm of eq (5).
 * **dehydration** (a strip out of water): the bending of an IPMC is the swelling of the
   cathode side by the hydrated cations and the water they drag there; as the strip dries
   the water per cation falls, and the bending per transported charge with it. The strip's

@@ -272,25 +272,22 @@ class MotorSimulator:
     def set_faults(self, faults: Faults) -> None:
         """Inject ``faults`` into the actuators from now on (ConfigError: not for this motor).
 
-        A new short discharges its polymer into the short (the stored energy booked as
-        leakage loss); a strip newly stuck keeps its present shape; a dehydration rate
-        acts on the hydration the strip has now.
+        A short is a bridge between the electrodes: the drive's current flows through it
+        behind the electrode resistance, the polymer discharges into it through its Rc; a
+        strip newly stuck keeps its present shape; a dehydration rate acts on the hydration
+        the strip has now.
         """
         if not isinstance(faults, Faults):
             raise ConfigError(f'faults must be a Faults, got {type(faults).__name__}')
         per = faults.for_actuators(self.n_actuators)
         c = self.config.actuator.constants
         f = self._data.faults
-        st = self._data.st[0]
-        v = self._data.v
         for k, a in enumerate(per):
             r = series_resistance_ohm(a, c.electrode_resistance_ohm, c.diffusion_resistance_ohm)
             f.inv_r[k] = 0.0 if math.isinf(r) else 1.0 / r
-            if a.short_circuit and not f.short[k]:
-                st['leakage_loss_j'] += float(act.stored_energy_j(
-                    np.array([v[k]]), self.config.actuator)[0])
-                v[k] = 0.0
             f.short[k] = a.short_circuit
+            f.inv_ra[k] = 1.0 / (a.resistance_factor * c.electrode_resistance_ohm)
+            f.inv_rc[k] = 1.0 / c.diffusion_resistance_ohm
             if a.stuck and not f.stuck[k]:
                 f.stuck_kappa[k] = self._base.polarity[k] * self._data.y[k]
                 self._data.qd[k] = 0.0

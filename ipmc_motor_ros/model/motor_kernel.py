@@ -121,7 +121,9 @@ class FaultData(NamedTuple):
     """The actuators' injected faults (:mod:`.faults`), as the step reads them."""
 
     inv_r: np.ndarray         # (N,) series conductance 1/(factor Ra + Rc); 0: open circuit
-    short: np.ndarray         # (N,) bool: shorted (polymer voltage 0)
+    short: np.ndarray         # (N,) bool: shorted (a bridge between the electrodes)
+    inv_ra: np.ndarray        # (N,) the drive's conductance through the bridge, 1/(factor Ra)
+    inv_rc: np.ndarray        # (N,) the polymer's discharge through the bridge, 1/Rc
     stuck: np.ndarray         # (N,) bool: the strip does not move (rigid where it stuck)
     hydration: np.ndarray     # (N,) the strip's water, 1 healthy: scales its bending
     dehydration_rate: np.ndarray   # (N,) 1/s: d hydration / dt = -rate hydration
@@ -131,6 +133,7 @@ class FaultData(NamedTuple):
 def new_faults(n: int, inv_r: float) -> FaultData:
     """Return the fault data of n healthy actuators of series conductance ``inv_r``."""
     return FaultData(inv_r=np.full(n, inv_r), short=np.zeros(n, dtype=np.bool_),
+                     inv_ra=np.zeros(n), inv_rc=np.zeros(n),
                      stuck=np.zeros(n, dtype=np.bool_), hydration=np.ones(n),
                      dehydration_rate=np.zeros(n), stuck_kappa=np.zeros(n))
 
@@ -507,6 +510,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     F = data.faults
     F_inv_r = F.inv_r
     F_short = F.short
+    F_inv_ra = F.inv_ra
+    F_inv_rc = F.inv_rc
     F_stuck = F.stuck
     F_hydration = F.hydration
     F_rate = F.dehydration_rate
@@ -562,23 +567,32 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
         # 1. electrical (current at both ends of the step for the energy ledger), each
-        # actuator with its faults: its series conductance (0: open), a short holding
-        # its polymer at 0 V, its hydration scaling its bending (and drying)
+        # actuator with its faults: its series conductance (0: open), its hydration
+        # scaling its bending (and drying); a short is a bridge between the electrodes:
+        # the drive's current U / (factor Ra) flows through it, and the polymer discharges
+        # into it through its own Rc
         for k in range(n_act):
-            inv_r = F_inv_r[k]
-            W_i_start[k] = (u_in[k] - v[k]) * inv_r
             W_yv_start[k] = act.leakage_kernel(v[k], coef) * v[k]
             if F_short[k]:
-                v[k], y[k] = heun_one(0.0, y[k], 0.0, h, coef, 0.0, F_hydration[k])
+                g = F_inv_rc[k]
+                ip0 = -v[k] * g
+                v[k], y[k] = heun_one(v[k], y[k], 0.0, h, coef, g, F_hydration[k])
+                ip1 = -v[k] * g
+                i_end = u_in[k] * F_inv_ra[k]
+                st.electrical_input_j += h * u_in[k] * i_end
+                st.resistive_loss_j += h * u_in[k] * i_end + 0.5 * h / g * (ip0 * ip0
+                                                                           + ip1 * ip1)
             else:
+                inv_r = F_inv_r[k]
+                W_i_start[k] = (u_in[k] - v[k]) * inv_r
                 v[k], y[k] = heun_one(v[k], y[k], u_in[k], h, coef, inv_r, F_hydration[k])
+                i_end = (u_in[k] - v[k]) * inv_r
+                st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
+                if inv_r > 0.0:
+                    st.resistive_loss_j += 0.5 * h / inv_r * (W_i_start[k] ** 2 + i_end ** 2)
+            D_out[k].current_a = i_end
             if F_rate[k] > 0.0:
                 F_hydration[k] *= math.exp(-F_rate[k] * h)
-            i_end = (u_in[k] - v[k]) * inv_r
-            D_out[k].current_a = i_end
-            st.electrical_input_j += 0.5 * h * u_in[k] * (W_i_start[k] + i_end)
-            if inv_r > 0.0:
-                st.resistive_loss_j += 0.5 * h / inv_r * (W_i_start[k] ** 2 + i_end ** 2)
             st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act.leakage_kernel(v[k], coef) * v[k])
         # 2. free prediction: strips ...
         kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f

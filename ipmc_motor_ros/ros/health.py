@@ -74,8 +74,8 @@ def drive_health(values: Mapping[str, Any]) -> tuple[int, str]:
 
     The message starts with the drive's state. WARN: waiting for an encoder or it timed
     out (closed loop); the output saturated. ERROR: stalled (the closed loop found no
-    progress toward its target and stopped pushing). Rejected commands are mentioned when nothing
-    else is. (A node refused at start does not run: no diagnostics for that.)
+    progress toward its target, and holds where it is). Rejected commands are mentioned
+    when nothing else is. (A node refused at start does not run: no diagnostics for that.)
     """
     level, msgs = OK, [str(values['state'])]
     if values['state'] in ('encoder timed out', 'waiting for encoder'):
@@ -83,7 +83,7 @@ def drive_health(values: Mapping[str, Any]) -> tuple[int, str]:
     if values.get('stalled'):
         level = ERROR
         msgs[0] = (f"stalled: no progress toward the target in {values['stall_timeout_s']:g} s;"
-                   ' 0 V until a new command or ~/enable')
+                   ' holding there until a new command or ~/enable')
     if values['voltage_saturated']:
         level = max(level, WARN)
         msgs.append('voltage saturated')

@@ -128,21 +128,45 @@ def test_a_stall_is_no_progress_toward_the_target_for_the_timeout():
     assert not off.update(0.0, 0.0, 1.0) and not off.update(1e6, 0.0, 1.0)
 
 
-def test_a_stalled_closed_loop_stops_pushing_until_a_new_command(cfg):
+def test_a_stalled_closed_loop_holds_where_it_is_until_a_new_command(cfg):
     d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position',
                                     stall_timeout_s=5.0))
     d.encoder = (0.0, 0.0)                             # a rotor that never moves
-    d.set_position(3 * cfg.stage_angle_rad)
+    target = 3 * cfg.stage_angle_rad
+    d.set_position(target)
     u = run(d, 0.0, 4.99)
-    assert d.state == 'running' and np.any(u[-1]) and not d.stalled
-    u = run(d, 5.0, 6.0)
-    assert d.state == 'stalled' and d.stalled and not np.any(u)
-    d.set_position(3 * cfg.stage_angle_rad)            # a command: it tries again
-    assert np.any(d.voltages(6.0, 0.0)) and d.state == 'running'
-    run(d, 6.01, 11.1)
+    assert d.state == 'running' and np.max(np.abs(u[-1])) == cfg.drive.amplitude_v
+    d.set_position(target)                             # the same command again: no restart
+    run(d, 5.0, 6.0)
+    assert d.state == 'stalled' and d.stalled
+    assert d.target_rad == 0.0                         # holding where it stalled
+    push = run(d, 6.0, 7.0)[:, dr.push_groups(cfg) == d._closed.stage % 2]
+    assert np.max(np.abs(push)) < 1e-9                 # no push: the rotor is at the hold
+    for _ in range(3):
+        d.set_position(target)                         # repeats do not end the stall
+        d.voltages(7.0, 0.0)
+    assert d.stalled
+    d.set_position(target + 0.1)                       # a new command: it tries again
+    assert np.max(np.abs(d.voltages(7.1, 0.0))) == cfg.drive.amplitude_v
+    assert d.state == 'running' and d.target_rad == target + 0.1
+    run(d, 7.11, 12.2)
     assert d.stalled
     d.clear_stall()                                    # (driver_node: ~/enable true)
-    assert np.any(d.voltages(11.2, 0.0))
+    assert np.max(np.abs(d.voltages(12.3, 0.0))) == cfg.drive.amplitude_v
+
+
+def test_the_stall_watch_runs_only_while_the_drive_pushes(cfg):
+    d = dr.MotorDrive(cfg, settings(cfg, mode='closed_loop', command='position',
+                                    stall_timeout_s=5.0, encoder_timeout_s=0.5))
+    d.encoder = (0.0, 0.0)
+    d.set_position(3 * cfg.stage_angle_rad)
+    run(d, 0.0, 1.0)
+    run(d, 1.0, 12.0, age=1.0)                         # the encoder lost for 11 s: 0 V
+    assert d.state == 'encoder timed out'
+    run(d, 12.0, 16.9)                                 # back, the rotor where it was
+    assert d.state == 'running' and not d.stalled      # pushing again: a new watch
+    run(d, 16.9, 17.1)
+    assert d.stalled                                   # 5 s of pushing without progress
 
 
 def test_closed_loop_saturation_is_reported(cfg):

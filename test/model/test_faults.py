@@ -48,29 +48,37 @@ def resistances(sim):
     return c.electrode_resistance_ohm, c.diffusion_resistance_ohm
 
 
-def test_a_short_draws_u_over_r_and_bends_nothing(fresh):
+def test_a_short_draws_u_over_ra_and_bends_nothing(fresh):
     ra, rc = resistances(fresh)
     fresh.set_faults(fl.Faults().with_actuator(0, short_circuit=True)
                      .with_actuator(1, short_circuit=True, resistance_factor=3.0))
     st = hold(fresh, [1.0, -1.5, 0.0, 0.0], 2.0)
-    assert st.current_a[0] == pytest.approx(1.0 / (ra + rc), rel=1e-12)
-    assert st.current_a[1] == pytest.approx(-1.5 / (3.0 * ra + rc), rel=1e-12)
+    # the bridge between the electrodes: the drive's current through the electrodes alone
+    assert st.current_a[0] == pytest.approx(1.0 / ra, rel=1e-12)
+    assert st.current_a[1] == pytest.approx(-1.5 / (3.0 * ra), rel=1e-12)
     assert st.polymer_voltage_v[0] == 0.0 and st.polymer_voltage_v[1] == 0.0
     assert st.curvature_1pm[0] == 0.0 and abs(st.tip_deflection_m[0]) < 1e-15
 
 
-def test_a_short_of_a_bent_strip_relaxes_its_curvature_with_tm(fresh):
-    tm = fresh.config.actuator.constants.mechanical_time_constant_s
-    y0 = hold(fresh, [1.0, 0, 0, 0], 8.0).curvature_1pm[0]
-    e0 = fresh.energy()
+def test_a_shorted_charged_strip_discharges_through_its_rc(fresh):
+    params = fresh.config.actuator
+    ra, rc = resistances(fresh)
+    v0 = hold(fresh, [1.0, 0, 0, 0], 8.0).polymer_voltage_v[0]
     fresh.set_faults(fl.Faults().with_actuator(0, short_circuit=True))
-    e1 = fresh.energy()
-    # the charge the double layer held is dissipated in the short: booked as leakage
-    assert e1.leakage_loss_j - e0.leakage_loss_j == pytest.approx(e0.electrical_stored_j,
-                                                                  rel=1e-9)
-    assert e1.electrical_stored_j == 0.0
-    st = hold(fresh, [1.0, 0, 0, 0], 1.0)
-    assert st.curvature_1pm[0] == pytest.approx(y0 * math.exp(-1.0 / tm), rel=1e-5)
+    st = hold(fresh, [1.0, 0, 0, 0], 0.5)
+
+    def rhs(t, v):                                     # dV/dt = (-V / Rc - Y(V)) / (C1 + Ca)
+        cap = act.double_layer_capacitance_f(v, params) + act.adsorption_capacitance_f(
+            v, params)
+        return (-v / rc - act.leakage_current_a(v, params)) / cap
+
+    ref = solve_ivp(rhs, (0.0, 0.5), [v0], method='Radau', rtol=1e-11, atol=1e-14).y[0, -1]
+    assert ref < 0.9 * v0
+    assert st.polymer_voltage_v[0] == pytest.approx(ref, rel=1e-5)
+    assert st.current_a[0] == pytest.approx(1.0 / ra, rel=1e-12)
+    hold(fresh, [1.0, 0, 0, 0], 20.0)
+    late = hold(fresh, [1.0, 0, 0, 0], 0.1)
+    assert abs(late.polymer_voltage_v[0]) < 1e-6 * v0 and abs(late.curvature_1pm[0]) < 1e-3
 
 
 def test_an_open_circuit_draws_nothing_and_discharges_through_the_leakage(fresh):
@@ -258,5 +266,7 @@ def test_the_closed_loop_detects_a_frozen_encoder_as_a_stall_and_stops(fresh):
     # most 4 s), 0 V
     assert stalled.size and 4.0 + 1.0 < t[stalled[0]] <= 4.0 + 5.0 + 0.02
     assert np.all(states[stalled[0]:] == 'stalled')
-    assert not np.any(tr['phase_voltages_v'][stalled[0] + 1:])
-    assert tr['rotor_angle_rad'][-1] > tr['encoder_angle_rad'][-1]   # it did move on
+    assert tr['rotor_angle_rad'][stalled[0]] > tr['encoder_angle_rad'][-1]   # it moved on
+    # holding at the frozen reading: no push, the rotor stops
+    late = tr['rotor_angle_rad'][t >= t[stalled[0]] + 2.0]
+    assert np.ptp(late) < 0.02 * cfg.stage_angle_rad

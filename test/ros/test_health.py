@@ -80,5 +80,5 @@ def test_drive_health_rules():
     level, message = drive_health({**DRIVE_OK, 'state': 'stalled', 'stalled': True,
                                    'stall_timeout_s': 10.0})
     assert level == conv.DIAG_ERROR
-    assert message == 'stalled: no progress toward the target in 10 s; 0 V until a new ' \
-                      'command or ~/enable'
+    assert message == 'stalled: no progress toward the target in 10 s; holding there ' \
+                      'until a new command or ~/enable'
