@@ -4,7 +4,8 @@ paper_stepping, closed loop in position mode (the shipped gains), target STAGES 
 ahead, control ticks of 10 ms (driver_node's 100 Hz) with 10 physics substeps, the
 encoder at the shipped 4096 counts, encoder_timeout 0.5 s and stall_timeout 10 s
 (driver_node's defaults). Each fault is injected at FAULT_AT_S and the loop runs to
-T_END_S. Printed per fault: the stages made (the healthy run's for comparison), the
+T_END_S; two runs without a fault carry a load the drive cannot take to the target.
+Printed per fault: the stages made (the healthy run's for comparison), the
 final error, the drive's last state, when (after the fault) it declared a stall or lost
 the encoder, and the deepest penetration of the run. As open-loop reference, the paper's
 open-loop drive under the same fault (it cannot detect anything).
@@ -44,6 +45,9 @@ SCENARIOS = (
     ('encoder noise +20 counts', ('encoder:noise=20',)),
     ('command delay 0.5 s', ('command:delay=0.5',)),
     ('command delay 3 s', ('command:delay=3',)),
+    # no fault, a load the drive cannot carry to the target: a stall it holds against
+    ('healthy, load 1.5e-7 N m', (), 1.5e-7),
+    ('healthy, load 4e-7 N m', (), 4e-7),
 )
 
 
@@ -69,10 +73,11 @@ def main() -> None:
           f'{"enc lost":>8} {"pen um":>6} {"open loop":>9}')
     wall = time.perf_counter()
     deepest = 0.0
-    for label, texts in (SCENARIOS[:5] if args.quick else SCENARIOS):
+    for label, texts, *load in (SCENARIOS[:5] if args.quick else SCENARIOS):
         timed = [fl.parse_fault(f'{t}@{FAULT_AT_S:g}', cfg.n_actuators) for t in texts]
         sim.set_faults(fl.Faults())
         sim.reset()
+        sim.load_torque_nm = load[0] if load else 0.0
         drive = dr.MotorDrive(cfg, settings)
         drive.set_position(STAGES * stage)
         tr = run_closed_loop(sim, drive, dr.Encoder(4096, velocity_filter_s=0.05), T_END_S,
@@ -84,6 +89,7 @@ def main() -> None:
         # the open-loop drive (eq 7) under the same fault, for comparison
         sim.set_faults(fl.Faults())
         sim.reset()
+        sim.load_torque_nm = load[0] if load else 0.0
         n = int(round(T_END_S / cfg.time_step_s))
         ol = fl.run_with_faults(sim, dr.OpenLoopDrive.from_config(cfg).series(
             n, cfg.time_step_s), cfg.time_step_s, timed)
@@ -93,6 +99,7 @@ def main() -> None:
               f'{stall:8.1f} {lost:8.1f} {pen * 1e6:6.3f} '
               f'{ol["rotor_angle_rad"][-1] / stage:9.2f}')
     sim.set_faults(fl.Faults())
+    sim.load_torque_nm = 0.0
     print(f'(stages: made by the closed loop at {T_END_S:g} s; error: target less made; stall '
           f'at / enc lost: s after the fault that the drive declared it (nan: never); open '
           f'loop: stages the eq (7) drive made in the same time under the same fault; '

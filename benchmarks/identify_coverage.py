@@ -29,7 +29,7 @@ RUNS = (('square', 1.0, 15.0), ('square', 2.0, 15.0), ('sine', 3.0, 10.0))
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--seeds', type=int, default=20)
+    ap.add_argument('--seeds', type=int, default=30)
     args = ap.parse_args()
     start = act.load_actuator_params()
     truth = idf._with(start, TRUE_CHANGES)

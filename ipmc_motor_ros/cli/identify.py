@@ -101,8 +101,9 @@ def run(args: argparse.Namespace) -> int:
     both = [n for n in hold + list(fixed) if n in (free or [])]
     if both:
         raise CliError(f'{both[0]} is in both --free and --fix: say one of them')
-    if hold:
-        base = free if free is not None else list(idf.PARAMETERS)
+    if hold:       # (the default set: kappa_e stays held unless freed by name)
+        base = free if free is not None else [n for n in idf.PARAMETERS
+                                              if n not in idf.HELD_BY_DEFAULT]
         free = [n for n in base if n not in hold]
     data = load(args.data, args.actuator)
     held_data = load(args.validate, args.actuator) if args.validate else []

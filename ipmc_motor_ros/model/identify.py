@@ -304,6 +304,11 @@ class FitResult:
     evaluations: int = 0
     notes: list[str] = field(default_factory=list)
 
+    @property
+    def loose(self) -> list[str]:
+        """Return the free parameters the data do not pin to ``PINNED`` (fitted, loose)."""
+        return [n for n in self.free if not self.estimates[n].pinned]
+
     def lines(self) -> list[str]:
         """Return the report: each parameter, the holds, correlations, errors."""
         out = ['parameter                              value        95 % interval'
@@ -320,6 +325,11 @@ class FitResult:
                        f'{UNITS[name]}{loose}')
         for name, why in self.held.items():
             out.append(f'held {name}: {why}')
+        for name in self.loose:
+            e = self.estimates[name]
+            out.append(f'not identified to {100 * PINNED:g} % by the data: {name} (95 % '
+                       f'interval +-{100 * e.half_width:.2g} %): fitted, but more data (other '
+                       'voltages, lower noise) would pin it')
         for names, why in STRUCTURAL.items():
             out.append(f'held {names}: {why}')
         if len(self.free) > 1:

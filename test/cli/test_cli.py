@@ -200,8 +200,27 @@ def test_motor_warns_when_a_strip_would_buckle(tmp_path, capsys):
     assert 'warning: a strip carried more than its Euler load' in out
 
 
+def test_motor_with_faults_at_their_times(tmp_path, capsys):
+    csv_path = tmp_path / 'f.csv'
+    rc = main(['motor', '--duration', '3', '--fault', '1:open@1', '--fault', 'encoder:dropout@2',
+               '--fault', 'command:delay=0.5', '--csv', str(csv_path),
+               '--cache-dir', str(tmp_path / 'cache')])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert 'fault             from 1 s: actuator 1 open_circuit = True' in out
+    header, data = read_csv(csv_path)
+    assert header == motor_csv_header(4) + ['encoder_angle_rad']
+    t = data[:, 0]
+    volt1, cur1, enc = data[:, 4], data[:, 5], data[:, -1]
+    assert np.all(volt1[t <= 0.5] == 0.0) and np.any(volt1[t > 0.6] != 0.0)   # 0.5 s late
+    assert np.any(cur1[t < 1.0] != 0.0) and np.all(cur1[t > 1.0005] == 0.0)   # open at 1 s
+    assert np.all(np.isfinite(enc[t < 2.0])) and np.all(np.isnan(enc[t > 2.0005]))
+
+
 @pytest.mark.parametrize('args, words', [
     (['--config', 'no_such_motor'], 'unknown motor config'),
+    (['--fault', '7:open'], "fault '7:open': actuator 7 is not in the motor (1-4)"),
+    (['--fault', '1:short=maybe'], 'short is on or off'),
     (['--duration', '0'], "'0' is outside (0, 1000]"),
     (['--load-torque', 'inf'], "'inf' is outside [-1, 1]"),
     (['--load-torque', '1e300'], 'is outside [-1, 1]'),

@@ -114,6 +114,22 @@ def test_a_bag_with_lost_and_late_messages_pairs_samples_by_time(tmp_path):
     assert np.array_equal(m.input_voltage_v, u[k, 0])
 
 
+def test_fixing_one_parameter_keeps_kappa_e_held(tmp_path, monkeypatch, capsys):
+    seen = {}
+
+    def fake(data, start, free=None, fixed=None):
+        seen['free'] = free
+        raise idf.DataError('stop here')
+
+    monkeypatch.setattr(idf, 'identify', fake)
+    pd.DataFrame(ok_columns()).to_csv(tmp_path / 'ok.csv', index=False)
+    rc, _, err = cli(['identify', str(tmp_path / 'ok.csv'), '--fix', 'youngs_modulus_pa',
+                      '--out', str(tmp_path / 'f.yaml')], capsys)
+    assert rc == 2 and 'stop here' in err
+    assert 'youngs_modulus_pa' not in seen['free']
+    assert 'dielectric_permittivity_f_per_m' not in seen['free']      # still held
+
+
 @pytest.mark.usefixtures('ament_env')
 @pytest.mark.parametrize('make, words', [
     ('bag without topics', 'no actuator_voltages and actuator_currents topics'),

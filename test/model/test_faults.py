@@ -270,3 +270,20 @@ def test_the_closed_loop_detects_a_frozen_encoder_as_a_stall_and_stops(fresh):
     # holding at the frozen reading: no push, the rotor stops
     late = tr['rotor_angle_rad'][t >= t[stalled[0]] + 2.0]
     assert np.ptp(late) < 0.02 * cfg.stage_angle_rad
+
+
+def test_timed_faults_and_a_delay_in_an_open_loop_run(fresh):
+    cfg = fresh.config
+    u = dr.OpenLoopDrive.from_config(cfg).series(3000, H)
+    timed = [fl.parse_fault(x, 4) for x in ('2:open@1.2', 'command:delay=0.25')]
+    tr = fl.run_with_faults(fresh, u, H, timed, dr.Encoder(4096, velocity_filter_s=0.0))
+    t = tr['time_s']
+    k = int(round(0.25 / H))                           # the delay in steps
+    np.testing.assert_array_equal(tr['input_voltage_v'][k:], u[:-k])
+    assert not np.any(tr['input_voltage_v'][:k])
+    assert np.any(tr['current_a'][t <= 1.2, 1] != 0.0)
+    assert np.all(tr['current_a'][t > 1.2 + H / 2, 1] == 0.0)
+    res = 2 * math.pi / 4096
+    np.testing.assert_allclose(tr['encoder_angle_rad'],
+                               np.floor(tr['rotor_angle_rad'] / res + 0.5) * res)
+    assert fresh.faults.actuator(1).open_circuit and fresh.faults.command_delay_s == 0.25

@@ -59,11 +59,29 @@ def test_the_fit_finds_the_truth_within_its_intervals_and_2_percent(fitted, trut
         assert e.low <= true <= e.high, (name, e, true)
         if e.pinned:                    # within 2 %, as the interval says
             assert abs(e.value - true) <= idf.PINNED * true, (name, e.value, true)
-    # the loosely determined ones are fitted and said to be loose
+    # the others are fitted, their intervals hold the truth, and the report says the data
+    # do not identify them to 2 %
+    assert set(fitted.loose) == set(free) - pinned
     text = '\n'.join(fitted.lines())
-    for name in set(free) - pinned:
-        line = next(x for x in text.splitlines() if x.strip().startswith(name))
-        assert 'loosely determined' in line, line
+    for name in fitted.loose:
+        assert f'not identified to 2 % by the data: {name}' in text, text
+    # Y1's current (2e-5 A/V) is below the noise: held, the data said why
+    assert not fitted.estimates['leakage_y1_a_per_v'].free
+    why = fitted.held['leakage_y1_a_per_v']
+    assert 'not told apart' in why or 'not identified by the data' in why, why
+
+
+@pytest.mark.slow                       # (a fit of a 20 s run)
+def test_a_parameter_the_data_barely_see_is_held_with_its_interval(start, truth):
+    # at 0.2 V the cubic leakage Y3 V^3 is 1e-6 of the current: its interval is enormous
+    data = [rig(truth, 'square', 0.2, 10.0, 20.0, seed=21)]
+    result = idf.identify(data, start, free=['resistance_ohm', 'leakage_y3_a_per_v3',
+                                             'anion_concentration_mol_per_m3'])
+    assert not result.estimates['leakage_y3_a_per_v3'].free
+    why = result.held['leakage_y3_a_per_v3']
+    assert 'not identified by the data' in why and ('spans a factor' in why
+                                                    or 'bound' in why), why
+    assert result.estimates['resistance_ohm'].pinned
 
 
 @pytest.mark.slow                       # (12 fits of 20 s runs)

@@ -436,13 +436,13 @@ def test_faults_are_parameters_set_at_start_and_at_run_time(harness):
     h = harness
     sim = h.sim
     c = sim.simulator.config.actuator.constants
-    r = c.electrode_resistance_ohm + c.diffusion_resistance_ohm
+    r = c.electrode_resistance_ohm                  # a short bridges the electrodes: U / Ra
     assert sim.simulator.faults.actuator(3).short_circuit          # from the command line
     h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
     h.send([1.0, 1.0, 1.0, 1.0])
     h.wait_applied([1.0, 1.0, 1.0, 1.0])
     cur = h.got['actuator_currents']
-    h.until(lambda: cur and abs(cur[-1].data[3] - 1.0 / r) < 1e-12, 5.0, 'U / R in the short')
+    h.until(lambda: cur and abs(cur[-1].data[3] - 1.0 / r) < 1e-12, 5.0, 'U / Ra in the short')
     level, message, values = h.diag()
     assert level == conv.DIAG_WARN and 'faults injected: ipmc_4: short circuit' in message
     # at run time: open actuator 1, drop the encoder out
@@ -482,7 +482,7 @@ def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
     h.wait_applied([0.5, 0.5, 0.5, 0.5])
     # the first tick that applied it came 0.3 s (simulated) after it arrived
     applied = h.sim.sim_time_s
-    assert 0.3 - 0.011 <= applied - sent < 0.3 + 0.5, (sent, applied)
+    assert 0.3 - 0.011 <= applied - sent < 0.3 + 0.15, (sent, applied)
     assert volts[0].data[0] == 0.0
 
 
@@ -493,3 +493,55 @@ def test_an_unknown_fault_parameter_is_named(rclpy_context, capfd):
     finally:
         h.close()
     assert "unknown parameter override(s) ['fault.ipmc_9.stuck']" in capfd.readouterr().err
+
+
+def test_faults_from_a_nested_params_file_and_the_rest_at_run_time(rclpy_context, tmp_path):
+    path = tmp_path / 'faults.yaml'
+    path.write_text('sim_node:\n  ros__parameters:\n    command_timeout: 0.0\n'
+                    '    fault:\n      ipmc_2:\n        resistance_factor: 4.0\n'
+                    '        dehydration_rate: 0.05\n      encoder_noise: 3.0\n')
+    h = Harness(rclpy_context, '--params-file', str(path))
+    try:
+        f = h.sim.simulator.faults
+        assert f.actuator(1).resistance_factor == 4.0
+        assert f.actuator(1).dehydration_rate_per_s == 0.05
+        assert f.encoder.extra_noise_counts == 3.0
+        # at run time: stuck and a frozen encoder
+        res = h.sim.set_parameters([Parameter('fault.ipmc_3.stuck', value=True),
+                                    Parameter('fault.encoder_frozen', value=True),
+                                    Parameter('fault.encoder_noise', value=0.0)])
+        assert all(x.successful for x in res), res
+        assert h.sim.simulator.faults.actuator(2).stuck
+        h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
+        h.send([1.0, -1.0, -1.0, 1.0])
+        enc, act = h.got['encoder'], h.got['actuator_states']
+        h.until(lambda: len(enc) > 5 and len(act) > 5, 5.0, 'encoder and actuator states')
+        n = len(enc)
+        h.until(lambda: len(enc) > n + 50, 5.0, 'half a second of encoder')
+        assert len({m.position[0] for m in enc[n:]}) == 1            # frozen
+        assert len({m.position[2] for m in act[-50:]}) == 1          # ipmc_3 does not move
+        level, message, values = h.diag()
+        assert 'ipmc_2: electrode resistance x4, drying at 0.05/s' in values['faults_injected']
+        assert 'ipmc_3: stuck' in values['faults_injected']
+        assert 0.0 < float(values['hydration'].split()[1]) < 1.0       # drying
+    finally:
+        h.close()
+
+
+def test_an_actuator_yaml_is_a_model_config(rclpy_context, tmp_path):
+    # what ipmc-motor identify writes: the default motor with that strip
+    import yaml
+
+    from ipmc_motor_ros.model import actuator as act
+    data = yaml.safe_load(act.default_config_path().read_text())
+    data['constants']['electrode_resistance_ohm'] = 21.0
+    path = tmp_path / 'my_strip.yaml'
+    path.write_text(yaml.safe_dump(data))
+    h = Harness(rclpy_context, '-p', f'model_config:={path}')
+    try:
+        cfg = h.sim.simulator.config
+        assert cfg.name == 'paper_stepping+my_strip'
+        assert cfg.actuator.constants.electrode_resistance_ohm == 21.0
+        h.until(lambda: h.got['joint_states'], 5.0, 'joint_states')
+    finally:
+        h.close()
