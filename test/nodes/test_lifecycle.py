@@ -146,10 +146,11 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
     s.js.clear()
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
-    s.until(lambda: len(s.js) > 5, 10.0, 'joint_states after a new configure')
+    s.until(lambda: len(s.js) > 25, 10.0, 'joint_states after a new configure')
     assert s.sim._p['publish_rate'] == 50.0, s.sim._p['publish_rate']
-    dts = np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in s.js[-5:]])
-    assert np.mean(dts) == pytest.approx(0.02, rel=0.1)           # 50 Hz, as set
+    # (the median: a tick late under load is followed by a catch-up tick stamped at once)
+    dts = np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in s.js[-20:]])
+    assert np.median(dts) == pytest.approx(0.02, rel=0.1)         # 50 Hz, as set
     # the driver: a new control_rate at run time, cleanup, configure again: one timer
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
     res = s.drv.set_parameters([rclpy.parameter.Parameter('control_rate', value=50.0)])

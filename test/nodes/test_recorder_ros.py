@@ -431,3 +431,33 @@ def test_a_recorder_that_can_record_none_of_its_topics_fails(tmp_path, ros_env):
         rclpy.shutdown(context=ctx)
     assert proc.returncode == 1, proc.stderr[-2000:]
     assert 'cannot record any of its topics' in proc.stderr
+
+
+def test_parameter_changes_are_recorded_by_default(tmp_path, ros_context, ros_env):  # noqa: F811
+    # a fault injected with ros2 param set is in the bag: /parameter_events by default
+    import rclpy
+    from rclpy.parameter import Parameter
+    bag = tmp_path / 'params'
+    node = rclpy.create_node('sim_node', context=ros_context)
+    node.declare_parameter('fault.ipmc_2.open_circuit', False)
+    ex = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    proc = start_recorder(ros_env, bag)
+    try:
+        assert wait_until(lambda: node.count_subscribers('/parameter_events') > 0, 30.0,
+                          lambda step: ex.spin_once(timeout_sec=step))
+        assert node.set_parameters([Parameter('fault.ipmc_2.open_circuit',
+                                              value=True)])[0].successful
+        ex.spin_once(timeout_sec=0.2)
+    finally:
+        try:
+            code, _, err = stop(proc)
+        finally:
+            ex.shutdown()
+            node.destroy_node()
+    assert code == 0, err
+    from ipmc_motor_ros.bag import BagReader
+    with BagReader(bag) as r:
+        changed = [(p.name, p.value.bool_value) for _, m in r.decoded(['/parameter_events'])
+                   for p in m.changed_parameters]
+    assert ('fault.ipmc_2.open_circuit', True) in changed, changed
