@@ -172,16 +172,6 @@ class OpenLoopPhase:
         new._last = self._last
         return new
 
-    @property
-    def target_rad(self) -> float:
-        """Return the closed loop's position reference (rad)."""
-        return self._closed.target_rad
-
-    def clear_stall(self) -> None:
-        """Drive again after a stall (a new command, a re-enable, new settings do it too)."""
-        self.stalled = False
-        self.stall.reset()
-
     def open_loop_angle(self) -> float:
         """Return the rotor angle the open-loop drive has stepped to (dead reckoning)."""
         return self.t_eff / (0.5 * self.period_s) * self.stage_angle_rad
