@@ -21,7 +21,8 @@
     max_position: 10000.0         # rad, largest |position_command| accepted
     encoder_timeout: 0.5          # s without an encoder reading in closed loop -> 0 V
     # s in closed loop with less than a quarter stage gained toward the target -> stalled:
-    # it holds where it is and reports ERROR on /diagnostics until a new command (0.0 = off)
+    # it holds where it is and reports ERROR on /diagnostics until a new command, a
+    # parameter change or ~/enable (0.0 = off)
     stall_timeout: 10.0
     start_enabled: true           # read-only
     wait_for_encoder: false       # read-only; true: nothing until the first encoder reading

@@ -377,7 +377,7 @@ class DriverNode(RefusalCounting, Node):
                 f'stalled: the rotor gained less than a quarter stage toward its target in '
                 f'{self._p["stall_timeout"]:g} s (at {self._drive.encoder[0]:.4g} rad, target '
                 f'{self._drive.target_rad:.4g} rad); holding there, not pushing on, until a '
-                'new command or ~/enable')
+                'new command, a parameter change or ~/enable')
         if u.shape != (self._n,) or not np.all(np.isfinite(u)):
             self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                     throttle_duration_sec=1.0)

@@ -189,6 +189,8 @@ class SimNode(RefusalCounting, Node):
 
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
+        self._delay = None               # (a managed node configured again: all anew)
+        self._encoder_params = None
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
         t_compile = time.monotonic()

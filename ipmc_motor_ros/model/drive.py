@@ -218,6 +218,11 @@ class Encoder:
         self._velocity = 0.0
 
     @property
+    def seed(self) -> int:
+        """Return the seed of the encoder's noise."""
+        return self._seed
+
+    @property
     def resolution_rad(self) -> float:
         """Return one count in radians."""
         return 2.0 * math.pi / self.counts_per_rev
@@ -233,7 +238,11 @@ class Encoder:
         """Return (quantised angle rad, velocity estimate rad/s) at time ``t_s``."""
         if not (math.isfinite(angle_rad) and math.isfinite(t_s)):
             raise SimulationError(f'encoder read with non-finite angle/time {angle_rad}, {t_s}')
-        pos = self.count(angle_rad) * self.resolution_rad
+        return self.read_count(self.count(angle_rad), t_s)
+
+    def read_count(self, count: int, t_s: float) -> tuple[float, float]:
+        """Return (angle, velocity estimate) for a ``count`` read at ``t_s`` (no noise added)."""
+        pos = count * self.resolution_rad
         if self._last is not None and t_s > self._last[0]:
             dt = t_s - self._last[0]
             raw = (pos - self._last[1]) / dt
@@ -424,7 +433,8 @@ class ClosedLoopDrive:
                 # at full voltage while a position target lies beyond this stage (and
                 # always in velocity mode), with the servo's voltage once the target lies
                 # in this stage (full voltage would push the rotor past it)
-                settling = self.command == 'position' and target_stage <= self.stage
+                settling = ((self.command == 'position' or self._velocity == 0.0)
+                            and target_stage <= self.stage)
                 u[k] = self.polarity[k] * (max(push, 0.0) if settling else u_amp)
             else:
                 u[k] = -self.polarity[k] * u_amp     # bend clear
@@ -503,7 +513,8 @@ class MotorDrive:
         self._closed_ready = False
         self._open = self._build_open()
         self.stall = self._build_stall()
-        self.stalled = False        # the closed loop found no progress: 0 V until a command
+        # stalled: no progress found; it holds until a command, new settings or an enable
+        self.stalled = False
         self._apply_command()
 
     @property
@@ -552,6 +563,7 @@ class MotorDrive:
         self.trajectory = trajectory
         self._traj_t0 = float(t_s)
         self.tracking = TrackingStats()
+        self.position_command = float(trajectory.positions_rad[-1])   # where it ends
         self.clear_stall()
 
     def set_velocity(self, speed_radps: float) -> str:

@@ -201,6 +201,7 @@ class FaultyEncoder:
     """An :class:`.drive.Encoder` with its faults: ``read`` returns None in a dropout."""
 
     def __init__(self, encoder: Any, fault: EncoderFault | None = None, seed: int = 0):
+        """Wrap ``encoder``; ``seed``: of the extra noise (not the encoder's own seed)."""
         self.encoder = encoder
         self.fault = fault or EncoderFault()
         self._rng = np.random.default_rng(seed)
@@ -227,10 +228,10 @@ class FaultyEncoder:
         extra = self.fault.extra_noise_counts
         if extra > 0.0:
             angle_rad = angle_rad + self._rng.normal(0.0, extra) * enc.resolution_rad
-        if self.fault.frozen:
+        if self.fault.frozen:            # the same count, no noise on it: it is not read
             if self._frozen_count is None:
                 self._frozen_count = enc.count(angle_rad)
-            angle_rad = self._frozen_count * enc.resolution_rad
+            return enc.read_count(self._frozen_count, t_s)
         return enc.read(angle_rad, t_s)
 
 
@@ -401,7 +402,7 @@ def run_with_faults(sim: Any, u_series: np.ndarray, dt_s: float,
             parts.append(sim.run(u[a:b], dt_s))
     trace = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else {}
     if encoder is not None and parts:
-        reader = FaultyEncoder(encoder)
+        reader = FaultyEncoder(encoder, seed=encoder.seed + 1)
         angles = np.empty(n)
         for i in range(n):
             reader.set_fault(enc_faults[i])

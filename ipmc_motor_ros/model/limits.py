@@ -39,7 +39,7 @@ HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
 #: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
 LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)
 #: Closed loop: how long the rotor may gain less than a quarter stage toward its target
-#: before the drive calls it stalled and stops pushing (s; 0 = never).
+#: before the drive calls it stalled and holds where it is (s; 0 = never).
 STALL_TIMEOUT_RANGE_S = (0.0, 3600.0)
 #: Amplitude ramp-in at the start of the drive (s).
 RAMP_RANGE_S = (0.0, 600.0)

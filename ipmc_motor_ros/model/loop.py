@@ -31,7 +31,7 @@ def run_closed_loop(sim: Any, drive: Any, encoder: Any, t_end_s: float, tick_s: 
     n = int(round(t_end_s / tick_s))
     dt = tick_s / substeps
     faults = sim.faults
-    reader = FaultyEncoder(encoder, faults.encoder)
+    reader = FaultyEncoder(encoder, faults.encoder, seed=encoder.seed + 1)
     path = CommandDelay(faults.command_delay_s, np.zeros(sim.n_actuators))
     out = {'time_s': np.empty(n), 'rotor_angle_rad': np.empty(n),
            'encoder_angle_rad': np.empty(n), 'drive_state': np.empty(n, dtype=object),

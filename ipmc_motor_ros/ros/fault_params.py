@@ -28,8 +28,8 @@ ACTUATOR_FAULTS = (
         kind='bool', description='no current reaches the strip (a broken lead); it keeps '
                                  'its charge but for the leakage')),
     ('short_circuit', 'short_circuit', dict(
-        kind='bool', description='the strip\'s electrodes bridged: it draws U / Ra, the '
-                                 'polymer discharges through Rc, it bends nothing')),
+        kind='bool', description='the strip\'s electrodes bridged: it draws U / (factor Ra), '
+                                 'the polymer discharges through Rc, it bends nothing')),
     ('dehydration_rate', 'dehydration_rate_per_s', dict(
         kind='double', unit='1/s', low=lim.DEHYDRATION_RATE_RANGE_PER_S[0],
         high=lim.DEHYDRATION_RATE_RANGE_PER_S[1],

@@ -83,7 +83,7 @@ def drive_health(values: Mapping[str, Any]) -> tuple[int, str]:
     if values.get('stalled'):
         level = ERROR
         msgs[0] = (f"stalled: no progress toward the target in {values['stall_timeout_s']:g} s;"
-                   ' holding there until a new command or ~/enable')
+                   ' holding there until a new command, a parameter change or ~/enable')
     if values['voltage_saturated']:
         level = max(level, WARN)
         msgs.append('voltage saturated')

@@ -287,3 +287,10 @@ def test_timed_faults_and_a_delay_in_an_open_loop_run(fresh):
     np.testing.assert_allclose(tr['encoder_angle_rad'],
                                np.floor(tr['rotor_angle_rad'] / res + 0.5) * res)
     assert fresh.faults.actuator(1).open_circuit and fresh.faults.command_delay_s == 0.25
+
+
+def test_a_frozen_encoder_with_its_own_noise_still_repeats_one_count():
+    enc = fl.FaultyEncoder(dr.Encoder(4096, velocity_filter_s=0.0, noise_counts=3.0, seed=1),
+                           fl.EncoderFault(frozen=True), seed=2)
+    reads = [enc.read(0.5 + 0.01 * i, 0.01 * i) for i in range(50)]
+    assert len({a for a, _ in reads}) == 1 and all(v == 0.0 for _, v in reads[1:])

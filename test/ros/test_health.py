@@ -81,4 +81,4 @@ def test_drive_health_rules():
                                    'stall_timeout_s': 10.0})
     assert level == conv.DIAG_ERROR
     assert message == 'stalled: no progress toward the target in 10 s; holding there ' \
-                      'until a new command or ~/enable'
+                      'until a new command, a parameter change or ~/enable'
