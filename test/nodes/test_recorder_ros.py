@@ -444,11 +444,13 @@ def test_parameter_changes_are_recorded_by_default(tmp_path, ros_context, ros_en
     ex.add_node(node)
     proc = start_recorder(ros_env, bag)
     try:
-        assert wait_until(lambda: node.count_subscribers('/parameter_events') > 0, 30.0,
+        events = node._parameter_event_publisher     # (rclpy's: matched, not just known)
+        assert wait_until(lambda: events.get_subscription_count() > 0, 30.0,
                           lambda step: ex.spin_once(timeout_sec=step))
         assert node.set_parameters([Parameter('fault.ipmc_2.open_circuit',
                                               value=True)])[0].successful
-        ex.spin_once(timeout_sec=0.2)
+        from rclpy.duration import Duration
+        assert events.wait_for_all_acked(Duration(seconds=10.0))   # the recorder has it
     finally:
         try:
             code, _, err = stop(proc)
