@@ -191,6 +191,7 @@ class SimNode(RefusalCounting, Node):
         """Declare the parameters, load the model, create the topics, services and timers."""
         self._delay = None               # (a managed node configured again: all anew)
         self._encoder_params = None
+        self._faults_text = None         # (None: no faults said yet)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._defaults = load_defaults(NODE_NAME, SPECS)
         t_compile = time.monotonic()
@@ -333,7 +334,7 @@ class SimNode(RefusalCounting, Node):
         self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
         self._back_drive = BackDrive()   # a new load or a reset: a new history
         enc = tuple(p[k] for k in ENCODER_PARAMS)
-        if getattr(self, '_encoder_params', None) != enc:     # (a new encoder: a new history)
+        if self._encoder_params != enc:  # (a new encoder: a new history)
             self._encoder_params = enc
             self._encoder = FaultyEncoder(
                 Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
@@ -348,15 +349,15 @@ class SimNode(RefusalCounting, Node):
         before = self._sim.faults
         self._sim.set_faults(faults)
         self._encoder.set_fault(faults.encoder)
-        if getattr(self, '_delay', None) is None:
+        if self._delay is None:
             self._delay = CommandDelay(faults.command_delay_s, self._cmd)
         else:
             self._delay.set_delay(faults.command_delay_s)
         text = faults.describe(self._names)
-        if faults != before or getattr(self, '_faults_text', None) is None:
+        if faults != before or self._faults_text is None:
             if text:
                 self.get_logger().warn(f'faults injected: {text}')
-            elif getattr(self, '_faults_text', ''):
+            elif self._faults_text:
                 self.get_logger().info('faults cleared: the motor is healthy')
         self._faults_text = text
 

@@ -335,8 +335,8 @@ def parse_fault(text: str, n_actuators: int) -> TimedFault:
         raise ConfigError(f'fault {excerpt(text)}: {excerpt(word)} is not a {kind} fault; '
                           f'one of {sorted(words)}')
     name = words[word]
-    numeric = name in ('resistance_factor', 'dehydration_rate_per_s', 'extra_noise_counts',
-                       'delay')
+    default = {'actuator': HEALTHY, 'encoder': EncoderFault()}.get(kind)
+    numeric = default is None or not isinstance(getattr(default, name), bool)  # (delay: s)
     if numeric:
         if not eq:
             raise ConfigError(f'fault {excerpt(text)}: {word} needs a value ({word}=...)')
@@ -372,41 +372,37 @@ def run_with_faults(sim: Any, u_series: np.ndarray, dt_s: float,
     n = u_series.shape[0]
     events = sorted(timed, key=lambda f: f.at_s)
     starts = [min(n, int(math.ceil(f.at_s / dt_s - 1e-9))) for f in events]
-    faults = sim.faults
-    # the command path: which row is in effect at each step (the delay may change)
-    path = CommandDelay(faults.command_delay_s, -1)
-    applied = np.empty(n, dtype=int)
-    state = faults
-    e = 0
-    for i in range(n):
-        while e < len(events) and starts[e] <= i:
-            state = events[e].apply(state)
-            path.set_delay(state.command_delay_s)
-            e += 1
-        path.send(i * dt_s, i)
-        applied[i] = path.at(i * dt_s)
-    u = np.where(applied[:, None] >= 0, u_series[np.maximum(applied, 0)], 0.0)
-    # the physics, segment by segment between the faults' times
-    parts = []
+    # the faults in force over each stretch of steps between the faults' times
     edges = sorted({0, n, *starts})
-    state = faults
-    e = 0
-    enc_faults = np.empty(n, dtype=object)
+    segments = []
+    state, e = sim.faults, 0
     for a, b in zip(edges[:-1], edges[1:]):
         while e < len(events) and starts[e] <= a:
             state = events[e].apply(state)
             e += 1
+        segments.append((a, b, state))
+    # the command path: which row is in effect at each step (the delay may change)
+    path = CommandDelay(0.0, -1)
+    applied = np.empty(n, dtype=int)
+    for a, b, state in segments:
+        path.set_delay(state.command_delay_s)
+        for i in range(a, b):
+            path.send(i * dt_s, i)
+            applied[i] = path.at(i * dt_s)
+    u = np.where(applied[:, None] >= 0, u_series[np.maximum(applied, 0)], 0.0)
+    # the physics, segment by segment
+    parts = []
+    for a, b, state in segments:
         sim.set_faults(state)
-        enc_faults[a:b] = [state.encoder] * (b - a)
-        if b > a:
-            parts.append(sim.run(u[a:b], dt_s))
+        parts.append(sim.run(u[a:b], dt_s))
     trace = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else {}
     if encoder is not None and parts:
         reader = FaultyEncoder(encoder, seed=encoder.seed + 1)
         angles = np.empty(n)
-        for i in range(n):
-            reader.set_fault(enc_faults[i])
-            got = reader.read(trace['rotor_angle_rad'][i], trace['time_s'][i])
-            angles[i] = math.nan if got is None else got[0]
+        for a, b, state in segments:
+            reader.set_fault(state.encoder)
+            for i in range(a, b):
+                got = reader.read(trace['rotor_angle_rad'][i], trace['time_s'][i])
+                angles[i] = math.nan if got is None else got[0]
         trace['encoder_angle_rad'] = angles
     return trace

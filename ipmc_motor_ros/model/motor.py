@@ -181,7 +181,6 @@ class MotorSimulator:
             viscous_friction_nms=rd.viscous_friction_nms,
             coulomb_friction_nm=rd.coulomb_friction_nm,
             coulomb_velocity_epsilon_radps=rd.coulomb_velocity_epsilon_radps,
-            resistance_ohm=config.actuator.resistance_ohm,
             friction_coefficient=config.contact.friction_coefficient)
         self._models: dict[float, MotorModel] = {}
         self._load_torque = config.rotor_dynamics.load_torque_nm

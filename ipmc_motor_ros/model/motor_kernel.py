@@ -113,8 +113,6 @@ class MotorModel(NamedTuple):
     viscous_friction_nms: float
     coulomb_friction_nm: float
     coulomb_velocity_epsilon_radps: float
-    resistance_ohm: float     # actuators' nominal series resistance (eq 1; the step reads
-    #                           each actuator's from data.faults)
     friction_coefficient: float   # strip-tooth Coulomb friction
 
 

@@ -334,13 +334,8 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
         extra, extra_defaults = more_specs(result.values, result.model)
         _declare(node, extra, extra_defaults, overrides, result)
         result.specs += list(extra)
-        known = {sp.name for sp in result.specs}
-        unknown = sorted(k for k in overrides if more_prefix and k.startswith(more_prefix)
-                         and k not in known)
-        if unknown:
-            node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
-                                   f'{node.get_name()} has no such parameter; ignored '
-                                   '(--help lists them)')
+        if more_prefix:
+            warn_unknown_overrides(node, result.specs, only_prefix=more_prefix)
     if cross_check is not None:
         reason, _ = cross_check(result.values)
         if reason:
@@ -507,17 +502,19 @@ class RefusalCounting:
 # (the recorder and replay declare read-only parameters with their shipped defaults)
 
 
-def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec],
-                           skip_prefix: str = '') -> list[str]:
+def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec], skip_prefix: str = '',
+                           only_prefix: str = '') -> list[str]:
     """Log a warning naming the overrides no spec declares (rclpy ignores them); return them.
 
-    Names under ``skip_prefix`` are left to the caller (declared later).
+    Names under ``skip_prefix`` are left to the caller (declared later); with
+    ``only_prefix``, only the names under it are judged (those declared later).
     """
     names = {s.name for s in specs}
     unknown = sorted(k for k in getattr(node, '_parameter_overrides', {})
                      if k not in names and k not in RCLPY_PARAMETERS
                      and not k.startswith('qos_overrides.')
-                     and not (skip_prefix and k.startswith(skip_prefix)))
+                     and not (skip_prefix and k.startswith(skip_prefix))
+                     and k.startswith(only_prefix))
     if unknown:
         node.get_logger().warn(f'unknown parameter override(s) {unknown}: '
                                f'{node.get_name()} has no such parameter; ignored '
