@@ -35,6 +35,7 @@ from .ros.health import drive_health
 from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
 from .ros.qos import RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
+from .spec import AMPLITUDE, PERIOD, amplitude_check
 
 NODE_NAME = 'driver_node'
 
@@ -55,10 +56,8 @@ SPECS: tuple[ParamSpec, ...] = (
               'commutation (needs the encoder topic)', choices=dr.MODES),
     ParamSpec('command', 'string', 'what velocity_command / position_command set',
               choices=dr.COMMANDS),
-    ParamSpec('amplitude', 'double', 'drive amplitude U', 'V', *lim.AMPLITUDE_RANGE_V,
-              model_default='drive.amplitude_v'),
-    ParamSpec('period', 'double', 'open-loop period Ts (two stages per period)',
-              's', *_PERIOD, model_default='drive.period_s'),
+    AMPLITUDE,
+    PERIOD,
     ParamSpec('min_period', 'double', 'shortest period a velocity command may ask for '
               '(past the maximum step rate the motor loses steps)', 's', *_PERIOD,
               model_default='drive.min_period_s'),
@@ -145,10 +144,8 @@ SERVICES = (
 
 def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
     """Return why a combination of driver_node parameters is not allowed and which, or ''."""
-    if v['amplitude'] > v['max_voltage']:
-        return (f'amplitude ({v["amplitude"]} V) must be <= max_voltage '
-                f'({v["max_voltage"]} V)', ('amplitude', 'max_voltage'))
-    return '', ()
+    why = amplitude_check(v['amplitude'], v['max_voltage'])
+    return (why, ('amplitude', 'max_voltage')) if why else ('', ())
 
 
 class DriverNode(RefusalCounting, Node):

@@ -32,7 +32,7 @@ from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
 from .model.faults import HEALTHY, CommandDelay, FaultyEncoder
-from .model.limits import LOAD_TORQUE_RANGE_NM, VOLTAGE_LIMIT_RANGE_V
+from .model.limits import VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
@@ -53,6 +53,7 @@ from .ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
+from .spec import LOAD_TORQUE
 
 NODE_NAME = 'sim_node'
 
@@ -84,9 +85,7 @@ SPECS: tuple[ParamSpec, ...] = (
               model_default='drive.max_voltage_v'),
     ParamSpec('reject_voltage', 'double', 'a command with any |U| above this is refused '
               'as out of range (>= max_voltage)', 'V', 0.0, 100.0),
-    ParamSpec('load_torque', 'double', 'external load torque on the rotor (changeable while '
-              'running)', 'N m', *LOAD_TORQUE_RANGE_NM,
-              model_default='rotor_dynamics.load_torque_nm'),
+    LOAD_TORQUE,
     ParamSpec('encoder_counts_per_rev', 'integer', 'simulated encoder resolution', 'counts',
               *lim.ENCODER_COUNTS_RANGE),
     ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
