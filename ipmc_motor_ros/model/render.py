@@ -20,6 +20,28 @@ if TYPE_CHECKING:
 #: Segments of the hub circle in :func:`rotor_triangles`.
 HUB_SEGMENTS = 24
 
+#: Colours (RGBA, 0-1) of the drawn motor, in RViz markers and the live view alike.
+ROTOR_COLOR = (0.55, 0.57, 0.62, 1.0)
+STRIP_COLOR = (0.85, 0.65, 0.13, 1.0)
+CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
+
+#: Drawn length of a contact force arrow per newton (0.1 mN: a 2 mm arrow).
+ARROW_M_PER_N = 20.0
+
+
+def contact_arrows(contacts: list) -> np.ndarray:
+    """Return each contact's force ON THE ROTOR as an arrow: rows (x, y, z, fx, fy, fz).
+
+    From the contact point (motor frame, z = 0 the mid-plane), the force in N (the
+    strip pushes the rotor: minus :class:`.motor.Contact`'s force on the strip). Drawn
+    ``ARROW_M_PER_N`` long per newton.
+    """
+    out = np.zeros((len(contacts), 6))
+    for i, c in enumerate(contacts):
+        out[i, :2] = c.point_m
+        out[i, 3:5] = -np.asarray(c.force_n, dtype=float)
+    return out
+
 
 def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
     """Return per actuator the deformed strip surface as (T, 3, 3) triangles (motor frame)."""

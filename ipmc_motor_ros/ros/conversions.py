@@ -23,8 +23,9 @@ from std_msgs.msg import ColorRGBA, Float64, Float64MultiArray, Header, MultiArr
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model.errors import excerpt
+from ..model.render import ARROW_M_PER_N, CONTACT_COLOR, ROTOR_COLOR, STRIP_COLOR
+from ..state_fields import ACTUATOR_FIELDS, ARRAY_TOPICS, ROTOR_FIELDS, ROTOR_JOINT
 
-ROTOR_JOINT = 'rotor_joint'
 ACTUATOR_DIM_LABEL = 'actuator'
 
 # diagnostic_msgs/DiagnosticStatus levels as plain ints (the message stores them as bytes).
@@ -88,13 +89,8 @@ def rotor_joint_state(state: Any, stamp: Time, joint_name: str = ROTOR_JOINT) ->
 
     Raises ValueError when a field is not finite: a JointState is never published with NaN.
     """
-    return JointState(
-        header=header(stamp),
-        name=[joint_name],
-        position=[_finite(state.rotor_angle_rad, 'rotor_angle_rad')],
-        velocity=[_finite(state.rotor_speed_radps, 'rotor_speed_radps')],
-        effort=[_finite(state.rotor_torque_nm, 'rotor_torque_nm')],
-    )
+    return JointState(header=header(stamp), name=[joint_name], **{
+        field: [_finite(getattr(state, attr), attr)] for field, attr in ROTOR_FIELDS.items()})
 
 
 def actuator_joint_state(state: Any, names: Sequence[str], stamp: Time) -> JointState:
@@ -104,13 +100,9 @@ def actuator_joint_state(state: Any, names: Sequence[str], stamp: Time) -> Joint
     force (N), one entry per name in ``names`` (the model's actuator order).
     """
     n = len(names)
-    return JointState(
-        header=header(stamp),
-        name=list(names),
-        position=_finite_array(state.tip_deflection_m, n, 'tip_deflection_m'),
-        velocity=_finite_array(state.tip_velocity_mps, n, 'tip_velocity_mps'),
-        effort=_finite_array(state.contact_force_n, n, 'contact_force_n'),
-    )
+    return JointState(header=header(stamp), name=list(names), **{
+        field: _finite_array(getattr(state, attr), n, attr)
+        for field, attr in ACTUATOR_FIELDS.items()})
 
 
 def encoder_joint_state(position_rad: float, velocity_radps: float, stamp: Time,
@@ -140,11 +132,8 @@ def actuator_array(values: Any, n: int, label: str = ACTUATOR_DIM_LABEL,
 
 def state_arrays(state: Any, n: int) -> dict[str, Float64MultiArray]:
     """Return the three per-actuator arrays the sim publishes, keyed by topic name."""
-    return {
-        'actuator_currents': actuator_array(state.current_a, n, name='current_a'),
-        'actuator_curvatures': actuator_array(state.curvature_1pm, n, name='curvature_1pm'),
-        'actuator_voltages': actuator_array(state.input_voltage_v, n, name='input_voltage_v'),
-    }
+    return {topic: actuator_array(getattr(state, attr), n, name=attr)
+            for topic, attr in ARRAY_TOPICS.items()}
 
 
 # --------------------------------------------------------------------------- msgs -> inputs
@@ -305,9 +294,6 @@ def level_of(status: DiagnosticStatus) -> int:
 
 
 # --------------------------------------------------------------------------- markers
-ROTOR_COLOR = (0.55, 0.57, 0.62, 1.0)
-STRIP_COLOR = (0.85, 0.65, 0.13, 1.0)
-CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
 
 
 def yaw_quaternion(yaw_rad: float) -> Quaternion:
@@ -370,13 +356,17 @@ def points_from_polyline(points: np.ndarray) -> list[Point]:
 
 def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
                   strip_points: Sequence[list[Point]], contact_force_n: Any, stamp: Time,
-                  frame_id: str, strip_line_width_m: float | None = None) -> MarkerArray:
+                  frame_id: str, strip_line_width_m: float | None = None,
+                  arrows: Any = None, arrows_before: int = 0) -> MarkerArray:
     """Return the motor as a MarkerArray: the rotor turned by its angle and each strip.
 
     ``rotor_points`` are in the rotor frame (built once; the rotor angle goes into the
     marker pose); ``strip_points`` are the deformed strips in the motor frame: triangles
     (TRIANGLE_LIST), or mid-lines drawn as LINE_STRIP of ``strip_line_width_m`` when it is
-    given. A strip in contact (force > 0) is drawn red.
+    given. A strip in contact (force > 0) is drawn red. ``arrows`` (rows x, y, z, fx, fy,
+    fz from :func:`..model.render.contact_arrows`): the contact forces on the rotor, as
+    ARROW markers ``contacts`` 0, 1, ...; the ids from there up to ``arrows_before`` (the
+    last message's count) are deleted (contacts that ended).
     """
     forces = np.asarray(contact_force_n, dtype=float).reshape(-1)
     markers = [triangle_marker(rotor_points, 'rotor', 0, stamp, frame_id, ROTOR_COLOR,
@@ -389,4 +379,16 @@ def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
             m.type = Marker.LINE_STRIP
             m.scale = Vector3(x=float(strip_line_width_m), y=0.0, z=0.0)
         markers.append(m)
+    r, g, b, a = CONTACT_COLOR
+    for i, row in enumerate(np.zeros((0, 6)) if arrows is None else np.asarray(arrows)):
+        start = Point(x=float(row[0]), y=float(row[1]), z=float(row[2]))
+        tip = row[:3] + ARROW_M_PER_N * row[3:]
+        markers.append(Marker(
+            header=header(stamp, frame_id), ns='contacts', id=i, type=Marker.ARROW,
+            action=Marker.ADD, pose=Pose(orientation=Quaternion(w=1.0)),
+            scale=Vector3(x=2e-4, y=4e-4, z=5e-4), color=ColorRGBA(r=r, g=g, b=b, a=a),
+            points=[start, Point(x=float(tip[0]), y=float(tip[1]), z=float(tip[2]))]))
+    n = 0 if arrows is None else len(arrows)
+    markers += [Marker(header=header(stamp, frame_id), ns='contacts', id=i,
+                       action=Marker.DELETE) for i in range(n, arrows_before)]
     return MarkerArray(markers=markers)

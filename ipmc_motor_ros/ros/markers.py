@@ -2,13 +2,15 @@
 
 Two levels of detail: by default the rotor's top faces (built once per model) and the
 strips' FEM mid-lines as lines (about 1 ms a message); ``full_mesh`` every surface
-triangle of both (about 25 ms a message, for 3D viewers).
+triangle of both (about 25 ms a message, for 3D viewers). Both with an arrow per contact
+force on the rotor.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from ..model.render import contact_arrows
 from . import conversions as conv
 
 #: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
@@ -23,6 +25,7 @@ class MotorMarkers:
         self.frame_id = frame_id
         self._rotor_points: Any = None
         self._rotor_of: Any = None
+        self._n_arrows = 0               # contact arrows in the last message
 
     def message(self, sim: Any, stamp: Any) -> Any:
         """Return the MarkerArray of ``sim``'s current state, stamped ``stamp``."""
@@ -38,6 +41,10 @@ class MotorMarkers:
             strips = [conv.points_from_polyline(line) for line in sim.strip_centerlines()]
             width = STRIP_LINE_WIDTH_M
         state = sim.state
-        return conv.motor_markers(self._rotor_points, state.rotor_angle_rad, strips,
-                                  state.contact_force_n, stamp, self.frame_id,
-                                  strip_line_width_m=width)
+        arrows = contact_arrows(sim.contacts())
+        msg = conv.motor_markers(self._rotor_points, state.rotor_angle_rad, strips,
+                                 state.contact_force_n, stamp, self.frame_id,
+                                 strip_line_width_m=width, arrows=arrows,
+                                 arrows_before=self._n_arrows)
+        self._n_arrows = len(arrows)
+        return msg

@@ -24,7 +24,7 @@ def test_midline_markers_follow_the_model(sim):
     sim.run(np.full((500, sim.n_actuators), 1.0))          # bend the strips, turn a bit
     markers = MotorMarkers(full_mesh=False, frame_id='motor')
     arr = markers.message(sim, conv.time_msg(2))
-    rotor, strips = arr.markers[0], arr.markers[1:]
+    rotor, strips = arr.markers[0], [m for m in arr.markers if m.ns == 'strips']
     assert rotor.type == Marker.TRIANGLE_LIST and rotor.header.frame_id == 'motor'
     assert 2 * math.atan2(rotor.pose.orientation.z, rotor.pose.orientation.w) == \
         pytest.approx(sim.state.rotor_angle_rad, abs=1e-9)
@@ -67,8 +67,31 @@ def test_the_rotor_is_meshed_once_per_model(sim):
 
 def test_full_mesh_markers_are_surface_triangles(sim):
     arr = MotorMarkers(full_mesh=True, frame_id='motor').message(sim, conv.time_msg(1))
-    strips = arr.markers[1:]
+    strips = [m for m in arr.markers if m.ns == 'strips']
     assert all(m.type == Marker.TRIANGLE_LIST for m in strips)
     assert len(strips[0].points) == 3 * len(sim.strip_triangles()[0])
     top_only = MotorMarkers(full_mesh=False, frame_id='motor').message(sim, conv.time_msg(1))
     assert len(arr.markers[0].points) > len(top_only.markers[0].points)
+
+
+def test_contact_arrows_show_the_force_on_the_rotor_and_go_when_it_ends(sim):
+    from ipmc_motor_ros.model.render import ARROW_M_PER_N
+    sim.reset()
+    markers = MotorMarkers(full_mesh=False, frame_id='motor')
+    for _ in range(40):                      # the paper's drive until a strip pushes
+        sim.run(np.tile([2.0, 2.0, -2.0, -2.0], (50, 1)))
+        if sim.contacts():
+            break
+    contacts = sim.contacts()
+    assert contacts
+    arr = markers.message(sim, conv.time_msg(1))
+    arrows = [m for m in arr.markers if m.ns == 'contacts' and m.action == Marker.ADD]
+    assert len(arrows) == len(contacts)
+    for m, c in zip(arrows, contacts, strict=True):
+        start, tip = (np.array([p.x, p.y]) for p in m.points)
+        np.testing.assert_allclose(start, c.point_m, atol=1e-15)
+        np.testing.assert_allclose((tip - start) / ARROW_M_PER_N, -c.force_n, atol=1e-15)
+    sim.reset()                               # no contact: the arrows are deleted
+    gone = markers.message(sim, conv.time_msg(2))
+    assert sorted(m.id for m in gone.markers if m.action == Marker.DELETE) == \
+        list(range(len(contacts)))
