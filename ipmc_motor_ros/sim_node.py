@@ -53,7 +53,7 @@ from .ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
-from .spec import LOAD_TORQUE
+from .spec import LOAD_TORQUE, load_torque_check
 
 NODE_NAME = 'sim_node'
 
@@ -137,11 +137,7 @@ SERVICES = (
 
 def model_check(v: dict[str, Any], config: Any) -> str:
     """Return why sim_node parameters do not fit the motor model ``config``, or ''."""
-    limit = load_torque_limit_nm(config)
-    if abs(v['load_torque']) > limit:
-        return (f'load_torque {v["load_torque"]:.4g} N m is beyond the {limit:.3g} N m all '
-                f'strips of {config.name!r} together hold (its blocking torque)')
-    return ''
+    return load_torque_check(v['load_torque'], config)
 
 
 def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:

@@ -14,6 +14,7 @@ from typing import Any
 
 from .model import limits as lim
 from .model.errors import excerpt
+from .model.scales import load_torque_limit_nm
 
 #: The kinds of parameter, by rcl_interfaces ParameterType constant name.
 KINDS = {
@@ -151,4 +152,13 @@ def amplitude_check(amplitude_v: float, max_voltage_v: float) -> str:
     """Return why a drive amplitude does not fit under the output limit, or ''."""
     if amplitude_v > max_voltage_v:
         return f'amplitude ({amplitude_v} V) must be <= max_voltage ({max_voltage_v} V)'
+    return ''
+
+
+def load_torque_check(load_torque_nm: float, config: Any) -> str:
+    """Return why a load torque is beyond what the motor ``config`` holds, or ''."""
+    limit = load_torque_limit_nm(config)
+    if abs(load_torque_nm) > limit:
+        return (f'load_torque {load_torque_nm:.4g} N m is beyond the {limit:.3g} N m all '
+                f'strips of {config.name!r} together hold (its blocking torque)')
     return ''

@@ -21,3 +21,6 @@ ACTUATOR_FIELDS = {'position': 'tip_deflection_m', 'velocity': 'tip_velocity_mps
 #: The Float64MultiArray topics: topic -> MotorState attribute (one entry per actuator).
 ARRAY_TOPICS = {'actuator_currents': 'current_a', 'actuator_curvatures': 'curvature_1pm',
                 'actuator_voltages': 'input_voltage_v'}
+
+#: The label of the one dimension of those arrays (the ros2_control forward-command layout).
+ACTUATOR_DIM_LABEL = 'actuator'

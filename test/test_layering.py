@@ -1,4 +1,6 @@
-"""The layers: model/, bag/, runs/, studies/ stay ROS-free; only ros/ and the nodes import rclpy.
+"""The layers: model/, bag/, runs/, studies/, live/ stay ROS-free; foxglove loads only when on.
+
+Only ros/ and the nodes import rclpy; only a live view that is on imports foxglove.
 
 Importing every module of a ROS-free package must not load rclpy or any message package,
 and no module of it may name the ROS layer.
@@ -26,7 +28,7 @@ print(bad)
 '''
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies'])
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies', 'live'])
 def test_ros_free_packages_import_no_ros(package):
     out = subprocess.run([sys.executable, '-c', CODE, f'ipmc_motor_ros.{package}'],
                          capture_output=True, text=True, check=True, timeout=120).stdout
@@ -35,9 +37,27 @@ def test_ros_free_packages_import_no_ros(package):
     assert bad == '[]', bad
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies'])
+@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies', 'live'])
 def test_ros_free_packages_never_name_the_ros_layer(package):
     for path in (ROOT / package).rglob('*.py'):
         text = path.read_text()
         for word in ('import rclpy', 'from rclpy', '.ros import', '.ros.', '_msgs.msg'):
             assert word not in text, f'{path.relative_to(ROOT)}: {word}'
+
+
+OFF = r'''
+import sys
+import numpy as np
+from ipmc_motor_ros import sim_node, driver_node, recorder_node
+from ipmc_motor_ros.cli import main
+from ipmc_motor_ros.live import channels, controls
+assert main(['motor', '--duration', '0.05']) == 0
+print([n for n in sys.modules if n.split('.')[0] == 'foxglove'
+       or n.startswith('ipmc_motor_ros.live.server') or n.startswith('ipmc_motor_ros.live.scene')])
+'''
+
+
+def test_a_live_view_that_is_off_imports_no_foxglove():
+    out = subprocess.run([sys.executable, '-c', OFF], capture_output=True, text=True,
+                         check=True, timeout=300).stdout
+    assert out.strip().splitlines()[-1] == '[]'

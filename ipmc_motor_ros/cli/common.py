@@ -37,6 +37,19 @@ def float_in(low: float | None = None, high: float | None = None, *,
     return parse
 
 
+def int_in(low: int, high: int) -> Callable[[str], int]:
+    """Return an argparse type: an integer in [low, high]."""
+    def parse(text: str) -> int:
+        try:
+            x = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+        if not low <= x <= high:
+            raise argparse.ArgumentTypeError(f'{text!r} is outside [{low}, {high}]')
+        return x
+    return parse
+
+
 positive_float = float_in(0.0, low_open=True)
 finite_float = float_in()
 

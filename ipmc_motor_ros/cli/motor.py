@@ -16,7 +16,15 @@ from ..model import motor as mm
 from ..model.drive import Encoder, OpenLoopDrive
 from ..model.errors import ModelError
 from . import CliError
-from .common import float_in, positive_float, pyplot, save_figure, writable_path, write_csv
+from .common import (
+    float_in,
+    int_in,
+    positive_float,
+    pyplot,
+    save_figure,
+    writable_path,
+    write_csv,
+)
 
 
 def motor_csv_header(n: int) -> list[str]:
@@ -37,8 +45,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--config', default='paper_stepping', metavar='NAME',
                    help='motor config: a shipped name (%(default)s, paper_literal) or a YAML '
                         'path')
-    p.add_argument('--duration', type=float_in(0.0, 1000.0, low_open=True), default=50.0,
-                   metavar='S', help='simulated seconds, (0, 1000] (default 50)')
+    p.add_argument('--duration', type=float_in(0.0, 1000.0, low_open=True), default=None,
+                   metavar='S', help='simulated seconds, (0, 1000] (default 50; with --live: '
+                                     'until Ctrl-C)')
     p.add_argument('--amplitude', type=float_in(*lim.AMPLITUDE_RANGE_V), default=None,
                    metavar='V', help='phase voltage amplitude (default: the config\'s '
                                      'drive.amplitude_v)')
@@ -55,6 +64,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                         'actuator K (1-based; K:open=false clears), encoder:dropout, '
                         'encoder:frozen, encoder:noise=COUNTS, command:delay=S; the CSV '
                         'then has an encoder_angle_rad column (docs/faults.md)')
+    p.add_argument('--live', action='store_true',
+                   help='run in real time and serve the motor to Foxglove (WebSocket): '
+                        'state channels, the 3D scene, the drive as parameters; open '
+                        'config/foxglove_layout.json there (docs/live.md)')
+    p.add_argument('--host', default='127.0.0.1', metavar='ADDR',
+                   help='with --live: the address to listen on (default %(default)s; '
+                        '0.0.0.0 for every interface)')
+    p.add_argument('--port', type=int_in(0, 65535), default=8765, metavar='N',
+                   help='with --live: the port (default %(default)s; 0 = any free one)')
     p.add_argument('--csv', default=None, metavar='PATH')
     p.add_argument('--plot', default=None, metavar='PATH')
     p.add_argument('--cache-dir', default=None, metavar='DIR',
@@ -101,6 +119,10 @@ def _shipped_encoder() -> Encoder:
 
 def run_motor(args: argparse.Namespace) -> int:
     """Execute ``ipmc-motor motor``."""
+    if args.live:
+        return run_live(args)
+    if args.duration is None:
+        args.duration = 50.0
     csv_path = writable_path(args.csv, 'CSV file') if args.csv else None
     plot_path = writable_path(args.plot, 'plot') if args.plot else None
     sim = _simulator(args.config, args.cache_dir)
@@ -177,6 +199,79 @@ def run_motor(args: argparse.Namespace) -> int:
         plot_motor(tr, plot_path, f'{cfg.name}: U = {drive.amplitude_v:g} V, '
                                   f'Ts = {drive.period_s:g} s')
         print(f'wrote {plot_path}')
+    return 0
+
+
+#: Ticks per second of a live run (the phase voltages held over each) and its scenes.
+LIVE_TICK_HZ = 100.0
+LIVE_SCENE_HZ = 10.0
+
+
+def run_live(args: argparse.Namespace) -> int:
+    """Execute ``ipmc-motor motor --live``: the model in real time on a Foxglove server."""
+    for flag, given in (('--csv', args.csv), ('--plot', args.plot), ('--fault', args.fault)):
+        if given:
+            raise CliError(f'{flag} is not taken with --live (a live run is changed while '
+                           'it runs: record it with sim_node and recorder_node instead)')
+    from ..live.controls import model_controls, open_loop_drive
+    from ..live.server import LiveError, LiveServer
+
+    sim = _simulator(args.config, args.cache_dir)
+    cfg = sim.config
+    over = {k: v for k, v in (('amplitude_v', args.amplitude), ('period_s', args.period))
+            if v is not None}
+    try:
+        drive = open_loop_drive(cfg, **over)
+        if args.load_torque is not None:
+            sim.load_torque_nm = args.load_torque
+    except ModelError as exc:
+        raise CliError(str(exc)) from None
+    dt = cfg.time_step_s
+    substeps = max(1, int(round(1.0 / (LIVE_TICK_HZ * dt))))
+    names = [f'ipmc_{k + 1}' for k in range(cfg.n_actuators)]
+
+    def log(level: str, text: str) -> None:
+        print(f'[{level}] {text}', file=sys.stderr if level != 'info' else sys.stdout,
+              flush=True)
+
+    try:
+        server = LiveServer(model_controls(sim, drive, on_change=lambda t: log('info', t)),
+                            host=args.host, port=args.port, name=f'ipmc_motor {cfg.name}',
+                            log=log)
+    except LiveError as exc:
+        raise CliError(str(exc)) from None
+    print(f'live view of {cfg.name}: ws://{args.host}:{server.port} (Foxglove: Open '
+          f'connection, Foxglove WebSocket; layout config/foxglove_layout.json; Ctrl-C '
+          f'ends)', flush=True)
+    wall0, mono0 = time.time(), time.monotonic()
+    next_scene, behind_said = mono0, False
+    try:
+        while args.duration is None or sim.time_s < args.duration - 0.5 * dt:
+            server.serve()
+            state = sim.advance(dt, substeps, drive.voltages(sim.time_s))
+            server.publish_state(state, names, wall0 + sim.time_s)
+            now = time.monotonic()
+            if now >= next_scene:
+                next_scene = now + 1.0 / LIVE_SCENE_HZ
+                server.publish_scene(sim, wall0 + sim.time_s)
+            lag = now - (mono0 + sim.time_s)
+            if lag < 0.0:
+                time.sleep(-lag)
+            elif lag > 1.0:                   # slower than real time: no catching up
+                if not behind_said:
+                    log('warn', f'the model runs slower than real time here ({lag:.1f} s '
+                                'behind); the live view shows it as it comes')
+                    behind_said = True
+                mono0 += lag
+    except KeyboardInterrupt:
+        pass
+    except ModelError as exc:
+        raise CliError(f'the run stopped at t = {sim.time_s:.3f} s: {exc}') from None
+    finally:
+        server.stop()
+    print(f'live run ended at t = {sim.time_s:.2f} s: rotor at '
+          f'{math.degrees(sim.state.rotor_angle_rad):.1f} deg, {server.published} state '
+          f'messages and {server.scenes} scenes sent', flush=True)
     return 0
 
 

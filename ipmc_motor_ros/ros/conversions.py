@@ -24,9 +24,14 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model.errors import excerpt
 from ..model.render import ARROW_M_PER_N, CONTACT_COLOR, ROTOR_COLOR, STRIP_COLOR
-from ..state_fields import ACTUATOR_FIELDS, ARRAY_TOPICS, ROTOR_FIELDS, ROTOR_JOINT
+from ..state_fields import (
+    ACTUATOR_DIM_LABEL,
+    ACTUATOR_FIELDS,
+    ARRAY_TOPICS,
+    ROTOR_FIELDS,
+    ROTOR_JOINT,
+)
 
-ACTUATOR_DIM_LABEL = 'actuator'
 
 # diagnostic_msgs/DiagnosticStatus levels as plain ints (the message stores them as bytes).
 DIAG_OK = 0

@@ -1,0 +1,152 @@
+"""What a live-view client may change, checked as the ROS parameters are; pure.
+
+A :class:`Controls` is a table of named values: each with the :class:`..spec.ParamSpec` a
+node declares it with (type, range), a getter and, unless read-only, a setter that applies
+it and returns why it refused ('' = taken). :func:`model_controls` is the table of
+``ipmc-motor motor --live``: the open-loop drive (amplitude, period, enabled) and the load,
+with the model's values read-only beside them. sim_node builds its own over its ROS
+parameters (sim_node.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+from ..model.drive import DriveSettings, MotorDrive
+from ..spec import (
+    AMPLITUDE,
+    LOAD_TORQUE,
+    PERIOD,
+    ParamSpec,
+    amplitude_check,
+    load_torque_check,
+)
+
+#: The drive on/off switch (driver_node's ~/enable service, as a parameter).
+ENABLED = ParamSpec('enabled', 'bool', 'true: drive; false: 0 V (the open-loop phase stops)')
+
+
+@dataclass(frozen=True)
+class Control:
+    """One value a client sees: its spec, how to read it, how to set it (None: read-only)."""
+
+    spec: ParamSpec
+    get: Callable[[], Any]
+    set: Callable[[Any], str] | None = None
+
+
+class Controls:
+    """A table of controls, by name: read all, set one with the spec's checks first."""
+
+    def __init__(self, controls: list[Control]):
+        self._by_name = {c.spec.name: c for c in controls}
+
+    @property
+    def names(self) -> list[str]:
+        """Return the names, in table order."""
+        return list(self._by_name)
+
+    def spec(self, name: str) -> ParamSpec:
+        """Return the spec of ``name`` (KeyError when there is none)."""
+        return self._by_name[name].spec
+
+    def values(self, names: list[str] | None = None) -> dict[str, Any]:
+        """Return name -> value of ``names`` (all when None or empty; unknown ones left out)."""
+        wanted = names or self.names
+        return {n: self._by_name[n].get() for n in wanted if n in self._by_name}
+
+    def set(self, name: Any, value: Any) -> str:
+        """Set ``name`` to ``value``; return '' when taken, else why it was refused."""
+        c = self._by_name.get(name) if isinstance(name, str) else None
+        if c is None:
+            return (f'unknown parameter {name!r} (this server has: '
+                    f'{", ".join(self.names)})')
+        if c.set is None or c.spec.read_only:
+            return f'{name} is read-only'
+        spec = c.spec
+        if (spec.kind == 'double' and isinstance(value, int)
+                and not isinstance(value, bool)):
+            value = float(value)           # (JSON has one number type)
+        why = spec.check(value)
+        return why or c.set(value)
+
+    def set_many(self, values: Mapping[str, Any]) -> list[str]:
+        """Set each of ``values`` in turn; return the refusals' reasons."""
+        return [why for name, value in values.items() if (why := self.set(name, value))]
+
+
+def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None
+                   ) -> Controls:
+    """Return the controls of a model run: ``drive`` (a MotorDrive) on ``sim``.
+
+    ``amplitude``, ``period`` (a new period keeps the waveform point), ``enabled`` and
+    ``load_torque`` (at most the motor's blocking torque) are changeable; the model's name,
+    actuators, stage angle, voltage limit and time step are read-only. ``on_change(text)``
+    hears each change taken.
+    """
+    cfg = sim.config
+
+    def said(text: str) -> str:
+        if on_change is not None:
+            on_change(text)
+        return ''
+
+    def configure(**change: Any) -> str:
+        new = dataclasses.replace(drive.settings, **change)
+        why = amplitude_check(new.amplitude_v, new.max_voltage_v)
+        if why:
+            return why
+        warning = drive.configure(new)
+        return said(', '.join(f'{k} = {v:g}' for k, v in change.items())
+                    + (f' ({warning})' if warning else ''))
+
+    def enable(on: bool) -> str:
+        if on and not drive.enabled:
+            drive.clear_stall()
+        drive.enabled = bool(on)
+        return said('drive enabled' if on else 'drive disabled (0 V)')
+
+    def load(value: float) -> str:
+        why = load_torque_check(value, cfg)
+        if why:
+            return why
+        sim.load_torque_nm = value
+        return said(f'load_torque = {value:g} N m')
+
+    def info(name: str, kind: str, text: str, unit: str = '') -> ParamSpec:
+        return ParamSpec(name, kind, text, unit, read_only=True)
+
+    s = drive.settings
+    return Controls([
+        Control(AMPLITUDE, lambda: drive.settings.amplitude_v,
+                lambda v: configure(amplitude_v=v)),
+        Control(PERIOD, lambda: drive.settings.period_s, lambda v: configure(period_s=v)),
+        Control(ENABLED, lambda: drive.enabled, enable),
+        Control(LOAD_TORQUE, lambda: sim.load_torque_nm, load),
+        Control(info('model_config', 'string', 'the motor model'), lambda: cfg.name),
+        Control(info('n_actuators', 'integer', 'actuators (strips)'), lambda: sim.n_actuators),
+        Control(info('stage_angle', 'double', 'rotor angle of one stage', 'rad'),
+                lambda: float(cfg.stage_angle_rad)),
+        Control(info('max_voltage', 'double', 'output limit of the drive', 'V'),
+                lambda: float(s.max_voltage_v)),
+        Control(info('load_torque_limit', 'double', 'blocking torque: the largest load',
+                     'N m'), lambda: float(sim.load_torque_limit_nm)),
+        Control(info('physics_rate', 'double', 'physics step rate', 'Hz'),
+                lambda: 1.0 / cfg.time_step_s),
+    ])
+
+
+def open_loop_drive(config: Any, **overrides: Any) -> MotorDrive:
+    """Return the paper's open-loop drive of ``config`` (eq 7), with overrides.
+
+    ``overrides``: ``DriveSettings`` fields (amplitude_v, period_s).
+    """
+    settings = DriveSettings.from_config(config, mode='open_loop', command='velocity',
+                                         direction=1, ramp_s=0.0, encoder_timeout_s=0.0,
+                                         **overrides)
+    return MotorDrive(config, settings)
+
+
+__all__ = ['Control', 'Controls', 'ENABLED', 'model_controls', 'open_loop_drive']

@@ -1,0 +1,224 @@
+"""The live view's Foxglove WebSocket server (imports ``foxglove``: only when a view is on).
+
+:class:`LiveServer` serves, in a Foxglove context of its own, the plottable channels of
+:mod:`.channels` (JSON) and the 3D scene of :mod:`.scene` (foxglove.SceneUpdate,
+protobuf), advertises its :class:`.controls.Controls` as Foxglove parameters and takes
+changes to them as setParameters or as JSON objects on the client-publish topic
+``/live/set_parameters``. A change is applied in the owner's thread (:meth:`serve`, from
+its loop or its executor), never in the server's; a refused one leaves the value as it
+was and the stream running, and the client gets a status message saying why.
+"""
+
+from __future__ import annotations
+
+import json
+import queue
+import threading
+import time
+from typing import Any, Callable, Sequence
+
+import foxglove
+from foxglove import Channel, Parameter, Schema
+from foxglove.channels import SceneUpdateChannel
+from foxglove.websocket import Capability, ServerListener, StatusLevel
+
+from ..model.errors import excerpt
+from ..state_fields import ROTOR_JOINT
+from .channels import CHANNELS, SCENE_TOPIC, SET_TOPIC, state_messages
+from .controls import Controls
+from .scene import SceneBuilder
+
+#: How long a setParameters waits for the owner to apply it before answering.
+APPLY_TIMEOUT_S = 2.0
+
+#: A log callback: (level 'info' | 'warn' | 'error', text).
+Log = Callable[[str, str], None]
+
+
+class LiveError(RuntimeError):
+    """The live server cannot start (the port is taken, the host is not an address)."""
+
+
+class _Request:
+    def __init__(self, values: dict[str, Any], wait: bool):
+        self.values = values
+        self.refusals: list[str] = []
+        self.done = threading.Event() if wait else None
+
+
+class _Listener(ServerListener):
+    """The server's callbacks (run in the server's threads): queue, check, answer."""
+
+    def __init__(self, owner: 'LiveServer'):
+        self.owner = owner
+        self.accepted: set[tuple[int, int]] = set()      # (client, channel) on SET_TOPIC
+
+    def on_get_parameters(self, client: Any, param_names: list[str],
+                          request_id: str | None = None) -> list[Parameter]:
+        return self.owner._parameters(param_names)
+
+    def on_set_parameters(self, client: Any, parameters: list[Parameter],
+                          request_id: str | None = None) -> list[Parameter]:
+        values = {p.name: p.get_value() for p in parameters}
+        req = self.owner._submit(values, wait=True)
+        if not req.done.wait(APPLY_TIMEOUT_S):
+            self.owner._status(f'parameters not applied within {APPLY_TIMEOUT_S:g} s '
+                               '(the run is busy or paused); asked again they may be',
+                               StatusLevel.Warning)
+        return self.owner._parameters(list(values))
+
+    def on_client_advertise(self, client: Any, channel: Any) -> None:
+        if channel.topic == SET_TOPIC and channel.encoding == 'json':
+            self.accepted.add((client.id, channel.id))
+            return
+        self.owner._status(f'client channel {excerpt(channel.topic)} '
+                           f'({excerpt(channel.encoding)}) refused: this server takes '
+                           f'JSON objects of parameter values on {SET_TOPIC}',
+                           StatusLevel.Error)
+
+    def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
+        self.accepted.discard((client.id, client_channel_id))
+
+    def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
+        if (client.id, client_channel_id) not in self.accepted:
+            self.owner._status(f'message on client channel {client_channel_id} refused: '
+                               f'not an advertised {SET_TOPIC} channel', StatusLevel.Error)
+            return
+        try:
+            values = json.loads(bytes(data).decode('utf-8'))
+        except (UnicodeDecodeError, ValueError) as exc:
+            self.owner._status(f'{SET_TOPIC}: malformed JSON refused ({exc})',
+                               StatusLevel.Error)
+            return
+        if not isinstance(values, dict) or not values:
+            self.owner._status(f'{SET_TOPIC}: expected a JSON object of parameter values, '
+                               f'got {excerpt(values)}', StatusLevel.Error)
+            return
+        self.owner._submit(values, wait=False)
+
+
+class LiveServer:
+    """A Foxglove WebSocket server of one motor: state, scene, parameters.
+
+    ``controls``: what a client may read and change; ``log(level, text)`` hears the
+    server's events (a client's refused change among them). LiveError when it cannot
+    listen on ``host``:``port`` (0: any free port; :attr:`port` says which).
+    """
+
+    def __init__(self, controls: Controls, *, host: str = '127.0.0.1', port: int = 8765,
+                 name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None):
+        self.controls = controls
+        self._log = log or (lambda level, text: None)
+        self._requests: queue.Queue[_Request] = queue.Queue()
+        self._ctx = foxglove.Context()
+        self._listener = _Listener(self)
+        try:
+            self._server = foxglove.start_server(
+                name=name, host=host, port=port, context=self._ctx,
+                server_listener=self._listener, supported_encodings=['json'],
+                capabilities=[Capability.Parameters, Capability.ClientPublish])
+        except Exception as exc:       # (the SDK raises its own RuntimeError kinds)
+            raise LiveError(f'live server cannot listen on {host}:{port}: {exc}') from None
+        self._channels = {
+            topic: Channel(topic, schema=Schema(name=schema_name, encoding='jsonschema',
+                                                data=json.dumps(schema).encode()),
+                           message_encoding='json', context=self._ctx)
+            for topic, (schema_name, schema) in CHANNELS.items()}
+        self._scene = SceneUpdateChannel(SCENE_TOPIC, context=self._ctx)
+        self._builder = SceneBuilder(frame_id)
+        self._stopped = False
+        self.published = 0                # state messages sent to at least one client
+        self.scenes = 0
+
+    @property
+    def port(self) -> int:
+        """Return the port the server listens on."""
+        return int(self._server.port)
+
+    def app_url(self) -> str:
+        """Return the Foxglove app URL that opens this server."""
+        return str(self._server.app_url())
+
+    # ------------------------------------------------------------------ owner's thread
+    def publish_state(self, state: Any, actuator_names: Sequence[str], stamp_s: float,
+                      joint_name: str = ROTOR_JOINT) -> None:
+        """Send ``state`` (a MotorState) on the plottable channels (nothing if none listens).
+
+        ValueError when a value is not finite (nothing sent).
+        """
+        if self._stopped or not any(ch.has_sinks() for ch in self._channels.values()):
+            return
+        log_time = int(stamp_s * 1e9)
+        for topic, msg in state_messages(state, actuator_names, stamp_s,
+                                         joint_name).items():
+            self._channels[topic].log(msg, log_time=log_time)
+        self.published += 1
+
+    def publish_scene(self, sim: Any, stamp_s: float) -> None:
+        """Send ``sim``'s 3D scene (nothing if no client subscribes to it)."""
+        if self._stopped or not self._scene.has_sinks():
+            return
+        self._scene.log(self._builder.update(sim, stamp_s), log_time=int(stamp_s * 1e9))
+        self.scenes += 1
+
+    def serve(self) -> int:
+        """Apply the clients' queued changes here (the owner's thread); return how many.
+
+        Each taken or refused as :meth:`.Controls.set` says; the values then go to the
+        clients subscribed to parameters.
+        """
+        n = 0
+        while True:
+            try:
+                req = self._requests.get_nowait()
+            except queue.Empty:
+                break
+            n += 1
+            for name, value in req.values.items():
+                why = self.controls.set(name, value)
+                if why:
+                    req.refusals.append(why)
+                    self._status(f'parameter refused: {why}', StatusLevel.Error)
+                else:
+                    self._log('info', f'live client set {name} = {value!r}')
+            if req.done is not None:
+                req.done.set()
+        if n and not self._stopped:
+            self._server.publish_parameter_values(self._parameters([]))
+        return n
+
+    def stop(self) -> None:
+        """Stop the server (clients are disconnected); idempotent."""
+        if self._stopped:
+            return
+        self._stopped = True
+        while True:                            # nobody waits on a request any more
+            try:
+                req = self._requests.get_nowait()
+            except queue.Empty:
+                break
+            if req.done is not None:
+                req.done.set()
+        for ch in self._channels.values():
+            ch.close()
+        self._scene.close()
+        self._server.stop()
+
+    # ------------------------------------------------------------------ any thread
+    def _submit(self, values: dict[str, Any], wait: bool) -> _Request:
+        req = _Request(values, wait)
+        if self._stopped:
+            if req.done is not None:
+                req.done.set()
+        else:
+            self._requests.put(req)
+        return req
+
+    def _parameters(self, names: list[str]) -> list[Parameter]:
+        return [Parameter(name, value=value)
+                for name, value in self.controls.values(names).items()]
+
+    def _status(self, text: str, level: Any) -> None:
+        self._log('warn' if level != StatusLevel.Info else 'info', text)
+        if not self._stopped:
+            self._server.publish_status(text, level, str(time.monotonic_ns()))

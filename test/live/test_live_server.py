@@ -1,0 +1,228 @@
+"""The live server against a real WebSocket client speaking the Foxglove protocol.
+
+The model runs in a thread of its own (the server's owner: it steps, publishes and
+applies the clients' changes); the client (fox_client.py, websockets and protobuf, not
+the SDK) subscribes, decodes every advertised channel, changes the drive and sends what
+the server must refuse.
+"""
+
+import json
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from fox_client import FoxClient
+
+from ipmc_motor_ros.live.channels import CHANNELS, SCENE_TOPIC, SET_TOPIC
+from ipmc_motor_ros.live.controls import model_controls, open_loop_drive
+from ipmc_motor_ros.live.server import LiveError, LiveServer
+from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
+from ipmc_motor_ros.model.render import ARROW_M_PER_N
+
+TOPICS = sorted(CHANNELS) + [SCENE_TOPIC]
+
+
+class Run:
+    """The model stepping in a thread, 10 ms of simulated time per loop, on a LiveServer."""
+
+    def __init__(self):
+        self.sim = MotorSimulator(load_motor_config('paper_stepping'))
+        self.drive = open_loop_drive(self.sim.config, amplitude_v=2.0, period_s=4.0)
+        self.log: list[tuple[str, str]] = []
+        self.server = LiveServer(model_controls(self.sim, self.drive), port=0,
+                                 log=lambda level, text: self.log.append((level, text)))
+        self.names = [f'ipmc_{k + 1}' for k in range(self.sim.n_actuators)]
+        self.stop = threading.Event()
+        self.error: BaseException | None = None
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+        self.thread.start()
+
+    def _loop(self):
+        try:
+            dt = self.sim.config.time_step_s
+            while not self.stop.is_set():
+                self.server.serve()
+                st = self.sim.advance(dt, 10, self.drive.voltages(self.sim.time_s))
+                self.server.publish_state(st, self.names, 1e9 + self.sim.time_s)
+                self.server.publish_scene(self.sim, 1e9 + self.sim.time_s)
+                time.sleep(0.003)
+        except BaseException as exc:          # noqa: BLE001 - the test reports it
+            self.error = exc
+
+    def close(self):
+        self.stop.set()
+        self.thread.join(10)
+        self.server.stop()
+
+
+@pytest.fixture
+def run():
+    r = Run()
+    yield r
+    r.close()
+    assert r.error is None, r.error
+
+
+@pytest.fixture
+def client(run):
+    c = FoxClient(f'ws://127.0.0.1:{run.server.port}')
+    c.pump(lambda: all(t in c.channels for t in TOPICS))
+    yield c
+    c.close()
+
+
+def test_every_advertised_channel_decodes_to_the_model_state(run, client):
+    assert 'parameters' in client.server_info['capabilities']
+    assert 'clientPublish' in client.server_info['capabilities']
+    client.subscribe(*TOPICS)
+    client.pump(lambda: all(client.count(t) >= 3 for t in TOPICS))
+    js = client.received['/joint_states'][-1]
+    assert js['name'] == ['rotor_joint'] and math.isfinite(js['position'][0])
+    assert set(js['header']['stamp']) == {'sec', 'nanosec'}
+    act = client.received['/actuator_states'][-1]
+    assert act['name'] == run.names
+    for topic in ('/actuator_currents', '/actuator_curvatures', '/actuator_voltages'):
+        msg = client.received[topic][-1]
+        assert len(msg['data']) == 4 and msg['layout']['dim'][0]['size'] == 4
+    scene = client.received[SCENE_TOPIC][-1]
+    ents = {e['id']: e for e in scene['entities']}
+    assert set(ents) == {'rotor', 'strips', 'contacts'}
+    assert all(e['frame_id'] == 'motor' for e in ents.values())
+    tri = ents['rotor']['triangles'][0]
+    assert len(tri['points']) == 3 * len(run.sim.rotor_triangles())
+    assert len(ents['strips']['lines']) == 4
+    # the rotor's angle is in its pose: the reach of a tooth tip turned by it
+    q = tri['pose']['orientation']
+    yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
+    assert abs(yaw) <= math.pi and math.isfinite(yaw)
+
+
+def test_the_contact_arrows_are_the_contact_forces_on_the_rotor(run, client):
+    client.subscribe(SCENE_TOPIC)
+
+    def pushing():
+        msgs = client.received.get(SCENE_TOPIC, [])
+        return msgs and any(e['id'] == 'contacts' and e.get('arrows')
+                            for e in msgs[-1]['entities'])
+    client.pump(pushing, timeout_s=30)
+    arrows = next(e for e in client.received[SCENE_TOPIC][-1]['entities']
+                  if e['id'] == 'contacts')['arrows']
+    for a in arrows:
+        length = a['shaft_length'] + a['head_length']
+        # a contact force is a fraction of a mN: a few mm drawn, at most the blocking
+        # force of a strip
+        assert 0 < length / ARROW_M_PER_N < 1e-2
+        p = a['pose']['position']
+        rotor = run.sim.config.rotor            # on the rotor: at most a tooth's corner
+        assert math.hypot(p.get('x', 0.0), p.get('y', 0.0)) <= 1.01 * math.hypot(
+            rotor.tooth_tip_radius_m, 0.5 * rotor.tooth_length_m)
+
+
+def test_parameters_are_advertised_and_the_drive_follows_a_change(run, client):
+    values = client.get_parameters([], 'all')
+    assert values['amplitude'] == 2.0 and values['period'] == 4.0
+    assert values['enabled'] is True and values['model_config'] == 'paper_stepping'
+    client.subscribe('/actuator_voltages')
+    client.pump(lambda: client.count('/actuator_voltages') > 5)
+    assert client.set_parameters({'enabled': False}, 'off') == {'enabled': False}
+    n = client.count('/actuator_voltages')
+    client.pump(lambda: client.count('/actuator_voltages') > n + 5)
+    assert all(v == 0.0 for v in client.received['/actuator_voltages'][-1]['data'])
+    assert client.set_parameters({'enabled': True, 'amplitude': 0.25}, 'on') == \
+        {'enabled': True, 'amplitude': 0.25}
+    n = client.count('/actuator_voltages')
+    client.pump(lambda: client.count('/actuator_voltages') > n + 40)
+    peak = max(max(abs(x) for x in m['data'])
+               for m in client.received['/actuator_voltages'][n + 1:])
+    assert 0.0 < peak <= 0.25 + 1e-12
+    assert run.drive.settings.amplitude_v == 0.25
+    # an integer from a JSON client is a number: load_torque 0 (a double) is taken
+    assert client.set_parameters({'load_torque': 0}, 'zero') == {'load_torque': 0.0}
+
+
+def test_a_change_on_the_client_publish_topic_is_taken(run, client):
+    client.advertise(7, SET_TOPIC)
+    client.publish(7, json.dumps({'period': 6.0}).encode())
+    deadline = time.monotonic() + 10
+    while run.drive.settings.period_s != 6.0:
+        assert time.monotonic() < deadline
+        client.pump(lambda: True)
+        time.sleep(0.05)
+
+
+def refusal(client, *words):
+    def seen():
+        return any(all(w in s['message'] for w in words) for s in client.statuses)
+    client.pump(seen)
+
+
+def test_bad_client_messages_are_refused_and_the_stream_goes_on(run, client):
+    client.subscribe('/joint_states')
+    client.pump(lambda: client.count('/joint_states') > 3)
+    before = run.drive.settings.amplitude_v
+    # out of range, unknown, read-only: refused with the reason, the value kept
+    assert client.set_parameters({'amplitude': 1e3}, 'big') == {'amplitude': before}
+    refusal(client, 'amplitude', 'out of range')
+    client.set_parameters({'no_such': 1.0}, 'unknown')
+    refusal(client, 'unknown parameter', 'no_such')
+    client.set_parameters({'model_config': 'paper_literal'}, 'ro')
+    refusal(client, 'model_config is read-only')
+    client.set_parameters({'load_torque': 1.0}, 'heavy')
+    refusal(client, 'load_torque', 'blocking torque')
+    client.set_parameters({'enabled': 'yes'}, 'word')
+    refusal(client, 'enabled', 'true/false')
+    # malformed JSON, a JSON that is not an object, a wrong topic or encoding, a channel
+    # never advertised, a subscription to a channel that does not exist
+    client.advertise(3, SET_TOPIC)
+    client.publish(3, b'{"amplitude": ')
+    refusal(client, 'malformed JSON')
+    client.publish(3, b'[1, 2]')
+    refusal(client, 'expected a JSON object')
+    client.advertise(4, '/elsewhere')
+    refusal(client, '/elsewhere', 'refused')
+    client.publish(4, b'{"amplitude": 1.0}')
+    client.publish(99, b'{"amplitude": 1.0}')
+    client.send({'op': 'subscribe', 'subscriptions': [{'id': 50, 'channelId': 999}]})
+    client.ws.send('{not json')
+    refusal(client, '999')
+    assert run.drive.settings.amplitude_v == before
+    n = client.count('/joint_states')
+    client.pump(lambda: client.count('/joint_states') > n + 20)   # still streaming
+    assert any(level == 'warn' and 'out of range' in text for level, text in run.log)
+
+
+def test_the_server_stops_cleanly_and_frees_its_port(run):
+    c = FoxClient(f'ws://127.0.0.1:{run.server.port}')
+    c.pump(lambda: SCENE_TOPIC in c.channels)
+    port = run.server.port
+    run.close()
+    from websockets.exceptions import ConnectionClosed
+    with pytest.raises(ConnectionClosed):   # the server closes the connection
+        c.pump(lambda: False, timeout_s=5)
+    again = LiveServer(model_controls(run.sim, run.drive), port=port)   # the port is free
+    again.stop()
+    again.stop()                            # (idempotent)
+
+
+def test_a_taken_port_is_one_clear_error(run):
+    with pytest.raises(LiveError, match=f'cannot listen on 127.0.0.1:{run.server.port}'):
+        LiveServer(model_controls(run.sim, run.drive), port=run.server.port)
+
+
+def test_state_messages_are_the_state_and_never_carry_a_nan():
+    from ipmc_motor_ros.live.channels import state_messages
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    sim.run(np.full((300, 4), 1.0))
+    st = sim.state
+    msgs = state_messages(st, ['a', 'b', 'c', 'd'], 12.25)
+    assert msgs['/joint_states']['header']['stamp'] == {'sec': 12, 'nanosec': 250_000_000}
+    assert msgs['/joint_states']['position'] == [st.rotor_angle_rad]
+    assert msgs['/actuator_states']['effort'] == list(st.contact_force_n)
+    assert msgs['/actuator_curvatures']['data'] == list(st.curvature_1pm)
+    fields = st.as_dict()
+    fields['current_a'] = np.array([np.nan, 0.0, 0.0, 0.0])
+    bad = type(st)(**fields)
+    with pytest.raises(ValueError, match='not finite'):
+        state_messages(bad, ['a', 'b', 'c', 'd'], 1.0)
