@@ -32,6 +32,11 @@
     publish_robot_description: true   # read-only; URDF on robot_description (latched)
     start_paused: false           # read-only
     wait_for_subscribers: 0.0     # read-only; s to hold t = 0 for a recorder (0 = off)
+    live: false                   # read-only; true: the Foxglove live view (docs/live.md)
+    live_host: 127.0.0.1          # read-only; 0.0.0.0 serves every interface
+    live_port: 8765               # read-only; 0 = any free port (logged)
+    live_rate: 50.0               # read-only; Hz (wall) of state messages at most
+    live_scene_rate: 10.0         # read-only; Hz (wall) of 3D scene updates at most
     # Faults to inject (all changeable at run time with ros2 param set; docs/faults.md).
     # Per actuator (defaults: healthy): fault.<actuator name>.resistance_factor (1.0),
     # .open_circuit, .short_circuit, .stuck (false), .dehydration_rate (0.0, 1/s).

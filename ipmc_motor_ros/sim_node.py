@@ -109,6 +109,17 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until one node '
               'subscribes to every state topic (a recorder: the bag then holds the run from '
               'its start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
+    ParamSpec('live', 'bool', 'serve the live view: a Foxglove WebSocket server of the state '
+              'channels, the 3D scene and these parameters (docs/live.md); imports '
+              'foxglove only when true', read_only=True),
+    ParamSpec('live_host', 'string', 'live view: the address to listen on (0.0.0.0 for '
+              'every interface)', read_only=True),
+    ParamSpec('live_port', 'integer', 'live view: the WebSocket port (0 = any free one, '
+              'logged)', '', 0, 65535, read_only=True),
+    ParamSpec('live_rate', 'double', 'live view: state messages per second at most (wall '
+              'clock; a browser plots about 50)', 'Hz', 1.0, 1000.0, read_only=True),
+    ParamSpec('live_scene_rate', 'double', 'live view: 3D scene updates per second at most '
+              '(wall clock)', 'Hz', 0.1, 60.0, read_only=True),
 ) + fp.GLOBAL_SPECS
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 #: The parameters that make the encoder (a change: a new encoder, with a new history).
@@ -278,6 +289,10 @@ class SimNode(RefusalCounting, Node):
         self._restart_timer()
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
+        self._live = None
+        self._last_live = self._last_scene = -math.inf
+        if self._p['live']:
+            self._start_live()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
@@ -286,6 +301,43 @@ class SimNode(RefusalCounting, Node):
             f'real_time_factor {self._rtf:g}')
 
     # ------------------------------------------------------------------ setup
+    def _start_live(self) -> None:
+        """Start the live view's server (StartupError when it cannot listen)."""
+        from .live.server import LiveError, LiveServer
+
+        def log(level: str, text: str) -> None:
+            # (one call site per severity: rclpy refuses two at one)
+            if level == 'info':
+                self.get_logger().info(f'live view: {text}')
+            elif level == 'warn':
+                self.get_logger().warn(f'live view: {text}', throttle_duration_sec=0.2)
+            else:
+                self.get_logger().error(f'live view: {text}', throttle_duration_sec=0.2)
+
+        try:
+            self._live = LiveServer(
+                live_controls(self), host=self._p['live_host'], port=self._p['live_port'],
+                name=self.get_fully_qualified_name(), frame_id=self._markers.frame_id,
+                log=log)
+        except LiveError as exc:
+            raise StartupError(f'parameters refused: live: {exc}') from None
+        self._live_period = 1.0 / self._p['live_rate']
+        self._scene_period = 1.0 / self._p['live_scene_rate']
+        self.create_timer(0.05, self._live.serve, clock=self._steady)
+        self.get_logger().info(f'live view on ws://{self._p["live_host"]}:{self._live.port} '
+                               '(Foxglove: Open connection, Foxglove WebSocket)')
+
+    def stop_live(self) -> None:
+        """Stop the live view's server, if it runs (at shutdown and cleanup)."""
+        if getattr(self, '_live', None) is not None:
+            self._live.stop()
+            self._live = None
+
+    def destroy_node(self) -> None:
+        """Stop the live view, then destroy the node."""
+        self.stop_live()
+        super().destroy_node()
+
     @staticmethod
     def _fault_specs(names: list[str]) -> tuple[list[ParamSpec], dict[str, Any]]:
         return fp.actuator_fault_specs(names), fp.actuator_fault_defaults(names)
@@ -572,6 +624,20 @@ class SimNode(RefusalCounting, Node):
         if now - self._last_vis >= self._vis_period:
             self._last_vis = now
             self._publish_markers(stamp)
+        if self._live is not None:
+            self._publish_live(now, st, stamp)
+
+    def _publish_live(self, now: float, st: Any, stamp: Any) -> None:
+        try:
+            t = conv.time_to_s(stamp)
+            if now - self._last_live >= self._live_period:
+                self._last_live = now
+                self._live.publish_state(st, self._names, t, self._joint)
+            if now - self._last_scene >= self._scene_period:
+                self._last_scene = now
+                self._live.publish_scene(self._sim, t)
+        except Exception as exc:  # never let a viewer aid stop the physics
+            self.get_logger().error(f'live view not sent: {exc}', throttle_duration_sec=5.0)
 
     def _publish_markers(self, stamp: Any) -> None:
         try:
@@ -735,6 +801,38 @@ class SimNode(RefusalCounting, Node):
         self.get_logger().info('parameters set: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
 
+
+
+#: The live view's pause switch (as ~/pause).
+PAUSED = ParamSpec('paused', 'bool', 'true: the physics paused (as ~/pause)')
+
+
+def live_controls(node: SimNode) -> Any:
+    """Return the live view's controls of ``node``: its parameters and its pause.
+
+    A change goes through the node's own ``set_parameters`` (the descriptor's range and
+    the node's checks, as ``ros2 param set``); read-only parameters are shown, not set.
+    """
+    from rclpy.parameter import Parameter
+
+    from .live.controls import Control, Controls
+
+    def setter(name: str) -> Any:
+        def set_(value: Any) -> str:
+            result = node.set_parameters([Parameter(name, value=value)])[0]
+            return '' if result.successful else (result.reason or f'{name} refused')
+        return set_
+
+    def pause(value: bool) -> str:
+        node._paused = bool(value)
+        if not node._paused:
+            node._pacer.start(node._now())
+        return ''
+
+    table = [Control(spec, (lambda n=name: node._p[n]),
+                     None if spec.read_only else setter(name))
+             for name, spec in node._spec_by_name.items() if name in node._p]
+    return Controls(table + [Control(PAUSED, lambda: node._paused, pause)])
 
 
 def usage() -> str:

@@ -175,7 +175,10 @@ class LiveServer:
                 break
             n += 1
             for name, value in req.values.items():
-                why = self.controls.set(name, value)
+                try:
+                    why = self.controls.set(name, value)
+                except Exception as exc:  # a client's change never ends the run
+                    why = f'{name}: not applied ({type(exc).__name__}: {exc})'
                 if why:
                     req.refusals.append(why)
                     self._status(f'parameter refused: {why}', StatusLevel.Error)

@@ -32,7 +32,6 @@ from ..state_fields import (
     ROTOR_JOINT,
 )
 
-
 # diagnostic_msgs/DiagnosticStatus levels as plain ints (the message stores them as bytes).
 DIAG_OK = 0
 DIAG_WARN = 1

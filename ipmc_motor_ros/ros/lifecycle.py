@@ -88,6 +88,9 @@ class ManagedMixin:
 
         The build's, and those made at run time (a new timer for a new rate).
         """
+        stop_live = getattr(self, 'stop_live', None)
+        if stop_live is not None:
+            stop_live()                 # (sim_node's live view: its port freed)
         made = _entities(self) - (self._before if before is None else before)
         for kind, destroy in (('timers', self.destroy_timer),
                               ('subscriptions', self.destroy_subscription),

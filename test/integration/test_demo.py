@@ -31,6 +31,33 @@ def test_demo_records_plots_and_summarises(tmp_path, ros_env):
             '/diagnostics'} <= topics
     assert (run_dir / 'bag' / 'metadata.yaml').is_file()
     assert (run_dir / 'motor_run.png').stat().st_size > 10000
+    check_the_layout_finds_its_topics(run_dir / 'bag')
+
+
+def check_the_layout_finds_its_topics(bag_dir):
+    """Check that the shipped Foxglove layout's panels read this bag as it is (rosbags)."""
+    import math
+
+    from layout_paths import resolve, split
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    from ipmc_motor_ros.live.layout import FRAME, build_layout, message_paths, scene_topics
+    layout = build_layout()
+    paths = message_paths(layout)
+    wanted = {split(p)[0] for p in paths} | {'/visualization'}
+    assert '/visualization' in scene_topics(layout)
+    last = {}
+    with AnyReader([bag_dir], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        conns = [c for c in r.connections if c.topic in wanted]
+        assert {c.topic for c in conns} == wanted
+        for conn, _, raw in r.messages(connections=conns):
+            last[conn.topic] = r.deserialize(raw, conn.msgtype)
+    for p in paths:
+        assert math.isfinite(resolve(last[split(p)[0]], p)), p
+    markers = last['/visualization'].markers
+    assert {m.header.frame_id for m in markers} == {FRAME}
+    assert {'rotor', 'strips'} <= {m.ns for m in markers}
 
 
 def test_demo_fails_cleanly_on_a_bad_model(tmp_path):

@@ -226,3 +226,24 @@ def test_state_messages_are_the_state_and_never_carry_a_nan():
     bad = type(st)(**fields)
     with pytest.raises(ValueError, match='not finite'):
         state_messages(bad, ['a', 'b', 'c', 'd'], 1.0)
+
+
+def test_the_shipped_layout_is_the_built_one_and_its_panels_find_the_live_channels(client):
+    from layout_paths import resolve, split
+
+    from ipmc_motor_ros.live.layout import (
+        build_layout,
+        layout_json,
+        message_paths,
+        scene_topics,
+    )
+    from ipmc_motor_ros.model.config import config_dir
+    assert (config_dir() / 'foxglove_layout.json').read_text() == layout_json()
+    layout = build_layout()
+    paths = message_paths(layout)
+    assert len(paths) == 13 and SCENE_TOPIC in scene_topics(layout)
+    topics = sorted({split(p)[0] for p in paths})
+    client.subscribe(*topics)
+    client.pump(lambda: all(client.count(t) for t in topics))
+    for p in paths:
+        assert math.isfinite(resolve(client.received[split(p)[0]][-1], p)), p

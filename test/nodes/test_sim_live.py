@@ -1,0 +1,100 @@
+"""sim_node's live view: the node in its own process, a Foxglove protocol client on it.
+
+The client (fox_client.py) decodes every channel, reads the node's parameters, changes
+them through the node's own parameter checks, pauses and resumes the physics, and sees
+the server go with the node at SIGINT.
+"""
+
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from fox_client import FoxClient
+from websockets.exceptions import ConnectionClosed
+
+from ipmc_motor_ros.live.channels import CHANNELS, SCENE_TOPIC
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+TOPICS = sorted(CHANNELS) + [SCENE_TOPIC]
+
+
+def wait_for_line(path, pattern, proc, timeout_s=180.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        m = re.search(pattern, path.read_text())
+        if m:
+            return m
+        assert proc.poll() is None, path.read_text()
+        time.sleep(0.05)
+    raise AssertionError(f'no {pattern!r} in {path.read_text()}')
+
+
+@pytest.fixture
+def live_sim(ros_env, tmp_path):
+    log_path = tmp_path / 'sim_node.log'
+    with open(log_path, 'w') as log:
+        proc = subprocess.Popen(
+            [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args',
+             '-p', 'live:=true', '-p', 'live_port:=0', '-p', 'visualization_rate:=0.0'],
+            stdout=log, stderr=subprocess.STDOUT, env=ros_env, cwd=tmp_path)
+    try:
+        port = int(wait_for_line(log_path, r'live view on ws://127\.0\.0\.1:(\d+)', proc)[1])
+        yield proc, port, log_path
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+
+
+def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live_sim):
+    proc, port, log_path = live_sim
+    c = FoxClient(f'ws://127.0.0.1:{port}')
+    c.pump(lambda: all(t in c.channels for t in TOPICS))
+    c.subscribe(*TOPICS)
+    c.pump(lambda: all(c.count(t) >= 2 for t in TOPICS), timeout_s=20)
+    assert c.received['/joint_states'][-1]['name'] == ['rotor_joint']
+    assert c.received['/actuator_states'][-1]['name'] == [f'ipmc_{k}' for k in range(1, 5)]
+    values = c.get_parameters([], 'all')
+    assert values['live'] is True and values['paused'] is False
+    assert values['model_config'] == 'paper_stepping' and 'load_torque' in values
+    # taken by the node (its log says so), refused by its checks with their reasons
+    assert c.set_parameters({'load_torque': 1e-9}, 'load') == {'load_torque': 1e-9}
+    wait_for_line(log_path, r'parameters set: load_torque=1e-09', proc, 10)
+    assert c.set_parameters({'load_torque': 1.0}, 'heavy') == {'load_torque': 1e-9}
+    c.pump(lambda: any('blocking torque' in s['message'] for s in c.statuses))
+    c.set_parameters({'physics_rate': 1e9}, 'fast')
+    c.pump(lambda: any('physics_rate' in s['message'] for s in c.statuses))
+    c.set_parameters({'live_port': 1}, 'ro')
+    c.pump(lambda: any('live_port is read-only' in s['message'] for s in c.statuses))
+    # paused: no state published; resumed: it comes again
+    c.set_parameters({'paused': True}, 'pause')
+    wait_for_line(log_path, r'live client set paused = True', proc, 10)
+    n = c.count('/joint_states')
+    end = time.monotonic() + 0.5
+    c.pump(lambda: time.monotonic() > end)
+    assert c.count('/joint_states') <= n + 1          # (one in flight at most)
+    stamp = c.received['/joint_states'][-1]['header']['stamp']
+    c.set_parameters({'paused': False}, 'resume')
+    c.pump(lambda: c.received['/joint_states'][-1]['header']['stamp'] != stamp)
+    # the server ends with the node
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(30) == 0, log_path.read_text()
+    with pytest.raises(ConnectionClosed):
+        c.pump(lambda: False, timeout_s=5)
+    text = log_path.read_text()
+    assert 'Traceback' not in text, text
+
+
+def test_a_taken_live_port_is_one_line_and_exit_1(live_sim, ros_env, tmp_path):
+    _, port, _ = live_sim
+    out = subprocess.run(
+        [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args',
+         '-p', 'live:=true', '-p', f'live_port:={port}'],
+        capture_output=True, text=True, env=ros_env, cwd=tmp_path, timeout=180)
+    assert out.returncode != 0
+    assert f'cannot listen on 127.0.0.1:{port}' in out.stderr + out.stdout
+    assert 'Traceback' not in out.stderr + out.stdout
