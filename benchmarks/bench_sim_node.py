@@ -5,6 +5,9 @@
 2. Real time (real_time_factor 1) with driver_node: CPU % of one core of the sim process
    (from /proc, user + system) and the p99 publish-period jitter at 100 Hz, measured as
    receive times of joint_states at a subscriber (an upper bound: it includes DDS delivery).
+   The same again with the live view on (``live:=true``) and a Foxglove client subscribed
+   to every channel of it (another process: websockets, decoding nothing), in one run so
+   that the two compare on the same machine load; the client's message rates are printed.
 3. Closed-loop latency driver -> sim -> driver: a probe in the driver's place publishes a
    distinct phase_voltages command and times its return in the sim's published state (the
    tick that applied it, published together with the encoder reading the driver uses).
@@ -117,9 +120,63 @@ def bench_free_running(probe, seconds: float) -> dict:
         stop([sim])
 
 
-def bench_real_time(probe, seconds: float) -> dict:
-    sim = start('sim_node')
+def free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return int(s.getsockname()[1])
+
+
+def live_client(port: int, seconds: float) -> int:
+    """Subscribe to every channel of a live view for ``seconds``; print counts (JSON)."""
+    import json
+
+    from websockets.sync.client import connect
+    deadline = time.monotonic() + 120.0
+    while True:
+        try:
+            ws = connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                         max_size=None).__enter__()
+            break
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+    channels = {}
+    while '/scene' not in channels:
+        msg = json.loads(ws.recv())
+        if msg['op'] == 'advertise':
+            channels.update({c['id']: c['topic'] for c in msg['channels']})
+            channels.update({c['topic']: c['id'] for c in msg['channels']})
+    subs = [{'id': i, 'channelId': channels[t]}
+            for i, t in enumerate(sorted(t for t in channels if isinstance(t, str)))]
+    ws.send(json.dumps({'op': 'subscribe', 'subscriptions': subs}))
+    counts, nbytes = {}, 0
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        try:
+            frame = ws.recv(timeout=0.5)
+        except TimeoutError:
+            continue
+        if isinstance(frame, bytes):
+            sub = int.from_bytes(frame[1:5], 'little')
+            counts[sub] = counts.get(sub, 0) + 1
+            nbytes += len(frame)
+    topics = {s['id']: channels[s['channelId']] for s in subs}
+    print(json.dumps({'counts': {topics[k]: v for k, v in counts.items()},
+                      'bytes': nbytes, 'seconds': seconds}), flush=True)
+    ws.close()
+    return 0
+
+
+def bench_real_time(probe, seconds: float, live: bool = False) -> dict:
+    port = free_port()
+    sim = start('sim_node', *(('-p', 'live:=true', '-p', f'live_port:={port}') if live
+                              else ()))
     drv = start('driver_node')
+    client = (subprocess.Popen([sys.executable, __file__, '--live-client', str(port),
+                                str(seconds + 6.0)], stdout=subprocess.PIPE, text=True)
+              if live else None)
     try:
         probe.diag.clear()   # warm up: the driver's commands arrive, markers are built
         if not probe.spin_for(60.0, lambda: len(probe.diag) >= 2 and int(
@@ -134,7 +191,14 @@ def bench_real_time(probe, seconds: float) -> dict:
         dt = np.diff(probe.js_wall) * 1e3
         jitter = np.abs(dt - 10.0)
         last = probe.diag[-1]
-        return {'cpu_percent_one_core': 100.0 * (c1 - c0) / (w1 - w0),
+        seen = {}
+        if client is not None:
+            import json
+            out, _ = client.communicate(timeout=120)
+            got = json.loads(out.strip().splitlines()[-1])
+            seen = {t: n / got['seconds'] for t, n in got['counts'].items()}
+            seen['kbytes_per_s'] = got['bytes'] / got['seconds'] / 1e3
+        return {'cpu_percent_one_core': 100.0 * (c1 - c0) / (w1 - w0), 'live_rates': seen,
                 'period_ms_mean': float(dt.mean()),
                 'jitter_ms_p50': float(np.percentile(jitter, 50)),
                 'jitter_ms_p99': float(np.percentile(jitter, 99)),
@@ -176,7 +240,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--seconds', type=float, default=10.0, help='measurement window each')
     ap.add_argument('--round-trips', type=int, default=200)
+    ap.add_argument('--live-client', nargs=2, type=float, metavar=('PORT', 'S'),
+                    help=argparse.SUPPRESS)     # (the live view's client process)
     args = ap.parse_args()
+    if args.live_client:
+        return live_client(int(args.live_client[0]), args.live_client[1])
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
     from rclpy.context import Context
@@ -190,12 +258,21 @@ def main() -> int:
               f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
               f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
               f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
-        rt = bench_real_time(probe, args.seconds)
-        print(f'real time (with driver_node): sim CPU {rt["cpu_percent_one_core"]:.1f} % of '
-              f'one core [goal <= 15 %]; joint_states period {rt["period_ms_mean"]:.3f} ms, '
-              f'jitter p50 {rt["jitter_ms_p50"]:.3f} ms, p99 {rt["jitter_ms_p99"]:.3f} ms '
-              f'[goal <= 2 ms], max {rt["jitter_ms_max"]:.2f} ms over {rt["samples"]} '
-              f'periods; late ticks {rt["late_ticks"]}, overruns {rt["overruns"]}')
+        for live in (False, True):
+            rt = bench_real_time(probe, args.seconds, live=live)
+            what = ('live view ON, a client on every channel' if live
+                    else 'live view off')
+            print(f'real time (with driver_node, {what}): sim CPU '
+                  f'{rt["cpu_percent_one_core"]:.1f} % of one core [goal <= 15 %]; '
+                  f'joint_states period {rt["period_ms_mean"]:.3f} ms, jitter p50 '
+                  f'{rt["jitter_ms_p50"]:.3f} ms, p99 {rt["jitter_ms_p99"]:.3f} ms '
+                  f'[goal <= 2 ms], max {rt["jitter_ms_max"]:.2f} ms over {rt["samples"]} '
+                  f'periods; late ticks {rt["late_ticks"]}, overruns {rt["overruns"]}')
+            if live:
+                rates = rt['live_rates']
+                print('  the client received per second: ' + ', '.join(
+                    f'{t} {v:.1f}' for t, v in sorted(rates.items()) if t != 'kbytes_per_s')
+                    + f' ({rates.get("kbytes_per_s", 0.0):.0f} kB/s)')
         lat = bench_latency(probe, args.round_trips)
         print(f'closed-loop latency command -> sim tick -> state back: p50 '
               f'{lat["latency_ms_p50"]:.2f} ms, p99 {lat["latency_ms_p99"]:.2f} ms, max '

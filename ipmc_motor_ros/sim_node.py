@@ -117,7 +117,7 @@ SPECS: tuple[ParamSpec, ...] = (
     ParamSpec('live_port', 'integer', 'live view: the WebSocket port (0 = any free one, '
               'logged)', '', 0, 65535, read_only=True),
     ParamSpec('live_rate', 'double', 'live view: state messages per second at most (wall '
-              'clock; a browser plots about 50)', 'Hz', 1.0, 1000.0, read_only=True),
+              'clock; a browser plot needs no more than 30)', 'Hz', 1.0, 1000.0, read_only=True),
     ParamSpec('live_scene_rate', 'double', 'live view: 3D scene updates per second at most '
               '(wall clock)', 'Hz', 0.1, 60.0, read_only=True),
 ) + fp.GLOBAL_SPECS
@@ -290,7 +290,7 @@ class SimNode(RefusalCounting, Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
         self._live = None
-        self._last_live = self._last_scene = -math.inf
+        self._next_live = self._next_scene = -math.inf
         if self._p['live']:
             self._start_live()
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -630,11 +630,11 @@ class SimNode(RefusalCounting, Node):
     def _publish_live(self, now: float, st: Any, stamp: Any) -> None:
         try:
             t = conv.time_to_s(stamp)
-            if now - self._last_live >= self._live_period:
-                self._last_live = now
+            if now >= self._next_live:         # (on the rate's grid: no tick lost to it)
+                self._next_live = _next_due(self._next_live, self._live_period, now)
                 self._live.publish_state(st, self._names, t, self._joint)
-            if now - self._last_scene >= self._scene_period:
-                self._last_scene = now
+            if now >= self._next_scene:
+                self._next_scene = _next_due(self._next_scene, self._scene_period, now)
                 self._live.publish_scene(self._sim, t)
         except Exception as exc:  # never let a viewer aid stop the physics
             self.get_logger().error(f'live view not sent: {exc}', throttle_duration_sec=5.0)
@@ -801,6 +801,12 @@ class SimNode(RefusalCounting, Node):
         self.get_logger().info('parameters set: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
 
+
+
+def _next_due(due: float, period: float, now: float) -> float:
+    """Return when a rate-limited send is due next: one period on, never in the past."""
+    due += period
+    return due if due > now else now + period
 
 
 #: The live view's pause switch (as ~/pause).

@@ -25,8 +25,8 @@ ROTOR_COLOR = (0.55, 0.57, 0.62, 1.0)
 STRIP_COLOR = (0.85, 0.65, 0.13, 1.0)
 CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
 
-#: Drawn length of a contact force arrow per newton (0.1 mN: a 2 mm arrow).
-ARROW_M_PER_N = 20.0
+#: Drawn length of a contact force arrow per newton (0.6 mN, a full push: a 3 mm arrow).
+ARROW_M_PER_N = 5.0
 
 
 def contact_arrows(contacts: list) -> np.ndarray:

@@ -65,9 +65,11 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
     assert c.set_parameters({'load_torque': 1e-9}, 'load') == {'load_torque': 1e-9}
     wait_for_line(log_path, r'parameters set: load_torque=1e-09', proc, 10)
     assert c.set_parameters({'load_torque': 1.0}, 'heavy') == {'load_torque': 1e-9}
-    c.pump(lambda: any('blocking torque' in s['message'] for s in c.statuses))
+    # (rclpy's own refusal: the node's range is +- the blocking torque)
+    c.pump(lambda: any('load_torque out of range' in s['message'] for s in c.statuses))
     c.set_parameters({'physics_rate': 1e9}, 'fast')
-    c.pump(lambda: any('physics_rate' in s['message'] for s in c.statuses))
+    c.pump(lambda: any('physics_rate' in s['message'] and 'out of range' in s['message']
+                       for s in c.statuses))
     c.set_parameters({'live_port': 1}, 'ro')
     c.pump(lambda: any('live_port is read-only' in s['message'] for s in c.statuses))
     # paused: no state published; resumed: it comes again
