@@ -28,6 +28,7 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from . import signals
+from .live.channels import next_due
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
@@ -54,6 +55,7 @@ from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
 from .spec import LOAD_TORQUE, load_torque_check
+from .state_fields import default_actuator_names
 
 NODE_NAME = 'sim_node'
 
@@ -116,6 +118,9 @@ SPECS: tuple[ParamSpec, ...] = (
               'every interface)', read_only=True),
     ParamSpec('live_port', 'integer', 'live view: the WebSocket port (0 = any free one, '
               'logged)', '', 0, 65535, read_only=True),
+    ParamSpec('live_driver', 'string', 'live view: the driver node whose amplitude, period '
+              'and enable it changes (a name relative to this node\'s namespace; \'\' = '
+              'none)', read_only=True),
     ParamSpec('live_rate', 'double', 'live view: state messages per second at most (wall '
               'clock; a browser plot needs no more than 30)', 'Hz', 1.0, 1000.0, read_only=True),
     ParamSpec('live_scene_rate', 'double', 'live view: 3D scene updates per second at most '
@@ -175,7 +180,7 @@ def resolve_names(values: dict[str, Any], defaults: dict[str, Any], sim: Any,
         if names != list(defaults['actuator_names']):
             raise StartupError(f'parameters refused: actuator_names has {len(names)} '
                                f'entries, the model {sim.config.name!r} {n} actuators')
-        names = [f'ipmc_{k + 1}' for k in range(n)]      # the shipped names' pattern
+        names = default_actuator_names(n)                # the shipped names' pattern
         if log is not None:
             log.info(f'actuators named {", ".join(names)}')
     return names
@@ -314,18 +319,32 @@ class SimNode(RefusalCounting, Node):
             else:
                 self.get_logger().error(f'live view: {text}', throttle_duration_sec=0.2)
 
+        self._driver_link = None
+        if self._p['live_driver']:
+            from .ros.live_drive import DriverLink
+            self._driver_link = DriverLink(
+                self, self._p['live_driver'],
+                report=lambda text: self._live and self._live.report(text),
+                changed=lambda: self._live and self._live.publish_values())
         try:
             self._live = LiveServer(
-                live_controls(self), host=self._p['live_host'], port=self._p['live_port'],
-                name=self.get_fully_qualified_name(), frame_id=self._markers.frame_id,
-                log=log)
+                live_controls(self, self._driver_link), host=self._p['live_host'],
+                port=self._p['live_port'], name=self.get_fully_qualified_name(),
+                frame_id=self._markers.frame_id, log=log,
+                namespace=self.get_namespace())
         except LiveError as exc:
             raise StartupError(f'parameters refused: live: {exc}') from None
         self._live_period = 1.0 / self._p['live_rate']
         self._scene_period = 1.0 / self._p['live_scene_rate']
-        self.create_timer(0.05, self._live.serve, clock=self._steady)
+        self.create_timer(0.05, self._serve_live, clock=self._steady)
         self.get_logger().info(f'live view on ws://{self._p["live_host"]}:{self._live.port} '
                                '(Foxglove: Open connection, Foxglove WebSocket)')
+
+    def _serve_live(self) -> None:
+        if self._live is not None:
+            self._live.serve()
+        if self._driver_link is not None:
+            self._driver_link.poll()
 
     def stop_live(self) -> None:
         """Stop the live view's server, if it runs (at shutdown and cleanup)."""
@@ -631,10 +650,10 @@ class SimNode(RefusalCounting, Node):
         try:
             t = conv.time_to_s(stamp)
             if now >= self._next_live:         # (on the rate's grid: no tick lost to it)
-                self._next_live = _next_due(self._next_live, self._live_period, now)
+                self._next_live = next_due(self._next_live, self._live_period, now)
                 self._live.publish_state(st, self._names, t, self._joint)
             if now >= self._next_scene:
-                self._next_scene = _next_due(self._next_scene, self._scene_period, now)
+                self._next_scene = next_due(self._next_scene, self._scene_period, now)
                 self._live.publish_scene(self._sim, t)
         except Exception as exc:  # never let a viewer aid stop the physics
             self.get_logger().error(f'live view not sent: {exc}', throttle_duration_sec=5.0)
@@ -747,10 +766,14 @@ class SimNode(RefusalCounting, Node):
         self.get_logger().info(response.message)
         return response
 
-    def _on_pause(self, request: Any, response: Any) -> Any:
-        self._paused = bool(request.data)
+    def set_paused(self, paused: bool) -> None:
+        """Pause (True) or resume the physics (~/pause and the live view's switch)."""
+        self._paused = bool(paused)
         if not self._paused:
-            self._pacer.start(self._now())
+            self._pacer.start(self._now())   # no catching up on the time paused
+
+    def _on_pause(self, request: Any, response: Any) -> Any:
+        self.set_paused(request.data)
         response.success = True
         response.message = 'paused' if self._paused else 'running'
         return response
@@ -803,42 +826,48 @@ class SimNode(RefusalCounting, Node):
 
 
 
-def _next_due(due: float, period: float, now: float) -> float:
-    """Return when a rate-limited send is due next: one period on, never in the past."""
-    due += period
-    return due if due > now else now + period
-
-
 #: The live view's pause switch (as ~/pause).
 PAUSED = ParamSpec('paused', 'bool', 'true: the physics paused (as ~/pause)')
 
 
-def live_controls(node: SimNode) -> Any:
-    """Return the live view's controls of ``node``: its parameters and its pause.
+def live_controls(node: SimNode, driver: Any = None) -> Any:
+    """Return the live view's controls of ``node``: its parameters, its pause, the drive.
 
-    A change goes through the node's own ``set_parameters`` (the descriptor's range and
-    the node's checks, as ``ros2 param set``); read-only parameters are shown, not set.
+    A change of the node's parameters goes through its own ``set_parameters_atomically``
+    (the descriptors' ranges and the node's checks, as ``ros2 param set``; several at once
+    all or none); read-only parameters are shown, not set. ``driver`` (a
+    :class:`.ros.live_drive.DriverLink`) adds ``amplitude``, ``period`` and ``enabled``,
+    forwarded to driver_node and checked there.
     """
     from rclpy.parameter import Parameter
 
-    from .live.controls import Control, Controls
+    from .live.controls import ENABLED, Control, Controls
+    from .spec import AMPLITUDE, PERIOD
 
-    def setter(name: str) -> Any:
-        def set_(value: Any) -> str:
-            result = node.set_parameters([Parameter(name, value=value)])[0]
-            return '' if result.successful else (result.reason or f'{name} refused')
-        return set_
-
-    def pause(value: bool) -> str:
-        node._paused = bool(value)
-        if not node._paused:
-            node._pacer.start(node._now())
-        return ''
+    def batch(values: dict[str, Any]) -> list[str]:
+        refusals = []
+        if 'paused' in values:
+            node.set_paused(values.pop('paused'))
+        for name in ('amplitude', 'period', 'enabled'):
+            if name in values:
+                why = driver.set(name, values.pop(name))
+                if why:
+                    refusals.append(why)
+        if values:
+            result = node.set_parameters_atomically(
+                [Parameter(k, value=v) for k, v in values.items()])
+            if not result.successful:
+                refusals.append(result.reason or 'refused')
+        return refusals
 
     table = [Control(spec, (lambda n=name: node._p[n]),
-                     None if spec.read_only else setter(name))
+                     None if spec.read_only else (lambda v: ''))
              for name, spec in node._spec_by_name.items() if name in node._p]
-    return Controls(table + [Control(PAUSED, lambda: node._paused, pause)])
+    table.append(Control(PAUSED, lambda: node._paused, lambda v: ''))
+    if driver is not None:
+        table += [Control(spec, (lambda n=spec.name: driver.values()[n]), lambda v: '')
+                  for spec in (AMPLITUDE, PERIOD, ENABLED)]
+    return Controls(table, batch=batch)
 
 
 def usage() -> str:

@@ -24,3 +24,8 @@ ARRAY_TOPICS = {'actuator_currents': 'current_a', 'actuator_curvatures': 'curvat
 
 #: The label of the one dimension of those arrays (the ros2_control forward-command layout).
 ACTUATOR_DIM_LABEL = 'actuator'
+
+
+def default_actuator_names(n: int) -> list[str]:
+    """Return the shipped actuator names of an n-actuator motor: ipmc_1 ... ipmc_n."""
+    return [f'ipmc_{k + 1}' for k in range(n)]

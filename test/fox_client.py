@@ -33,6 +33,7 @@ class FoxClient:
         self.statuses: list[dict[str, Any]] = []
         self.parameter_values: list[dict[str, Any]] = []
         self.received: dict[str, list[Any]] = {}
+        self.log_times: dict[str, list[int]] = {}       # ns, per received message
         self._subs: dict[int, dict[str, Any]] = {}
         self._decoders: dict[int, Any] = {}
         self._next_sub = 1
@@ -55,9 +56,10 @@ class FoxClient:
 
     def _take(self, frame: Any) -> None:
         if isinstance(frame, bytes):
-            op, sub_id, _log_time = struct.unpack_from('<BIQ', frame)
+            op, sub_id, log_time = struct.unpack_from('<BIQ', frame)
             assert op == 1, op
             ch = self._subs[sub_id]
+            self.log_times.setdefault(ch['topic'], []).append(log_time)
             self.received.setdefault(ch['topic'], []).append(
                 self._decoders[ch['id']](frame[13:]))
             return

@@ -107,10 +107,15 @@ def _simulator(config: str, cache_dir: str | None) -> mm.MotorSimulator:
         raise CliError(str(exc)) from None
 
 
+def _shipped_sim_params() -> dict:
+    """Return sim_node's shipped parameters (config/sim_node.yaml)."""
+    from ..model.config import config_dir, load_yaml
+    return load_yaml(config_dir() / 'sim_node.yaml')['/**/sim_node']['ros__parameters']
+
+
 def _shipped_encoder() -> Encoder:
     """Return the encoder sim_node simulates by default (its shipped parameters)."""
-    from ..model.config import config_dir, load_yaml
-    params = load_yaml(config_dir() / 'sim_node.yaml')['/**/sim_node']['ros__parameters']
+    params = _shipped_sim_params()
     return Encoder(int(params['encoder_counts_per_rev']),
                    velocity_filter_s=float(params['encoder_velocity_filter']),
                    noise_counts=float(params['encoder_noise']),
@@ -202,9 +207,9 @@ def run_motor(args: argparse.Namespace) -> int:
     return 0
 
 
-#: Ticks per second of a live run (the phase voltages held over each) and its scenes.
+#: Ticks per second of a live run (the phase voltages held over each; sim_node's
+#: publish rate). Its state and scene rates are sim_node's live_rate and live_scene_rate.
 LIVE_TICK_HZ = 100.0
-LIVE_SCENE_HZ = 10.0
 
 
 def run_live(args: argparse.Namespace) -> int:
@@ -213,8 +218,11 @@ def run_live(args: argparse.Namespace) -> int:
         if given:
             raise CliError(f'{flag} is not taken with --live (a live run is changed while '
                            'it runs: record it with sim_node and recorder_node instead)')
+    from ..live.channels import next_due
     from ..live.controls import model_controls, open_loop_drive
     from ..live.server import LiveError, LiveServer
+    from ..spec import amplitude_check, load_torque_check
+    from ..state_fields import default_actuator_names
 
     sim = _simulator(args.config, args.cache_dir)
     cfg = sim.config
@@ -222,13 +230,21 @@ def run_live(args: argparse.Namespace) -> int:
             if v is not None}
     try:
         drive = open_loop_drive(cfg, **over)
+        # (the checks a client's change gets, at the start too)
+        why = amplitude_check(drive.settings.amplitude_v, drive.settings.max_voltage_v)
         if args.load_torque is not None:
+            why = why or load_torque_check(args.load_torque, cfg)
             sim.load_torque_nm = args.load_torque
     except ModelError as exc:
         raise CliError(str(exc)) from None
+    if why:
+        raise CliError(why.replace('amplitude (', '--amplitude (', 1)
+                       .replace('load_torque ', '--load-torque ', 1))
     dt = cfg.time_step_s
     substeps = max(1, int(round(1.0 / (LIVE_TICK_HZ * dt))))
-    names = [f'ipmc_{k + 1}' for k in range(cfg.n_actuators)]
+    names = default_actuator_names(cfg.n_actuators)
+    shipped = _shipped_sim_params()
+    state_period, scene_period = 1.0 / shipped['live_rate'], 1.0 / shipped['live_scene_rate']
 
     def log(level: str, text: str) -> None:
         print(f'[{level}] {text}', file=sys.stderr if level != 'info' else sys.stdout,
@@ -244,15 +260,18 @@ def run_live(args: argparse.Namespace) -> int:
           f'connection, Foxglove WebSocket; layout config/foxglove_layout.json; Ctrl-C '
           f'ends)', flush=True)
     wall0, mono0 = time.time(), time.monotonic()
-    next_scene, behind_said = mono0, False
+    next_state = next_scene = mono0
+    behind_said = False
     try:
         while args.duration is None or sim.time_s < args.duration - 0.5 * dt:
             server.serve()
             state = sim.advance(dt, substeps, drive.voltages(sim.time_s))
-            server.publish_state(state, names, wall0 + sim.time_s)
             now = time.monotonic()
+            if now >= next_state:
+                next_state = next_due(next_state, state_period, now)
+                server.publish_state(state, names, wall0 + sim.time_s)
             if now >= next_scene:
-                next_scene = now + 1.0 / LIVE_SCENE_HZ
+                next_scene = next_due(next_scene, scene_period, now)
                 server.publish_scene(sim, wall0 + sim.time_s)
             lag = now - (mono0 + sim.time_s)
             if lag < 0.0:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 from ..model.drive import DriveSettings, MotorDrive
+from ..model.errors import excerpt
 from ..spec import (
     AMPLITUDE,
     LOAD_TORQUE,
@@ -38,10 +39,17 @@ class Control:
 
 
 class Controls:
-    """A table of controls, by name: read all, set one with the spec's checks first."""
+    """A table of controls, by name: read all, set one with the spec's checks first.
 
-    def __init__(self, controls: list[Control]):
+    ``batch(values)``, when given, sets several checked values at once (all or none, as a
+    node's ``set_parameters_atomically``) and returns the refusals; without it
+    :meth:`set_many` sets them one by one.
+    """
+
+    def __init__(self, controls: list[Control],
+                 batch: Callable[[dict[str, Any]], list[str]] | None = None):
         self._by_name = {c.spec.name: c for c in controls}
+        self._batch = batch
 
     @property
     def names(self) -> list[str]:
@@ -61,20 +69,40 @@ class Controls:
         """Set ``name`` to ``value``; return '' when taken, else why it was refused."""
         c = self._by_name.get(name) if isinstance(name, str) else None
         if c is None:
-            return (f'unknown parameter {name!r} (this server has: '
+            return (f'unknown parameter {excerpt(name)} (this server has: '
                     f'{", ".join(self.names)})')
+        if self._batch is not None:
+            return '; '.join(self.set_many({name: value}))
+        value, why = self._checked(c, value)
+        return why or c.set(value)
+
+    def _checked(self, c: Control, value: Any) -> tuple[Any, str]:
         if c.set is None or c.spec.read_only:
-            return f'{name} is read-only'
+            return value, f'{c.spec.name} is read-only'
         spec = c.spec
         if (spec.kind == 'double' and isinstance(value, int)
                 and not isinstance(value, bool)):
             value = float(value)           # (JSON has one number type)
-        why = spec.check(value)
-        return why or c.set(value)
+        return value, spec.check(value)
 
     def set_many(self, values: Mapping[str, Any]) -> list[str]:
-        """Set each of ``values`` in turn; return the refusals' reasons."""
-        return [why for name, value in values.items() if (why := self.set(name, value))]
+        """Set ``values``; return the refusals' reasons ([] = all taken)."""
+        if self._batch is None:
+            return [why for name, value in values.items() if (why := self.set(name, value))]
+        checked, refusals = {}, []
+        for name, value in values.items():
+            c = self._by_name.get(name) if isinstance(name, str) else None
+            if c is None:
+                refusals.append(self.set(name, value))       # (the unknown name's reason)
+                continue
+            value, why = self._checked(c, value)
+            if why:
+                refusals.append(why)
+            else:
+                checked[name] = value
+        if refusals:                                        # all or none
+            return refusals
+        return self._batch(checked)
 
 
 def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None

@@ -1,11 +1,14 @@
 """The shipped Foxglove layout: one view of a live run and of a recorded bag alike.
 
-Built with the SDK's typed layout classes (``foxglove.layouts``) and written to
-``config/foxglove_layout.json`` (``python -m ipmc_motor_ros.live.layout``; a test checks
-the shipped file is this one). Its message paths are those of sim_node's topics, which the
-live view serves with the same names and fields (:mod:`.channels`); the 3D panel shows
-``/scene`` (live) and ``/visualization`` (sim_node's MarkerArray, in bags) in the frame
-``motor``.
+Built with the SDK's typed layout classes (``foxglove.layouts``: each panel's config in
+the app's own keys) and written to ``config/foxglove_layout.json`` in the form the app
+exports and imports (*Layouts* -> *Import from file*): ``configById`` (panel id
+``<type>!<name>`` -> config) and ``layout`` (a binary split tree of those ids,
+``direction`` and ``splitPercentage``). ``python -m ipmc_motor_ros.live.layout`` writes it;
+a test checks the shipped file is this build. Its message paths are those of sim_node's
+topics, which the live view serves with the same names and fields (:mod:`.channels`); the
+3D panel shows ``/scene`` (live) and ``/visualization`` (sim_node's MarkerArray, in bags)
+in the frame ``motor``.
 """
 
 from __future__ import annotations
@@ -90,10 +93,52 @@ def build_layout() -> fl.Layout:
         fl.SplitItem(proportion=1, content=left), fl.SplitItem(proportion=1, content=plots)]))
 
 
+#: The app's panel type of an SDK ``panelType`` where the two differ.
+APP_PANEL_TYPES = {'ThreeDee': '3D'}
+
+
+def app_layout(layout: fl.Layout) -> dict:
+    """Return ``layout`` in the app's import format (configById and a binary split tree)."""
+    import json
+    config_by_id: dict[str, dict] = {}
+
+    def leaf(panel: fl.BasePanel) -> str:
+        d = json.loads(panel.to_json())
+        kind = APP_PANEL_TYPES.get(d['panelType'], d['panelType'])
+        base = f"{kind}!{(d.get('title') or kind).replace(' ', '_')}"
+        pid, k = base, 1
+        while pid in config_by_id:
+            k += 1
+            pid = f'{base}{k}'
+        config = dict(d.get('config') or {})
+        if d.get('title'):
+            config['foxglovePanelTitle'] = d['title']
+        config_by_id[pid] = config
+        return pid
+
+    def tree(node):
+        if isinstance(node, fl.SplitContainer):
+            items = list(node.items)
+
+            def pair(rest):
+                if len(rest) == 1:
+                    return tree(rest[0].content)
+                total = sum(i.proportion for i in rest)
+                return {'first': tree(rest[0].content), 'second': pair(rest[1:]),
+                        'direction': node.direction,
+                        'splitPercentage': round(100.0 * rest[0].proportion / total, 3)}
+            return pair(items)
+        return leaf(node)
+
+    return {'configById': config_by_id, 'globalVariables': layout.variables or {},
+            'userNodes': {}, 'playbackConfig': {'speed': 1.0},
+            'layout': tree(layout.content)}
+
+
 def layout_json() -> str:
     """Return the layout as the JSON the shipped file holds (indented, one newline)."""
     import json
-    return json.dumps(json.loads(build_layout().to_json()), indent=2) + '\n'
+    return json.dumps(app_layout(build_layout()), indent=2) + '\n'
 
 
 def main(argv: list[str] | None = None) -> int:

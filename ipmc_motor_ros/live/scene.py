@@ -28,16 +28,13 @@ from foxglove.messages import (
 
 from ..model.render import (
     ARROW_M_PER_N,
+    ARROW_SHAFT_M,
     CONTACT_COLOR,
     ROTOR_COLOR,
     STRIP_COLOR,
+    STRIP_LINE_WIDTH_M,
     contact_arrows,
 )
-
-#: Drawn width of a strip mid-line (m; the 180 um strip would be invisible at motor scale).
-STRIP_LINE_WIDTH_M = 5e-4
-#: Drawn shaft diameter of a contact force arrow (m); the head is twice as wide.
-ARROW_SHAFT_M = 2e-4
 
 
 def _color(rgba: tuple[float, ...]) -> Color:

@@ -28,8 +28,9 @@ from .channels import CHANNELS, SCENE_TOPIC, SET_TOPIC, state_messages
 from .controls import Controls
 from .scene import SceneBuilder
 
-#: How long a setParameters waits for the owner to apply it before answering.
-APPLY_TIMEOUT_S = 2.0
+#: How long a setParameters waits (in the SDK's thread of that client) for the owner to
+#: apply it before answering with the values as they are; the owner serves every 10-50 ms.
+APPLY_TIMEOUT_S = 0.5
 
 #: A log callback: (level 'info' | 'warn' | 'error', text).
 Log = Callable[[str, str], None]
@@ -46,6 +47,21 @@ class _Request:
         self.done = threading.Event() if wait else None
 
 
+def _guarded(method: Callable) -> Callable:
+    """Wrap a listener callback: a client's message never raises into the SDK."""
+    def call(self: '_Listener', *args: Any, **kwargs: Any) -> Any:
+        try:
+            return method(self, *args, **kwargs)
+        except Exception as exc:  # (a bad message is answered, never a traceback)
+            self.owner._status(f'client message refused ({type(exc).__name__}: '
+                               f'{excerpt(str(exc))})', StatusLevel.Error)
+            if method.__name__ in ('on_get_parameters', 'on_set_parameters'):
+                return self.owner._parameters([])
+            return None
+    call.__name__ = method.__name__
+    return call
+
+
 class _Listener(ServerListener):
     """The server's callbacks (run in the server's threads): queue, check, answer."""
 
@@ -53,10 +69,12 @@ class _Listener(ServerListener):
         self.owner = owner
         self.accepted: set[tuple[int, int]] = set()      # (client, channel) on SET_TOPIC
 
+    @_guarded
     def on_get_parameters(self, client: Any, param_names: list[str],
                           request_id: str | None = None) -> list[Parameter]:
         return self.owner._parameters(param_names)
 
+    @_guarded
     def on_set_parameters(self, client: Any, parameters: list[Parameter],
                           request_id: str | None = None) -> list[Parameter]:
         values = {p.name: p.get_value() for p in parameters}
@@ -67,6 +85,7 @@ class _Listener(ServerListener):
                                StatusLevel.Warning)
         return self.owner._parameters(list(values))
 
+    @_guarded
     def on_client_advertise(self, client: Any, channel: Any) -> None:
         if channel.topic == SET_TOPIC and channel.encoding == 'json':
             self.accepted.add((client.id, channel.id))
@@ -76,9 +95,11 @@ class _Listener(ServerListener):
                            f'JSON objects of parameter values on {SET_TOPIC}',
                            StatusLevel.Error)
 
+    @_guarded
     def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
         self.accepted.discard((client.id, client_channel_id))
 
+    @_guarded
     def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
         if (client.id, client_channel_id) not in self.accepted:
             self.owner._status(f'message on client channel {client_channel_id} refused: '
@@ -86,8 +107,8 @@ class _Listener(ServerListener):
             return
         try:
             values = json.loads(bytes(data).decode('utf-8'))
-        except (UnicodeDecodeError, ValueError) as exc:
-            self.owner._status(f'{SET_TOPIC}: malformed JSON refused ({exc})',
+        except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+            self.owner._status(f'{SET_TOPIC}: malformed JSON refused ({excerpt(str(exc))})',
                                StatusLevel.Error)
             return
         if not isinstance(values, dict) or not values:
@@ -101,12 +122,14 @@ class LiveServer:
     """A Foxglove WebSocket server of one motor: state, scene, parameters.
 
     ``controls``: what a client may read and change; ``log(level, text)`` hears the
-    server's events (a client's refused change among them). LiveError when it cannot
-    listen on ``host``:``port`` (0: any free port; :attr:`port` says which).
+    server's events (a client's refused change among them). ``namespace`` goes before the
+    channels' names (sim_node's, so that they are its topics' names). LiveError when it
+    cannot listen on ``host``:``port`` (0: any free port; :attr:`port` says which).
     """
 
     def __init__(self, controls: Controls, *, host: str = '127.0.0.1', port: int = 8765,
-                 name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None):
+                 name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None,
+                 namespace: str = ''):
         self.controls = controls
         self._log = log or (lambda level, text: None)
         self._requests: queue.Queue[_Request] = queue.Queue()
@@ -119,12 +142,13 @@ class LiveServer:
                 capabilities=[Capability.Parameters, Capability.ClientPublish])
         except Exception as exc:       # (the SDK raises its own RuntimeError kinds)
             raise LiveError(f'live server cannot listen on {host}:{port}: {exc}') from None
+        ns = namespace.rstrip('/')            # (sim_node's: its topics' names)
         self._channels = {
-            topic: Channel(topic, schema=Schema(name=schema_name, encoding='jsonschema',
+            topic: Channel(ns + topic, schema=Schema(name=schema_name, encoding='jsonschema',
                                                 data=json.dumps(schema).encode()),
                            message_encoding='json', context=self._ctx)
             for topic, (schema_name, schema) in CHANNELS.items()}
-        self._scene = SceneUpdateChannel(SCENE_TOPIC, context=self._ctx)
+        self._scene = SceneUpdateChannel(ns + SCENE_TOPIC, context=self._ctx)
         self._builder = SceneBuilder(frame_id)
         self._stopped = False
         self.published = 0                # state messages sent to at least one client
@@ -174,21 +198,29 @@ class LiveServer:
             except queue.Empty:
                 break
             n += 1
-            for name, value in req.values.items():
-                try:
-                    why = self.controls.set(name, value)
-                except Exception as exc:  # a client's change never ends the run
-                    why = f'{name}: not applied ({type(exc).__name__}: {exc})'
-                if why:
-                    req.refusals.append(why)
-                    self._status(f'parameter refused: {why}', StatusLevel.Error)
-                else:
-                    self._log('info', f'live client set {name} = {value!r}')
+            try:
+                req.refusals = self.controls.set_many(req.values)
+            except Exception as exc:  # a client's change never ends the run
+                req.refusals = [f'not applied ({type(exc).__name__}: {excerpt(str(exc))})']
+            for why in req.refusals:
+                self.report(f'parameter refused: {why}')
+            if not req.refusals:
+                self._log('info', 'live client set ' + ', '.join(
+                    f'{excerpt(k)} = {excerpt(v)}' for k, v in req.values.items()))
             if req.done is not None:
                 req.done.set()
-        if n and not self._stopped:
-            self._server.publish_parameter_values(self._parameters([]))
+        if n:
+            self.publish_values()
         return n
+
+    def publish_values(self) -> None:
+        """Send every parameter's value to the clients subscribed to parameters."""
+        if not self._stopped:
+            self._server.publish_parameter_values(self._parameters([]))
+
+    def report(self, text: str) -> None:
+        """Tell the clients (a status, level error) and the log why something was refused."""
+        self._status(text, StatusLevel.Error)
 
     def stop(self) -> None:
         """Stop the server (clients are disconnected); idempotent."""

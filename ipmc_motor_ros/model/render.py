@@ -25,6 +25,10 @@ ROTOR_COLOR = (0.55, 0.57, 0.62, 1.0)
 STRIP_COLOR = (0.85, 0.65, 0.13, 1.0)
 CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
 
+#: Drawn width of a strip mid-line (m; the 180 um strip would be invisible at motor scale).
+STRIP_LINE_WIDTH_M = 5e-4
+#: Drawn shaft diameter of a contact force arrow (m); the head is twice as wide.
+ARROW_SHAFT_M = 2e-4
 #: Drawn length of a contact force arrow per newton (0.6 mN, a full push: a 3 mm arrow).
 ARROW_M_PER_N = 5.0
 

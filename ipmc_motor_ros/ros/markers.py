@@ -10,11 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..model.render import contact_arrows
+from ..model.render import STRIP_LINE_WIDTH_M, contact_arrows
 from . import conversions as conv
-
-#: Drawn width of a strip mid-line (the 180 um strip would be invisible at motor scale).
-STRIP_LINE_WIDTH_M = 5e-4
 
 
 class MotorMarkers:

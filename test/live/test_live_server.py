@@ -93,10 +93,21 @@ def test_every_advertised_channel_decodes_to_the_model_state(run, client):
     tri = ents['rotor']['triangles'][0]
     assert len(tri['points']) == 3 * len(run.sim.rotor_triangles())
     assert len(ents['strips']['lines']) == 4
-    # the rotor's angle is in its pose: the reach of a tooth tip turned by it
-    q = tri['pose']['orientation']
-    yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
-    assert abs(yaw) <= math.pi and math.isfinite(yaw)
+    # the rotor's pose is the rotor angle of the joint_states sent with the same stamp
+    js_at = dict(zip(client.log_times['/joint_states'], client.received['/joint_states'],
+                     strict=True))
+    for scene, at in zip(client.received[SCENE_TOPIC], client.log_times[SCENE_TOPIC],
+                         strict=True):
+        rotor = next(e for e in scene['entities'] if e['id'] == 'rotor')
+        same = [js_at[at]] if at in js_at else []
+        if same:
+            q = rotor['triangles'][0]['pose']['orientation']
+            yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
+            angle = same[0]['position'][0]
+            assert math.remainder(yaw - angle, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+            break
+    else:
+        raise AssertionError('no scene with the stamp of a joint_states message')
 
 
 def test_the_contact_arrows_are_the_contact_forces_on_the_rotor(run, client):
@@ -183,10 +194,15 @@ def test_bad_client_messages_are_refused_and_the_stream_goes_on(run, client):
     client.advertise(4, '/elsewhere')
     refusal(client, '/elsewhere', 'refused')
     client.publish(4, b'{"amplitude": 1.0}')
+    refusal(client, 'client channel 4 refused')
     client.publish(99, b'{"amplitude": 1.0}')
+    refusal(client, '99')
     client.send({'op': 'subscribe', 'subscriptions': [{'id': 50, 'channelId': 999}]})
-    client.ws.send('{not json')
     refusal(client, '999')
+    client.ws.send('{not json')
+    refusal(client, 'Invalid message')
+    client.publish(3, b'[' * 100_000)                 # nesting past the JSON parser's depth
+    refusal(client, 'malformed JSON', 'recursion')
     assert run.drive.settings.amplitude_v == before
     n = client.count('/joint_states')
     client.pump(lambda: client.count('/joint_states') > n + 20)   # still streaming
@@ -239,6 +255,19 @@ def test_the_shipped_layout_is_the_built_one_and_its_panels_find_the_live_channe
     )
     from ipmc_motor_ros.model.config import config_dir
     assert (config_dir() / 'foxglove_layout.json').read_text() == layout_json()
+    shipped = json.loads(layout_json())              # the app's import form
+    leaves = []
+
+    def walk(node):
+        if isinstance(node, str):
+            leaves.append(node)
+        else:
+            assert node['direction'] in ('row', 'column') and 0 < node['splitPercentage'] < 100
+            walk(node['first'])
+            walk(node['second'])
+    walk(shipped['layout'])
+    assert sorted(leaves) == sorted(shipped['configById'])
+    assert {leaf.split('!')[0] for leaf in leaves} == {'3D', 'Plot', 'Parameters'}
     layout = build_layout()
     paths = message_paths(layout)
     assert len(paths) == 13 and SCENE_TOPIC in scene_topics(layout)
@@ -247,3 +276,44 @@ def test_the_shipped_layout_is_the_built_one_and_its_panels_find_the_live_channe
     client.pump(lambda: all(client.count(t) for t in topics))
     for p in paths:
         assert math.isfinite(resolve(client.received[split(p)[0]][-1], p)), p
+
+
+def test_the_scene_is_the_model_geometry():
+    """Decoded from its protobuf bytes: the strips' mid-lines, the contacts, the rotor."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+    from google.protobuf.json_format import MessageToDict
+
+    from ipmc_motor_ros.live.scene import SceneBuilder
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    for _ in range(100):
+        sim.run(np.tile([2.0, 2.0, -2.0, -2.0], (50, 1)))
+        if sim.contacts():
+            break
+    update = SceneBuilder('m1/motor').update(sim, 3.5)
+    schema = type(update).get_schema()
+    fds = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
+    pool = descriptor_pool.DescriptorPool()
+    for fd in fds.file:
+        pool.Add(fd)
+    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+    msg = MessageToDict(cls.FromString(update.encode()), preserving_proto_field_name=True)
+    ents = {e['id']: e for e in msg['entities']}
+    assert {e['frame_id'] for e in ents.values()} == {'m1/motor'}
+    for line, ref in zip(ents['strips']['lines'], sim.strip_centerlines(), strict=True):
+        pts = np.array([[p.get('x', 0.0), p.get('y', 0.0), p.get('z', 0.0)]
+                        for p in line['points']])
+        np.testing.assert_allclose(pts, ref, atol=1e-15)
+    contacts = sim.contacts()
+    assert contacts and len(ents['contacts']['arrows']) == len(contacts)
+    for a, c in zip(ents['contacts']['arrows'], contacts, strict=True):
+        p, q = a['pose']['position'], a['pose']['orientation']
+        np.testing.assert_allclose([p.get('x', 0.0), p.get('y', 0.0)], c.point_m, atol=1e-15)
+        yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
+        f = -np.asarray(c.force_n)                       # on the rotor
+        assert math.remainder(yaw - math.atan2(f[1], f[0]), 2 * math.pi) == \
+            pytest.approx(0.0, abs=1e-9)
+        assert a['shaft_length'] + a['head_length'] == pytest.approx(
+            ARROW_M_PER_N * float(np.hypot(*f)), rel=1e-12)
+    q = ents['rotor']['triangles'][0]['pose']['orientation']
+    assert 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0)) == pytest.approx(
+        math.remainder(sim.state.rotor_angle_rad, 2 * math.pi), abs=1e-12)
