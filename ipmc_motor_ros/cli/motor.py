@@ -251,7 +251,7 @@ def run_live(args: argparse.Namespace) -> int:
               flush=True)
 
     try:
-        server = LiveServer(model_controls(sim, drive, on_change=lambda t: log('info', t)),
+        server = LiveServer(model_controls(sim, drive, on_change=lambda t: log('warn', t)),
                             host=args.host, port=args.port, name=f'ipmc_motor {cfg.name}',
                             log=log)
     except LiveError as exc:

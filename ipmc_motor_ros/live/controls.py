@@ -112,14 +112,9 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
     ``amplitude``, ``period`` (a new period keeps the waveform point), ``enabled`` and
     ``load_torque`` (at most the motor's blocking torque) are changeable; the model's name,
     actuators, stage angle, voltage limit and time step are read-only. ``on_change(text)``
-    hears each change taken.
+    hears a warning the drive gives about a change it took.
     """
     cfg = sim.config
-
-    def said(text: str) -> str:
-        if on_change is not None:
-            on_change(text)
-        return ''
 
     def configure(**change: Any) -> str:
         new = dataclasses.replace(drive.settings, **change)
@@ -127,21 +122,22 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
         if why:
             return why
         warning = drive.configure(new)
-        return said(', '.join(f'{k} = {v:g}' for k, v in change.items())
-                    + (f' ({warning})' if warning else ''))
+        if warning and on_change is not None:
+            on_change(warning)
+        return ''
 
     def enable(on: bool) -> str:
         if on and not drive.enabled:
             drive.clear_stall()
         drive.enabled = bool(on)
-        return said('drive enabled' if on else 'drive disabled (0 V)')
+        return ''
 
     def load(value: float) -> str:
         why = load_torque_check(value, cfg)
         if why:
             return why
         sim.load_torque_nm = value
-        return said(f'load_torque = {value:g} N m')
+        return ''
 
     def info(name: str, kind: str, text: str, unit: str = '') -> ParamSpec:
         return ParamSpec(name, kind, text, unit, read_only=True)

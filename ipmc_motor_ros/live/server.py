@@ -206,7 +206,7 @@ class LiveServer:
                 self.report(f'parameter refused: {why}')
             if not req.refusals:
                 self._log('info', 'live client set ' + ', '.join(
-                    f'{excerpt(k)} = {excerpt(v)}' for k, v in req.values.items()))
+                    f'{k} = {excerpt(v)}' for k, v in req.values.items()))   # (known names)
             if req.done is not None:
                 req.done.set()
         if n:

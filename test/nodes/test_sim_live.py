@@ -72,6 +72,9 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
                        for s in c.statuses))
     c.set_parameters({'live_port': 1}, 'ro')
     c.pump(lambda: any('live_port is read-only' in s['message'] for s in c.statuses))
+    # the drive is driver_node's: without one, a drive change is refused, saying so
+    c.set_parameters({'amplitude': 1.5}, 'nodrv')
+    c.pump(lambda: any('no driver_node' in s['message'] for s in c.statuses))
     # paused: no state published; resumed: it comes again
     c.set_parameters({'paused': True}, 'pause')
     wait_for_line(log_path, r'live client set paused = True', proc, 10)
@@ -91,12 +94,47 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
     assert 'Traceback' not in text, text
 
 
-def test_a_taken_live_port_is_one_line_and_exit_1(live_sim, ros_env, tmp_path):
+def test_a_taken_live_port_is_one_line_and_exit_2(live_sim, ros_env, tmp_path):
     _, port, _ = live_sim
     out = subprocess.run(
         [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args',
          '-p', 'live:=true', '-p', f'live_port:={port}'],
         capture_output=True, text=True, env=ros_env, cwd=tmp_path, timeout=180)
-    assert out.returncode != 0
-    assert f'cannot listen on 127.0.0.1:{port}' in out.stderr + out.stdout
-    assert 'Traceback' not in out.stderr + out.stdout
+    assert out.returncode == 2
+    assert f'cannot listen on 127.0.0.1:{port}' in out.stderr
+    assert len(out.stderr.splitlines()) == 1 and 'Traceback' not in out.stderr + out.stdout
+
+
+def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros_env, tmp_path):
+    proc, port, log_path = live_sim
+    drv_log = tmp_path / 'driver_node.log'
+    with open(drv_log, 'w') as log:
+        drv = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+                               stdout=log, stderr=subprocess.STDOUT, env=ros_env,
+                               cwd=tmp_path)
+    try:
+        c = FoxClient(f'ws://127.0.0.1:{port}')
+        c.pump(lambda: '/actuator_voltages' in c.channels)
+        c.subscribe('/actuator_voltages')
+
+        def amplitude():
+            return c.get_parameters(['amplitude'], f'a{time.monotonic_ns()}').get('amplitude')
+        deadline = time.monotonic() + 60
+        while amplitude() != 1.0:                      # the driver's, once it is up
+            assert time.monotonic() < deadline and drv.poll() is None, drv_log.read_text()
+            c.pump(lambda: True)
+        assert c.set_parameters({'amplitude': 1.5}, 'a15') is not None
+        wait_for_line(drv_log, r'parameters set: amplitude=1.5', drv, 20)
+        c.pump(lambda: any(p.get('value') == 1.5 for m in c.parameter_values
+                           for p in m['parameters'] if p['name'] == 'amplitude'))
+        c.set_parameters({'amplitude': 1e3}, 'big')     # the spec's range, before sending
+        c.pump(lambda: any('amplitude' in s['message'] and 'out of range' in s['message']
+                           for s in c.statuses))
+        c.set_parameters({'enabled': False}, 'off')
+        c.pump(lambda: c.count('/actuator_voltages') > 0
+               and not any(c.received['/actuator_voltages'][-1]['data']), timeout_s=20)
+        c.set_parameters({'enabled': True}, 'on')
+        c.pump(lambda: any(c.received['/actuator_voltages'][-1]['data']), timeout_s=20)
+    finally:
+        drv.send_signal(signal.SIGINT)
+        drv.wait(30)
