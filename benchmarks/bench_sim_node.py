@@ -5,9 +5,10 @@
 2. Real time (real_time_factor 1) with driver_node: CPU % of one core of the sim process
    (from /proc, user + system) and the p99 publish-period jitter at 100 Hz, measured as
    receive times of joint_states at a subscriber (an upper bound: it includes DDS delivery).
-   The same again with the live view on (``live:=true``) and a Foxglove client subscribed
-   to every channel of it (another process: websockets, decoding nothing), in one run so
-   that the two compare on the same machine load; the client's message rates are printed.
+   The same with the live view on (``live:=true``) and a Foxglove client subscribed to
+   every channel of it (another process: websockets, decoding nothing), off and on twice
+   each, interleaved in one run so that they compare on the same machine load; the
+   client's message rates are printed.
 3. Closed-loop latency driver -> sim -> driver: a probe in the driver's place publishes a
    distinct phase_voltages command and times its return in the sim's published state (the
    tick that applied it, published together with the encoder reading the driver uses).
@@ -183,6 +184,7 @@ def bench_real_time(probe, seconds: float, live: bool = False) -> dict:
                 probe.diag[-1]['commands_received']) > 200):
             raise RuntimeError('no commands reached sim_node')
         probe.spin_for(2.0)
+        probe.js_wall.clear()
         probe.want_js = True
         c0, w0 = cpu_s(sim.pid), time.monotonic()
         probe.spin_for(seconds)
@@ -258,7 +260,7 @@ def main() -> int:
               f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
               f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
               f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
-        for live in (False, True):
+        for live in (False, True, False, True):         # interleaved: the load drifts
             rt = bench_real_time(probe, args.seconds, live=live)
             what = ('live view ON, a client on every channel' if live
                     else 'live view off')
