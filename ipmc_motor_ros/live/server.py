@@ -32,8 +32,25 @@ from .scene import SceneBuilder
 #: apply it before answering with the values as they are; the owner serves every 10-50 ms.
 APPLY_TIMEOUT_S = 0.5
 
+#: How long :meth:`LiveServer.stop` waits for the port to close (the SDK stops in the
+#: background: a new server on the same port right after would find it taken).
+STOP_TIMEOUT_S = 5.0
+
 #: A log callback: (level 'info' | 'warn' | 'error', text).
 Log = Callable[[str, str], None]
+
+
+def _wait_closed(host: str, port: int, timeout_s: float) -> None:
+    """Wait until nothing accepts on ``host``:``port`` (at most ``timeout_s``)."""
+    import socket
+    probe = '127.0.0.1' if host in ('0.0.0.0', '', '::') else host
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with socket.socket() as s:
+            s.settimeout(0.2)
+            if s.connect_ex((probe, port)) != 0:
+                return
+        time.sleep(0.02)
 
 
 class LiveError(RuntimeError):
@@ -131,6 +148,7 @@ class LiveServer:
                  name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None,
                  namespace: str = ''):
         self.controls = controls
+        self._host = host
         self._log = log or (lambda level, text: None)
         self._requests: queue.Queue[_Request] = queue.Queue()
         self._ctx = foxglove.Context()
@@ -237,7 +255,9 @@ class LiveServer:
         for ch in self._channels.values():
             ch.close()
         self._scene.close()
+        port = self.port
         self._server.stop()
+        _wait_closed(self._host, port, STOP_TIMEOUT_S)
 
     # ------------------------------------------------------------------ any thread
     def _submit(self, values: dict[str, Any], wait: bool) -> _Request:

@@ -254,3 +254,27 @@ def test_a_new_configure_starts_the_drive_as_start_enabled_says(rclpy_context):
         assert 'inactive' in drv._last_rejection
     finally:
         drv.destroy_node()
+
+
+def test_cleanup_stops_the_live_view_and_a_new_configure_serves_again(rclpy_context):
+    import socket
+
+    from rclpy.lifecycle import TransitionCallbackReturn
+    sim = ManagedSimNode(context=rclpy_context, namespace='/live_test', cli_args=[
+        '--ros-args', '-p', 'live:=true', '-p', 'live_port:=0',
+        '-p', 'visualization_rate:=0.0'])
+
+    def listening(port):
+        with socket.socket() as s:
+            return s.connect_ex(('127.0.0.1', port)) == 0
+    try:
+        assert sim.on_configure(None) == TransitionCallbackReturn.SUCCESS
+        port = sim._live.port
+        assert listening(port)
+        assert sim.on_cleanup(None) == TransitionCallbackReturn.SUCCESS
+        assert sim._live is None and not listening(port)        # its port freed
+        assert sim.on_configure(None) == TransitionCallbackReturn.SUCCESS
+        assert listening(sim._live.port)
+    finally:
+        sim.destroy_node()
+    assert sim._live is None

@@ -125,8 +125,9 @@ def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros
             c.pump(lambda: True)
         assert c.set_parameters({'amplitude': 1.5}, 'a15') is not None
         wait_for_line(drv_log, r'parameters set: amplitude=1.5', drv, 20)
-        c.pump(lambda: any(p.get('value') == 1.5 for m in c.parameter_values
-                           for p in m['parameters'] if p['name'] == 'amplitude'))
+        deadline = time.monotonic() + 20                 # the driver's answer, then shown
+        while amplitude() != 1.5:
+            assert time.monotonic() < deadline, c.statuses[-3:]
         c.set_parameters({'amplitude': 1e3}, 'big')     # the spec's range, before sending
         c.pump(lambda: any('amplitude' in s['message'] and 'out of range' in s['message']
                            for s in c.statuses))
