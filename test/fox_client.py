@@ -26,7 +26,7 @@ class FoxClient:
 
     def __init__(self, url: str, timeout_s: float = 10.0):
         self._connection = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout_s,
-                                   max_size=None)
+                                   max_size=None, close_timeout=1.0)
         self.ws = self._connection.__enter__()
         self.server_info: dict[str, Any] = {}
         self.channels: dict[str, dict[str, Any]] = {}
