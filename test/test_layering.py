@@ -61,3 +61,20 @@ def test_a_live_view_that_is_off_imports_no_foxglove():
     out = subprocess.run([sys.executable, '-c', OFF], capture_output=True, text=True,
                          check=True, timeout=300).stdout
     assert out.strip().splitlines()[-1] == '[]'
+
+
+LIVE = r'''
+import sys
+from ipmc_motor_ros.cli import main
+assert main(['motor', '--live', '--port', '0', '--duration', '0.2']) == 0
+print(sorted(n for n in sys.modules
+             if n.split('.')[0] in ('rclpy', 'rosidl_runtime_py', 'ament_index_python')
+             or n.split('.')[0].endswith('_msgs') or n.startswith('ipmc_motor_ros.ros')))
+'''
+
+
+def test_the_live_view_of_the_model_needs_no_ros():
+    out = subprocess.run([sys.executable, '-c', LIVE], capture_output=True, text=True,
+                         check=True, timeout=300).stdout
+    assert 'live run ended at t = 0.20 s' in out
+    assert out.strip().splitlines()[-1] == '[]'
