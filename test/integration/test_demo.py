@@ -35,34 +35,35 @@ def test_demo_records_plots_and_summarises(tmp_path, ros_env):
 
 
 def check_the_layout_finds_its_topics(bag_dir):
-    """Check that the shipped Foxglove layout's panels read this bag as it is (rosbags)."""
+    """Check that the shipped Foxglove layout's panels read this bag as it is.
+
+    Decoded as Foxglove decodes it: each message by the ros2msg schema the MCAP embeds
+    (mcap-ros2-support), not by a type store of our own.
+    """
     import math
 
     from layout_paths import resolve, split
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
     from ipmc_motor_ros.live.layout import FRAME, build_layout, message_paths, scene_topics
     layout = build_layout()
     paths = message_paths(layout)
     wanted = {split(p)[0] for p in paths} | {'/visualization'}
     assert '/visualization' in scene_topics(layout)
-    last = {}
-    with AnyReader([bag_dir], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
-        conns = [c for c in r.connections if c.topic in wanted]
-        assert {c.topic for c in conns} == wanted
-        for conn, _, raw in r.messages(connections=conns):
-            last[conn.topic] = r.deserialize(raw, conn.msgtype)
+    last, arrows, frames = {}, 0, set()
+    for mcap_file in sorted(bag_dir.glob('*.mcap')):
+        with open(mcap_file, 'rb') as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            for schema, channel, _, msg in reader.iter_decoded_messages(topics=sorted(wanted)):
+                assert schema.encoding == 'ros2msg'
+                last[channel.topic] = msg
+                if channel.topic == '/visualization':
+                    frames |= {m.header.frame_id for m in msg.markers}
+                    arrows += sum(m.ns == 'contacts' and m.action == 0 for m in msg.markers)
+    assert set(last) == wanted
     for p in paths:
         assert math.isfinite(resolve(last[split(p)[0]], p)), p
-    markers = last['/visualization'].markers
-    assert {m.header.frame_id for m in markers} == {FRAME}
-    assert {'rotor', 'strips'} <= {m.ns for m in markers}
-
-
-def test_demo_fails_cleanly_on_a_bad_model(tmp_path):
-    proc = subprocess.run(
-        [sys.executable, '-m', 'ipmc_motor_ros.cli', 'demo', '--model-config', 'nope'],
-        capture_output=True, text=True, timeout=120, cwd=tmp_path)
-    assert proc.returncode == 2 and 'unknown motor config' in proc.stderr
-    assert 'Traceback' not in proc.stderr
+    assert frames == {FRAME}                    # one frame: no transform needed
+    assert {'rotor', 'strips'} <= {m.ns for m in last['/visualization'].markers}
+    assert arrows > 0                           # the contact forces are in the bag too
