@@ -344,7 +344,7 @@ class SimNode(RefusalCounting, Node):
         if self._live is not None:
             self._live.serve()
         if self._driver_link is not None:
-            self._driver_link.poll()
+            self._driver_link.poll(time.monotonic())
 
     def stop_live(self) -> None:
         """Stop the live view's server, if it runs (at shutdown and cleanup)."""
@@ -845,20 +845,25 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
     from .spec import AMPLITUDE, PERIOD
 
     def batch(values: dict[str, Any]) -> list[str]:
-        refusals = []
-        if 'paused' in values:
-            node.set_paused(values.pop('paused'))
-        for name in ('amplitude', 'period', 'enabled'):
-            if name in values:
-                why = driver.set(name, values.pop(name))
-                if why:
-                    refusals.append(why)
+        # all or none where it can be: a drive change with no driver up refuses the whole
+        # request, the node's parameters go together (set_parameters_atomically), and only
+        # then the pause and the drive (whose refusal comes later, from driver_node)
+        drive = {k: values.pop(k) for k in ('amplitude', 'period', 'enabled') if k in values}
+        paused = values.pop('paused', None)
+        refusals = [why for k in drive if (why := driver.ready(k))]
+        if refusals:
+            return refusals
         if values:
-            result = node.set_parameters_atomically(
-                [Parameter(k, value=v) for k, v in values.items()])
+            try:
+                params = [Parameter(k, value=v) for k, v in values.items()]
+            except (TypeError, ValueError) as exc:
+                return [f'not a parameter value: {exc}']
+            result = node.set_parameters_atomically(params)
             if not result.successful:
-                refusals.append(result.reason or 'refused')
-        return refusals
+                return [result.reason or 'refused']
+        if paused is not None:
+            node.set_paused(paused)
+        return [why for k, v in drive.items() if (why := driver.set(k, v))]
 
     table = [Control(spec, (lambda n=name: node._p[n]),
                      None if spec.read_only else (lambda v: ''))

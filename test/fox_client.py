@@ -120,6 +120,15 @@ class FoxClient:
         msg = next(m for m in self.parameter_values if m.get('id') == request_id)
         return {p['name']: p.get('value') for p in msg['parameters']}
 
+    def subscribe_parameters(self, names: list[str]) -> None:
+        """Ask for the server's pushed updates of ``names`` (as the Parameters panel does)."""
+        self.send({'op': 'subscribeParameterUpdates', 'parameterNames': names})
+
+    def pushed(self, name: str) -> list[Any]:
+        """Return the values of ``name`` the server pushed (parameterValues without an id)."""
+        return [p.get('value') for m in self.parameter_values if 'id' not in m
+                for p in m['parameters'] if p['name'] == name]
+
     def advertise(self, channel_id: int, topic: str, encoding: str = 'json') -> None:
         self.send({'op': 'advertise', 'channels': [
             {'id': channel_id, 'topic': topic, 'encoding': encoding, 'schemaName': ''}]})

@@ -52,11 +52,17 @@ from ipmc_motor_ros import sim_node, driver_node, recorder_node
 from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.live import channels, controls
 assert main(['motor', '--duration', '0.05']) == 0
+import rclpy
+rclpy.init()
+node = sim_node.SimNode()                  # built with its shipped parameters: live false
+node.destroy_node()
+rclpy.shutdown()
 print([n for n in sys.modules if n.split('.')[0] == 'foxglove'
        or n.startswith('ipmc_motor_ros.live.server') or n.startswith('ipmc_motor_ros.live.scene')])
 '''
 
 
+@pytest.mark.ros
 def test_a_live_view_that_is_off_imports_no_foxglove():
     out = subprocess.run([sys.executable, '-c', OFF], capture_output=True, text=True,
                          check=True, timeout=300).stdout

@@ -267,12 +267,15 @@ def run_live(args: argparse.Namespace) -> int:
             server.serve()
             state = sim.advance(dt, substeps, drive.voltages(sim.time_s))
             now = time.monotonic()
-            if now >= next_state:
-                next_state = next_due(next_state, state_period, now)
-                server.publish_state(state, names, wall0 + sim.time_s)
-            if now >= next_scene:
-                next_scene = next_due(next_scene, scene_period, now)
-                server.publish_scene(sim, wall0 + sim.time_s)
+            try:
+                if now >= next_state:
+                    next_state = next_due(next_state, state_period, now)
+                    server.publish_state(state, names, wall0 + sim.time_s)
+                if now >= next_scene:
+                    next_scene = next_due(next_scene, scene_period, now)
+                    server.publish_scene(sim, wall0 + sim.time_s)
+            except Exception as exc:  # never let the view stop the run (as sim_node)
+                log('error', f'live view not sent at t = {sim.time_s:.3f} s: {exc}')
             lag = now - (mono0 + sim.time_s)
             if lag < 0.0:
                 time.sleep(-lag)

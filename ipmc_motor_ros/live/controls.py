@@ -31,19 +31,25 @@ ENABLED = ParamSpec('enabled', 'bool', 'true: drive; false: 0 V (the open-loop p
 
 @dataclass(frozen=True)
 class Control:
-    """One value a client sees: its spec, how to read it, how to set it (None: read-only)."""
+    """One value a client sees: its spec, how to read it, how to set it (None: read-only).
+
+    ``check(value, values)`` (optional) says why a value the spec takes does not fit the
+    run, given the other values of the same request, or ''; ``set`` applies it.
+    """
 
     spec: ParamSpec
     get: Callable[[], Any]
     set: Callable[[Any], str] | None = None
+    check: Callable[[Any, dict[str, Any]], str] | None = None
 
 
 class Controls:
-    """A table of controls, by name: read all, set one with the spec's checks first.
+    """A table of controls, by name: read them, set several with every check first.
 
-    ``batch(values)``, when given, sets several checked values at once (all or none, as a
-    node's ``set_parameters_atomically``) and returns the refusals; without it
-    :meth:`set_many` sets them one by one.
+    A request is all or none: each value is checked (its spec, then its control's
+    ``check``) before any is applied. ``batch(values)``, when given, applies the checked
+    values instead of each control's ``set`` (sim_node: its ``set_parameters_atomically``)
+    and returns the refusals.
     """
 
     def __init__(self, controls: list[Control],
@@ -67,42 +73,43 @@ class Controls:
 
     def set(self, name: Any, value: Any) -> str:
         """Set ``name`` to ``value``; return '' when taken, else why it was refused."""
-        c = self._by_name.get(name) if isinstance(name, str) else None
-        if c is None:
-            return (f'unknown parameter {excerpt(name)} (this server has: '
-                    f'{", ".join(self.names)})')
-        if self._batch is not None:
-            return '; '.join(self.set_many({name: value}))
-        value, why = self._checked(c, value)
-        return why or c.set(value)
+        return '; '.join(self.set_many({name: value}))
 
-    def _checked(self, c: Control, value: Any) -> tuple[Any, str]:
-        if c.set is None or c.spec.read_only:
-            return value, f'{c.spec.name} is read-only'
-        spec = c.spec
-        if (spec.kind == 'double' and isinstance(value, int)
-                and not isinstance(value, bool)):
-            value = float(value)           # (JSON has one number type)
-        return value, spec.check(value)
+    def check(self, values: Mapping[Any, Any]) -> tuple[dict[str, Any], list[str]]:
+        """Return ``values`` as they would be applied, and why any of them is refused.
 
-    def set_many(self, values: Mapping[str, Any]) -> list[str]:
-        """Set ``values``; return the refusals' reasons ([] = all taken)."""
-        if self._batch is None:
-            return [why for name, value in values.items() if (why := self.set(name, value))]
+        (A JSON integer is made a double where the spec wants one.)
+        """
         checked, refusals = {}, []
         for name, value in values.items():
             c = self._by_name.get(name) if isinstance(name, str) else None
             if c is None:
-                refusals.append(self.set(name, value))       # (the unknown name's reason)
+                refusals.append(f'unknown parameter {excerpt(name)} (this server has: '
+                                f'{", ".join(self.names)})')
                 continue
-            value, why = self._checked(c, value)
+            if c.set is None or c.spec.read_only:
+                refusals.append(f'{name} is read-only')
+                continue
+            if (c.spec.kind == 'double' and isinstance(value, int)
+                    and not isinstance(value, bool)):
+                value = float(value)           # (JSON has one number type)
+            checked[name] = value
+        for name, value in list(checked.items()):
+            c = self._by_name[name]
+            why = c.spec.check(value) or (c.check(value, checked) if c.check else '')
             if why:
                 refusals.append(why)
-            else:
-                checked[name] = value
-        if refusals:                                        # all or none
+        return checked, refusals
+
+    def set_many(self, values: Mapping[Any, Any]) -> list[str]:
+        """Set ``values``, all or none; return the refusals' reasons ([] = all taken)."""
+        checked, refusals = self.check(values)
+        if refusals:
             return refusals
-        return self._batch(checked)
+        if self._batch is not None:
+            return self._batch(checked)
+        return [why for name, value in checked.items()
+                if (why := self._by_name[name].set(value))]
 
 
 def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None
@@ -117,14 +124,13 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
     cfg = sim.config
 
     def configure(**change: Any) -> str:
-        new = dataclasses.replace(drive.settings, **change)
-        why = amplitude_check(new.amplitude_v, new.max_voltage_v)
-        if why:
-            return why
-        warning = drive.configure(new)
+        warning = drive.configure(dataclasses.replace(drive.settings, **change))
         if warning and on_change is not None:
             on_change(warning)
         return ''
+
+    def amplitude_fits(value: float, values: dict[str, Any]) -> str:
+        return amplitude_check(value, drive.settings.max_voltage_v)
 
     def enable(on: bool) -> str:
         if on and not drive.enabled:
@@ -133,9 +139,6 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
         return ''
 
     def load(value: float) -> str:
-        why = load_torque_check(value, cfg)
-        if why:
-            return why
         sim.load_torque_nm = value
         return ''
 
@@ -145,10 +148,11 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
     s = drive.settings
     return Controls([
         Control(AMPLITUDE, lambda: drive.settings.amplitude_v,
-                lambda v: configure(amplitude_v=v)),
+                lambda v: configure(amplitude_v=v), check=amplitude_fits),
         Control(PERIOD, lambda: drive.settings.period_s, lambda v: configure(period_s=v)),
         Control(ENABLED, lambda: drive.enabled, enable),
-        Control(LOAD_TORQUE, lambda: sim.load_torque_nm, load),
+        Control(LOAD_TORQUE, lambda: sim.load_torque_nm, load,
+                check=lambda v, values: load_torque_check(v, cfg)),
         Control(info('model_config', 'string', 'the motor model'), lambda: cfg.name),
         Control(info('n_actuators', 'integer', 'actuators (strips)'), lambda: sim.n_actuators),
         Control(info('stage_angle', 'double', 'rotor angle of one stage', 'rad'),

@@ -70,11 +70,13 @@ def _guarded(method: Callable) -> Callable:
         try:
             return method(self, *args, **kwargs)
         except Exception as exc:  # (a bad message is answered, never a traceback)
-            self.owner._status(f'client message refused ({type(exc).__name__}: '
-                               f'{excerpt(str(exc))})', StatusLevel.Error)
-            if method.__name__ in ('on_get_parameters', 'on_set_parameters'):
-                return self.owner._parameters([])
-            return None
+            try:
+                self.owner._status(f'client message refused ({type(exc).__name__}: '
+                                   f'{excerpt(str(exc))})', StatusLevel.Error)
+            except Exception:  # noqa: S110 - nothing more to tell anyone
+                pass
+            return [] if method.__name__ in ('on_get_parameters', 'on_set_parameters') \
+                else None
     call.__name__ = method.__name__
     return call
 
@@ -218,17 +220,22 @@ class LiveServer:
             n += 1
             try:
                 req.refusals = self.controls.set_many(req.values)
+                for why in req.refusals:
+                    self.report(f'parameter refused: {why}')
+                if not req.refusals:
+                    self._log('info', 'live client set ' + ', '.join(
+                        f'{k} = {excerpt(v)}' for k, v in req.values.items()))  # (known)
             except Exception as exc:  # a client's change never ends the run
                 req.refusals = [f'not applied ({type(exc).__name__}: {excerpt(str(exc))})']
-            for why in req.refusals:
-                self.report(f'parameter refused: {why}')
-            if not req.refusals:
-                self._log('info', 'live client set ' + ', '.join(
-                    f'{k} = {excerpt(v)}' for k, v in req.values.items()))   # (known names)
-            if req.done is not None:
-                req.done.set()
+                self._log('error', f'a client\'s change failed: {req.refusals[0]}')
+            finally:
+                if req.done is not None:
+                    req.done.set()
         if n:
-            self.publish_values()
+            try:
+                self.publish_values()
+            except Exception as exc:  # (a getter that fails: said, the run goes on)
+                self._log('error', f'parameter values not sent: {excerpt(str(exc))}')
         return n
 
     def publish_values(self) -> None:
@@ -276,4 +283,7 @@ class LiveServer:
     def _status(self, text: str, level: Any) -> None:
         self._log('warn' if level != StatusLevel.Info else 'info', text)
         if not self._stopped:
-            self._server.publish_status(text, level, str(time.monotonic_ns()))
+            try:
+                self._server.publish_status(text, level, str(time.monotonic_ns()))
+            except Exception:  # noqa: S110 - (stopping meanwhile: no client to tell)
+                pass

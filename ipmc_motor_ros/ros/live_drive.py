@@ -14,6 +14,8 @@ from typing import Any, Callable
 #: The drive values sim_node's live view forwards (driver_node parameters) and the switch.
 FORWARDED = ('amplitude', 'period')
 ENABLED = 'enabled'
+#: How often the driver's values are read again (s): a change made elsewhere shows.
+REREAD_S = 1.0
 
 
 class DriverLink:
@@ -36,47 +38,70 @@ class DriverLink:
         self._enable = node.create_client(SetBool, f'{driver}/enable')
         self._known: dict[str, Any] = {name: None for name in (*FORWARDED, ENABLED)}
         self._asking = False
+        self._asked_at = -1e9
 
     def values(self) -> dict[str, Any]:
         """Return the driver's last known drive values (None: not known yet)."""
         return dict(self._known)
 
-    def poll(self) -> None:
-        """Ask the driver for its values while they are not known (from a timer)."""
-        if (self._asking or all(self._known[n] is not None for n in FORWARDED)
-                or not self._params.services_are_ready()):
-            return
-        self._asking = True
-        self._params.get_parameters(list(FORWARDED)).add_done_callback(self._on_values)
+    def ready(self, name: str) -> str:
+        """Return '' when a change of ``name`` can be sent now, else why not."""
+        if name == ENABLED:
+            return ('' if self._enable.service_is_ready()
+                    else f'{ENABLED}: no {self.driver} (its ~/enable service is not up)')
+        return ('' if self._params.services_are_ready()
+                else f'{name}: no {self.driver} (its parameter services are not up)')
 
-    def _on_values(self, future: Any) -> None:
+    def poll(self, now_s: float) -> None:
+        """Read the driver's values again, once a second (from a timer; ``now_s`` steady).
+
+        ``amplitude`` and ``period``, and ``enabled`` from its ``start_enabled`` until a
+        change through this view says otherwise (the driver publishes no enable state).
+        """
+        if self._asking or now_s - self._asked_at < REREAD_S or self.ready('amplitude'):
+            return
+        self._asking, self._asked_at = True, now_s
+        names = list(FORWARDED) + ([] if self._known[ENABLED] is not None
+                                   else ['start_enabled'])
+        self._params.get_parameters(names).add_done_callback(
+            lambda f, n=names: self._on_values(f, n))
+
+    def _on_values(self, future: Any, names: list[str]) -> None:
         from rclpy.parameter import parameter_value_to_python
         self._asking = False
-        result = future.result()
+        try:
+            result = future.result()
+        except Exception:  # (no answer: asked again at the next poll)
+            return
         if result is None:
             return
-        for name, value in zip(FORWARDED, result.values, strict=False):
-            self._known[name] = parameter_value_to_python(value)
-        self._changed()
+        before = dict(self._known)
+        for name, value in zip(names, result.values, strict=False):
+            self._known[ENABLED if name == 'start_enabled' else name] = \
+                parameter_value_to_python(value)
+        if self._known != before:
+            self._changed()
 
     def set(self, name: str, value: Any) -> str:
         """Send one drive change; return '' when sent, else why it cannot be."""
+        why = self.ready(name)
+        if why:
+            return why
         if name == ENABLED:
             from std_srvs.srv import SetBool
-            if not self._enable.service_is_ready():
-                return f'{ENABLED}: no {self.driver} (its ~/enable service is not up)'
             self._enable.call_async(SetBool.Request(data=bool(value))).add_done_callback(
                 lambda f, v=bool(value): self._on_enabled(f, v))
             return ''
-        if not self._params.services_are_ready():
-            return f'{name}: no {self.driver} (its parameter services are not up)'
         from rclpy.parameter import Parameter
         self._params.set_parameters([Parameter(name, value=value)]).add_done_callback(
             lambda f, n=name, v=value: self._on_set(f, n, v))
         return ''
 
     def _on_set(self, future: Any, name: str, value: Any) -> None:
-        response = future.result()
+        try:
+            response = future.result()
+        except Exception:  # (reported as no answer)
+            response = None
         result = None if response is None else response.results[0]
         if result is None or not result.successful:
             why = 'no answer' if result is None else (result.reason or 'refused')
@@ -86,7 +111,10 @@ class DriverLink:
         self._changed()
 
     def _on_enabled(self, future: Any, value: bool) -> None:
-        response = future.result()
+        try:
+            response = future.result()
+        except Exception:  # (reported as no answer)
+            response = None
         if response is None or not response.success:
             why = 'no answer' if response is None else response.message
             self._report(f'{self.driver} ~/enable {value}: {why}')

@@ -67,3 +67,11 @@ def check_the_layout_finds_its_topics(bag_dir):
     assert frames == {FRAME}                    # one frame: no transform needed
     assert {'rotor', 'strips'} <= {m.ns for m in last['/visualization'].markers}
     assert arrows > 0                           # the contact forces are in the bag too
+
+
+def test_demo_fails_cleanly_on_a_bad_model(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, '-m', 'ipmc_motor_ros.cli', 'demo', '--model-config', 'nope'],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2 and 'unknown motor config' in proc.stderr
+    assert 'Traceback' not in proc.stderr

@@ -153,14 +153,23 @@ def test_parameters_are_advertised_and_the_drive_follows_a_change(run, client):
     assert client.set_parameters({'load_torque': 0}, 'zero') == {'load_torque': 0.0}
 
 
-def test_a_change_on_the_client_publish_topic_is_taken(run, client):
+def test_a_change_on_the_client_publish_topic_is_taken_and_pushed(run, client):
+    client.subscribe_parameters(['period'])
     client.advertise(7, SET_TOPIC)
     client.publish(7, json.dumps({'period': 6.0}).encode())
-    deadline = time.monotonic() + 10
-    while run.drive.settings.period_s != 6.0:
-        assert time.monotonic() < deadline
-        client.pump(lambda: True)
-        time.sleep(0.05)
+    client.pump(lambda: 6.0 in client.pushed('period'))     # told to the subscribers
+    assert run.drive.settings.period_s == 6.0
+
+
+def test_a_request_is_all_or_none(run, client):
+    before = (run.drive.settings.amplitude_v, run.sim.load_torque_nm, run.drive.enabled)
+    client.set_parameters({'amplitude': 1.5, 'load_torque': 1.0, 'enabled': False}, 'mix')
+    refusal(client, 'load_torque', 'blocking torque')
+    assert (run.drive.settings.amplitude_v, run.sim.load_torque_nm, run.drive.enabled) == \
+        before
+    client.set_parameters({'amplitude': 1.5, 'period': -1.0}, 'mix2')
+    refusal(client, 'period', 'out of range')
+    assert run.drive.settings.amplitude_v == before[0]
 
 
 def refusal(client, *words):
@@ -204,6 +213,7 @@ def test_bad_client_messages_are_refused_and_the_stream_goes_on(run, client):
     client.publish(3, b'[' * 100_000)                 # nesting past the JSON parser's depth
     refusal(client, 'malformed JSON', 'recursion')
     assert run.drive.settings.amplitude_v == before
+    assert run.sim.load_torque_nm == 0.0 and run.drive.enabled is True
     n = client.count('/joint_states')
     client.pump(lambda: client.count('/joint_states') > n + 20)   # still streaming
     assert any(level == 'warn' and 'out of range' in text for level, text in run.log)
@@ -234,9 +244,14 @@ def test_state_messages_are_the_state_and_never_carry_a_nan():
     st = sim.state
     msgs = state_messages(st, ['a', 'b', 'c', 'd'], 12.25)
     assert msgs['/joint_states']['header']['stamp'] == {'sec': 12, 'nanosec': 250_000_000}
-    assert msgs['/joint_states']['position'] == [st.rotor_angle_rad]
-    assert msgs['/actuator_states']['effort'] == list(st.contact_force_n)
+    js, act = msgs['/joint_states'], msgs['/actuator_states']
+    assert (js['position'], js['velocity'], js['effort']) == \
+        ([st.rotor_angle_rad], [st.rotor_speed_radps], [st.rotor_torque_nm])
+    assert (act['position'], act['velocity'], act['effort']) == (
+        list(st.tip_deflection_m), list(st.tip_velocity_mps), list(st.contact_force_n))
+    assert msgs['/actuator_currents']['data'] == list(st.current_a)
     assert msgs['/actuator_curvatures']['data'] == list(st.curvature_1pm)
+    assert msgs['/actuator_voltages']['data'] == list(st.input_voltage_v)
     fields = st.as_dict()
     fields['current_a'] = np.array([np.nan, 0.0, 0.0, 0.0])
     bad = type(st)(**fields)

@@ -75,6 +75,10 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
     # the drive is driver_node's: without one, a drive change is refused, saying so
     c.set_parameters({'amplitude': 1.5}, 'nodrv')
     c.pump(lambda: any('no driver_node' in s['message'] for s in c.statuses))
+    # all or none: a pause asked with a refused load is not taken either
+    c.set_parameters({'paused': True, 'load_torque': 1.0}, 'mixed')
+    c.pump(lambda: sum('load_torque out of range' in s['message'] for s in c.statuses) >= 2)
+    assert c.get_parameters(['paused'], 'p?') == {'paused': False}
     # paused: no state published; resumed: it comes again
     c.set_parameters({'paused': True}, 'pause')
     wait_for_line(log_path, r'live client set paused = True', proc, 10)
@@ -128,6 +132,8 @@ def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros
         deadline = time.monotonic() + 20                 # the driver's answer, then shown
         while amplitude() != 1.5:
             assert time.monotonic() < deadline, c.statuses[-3:]
+        c.pump(lambda: any(abs(x) > 1.05 for m in c.received.get('/actuator_voltages', [])
+                           for x in m['data']), timeout_s=30)  # the waveform's new peak
         c.set_parameters({'amplitude': 1e3}, 'big')     # the spec's range, before sending
         c.pump(lambda: any('amplitude' in s['message'] and 'out of range' in s['message']
                            for s in c.statuses))
