@@ -28,7 +28,6 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from . import signals
-from .live.channels import next_due
 from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
@@ -295,7 +294,6 @@ class SimNode(RefusalCounting, Node):
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
         self._live = None
-        self._next_live = self._next_scene = -math.inf
         if self._p['live']:
             self._start_live()
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -330,12 +328,10 @@ class SimNode(RefusalCounting, Node):
             self._live = LiveServer(
                 live_controls(self, self._driver_link), host=self._p['live_host'],
                 port=self._p['live_port'], name=self.get_fully_qualified_name(),
-                frame_id=self._markers.frame_id, log=log,
-                namespace=self.get_namespace())
+                frame_id=self._markers.frame_id, log=log, namespace=self.get_namespace(),
+                state_rate_hz=self._p['live_rate'], scene_rate_hz=self._p['live_scene_rate'])
         except LiveError as exc:
             raise StartupError(f'parameters refused: live: {exc}') from None
-        self._live_period = 1.0 / self._p['live_rate']
-        self._scene_period = 1.0 / self._p['live_scene_rate']
         self.create_timer(0.05, self._serve_live, clock=self._steady)
         self.get_logger().info(f'live view on ws://{self._p["live_host"]}:{self._live.port} '
                                '(Foxglove: Open connection, Foxglove WebSocket)')
@@ -648,13 +644,8 @@ class SimNode(RefusalCounting, Node):
 
     def _publish_live(self, now: float, st: Any, stamp: Any) -> None:
         try:
-            t = conv.time_to_s(stamp)
-            if now >= self._next_live:         # (on the rate's grid: no tick lost to it)
-                self._next_live = next_due(self._next_live, self._live_period, now)
-                self._live.publish_state(st, self._names, t, self._joint)
-            if now >= self._next_scene:
-                self._next_scene = next_due(self._next_scene, self._scene_period, now)
-                self._live.publish_scene(self._sim, t)
+            self._live.publish(now, st, self._sim, self._names, conv.time_to_s(stamp),
+                               self._joint)
         except Exception as exc:  # never let a viewer aid stop the physics
             self.get_logger().error(f'live view not sent: {exc}', throttle_duration_sec=5.0)
 
@@ -842,13 +833,14 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
     from rclpy.parameter import Parameter
 
     from .live.controls import ENABLED, Control, Controls
+    from .ros.live_drive import DRIVE_NAMES
     from .spec import AMPLITUDE, PERIOD
 
     def batch(values: dict[str, Any]) -> list[str]:
         # all or none where it can be: a drive change with no driver up refuses the whole
         # request, the node's parameters go together (set_parameters_atomically), and only
         # then the pause and the drive (whose refusal comes later, from driver_node)
-        drive = {k: values.pop(k) for k in ('amplitude', 'period', 'enabled') if k in values}
+        drive = {k: values.pop(k) for k in DRIVE_NAMES if k in values}
         paused = values.pop('paused', None)
         refusals = [why for k in drive if (why := driver.ready(k))]
         if refusals:

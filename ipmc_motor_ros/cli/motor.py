@@ -218,7 +218,6 @@ def run_live(args: argparse.Namespace) -> int:
         if given:
             raise CliError(f'{flag} is not taken with --live (a live run is changed while '
                            'it runs: record it with sim_node and recorder_node instead)')
-    from ..live.channels import next_due
     from ..live.controls import model_controls, open_loop_drive
     from ..live.server import LiveError, LiveServer
     from ..spec import amplitude_check, load_torque_check
@@ -244,7 +243,6 @@ def run_live(args: argparse.Namespace) -> int:
     substeps = max(1, int(round(1.0 / (LIVE_TICK_HZ * dt))))
     names = default_actuator_names(cfg.n_actuators)
     shipped = _shipped_sim_params()
-    state_period, scene_period = 1.0 / shipped['live_rate'], 1.0 / shipped['live_scene_rate']
 
     def log(level: str, text: str) -> None:
         print(f'[{level}] {text}', file=sys.stderr if level != 'info' else sys.stdout,
@@ -253,14 +251,14 @@ def run_live(args: argparse.Namespace) -> int:
     try:
         server = LiveServer(model_controls(sim, drive, on_change=lambda t: log('warn', t)),
                             host=args.host, port=args.port, name=f'ipmc_motor {cfg.name}',
-                            log=log)
+                            log=log, state_rate_hz=shipped['live_rate'],
+                            scene_rate_hz=shipped['live_scene_rate'])
     except LiveError as exc:
         raise CliError(str(exc)) from None
     print(f'live view of {cfg.name}: ws://{args.host}:{server.port} (Foxglove: Open '
           f'connection, Foxglove WebSocket; layout config/foxglove_layout.json; Ctrl-C '
           f'ends)', flush=True)
     wall0, mono0 = time.time(), time.monotonic()
-    next_state = next_scene = mono0
     behind_said = False
     try:
         while args.duration is None or sim.time_s < args.duration - 0.5 * dt:
@@ -268,12 +266,7 @@ def run_live(args: argparse.Namespace) -> int:
             state = sim.advance(dt, substeps, drive.voltages(sim.time_s))
             now = time.monotonic()
             try:
-                if now >= next_state:
-                    next_state = next_due(next_state, state_period, now)
-                    server.publish_state(state, names, wall0 + sim.time_s)
-                if now >= next_scene:
-                    next_scene = next_due(next_scene, scene_period, now)
-                    server.publish_scene(sim, wall0 + sim.time_s)
+                server.publish(now, state, sim, names, wall0 + sim.time_s)
             except Exception as exc:  # never let the view stop the run (as sim_node)
                 log('error', f'live view not sent at t = {sim.time_s:.3f} s: {exc}')
             lag = now - (mono0 + sim.time_s)

@@ -79,11 +79,3 @@ def state_messages(state: Any, actuator_names: Sequence[str], stamp_s: float,
         out[f'/{topic}'] = {'layout': layout, 'data': _values(getattr(state, attr))}
     return out
 
-
-def next_due(due: float, period: float, now: float) -> float:
-    """Return when a rate-limited send is due next: one period on, never in the past.
-
-    (On the rate's grid: a send late by part of a tick does not delay the next.)
-    """
-    due += period
-    return due if due > now else now + period

@@ -27,6 +27,7 @@ from foxglove.messages import (
 )
 
 from ..model.render import (
+    ARROW_HEAD_FRACTION,
     ARROW_M_PER_N,
     ARROW_SHAFT_M,
     CONTACT_COLOR,
@@ -85,8 +86,9 @@ class SceneBuilder:
             length = ARROW_M_PER_N * float(np.hypot(row[3], row[4]))
             arrows.append(ArrowPrimitive(
                 pose=_yaw_pose(row[0], row[1], row[2], math.atan2(row[4], row[3])),
-                shaft_length=0.7 * length, shaft_diameter=ARROW_SHAFT_M,
-                head_length=0.3 * length, head_diameter=2 * ARROW_SHAFT_M,
+                shaft_length=(1.0 - ARROW_HEAD_FRACTION) * length,
+                shaft_diameter=ARROW_SHAFT_M, head_length=ARROW_HEAD_FRACTION * length,
+                head_diameter=2 * ARROW_SHAFT_M,
                 color=_color(CONTACT_COLOR)))
         contacts = SceneEntity(timestamp=stamp, frame_id=self.frame_id, id='contacts',
                                arrows=arrows)

@@ -40,6 +40,12 @@ STOP_TIMEOUT_S = 5.0
 Log = Callable[[str, str], None]
 
 
+def _next_due(due: float, period: float, now: float) -> float:
+    """Return when a rate-limited send is due next: one period on, never in the past."""
+    due += period
+    return due if due > now else now + period
+
+
 def _wait_closed(host: str, port: int, timeout_s: float) -> None:
     """Wait until nothing accepts on ``host``:``port`` (at most ``timeout_s``)."""
     import socket
@@ -141,14 +147,17 @@ class LiveServer:
     """A Foxglove WebSocket server of one motor: state, scene, parameters.
 
     ``controls``: what a client may read and change; ``log(level, text)`` hears the
-    server's events (a client's refused change among them). ``namespace`` goes before the
+    server's events (a client's refused change among them). :meth:`publish` sends at most
+    ``state_rate_hz`` state messages and ``scene_rate_hz`` scenes per second. ``namespace``
+    goes before the
     channels' names (sim_node's, so that they are its topics' names). LiveError when it
     cannot listen on ``host``:``port`` (0: any free port; :attr:`port` says which).
     """
 
     def __init__(self, controls: Controls, *, host: str = '127.0.0.1', port: int = 8765,
                  name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None,
-                 namespace: str = ''):
+                 namespace: str = '', state_rate_hz: float = 30.0,
+                 scene_rate_hz: float = 10.0):
         self.controls = controls
         self._host = host
         self._log = log or (lambda level, text: None)
@@ -170,6 +179,8 @@ class LiveServer:
             for topic, (schema_name, schema) in CHANNELS.items()}
         self._scene = SceneUpdateChannel(ns + SCENE_TOPIC, context=self._ctx)
         self._builder = SceneBuilder(frame_id)
+        self._periods = (1.0 / state_rate_hz, 1.0 / scene_rate_hz)
+        self._due = [-float('inf'), -float('inf')]     # next state, next scene (steady s)
         self._stopped = False
         self.published = 0                # state messages sent to at least one client
         self.scenes = 0
@@ -184,6 +195,19 @@ class LiveServer:
         return str(self._server.app_url())
 
     # ------------------------------------------------------------------ owner's thread
+    def publish(self, now_s: float, state: Any, sim: Any, actuator_names: Sequence[str],
+                stamp_s: float, joint_name: str = ROTOR_JOINT) -> None:
+        """Send the state and the scene of ``sim`` when each is due at ``now_s`` (steady).
+
+        On the rates' grid: a send late by part of a tick does not delay the next.
+        """
+        if now_s >= self._due[0]:
+            self._due[0] = _next_due(self._due[0], self._periods[0], now_s)
+            self.publish_state(state, actuator_names, stamp_s, joint_name)
+        if now_s >= self._due[1]:
+            self._due[1] = _next_due(self._due[1], self._periods[1], now_s)
+            self.publish_scene(sim, stamp_s)
+
     def publish_state(self, state: Any, actuator_names: Sequence[str], stamp_s: float,
                       joint_name: str = ROTOR_JOINT) -> None:
         """Send ``state`` (a MotorState) on the plottable channels (nothing if none listens).

@@ -29,6 +29,8 @@ CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
 STRIP_LINE_WIDTH_M = 5e-4
 #: Drawn shaft diameter of a contact force arrow (m); the head is twice as wide.
 ARROW_SHAFT_M = 2e-4
+#: Part of a drawn contact force arrow's length that is its head.
+ARROW_HEAD_FRACTION = 0.3
 #: Drawn length of a contact force arrow per newton (0.6 mN, a full push: a 3 mm arrow).
 ARROW_M_PER_N = 5.0
 

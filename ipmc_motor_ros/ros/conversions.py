@@ -24,6 +24,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model.errors import excerpt
 from ..model.render import (
+    ARROW_HEAD_FRACTION,
     ARROW_M_PER_N,
     ARROW_SHAFT_M,
     CONTACT_COLOR,
@@ -397,7 +398,8 @@ def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
             header=header(stamp, frame_id), ns='contacts', id=i, type=Marker.ARROW,
             action=Marker.ADD, pose=Pose(orientation=Quaternion(w=1.0)),
             scale=Vector3(x=ARROW_SHAFT_M, y=2 * ARROW_SHAFT_M,
-                          z=0.3 * ARROW_M_PER_N * float(np.hypot(row[3], row[4]))),
+                          z=ARROW_HEAD_FRACTION * ARROW_M_PER_N
+                          * float(np.hypot(row[3], row[4]))),
             color=ColorRGBA(r=r, g=g, b=b, a=a),
             points=[start, Point(x=float(tip[0]), y=float(tip[1]), z=float(tip[2]))]))
     n = 0 if arrows is None else len(arrows)

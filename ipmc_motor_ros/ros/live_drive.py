@@ -14,6 +14,7 @@ from typing import Any, Callable
 #: The drive values sim_node's live view forwards (driver_node parameters) and the switch.
 FORWARDED = ('amplitude', 'period')
 ENABLED = 'enabled'
+DRIVE_NAMES = (*FORWARDED, ENABLED)
 #: How often the driver's values are read again (s): a change made elsewhere shows.
 REREAD_S = 1.0
 
@@ -36,7 +37,7 @@ class DriverLink:
         self._changed = changed
         self._params = AsyncParameterClient(node, driver)
         self._enable = node.create_client(SetBool, f'{driver}/enable')
-        self._known: dict[str, Any] = {name: None for name in (*FORWARDED, ENABLED)}
+        self._known: dict[str, Any] = {name: None for name in DRIVE_NAMES}
         self._asking = False
         self._asked_at = -1e9
 
