@@ -33,14 +33,14 @@ ENABLED = ParamSpec('enabled', 'bool', 'true: drive; false: 0 V (the open-loop p
 class Control:
     """One value a client sees: its spec, how to read it, how to set it (None: read-only).
 
-    ``check(value, values)`` (optional) says why a value the spec takes does not fit the
-    run, given the other values of the same request, or ''; ``set`` applies it.
+    ``check(value)`` (optional) says why a value the spec takes does not fit the run, or
+    ''; ``set`` applies it.
     """
 
     spec: ParamSpec
     get: Callable[[], Any]
     set: Callable[[Any], str] | None = None
-    check: Callable[[Any, dict[str, Any]], str] | None = None
+    check: Callable[[Any], str] | None = None
 
 
 class Controls:
@@ -94,9 +94,9 @@ class Controls:
                     and not isinstance(value, bool)):
                 value = float(value)           # (JSON has one number type)
             checked[name] = value
-        for name, value in list(checked.items()):
+        for name, value in checked.items():
             c = self._by_name[name]
-            why = c.spec.check(value) or (c.check(value, checked) if c.check else '')
+            why = c.spec.check(value) or (c.check(value) if c.check else '')
             if why:
                 refusals.append(why)
         return checked, refusals
@@ -129,9 +129,6 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
             on_change(warning)
         return ''
 
-    def amplitude_fits(value: float, values: dict[str, Any]) -> str:
-        return amplitude_check(value, drive.settings.max_voltage_v)
-
     def enable(on: bool) -> str:
         if on and not drive.enabled:
             drive.clear_stall()
@@ -148,11 +145,12 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
     s = drive.settings
     return Controls([
         Control(AMPLITUDE, lambda: drive.settings.amplitude_v,
-                lambda v: configure(amplitude_v=v), check=amplitude_fits),
+                lambda v: configure(amplitude_v=v),
+                check=lambda v: amplitude_check(v, drive.settings.max_voltage_v)),
         Control(PERIOD, lambda: drive.settings.period_s, lambda v: configure(period_s=v)),
         Control(ENABLED, lambda: drive.enabled, enable),
         Control(LOAD_TORQUE, lambda: sim.load_torque_nm, load,
-                check=lambda v, values: load_torque_check(v, cfg)),
+                check=lambda v: load_torque_check(v, cfg)),
         Control(info('model_config', 'string', 'the motor model'), lambda: cfg.name),
         Control(info('n_actuators', 'integer', 'actuators (strips)'), lambda: sim.n_actuators),
         Control(info('stage_angle', 'double', 'rotor angle of one stage', 'rad'),
