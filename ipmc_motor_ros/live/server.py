@@ -148,10 +148,10 @@ class LiveServer:
 
     ``controls``: what a client may read and change; ``log(level, text)`` hears the
     server's events (a client's refused change among them). :meth:`publish` sends at most
-    ``state_rate_hz`` state messages and ``scene_rate_hz`` scenes per second. ``namespace``
-    goes before the
-    channels' names (sim_node's, so that they are its topics' names). LiveError when it
-    cannot listen on ``host``:``port`` (0: any free port; :attr:`port` says which).
+    ``state_rate_hz`` state messages and ``scene_rate_hz`` scenes per second (a scene with
+    a state message). ``namespace`` goes before the channels' names (sim_node's, so that
+    they are its topics' names). LiveError when it cannot listen on ``host``:``port`` (0:
+    any free port; :attr:`port` says which).
     """
 
     def __init__(self, controls: Controls, *, host: str = '127.0.0.1', port: int = 8765,
@@ -199,11 +199,15 @@ class LiveServer:
                 stamp_s: float, joint_name: str = ROTOR_JOINT) -> None:
         """Send the state and the scene of ``sim`` when each is due at ``now_s`` (steady).
 
-        On the rates' grid: a send late by part of a tick does not delay the next.
+        On the rates' grid: a send late by part of a tick does not delay the next. A scene
+        goes with a state send, never alone (so at most the state rate): each burst of
+        messages wakes the server's threads once, and the wake-ups, not the bytes, are
+        most of the view's cost.
         """
-        if now_s >= self._due[0]:
-            self._due[0] = _next_due(self._due[0], self._periods[0], now_s)
-            self.publish_state(state, actuator_names, stamp_s, joint_name)
+        if now_s < self._due[0]:
+            return
+        self._due[0] = _next_due(self._due[0], self._periods[0], now_s)
+        self.publish_state(state, actuator_names, stamp_s, joint_name)
         if now_s >= self._due[1]:
             self._due[1] = _next_due(self._due[1], self._periods[1], now_s)
             self.publish_scene(sim, stamp_s)

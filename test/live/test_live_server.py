@@ -332,3 +332,39 @@ def test_the_scene_is_the_model_geometry():
     q = ents['rotor']['triangles'][0]['pose']['orientation']
     assert 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0)) == pytest.approx(
         math.remainder(sim.state.rotor_angle_rad, 2 * math.pi), abs=1e-12)
+
+
+@pytest.mark.parametrize(('state_hz', 'scene_hz', 'n_state', 'n_scene'),
+                         [(30.0, 10.0, 60, 20), (10.0, 30.0, 20, 20)])
+def test_the_rates_are_kept_and_a_scene_goes_with_a_state_message(state_hz, scene_hz,
+                                                                  n_state, n_scene):
+    """2 s of 100 Hz ticks on a steady clock: the rates' counts, every scene in a burst."""
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    drive = open_loop_drive(sim.config, amplitude_v=2.0, period_s=4.0)
+    server = LiveServer(model_controls(sim, drive), port=0, state_rate_hz=state_hz,
+                        scene_rate_hz=scene_hz)
+    names = [f'ipmc_{k + 1}' for k in range(sim.n_actuators)]
+    c = FoxClient(f'ws://127.0.0.1:{server.port}')
+    try:
+        c.pump(lambda: all(t in c.channels for t in TOPICS))
+        c.subscribe(*TOPICS)
+
+        def subscribed():      # (the subscription reaches the server: it sends)
+            server.publish_state(sim.state, names, 1.0)
+            server.publish_scene(sim, 1.0)
+            return c.count('/joint_states') and c.count(SCENE_TOPIC)
+        c.pump(subscribed)
+        sent = server.published, server.scenes
+        for k in range(200):
+            now = 1000.0 + 0.01 * k
+            server.publish(now, sim.state, sim, names, stamp_s=now)
+        n = server.published - sent[0], server.scenes - sent[1]
+        assert abs(n[0] - n_state) <= 1 and abs(n[1] - n_scene) <= 1
+
+        def times(topic):      # (the log times of this burst's messages: from 1000 s)
+            return [t for t in c.log_times.get(topic, []) if t >= 1000e9]
+        c.pump(lambda: (len(times('/joint_states')), len(times(SCENE_TOPIC))) == n)
+        assert set(times(SCENE_TOPIC)) <= set(times('/joint_states'))
+    finally:
+        c.close()
+        server.stop()
