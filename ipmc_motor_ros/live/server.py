@@ -93,6 +93,7 @@ class _Listener(ServerListener):
     def __init__(self, owner: 'LiveServer'):
         self.owner = owner
         self.accepted: set[tuple[int, int]] = set()      # (client, channel) on SET_TOPIC
+        self.advertised: dict[tuple[int, int], str] = {}  # (client, channel) -> topic
 
     @_guarded
     def on_get_parameters(self, client: Any, param_names: list[str],
@@ -112,23 +113,28 @@ class _Listener(ServerListener):
 
     @_guarded
     def on_client_advertise(self, client: Any, channel: Any) -> None:
+        # Any advertisement is taken (the app's 3D panel announces /clicked_point and
+        # others to every server that takes client messages); data is refused on all but
+        # a JSON SET_TOPIC channel, when it comes.
+        key = (client.id, channel.id)
+        self.advertised[key] = f'{excerpt(channel.topic)} in {excerpt(channel.encoding)}'
         if channel.topic == SET_TOPIC and channel.encoding == 'json':
-            self.accepted.add((client.id, channel.id))
-            return
-        self.owner._status(f'client channel {excerpt(channel.topic)} '
-                           f'({excerpt(channel.encoding)}) refused: this server takes '
-                           f'JSON objects of parameter values on {SET_TOPIC}',
-                           StatusLevel.Error)
+            self.accepted.add(key)
 
     @_guarded
     def on_client_unadvertise(self, client: Any, client_channel_id: int) -> None:
         self.accepted.discard((client.id, client_channel_id))
+        self.advertised.pop((client.id, client_channel_id), None)
 
     @_guarded
     def on_message_data(self, client: Any, client_channel_id: int, data: bytes) -> None:
-        if (client.id, client_channel_id) not in self.accepted:
-            self.owner._status(f'message on client channel {client_channel_id} refused: '
-                               f'not an advertised {SET_TOPIC} channel', StatusLevel.Error)
+        key = (client.id, client_channel_id)
+        if key not in self.accepted:
+            what = self.advertised.get(key)
+            self.owner._status(
+                f'message on client channel {client_channel_id} refused: ' + (
+                    f'{what}: this server takes JSON objects of parameter values on '
+                    f'{SET_TOPIC}' if what else 'never advertised'), StatusLevel.Error)
             return
         try:
             values = json.loads(bytes(data).decode('utf-8'))

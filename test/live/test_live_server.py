@@ -200,12 +200,16 @@ def test_bad_client_messages_are_refused_and_the_stream_goes_on(run, client):
     refusal(client, 'malformed JSON')
     client.publish(3, b'[1, 2]')
     refusal(client, 'expected a JSON object')
-    client.advertise(4, '/elsewhere')
-    refusal(client, '/elsewhere', 'refused')
-    client.publish(4, b'{"amplitude": 1.0}')
-    refusal(client, 'client channel 4 refused')
+    client.advertise(4, '/elsewhere')         # taken (the app's 3D panel does this)...
+    client.advertise(5, SET_TOPIC, encoding='cbor')
     client.publish(99, b'{"amplitude": 1.0}')
-    refusal(client, '99')
+    refusal(client, 'channel ID: 99')          # (the SDK's own answer)
+    assert not [s for s in client.statuses if '/elsewhere' in s['message']
+                or 'cbor' in s['message']]    # (in order: no word on the advertisements)
+    client.publish(4, b'{"amplitude": 1.0}')  # ...and its data refused
+    refusal(client, 'client channel 4 refused', "'/elsewhere' in 'json'", SET_TOPIC)
+    client.publish(5, b'{"amplitude": 1.0}')
+    refusal(client, 'client channel 5 refused', "in 'cbor'")
     client.send({'op': 'subscribe', 'subscriptions': [{'id': 50, 'channelId': 999}]})
     refusal(client, '999')
     client.ws.send('{not json')
