@@ -22,6 +22,10 @@ from .channels import SCENE_TOPIC
 
 #: The markers' frame in a bag (sim_node's frame_id default) and the live scene's.
 FRAME = 'motor'
+#: The 3D camera: 12 cm from the motor (whose strips reach about 4 cm out: a test checks
+#: the scene fills the view), tilted 20 deg, with near and far planes at the motor's
+#: scale (the app's default near plane, 0.5 m, would clip the whole scene away).
+CAMERA = dict(distance=0.12, phi=20.0, fovy=45.0, near=0.001, far=10.0)
 #: The four actuators' series colours (one per actuator in every plot).
 COLORS = ('#1f77b4', '#ff7f0e', '#2ca02c', '#d62728')
 N_ACTUATORS = 4
@@ -35,8 +39,7 @@ def _series(path: str, label: str) -> list[fl.PlotSeries]:
 
 def _plot(title: str, series: list[fl.PlotSeries], unit: str) -> fl.PlotPanel:
     return fl.PlotPanel(title=title, config=fl.PlotConfig(
-        paths=series, show_legend=True, legend_display='floating', y_axis_label=unit,
-        following_view_width=30.0))
+        paths=series, show_legend=True, legend_display='top', y_axis_label=unit))
 
 
 def message_paths(layout: fl.Layout) -> list[str]:
@@ -69,8 +72,10 @@ def build_layout() -> fl.Layout:
     """Return the motor's layout: the 3D view and parameters left, the plots right."""
     three_d = fl.ThreeDeePanel(title='motor', config=fl.ThreeDeeConfig(
         follow_tf=FRAME, fixed_frame=FRAME,
-        camera_state=fl.ThreeDeeCameraState(distance=0.03, perspective=True, phi=30.0,
-                                            target=(0.0, 0.0, 0.0)),
+        camera_state=fl.ThreeDeeCameraState(perspective=True, target=(0.0, 0.0, 0.0),
+                                            **CAMERA),
+        # (the frame's axes, drawn at metre scale by default, would hide the motor)
+        transforms={f'frame:{FRAME}': fl.BaseRendererLayerSettingsTransform(visible=False)},
         topics={'/visualization': fl.BaseRendererRosMarkerTopicSettings(visible=True),
                 SCENE_TOPIC: fl.BaseRendererSceneUpdateTopicSettings(visible=True)}))
     angle = _plot('rotor angle', [fl.PlotSeries(

@@ -297,6 +297,24 @@ def test_the_shipped_layout_is_the_built_one_and_its_panels_find_the_live_channe
         assert math.isfinite(resolve(client.received[split(p)[0]][-1], p)), p
 
 
+def test_the_layouts_camera_frames_the_motor():
+    """The scene's extent (strips at rest and bent, the rotor) fills the 3D view, unclipped."""
+    from ipmc_motor_ros.live.layout import CAMERA
+    sim = MotorSimulator(load_motor_config('paper_stepping'))
+    reach = [max(float(np.max(np.hypot(line[:, 0], line[:, 1])))
+                 for line in sim.strip_centerlines())]
+    sim.run(np.tile([2.0, 2.0, -2.0, -2.0], (2000, 1)))
+    reach.append(max(float(np.max(np.hypot(line[:, 0], line[:, 1])))
+                     for line in sim.strip_centerlines()))
+    reach.append(float(np.max(np.hypot(*np.asarray(sim.rotor_triangles())[..., :2].T))))
+    half_view = CAMERA['distance'] * math.tan(math.radians(CAMERA['fovy']) / 2)
+    assert 0.5 * half_view < max(reach) < half_view        # in view, and filling it
+    # nothing of it nearer than the near plane or past the far one, however the camera
+    # turns about its target
+    assert CAMERA['near'] < CAMERA['distance'] - max(reach)
+    assert CAMERA['far'] > CAMERA['distance'] + max(reach)
+
+
 def test_the_scene_is_the_model_geometry():
     """Decoded from its protobuf bytes: the strips' mid-lines, the contacts, the rotor."""
     from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
