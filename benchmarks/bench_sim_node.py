@@ -170,10 +170,12 @@ def live_client(port: int, seconds: float) -> int:
     return 0
 
 
-def bench_real_time(probe, seconds: float, live: bool = False) -> dict:
+def bench_real_time(probe, seconds: float, live: bool = False,
+                    live_rate: float | None = None) -> dict:
     port = free_port()
-    sim = start('sim_node', *(('-p', 'live:=true', '-p', f'live_port:={port}') if live
-                              else ()))
+    rate = ('-p', f'live_rate:={live_rate}') if live_rate else ()
+    sim = start('sim_node', *(('-p', 'live:=true', '-p', f'live_port:={port}', *rate)
+                              if live else ()))
     drv = start('driver_node')
     client = (subprocess.Popen([sys.executable, __file__, '--live-client', str(port),
                                 str(seconds + 6.0)], stdout=subprocess.PIPE, text=True)
@@ -242,6 +244,11 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--seconds', type=float, default=10.0, help='measurement window each')
     ap.add_argument('--round-trips', type=int, default=200)
+    ap.add_argument('--live-only', action='store_true',
+                    help='only the live view off / on runs (no free running, no latency)')
+    ap.add_argument('--live-rates', default='',
+                    help='comma-separated live_rate values (Hz) to run the view at, each '
+                    'after an off run (default: the node\'s own, twice)')
     ap.add_argument('--live-client', nargs=2, type=float, metavar=('PORT', 'S'),
                     help=argparse.SUPPRESS)     # (the live view's client process)
     args = ap.parse_args()
@@ -255,15 +262,18 @@ def main() -> int:
     rclpy.init(context=ctx)
     try:
         probe = Probe(ctx)
-        free = bench_free_running(probe, args.seconds)
-        print(f'free running (real_time_factor 0, all publishers, markers 10 Hz): '
-              f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
-              f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
-              f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
-        for live in (False, True, False, True):         # interleaved: the load drifts
-            rt = bench_real_time(probe, args.seconds, live=live)
-            what = ('live view ON, a client on every channel' if live
-                    else 'live view off')
+        if not args.live_only:
+            free = bench_free_running(probe, args.seconds)
+            print(f'free running (real_time_factor 0, all publishers, markers 10 Hz): '
+                  f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
+                  f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
+                  f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
+        view_rates = [float(r) for r in args.live_rates.split(',') if r] or [None, None]
+        for live, rate in [(x, r) for r in view_rates for x in (False, True)]:  # (interleaved:
+            rt = bench_real_time(probe, args.seconds, live=live,       # the load drifts)
+                                 live_rate=rate)
+            what = (f'live view ON{f" at {rate:g} Hz" if rate else ""}, a client on '
+                    'every channel' if live else 'live view off')
             print(f'real time (with driver_node, {what}): sim CPU '
                   f'{rt["cpu_percent_one_core"]:.1f} % of one core [goal <= 15 %]; '
                   f'joint_states period {rt["period_ms_mean"]:.3f} ms, jitter p50 '
@@ -275,6 +285,8 @@ def main() -> int:
                 print('  the client received per second: ' + ', '.join(
                     f'{t} {v:.1f}' for t, v in sorted(rates.items()) if t != 'kbytes_per_s')
                     + f' ({rates.get("kbytes_per_s", 0.0):.0f} kB/s)')
+        if args.live_only:
+            return 0
         lat = bench_latency(probe, args.round_trips)
         print(f'closed-loop latency command -> sim tick -> state back: p50 '
               f'{lat["latency_ms_p50"]:.2f} ms, p99 {lat["latency_ms_p99"]:.2f} ms, max '
