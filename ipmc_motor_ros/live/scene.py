@@ -27,8 +27,8 @@ from foxglove.messages import (
 )
 
 from ..model.render import (
+    ARROW_COLOR,
     ARROW_HEAD_FRACTION,
-    ARROW_M_PER_N,
     ARROW_SHAFT_M,
     CONTACT_COLOR,
     ROTOR_COLOR,
@@ -82,14 +82,15 @@ class SceneBuilder:
                                  pose=_yaw_pose(0.0, 0.0, 0.0, 0.0))
                    for k, line in enumerate(sim.strip_centerlines())])
         arrows = []
-        for row in contact_arrows(sim.contacts()):
-            length = ARROW_M_PER_N * float(np.hypot(row[3], row[4]))
+        for row in contact_arrows(sim):
+            dx, dy = row[3] - row[0], row[4] - row[1]
+            length = float(np.hypot(dx, dy))
             arrows.append(ArrowPrimitive(
-                pose=_yaw_pose(row[0], row[1], row[2], math.atan2(row[4], row[3])),
+                pose=_yaw_pose(row[0], row[1], row[2], math.atan2(dy, dx)),
                 shaft_length=(1.0 - ARROW_HEAD_FRACTION) * length,
                 shaft_diameter=ARROW_SHAFT_M, head_length=ARROW_HEAD_FRACTION * length,
                 head_diameter=2 * ARROW_SHAFT_M,
-                color=_color(CONTACT_COLOR)))
+                color=_color(ARROW_COLOR)))
         contacts = SceneEntity(timestamp=stamp, frame_id=self.frame_id, id='contacts',
                                arrows=arrows)
         return SceneUpdate(entities=[rotor, strips, contacts])

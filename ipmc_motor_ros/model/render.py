@@ -23,7 +23,8 @@ HUB_SEGMENTS = 24
 #: Colours (RGBA, 0-1) of the drawn motor, in RViz markers and the live view alike.
 ROTOR_COLOR = (0.55, 0.57, 0.62, 1.0)
 STRIP_COLOR = (0.85, 0.65, 0.13, 1.0)
-CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)
+CONTACT_COLOR = (0.9, 0.1, 0.1, 1.0)        # a strip that pushes
+ARROW_COLOR = (0.1, 0.35, 0.95, 1.0)        # a contact force
 
 #: Drawn width of a strip mid-line (m; the 180 um strip would be invisible at motor scale).
 STRIP_LINE_WIDTH_M = 5e-4
@@ -31,21 +32,35 @@ STRIP_LINE_WIDTH_M = 5e-4
 ARROW_SHAFT_M = 2e-4
 #: Part of a drawn contact force arrow's length that is its head.
 ARROW_HEAD_FRACTION = 0.3
-#: Drawn length of a contact force arrow per newton (0.6 mN, a full push: a 3 mm arrow).
-ARROW_M_PER_N = 5.0
+#: Drawn length of a contact force arrow per newton (0.15 mN, a push of the paper motor at
+#: 1 V: a 3 mm arrow) ...
+ARROW_M_PER_N = 20.0
+#: ... and at most (m): a stronger force is drawn this long (paper_literal's pushes reach
+#: 22 mN).
+ARROW_MAX_M = 0.015
+#: Height of the arrows above the rotor's top face (m): in the mid-plane the rotor hides
+#: them.
+ARROW_LIFT_M = 2e-4
 
 
-def contact_arrows(contacts: list) -> np.ndarray:
-    """Return each contact's force ON THE ROTOR as an arrow: rows (x, y, z, fx, fy, fz).
+def contact_arrows(sim: 'MotorSimulator') -> np.ndarray:
+    """Return each contact's force ON THE ROTOR as a drawn arrow: rows (x0, y0, z0, x1, y1, z1).
 
-    From the contact point (motor frame, z = 0 the mid-plane), the force in N (the
-    strip pushes the rotor: minus :class:`.motor.Contact`'s force on the strip). Drawn
-    ``ARROW_M_PER_N`` long per newton.
+    Tail to tip in the motor frame (m): the tip at the contact point, lifted above the
+    rotor's top face (half its thickness and ``ARROW_LIFT_M``), the arrow along the force
+    the strip exerts (minus :class:`.motor.Contact`'s force on the strip),
+    ``ARROW_M_PER_N`` long per newton and at most ``ARROW_MAX_M``.
     """
+    contacts = sim.contacts()
+    z = 0.5 * sim.config.rotor.thickness_m + ARROW_LIFT_M
     out = np.zeros((len(contacts), 6))
     for i, c in enumerate(contacts):
-        out[i, :2] = c.point_m
-        out[i, 3:5] = -np.asarray(c.force_n, dtype=float)
+        f = -np.asarray(c.force_n, dtype=float)
+        size = float(np.hypot(f[0], f[1]))
+        length = min(ARROW_M_PER_N * size, ARROW_MAX_M)
+        tip = np.asarray(c.point_m, dtype=float)
+        tail = tip - (length / size) * f if size > 0.0 else tip
+        out[i] = (tail[0], tail[1], z, tip[0], tip[1], z)
     return out
 
 

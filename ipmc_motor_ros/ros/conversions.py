@@ -24,8 +24,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..model.errors import excerpt
 from ..model.render import (
+    ARROW_COLOR,
     ARROW_HEAD_FRACTION,
-    ARROW_M_PER_N,
     ARROW_SHAFT_M,
     CONTACT_COLOR,
     ROTOR_COLOR,
@@ -374,8 +374,8 @@ def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
     ``rotor_points`` are in the rotor frame (built once; the rotor angle goes into the
     marker pose); ``strip_points`` are the deformed strips in the motor frame: triangles
     (TRIANGLE_LIST), or mid-lines drawn as LINE_STRIP of ``strip_line_width_m`` when it is
-    given. A strip in contact (force > 0) is drawn red. ``arrows`` (rows x, y, z, fx, fy,
-    fz from :func:`..model.render.contact_arrows`): the contact forces on the rotor, as
+    given. A strip in contact (force > 0) is drawn red. ``arrows`` (rows tail x, y, z, tip
+    x, y, z from :func:`..model.render.contact_arrows`): the contact forces on the rotor, as
     ARROW markers ``contacts`` 0, 1, ...; the ids from there up to ``arrows_before`` (the
     last message's count) are deleted (contacts that ended).
     """
@@ -390,18 +390,16 @@ def motor_markers(rotor_points: list[Point], rotor_angle_rad: float,
             m.type = Marker.LINE_STRIP
             m.scale = Vector3(x=float(strip_line_width_m), y=0.0, z=0.0)
         markers.append(m)
-    r, g, b, a = CONTACT_COLOR
+    r, g, b, a = ARROW_COLOR
     for i, row in enumerate(np.zeros((0, 6)) if arrows is None else np.asarray(arrows)):
-        start = Point(x=float(row[0]), y=float(row[1]), z=float(row[2]))
-        tip = row[:3] + ARROW_M_PER_N * row[3:]
+        tail, tip = (Point(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+                     for v in (row[:3], row[3:]))
         markers.append(Marker(
             header=header(stamp, frame_id), ns='contacts', id=i, type=Marker.ARROW,
             action=Marker.ADD, pose=Pose(orientation=Quaternion(w=1.0)),
             scale=Vector3(x=ARROW_SHAFT_M, y=2 * ARROW_SHAFT_M,
-                          z=ARROW_HEAD_FRACTION * ARROW_M_PER_N
-                          * float(np.hypot(row[3], row[4]))),
-            color=ColorRGBA(r=r, g=g, b=b, a=a),
-            points=[start, Point(x=float(tip[0]), y=float(tip[1]), z=float(tip[2]))]))
+                          z=ARROW_HEAD_FRACTION * float(np.linalg.norm(row[3:] - row[:3]))),
+            color=ColorRGBA(r=r, g=g, b=b, a=a), points=[tail, tip]))
     n = 0 if arrows is None else len(arrows)
     markers += [Marker(header=header(stamp, frame_id), ns='contacts', id=i,
                        action=Marker.DELETE) for i in range(n, arrows_before)]

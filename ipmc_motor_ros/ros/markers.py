@@ -38,7 +38,7 @@ class MotorMarkers:
             strips = [conv.points_from_polyline(line) for line in sim.strip_centerlines()]
             width = STRIP_LINE_WIDTH_M
         state = sim.state
-        arrows = contact_arrows(sim.contacts())
+        arrows = contact_arrows(sim)
         msg = conv.motor_markers(self._rotor_points, state.rotor_angle_rad, strips,
                                  state.contact_force_n, stamp, self.frame_id,
                                  strip_line_width_m=width, arrows=arrows,

@@ -19,7 +19,7 @@ from ipmc_motor_ros.live.channels import CHANNELS, SCENE_TOPIC, SET_TOPIC
 from ipmc_motor_ros.live.controls import model_controls, open_loop_drive
 from ipmc_motor_ros.live.server import LiveError, LiveServer
 from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
-from ipmc_motor_ros.model.render import ARROW_M_PER_N
+from ipmc_motor_ros.model.render import ARROW_M_PER_N, ARROW_MAX_M
 
 TOPICS = sorted(CHANNELS) + [SCENE_TOPIC]
 
@@ -120,15 +120,18 @@ def test_the_contact_arrows_are_the_contact_forces_on_the_rotor(run, client):
     client.pump(pushing, timeout_s=30)
     arrows = next(e for e in client.received[SCENE_TOPIC][-1]['entities']
                   if e['id'] == 'contacts')['arrows']
+    rotor = run.sim.config.rotor
     for a in arrows:
         length = a['shaft_length'] + a['head_length']
-        # a contact force is a fraction of a mN: a few mm drawn, at most the blocking
-        # force of a strip
-        assert 0 < length / ARROW_M_PER_N < 1e-2
-        p = a['pose']['position']
-        rotor = run.sim.config.rotor            # on the rotor: at most a tooth's corner
-        assert math.hypot(p.get('x', 0.0), p.get('y', 0.0)) <= 1.01 * math.hypot(
-            rotor.tooth_tip_radius_m, 0.5 * rotor.tooth_length_m)
+        # a contact force is a fraction of a mN: a few mm drawn, at most the cap
+        assert 0 < length <= ARROW_MAX_M
+        p, q = a['pose']['position'], a['pose']['orientation']
+        yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
+        tip = (p.get('x', 0.0) + length * math.cos(yaw), p.get('y', 0.0) + length * math.sin(yaw))
+        # it ends on the rotor (at most a tooth's corner out), above its top face
+        assert math.hypot(*tip) <= 1.01 * math.hypot(rotor.tooth_tip_radius_m,
+                                                     0.5 * rotor.tooth_length_m)
+        assert p['z'] > 0.5 * rotor.thickness_m
 
 
 def test_parameters_are_advertised_and_the_drive_follows_a_change(run, client):
@@ -344,13 +347,16 @@ def test_the_scene_is_the_model_geometry():
     assert contacts and len(ents['contacts']['arrows']) == len(contacts)
     for a, c in zip(ents['contacts']['arrows'], contacts, strict=True):
         p, q = a['pose']['position'], a['pose']['orientation']
-        np.testing.assert_allclose([p.get('x', 0.0), p.get('y', 0.0)], c.point_m, atol=1e-15)
         yaw = 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0))
         f = -np.asarray(c.force_n)                       # on the rotor
         assert math.remainder(yaw - math.atan2(f[1], f[0]), 2 * math.pi) == \
             pytest.approx(0.0, abs=1e-9)
-        assert a['shaft_length'] + a['head_length'] == pytest.approx(
-            ARROW_M_PER_N * float(np.hypot(*f)), rel=1e-12)
+        length = a['shaft_length'] + a['head_length']
+        assert length == pytest.approx(min(ARROW_M_PER_N * float(np.hypot(*f)), ARROW_MAX_M),
+                                       rel=1e-12)
+        np.testing.assert_allclose(        # the tip at the contact point
+            [p.get('x', 0.0) + length * math.cos(yaw), p.get('y', 0.0) + length * math.sin(yaw)],
+            c.point_m, atol=1e-12)
     q = ents['rotor']['triangles'][0]['pose']['orientation']
     assert 2 * math.atan2(q.get('z', 0.0), q.get('w', 0.0)) == pytest.approx(
         math.remainder(sim.state.rotor_angle_rad, 2 * math.pi), abs=1e-12)

@@ -75,7 +75,7 @@ def test_full_mesh_markers_are_surface_triangles(sim):
 
 
 def test_contact_arrows_show_the_force_on_the_rotor_and_go_when_it_ends(sim):
-    from ipmc_motor_ros.model.render import ARROW_M_PER_N
+    from ipmc_motor_ros.model.render import ARROW_LIFT_M, ARROW_M_PER_N, ARROW_MAX_M
     sim.reset()
     markers = MotorMarkers(full_mesh=False, frame_id='motor')
     for _ in range(40):                      # the paper's drive until a strip pushes
@@ -87,10 +87,17 @@ def test_contact_arrows_show_the_force_on_the_rotor_and_go_when_it_ends(sim):
     arr = markers.message(sim, conv.time_msg(1))
     arrows = [m for m in arr.markers if m.ns == 'contacts' and m.action == Marker.ADD]
     assert len(arrows) == len(contacts)
+    top = 0.5 * sim.config.rotor.thickness_m + ARROW_LIFT_M
     for m, c in zip(arrows, contacts, strict=True):
-        start, tip = (np.array([p.x, p.y]) for p in m.points)
-        np.testing.assert_allclose(start, c.point_m, atol=1e-15)
-        np.testing.assert_allclose((tip - start) / ARROW_M_PER_N, -c.force_n, atol=1e-15)
+        tail, tip = (np.array([p.x, p.y, p.z]) for p in m.points)
+        # ends at the contact point, above the rotor's top face, along the force on the
+        # rotor, its length the force's, capped
+        np.testing.assert_allclose(tip, [*c.point_m, top], atol=1e-15)
+        assert tail[2] == tip[2]
+        f = -np.asarray(c.force_n)
+        length = min(ARROW_M_PER_N * np.hypot(*f), ARROW_MAX_M)
+        np.testing.assert_allclose(tip[:2] - tail[:2], length * f / np.hypot(*f), atol=1e-15)
+        assert m.scale.z == pytest.approx(0.3 * length, rel=1e-12)   # the head's length
     sim.reset()                               # no contact: the arrows are deleted
     gone = markers.message(sim, conv.time_msg(2))
     assert sorted(m.id for m in gone.markers if m.action == Marker.DELETE) == \
