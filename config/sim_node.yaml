@@ -36,7 +36,7 @@
     live_host: 127.0.0.1          # read-only; 0.0.0.0 serves every interface
     live_port: 8765               # read-only; 0 = any free port (logged)
     live_driver: driver_node      # read-only; the driver the view's amplitude/period/enabled go to
-    live_rate: 30.0               # read-only; Hz (wall) of state messages at most
+    live_rate: 20.0               # read-only; Hz (wall) of state messages at most
     live_scene_rate: 10.0         # read-only; Hz (wall) of 3D scene updates at most
     # Faults to inject (all changeable at run time with ros2 param set; docs/faults.md).
     # Per actuator (defaults: healthy): fault.<actuator name>.resistance_factor (1.0),

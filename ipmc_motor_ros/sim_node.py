@@ -121,9 +121,11 @@ SPECS: tuple[ParamSpec, ...] = (
               'and enable it changes (a name relative to this node\'s namespace; \'\' = '
               'none)', read_only=True),
     ParamSpec('live_rate', 'double', 'live view: state messages per second at most (wall '
-              'clock; a browser plot needs no more than 30)', 'Hz', 1.0, 1000.0, read_only=True),
+              'clock; each burst costs CPU, and a plot of this motor needs no more than 20)',
+              'Hz', 1.0, 1000.0, read_only=True),
     ParamSpec('live_scene_rate', 'double', 'live view: 3D scene updates per second at most '
-              '(wall clock)', 'Hz', 0.1, 60.0, read_only=True),
+              '(wall clock; each with a state message, so at most live_rate)', 'Hz', 0.1,
+              60.0, read_only=True),
 ) + fp.GLOBAL_SPECS
 SPEC_BY_NAME = {s.name: s for s in SPECS}
 #: The parameters that make the encoder (a change: a new encoder, with a new history).

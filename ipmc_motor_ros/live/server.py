@@ -155,15 +155,16 @@ class LiveServer:
     ``controls``: what a client may read and change; ``log(level, text)`` hears the
     server's events (a client's refused change among them). :meth:`publish` sends at most
     ``state_rate_hz`` state messages and ``scene_rate_hz`` scenes per second (a scene with
-    a state message). ``namespace`` goes before the channels' names (sim_node's, so that
+    a state message; None: at each call; the nodes' values are sim_node's ``live_rate``
+    and ``live_scene_rate``). ``namespace`` goes before the channels' names (sim_node's, so that
     they are its topics' names). LiveError when it cannot listen on ``host``:``port`` (0:
     any free port; :attr:`port` says which).
     """
 
     def __init__(self, controls: Controls, *, host: str = '127.0.0.1', port: int = 8765,
                  name: str = 'ipmc_motor', frame_id: str = 'motor', log: Log | None = None,
-                 namespace: str = '', state_rate_hz: float = 30.0,
-                 scene_rate_hz: float = 10.0):
+                 namespace: str = '', state_rate_hz: float | None = None,
+                 scene_rate_hz: float | None = None):
         self.controls = controls
         self._host = host
         self._log = log or (lambda level, text: None)
@@ -185,7 +186,7 @@ class LiveServer:
             for topic, (schema_name, schema) in CHANNELS.items()}
         self._scene = SceneUpdateChannel(ns + SCENE_TOPIC, context=self._ctx)
         self._builder = SceneBuilder(frame_id)
-        self._periods = (1.0 / state_rate_hz, 1.0 / scene_rate_hz)
+        self._periods = tuple(1.0 / hz if hz else 0.0 for hz in (state_rate_hz, scene_rate_hz))
         self._due = [-float('inf'), -float('inf')]     # next state, next scene (steady s)
         self._stopped = False
         self.published = 0                # state messages sent to at least one client
