@@ -78,3 +78,16 @@ def test_a_bad_start_is_one_line_and_exit_2(args, words, tmp_path):
     assert out.returncode == 2
     assert words in out.stderr, out.stderr
     assert 'Traceback' not in out.stderr and not out.stdout
+
+
+def test_without_the_sdk_it_is_one_line_and_exit_2(monkeypatch, capsys):
+    """A ROS install's rosdep brings no foxglove-sdk: said, not a traceback."""
+    import importlib.util
+
+    from ipmc_motor_ros.cli import main
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, 'find_spec',
+                        lambda name, *a: None if name == 'foxglove' else real(name, *a))
+    assert main(['motor', '--live', '--port', '0']) == 2
+    out, err = capsys.readouterr()
+    assert 'foxglove-sdk' in err and len(err.strip().splitlines()) == 1 and not out

@@ -277,3 +277,15 @@ def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
     cls = mod.SimNode if node == 'sim_node' else mod.DriverNode
     with pytest.raises(StartupError, match=re.escape(words)):
         cls(context=rclpy_context, cli_args=['--ros-args', *args])
+
+
+def test_a_live_view_without_the_sdk_is_refused_naming_it(rclpy_context, monkeypatch):
+    import importlib.util
+
+    from ipmc_motor_ros import sim_node
+    from ipmc_motor_ros.ros.params import StartupError
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, 'find_spec',
+                        lambda name, *a: None if name == 'foxglove' else real(name, *a))
+    with pytest.raises(StartupError, match='live: the live view needs the foxglove-sdk'):
+        sim_node.SimNode(context=rclpy_context, cli_args=['--ros-args', '-p', 'live:=true'])
