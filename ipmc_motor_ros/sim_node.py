@@ -847,7 +847,8 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
         # then the pause and the drive (whose refusal comes later, from driver_node)
         drive = {k: values.pop(k) for k in DRIVE_NAMES if k in values}
         paused = values.pop('paused', None)
-        refusals = [why for k in drive if (why := driver.ready(k))]
+        refusals = [why for k, v in drive.items()
+                    if (why := driver.ready(k) or driver.check(k, v))]
         if refusals:
             return refusals
         if values:

@@ -15,6 +15,9 @@ from typing import Any, Callable
 FORWARDED = ('amplitude', 'period')
 ENABLED = 'enabled'
 DRIVE_NAMES = (*FORWARDED, ENABLED)
+#: The driver's limits read with them, for the checks made before any of a request is
+#: taken (a request is all or none: a value the driver would refuse refuses all of it).
+LIMITS = ('max_voltage',)
 #: How often the driver's values are read again (s): a change made elsewhere shows.
 REREAD_S = 1.0
 
@@ -38,6 +41,7 @@ class DriverLink:
         self._params = AsyncParameterClient(node, driver)
         self._enable = node.create_client(SetBool, f'{driver}/enable')
         self._known: dict[str, Any] = {name: None for name in DRIVE_NAMES}
+        self._limits: dict[str, Any] = {name: None for name in LIMITS}
         self._asking = False
         self._asked_at = -1e9
 
@@ -62,8 +66,8 @@ class DriverLink:
         if self._asking or now_s - self._asked_at < REREAD_S or self.ready('amplitude'):
             return
         self._asking, self._asked_at = True, now_s
-        names = list(FORWARDED) + ([] if self._known[ENABLED] is not None
-                                   else ['start_enabled'])
+        names = [*FORWARDED, *LIMITS] + ([] if self._known[ENABLED] is not None
+                                         else ['start_enabled'])
         self._params.get_parameters(names).add_done_callback(
             lambda f, n=names: self._on_values(f, n))
 
@@ -78,10 +82,25 @@ class DriverLink:
             return
         before = dict(self._known)
         for name, value in zip(names, result.values, strict=False):
-            self._known[ENABLED if name == 'start_enabled' else name] = \
-                parameter_value_to_python(value)
+            if name in LIMITS:
+                self._limits[name] = parameter_value_to_python(value)
+            else:
+                self._known[ENABLED if name == 'start_enabled' else name] = \
+                    parameter_value_to_python(value)
         if self._known != before:
             self._changed()
+
+    def check(self, name: str, value: Any) -> str:
+        """Return why the driver would refuse ``value`` for ``name`` ('' if not, as known).
+
+        Its amplitude limit, ``max_voltage``, as driver_node checks it (read once a second
+        with the values).
+        """
+        from ..spec import amplitude_check
+        limit = self._limits['max_voltage']
+        if name == 'amplitude' and limit is not None:
+            return amplitude_check(float(value), float(limit))
+        return ''
 
     def set(self, name: str, value: Any) -> str:
         """Send one drive change; return '' when sent, else why it cannot be."""

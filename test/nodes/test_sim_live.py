@@ -134,6 +134,10 @@ def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros
             assert time.monotonic() < deadline, c.statuses[-3:]
         c.pump(lambda: any(abs(x) > 1.05 for m in c.received.get('/actuator_voltages', [])
                            for x in m['data']), timeout_s=30)  # the waveform's new peak
+        # all or none: an amplitude over the driver's max_voltage refuses the load too
+        c.set_parameters({'amplitude': 3.0, 'load_torque': 1e-9}, 'over')
+        c.pump(lambda: any('must be <= max_voltage' in s['message'] for s in c.statuses))
+        assert c.get_parameters(['load_torque'], 'l?') == {'load_torque': 0.0}
         c.set_parameters({'amplitude': 1e3}, 'big')     # the spec's range, before sending
         c.pump(lambda: any('amplitude' in s['message'] and 'out of range' in s['message']
                            for s in c.statuses))
