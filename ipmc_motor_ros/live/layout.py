@@ -39,7 +39,7 @@ def _series(path: str, label: str) -> list[fl.PlotSeries]:
 
 def _plot(title: str, series: list[fl.PlotSeries], unit: str) -> fl.PlotPanel:
     return fl.PlotPanel(title=title, config=fl.PlotConfig(
-        paths=series, show_legend=True, legend_display='left', sidebar_dimension=90.0,
+        paths=series, show_legend=True, legend_display='left', sidebar_dimension=120.0,
         y_axis_label=unit))
 
 
