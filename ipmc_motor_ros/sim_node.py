@@ -837,7 +837,7 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
     """
     from rclpy.parameter import Parameter
 
-    from .live.controls import ENABLED, Control, Controls
+    from .live.controls import ENABLED, Control, Controls, constant_controls
     from .ros.live_drive import DRIVE_NAMES
     from .spec import AMPLITUDE, PERIOD
 
@@ -867,6 +867,7 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
                      None if spec.read_only else (lambda v: ''))
              for name, spec in node._spec_by_name.items() if name in node._p]
     table.append(Control(PAUSED, lambda: node._paused, lambda v: ''))
+    table += constant_controls(lambda: node._sim.config)
     if driver is not None:
         table += [Control(spec, (lambda n=spec.name: driver.values()[n]), lambda v: '')
                   for spec in (AMPLITUDE, PERIOD, ENABLED)]

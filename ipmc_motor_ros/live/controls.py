@@ -11,6 +11,7 @@ parameters (sim_node.py).
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
@@ -112,14 +113,55 @@ class Controls:
                 if (why := self._by_name[name].set(value))]
 
 
+def model_constants(config: Any) -> dict[str, Any]:
+    """Return the motor config's numbers by their YAML paths: ``model.<path>`` -> value.
+
+    Every number, flag and tuple of numbers of the (nested, frozen) config, e.g.
+    ``model.actuator.constants.electrode_resistance_ohm`` or ``model.stator.tilt_rad``
+    (SI units in the names); texts and unset values are left out.
+    """
+    out: dict[str, Any] = {}
+
+    def walk(obj: Any, path: str) -> None:
+        if dataclasses.is_dataclass(obj):
+            for f in dataclasses.fields(obj):
+                walk(getattr(obj, f.name), f'{path}.{f.name}')
+        elif isinstance(obj, bool):
+            out[path] = obj
+        elif isinstance(obj, numbers.Integral):
+            out[path] = int(obj)
+        elif isinstance(obj, numbers.Real):
+            out[path] = float(obj)
+        elif isinstance(obj, (tuple, list)) and obj and all(
+                isinstance(x, numbers.Real) and not isinstance(x, bool) for x in obj):
+            out[path] = [float(x) for x in obj]
+    walk(config, 'model')
+    return out
+
+
+_KIND_OF = {bool: 'bool', int: 'integer', float: 'double', list: 'double_array'}
+
+
+def constant_controls(config: Callable[[], Any]) -> list[Control]:
+    """Return read-only controls of :func:`model_constants` of ``config()``.
+
+    Read at each get: a reloaded model shows its own.
+    """
+    return [Control(ParamSpec(name, _KIND_OF[type(value)], 'the motor config',
+                              read_only=True),
+                    lambda n=name: model_constants(config()).get(n))
+            for name, value in model_constants(config()).items()]
+
+
 def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None
                    ) -> Controls:
     """Return the controls of a model run: ``drive`` (a MotorDrive) on ``sim``.
 
     ``amplitude``, ``period`` (a new period keeps the waveform point), ``enabled`` and
     ``load_torque`` (at most the motor's blocking torque) are changeable; the model's name,
-    actuators, stage angle, voltage limit and time step are read-only. ``on_change(text)``
-    hears a warning the drive gives about a change it took.
+    actuators, stage angle, voltage limit and time step are read-only, and so is every
+    constant of its config (:func:`model_constants`). ``on_change(text)`` hears a warning
+    the drive gives about a change it took.
     """
     cfg = sim.config
 
@@ -161,7 +203,7 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
                      'N m'), lambda: float(sim.load_torque_limit_nm)),
         Control(info('physics_rate', 'double', 'physics step rate', 'Hz'),
                 lambda: 1.0 / cfg.time_step_s),
-    ])
+    ] + constant_controls(lambda: cfg))
 
 
 def open_loop_drive(config: Any, **overrides: Any) -> MotorDrive:
@@ -175,4 +217,5 @@ def open_loop_drive(config: Any, **overrides: Any) -> MotorDrive:
     return MotorDrive(config, settings)
 
 
-__all__ = ['Control', 'Controls', 'ENABLED', 'model_controls', 'open_loop_drive']
+__all__ = ['Control', 'Controls', 'ENABLED', 'constant_controls', 'model_constants',
+           'model_controls', 'open_loop_drive']

@@ -138,6 +138,15 @@ def test_parameters_are_advertised_and_the_drive_follows_a_change(run, client):
     values = client.get_parameters([], 'all')
     assert values['amplitude'] == 2.0 and values['period'] == 4.0
     assert values['enabled'] is True and values['model_config'] == 'paper_stepping'
+    # the model's constants, read-only, by their config paths (as the YAML spells them)
+    cfg = run.sim.config
+    assert values['model.actuator.constants.electrode_resistance_ohm'] == \
+        cfg.actuator.constants.electrode_resistance_ohm == 15.0
+    assert values['model.rotor.thickness_m'] == cfg.rotor.thickness_m
+    assert values['model.stator.tilt_rad'] == pytest.approx(list(cfg.stator.tilt_rad))
+    assert values['model.rotor.n_teeth'] == 2
+    client.set_parameters({'model.rotor.thickness_m': 1.0}, 'ro')
+    refusal(client, 'model.rotor.thickness_m is read-only')
     client.subscribe('/actuator_voltages')
     client.pump(lambda: client.count('/actuator_voltages') > 5)
     assert client.set_parameters({'enabled': False}, 'off') == {'enabled': False}

@@ -61,6 +61,7 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
     values = c.get_parameters([], 'all')
     assert values['live'] is True and values['paused'] is False
     assert values['model_config'] == 'paper_stepping' and 'load_torque' in values
+    assert values['model.actuator.constants.electrode_resistance_ohm'] == 15.0   # read-only
     # taken by the node (its log says so), refused by its checks with their reasons
     assert c.set_parameters({'load_torque': 1e-9}, 'load') == {'load_torque': 1e-9}
     wait_for_line(log_path, r'parameters set: load_torque=1e-09', proc, 10)
