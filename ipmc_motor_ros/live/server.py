@@ -257,7 +257,7 @@ class LiveServer:
                 req.refusals = self.controls.set_many(req.values)
                 for why in req.refusals:
                     self.report(f'parameter refused: {why}')
-                if not req.refusals:
+                if not req.refusals and req.values:
                     self._log('info', 'live client set ' + ', '.join(
                         f'{k} = {excerpt(v)}' for k, v in req.values.items()))  # (known)
             except Exception as exc:  # a client's change never ends the run
