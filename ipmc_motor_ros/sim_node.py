@@ -309,8 +309,9 @@ class SimNode(RefusalCounting, Node):
     def _start_live(self) -> None:
         """Start the live view's server (StartupError when it cannot listen)."""
         from .live import sdk_missing
-        if sdk_missing():
-            raise StartupError(f'parameters refused: live: {sdk_missing()}')
+        why = sdk_missing()
+        if why:
+            raise StartupError(f'parameters refused: live: {why}')
         from .live.server import LiveError, LiveServer
 
         def log(level: str, text: str) -> None:

@@ -219,8 +219,9 @@ def run_live(args: argparse.Namespace) -> int:
             raise CliError(f'{flag} is not taken with --live (a live run is changed while '
                            'it runs: record it with sim_node and recorder_node instead)')
     from ..live import sdk_missing
-    if sdk_missing():
-        raise CliError(sdk_missing())
+    missing = sdk_missing()
+    if missing:
+        raise CliError(missing)
     from ..live.controls import model_controls, open_loop_drive
     from ..live.server import LiveError, LiveServer
     from ..spec import amplitude_check, load_torque_check

@@ -114,11 +114,12 @@ class Controls:
 
 
 def model_constants(config: Any) -> dict[str, Any]:
-    """Return the motor config's numbers by their YAML paths: ``model.<path>`` -> value.
+    """Return the motor config's numbers by their field paths: ``model.<path>`` -> value.
 
     Every number, flag and tuple of numbers of the (nested, frozen) config, e.g.
     ``model.actuator.constants.electrode_resistance_ohm`` or ``model.stator.tilt_rad``
-    (SI units in the names); texts and unset values are left out.
+    (the loaded :class:`.motor_config.MotorConfig`'s fields, in SI: the YAML's ``tilt_deg``
+    is ``tilt_rad`` here); texts and unset values are left out.
     """
     out: dict[str, Any] = {}
 
@@ -145,12 +146,18 @@ _KIND_OF = {bool: 'bool', int: 'integer', float: 'double', list: 'double_array'}
 def constant_controls(config: Callable[[], Any]) -> list[Control]:
     """Return read-only controls of :func:`model_constants` of ``config()``.
 
-    Read at each get: a reloaded model shows its own.
+    Read from the current model: a reloaded one shows its own (walked once per model).
     """
-    return [Control(ParamSpec(name, _KIND_OF[type(value)], 'the motor config',
-                              read_only=True),
-                    lambda n=name: model_constants(config()).get(n))
-            for name, value in model_constants(config()).items()]
+    seen: list[Any] = [None, {}]                 # (the config, its constants)
+
+    def value(name: str) -> Any:
+        cfg = config()
+        if seen[0] is not cfg:
+            seen[:] = [cfg, model_constants(cfg)]
+        return seen[1].get(name)
+    return [Control(ParamSpec(name, _KIND_OF[type(v)], 'the motor config', read_only=True),
+                    lambda n=name: value(n))
+            for name, v in model_constants(config()).items()]
 
 
 def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None

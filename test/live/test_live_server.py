@@ -138,7 +138,7 @@ def test_parameters_are_advertised_and_the_drive_follows_a_change(run, client):
     values = client.get_parameters([], 'all')
     assert values['amplitude'] == 2.0 and values['period'] == 4.0
     assert values['enabled'] is True and values['model_config'] == 'paper_stepping'
-    # the model's constants, read-only, by their config paths (as the YAML spells them)
+    # the model's constants, read-only, by their field paths in the loaded config
     cfg = run.sim.config
     assert values['model.actuator.constants.electrode_resistance_ohm'] == \
         cfg.actuator.constants.electrode_resistance_ohm == 15.0
