@@ -240,6 +240,7 @@ def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: 
 
 def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  # noqa: F811
                                                          ros_env):  # noqa: F811
+    from rclpy.duration import Duration
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
@@ -251,14 +252,18 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
     try:
         assert wait_until(lambda: pubs.matched(['/joint_states']), 30.0, pubs.spin)
         publish_ticks(pubs, 50)
-        # a topic that appears only now, while joint_states stops (its publisher goes away)
+        # a topic that appears only now, while joint_states stops (its publisher goes away,
+        # once the recorder has its messages: a writer destroyed earlier takes the messages
+        # still in flight with it, a loaded host's recorder had only 23 of 50 in CI)
         late = pubs.node.create_publisher(Float64MultiArray, 'actuator_efforts', reliable)
+        assert pubs.pubs['/joint_states'].wait_for_all_acked(Duration(seconds=10.0))
         pubs.node.destroy_publisher(pubs.pubs.pop('/joint_states'))
         assert wait_until(lambda: late.get_subscription_count() > 0, 30.0, pubs.spin), \
             'recorder never subscribed to the late topic'
         for i in range(40):
             late.publish(Float64MultiArray(data=[float(i)]))
             pubs.spin(0.005)
+        assert late.wait_for_all_acked(Duration(seconds=10.0))
         assert proc.poll() is None          # still recording
         code, _, err = stop(proc)
     finally:

@@ -119,11 +119,11 @@ def replay_and_check(bag, context, env):
     assert [v for _, v in listener.js] == [float(i) for i in range(N)]
     assert listener.fa == [float(i) for i in range(N)]
     # the original spacing: as the replay published it (DDS source timestamps: its own
-    # pacing, typically within 1 ms; the max allows one scheduling hiccup of a loaded
-    # machine), and as received here (this process's own scheduling added)
+    # pacing, typically within 1 ms), and as received here (delivery and this process's
+    # own scheduling added)
     want = np.diff(recorded_times()) / 1e9
     assert_spacing(np.diff(listener.js_sent), want)
-    assert_pattern(np.diff([t for t, _ in listener.js]), want)
+    assert_spacing(np.diff([t for t, _ in listener.js]), want, on_time_s=0.008)
     # /clock generated from the bag's time, increasing, inside the bag's span
     clock = listener.clock
     assert len(clock) >= 20
@@ -248,34 +248,28 @@ def replay_to_end(probe, bag, env, *options, timeout=60.0):
     return out
 
 
-def assert_spacing(got_s, want_s, median_s=0.015):
-    """Assert the spacing matches the recorded one: robust to load, not fooled by it.
+def assert_spacing(got_s, want_s, on_time_s=0.003):
+    """Assert the gaps ``got_s`` keep the recorded ``want_s``: robust to load, not fooled by it.
 
-    - Per gap: the median error stays below ``median_s`` (typically under 1 ms on a quiet
-      machine; a starved 2-core machine wakes the replay late by several ms), the largest
-      below 0.5 s (scheduling hiccups of a shared machine: 0.15 s seen under load).
-    - The irregular pattern is kept: the long gaps are longer than the short ones by the
-      recorded difference within 30 %, which a replay at a constant rate (difference 0) or
-      at the wrong rate cannot pass, however loaded the machine.
-    - The total span is kept within 5 % + 20 ms (the schedule is absolute, late wake-ups
-      do not add up).
+    The replay keeps an absolute schedule: a message it could not send on time (a shared
+    machine starves a process for up to a few tenths of a second) goes out at once, and the
+    ones after it are on time again. So each message's lateness is measured against the
+    recorded schedule, anchored at the earliest one (lateness 0), and a message is on time
+    within ``on_time_s`` (under 1 ms on a quiet machine). Asserted: at least a quarter of the
+    gaps, and at least 6, join two on-time messages, among them long and short recorded
+    gaps. A replay at a constant rate (lateness 0, 5.8, 11.7 ms, 0, ... for this bag at rate
+    2), at the wrong rate (lateness growing or shrinking) or in bursts has no such run of
+    on-time pairs, however loaded the machine; a stall over most of the bag fails it too.
     """
     got_s, want_s = np.asarray(got_s), np.asarray(want_s)
     assert len(got_s) == len(want_s) and len(got_s) > 5
-    err = np.abs(got_s - want_s)
-    assert np.median(err) < median_s and err.max() < 0.5, (got_s, want_s)
-    assert_pattern(got_s, want_s)
-
-
-def assert_pattern(got_s, want_s):
-    """Assert long recorded gaps stay longer than short ones, and the total span is kept."""
-    got_s, want_s = np.asarray(got_s), np.asarray(want_s)
-    long_, short = want_s > want_s.mean(), want_s <= want_s.mean()
-    want_d = np.median(want_s[long_]) - np.median(want_s[short])
-    got_d = np.median(got_s[long_]) - np.median(got_s[short])
-    assert abs(got_d - want_d) < 0.3 * want_d, (got_d, want_d)
-    assert abs(got_s.sum() - want_s.sum()) < 0.05 * want_s.sum() + 0.02, (got_s.sum(),
-                                                                         want_s.sum())
+    late = np.concatenate([[0.0], np.cumsum(got_s - want_s)])
+    on_time = late - late.min() < on_time_s
+    kept = on_time[:-1] & on_time[1:]           # the gaps between two on-time messages
+    long_ = want_s > want_s.mean()
+    assert kept.sum() >= max(6, len(got_s) // 4), \
+        (f'{kept.sum()} of {len(got_s)} gaps on time', np.round(late - late.min(), 4))
+    assert np.any(kept & long_) and np.any(kept & ~long_), np.round(late - late.min(), 4)
 
 
 def test_replay_rate_divides_the_spacing(tmp_path, ros_context, ros_env):  # noqa: F811
