@@ -2,8 +2,9 @@
 
 Usage: ``python benchmarks/fuzz_wide.py [--examples N]`` (default 20,000 per property; the
 suite runs 300; the model-file properties take a third of N, the running-node parameter
-sets of test_fuzz_nodes.py a fifth). Prints each property's outcome and the time taken;
-exits 1 on a failure (hypothesis prints the smallest failing example).
+sets of test_fuzz_nodes.py a fifth), drawn at random (the suite's draw is fixed). Prints
+each property's outcome and the time taken; exits 1 on a failure (hypothesis prints the
+smallest failing example).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--examples', type=int, default=20000)
     args = ap.parse_args()
-    env = dict(os.environ, IPMC_FUZZ_EXAMPLES=str(args.examples),
+    env = dict(os.environ, IPMC_FUZZ_EXAMPLES=str(args.examples), IPMC_FUZZ_RANDOM='1',
                PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / 'test')]))
     t0 = time.monotonic()
     code = subprocess.call([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',

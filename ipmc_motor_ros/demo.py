@@ -117,7 +117,7 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
             latest['t'] = stamp - t0
             latest['angle'] = msg.position[0]
 
-    node.create_subscription(JointState, 'joint_states', on_joint_state, 100)
+    node.create_subscription(JointState, 'joint_states', on_joint_state, 1000)
     pause = node.create_client(SetBool, '/sim_node/pause')
     enable = node.create_client(SetBool, '/driver_node/enable')
     try:

@@ -27,6 +27,14 @@ if str(TEST_DIR) not in sys.path:
 #: ros"`, the ROS-free packages' tests).
 FOLDER_MARKERS = {'nodes': ('ros',), 'integration': ('ros', 'slow')}
 
+# The fuzz properties draw the same examples on every run of the suite (a clean clone's CI
+# run is then the run seen here, not a new draw); benchmarks/fuzz_wide.py sets
+# IPMC_FUZZ_RANDOM=1 for its wide, random search.
+if os.environ.get('IPMC_FUZZ_RANDOM') != '1':
+    from hypothesis import settings as _settings
+    _settings.register_profile('suite', derandomize=True, database=None)
+    _settings.load_profile('suite')
+
 
 def pytest_collection_modifyitems(config, items):
     """Mark every test of a folder with the folder's markers."""

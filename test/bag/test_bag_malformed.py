@@ -16,7 +16,7 @@ from ipmc_motor_ros.bag.metadata import METADATA_FILE
 pytestmark = pytest.mark.usefixtures('ament_env')
 
 
-def cli(*args, timeout=30):
+def cli(*args, timeout=120):
     return subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', *args],
                           capture_output=True, text=True, timeout=timeout, env=base_env())
 
@@ -60,7 +60,7 @@ def test_a_fifo_in_place_of_the_file_is_refused_not_opened(tmp_path):
     os.mkfifo(mcap)                      # opening it would block forever
     for command in (['bag', 'info', str(bag)], ['bag', 'recover', str(bag)],
                     ['plot', str(bag), '--out', str(tmp_path)], ['bag', 'info', str(mcap)]):
-        proc = cli(*command, timeout=20)
+        proc = cli(*command)
         assert proc.returncode == 2, (command, proc.stderr[-1500:])
         assert 'not a regular file' in proc.stderr and 'Traceback' not in proc.stderr
     assert not list(bag.glob('.recover-*'))

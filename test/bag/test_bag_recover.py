@@ -6,7 +6,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -84,10 +83,10 @@ while True:
     t = T0 + i * 1_000_000
     w.write(tid, cdr(joint_state(t, ['rotor_joint'], [float(i)], [0.0], [0.0]), JS), t, t)
     i += 1
-    if i == 500:
-        print('running', flush=True)
     if i % 50 == 0:
         w.flush_due()
+    if i == 1000:                  # (flushed: at least 500 in complete chunks, still writing)
+        print('running', flush=True)
         time.sleep(0.002)
 '''
 
@@ -99,7 +98,6 @@ def test_sigkill_then_recover(tmp_path):
                             stdout=subprocess.PIPE, text=True, env=base_env())
     try:
         assert proc.stdout.readline().strip() == 'running'
-        time.sleep(0.5)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)

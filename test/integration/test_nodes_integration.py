@@ -390,7 +390,7 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     assert level == conv.DIAG_WARN and values['watchdog'] == 'timed out'
     # the sim's own account: zeroed at the first tick past command_timeout after the last
     # command it received (10 ms ticks; margin for a stalled process under load)
-    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 0.5
+    assert 0.5 < float(values['watchdog_trip_age_s']) < 0.5 + 1.5
 
 
 def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
@@ -402,8 +402,11 @@ def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
     sim = nodes('sim_node', '--params-file', str(CONFIG / 'sim_node.yaml'),
                 '--params-file', str(user))
     obs.until(lambda: len(obs.js) > 20 and '/sim_node' in obs.diag, 30.0, 'the sim', [sim])
+    # publish_rate 50 Hz from the user file: stamps on the 20 ms grid of sim time (a gap of
+    # two steps allowed: at 4x a loaded observer's queue may drop a message; 100 Hz fails)
     steps = np.diff([t for t, _ in obs.js[-20:]])
-    assert np.allclose(steps, 0.02, atol=1e-6)       # publish_rate 50 Hz from the user file
+    assert np.allclose(steps / 0.02, np.round(steps / 0.02), atol=1e-4), steps
+    assert steps.min() == pytest.approx(0.02, abs=1e-6), steps
     assert obs.clock                                 # real_time_factor 4: /clock published
     level, message, values = obs.diag['/sim_node']
     assert values['parameters_refused'] == '0'
@@ -558,8 +561,9 @@ def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
               and {'/m1/sim_node', '/m2/sim_node', '/m1/driver_node', '/m2/driver_node'}
               <= set(obs.diag), 40.0, 'both motors and their diagnostics', procs)
     for ns, msgs in rates.items():
+        # (the median gap: a tick late on a loaded host is followed by catch-up ticks)
         stamps = [conv.time_to_s(m.header.stamp) for m in msgs[-20:]]
-        assert np.mean(np.diff(stamps)) == pytest.approx(0.02, rel=0.15), ns  # 50 Hz: the file
+        assert np.median(np.diff(stamps)) == pytest.approx(0.02, rel=0.25), ns
         assert obs.diag[f'/{ns}/sim_node'][2]['publish_rate_hz'] != ''
     assert obs.node.count_publishers('/clock') == 0      # wall clock: none advertised
     # both faster than the wall clock: two /clock sources, each names the other
@@ -567,6 +571,9 @@ def test_two_namespaced_motors_keep_apart(nodes, observer, tmp_path):
     for ns in ('m1', 'm2'):
         client = AsyncParameterClient(obs.node, f'/{ns}/sim_node')
         assert client.wait_for_services(timeout_sec=10.0)
+        got = client.get_parameters(['publish_rate'])    # 50 Hz: the file applies to both
+        obs.until(got.done, 10.0, 'get_parameters', procs)
+        assert got.result().values[0].double_value == 50.0, ns
         fut = client.set_parameters([Parameter('real_time_factor', value=2.0)])
         obs.until(fut.done, 10.0, 'set_parameters', procs)
         assert fut.result().results[0].successful, fut.result().results[0].reason

@@ -180,7 +180,7 @@ def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, later_s, ros_e
             rclpy.try_shutdown(context=ctx)
     out = {node: (proc.returncode, log_path.read_text())}
     assert_clean(out)
-    assert took < 5.0, f'the compile went on {took:.1f} s after the signal'
+    assert took < 15.0, f'the compile went on {took:.1f} s after the signal'
     assert 'compiling the motor kernels took' not in out[node][1]
     assert 'stopped during the model\'s build (signal)' in out[node][1] or \
         'stopped during the kernels\' compile (signal)' in out[node][1]

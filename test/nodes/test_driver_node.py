@@ -159,8 +159,11 @@ def test_closed_loop_waits_for_encoder_then_times_out(harness):
     h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
     h.pos.publish(Float64(data=math.pi))
     h.until(lambda: h.drv.drive.position_command == math.pi, 5.0, 'the command')
-    enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))
-    h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to drive')
+    # readings until the loop drives (one alone may time out before a starved host's next
+    # control tick), then none
+    reading = conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0))
+    h.until(lambda: enc.publish(reading) or np.any(np.asarray(h.out[-1].data)), 5.0,
+            'the closed loop to drive')
     h.until(lambda: h.drv.drive.state == 'encoder timed out', 3.0, 'the encoder timeout')
     h.until(lambda: not np.any(np.asarray(h.out[-1].data)), 3.0, '0 V')
 
@@ -272,7 +275,8 @@ def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(h
     msg.header.stamp = conv.time_msg(now + 2.0)            # start in 2 s
     traj.publish(msg)
     h.until(lambda: h.drv.drive.trajectory is not None, 5.0, 'the trajectory')
-    assert h.drv.drive._traj_t0 - h.drv._drive_time() == pytest.approx(2.0, abs=0.3)
+    # it starts at its stamp: 2 s after `now` on the driver's clock (drive time + its origin)
+    assert h.drv.drive._traj_t0 + h.drv._t0 == pytest.approx(now + 2.0, abs=1e-3)
     assert h.drv.drive.trajectory.sample(-1.0) == (0.0, 0.0)  # held at the start till then
     for _ in range(3):                                          # the bridge repeats itself
         bridge.publish(JointState(name=['rotor_joint'], position=[0.2]))
@@ -297,9 +301,9 @@ def test_a_rotor_that_does_not_advance_is_a_stall_on_diagnostics_and_0_v(harness
     h.until(lambda: enc.get_subscription_count() > 0, 5.0, 'subscription')
     h.pos.publish(Float64(data=math.pi))
     h.until(lambda: h.drv.drive.position_command == math.pi, 5.0, 'the command')
+    t0 = time.monotonic()               # (before the first push: a bound on the stall time)
     enc.publish(conv.encoder_joint_state(0.0, 0.0, conv.time_msg(0)))   # and never again
     h.until(lambda: np.any(np.asarray(h.out[-1].data)), 5.0, 'the closed loop to push')
-    t0 = time.monotonic()
     h.until(lambda: h.drv.drive.state == 'stalled', 5.0, 'the stall')
     assert time.monotonic() - t0 >= 1.0 - 0.05          # not before stall_timeout
     assert h.drv.drive.target_rad == 0.0                 # holding where it stalled

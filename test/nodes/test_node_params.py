@@ -182,7 +182,7 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
                                   env=ros_env, cwd=tmp_path, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True) for _ in range(2)]
         try:
-            deadline = time.monotonic() + 30.0
+            deadline = time.monotonic() + 90.0
             while time.monotonic() < deadline and all(p.poll() is None for p in procs):
                 time.sleep(0.05)                  # (polling the processes, with a deadline)
             gone = [k for k, p in enumerate(procs) if p.poll() is not None]

@@ -132,6 +132,11 @@ def record_ticks(env, bag, pubs, topics, *params):
         assert wait_until(lambda: pubs.matched(['/' + t.lstrip('/') for t in topics]), 30.0,
                           pubs.spin), 'recorder never subscribed'
         publish_ticks(pubs, TICKS)
+        # stopped once its readers have every message (what is still in flight when a
+        # process is told to stop cannot be promised; best-effort /clock returns at once)
+        from rclpy.duration import Duration
+        for t in topics:
+            assert pubs.pubs['/' + t.lstrip('/')].wait_for_all_acked(Duration(seconds=10.0)), t
         code, _, err = stop(proc)
     finally:
         if proc.poll() is None:
