@@ -3,12 +3,14 @@
 The sample messages are serialized by rosbags (a CDR implementation independent of rclpy).
 
 Import the fixtures into a test module (``from ros_fixtures import ros_env, ros_context``).
-Every DDS test runs on ``ROS_DOMAIN_ID`` (from the environment, else 173) with localhost-only
-discovery; subprocesses get the same environment through ``ros_env``.
+Every DDS test runs on the next domain of the pool (``next_domain``; one domain,
+``ROS_DOMAIN_ID`` or else 173, unless a span is given) with localhost-only discovery;
+subprocesses get the same environment through ``ros_env``.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import subprocess
@@ -22,6 +24,26 @@ from rosbags.typesys import Stores, get_typestore
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_DOMAIN = 173
+
+# The tests' domain pool: IPMC_TEST_DOMAIN_BASE .. + IPMC_TEST_DOMAIN_SPAN - 1 (default: the
+# run's ROS_DOMAIN_ID, a span of 1). scripts/test.sh gives a span, so that consecutive tests
+# use different domains: a node a test left behind (or a killed one's discovery data) never
+# meets the next test's namesakes. Under pytest-xdist each worker's pool follows the previous
+# one's (worker k: base + k * span; Fast DDS domains go up to 232), ROS_DOMAIN_ID too, for
+# every helper that reads it itself.
+_BASE = int(os.environ.get('IPMC_TEST_DOMAIN_BASE',
+                           os.environ.get('ROS_DOMAIN_ID', str(DEFAULT_DOMAIN))))
+_SPAN = max(1, int(os.environ.get('IPMC_TEST_DOMAIN_SPAN', '1')))
+_WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _WORKER.startswith('gw') and _WORKER[2:].isdigit():
+    _BASE = (_BASE + int(_WORKER[2:]) * _SPAN) % 233
+    os.environ['ROS_DOMAIN_ID'] = str(_BASE)
+_NEXT = itertools.count()
+
+
+def next_domain() -> int:
+    """Return the next DDS domain of this run's pool (one per test that asks)."""
+    return (_BASE + next(_NEXT) % _SPAN) % 233
 
 
 def base_env() -> dict[str, str]:
@@ -52,6 +74,7 @@ def ament_env(monkeypatch):
 def ros_env(monkeypatch):
     """Environment (also applied to this process) for DDS tests: domain id, localhost only."""
     env = base_env()
+    env['ROS_DOMAIN_ID'] = str(next_domain())
     for key in ('AMENT_PREFIX_PATH', 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
                 'ROS_DOMAIN_ID'):
         monkeypatch.setenv(key, env[key])

@@ -162,13 +162,14 @@ class DuplicateWatch:
         self.mark = f'{self._mine}{self.key[0]}_p{self.key[1]}'
         self._mark_pub = node.create_publisher(Empty, self.mark, 1)
         self._unmarked_since: float | None = None
+        self._other = ''                # (what is known of the namesake that stops this one)
 
     def refuse(self) -> None:
-        """Raise the younger node's StartupError."""
+        """Raise the younger node's StartupError, naming the other one as far as known."""
         from .params import StartupError
         raise StartupError(f'another node named {self.node.get_fully_qualified_name()} runs '
-                           'in this ROS domain; give this one another name (-r __node:=NAME) '
-                           'or namespace (-r __ns:=/NS)')
+                           f'in this ROS domain ({self._other}); give this one another name '
+                           '(-r __node:=NAME) or namespace (-r __ns:=/NS)')
 
     def _marks(self) -> list[tuple[int, int]]:
         """Return the start marks of the namesakes in the graph (not this node's)."""
@@ -193,13 +194,18 @@ class DuplicateWatch:
         if others <= 0:
             return False
         marks = self._marks()
-        if any(k < self.key for k in marks):
+        older = [k for k in marks if k < self.key]
+        if older:
+            t_ns, pid = min(older)
+            self._other = (f'process {pid} on its host, started '
+                           f'{(self.key[0] - t_ns) * 1e-9:.1f} s before this one')
             return True
         if len(marks) >= others:
             self._unmarked_since = None
             return False                  # every namesake is younger: they stop
         if self._unmarked_since is None:
             self._unmarked_since = now_s
+        self._other = 'without the start mark of this package\'s nodes'
         return now_s - self._unmarked_since >= MARK_WAIT_S
 
     def before_spin(self, stop: Sequence[int]) -> None:

@@ -5,6 +5,7 @@ problem (a bad override, a params file rcl cannot read, a model that does not lo
 duplicate name); an unknown override or a params file with nothing for the node: a warning.
 """
 
+import re
 import subprocess
 import sys
 import time
@@ -168,9 +169,10 @@ def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, t
         probe.destroy_node()
     assert proc.returncode == 2, proc.stderr[-2000:]
     errors = [x for x in proc.stderr.splitlines() if not x.startswith('[INFO]')]
-    assert errors == ['error: another node named /driver_node runs in this ROS domain; give '
-                      'this one another name (-r __node:=NAME) or namespace (-r __ns:=/NS)'], \
-        proc.stderr
+    # one line, saying what is known of the running one (a plain rclpy node: no start mark)
+    assert errors == ['error: another node named /driver_node runs in this ROS domain (without '
+                      "the start mark of this package's nodes); give this one another name "
+                      '(-r __node:=NAME) or namespace (-r __ns:=/NS)'], proc.stderr
     assert 'published 0 V' not in proc.stdout + proc.stderr    # a refused node sends nothing
 
 
@@ -195,6 +197,12 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
                     p.send_signal(2)
             outs = [p.communicate(timeout=30)[0] for p in procs]
         assert procs[gone[0]].returncode == 2 and 'runs in this ROS domain' in outs[gone[0]]
+        # the refused one names the survivor: its process, started first (or, should a
+        # loaded host delay the survivor's mark past MARK_WAIT_S, says it saw none)
+        m = re.search(r'\(process (\d+) on its host, started ([\d.]+) s before this one\)',
+                      outs[gone[0]])
+        assert (m and int(m[1]) == procs[1 - gone[0]].pid and float(m[2]) >= 0.0
+                or 'without the start mark' in outs[gone[0]]), outs[gone[0]]
         assert procs[1 - gone[0]].returncode == 0, outs[1 - gone[0]][-2000:]
 
 
