@@ -85,9 +85,9 @@ while True:
     i += 1
     if i % 50 == 0:
         w.flush_due()
+        time.sleep(0.002)
     if i == 1000:                  # (flushed: at least 500 in complete chunks, still writing)
         print('running', flush=True)
-        time.sleep(0.002)
 '''
 
 

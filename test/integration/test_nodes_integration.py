@@ -1,10 +1,10 @@
 """sim_node and driver_node as separate processes over real DDS (issue section 4).
 
-Each test run gets its own ROS_DOMAIN_ID (scripts/test.sh picks one; conftest ``ros_env``)
-with localhost discovery; every test stops its processes before the next starts. The
-nodes run from their installed console scripts when present (``lib/ipmc_motor_ros/`` or
-pip's ``bin/``), else as ``python -m ipmc_motor_ros.<node>``. The observer is an in-process
-node on the test's domain. Every wait has a deadline.
+Each test gets its own ROS_DOMAIN_ID (scripts/test.sh gives the run a base and a span;
+conftest ``ros_env``) with localhost discovery; every test stops its processes before the
+next starts. The nodes run from their installed console scripts when present
+(``lib/ipmc_motor_ros/`` or pip's ``bin/``), else as ``python -m ipmc_motor_ros.<node>``.
+The observer is an in-process node on the test's domain. Every wait has a deadline.
 """
 
 import ast
@@ -406,7 +406,7 @@ def test_parameters_from_yaml_and_invalid_refused(nodes, observer, tmp_path):
     # two steps allowed: at 4x a loaded observer's queue may drop a message; 100 Hz fails)
     steps = np.diff([t for t, _ in obs.js[-20:]])
     assert np.allclose(steps / 0.02, np.round(steps / 0.02), atol=1e-4), steps
-    assert steps.min() == pytest.approx(0.02, abs=1e-6), steps
+    assert steps.min() == pytest.approx(0.02, abs=1e-6) and steps.max() <= 0.04 + 1e-6, steps
     assert obs.clock                                 # real_time_factor 4: /clock published
     level, message, values = obs.diag['/sim_node']
     assert values['parameters_refused'] == '0'

@@ -276,7 +276,8 @@ def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(h
     traj.publish(msg)
     h.until(lambda: h.drv.drive.trajectory is not None, 5.0, 'the trajectory')
     # it starts at its stamp: 2 s after `now` on the driver's clock (drive time + its origin)
-    assert h.drv.drive._traj_t0 + h.drv._t0 == pytest.approx(now + 2.0, abs=1e-3)
+    # (50 ms: two clock reads apart in a loaded process; a start on arrival is 2 s off)
+    assert h.drv.drive._traj_t0 + h.drv._t0 == pytest.approx(now + 2.0, abs=0.05)
     assert h.drv.drive.trajectory.sample(-1.0) == (0.0, 0.0)  # held at the start till then
     for _ in range(3):                                          # the bridge repeats itself
         bridge.publish(JointState(name=['rotor_joint'], position=[0.2]))

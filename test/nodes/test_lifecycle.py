@@ -151,13 +151,16 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
     s.js.clear()
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
-    sim0, ticks0 = s.sim.sim_time_s, s.sim.ticks_published
+    sim0, ticks0, wall0 = s.sim.sim_time_s, s.sim.ticks_published, time.monotonic()
     s.until(lambda: len(s.js) > 25, 10.0, 'joint_states after a new configure')
     assert s.sim._p['publish_rate'] == 50.0, s.sim._p['publish_rate']
     # 50 Hz, as set: each published tick advances the sim by 20 ms (in simulated time: the
     # wall stamps of a loaded host are late by a few ms, and catch-up ticks are stamped at once)
-    ticks = s.sim.ticks_published - ticks0
+    # and at real_time_factor 1 no faster than the wall clock (a stall only slows it): 25
+    # published ticks of 20 ms took at least 0.5 s, where a 100 Hz timer takes 0.25 s
+    ticks, wall = s.sim.ticks_published - ticks0, time.monotonic() - wall0
     assert ticks > 25 and (s.sim.sim_time_s - sim0) / ticks == pytest.approx(0.02, rel=1e-6)
+    assert s.sim.sim_time_s - sim0 <= wall + 0.05, (s.sim.sim_time_s - sim0, wall)
     # the driver: a new control_rate at run time, cleanup, configure again: one timer
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
     res = s.drv.set_parameters([rclpy.parameter.Parameter('control_rate', value=50.0)])

@@ -498,7 +498,8 @@ def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
     # the first tick that applied it came 0.3 s (simulated) after it arrived: within a tick
     tick_s = 1.0 / h.sim.get_parameter('publish_rate').value
     assert len(arrived) == 1 and len(applied) == 1, (arrived, applied)
-    assert 0.3 <= applied[0] - arrived[0] <= 0.3 + tick_s + 1e-9, (arrived, applied, tick_s)
+    # (1e-9: simulated time is a sum of steps, 30 ticks may come out a rounding under 0.3)
+    assert 0.3 - 1e-9 <= applied[0] - arrived[0] <= 0.3 + tick_s + 1e-9, (arrived, applied)
     assert volts[0].data[0] == 0.0
 
 
