@@ -42,8 +42,12 @@ class FoxClient:
         self._connection.__exit__(None, None, None)
 
     # ------------------------------------------------------------------ receiving
-    def pump(self, until: Any, timeout_s: float = 10.0) -> None:
-        """Read frames until ``until()`` is true; AssertionError after ``timeout_s``."""
+    def pump(self, until: Any, timeout_s: float = 30.0) -> None:
+        """Read frames until ``until()`` is true; AssertionError after ``timeout_s``.
+
+        (30 s: a deadline for what comes within a second on a quiet machine; a loaded CI
+        host once kept a fresh server's first ten states from coming within 10 s.)
+        """
         deadline = time.monotonic() + timeout_s
         while not until():
             left = deadline - time.monotonic()
