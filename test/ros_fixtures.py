@@ -34,16 +34,17 @@ DEFAULT_DOMAIN = 173
 _BASE = int(os.environ.get('IPMC_TEST_DOMAIN_BASE',
                            os.environ.get('ROS_DOMAIN_ID', str(DEFAULT_DOMAIN))))
 _SPAN = max(1, int(os.environ.get('IPMC_TEST_DOMAIN_SPAN', '1')))
+_DOMAINS = 233                    # (Fast DDS: ids 0-232)
 _WORKER = os.environ.get('PYTEST_XDIST_WORKER', '')
 if _WORKER.startswith('gw') and _WORKER[2:].isdigit():
-    _BASE = (_BASE + int(_WORKER[2:]) * _SPAN) % 233
+    _BASE = (_BASE + int(_WORKER[2:]) * _SPAN) % _DOMAINS
     os.environ['ROS_DOMAIN_ID'] = str(_BASE)
 _NEXT = itertools.count()
 
 
 def next_domain() -> int:
     """Return the next DDS domain of this run's pool (one per test that asks)."""
-    return (_BASE + next(_NEXT) % _SPAN) % 233
+    return (_BASE + next(_NEXT) % _SPAN) % _DOMAINS
 
 
 def base_env() -> dict[str, str]:

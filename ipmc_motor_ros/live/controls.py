@@ -148,7 +148,8 @@ def constant_controls(config: Callable[[], Any]) -> list[Control]:
 
     Read from the current model: a reloaded one shows its own (walked once per model).
     """
-    seen: list[Any] = [None, {}]                 # (the config, its constants)
+    cfg = config()
+    seen: list[Any] = [cfg, model_constants(cfg)]      # (the config, its constants)
 
     def value(name: str) -> Any:
         cfg = config()
@@ -157,7 +158,7 @@ def constant_controls(config: Callable[[], Any]) -> list[Control]:
         return seen[1].get(name)
     return [Control(ParamSpec(name, _KIND_OF[type(v)], 'the motor config', read_only=True),
                     lambda n=name: value(n))
-            for name, v in model_constants(config()).items()]
+            for name, v in seen[1].items()]
 
 
 def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None] | None = None

@@ -116,6 +116,16 @@ class Publishers:
         self.node.destroy_node()
 
 
+def acked(pub, timeout_s=10.0):
+    """Wait until the subscribers of ``pub`` acknowledged all it published; True if so.
+
+    (Before a stop or a destroyed writer: what is still in flight then cannot be promised;
+    a best-effort writer returns at once.)
+    """
+    from rclpy.duration import Duration
+    return pub.wait_for_all_acked(Duration(seconds=timeout_s))
+
+
 def publish_ticks(pubs, n, rate=150.0):
     t0 = time.monotonic()
     for i in range(n):
@@ -132,11 +142,8 @@ def record_ticks(env, bag, pubs, topics, *params):
         assert wait_until(lambda: pubs.matched(['/' + t.lstrip('/') for t in topics]), 30.0,
                           pubs.spin), 'recorder never subscribed'
         publish_ticks(pubs, TICKS)
-        # stopped once its readers have every message (what is still in flight when a
-        # process is told to stop cannot be promised; best-effort /clock returns at once)
-        from rclpy.duration import Duration
-        for t in topics:
-            assert pubs.pubs['/' + t.lstrip('/')].wait_for_all_acked(Duration(seconds=10.0)), t
+        for t in topics:                    # stopped once its readers have every message
+            assert acked(pubs.pubs['/' + t.lstrip('/')]), t
         code, _, err = stop(proc)
     finally:
         if proc.poll() is None:
@@ -245,7 +252,6 @@ def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: 
 
 def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  # noqa: F811
                                                          ros_env):  # noqa: F811
-    from rclpy.duration import Duration
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
@@ -261,14 +267,14 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
         # once the recorder has its messages: a writer destroyed earlier takes the messages
         # still in flight with it, a loaded host's recorder had only 23 of 50 in CI)
         late = pubs.node.create_publisher(Float64MultiArray, 'actuator_efforts', reliable)
-        assert pubs.pubs['/joint_states'].wait_for_all_acked(Duration(seconds=10.0))
+        assert acked(pubs.pubs['/joint_states'])
         pubs.node.destroy_publisher(pubs.pubs.pop('/joint_states'))
         assert wait_until(lambda: late.get_subscription_count() > 0, 30.0, pubs.spin), \
             'recorder never subscribed to the late topic'
         for i in range(40):
             late.publish(Float64MultiArray(data=[float(i)]))
             pubs.spin(0.005)
-        assert late.wait_for_all_acked(Duration(seconds=10.0))
+        assert acked(late)
         assert proc.poll() is None          # still recording
         code, _, err = stop(proc)
     finally:
@@ -324,11 +330,10 @@ def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # no
         # before the signal must be in the bag (what is still in flight on the wire when a
         # process is told to stop cannot be promised; the bounded wait keeps a loaded
         # machine's retransmits out of the verdict)
-        from rclpy.duration import Duration
         for i in range(TICKS, TICKS + BURST):
             pubs.publish_tick(i)
         for topic in reliable:
-            assert pubs.pubs[topic].wait_for_all_acked(Duration(seconds=10.0)), topic
+            assert acked(pubs.pubs[topic]), topic
         code, _, err = stop(proc, signal.SIGTERM)
     finally:
         if proc.poll() is None:
@@ -459,8 +464,7 @@ def test_parameter_changes_are_recorded_by_default(tmp_path, ros_context, ros_en
                           lambda step: ex.spin_once(timeout_sec=step))
         assert node.set_parameters([Parameter('fault.ipmc_2.open_circuit',
                                               value=True)])[0].successful
-        from rclpy.duration import Duration
-        assert events.wait_for_all_acked(Duration(seconds=10.0))   # the recorder has it
+        assert acked(events)                                       # the recorder has it
     finally:
         try:
             code, _, err = stop(proc)
