@@ -181,10 +181,17 @@ def run_motor(args: argparse.Namespace) -> int:
           f'(strip into rotor, whole strip; goal < 1 um)')
     ratio = sim.peak_compression_n / sim.euler_load_n
     print(f'peak compression  {sim.peak_compression_n * 1e3:.4f} mN of a strip '
-          f'({ratio:.2f} x its Euler load {sim.euler_load_n * 1e3:.2f} mN)')
-    if ratio > 1.0:
-        print('warning: a strip carried more than its Euler load; a real strip would buckle '
-              'there, which the linear strip model cannot show')
+          f'({ratio:.2f} x its Euler load {sim.euler_load_n * 1e3:.2f} mN'
+          f'{": it buckled (modelled, in its plane)" if ratio > 1.0 else ""})')
+    print(f'largest stretch   {sim.peak_stretch_m * 1e6:.3f} um (axial, of the '
+          f'inextensible mid-line; goal < 10 um)')
+    strain, limit = sim.peak_surface_strain, sim.surface_strain_limit
+    print(f'surface strain    {strain * 100:.4f} % at most (identified up to '
+          f'{limit * 100:.4f} %)')
+    if strain > limit:
+        print(f'warning: the electrodes were strained to {strain * 100:.4f} %, beyond the '
+              f'{limit * 100:.4f} % of the paper\'s strips at 2.5 V: the model extrapolates '
+              'there (the electrodes\' resistance changes with strain, not modelled)')
     stats = sim.contact_stats
     if stats['solver_failures'] or stats['region_exits']:
         print(f"warning: {stats['solver_failures']} contact solves failed, "

@@ -462,12 +462,18 @@ class StripFEM:
         return float(omega[0] / (2.0 * math.pi))
 
 
-def midline_interpolation(stations_m: np.ndarray, x_m: np.ndarray) -> np.ndarray:
+def midline_interpolation(stations_m: np.ndarray, x_m: np.ndarray,
+                          derivative: int = 0) -> np.ndarray:
     """Return the (len(x), len(stations)) quadratic Lagrange weights on the mid-line stations.
 
     ``stations_m`` are ``2 nx + 1`` equally spaced stations (:meth:`StripFEM.midline_stations`);
-    element e spans stations 2e, 2e + 1, 2e + 2. ``x_m`` must lie in [0, L].
+    element e spans stations 2e, 2e + 1, 2e + 2. ``x_m`` must lie in [0, L]. ``derivative``
+    1 or 2: the weights of the first or second derivative along x (the slope is linear and
+    the second derivative constant inside an element; at an element edge, the element
+    above it, the last element at x = L).
     """
+    if derivative not in (0, 1, 2):
+        raise SimulationError(f'derivative = {derivative!r}: expected 0, 1 or 2')
     st = np.asarray(stations_m, dtype=float)
     x = np.atleast_1d(np.asarray(x_m, dtype=float))
     n_el = (st.size - 1) // 2
@@ -481,9 +487,16 @@ def midline_interpolation(stations_m: np.ndarray, x_m: np.ndarray) -> np.ndarray
     xi = 2.0 * (x - e * he) / he - 1.0          # [-1, 1] across the element
     out = np.zeros((x.size, st.size))
     rows = np.arange(x.size)
-    out[rows, 2 * e] = 0.5 * xi * (xi - 1.0)
-    out[rows, 2 * e + 1] = 1.0 - xi * xi
-    out[rows, 2 * e + 2] = 0.5 * xi * (xi + 1.0)
+    if derivative == 0:
+        w = (0.5 * xi * (xi - 1.0), 1.0 - xi * xi, 0.5 * xi * (xi + 1.0))
+    elif derivative == 1:
+        w = (xi - 0.5, -2.0 * xi, xi + 0.5)
+    else:
+        one = np.ones_like(xi)
+        w = (one, -2.0 * one, one)
+    scale = (2.0 / he) ** derivative            # d xi / dx = 2 / he
+    for a in range(3):
+        out[rows, 2 * e + a] = scale * w[a]
     return out
 
 

@@ -1,30 +1,42 @@
-"""Strip kinematics: one arc, and a strip's deformed mid-line in the motor plane.
+"""Strip kinematics: one arc, and a strip's geometrically exact mid-line in the motor plane.
 
 A strip of arc length L is clamped at ``clamp`` with its undeformed axis ``e`` and bending
-direction ``n`` (unit vectors of the motor plane). Its electrical curvature ``kappa`` bends
-it into an exact arc (large deflection); the point at arc length s of that arc is
-``clamp + X(s) e + D(s) n`` with ``X = sin(kappa s)/kappa``, ``D = (1 - cos(kappa s))/kappa``
-(:func:`arc_point`), its tangent ``tau(s) = cos(theta) e + sin(theta) n`` and normal
-``nu(s) = -sin(theta) e + cos(theta) n``, ``theta = kappa s``.
+direction ``n`` (unit vectors of the motor plane). Its mid-line is inextensible, the
+Kirchhoff rod of the plane: the point at arc length s is
 
-On top of the arc the linear FEM gives the elastic deflection ``w(s)``: the reduced model's
-lateral mid-line deflection minus its own linear response to the curvature (which the arc
-replaces), ``w = rows(s) @ q - r(s) kappa``. The strip bends elastically about its deformed
-shape: ``w'`` turns its tangent, ``theta(s) = kappa s + w'(s)``, and the inextensible
-mid-line ``p(s) = clamp + int_0^s tau(theta) ds`` is, to first order in ``w``,
+    p(s) = clamp + int_0^s tau(theta(sigma)) d sigma,   tau(theta) = cos(theta) e + sin(theta) n
 
-    p(s) = clamp + X(s) e + D(s) n + w(s) nu(s) + kappa int_0^s tau(sigma) w(sigma) d sigma
+with the normal ``nu(theta) = -sin(theta) e + cos(theta) n`` and the tangent angle
 
-(integrating ``nu w'`` by parts, with ``nu' = -kappa tau``). The last term is what a
-curved strip adds to a straight one: a force along the strip's tangent bends it (its line
-of action passes the clamp at the arc's offset), so every component of a contact force
-acts, through ``dp/dq``, on the modal coordinates (:func:`strip_jacobian`).
+    theta(s) = kappa s + w'(s),   w = rows(s) @ q - r(s) kappa.
 
-The integral is split at the first station ``s_0``: on ``[0, s_0]`` the cosine and sine of
-``kappa sigma`` are expanded in powers of ``kappa`` against precomputed moments
-``int sigma^p w_m`` (:data:`N_MOMENTS` terms, exact to round-off for ``|kappa s_0| < 2``),
-between stations by Gauss points. The strip is taken inextensible except for the section's
-axial compliance ``s / (E A)`` (in the contact solve only).
+The electrical curvature ``kappa`` alone bends the strip into an exact arc, theta = kappa s
+(:func:`arc_point`: ``X = sin(kappa s)/kappa``, ``D = (1 - cos(kappa s))/kappa``); ``w`` is the
+reduced FEM's lateral mid-line deflection less its own (linear) response to the curvature,
+which the arc replaces, and its slope ``w'`` turns the tangent. The strain energy is the
+FEM's quadratic form in ``q``: for the inextensible mid-line that is
+``EI/2 int (theta' - kappa)^2 ds`` (the elastica), with the FEM's own stiffness, at any
+deflection; at small deflection ``p`` is the FEM's own mid-line (``int_0^s w' = w``). So the
+strip foreshortens as a solid does, and its length is L whatever its shape (the section's
+axial compliance ``s / (E A)`` adds the stretch of the contacts' axial loads, in the
+contact solve only).
+
+The FEM's mid-line deflection is quadratic in each element, so ``w'`` is linear there and
+``theta`` is linear on each *piece* (the strip cut at its element edges and stations): each
+piece is an exact circular arc, whose chord is ``l sinc(theta' l / 2) tau(theta_mid)``. The
+positions at the stations are therefore exact to round-off (:func:`place_strip`, summed from
+the clamp, the tangent turned from piece to piece by a rotation); their derivative by the
+modal coordinates is exact too (:func:`strip_jacobian`):
+
+    dp(s_i)/dq_m = sum over the pieces below s_i of
+        l sinc(theta' l/2) nu(theta_mid) w_m'(mid)
+        - theta' l^3/12 (1 - (theta' l)^2/40) tau(theta_mid) w_m''
+
+(the second term's series cut after (theta' l)^2, a relative 2e-8 for |theta' l| < 0.1),
+which the contact solve uses to carry
+every component of a contact force onto the modes: a force along a curved strip's tangent
+bends it, a compressive one along a straight strip's axis has the geometric stiffness of
+its turned pieces, and the strip buckles at the Euler load.
 """
 
 from __future__ import annotations
@@ -35,14 +47,13 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-#: Terms of the power series of cos/sin(kappa sigma) on [0, s_0]: the first left out is
-#: below 2^N / N! = 2e-7 of the whole for |kappa s_0| <= 2 (1e-10 for |kappa s_0| <= 1.2,
-#: the strips' range: |kappa L| <= 1 in eq 8).
-N_MOMENTS = 14
-#: Gauss points per interval between stations (and per FEM element piece inside one), by
-#: default; the motor's closely spaced contact stations take one (the midpoint rule's error
-#: there is below 1e-10 m).
-GAUSS_POINTS = 3
+#: Up to this angle (rad) a piece's turn and half its bending angle go by power series (the
+#: first term left out below 0.5^16 / 16! = 7e-19 of the whole), beyond it (no state of the
+#: motor's strips: 0.5 rad over a piece of 1.5 mm) by the library's cos and sin.
+SERIES_LIMIT = 0.5
+#: Two cut points closer than this share of the strip's length are one (a station on an
+#: element edge).
+CUT_TOLERANCE = 1e-9
 #: Below this |kappa s| the arc's (X, D) come from their series (error below 1e-17 relative).
 ARC_SERIES_BELOW = 1e-4
 
@@ -90,262 +101,260 @@ def arc_points(kappa: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 class StripShape(NamedTuple):
-    """Where and how a strip's mid-line is evaluated: stations and their quadrature.
+    """Where a strip's mid-line is evaluated: its stations and the pieces below them.
 
-    ``s`` (n,) stations; ``rows`` (n, nr) and ``r_curv`` (n,) the lateral mid-line
-    deflection per modal coordinate and per unit curvature there; ``mom`` (N_MOMENTS, nr)
-    and ``mom_r`` (N_MOMENTS,) the moments ``int_0^{s_0} sigma^p / 1 ...`` of the same
-    fields; ``gs``, ``gw``, ``grows``, ``gr`` the Gauss points between the stations and
-    ``gend[i]`` how many of them lie below station i.
+    ``s`` (n,) stations (arc length from the clamp); the strip from the clamp to its last
+    station cut at every element edge and station into pieces of midpoint ``pc`` and length
+    ``pl`` (n_p,); ``pend[i]`` the piece that ends at station i (-1: the station is the
+    clamp). ``lin_t`` (nr, 2 n_p): per modal coordinate, the mid-line slope at each piece's
+    midpoint, then its (constant) second derivative on each piece; ``lin_r`` (2 n_p,) the
+    same of the modal static response to a unit curvature; ``lin`` is ``lin_t``
+    transposed.
     """
 
     s: np.ndarray
-    rows: np.ndarray
-    r_curv: np.ndarray
-    mom: np.ndarray
-    mom_r: np.ndarray
-    gs: np.ndarray
-    gw: np.ndarray
-    grows: np.ndarray
-    gr: np.ndarray
-    gend: np.ndarray
-    uniform: bool             # equally spaced stations with one Gauss point (the midpoint)
-    lin_t: np.ndarray         # [mom; grows; rows] stacked and transposed (nr, n): every
-    #                           linear functional of q, the functionals contiguous
-    lin_r: np.ndarray         # [mom_r; gr; r_curv]: the same of the static curvature response
+    pc: np.ndarray
+    pl: np.ndarray
+    pend: np.ndarray
+    lin_t: np.ndarray
+    lin_r: np.ndarray
+    lin: np.ndarray           # lin_t transposed (2 n_p, nr), contiguous per piece
 
 
 def build_shape(stations_m: np.ndarray, rows_at: 'callable', element_edges_m: np.ndarray,
-                static_curvature: np.ndarray, points: int = GAUSS_POINTS,
-                split_elements: bool = True) -> StripShape:
+                static_curvature: np.ndarray) -> StripShape:
     """Build the :class:`StripShape` of sorted stations.
 
-    ``rows_at(x)`` returns the (len(x), nr) mid-line rows; ``element_edges_m`` are the FEM
-    element boundaries (the rows are smooth inside an element); ``static_curvature`` is the
-    modal static response to a unit curvature (so ``r = rows @ static_curvature``).
+    ``rows_at(x, derivative)`` returns the (len(x), nr) mid-line rows (derivative 1: their
+    slope, 2: their second derivative); ``element_edges_m`` are the FEM element boundaries,
+    from 0 to L (the rows are quadratic between them); ``static_curvature`` is the modal
+    static response to a unit curvature.
     """
     s = np.ascontiguousarray(stations_m, dtype=np.float64)
-    if s.ndim != 1 or s.size < 1 or np.any(np.diff(s) <= 0) or s[0] < 0:
-        raise ValueError('stations must be increasing and >= 0')
-    gx, gwt = np.polynomial.legendre.leggauss(points)
-
-    def gauss(a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
-        inner = element_edges_m[(element_edges_m > a) & (element_edges_m < b)] \
-            if split_elements else np.zeros(0)
-        cuts = np.concatenate([[a], inner, [b]])
-        xs, ws = [], []
-        for lo, hi in zip(cuts[:-1], cuts[1:]):
-            xs.append(0.5 * (lo + hi) + 0.5 * (hi - lo) * gx)
-            ws.append(0.5 * (hi - lo) * gwt)
-        return np.concatenate(xs), np.concatenate(ws)
-
-    rows = np.ascontiguousarray(rows_at(s))
-    nr = rows.shape[1]
-    # moments on [0, s_0], by a Gauss rule exact for the element polynomials times sigma^p
-    mom = np.zeros((N_MOMENTS, nr))
-    mom_r = np.zeros(N_MOMENTS)
-    if s[0] > 0.0:
-        hx, hw = np.polynomial.legendre.leggauss(N_MOMENTS // 2 + 3)
-        cuts = np.concatenate([[0.0], element_edges_m[(element_edges_m > 0)
-                                                      & (element_edges_m < s[0])], [s[0]]])
-        for lo, hi in zip(cuts[:-1], cuts[1:]):
-            x = 0.5 * (lo + hi) + 0.5 * (hi - lo) * hx
-            w = 0.5 * (hi - lo) * hw
-            rx = rows_at(x)
-            for p in range(N_MOMENTS):
-                mom[p] += (w * x ** p) @ rx
-        mom_r = mom @ static_curvature
-    gs, gw, gend = [], [], []
-    count = 0
-    for i in range(1, s.size):
-        x, w = gauss(s[i - 1], s[i])
-        gs.append(x)
-        gw.append(w)
-        count += x.size
-    gend = np.zeros(s.size, dtype=np.int64)
-    acc = 0
-    for i in range(1, s.size):
-        acc += gs[i - 1].size
-        gend[i] = acc
-    gs_a = np.concatenate(gs) if gs else np.zeros(0)
-    gw_a = np.concatenate(gw) if gw else np.zeros(0)
-    grows = np.ascontiguousarray(rows_at(gs_a)) if gs_a.size else np.zeros((0, nr))
-    uniform = bool(points == 1 and not split_elements and s.size > 1
-                   and np.allclose(np.diff(s), s[1] - s[0], rtol=1e-12, atol=0.0))
-    gr = grows @ static_curvature
-    r_curv = rows @ static_curvature
-    return StripShape(s=s, rows=rows, r_curv=r_curv, mom=np.ascontiguousarray(mom),
-                      mom_r=mom_r, gs=gs_a, gw=gw_a, grows=grows, gr=gr, gend=gend,
-                      uniform=uniform,
-                      lin_t=np.ascontiguousarray(np.vstack([mom, grows, rows]).T),
-                      lin_r=np.concatenate([mom_r, gr, r_curv]))
-
-
-#: 1 / (p + 1), p = 0, 1, ...: the power series' factorials by multiplication
-_INV_INT = 1.0 / np.arange(1.0, N_MOMENTS + 1.0)
+    edges = np.asarray(element_edges_m, dtype=np.float64)
+    length = float(edges[-1])
+    if s.ndim != 1 or s.size < 1 or np.any(np.diff(s) <= 0) or s[0] < 0 \
+            or s[-1] > length * (1.0 + 1e-12):
+        raise ValueError(f'stations must be increasing and lie in [0, {length}] m')
+    if s[-1] <= CUT_TOLERANCE * length:
+        raise ValueError('the last station must lie beyond the clamp')
+    tol = CUT_TOLERANCE * length
+    inner = edges[(edges > tol) & (edges < s[-1] - tol)]
+    # (an element edge at a station is that station)
+    inner = np.array([x for x in inner if np.min(np.abs(s - x)) > tol])
+    cut = np.unique(np.concatenate([[0.0], inner, s[s > tol]]))
+    pc = 0.5 * (cut[:-1] + cut[1:])
+    pl = np.diff(cut)
+    pend = (np.searchsorted(cut, s) - 1).astype(np.int64)    # -1: a station at the clamp
+    pend[s <= tol] = -1
+    slope = np.asarray(rows_at(pc, 1), dtype=np.float64)       # (n_p, nr)
+    bend = np.asarray(rows_at(pc, 2), dtype=np.float64)
+    lin_t = np.ascontiguousarray(np.hstack([slope.T, bend.T]))
+    lin_r = np.concatenate([slope @ static_curvature, bend @ static_curvature])
+    return StripShape(s=s, pc=np.ascontiguousarray(pc), pl=np.ascontiguousarray(pl),
+                      pend=pend, lin_t=lin_t, lin_r=np.ascontiguousarray(lin_r),
+                      lin=np.ascontiguousarray(lin_t.T))
 
 
 @njit(cache=True, inline='always')
-def _series(kappa: float, vals: np.ndarray, n_mom: int) -> tuple[float, float]:
-    """``sum_p c_p kappa^p / p! vals[p]`` for cos (even p) and sin (odd p): ``(ce, cn)``."""
-    ce = 0.0
-    cn = 0.0
-    kp = 1.0
-    for p in range(0, n_mom, 4):
-        ce += kp * vals[p]
-        kp *= kappa * _INV_INT[p]
-        if p + 1 < n_mom:
-            cn += kp * vals[p + 1]
-            kp *= kappa * _INV_INT[p + 1]
-        if p + 2 < n_mom:
-            ce -= kp * vals[p + 2]
-            kp *= kappa * _INV_INT[p + 2]
-        if p + 3 < n_mom:
-            cn -= kp * vals[p + 3]
-            kp *= kappa * _INV_INT[p + 3]
-    return ce, cn
+def _cos_sin_series(d: float) -> tuple[float, float]:
+    """Return ``(cos d, sin d)`` by their power series, for ``|d| <= SERIES_LIMIT``."""
+    d2 = d * d
+    cd = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0 - d2 * (
+        1.0 / 40320.0 - d2 * (1.0 / 3628800.0 - d2 * (1.0 / 479001600.0
+                                                       - d2 / 87178291200.0))))))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0 - d2 * (
+        1.0 / 362880.0 - d2 * (1.0 / 39916800.0 - d2 / 6227020800.0))))))
+    return cd, sd
 
 
 @njit(cache=True, inline='always')
-def _turn(c: float, sn: float, ch: float, sh: float) -> tuple[float, float]:
-    """Return cos and sin of ``theta + half`` from those of ``theta`` and ``half``."""
-    return c * ch - sn * sh, sn * ch + c * sh
+def _sinc_series(x: float) -> float:
+    """Return ``sin(x) / x`` by its power series, for ``|x| <= SERIES_LIMIT``."""
+    x2 = x * x
+    return 1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (1.0 / 5040.0 - x2 * (
+        1.0 / 362880.0 - x2 * (1.0 / 39916800.0 - x2 / 6227020800.0)))))
 
 
 @njit(cache=True, inline='always')
 def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: np.ndarray,
                 e_dir: np.ndarray, n_dir: np.ndarray, pos: np.ndarray, nu: np.ndarray,
-                tau: np.ndarray, vals: np.ndarray) -> None:
-    """Fill the positions, normals and tangents of strip ``k`` at the stations ``s_``.
+                tau: np.ndarray, vals: np.ndarray, ang: np.ndarray) -> None:
+    """Fill the positions, normals and tangents of strip ``k`` at the stations ``shape.s``.
 
     Row ``k`` of every array: ``q`` (N, nr) modal coordinates, ``clamp``, ``e_dir``,
-    ``n_dir`` (N, 2), outputs ``pos``, ``nu``, ``tau`` (N, n, 2) in the motor frame;
-    ``vals`` scratch of ``shape.lin_t.shape[1]``. For a fixed ``kappa`` the positions are
-    affine in ``q`` (:func:`strip_jacobian` is their exact derivative). Inlined: a compiled
-    call increments and decrements the reference count of every array it is passed.
+    ``n_dir`` (N, 2), outputs ``pos``, ``nu``, ``tau`` (N, n, 2) in the motor frame, and
+    ``ang`` (N, 4, n_p): each piece's ``cos theta``, ``sin theta`` at its midpoint and
+    ``theta'`` (what :func:`strip_jacobian` reads; row 3 scratch); ``vals`` scratch of
+    ``shape.lin_t.shape[1]``. Exact for the piecewise-linear tangent angle (module
+    docstring): the pieces' turns and chords first (independent: the compiler vectorises
+    them), then the one serial pass that turns the tangent from piece to piece. Inlined: a
+    compiled call increments and decrements the reference count of every array it is
+    passed.
     """
-    s_, gs, gw, gend = shape.s, shape.gs, shape.gw, shape.gend
+    pc, pl, pend = shape.pc, shape.pl, shape.pend
     lin_t, lin_r = shape.lin_t, shape.lin_r
-    n_mom = shape.mom.shape[0]
-    n_g = gs.size
-    nr = q.shape[1]
-    # every linear functional at once, the modes outermost: independent sums pipeline
+    n_p = pc.size
     n_lin = lin_t.shape[1]
+    nr = q.shape[1]
+    n_st = pend.size
+    # every angle functional at once, the modes outermost: independent sums pipeline
     for j in range(n_lin):
         vals[j] = -lin_r[j] * kappa
     for m in range(nr):
         qm = q[k, m]
         for j in range(n_lin):
             vals[j] += lin_t[m, j] * qm
+    # each piece's midpoint angle, its turn from the last one's (cos, sin) and its chord
+    # length, into ang[k] for now (rows 0-2); beyond the series' range (a wild state) the
+    # library's functions
+    for j in range(n_p):
+        ang[k, 3, j] = kappa * pc[j] + vals[j]
+    sq = 0.0                # (a sum of squares: a max would keep the loop from pipelining)
+    for j in range(n_p):
+        d = ang[k, 3, j] - (ang[k, 3, j - 1] if j > 0 else 0.0)
+        x = 0.5 * (kappa + vals[n_p + j]) * pl[j]
+        sq += d * d + x * x
+        cd, sd = _cos_sin_series(d)
+        ang[k, 0, j] = cd
+        ang[k, 1, j] = sd
+        ang[k, 2, j] = pl[j] * _sinc_series(x)
+    if sq > SERIES_LIMIT * SERIES_LIMIT:
+        _wild_pieces(kappa, ang, k, vals, pl)
     e0 = e_dir[k, 0]
     e1 = e_dir[k, 1]
     n0 = n_dir[k, 0]
     n1 = n_dir[k, 1]
-    ce, cn = _series(kappa, vals, n_mom)
-    uniform = shape.uniform
+    cx = clamp[k, 0]
+    cy = clamp[k, 1]
+    i = 0
+    c = ang[k, 0, 0]
+    sn = ang[k, 1, 0]
+    while i < n_st and pend[i] < 0:      # stations at the clamp: theta(0) = theta_mid - half
+        ce, se = _turn(c, sn, -0.5 * (kappa + vals[n_p]) * pl[0])
+        _put(pos, nu, tau, k, i, cx, cy, e0, e1, n0, n1, ce, se)
+        i += 1
     c = 1.0
     sn = 0.0
-    ch = 1.0
-    sh = 0.0
-    if uniform:     # cos/sin by rotation through half a station spacing at a time
-        c = math.cos(kappa * s_[0])
-        sn = math.sin(kappa * s_[0])
-        half = 0.5 * kappa * (s_[1] - s_[0])
-        ch = math.cos(half)
-        sh = math.sin(half)
-    small = abs(kappa * s_[s_.size - 1]) < ARC_SERIES_BELOW
-    inv_k = 0.0 if small else 1.0 / kappa
-    j = 0
-    for i in range(s_.size):
-        if uniform:
-            if i > 0:    # the midpoint between stations i-1 and i, then station i
-                cm, sm = _turn(c, sn, ch, sh)
-                wj = vals[n_mom + j] * gw[j]
-                ce += cm * wj
-                cn += sm * wj
-                j += 1
-                c, sn = _turn(cm, sm, ch, sh)
-        else:
-            while j < gend[i]:
-                th = kappa * gs[j]
-                wj = vals[n_mom + j] * gw[j]
-                ce += math.cos(th) * wj
-                cn += math.sin(th) * wj
-                j += 1
-            c = math.cos(kappa * s_[i])
-            sn = math.sin(kappa * s_[i])
-        w = vals[n_mom + n_g + i]
-        x, d = arc_xd(kappa, inv_k, s_[i], c, sn, small)
-        nx = -sn * e0 + c * n0
-        ny = -sn * e1 + c * n1
-        nu[k, i, 0] = nx
-        nu[k, i, 1] = ny
-        tau[k, i, 0] = c * e0 + sn * n0
-        tau[k, i, 1] = c * e1 + sn * n1
-        ax = x + kappa * ce
-        dd = d + kappa * cn
-        pos[k, i, 0] = clamp[k, 0] + ax * e0 + dd * n0 + w * nx
-        pos[k, i, 1] = clamp[k, 1] + ax * e1 + dd * n1 + w * ny
+    px = 0.0
+    pd = 0.0
+    for j in range(n_p):
+        cd = ang[k, 0, j]
+        sd = ang[k, 1, j]
+        chord = ang[k, 2, j]
+        c, sn = c * cd - sn * sd, sn * cd + c * sd
+        px += chord * c
+        pd += chord * sn
+        ang[k, 0, j] = c
+        ang[k, 1, j] = sn
+        ang[k, 2, j] = kappa + vals[n_p + j]
+        while i < n_st and pend[i] == j:
+            ce, se = _turn(c, sn, 0.5 * ang[k, 2, j] * pl[j])
+            _put(pos, nu, tau, k, i, cx + px * e0 + pd * n0, cy + px * e1 + pd * n1,
+                 e0, e1, n0, n1, ce, se)
+            i += 1
+
+
+@njit(cache=True)
+def _wild_pieces(kappa: float, ang: np.ndarray, k: int, vals: np.ndarray,
+                 pl: np.ndarray) -> None:
+    """Redo the pieces' turns and chords of :func:`place_strip` where the series end.
+
+    A call of its own, not inlined: in the step, the rarely taken branch alone slowed the
+    pieces' loop twofold.
+    """
+    n_p = pl.size
+    for j in range(n_p):
+        d = ang[k, 3, j] - (ang[k, 3, j - 1] if j > 0 else 0.0)
+        x = 0.5 * (kappa + vals[n_p + j]) * pl[j]
+        if abs(d) > SERIES_LIMIT or abs(x) > SERIES_LIMIT:
+            ang[k, 0, j] = math.cos(d)
+            ang[k, 1, j] = math.sin(d)
+            ang[k, 2, j] = pl[j] * math.sin(x) / x
 
 
 @njit(cache=True, inline='always')
-def strip_jacobian(kappa: float, k: int, shape: StripShape, e_dir: np.ndarray,
-                   n_dir: np.ndarray, nu: np.ndarray, jac: np.ndarray, ab: np.ndarray) -> None:
+def _turn(c: float, sn: float, d: float) -> tuple[float, float]:
+    """Return cos and sin of ``theta + d`` from those of ``theta``."""
+    if abs(d) <= SERIES_LIMIT:
+        cd, sd = _cos_sin_series(d)
+    else:
+        cd, sd = _cos_sin(d)
+    return c * cd - sn * sd, sn * cd + c * sd
+
+
+@njit(cache=True, inline='always')
+def _sinc(x: float) -> float:
+    """Return ``sin(x) / x`` (1 at 0)."""
+    if abs(x) <= SERIES_LIMIT:
+        return _sinc_series(x)
+    return _cos_sin(x)[1] / x
+
+
+@njit(cache=True)
+def _cos_sin(d: float) -> tuple[float, float]:
+    """Return ``(cos d, sin d)``.
+
+    A call, not inlined: in a loop, a branch to the library's functions inlined there slows
+    the common case.
+    """
+    return math.cos(d), math.sin(d)
+
+
+@njit(cache=True, inline='always')
+def _put(pos: np.ndarray, nu: np.ndarray, tau: np.ndarray, k: int, i: int, px: float,
+         py: float, e0: float, e1: float, n0: float, n1: float, c: float, sn: float) -> None:
+    """Station i of strip k at (px, py) with tangent angle of cosine c and sine sn."""
+    pos[k, i, 0] = px
+    pos[k, i, 1] = py
+    tau[k, i, 0] = c * e0 + sn * n0
+    tau[k, i, 1] = c * e1 + sn * n1
+    nu[k, i, 0] = -sn * e0 + c * n0
+    nu[k, i, 1] = -sn * e1 + c * n1
+
+
+@njit(cache=True, inline='always')
+def strip_jacobian(k: int, shape: StripShape, e_dir: np.ndarray, n_dir: np.ndarray,
+                   ang: np.ndarray, jac: np.ndarray, ab: np.ndarray) -> None:
     """Fill ``jac[k]`` (n, nr, 2): dp(s_i)/dq_m of strip k in the motor frame, per station.
 
-    ``e_dir``, ``n_dir`` (N, 2), ``nu`` (N, n, 2) as from :func:`place_strip`; ``ab``
-    scratch (2, nr). The derivative is exact: :func:`place_strip` is affine in ``q``.
+    At the configuration :func:`place_strip` last placed strip k in (its ``ang`` row);
+    ``ab`` scratch (2, nr). The derivative of the exact positions (module docstring).
     """
-    s_, rows, mom, gs, gw, gend = shape.s, shape.rows, shape.mom, shape.gs, shape.gw, shape.gend
-    grows = shape.grows
-    nr = rows.shape[1]
-    n_mom = mom.shape[0]
-    for m in range(nr):
-        ab[0, m] = 0.0
-        ab[1, m] = 0.0
-    kp = 1.0
-    for p in range(n_mom):
-        r = p % 4
-        f = kp if r < 2 else -kp
-        row = 0 if r % 2 == 0 else 1
-        for m in range(nr):
-            ab[row, m] += f * mom[p, m]
-        kp *= kappa * _INV_INT[p]
-    uniform = shape.uniform
-    c = 1.0
-    sn = 0.0
-    ch = 1.0
-    sh = 0.0
-    if uniform:     # the midpoints' cos/sin by rotation, as in place_strip
-        c = math.cos(kappa * s_[0])
-        sn = math.sin(kappa * s_[0])
-        half = 0.5 * kappa * (s_[1] - s_[0])
-        ch = math.cos(half)
-        sh = math.sin(half)
+    pl, pend, lin = shape.pl, shape.pend, shape.lin
+    n_p = pl.size
+    nr = lin.shape[1]
+    n_st = pend.size
     e0 = e_dir[k, 0]
     e1 = e_dir[k, 1]
     n0 = n_dir[k, 0]
     n1 = n_dir[k, 1]
-    j = 0
-    for i in range(s_.size):
-        while j < gend[i]:
-            if uniform:
-                cm, sm = _turn(c, sn, ch, sh)
-                c, sn = _turn(cm, sm, ch, sh)
-            else:
-                th = kappa * gs[j]
-                cm = math.cos(th)
-                sm = math.sin(th)
-            cw = gw[j] * cm
-            sw = gw[j] * sm
-            for m in range(nr):
-                ab[0, m] += cw * grows[j, m]
-                ab[1, m] += sw * grows[j, m]
-            j += 1
-        nx = nu[k, i, 0]
-        ny = nu[k, i, 1]
+    for m in range(nr):
+        ab[0, m] = 0.0
+        ab[1, m] = 0.0
+    i = 0
+    while i < n_st and pend[i] < 0:
         for m in range(nr):
-            a = kappa * ab[0, m]
-            b = kappa * ab[1, m]
-            jac[k, i, m, 0] = rows[i, m] * nx + a * e0 + b * n0
-            jac[k, i, m, 1] = rows[i, m] * ny + a * e1 + b * n1
+            jac[k, i, m, 0] = 0.0
+            jac[k, i, m, 1] = 0.0
+        i += 1
+    for j in range(n_p):
+        c = ang[k, 0, j]
+        sn = ang[k, 1, j]
+        dth = ang[k, 2, j]
+        ln = pl[j]
+        fa = ln * _sinc(0.5 * dth * ln)                     # along nu, per slope
+        tl = dth * ln
+        fb = tl * ln * ln / 12.0 * (1.0 - tl * tl / 40.0)   # along -tau, per 2nd derivative
+        a0 = -sn * fa           # (e, n) components of fa nu and of -fb tau
+        a1 = c * fa
+        b0 = -c * fb
+        b1 = -sn * fb
+        for m in range(nr):
+            ab[0, m] += a0 * lin[j, m] + b0 * lin[n_p + j, m]
+            ab[1, m] += a1 * lin[j, m] + b1 * lin[n_p + j, m]
+        while i < n_st and pend[i] == j:
+            for m in range(nr):
+                jac[k, i, m, 0] = ab[0, m] * e0 + ab[1, m] * n0
+                jac[k, i, m, 1] = ab[0, m] * e1 + ab[1, m] * n1
+            i += 1

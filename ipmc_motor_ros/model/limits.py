@@ -36,6 +36,15 @@ COMMUTATION_ADVANCE_RANGE_RAD = (-1.0, 1.0)
 #: How long the previous pushers keep pushing after a stage switch (s).
 HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
 
+#: The highest voltage at which the paper identified its strips (Table 3's 2.5 V). The
+#: bending a strip's electrodes have seen there, its steady curvature at this voltage times
+#: the half-thickness, is the surface strain up to which the model rests on measurement:
+#: beyond it (a contact bending the strip further) the platinum electrodes are strained
+#: past the identified range, and their surface resistance changes with the strain
+#: (Punning, Kruusmaa and Aabloo, Sensors and Actuators A 133 (2007) 200-209), which the
+#: circuit model does not include.
+SURFACE_STRAIN_IDENTIFIED_AT_V = 2.5
+
 #: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
 LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)
 #: Closed loop: how long the rotor may gain less than a quarter stage toward its target

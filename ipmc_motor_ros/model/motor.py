@@ -29,7 +29,7 @@ from .errors import ConfigError, SimulationError, StartInsideRotorError
 from .faults import Faults, series_resistance_ohm
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
-from .limits import TIME_STEP_RANGE_S
+from .limits import SURFACE_STRAIN_IDENTIFIED_AT_V, TIME_STEP_RANGE_S
 from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
     ClosedLoopGains,
     ContactParams,
@@ -174,7 +174,7 @@ class MotorSimulator:
             polarity=np.array(config.stator.polarity, dtype=np.float64),
             clamp=clamp, e_dir=e_dir, n_dir=n_dir,
             shape=build_shape(s, sm.midline_rows, sm.element_edges_m,
-                              sm.static_curvature_response, points=1, split_elements=False),
+                              sm.static_curvature_response),
             g_curv=np.ascontiguousarray(sm.curvature_load), pq=nan, pv=nan, inv_s=nan,
             c_ax=np.minimum.outer(s, s) / ea, geo=geo,
             inertia_kg_m2=self.rotor_mass.polar_inertia_kg_m2,
@@ -241,7 +241,7 @@ class MotorSimulator:
             n_warm=np.zeros(1, dtype=np.int64), contacts=new_contacts(mc, nt, n_st),
             n_contacts=np.zeros(1, dtype=np.int64), ahead=new_contacts(mc, nt, n_st),
             n_ahead=np.zeros(1, dtype=np.int64), snap=np.zeros((SNAPSHOT_ROWS, n)),
-            axial=np.zeros((n, n_st)),
+            axial=np.zeros((n, n_st)), fmod_last=np.zeros((n, nr)),
             faults=new_faults(n, 1.0 / self.config.actuator.resistance_ohm),
             work=new_work(n, n_st, nr, mc, self._base.shape.lin_t.shape[1], nt))
         d = self._data
@@ -318,8 +318,9 @@ class MotorSimulator:
     def euler_load_n(self) -> float:
         """Return the strips' buckling load, clamped-free: ``pi^2 E I / (4 L^2)`` (N).
 
-        The strip model is linear about its arc and cannot buckle: an axial compression
-        beyond this shows a state a real strip would not hold.
+        A reference figure: the geometrically exact strip buckles at it (0.5 % below, the
+        FEM's stiffness not being quite a uniform beam's) and carries loads beyond it bent
+        (post-buckled, in its plane), as a real strip does.
         """
         g = self.config.actuator.geometry
         ei = self.config.mechanics.material.youngs_modulus_pa * g.width_m * g.thickness_m ** 3 / 12
@@ -329,6 +330,41 @@ class MotorSimulator:
     def peak_compression_n(self) -> float:
         """Return the largest axial compression of any strip by its contacts since reset (N)."""
         return float(self._data.st[0]['peak_compression_n'])
+
+    @property
+    def peak_surface_strain(self) -> float:
+        """Return the largest electrode surface strain of any strip since reset.
+
+        Half the thickness times the mid-line's largest curvature (electrical and elastic
+        together), over every piece of every strip.
+        """
+        return float(self._data.st[0]['peak_surface_strain'])
+
+    @property
+    def surface_strain_limit(self) -> float:
+        """Return the surface strain up to which the strips' model rests on measurement.
+
+        The steady bending at the highest voltage the paper identified its strips at
+        (:data:`.limits.SURFACE_STRAIN_IDENTIFIED_AT_V`): half the thickness times that
+        curvature.
+        """
+        limit = self.__dict__.get('_strain_limit')
+        if limit is None:
+            a = self.config.actuator
+            v = act.steady_polymer_voltage_v(SURFACE_STRAIN_IDENTIFIED_AT_V, a)
+            limit = float(0.5 * a.geometry.thickness_m
+                          * abs(float(act.static_curvature_1pm(v, a))))
+            self.__dict__['_strain_limit'] = limit
+        return limit
+
+    @property
+    def peak_stretch_m(self) -> float:
+        """Return the largest axial stretch (or shortening) of any strip since reset (m).
+
+        The tip's move along the strip under its contacts' axial loads, ``s / (E A)`` of
+        the section: the mid-line itself is inextensible.
+        """
+        return float(self._data.st[0]['peak_stretch_m'])
 
     @property
     def contact_stats(self) -> dict[str, int]:
@@ -514,11 +550,12 @@ class MotorSimulator:
         nu = np.empty_like(pos)
         tau = np.empty_like(pos)
         vals = np.empty(shape.lin_t.shape[1])
+        ang = np.empty((n_act, 4, shape.pc.size))
         f = self._data.faults
         for k in range(n_act):
             kap = float(f.stuck_kappa[k] if f.stuck[k] else b.polarity[k] * self._data.y[k])
             place_strip(kap, self._data.q, k, shape, b.clamp, b.e_dir, b.n_dir, pos, nu, tau,
-                        vals)
+                        vals, ang)
         return pos, nu, tau
 
     def strip_triangles(self) -> list[np.ndarray]:

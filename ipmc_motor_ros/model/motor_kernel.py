@@ -83,6 +83,8 @@ STATE_DTYPE = np.dtype([
     ('strip_work_j', 'f8'), ('contact_loss_j', 'f8'),
     ('penetration_m', 'f8'), ('deepest_penetration_m', 'f8'),
     ('peak_compression_n', 'f8'),     # largest axial compression of a strip by its contacts
+    ('peak_surface_strain', 'f8'),    # largest electrode surface strain, h |theta'|, of a strip
+    ('peak_stretch_m', 'f8'),         # largest |axial stretch| of a strip's tip by its contacts
     ('active_contacts', 'i8'), ('solver_failures', 'i8'), ('lemke_solves', 'i8'),
     ('region_exits', 'i8'), ('steps', 'i8'), ('projections', 'i8'),
     ('projection_contacts', 'i8')])
@@ -158,6 +160,8 @@ class MotorData(NamedTuple):
     n_ahead: np.ndarray       # (1,)  step's (found with the penetration measure)
     snap: np.ndarray          # (SNAPSHOT_ROWS, N) the MotorState rows
     axial: np.ndarray         # (N, Nc) axial (tangential) contact loads of the last step (N)
+    fmod_last: np.ndarray     # (N, nr) the strips' modal contact forces of the last step:
+    #                           the next step linearises the strips where they would take them
     faults: FaultData         # the injected faults (a faulted strip is a changed plant)
     work: 'Work'              # scratch arrays of the step (no allocation per step)
 
@@ -187,6 +191,11 @@ class Work(NamedTuple):
     q_prev: np.ndarray
     q_base: np.ndarray
     vals: np.ndarray          # (n_lin,) the mid-line functionals (kinematics.place_strip)
+    ang: np.ndarray           # (N, 4, n_p) each strip's piece angles (kinematics.place_strip)
+    shift: np.ndarray         # (N, nr) the prediction's shift from the free motion
+    shifted: np.ndarray       # (N,) bool: strips predicted with last step's contact forces
+    jshift: np.ndarray        # (N, n_st, 2) the stations' linearised move back to the free motion
+    jdone: np.ndarray         # (N,) bool: strips whose jacobian is at their last placement
     proj: Contacts            # the projection's contacts
 
 
@@ -208,7 +217,10 @@ class Delassus(NamedTuple):
 
 
 def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> Work:
-    """Allocate the scratch arrays for n strips, n_st stations, nr modes, mc contacts."""
+    """Allocate the scratch arrays for n strips, n_st stations, nr modes, mc contacts.
+
+    ``n_lin``: the shape's angle functionals (``2 n_p``, two per piece).
+    """
     return Work(
         i_start=np.zeros(n), yv_start=np.zeros(n), kappa=np.zeros(n),
         q_free=np.zeros((n, nr)), pos_f=np.zeros((n, n_st, 2)), nu_f=np.zeros((n, n_st, 2)),
@@ -222,6 +234,9 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         fmod=np.zeros((n, nr)), fx_sum=np.zeros(n),
         fy_sum=np.zeros(n), tip_prev=np.zeros(n), has_force=np.zeros(n, dtype=np.bool_),
         q_prev=np.zeros((n, nr)), q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
+        ang=np.zeros((n, 4, n_lin // 2)), shift=np.zeros((n, nr)),
+        shifted=np.zeros(n, dtype=np.bool_), jshift=np.zeros((n, n_st, 2)),
+        jdone=np.zeros(n, dtype=np.bool_),
         proj=new_contacts(mc, n_teeth, n_st))
 
 
@@ -290,14 +305,15 @@ def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
 def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,
               shape: StripShape, dl: Delassus, m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
-              kappa: np.ndarray, nu: np.ndarray, tau: np.ndarray, beta: float,
-              stuck: np.ndarray) -> None:
+              kappa: np.ndarray, ang: np.ndarray, tau: np.ndarray, beta: float,
+              stuck: np.ndarray, jdone: np.ndarray) -> None:
     """Fill ``dl.dirs``, ``dl.arm``, ``dl.gen``, ``dl.axl`` and the Delassus matrix ``dl.w``.
 
     Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
     holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
     share along the strip's tangent per station weight. A stuck strip is rigid: its rows
-    have no modal or axial part.
+    have no modal or axial part. The strips' jacobians at their last placement (``ang``),
+    those not ``jdone`` already.
     """
     dirs, arm, gen, axl, has, jac, w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
                                             dl.w, dl.ab)
@@ -316,8 +332,9 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
     for c in range(m):
         has[c_k[c]] = True
     for k in range(n_act):
-        if has[k] and not stuck[k]:
-            strip_jacobian(kappa[k], k, shape, e_dir, n_dir, nu, jac, ab)
+        if has[k] and not stuck[k] and not jdone[k]:
+            strip_jacobian(k, shape, e_dir, n_dir, ang, jac, ab)
+            jdone[k] = True
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
     for r in range(nrow):
@@ -429,16 +446,18 @@ def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
 @njit(cache=True, inline='always')
 def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.ndarray,
                    q_prev: np.ndarray, fmod: np.ndarray, has_force: np.ndarray,
-                   jac: np.ndarray, q_free: np.ndarray, pos_f: np.ndarray, nu_f: np.ndarray,
-                   tau_f: np.ndarray, q: np.ndarray, qd: np.ndarray, pos: np.ndarray,
-                   nu: np.ndarray, tau: np.ndarray, axial: np.ndarray, kappa: np.ndarray,
-                   only_forced: bool, stuck: np.ndarray) -> None:
+                   pos_f: np.ndarray, nu_f: np.ndarray, tau_f: np.ndarray, q: np.ndarray,
+                   qd: np.ndarray, pos: np.ndarray, nu: np.ndarray, tau: np.ndarray,
+                   axial: np.ndarray, kappa: np.ndarray, only_forced: bool,
+                   stuck: np.ndarray, shape: StripShape, clamp: np.ndarray, e_dir: np.ndarray,
+                   n_dir: np.ndarray, vals: np.ndarray, ang: np.ndarray,
+                   moved: np.ndarray) -> None:
     """Strip states ``q``, ``qd`` from ``q_base`` and the modal forces; move the strips.
 
-    A strip with contact force moves from its free prediction by ``dp/dq (q - q_free)``,
-    exact (the mid-line is affine in q at the step's curvature, whose normals and tangents
-    it keeps; the jacobian is the one the contact solve used), plus its axial stretch.
-    A stuck strip stays where it is, at rest.
+    A strip with contact force, or one ``moved`` (placed elsewhere than ``q_base`` for the
+    contact solve's linearisation), is placed anew at its committed modal coordinates (the
+    exact kinematics), plus its axial stretch; any other keeps the placement ``pos_f`` of
+    ``q_base``. A stuck strip stays where it is, at rest.
     """
     n_st = pos.shape[1]
     nr = q.shape[1]
@@ -450,21 +469,16 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
         if only_forced and not has_force[k]:
             continue
         modal_commit(inv_s, q_base, fmod, q_prev, k, h, q, qd)
-        for i in range(n_st):
-            px = pos_f[k, i, 0]
-            py = pos_f[k, i, 1]
+        if has_force[k] or (moved[k] and not only_forced):
+            place_strip(kappa[k], q, k, shape, clamp, e_dir, n_dir, pos, nu, tau, vals, ang)
             if has_force[k]:
-                for mm in range(nr):
-                    dq = q[k, mm] - q_free[k, mm]
-                    px += jac[k, i, mm, 0] * dq
-                    py += jac[k, i, mm, 1] * dq
-            pos[k, i, 0] = px
-            pos[k, i, 1] = py
+                _axial_stretch(c_ax, axial, k, tau, pos)
+            continue
+        for i in range(n_st):
             for a in range(2):
+                pos[k, i, a] = pos_f[k, i, a]
                 nu[k, i, a] = nu_f[k, i, a]
                 tau[k, i, a] = tau_f[k, i, a]
-        if has_force[k]:
-            _axial_stretch(c_ax, axial, k, tau, pos)
 
 
 @njit(cache=True)
@@ -519,6 +533,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     M_c_ax = model.c_ax
     M_e_dir = model.e_dir
     W_vals = wk.vals
+    W_ang = wk.ang
     W_dl = wk.dl
     M_g_curv = model.g_curv
     M_geo = model.geo
@@ -544,6 +559,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     W_pos_prev = wk.pos_prev
     W_proj = wk.proj
     W_q_base = wk.q_base
+    W_shift = wk.shift
+    W_shifted = wk.shifted
+    W_jshift = wk.jshift
+    W_jdone = wk.jdone
+    D_fmod_last = data.fmod_last
+    D_ahead_c_k = data.ahead.c_k
     W_q_free = wk.q_free
     W_q_prev = wk.q_prev
     W_s0 = wk.s0
@@ -563,6 +584,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     record = rec_rotor.shape[0] > 0
     tip = n_st - 1
     region_inner_m = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
+    n_p = M_shape.pc.size
+    hh = M_geo.half_thickness_m
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
         # 1. electrical (current at both ends of the step for the energy ledger), each
@@ -595,8 +618,15 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             st.leakage_loss_j += 0.5 * h * (W_yv_start[k] + act.leakage_kernel(v[k], coef) * v[k])
         # 2. free prediction: strips ...
         kappa, q_free, pos_f, nu_f, tau_f = W_kappa, W_q_free, W_pos_f, W_nu_f, W_tau_f
+        m = D_n_ahead[0]
+        for k in range(n_act):
+            W_shifted[k] = False
+            W_jdone[k] = False
+        for c in range(m):                  # a strip with contact candidates ...
+            W_shifted[D_ahead_c_k[c]] = True
         for k in range(n_act):
             if F_stuck[k]:                  # where it is, as it is
+                W_shifted[k] = False
                 kappa[k] = F_kappa[k]
                 for mm in range(q_free.shape[1]):
                     q_free[k, mm] = D_q[k, mm]
@@ -609,8 +639,29 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             kappa[k] = M_polarity[k] * y[k]
             modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
                           kappa[k], q_free)
-            place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f, nu_f,
-                        tau_f, W_vals)
+            if not W_shifted[k]:
+                place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f,
+                            nu_f, tau_f, W_vals, W_ang)
+                continue
+            # ... is linearised where last step's contact forces would hold it (so that a
+            # strip at rest against the rotor is linearised where it is: no error of the
+            # linearisation at equilibrium); the free motion is that point less the
+            # linearised shift
+            for mm in range(q_free.shape[1]):
+                W_shift[k, mm] = M_inv_s[mm] * D_fmod_last[k, mm]
+                W_q_base[k, mm] = q_free[k, mm] + W_shift[k, mm]
+            place_strip(kappa[k], W_q_base, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f,
+                        nu_f, tau_f, W_vals, W_ang)
+            strip_jacobian(k, M_shape, M_e_dir, M_n_dir, W_ang, W_dl.jac, W_dl.ab)
+            W_jdone[k] = True
+            for i in range(n_st):
+                jx = 0.0
+                jy = 0.0
+                for mm in range(q_free.shape[1]):
+                    jx += W_dl.jac[k, i, mm, 0] * W_shift[k, mm]
+                    jy += W_dl.jac[k, i, mm, 1] * W_shift[k, mm]
+                W_jshift[k, i, 0] = jx
+                W_jshift[k, i, 1] = jy
         # ... and the rotor (implicit viscous + regularised Coulomb, load)
         omega = st.omega_radps
         b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
@@ -625,7 +676,6 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # so that every normal is well defined), their gaps and slips carried to the end of the
         # step by the free motion of the strip point less that of the tooth point
         c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
-        m = D_n_ahead[0]
         _copy_contacts(D_ahead, D_contacts, m)
         D_n_contacts[0] = m
         mu = model.friction_coefficient
@@ -634,6 +684,9 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         closing = False                     # none closing: no force, no solve
         for c in range(m):
             dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
+            for a in range(2):              # (the free motion: less the linearised shift)
+                dx -= c_w[c, a] * W_jshift[c_k[c], c_i[c, a], 0]
+                dy -= c_w[c, a] * W_jshift[c_k[c], c_i[c, a], 1]
             dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
             dy -= dphi_free * c_x[c, 0]
             g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
@@ -648,7 +701,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         status[:] = OPEN
         if closing:
             _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w,
-                      c_n, c_x, kappa, nu_f, tau_f, beta, F_stuck)
+                      c_n, c_x, kappa, W_ang, tau_f, beta, F_stuck, W_jdone)
             w = W_w[:2 * m, :2 * m]
             # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
             n_warm = D_n_warm[0]
@@ -692,9 +745,10 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         _copy(D_q, W_q_prev)
         for k in range(n_act):
             W_tip_prev[k] = D_out[k].tip_deflection_m
-        _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, W_dl.jac, q_free,
-                       pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False,
-                       F_stuck)
+        _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, pos_f, nu_f,
+                       tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False, F_stuck,
+                       M_shape, M_clamp, M_e_dir, M_n_dir, W_vals, W_ang, W_shifted)
+        _copy(W_fmod, D_fmod_last)
         omega_new = omega_free + h / j_eff * torque
         phi_new = phi0 + h * omega_new
         # 5. projection: where the committed configuration still penetrates (the linearised
@@ -708,8 +762,11 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             _copy_contacts(D_ahead, p, n_proj)
             if n_proj > 0:
                 st.projections += 1
+                for k in range(n_act):      # (the jacobians at the committed configuration)
+                    W_jdone[k] = False
                 _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, n_proj, 1, p.c_k,
-                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, D_nu, D_tau, beta, F_stuck)
+                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, W_ang, D_tau, beta, F_stuck,
+                          W_jdone)
                 z, ok = lemke(W_w[:n_proj, :n_proj].copy(), p.c_g[:n_proj].copy(), MAX_PIVOTS)
                 if ok:
                     _zero(W_fmod)
@@ -722,8 +779,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     phi_new = phi0 + h * omega_new
                     _copy(D_q, W_q_base)
                     _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
-                                   W_dl.jac, q_free, pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu,
-                                   D_tau, D_axial, kappa, True, F_stuck)
+                                   pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial,
+                                   kappa, True, F_stuck, M_shape, M_clamp, M_e_dir, M_n_dir,
+                                   W_vals, W_ang, W_shifted)
+                    for k in range(n_act):
+                        for mm in range(W_fmod.shape[1]):
+                            D_fmod_last[k, mm] += W_fmod[k, mm]
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
                 else:
                     n_proj = 0
@@ -765,6 +826,19 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     comp -= D_axial[k, i]
                 if comp > st.peak_compression_n:
                     st.peak_compression_n = comp
+                stretch = 0.0               # the tip's move along the strip (+: stretched)
+                for i in range(n_st):
+                    stretch += M_c_ax[tip, i] * D_axial[k, i]
+                if abs(stretch) > st.peak_stretch_m:
+                    st.peak_stretch_m = abs(stretch)
+        for k in range(n_act):              # the electrodes' strain: h times the curvature
+            if F_stuck[k]:
+                continue
+            bend = 0.0
+            for j in range(n_p):
+                bend = max(bend, abs(W_ang[k, 2, j]))
+            if bend * hh > st.peak_surface_strain:
+                st.peak_surface_strain = bend * hh
         st.steps += 1
         if record:
             rec_rotor[s_i, 0] = st.time_s

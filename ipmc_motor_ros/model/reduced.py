@@ -515,16 +515,17 @@ class StripModel:
 
     # ------------------------------------------------------------------ mid-line
 
-    def midline_rows(self, x_m: Any) -> np.ndarray:
+    def midline_rows(self, x_m: Any, derivative: int = 0) -> np.ndarray:
         """Return the (len(x), n_dofs) map from modal coordinates to mid-line deflection.
 
-        The lateral deflection at ``x_m`` (width average on the mid-plane; reduced mode).
+        The lateral deflection at ``x_m`` (width average on the mid-plane; reduced mode), or
+        with ``derivative`` 1 or 2 its slope or its second derivative along the strip.
         """
         if self.mode != 'reduced':
             raise SimulationError('midline_rows() is only available in reduced mode')
         from .fem import midline_interpolation
 
-        return midline_interpolation(self._mid_x, x_m) @ self._mid_modes
+        return midline_interpolation(self._mid_x, x_m, derivative) @ self._mid_modes
 
     @property
     def element_edges_m(self) -> np.ndarray:

@@ -74,6 +74,7 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
     length = sim.config.actuator.geometry.length_m
     xs, inverse = np.unique(np.clip(np.round(ref[:, 0], 12), 0.0, length), return_inverse=True)
     shape = sim.shape_at(xs)
+    rows = sm.midline_rows(xs)
     q = sim.modal_coordinates
     out = []
     pos, nu, _ = sim.midlines_at(shape)
@@ -83,7 +84,7 @@ def strip_triangles(sim: 'MotorSimulator') -> list[np.ndarray]:
         verts = sm.surface_vertices(state)        # strip frame, linear FEM displacement
         # each vertex: its station's mid-line point, offset along the strip normal by its
         # own lateral position relative to the mid-line
-        offset = verts[:, 2] - shape.rows[inverse] @ q[k]
+        offset = verts[:, 2] - rows[inverse] @ q[k]
         pts = pos[k][inverse] + offset[:, None] * nu[k][inverse]
         out.append(np.column_stack([pts, verts[:, 1]])[tri])
     return out

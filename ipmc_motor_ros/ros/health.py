@@ -20,7 +20,8 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     WARN: the watchdog timed out or no command came yet; the applied voltages are
     saturated; the real-time factor is below 90 % of a positive target (not while paused,
     nor at a factor so small that a second of wall time holds fewer than 5 ticks);
-    a penetration at the limit or a failed contact solve; a strip beyond its Euler load;
+    a penetration at the limit or a failed contact solve; a strip beyond its Euler load
+    (buckled); the electrodes strained beyond the identified range;
     another node publishing /clock beside this one; the load torque turning the rotor its
     way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive);
     faults injected (``fault.*`` parameters, named).
@@ -55,7 +56,11 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
         warn(f'contact: penetration {deepest * 1e6:.2f} um, {failures} failed solves')
     ratio = values['peak_compression_euler_ratio']
     if ratio > 1.0:
-        warn(f'a strip carried {ratio:.1f} x its Euler load (it would buckle; not modelled)')
+        warn(f'a strip carried {ratio:.1f} x its Euler load (buckled)')
+    strain, limit = values['peak_surface_strain'], values['surface_strain_limit']
+    if strain > limit:
+        warn(f'electrode strain {strain * 100:.3g} % beyond the identified {limit * 100:.3g} %'
+             ' (the model extrapolates)')
     if values.get('back_driven'):
         turned = values['rotation_with_load_rad']
         warn(f'back-driven: the load torque turned the rotor {turned:.3g} rad its way in '

@@ -190,14 +190,20 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
     assert png.read_bytes()[:4] == b'\x89PNG'
 
 
-def test_motor_warns_when_a_strip_would_buckle(tmp_path, capsys):
+def test_motor_reports_buckling_stretch_and_strain(tmp_path, capsys):
+    # paper_literal's jam presses a tip end-on: the strip buckles (in its plane, modelled);
+    # the summary says so, and gives the largest stretch and the electrodes' strain
     rc = main(['motor', '--config', 'paper_literal', '--duration', '25',
                '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
     out = capsys.readouterr().out
     line = next(x for x in out.splitlines() if x.startswith('peak compression'))
-    assert float(line.split('(')[1].split()[0]) > 5.0                    # x the Euler load
-    assert 'warning: a strip carried more than its Euler load' in out
+    assert float(line.split('(')[1].split()[0]) > 1.0                    # x the Euler load
+    assert 'it buckled' in line
+    stretch = next(x for x in out.splitlines() if x.startswith('largest stretch'))
+    assert 0.0 < float(stretch.split()[2]) < 10.0                        # um
+    strain = next(x for x in out.splitlines() if x.startswith('surface strain'))
+    assert 0.0 < float(strain.split()[2]) < float(strain.split('up to ')[1].split()[0])
 
 
 def test_motor_with_faults_at_their_times(tmp_path, capsys):

@@ -196,10 +196,11 @@ def test_strip_bent_onto_a_fixed_flank_against_the_elastica(tmp_path):
     # flank, the rotor held (viscous friction 1e3 N m s), no friction. Reference: the
     # Euler elastica of the same strip (eigen-curvature from the actuator, bending stiffness
     # from the FEM's static tip compliance, L^3 / (3 c)) under the contact force the model
-    # found: its tip must be where the model's is. The model is linear in the elastic
-    # deflection about the arc, so the two differ at second order: the error relative to
-    # the deflection the force causes is about its ratio to the strip length, and falls
-    # linearly with it.
+    # found: its tip must be where the model's is. The model's strip is
+    # geometrically exact (an inextensible mid-line whose tangent the FEM's slope turns), so
+    # the two agree at any deflection: the error is the FEM's own (its stiffness is not
+    # quite a uniform beam's), a constant share of the deflection the force causes, not
+    # one that grows with it as a model linear about its arc would.
     base = mm.load_motor_config('paper_stepping')
     cfg = dataclasses.replace(
         base, stator=dataclasses.replace(base.stator,
@@ -240,14 +241,16 @@ def test_strip_bent_onto_a_fixed_flank_against_the_elastica(tmp_path):
         results.append((moved, np.hypot(*(loaded - tip)) / moved))
     (d1, r1), (d2, r2) = results
     assert 0.2e-3 < d1 < d2 < 2e-3                                    # 0.3 and 1.1 mm
-    for moved, rel in results:
-        assert rel < moved / length
-    assert r2 / r1 == pytest.approx(d2 / d1, rel=0.15)                # second order
+    for _moved, rel in results:
+        assert rel < 1e-3                                             # 0.03 % here
+    assert r2 / r1 < 1.5 < d2 / d1                                    # no growth with it
 
 
 def test_compression_beyond_the_euler_load_is_reported():
-    # the linear strip cannot buckle; the model says when a strip carries more axial load
-    # than a clamped-free strut can, pi^2 E I / (4 L^2) (2.7 mN for these strips)
+    # the model reports the largest axial load a strip carried against the load a
+    # clamped-free strut buckles under, pi^2 E I / (4 L^2) (2.7 mN for these strips): the
+    # exact strip buckles there (test_strip_exact.py) and carries more bent, as in
+    # paper_literal's jam (a tip pressed end-on between a flank and the ring)
     cfg = mm.load_motor_config('paper_literal')
     g = cfg.actuator.geometry
     ei = cfg.mechanics.material.youngs_modulus_pa * g.width_m * g.thickness_m ** 3 / 12
@@ -255,8 +258,7 @@ def test_compression_beyond_the_euler_load_is_reported():
     assert literal.euler_load_n == pytest.approx(math.pi ** 2 * ei / (4 * g.length_m ** 2))
     drive = dr.OpenLoopDrive.from_config(cfg)
     literal.run(drive.series(int(2 * drive.period_s / DT), DT))
-    # paper_literal's jam: the pushing tip wedged end-on between a flank and the ring
-    assert literal.peak_compression_n > 5 * literal.euler_load_n
+    assert literal.peak_compression_n > literal.euler_load_n
     stepping = mm.MotorSimulator(mm.load_motor_config('paper_stepping'))
     stepping.run(drive.series(int(2 * drive.period_s / DT), DT))
     assert 0.0 < stepping.peak_compression_n < 0.2 * stepping.euler_load_n

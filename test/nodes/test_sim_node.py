@@ -153,6 +153,9 @@ def test_over_max_voltage_is_saturated_not_rejected(harness):
     assert 'contact' not in message
     assert 0.0 <= float(values['peak_compression_euler_ratio']) < 1.0
     assert 'Euler' not in message
+    assert 0.0 <= float(values['peak_stretch_m']) < 1e-5
+    assert 0.0 < float(values['peak_surface_strain']) < float(values['surface_strain_limit'])
+    assert 'strain' not in message
 
 
 @sim_args('-p', 'command_timeout:=0.3')
@@ -234,7 +237,8 @@ def test_reset_and_pause_services(harness):
           '-p', 'command_timeout:=0.0')
 def test_a_strip_beyond_its_euler_load_is_a_warning(harness):
     # paper_literal's stage-1 voltages wedge a tip between a flank and the ring: the strip
-    # carries several times the load it would buckle under, which the model cannot show
+    # carries more than its Euler load and buckles (in its plane, which the model shows):
+    # a state to be told of
     h = harness
     h.until(lambda: h.cmd.get_subscription_count() > 0, 5.0, 'the sim to subscribe')
     h.send([1.0, -1.0, -1.0, 1.0])

@@ -9,6 +9,7 @@ HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_targe
            'real_time_factor_achieved': 1.0, 'paused': False, 'simulation_errors': 0,
            'deepest_penetration_m': 1e-9, 'contact_solver_failures': 0,
            'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0,
+           'peak_surface_strain': 0.0007, 'surface_strain_limit': 0.00118,
            'other_clock_publishers': '', 'physics_stopped': ''}
 
 
@@ -27,7 +28,9 @@ def test_healthy_is_ok():
     ({'real_time_factor_achieved': 0.85}, 'real-time factor 0.85 < 1'),
     ({'deepest_penetration_m': 1e-6}, 'contact: penetration 1.00 um, 0 failed solves'),
     ({'contact_solver_failures': 2}, '2 failed solves'),
-    ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load'),
+    ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load (buckled)'),
+    ({'peak_surface_strain': 0.0015, 'surface_strain_limit': 0.00118},
+     'electrode strain 0.15 % beyond the identified 0.118 %'),
     ({'back_driven': True, 'rotation_with_load_rad': 3.2},
      'back-driven: the load torque turned the rotor 3.2 rad its way in 10 s'),
     ({'other_clock_publishers': '/motor2/sim_node'},
