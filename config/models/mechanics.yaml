@@ -23,5 +23,10 @@ model:
   # Rayleigh damping ratio matched at the first two modes (on top of the backward-Euler
   # numerical damping, about w dt / 2 per mode).
   damping_ratio: 0.02
+  # The strips' time scheme in the motor: backward_euler (L-stable: it damps what a step
+  # cannot resolve, as the stiff static-correction vectors after a contact impact) or
+  # midpoint (the implicit midpoint rule: an undamped strip keeps its energy; for free
+  # vibration, where no contact rings it).
+  time_scheme: backward_euler
   # Where the reduced-model basis is cached (~ is expanded).
   cache_dir: ~/.cache/ipmc_motor_ros

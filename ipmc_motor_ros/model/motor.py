@@ -176,6 +176,7 @@ class MotorSimulator:
             shape=build_shape(s, sm.midline_rows, sm.element_edges_m,
                               sm.static_curvature_response),
             g_curv=np.ascontiguousarray(sm.curvature_load), pq=nan, pv=nan, inv_s=nan,
+            vel_a=math.nan, vel_b=math.nan, kappa0_weight=math.nan,
             c_ax=np.minimum.outer(s, s) / ea, geo=geo,
             inertia_kg_m2=self.rotor_mass.polar_inertia_kg_m2,
             viscous_friction_nms=rd.viscous_friction_nms,
@@ -220,8 +221,12 @@ class MotorSimulator:
         dt = float(dt_s)
         entry = self._models.get(dt)
         if entry is None:
-            pq, pv, inv_s = self.strip_model.modal_step(dt)
-            entry = self._base._replace(h=dt, pq=pq, pv=pv, inv_s=inv_s)
+            scheme = self.config.mechanics.time_scheme
+            pq, pv, inv_s = self.strip_model.modal_step(dt, scheme)
+            mid = scheme == 'midpoint'
+            entry = self._base._replace(h=dt, pq=pq, pv=pv, inv_s=inv_s,
+                                        vel_a=2.0 if mid else 1.0, vel_b=1.0 if mid else 0.0,
+                                        kappa0_weight=0.5 if mid else 0.0)
             self._models[dt] = entry
         return entry
 

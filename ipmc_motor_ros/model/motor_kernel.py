@@ -109,6 +109,9 @@ class MotorModel(NamedTuple):
     pq: np.ndarray            # (nr,) backward-Euler update per mode, with the next two:
     pv: np.ndarray            # (nr,)   q_next = pq q + pv q_dot + inv_s modal load
     inv_s: np.ndarray         # (nr,)   (inv_s: 1 / the mode's one-step stiffness)
+    vel_a: float              # the time scheme's rates, q_dot = (vel_a (q - q_prev) / h
+    vel_b: float              #   - vel_b q_dot_prev), and the share of the step's start in
+    kappa0_weight: float      #   its curvature load (backward Euler 1, 0, 0; midpoint 2, 1, 1/2)
     c_ax: np.ndarray          # (Nc, Nc) axial compliance at the stations (m/N)
     geo: RotorOutline         # rotor outline and contact constants
     inertia_kg_m2: float      # rotor polar inertia
@@ -189,6 +192,8 @@ class Work(NamedTuple):
     tip_prev: np.ndarray
     has_force: np.ndarray
     q_prev: np.ndarray
+    qd_prev: np.ndarray
+    kappa0: np.ndarray        # (N,) the strips' curvatures at the start of the step
     q_base: np.ndarray
     vals: np.ndarray          # (n_lin,) the mid-line functionals (kinematics.place_strip)
     ang: np.ndarray           # (N, 4, n_p) each strip's piece angles (kinematics.place_strip)
@@ -233,7 +238,8 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         status=np.zeros(mc, dtype=np.int64), ln=np.zeros(mc), lt=np.zeros(mc),
         fmod=np.zeros((n, nr)), fx_sum=np.zeros(n),
         fy_sum=np.zeros(n), tip_prev=np.zeros(n), has_force=np.zeros(n, dtype=np.bool_),
-        q_prev=np.zeros((n, nr)), q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
+        q_prev=np.zeros((n, nr)), qd_prev=np.zeros((n, nr)), kappa0=np.zeros(n),
+        q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
         ang=np.zeros((n, 4, n_lin // 2)), shift=np.zeros((n, nr)),
         shifted=np.zeros(n, dtype=np.bool_), jshift=np.zeros((n, n_st, 2)),
         jdone=np.zeros(n, dtype=np.bool_),
@@ -445,7 +451,8 @@ def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
 
 @njit(cache=True, inline='always')
 def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.ndarray,
-                   q_prev: np.ndarray, fmod: np.ndarray, has_force: np.ndarray,
+                   q_prev: np.ndarray, qd_prev: np.ndarray, vel_a: float, vel_b: float,
+                   fmod: np.ndarray, has_force: np.ndarray,
                    pos_f: np.ndarray, nu_f: np.ndarray, tau_f: np.ndarray, q: np.ndarray,
                    qd: np.ndarray, pos: np.ndarray, nu: np.ndarray, tau: np.ndarray,
                    axial: np.ndarray, kappa: np.ndarray, only_forced: bool,
@@ -468,7 +475,7 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
             continue
         if only_forced and not has_force[k]:
             continue
-        modal_commit(inv_s, q_base, fmod, q_prev, k, h, q, qd)
+        modal_commit(inv_s, q_base, fmod, q_prev, qd_prev, k, h, vel_a, vel_b, q, qd)
         if has_force[k] or (moved[k] and not only_forced):
             place_strip(kappa[k], q, k, shape, clamp, e_dir, n_dir, pos, nu, tau, vals, ang)
             if has_force[k]:
@@ -559,6 +566,11 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     W_pos_prev = wk.pos_prev
     W_proj = wk.proj
     W_q_base = wk.q_base
+    W_qd_prev = wk.qd_prev
+    W_kappa0 = wk.kappa0
+    M_vel_a = model.vel_a
+    M_vel_b = model.vel_b
+    k0w = model.kappa0_weight
     W_shift = wk.shift
     W_shifted = wk.shifted
     W_jshift = wk.jshift
@@ -594,6 +606,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # the drive's current U / (factor Ra) flows through it, and the polymer discharges
         # into it through its own Rc
         for k in range(n_act):
+            W_kappa0[k] = M_polarity[k] * y[k]
             W_yv_start[k] = act.leakage_kernel(v[k], coef) * v[k]
             if F_short[k]:
                 g = F_inv_rc[k]
@@ -638,7 +651,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                 continue
             kappa[k] = M_polarity[k] * y[k]
             modal_predict(M_pq, M_pv, M_inv_s, M_g_curv, D_q, D_qd, k,
-                          kappa[k], q_free)
+                          kappa[k] + k0w * (W_kappa0[k] - kappa[k]), q_free)
             if not W_shifted[k]:
                 place_strip(kappa[k], q_free, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f,
                             nu_f, tau_f, W_vals, W_ang)
@@ -743,9 +756,11 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                         c_i, c_w, tau_f, D_c_f)
         _copy(D_pos, W_pos_prev)
         _copy(D_q, W_q_prev)
+        _copy(D_qd, W_qd_prev)
         for k in range(n_act):
             W_tip_prev[k] = D_out[k].tip_deflection_m
-        _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_fmod, W_has_force, pos_f, nu_f,
+        _commit_strips(M_inv_s, M_c_ax, h, q_free, W_q_prev, W_qd_prev, M_vel_a, M_vel_b,
+                       W_fmod, W_has_force, pos_f, nu_f,
                        tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial, kappa, False, F_stuck,
                        M_shape, M_clamp, M_e_dir, M_n_dir, W_vals, W_ang, W_shifted)
         _copy(W_fmod, D_fmod_last)
@@ -778,7 +793,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     omega_new += h / j_eff * torque2
                     phi_new = phi0 + h * omega_new
                     _copy(D_q, W_q_base)
-                    _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_fmod, W_has_force,
+                    _commit_strips(M_inv_s, M_c_ax, h, W_q_base, W_q_prev, W_qd_prev, M_vel_a,
+                                   M_vel_b, W_fmod, W_has_force,
                                    pos_f, nu_f, tau_f, D_q, D_qd, D_pos, D_nu, D_tau, D_axial,
                                    kappa, True, F_stuck, M_shape, M_clamp, M_e_dir, M_n_dir,
                                    W_vals, W_ang, W_shifted)

@@ -67,6 +67,10 @@ FORMAT_VERSION = 2
 #: of its own is dropped as dependent.
 DEPENDENCE_TOLERANCE = 1e-7
 MODES = ('reduced', 'full')
+#: The strips' time schemes in the motor: backward Euler (L-stable, the default: it
+#: annihilates the stiff static-correction vectors after every contact impact) and the
+#: implicit midpoint rule (energy-conserving: an undamped strip keeps its energy).
+TIME_SCHEMES = ('backward_euler', 'midpoint')
 
 
 # --------------------------------------------------------------------------- parameters
@@ -81,6 +85,7 @@ class MechanicsParams:
     n_modes: int
     damping_ratio: float
     cache_dir: str
+    time_scheme: str = 'backward_euler'
 
 
 def load_mechanics(path: str | os.PathLike[str] | None = None,
@@ -111,11 +116,15 @@ def mechanics_from_mapping(data: Any, where: str = 'mechanics.yaml',
         density_kg_m3=require_float(strip, 'density_kg_m3', w, low=0.0, low_inclusive=False))
     model = require_mapping(data, 'model', where)
     w = f'{where}.model'
-    reject_unknown(model, {'resolution', 'n_modes', 'damping_ratio', 'cache_dir'}, w)
+    reject_unknown(model, {'resolution', 'n_modes', 'damping_ratio', 'cache_dir',
+                           'time_scheme'}, w)
     resolution = model.get('resolution')
     if not isinstance(resolution, str):
         raise ConfigError(f'{w}.resolution: expected a resolution name, got {excerpt(resolution)}')
     get_resolution(resolution)
+    scheme = model.get('time_scheme', 'backward_euler')
+    if scheme not in TIME_SCHEMES:
+        raise ConfigError(f'{w}.time_scheme = {excerpt(scheme)}; allowed: {TIME_SCHEMES}')
     cache = model.get('cache_dir')
     if not isinstance(cache, str) or not cache:
         raise ConfigError(f'{w}.cache_dir: expected a directory path, got {excerpt(cache)}')
@@ -124,7 +133,7 @@ def mechanics_from_mapping(data: Any, where: str = 'mechanics.yaml',
         n_modes=require_int(model, 'n_modes', f'{where}.model', low=1, high=64),
         damping_ratio=require_float(model, 'damping_ratio', f'{where}.model', low=0.0,
                                     high=1.0),
-        cache_dir=cache)
+        cache_dir=cache, time_scheme=scheme)
 
 
 # --------------------------------------------------------------------------- compiled step
@@ -145,14 +154,16 @@ def modal_predict(pq: np.ndarray, pv: np.ndarray, inv_s: np.ndarray, g_curv: np.
 
 @njit(cache=True, inline='always')
 def modal_commit(inv_s: np.ndarray, q_free: np.ndarray, modal_force: np.ndarray,
-                 q_prev: np.ndarray, k: int, dt: float, q: np.ndarray, qd: np.ndarray) -> None:
+                 q_prev: np.ndarray, qd_prev: np.ndarray, k: int, dt: float, vel_a: float,
+                 vel_b: float, q: np.ndarray, qd: np.ndarray) -> None:
     """End of the step: the prediction plus the response to the modal force at its end.
 
-    Row ``k`` of every (n_strips, n_dofs) array.
+    Row ``k`` of every (n_strips, n_dofs) array; the rates ``qd = vel_a (q - q_prev) / dt
+    - vel_b qd_prev`` (backward Euler 1, 0; the midpoint rule 2, 1: :meth:`StripModel.modal_step`).
     """
     for m in range(q.shape[1]):
         qn = q_free[k, m] + inv_s[m] * modal_force[k, m]
-        qd[k, m] = (qn - q_prev[k, m]) / dt
+        qd[k, m] = vel_a * (qn - q_prev[k, m]) / dt - vel_b * qd_prev[k, m]
         q[k, m] = qn
 
 
@@ -547,15 +558,25 @@ class StripModel:
         """Modal stiffnesses omega^2 (mass-normalised; reduced mode), shape (n_dofs,)."""
         return self._omega ** 2
 
-    def modal_step(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Backward-Euler update per mode at step ``dt_s``: ``(pq, pv, inv_s)``.
+    def modal_step(self, dt_s: float, scheme: str = 'backward_euler'
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Update per mode at step ``dt_s``: ``(pq, pv, inv_s)``.
 
-        ``q_next = pq q + pv q_dot + inv_s (g_k k + modal force)`` and
-        ``q_dot_next = (q_next - q) / dt`` (the block form of :meth:`discrete_system`).
+        ``q_next = pq q + pv q_dot + inv_s (g_k k + modal force)``. Backward Euler: the
+        loads at the end of the step, ``q_dot_next = (q_next - q) / dt`` (the block form of
+        :meth:`discrete_system`). The implicit midpoint rule (``scheme='midpoint'``): the
+        loads at the step's middle (the curvature the mean of its two ends, the contact
+        force an impulse over the step), ``q_dot_next = 2 (q_next - q) / dt - q_dot``; it
+        keeps the energy of an undamped strip exactly.
         """
         dt = self._check_dt(dt_s)
+        if scheme not in TIME_SCHEMES:
+            raise ConfigError(f'time scheme {excerpt(scheme)}; allowed: {TIME_SCHEMES}')
         w2 = self._omega ** 2
         damp = self.rayleigh_a0 + self.rayleigh_a1 * w2
+        if scheme == 'midpoint':
+            s = 2.0 / dt ** 2 + damp / dt + 0.5 * w2
+            return (2.0 / dt ** 2 + damp / dt - 0.5 * w2) / s, (2.0 / dt) / s, 1.0 / s
         s = 1.0 / dt ** 2 + damp / dt + w2
         return (1.0 / dt ** 2 + damp / dt) / s, (1.0 / dt) / s, 1.0 / s
 

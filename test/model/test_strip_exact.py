@@ -210,3 +210,35 @@ def test_reported_surface_strain_is_half_the_thickness_times_the_curvature(strip
     assert seen > 5e-4                                       # bent: 8 1/m and more
     assert sim.peak_surface_strain == pytest.approx(seen, rel=0.03)
     assert sim.peak_surface_strain < sim.surface_strain_limit
+
+
+@pytest.mark.parametrize('scheme, drift', [('midpoint', 1e-4), ('backward_euler', None)])
+def test_undamped_strip_keeps_its_energy(strip, tmp_path, scheme, drift):
+    # strip 1 released from a 2 mm tip deflection (the stator 5 mm out: no contact),
+    # undamped, 10 s at the motor's 1 ms: with the midpoint rule the FEM's energy (kinetic
+    # 1/2 |q'|^2 of the mass-normalised modes, strain 1/2 sum omega^2 q^2) stays within
+    # 1e-4 of its start; backward Euler loses most of it (its numerical damping, w dt / 2)
+    import dataclasses
+
+    sim, _stat, _length, _ei = strip
+    cfg = sim.config
+    mech = dataclasses.replace(cfg.mechanics, damping_ratio=0.0, time_scheme=scheme)
+    away = dataclasses.replace(cfg.stator, clamp_radius_m=cfg.stator.clamp_radius_m + 5e-3)
+    free = mm.MotorSimulator(dataclasses.replace(cfg, mechanics=mech, stator=away),
+                             cache_dir=str(tmp_path))
+    w2 = free.strip_model.modal_stiffness
+    q0 = free.strip_model.static_state(tip_force_n=-1.8e-4)[0, :w2.size]
+    free._data.q[0] = q0
+    first = free.run(np.zeros((1, 4)))
+    assert first['tip_deflection_m'][0, 0] == pytest.approx(-2e-3, rel=0.05)
+    energy = [0.5 * float(w2 @ q0 ** 2)]
+    for _ in range(100):
+        tr = free.run(np.zeros((100, 4)))
+        q, qd = free.modal_coordinates[0], free._data.qd[0]
+        energy.append(0.5 * float(qd @ qd + w2 @ q ** 2))
+    assert np.all(tr['contact_force_n'] == 0.0) and free.energy().strip_work_j == 0.0
+    change = np.abs(np.array(energy) / energy[0] - 1.0)
+    if drift is not None:
+        assert change.max() < drift
+    else:
+        assert energy[-1] < 0.1 * energy[0]
