@@ -36,11 +36,15 @@ from numba import njit
 # shape the tooth or n_teeth for the hub; a corner's: CORNER_KEY_BASE +
 # ((strip * SHAPE_SLOTS + tooth) * 2 + side) * 4 + kind. station_key, corner_key and
 # decode_key are the only places that know the layout.
-KIND_STATION, KIND_CORNER = 0, 1
+KIND_STATION, KIND_CORNER, KIND_STRIP = 0, 1, 2
 MAX_STATION_KEYS = 1024
 SHAPE_SLOTS = 128
 #: Corner contacts' keys start here (station keys stay below it).
 CORNER_KEY_BASE = 1 << 40
+#: Strip-strip contacts' keys start here (corner keys stay below it).
+STRIP_KEY_BASE = 1 << 50
+#: Stations per chunk of a strip's polyline in the strip-strip search's bounding boxes.
+CHUNK_STATIONS = 8
 
 
 @njit(cache=True, inline='always')
@@ -73,9 +77,14 @@ class Contacts(NamedTuple):
     Per candidate: strip ``c_k``, stations ``c_i`` (.., 2) and weights ``c_w`` (the contact
     point is their weighted mean on the mid-line), normal ``c_n`` (rotor to strip), the
     point on the rotor surface ``c_x``, the gap ``c_g``, an identity ``c_key`` stable from
-    step to step, and the force on the strip ``c_f`` (filled by the contact solve). Scratch:
-    the tooth frames ``frames`` (n_teeth, 2: cos, sin of the tooth angle), their top
-    ``corners`` (n_teeth, 2, 2) and the stations' ``near`` flags.
+    step to step, and the force on the strip ``c_f`` (filled by the contact solve). A
+    contact with another strip has that strip in ``c_l`` (-1: the rotor), its stations and
+    weights in ``c_j``, ``c_v``, the normal from it into strip ``c_k``, and in ``c_x`` the
+    point on its surface (it takes ``-c_f``). Scratch: the tooth frames ``frames``
+    (n_teeth, 2: cos, sin of the tooth angle), their top ``corners`` (n_teeth, 2, 2), the
+    stations' ``near`` flags and the strips' chunk bounding ``boxes`` (N, n_chunks, 4);
+    input: ``sag`` (N, n_stations), how far each segment's mid-line (an arc or arcs)
+    departs at most from its chord (:func:`segment_sagitta`).
     """
 
     c_k: np.ndarray
@@ -86,24 +95,44 @@ class Contacts(NamedTuple):
     c_g: np.ndarray
     c_key: np.ndarray
     c_f: np.ndarray
+    c_l: np.ndarray
+    c_j: np.ndarray
+    c_v: np.ndarray
     frames: np.ndarray
     corners: np.ndarray
     near: np.ndarray
+    boxes: np.ndarray
+    sag: np.ndarray
 
 
-def new_contacts(capacity: int, n_teeth: int, n_stations: int) -> Contacts:
+def new_contacts(capacity: int, n_teeth: int, n_stations: int, n_strips: int) -> Contacts:
     """Allocate a contact list of ``capacity`` entries."""
     mc = capacity
     return Contacts(c_k=np.zeros(mc, dtype=np.int64), c_i=np.zeros((mc, 2), dtype=np.int64),
                     c_w=np.zeros((mc, 2)), c_n=np.zeros((mc, 2)), c_x=np.zeros((mc, 2)),
                     c_g=np.zeros(mc), c_key=np.zeros(mc, dtype=np.int64),
-                    c_f=np.zeros((mc, 2)), frames=np.zeros((n_teeth, 2)),
-                    corners=np.zeros((n_teeth, 2, 2)),
-                    near=np.zeros(n_stations, dtype=np.bool_))
+                    c_f=np.zeros((mc, 2)), c_l=np.full(mc, -1, dtype=np.int64),
+                    c_j=np.zeros((mc, 2), dtype=np.int64), c_v=np.zeros((mc, 2)),
+                    frames=np.zeros((n_teeth, 2)), corners=np.zeros((n_teeth, 2, 2)),
+                    near=np.zeros(n_stations, dtype=np.bool_),
+                    boxes=np.zeros((n_strips, max(1, -(-(n_stations - 1) // CHUNK_STATIONS)),
+                                    4)),
+                    sag=np.zeros((n_strips, n_stations)))
+
+
+@njit(cache=True, inline='always')
+def strip_pair_key(strip: int, other: int) -> int:
+    """Return the key of the contact between two strips (``strip < other``)."""
+    return STRIP_KEY_BASE + (strip * SHAPE_SLOTS + other) * 4 + KIND_STRIP
 
 
 def decode_key(key: int, n_teeth: int) -> tuple[str, int]:
-    """Return ``(kind, tooth)`` of a contact key: 'tooth', 'corner' or 'hub' (tooth -1)."""
+    """Return ``(kind, tooth)`` of a contact key.
+
+    Kind 'tooth', 'corner', 'hub' (tooth -1) or 'strip' (another strip; tooth -1).
+    """
+    if key >= STRIP_KEY_BASE:
+        return 'strip', -1
     if key >= CORNER_KEY_BASE:
         return 'corner', ((key - CORNER_KEY_BASE) // 8) % SHAPE_SLOTS
     shape = (key // 4) % SHAPE_SLOTS
@@ -172,6 +201,9 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     """
     c_k, c_i, c_w, c_n, c_x, c_g, c_key = (out.c_k, out.c_i, out.c_w, out.c_n, out.c_x,
                                            out.c_g, out.c_key)
+    c_l, c_j, c_v = out.c_l, out.c_j, out.c_v
+    boxes = out.boxes
+    sag = out.sag
     frames = out.frames
     corners = out.corners
     near = out.near
@@ -215,7 +247,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                     count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
                                  px - dist * nx, py - dist * ny, gap,
                                  station_key(k, i, nt),
-                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key, -1, 0, 0, 0.0, 0.0,
+                                 c_l, c_j, c_v)
             for j in range(nt):
                 c = frames[j, 0]
                 s = frames[j, 1]
@@ -235,7 +268,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                     count = _add(count, max_contacts, k, i, i, 1.0, 0.0, nx, ny,
                                  px - dist * nx, py - dist * ny, gap,
                                  station_key(k, i, j),
-                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                                 c_k, c_i, c_w, c_n, c_x, c_g, c_key, -1, 0, 0, 0.0, 0.0,
+                                 c_l, c_j, c_v)
         if not any_near:
             continue
         # each tooth top corner against the nearest point of the whole polyline (a station
@@ -286,15 +320,143 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 if gap < margin:
                     count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t,
                                  (qx - cx) / dist, (qy - cy) / dist, cx, cy, gap,
-                                 corner_key(k, j, a), c_k, c_i, c_w, c_n, c_x, c_g, c_key)
+                                 corner_key(k, j, a), c_k, c_i, c_w, c_n, c_x, c_g, c_key,
+                                 -1, 0, 0, 0.0, 0.0, c_l, c_j, c_v)
+    # strip against strip: the nearest points of each pair's polylines (their bounding
+    # boxes per chunk of stations first), one contact per pair; the gap is the chords'
+    # less each segment's sagitta (the stations there lie up to an element apart)
+    n_ch = boxes.shape[1]
+    for k in range(n_act):
+        for b in range(n_ch):
+            lo = b * CHUNK_STATIONS
+            hi = min(lo + CHUNK_STATIONS, n_st - 1)
+            x0 = pos[k, lo, 0]
+            x1 = x0
+            y0 = pos[k, lo, 1]
+            y1 = y0
+            for i in range(lo + 1, hi + 1):
+                x0 = min(x0, pos[k, i, 0])
+                x1 = max(x1, pos[k, i, 0])
+                y0 = min(y0, pos[k, i, 1])
+                y1 = max(y1, pos[k, i, 1])
+            boxes[k, b, 0] = x0
+            boxes[k, b, 1] = x1
+            boxes[k, b, 2] = y0
+            boxes[k, b, 3] = y1
+    pad = 2.0 * hh + margin
+    for k in range(n_act):
+        for ll in range(k + 1, n_act):
+            best = np.inf
+            bi = -1
+            bj = -1
+            bt = 0.0
+            bu = 0.0
+            for a in range(n_ch):
+                for b in range(n_ch):
+                    if (boxes[k, a, 0] > boxes[ll, b, 1] + pad
+                            or boxes[ll, b, 0] > boxes[k, a, 1] + pad
+                            or boxes[k, a, 2] > boxes[ll, b, 3] + pad
+                            or boxes[ll, b, 2] > boxes[k, a, 3] + pad):
+                        continue
+                    for i in range(a * CHUNK_STATIONS,
+                                   min((a + 1) * CHUNK_STATIONS, n_st - 1)):
+                        for j in range(b * CHUNK_STATIONS,
+                                       min((b + 1) * CHUNK_STATIONS, n_st - 1)):
+                            d2, t, u = segment_segment(
+                                pos[k, i, 0], pos[k, i, 1], pos[k, i + 1, 0], pos[k, i + 1, 1],
+                                pos[ll, j, 0], pos[ll, j, 1], pos[ll, j + 1, 0],
+                                pos[ll, j + 1, 1])
+                            if d2 < best:
+                                best = d2
+                                bi = i
+                                bj = j
+                                bt = t
+                                bu = u
+            if bi < 0:
+                continue
+            dist = math.sqrt(best)
+            # (the chords less how far each mid-line may bulge from them: conservative)
+            gap = dist - 2.0 * hh - sag[k, bi] - sag[ll, bj]
+            if -gap > deepest:
+                deepest = -gap
+            if gap >= margin or dist == 0.0:
+                continue
+            px = pos[k, bi, 0] + bt * (pos[k, bi + 1, 0] - pos[k, bi, 0])
+            py = pos[k, bi, 1] + bt * (pos[k, bi + 1, 1] - pos[k, bi, 1])
+            qx = pos[ll, bj, 0] + bu * (pos[ll, bj + 1, 0] - pos[ll, bj, 0])
+            qy = pos[ll, bj, 1] + bu * (pos[ll, bj + 1, 1] - pos[ll, bj, 1])
+            nx = (px - qx) / dist
+            ny = (py - qy) / dist
+            count = _add(count, max_contacts, k, bi, bi + 1, 1.0 - bt, bt, nx, ny,
+                         qx + hh * nx, qy + hh * ny, gap, strip_pair_key(k, ll),
+                         c_k, c_i, c_w, c_n, c_x, c_g, c_key, ll, bj, bj + 1, 1.0 - bu, bu,
+                         c_l, c_j, c_v)
     return min(count, max_contacts), deepest
+
+
+@njit(cache=True, inline='always')
+def segment_sagitta(s: np.ndarray, pend: np.ndarray, ang: np.ndarray, stuck: np.ndarray,
+                    sag: np.ndarray) -> None:
+    """Fill ``sag[k, i]``, how far strip k's mid-line may depart from a segment's chord.
+
+    Between stations i and i + 1 the mid-line is arcs of the pieces' curvatures
+    ``ang[k, 2]`` (as :func:`.kinematics.place_strip` last placed it); their largest times
+    the segment's length squared over 8 bounds it. A stuck strip keeps its last.
+    """
+    n_st = s.size
+    for k in range(sag.shape[0]):
+        if stuck[k]:
+            continue
+        for i in range(n_st - 1):
+            top = 0.0
+            for j in range(pend[i] + 1, pend[i + 1] + 1):
+                top = max(top, abs(ang[k, 2, j]))
+            ds = s[i + 1] - s[i]
+            sag[k, i] = 0.125 * top * ds * ds
+        sag[k, n_st - 1] = 0.0
+
+
+@njit(cache=True, inline='always')
+def segment_segment(ax: float, ay: float, bx: float, by: float, cx: float, cy: float,
+                    dx: float, dy: float) -> tuple[float, float, float]:
+    """Return the squared distance of segments a-b and c-d, and their nearest points.
+
+    ``t`` on a-b and ``u`` on c-d, each in [0, 1] (two crossing segments: 0 at the
+    crossing).
+    """
+    e1x = bx - ax
+    e1y = by - ay
+    e2x = dx - cx
+    e2y = dy - cy
+    rx = ax - cx
+    ry = ay - cy
+    a = e1x * e1x + e1y * e1y
+    e = e2x * e2x + e2y * e2y
+    f = e2x * rx + e2y * ry
+    c = e1x * rx + e1y * ry
+    b = e1x * e2x + e1y * e2y
+    den = a * e - b * b
+    t = 0.0
+    if den > 1e-14 * a * e:
+        t = min(1.0, max(0.0, (b * f - c * e) / den))
+    u = (b * t + f) / e
+    if u < 0.0:
+        u = 0.0
+        t = min(1.0, max(0.0, -c / a))
+    elif u > 1.0:
+        u = 1.0
+        t = min(1.0, max(0.0, (b - c) / a))
+    qx = rx + t * e1x - u * e2x
+    qy = ry + t * e1y - u * e2y
+    return qx * qx + qy * qy, t, u
 
 
 @njit(cache=True, inline='always')
 def _add(count: int, cap: int, k: int, i0: int, i1: int, w0: float, w1: float, nx: float,
          ny: float, xx: float, xy: float, gap: float, key: int, c_k: np.ndarray,
          c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
-         c_g: np.ndarray, c_key: np.ndarray) -> int:
+         c_g: np.ndarray, c_key: np.ndarray, other: int, j0: int, j1: int, v0: float,
+         v1: float, c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray) -> int:
     if cap == 0:
         return count
     slot = count
@@ -318,4 +480,9 @@ def _add(count: int, cap: int, k: int, i0: int, i1: int, w0: float, w1: float, n
     c_x[slot, 1] = xy
     c_g[slot] = gap
     c_key[slot] = key
+    c_l[slot] = other
+    c_j[slot, 0] = j0
+    c_j[slot, 1] = j1
+    c_v[slot, 0] = v0
+    c_v[slot, 1] = v1
     return count + 1 if count < cap else count

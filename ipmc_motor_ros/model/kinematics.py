@@ -51,6 +51,10 @@ from numba import njit
 #: first term left out below 0.5^16 / 16! = 7e-19 of the whole), beyond it (no state of the
 #: motor's strips: 0.5 rad over a piece of 1.5 mm) by the library's cos and sin.
 SERIES_LIMIT = 0.5
+#: Up to this angle the pieces' turns and half bending angles go by series of degree 9 (the
+#: first term left out below 0.1^10 / 10! = 3e-17): 0.1 rad over a piece of at most 1.5 mm
+#: is a curvature of 65 1/m (eq 8 ends at 27).
+SHORT_SERIES_LIMIT = 0.1
 #: Two cut points closer than this share of the strip's length are one (a station on an
 #: element edge).
 CUT_TOLERANCE = 1e-9
@@ -205,21 +209,33 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
         qm = q[k, m]
         for j in range(n_lin):
             vals[j] += lin_t[m, j] * qm
-    # each piece's midpoint angle, its turn from the last one's (cos, sin) and its chord
-    # length, into ang[k] for now (rows 0-2); beyond the series' range (a wild state) the
-    # library's functions
+    # each piece's midpoint angle (row 3), its turn from the last one's (cos, sin: rows 0,
+    # 1) and its chord length (row 2), by short power series, which hold while every turn
+    # and half bending angle is below SHORT_SERIES_LIMIT (checked by a sum of eighth
+    # powers: a max would keep the loop from pipelining); else all again, exactly
     for j in range(n_p):
         ang[k, 3, j] = kappa * pc[j] + vals[j]
-    sq = 0.0                # (a sum of squares: a max would keep the loop from pipelining)
+    ang[k, 0, 0] = ang[k, 3, 0]
+    for j in range(1, n_p):
+        ang[k, 0, j] = ang[k, 3, j] - ang[k, 3, j - 1]
     for j in range(n_p):
-        d = ang[k, 3, j] - (ang[k, 3, j - 1] if j > 0 else 0.0)
-        x = 0.5 * (kappa + vals[n_p + j]) * pl[j]
-        sq += d * d + x * x
-        cd, sd = _cos_sin_series(d)
-        ang[k, 0, j] = cd
-        ang[k, 1, j] = sd
-        ang[k, 2, j] = pl[j] * _sinc_series(x)
-    if sq > SERIES_LIMIT * SERIES_LIMIT:
+        ang[k, 2, j] = 0.5 * (kappa + vals[n_p + j]) * pl[j]
+    s8 = 0.0
+    for j in range(n_p):
+        d = ang[k, 0, j]
+        x = ang[k, 2, j]
+        d2 = d * d
+        x2 = x * x
+        d4 = d2 * d2
+        x4 = x2 * x2
+        s8 += d4 * d4 + x4 * x4
+        ang[k, 0, j] = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0
+                                                                 - d2 / 40320.0)))
+        ang[k, 1, j] = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0 - d2 * (
+            1.0 / 5040.0 - d2 / 362880.0))))
+        ang[k, 2, j] = pl[j] * (1.0 - x2 * (1.0 / 6.0 - x2 * (1.0 / 120.0 - x2 * (
+            1.0 / 5040.0 - x2 / 362880.0))))
+    if s8 > SHORT_SERIES_LIMIT ** 8:
         _wild_pieces(kappa, ang, k, vals, pl)
     e0 = e_dir[k, 0]
     e1 = e_dir[k, 1]
@@ -258,19 +274,23 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
 @njit(cache=True)
 def _wild_pieces(kappa: float, ang: np.ndarray, k: int, vals: np.ndarray,
                  pl: np.ndarray) -> None:
-    """Redo the pieces' turns and chords of :func:`place_strip` where the series end.
+    """Redo the pieces' turns and chords of :func:`place_strip` beyond its short series.
 
-    A call of its own, not inlined: in the step, the rarely taken branch alone slowed the
+    By the long series up to :data:`SERIES_LIMIT`, beyond it by the library's functions. A
+    call of its own, not inlined: in the step, the rarely taken branch alone slowed the
     pieces' loop twofold.
     """
     n_p = pl.size
     for j in range(n_p):
         d = ang[k, 3, j] - (ang[k, 3, j - 1] if j > 0 else 0.0)
         x = 0.5 * (kappa + vals[n_p + j]) * pl[j]
-        if abs(d) > SERIES_LIMIT or abs(x) > SERIES_LIMIT:
+        if abs(d) <= SERIES_LIMIT:
+            ang[k, 0, j], ang[k, 1, j] = _cos_sin_series(d)
+        else:
             ang[k, 0, j] = math.cos(d)
             ang[k, 1, j] = math.sin(d)
-            ang[k, 2, j] = pl[j] * math.sin(x) / x
+        ang[k, 2, j] = pl[j] * (_sinc_series(x) if abs(x) <= SERIES_LIMIT
+                                else math.sin(x) / x)
 
 
 @njit(cache=True, inline='always')

@@ -65,7 +65,7 @@ from .reduced import StripModel
 #: stations departs from their chord by at most kappa ds^2 / 8 (0.17 um at the 8.3 1/m of
 #: 1 V, 0.54 um at the 27 1/m where eq 8 ends).
 STATION_SPACING_M = 4.0e-4
-MAX_STATIONS = 32
+MAX_STATIONS = 64
 
 #: The per-actuator arrays of :meth:`MotorSimulator.run`'s trace (the state's, in its order).
 TRACE_ACTUATOR_FIELDS = STATE_ARRAYS
@@ -76,28 +76,61 @@ TRACE_ACTUATOR_FIELDS = STATE_ARRAYS
 REGION_MARGIN_M = 5.0e-4
 
 
-def contact_stations(config: MotorConfig) -> np.ndarray:
-    """Return the contact stations (m from the clamp) of ``config``'s strips.
+def _uniform(lo: float, hi: float, at_least: int) -> np.ndarray:
+    """Stations from ``lo`` to ``hi``, at most :data:`STATION_SPACING_M` apart."""
+    return np.linspace(lo, hi, max(math.ceil((hi - lo) / STATION_SPACING_M) + 1, at_least))
 
-    Only the part of a strip that can come within reach of the rotor needs them: from
-    ``s_min = |clamp| - (outline radius + half-thickness + margins)`` to the tip, at most
-    :data:`STATION_SPACING_M` apart (at least 4, at most :data:`MAX_STATIONS`). The last
-    station is the tip.
+
+def rotor_stations(config: MotorConfig) -> np.ndarray:
+    """Return the stations (m from the clamp) of the part of a strip that can reach the rotor.
+
+    The mid-line is inextensible, so a point at arc length s is within s of its clamp: it
+    can reach the rotor only if ``s >= |clamp| - (outline radius + half-thickness +
+    margins)``. From there to the tip, at most :data:`STATION_SPACING_M` apart (at least
+    4); the last is the tip. The reduced strip model holds the FEM's static compliance at
+    each of them exactly.
     """
     length = config.actuator.geometry.length_m
     reach = (math.hypot(config.rotor.tooth_tip_radius_m, 0.5 * config.rotor.tooth_length_m)
              + 0.5 * config.actuator.geometry.thickness_m + CONTACT_MARGIN_M + REGION_MARGIN_M)
     # (a strip that cannot reach the rotor at all still gets the stations of its tip end)
     s_min = max(0.0, min(config.stator.clamp_radius_m - reach, length - 3 * STATION_SPACING_M))
-    span = length - s_min
-    n = max(math.ceil(span / STATION_SPACING_M) + 1, 4)
-    if n > MAX_STATIONS:
-        raise ConfigError(
-            f'{config.name}: {span * 1e3:.1f} mm of each strip can reach the rotor, more than '
-            f'{MAX_STATIONS} contact stations {STATION_SPACING_M * 1e3:g} mm apart cover')
-    s = np.linspace(s_min, length, n)
+    s = _uniform(s_min, length, 4)
     if s[0] <= 0.0:
-        s = np.linspace(length / n, length, n)
+        s = np.linspace(length / s.size, length, s.size)
+    return s
+
+
+def contact_stations(config: MotorConfig) -> np.ndarray:
+    """Return the contact stations (m from the clamp) of ``config``'s strips.
+
+    The :func:`rotor_stations`, and below them the FEM's element edges over the part of a
+    strip that can reach another strip: strips k and l, inextensible, can touch only at
+    points with ``s_k + s_l >= |clamp_k - clamp_l| - (thickness + margins)``, so only
+    where ``s >= |clamp_k - clamp_l| - L - (thickness + margins)``. (Between two element
+    edges the mid-line is one arc: the strip-strip contact takes its sagitta off the gap,
+    :func:`.contact.segment_sagitta`.) At most :data:`MAX_STATIONS` in all.
+    """
+    from .fem import get_resolution
+
+    length = config.actuator.geometry.length_m
+    thick = config.actuator.geometry.thickness_m
+    rotor = rotor_stations(config)
+    clamp, _ = strip_mounts(config.stator)
+    s_strips = math.inf
+    for k in range(len(clamp)):
+        for j in range(k + 1, len(clamp)):
+            s_strips = min(s_strips, float(np.hypot(*(clamp[k] - clamp[j]))) - length - thick
+                           - CONTACT_MARGIN_M - REGION_MARGIN_M)
+    n_el = get_resolution(config.mechanics.resolution).nx
+    edges = np.linspace(0.0, length, n_el + 1)[1:]
+    below = edges[(edges < rotor[0] - 1e-9 * length)
+                  & (edges > s_strips - length / n_el)]
+    s = np.concatenate([below, rotor])
+    if s.size > MAX_STATIONS:
+        raise ConfigError(
+            f'{config.name}: {(length - s[0]) * 1e3:.1f} mm of each strip can reach the rotor '
+            f'or another strip: more than {MAX_STATIONS} contact stations')
     return s
 
 
@@ -144,7 +177,7 @@ class MotorSimulator:
         self.config = config
         self.n_actuators = config.n_actuators
         self.contact_stations_m = contact_stations(config)
-        stations = tuple(float(x) for x in self.contact_stations_m)
+        stations = tuple(float(x) for x in rotor_stations(config))
         if strip_model is not None and strip_model.load_stations_m != stations:
             if cache_dir is None and strip_model.cache_dir is not None:
                 cache_dir = str(strip_model.cache_dir)
@@ -243,8 +276,8 @@ class MotorSimulator:
             pos=np.zeros((n, n_st, 2)), nu=np.zeros((n, n_st, 2)), tau=np.zeros((n, n_st, 2)),
             st=np.zeros(1, dtype=STATE_DTYPE), out=np.zeros(n, dtype=OUTPUT_DTYPE),
             warm_key=np.zeros(mc, dtype=np.int64), warm_status=np.zeros(mc, dtype=np.int64),
-            n_warm=np.zeros(1, dtype=np.int64), contacts=new_contacts(mc, nt, n_st),
-            n_contacts=np.zeros(1, dtype=np.int64), ahead=new_contacts(mc, nt, n_st),
+            n_warm=np.zeros(1, dtype=np.int64), contacts=new_contacts(mc, nt, n_st, n),
+            n_contacts=np.zeros(1, dtype=np.int64), ahead=new_contacts(mc, nt, n_st, n),
             n_ahead=np.zeros(1, dtype=np.int64), snap=np.zeros((SNAPSHOT_ROWS, n)),
             axial=np.zeros((n, n_st)), fmod_last=np.zeros((n, nr)),
             faults=new_faults(n, 1.0 / self.config.actuator.resistance_ohm),

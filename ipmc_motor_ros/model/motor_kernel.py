@@ -45,7 +45,14 @@ from numba import njit
 
 from . import actuator as act
 from .actuator import heun_one
-from .contact import Contacts, RotorOutline, bounding_radius, find_contacts, new_contacts
+from .contact import (
+    Contacts,
+    RotorOutline,
+    bounding_radius,
+    find_contacts,
+    new_contacts,
+    segment_sagitta,
+)
 from .kinematics import StripShape, place_strip, strip_jacobian
 from .lcp import (
     OPEN,
@@ -199,7 +206,6 @@ class Work(NamedTuple):
     ang: np.ndarray           # (N, 4, n_p) each strip's piece angles (kinematics.place_strip)
     shift: np.ndarray         # (N, nr) the prediction's shift from the free motion
     shifted: np.ndarray       # (N,) bool: strips predicted with last step's contact forces
-    jshift: np.ndarray        # (N, n_st, 2) the stations' linearised move back to the free motion
     jdone: np.ndarray         # (N,) bool: strips whose jacobian is at their last placement
     proj: Contacts            # the projection's contacts
 
@@ -215,6 +221,8 @@ class Delassus(NamedTuple):
     arm: np.ndarray           # (2 mc,)
     gen: np.ndarray           # (2 mc, nr)
     axl: np.ndarray           # (2 mc, 2)
+    gen2: np.ndarray          # (2 mc, nr) the other strip's (strip-strip contacts)
+    axl2: np.ndarray          # (2 mc, 2)
     has: np.ndarray           # (N,) strips with a contact
     jac: np.ndarray           # (N, n_st, nr, 2)
     w: np.ndarray             # (2 mc, 2 mc)
@@ -231,7 +239,8 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         q_free=np.zeros((n, nr)), pos_f=np.zeros((n, n_st, 2)), nu_f=np.zeros((n, n_st, 2)),
         tau_f=np.zeros((n, n_st, 2)), pos_prev=np.zeros((n, n_st, 2)),
         dl=Delassus(dirs=np.zeros((2 * mc, 2)), arm=np.zeros(2 * mc), gen=np.zeros((2 * mc, nr)),
-                    axl=np.zeros((2 * mc, 2)), has=np.zeros(n, dtype=np.bool_),
+                    axl=np.zeros((2 * mc, 2)), gen2=np.zeros((2 * mc, nr)),
+                    axl2=np.zeros((2 * mc, 2)), has=np.zeros(n, dtype=np.bool_),
                     jac=np.zeros((n, n_st, nr, 2)), w=np.zeros((2 * mc, 2 * mc)),
                     ab=np.zeros((2, nr))),
         g0=np.zeros(mc), s0=np.zeros(mc),
@@ -241,9 +250,9 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         q_prev=np.zeros((n, nr)), qd_prev=np.zeros((n, nr)), kappa0=np.zeros(n),
         q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
         ang=np.zeros((n, 4, n_lin // 2)), shift=np.zeros((n, nr)),
-        shifted=np.zeros(n, dtype=np.bool_), jshift=np.zeros((n, n_st, 2)),
+        shifted=np.zeros(n, dtype=np.bool_),
         jdone=np.zeros(n, dtype=np.bool_),
-        proj=new_contacts(mc, n_teeth, n_st))
+        proj=new_contacts(mc, n_teeth, n_st, n))
 
 
 @njit(cache=True)
@@ -296,33 +305,41 @@ def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
     """Copy the first ``m`` candidates of ``a`` into ``b`` (not the forces)."""
     a_k, a_i, a_w, a_n, a_x, a_g, a_key = a.c_k, a.c_i, a.c_w, a.c_n, a.c_x, a.c_g, a.c_key
     b_k, b_i, b_w, b_n, b_x, b_g, b_key = b.c_k, b.c_i, b.c_w, b.c_n, b.c_x, b.c_g, b.c_key
+    a_l, a_j, a_v = a.c_l, a.c_j, a.c_v
+    b_l, b_j, b_v = b.c_l, b.c_j, b.c_v
     for c in range(m):
         b_k[c] = a_k[c]
         b_g[c] = a_g[c]
         b_key[c] = a_key[c]
+        b_l[c] = a_l[c]
         for r in range(2):
             b_i[c, r] = a_i[c, r]
             b_w[c, r] = a_w[c, r]
             b_n[c, r] = a_n[c, r]
             b_x[c, r] = a_x[c, r]
+            b_j[c, r] = a_j[c, r]
+            b_v[c, r] = a_v[c, r]
 
 
 @njit(cache=True, inline='always')
 def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,
               shape: StripShape, dl: Delassus, m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
+              c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
               kappa: np.ndarray, ang: np.ndarray, tau: np.ndarray, beta: float,
               stuck: np.ndarray, jdone: np.ndarray) -> None:
     """Fill ``dl.dirs``, ``dl.arm``, ``dl.gen``, ``dl.axl`` and the Delassus matrix ``dl.w``.
 
     Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
-    holds each row's modal coefficients ``d . dp/dq`` at the contact point, ``axl`` its
-    share along the strip's tangent per station weight. A stuck strip is rigid: its rows
-    have no modal or axial part. The strips' jacobians at their last placement (``ang``),
-    those not ``jdone`` already.
+    holds each row's modal coefficients ``d . dp/dq`` at the contact point of strip ``c_k``,
+    ``axl`` its share along the strip's tangent per station weight; ``gen2`` and ``axl2``
+    the same, negated, for the other strip of a strip-strip contact (which has no torque
+    arm). A stuck strip is rigid: its rows have no modal or axial part. The strips'
+    jacobians at their last placement (``ang``), those not ``jdone`` already.
     """
     dirs, arm, gen, axl, has, jac, w, ab = (dl.dirs, dl.arm, dl.gen, dl.axl, dl.has, dl.jac,
                                             dl.w, dl.ab)
+    gen2, axl2 = dl.gen2, dl.axl2
     n_act = kappa.size
     nr = inv_s.size
     nrow = n_dirs * m
@@ -333,41 +350,71 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
         dirs[m + r, 1] = c_n[r, 0]
     for r in range(nrow):
         c = r if r < m else r - m
-        arm[r] = c_x[c, 0] * dirs[r, 1] - c_x[c, 1] * dirs[r, 0]
+        if c_l[c] >= 0:
+            arm[r] = 0.0
+        else:
+            arm[r] = c_x[c, 0] * dirs[r, 1] - c_x[c, 1] * dirs[r, 0]
     has[:] = False
     for c in range(m):
         has[c_k[c]] = True
+        if c_l[c] >= 0:
+            has[c_l[c]] = True
     for k in range(n_act):
         if has[k] and not stuck[k] and not jdone[k]:
             strip_jacobian(k, shape, e_dir, n_dir, ang, jac, ab)
             jdone[k] = True
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
+    gen2[:nrow] = 0.0
+    axl2[:nrow] = 0.0
     for r in range(nrow):
         c = r if r < m else r - m
-        k = c_k[c]
-        if stuck[k]:
-            continue
-        for a in range(2):
-            i = c_i[c, a]
-            wa = c_w[c, a]
-            if wa == 0.0:
+        for body in range(2):
+            k = c_k[c] if body == 0 else c_l[c]
+            if k < 0 or stuck[k]:
                 continue
-            for mm in range(nr):
-                gen[r, mm] += wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
-            axl[r, a] = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
+            sign = 1.0 if body == 0 else -1.0
+            for a in range(2):
+                i = c_i[c, a] if body == 0 else c_j[c, a]
+                wa = sign * (c_w[c, a] if body == 0 else c_v[c, a])
+                if wa == 0.0:
+                    continue
+                g_row = 0.0
+                for mm in range(nr):
+                    g_row = wa * (dirs[r, 0] * jac[k, i, mm, 0] + dirs[r, 1] * jac[k, i, mm, 1])
+                    if body == 0:
+                        gen[r, mm] += g_row
+                    else:
+                        gen2[r, mm] += g_row
+                t_share = wa * (dirs[r, 0] * tau[k, i, 0] + dirs[r, 1] * tau[k, i, 1])
+                if body == 0:
+                    axl[r, a] = t_share
+                else:
+                    axl2[r, a] = t_share
     for r in range(nrow):
         cr = r if r < m else r - m
         for s in range(r, nrow):
             cs = s if s < m else s - m
             acc = beta * arm[r] * arm[s]
-            if c_k[cr] == c_k[cs]:
-                for mm in range(nr):
-                    acc += gen[r, mm] * gen[s, mm] * inv_s[mm]
-                for a in range(2):
-                    i = c_i[cr, a]
-                    for b in range(2):
-                        acc += axl[r, a] * axl[s, b] * c_ax[i, c_i[cs, b]]
+            for br in range(2):
+                kr = c_k[cr] if br == 0 else c_l[cr]
+                if kr < 0:
+                    continue
+                for bs in range(2):
+                    ks = c_k[cs] if bs == 0 else c_l[cs]
+                    if ks != kr:
+                        continue
+                    gr = gen if br == 0 else gen2
+                    gs = gen if bs == 0 else gen2
+                    for mm in range(nr):
+                        acc += gr[r, mm] * gs[s, mm] * inv_s[mm]
+                    ar = axl if br == 0 else axl2
+                    as_ = axl if bs == 0 else axl2
+                    for a in range(2):
+                        i = c_i[cr, a] if br == 0 else c_j[cr, a]
+                        for b in range(2):
+                            j = c_i[cs, b] if bs == 0 else c_j[cs, b]
+                            acc += ar[r, a] * as_[s, b] * c_ax[i, j]
             w[r, s] = acc
             w[s, r] = acc
     # a contact compliance far below the strips' and the rotor's: two nearly coincident
@@ -384,14 +431,16 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
 def _apply(dl: Delassus, axial: np.ndarray, fmod: np.ndarray, fx_sum: np.ndarray,
            fy_sum: np.ndarray, has_force: np.ndarray, m: int, n_dirs: int,
            ln: np.ndarray, lt: np.ndarray, c_k: np.ndarray, c_i: np.ndarray,
-           c_w: np.ndarray, tau: np.ndarray, c_f: np.ndarray) -> float:
+           c_w: np.ndarray, c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
+           tau: np.ndarray, c_f: np.ndarray) -> float:
     """Add contact forces to the strips; return their torque on the rotor.
 
     ``ln`` (normal) and ``lt`` (tangential) go into the strips' modal forces ``fmod``,
-    axial loads ``axial`` and resultants ``fx_sum``, ``fy_sum``; ``c_f`` receives each
-    contact's force on the strip.
+    axial loads ``axial`` and resultants ``fx_sum``, ``fy_sum`` (the other strip of a
+    strip-strip contact takes the opposite force); ``c_f`` receives each contact's force
+    on strip ``c_k``.
     """
-    dirs, arm, gen = dl.dirs, dl.arm, dl.gen
+    dirs, arm, gen, gen2 = dl.dirs, dl.arm, dl.gen, dl.gen2
     nr = fmod.shape[1]
     torque = 0.0
     for c in range(m):
@@ -404,16 +453,23 @@ def _apply(dl: Delassus, axial: np.ndarray, fmod: np.ndarray, fx_sum: np.ndarray
         if fx == 0.0 and fy == 0.0:
             continue
         torque -= ln[c] * arm[c] + t_share * arm[m + c]
-        fx_sum[k] += fx
-        fy_sum[k] += fy
-        has_force[k] = True
-        for a in range(2):
-            i = c_i[c, a]
-            axial[k, i] += c_w[c, a] * (fx * tau[k, i, 0] + fy * tau[k, i, 1])
-        for mm in range(nr):
-            fmod[k, mm] += ln[c] * gen[c, mm]
-            if n_dirs == 2:
-                fmod[k, mm] += t_share * gen[m + c, mm]
+        for body in range(2):
+            kb = k if body == 0 else c_l[c]
+            if kb < 0:
+                continue
+            sign = 1.0 if body == 0 else -1.0
+            g = gen if body == 0 else gen2
+            fx_sum[kb] += sign * fx
+            fy_sum[kb] += sign * fy
+            has_force[kb] = True
+            for a in range(2):
+                i = c_i[c, a] if body == 0 else c_j[c, a]
+                wa = c_w[c, a] if body == 0 else c_v[c, a]
+                axial[kb, i] += sign * wa * (fx * tau[kb, i, 0] + fy * tau[kb, i, 1])
+            for mm in range(nr):
+                fmod[kb, mm] += ln[c] * g[c, mm]
+                if n_dirs == 2:
+                    fmod[kb, mm] += t_share * g[m + c, mm]
     return torque
 
 
@@ -431,10 +487,31 @@ def _contact_displacement(c: int, k: int, c_i: np.ndarray, c_w: np.ndarray, pos_
 
 
 @njit(cache=True, inline='always')
+def _relative_displacement(c: int, c_k: np.ndarray, c_i: np.ndarray, c_w: np.ndarray,
+                           c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
+                           c_x: np.ndarray, pos_a: np.ndarray, pos_b: np.ndarray,
+                           dphi: float) -> tuple[float, float]:
+    """Move of contact c's strip point less that of the other body's point, a to b.
+
+    The other body: the other strip's point, or the rotor's (``dphi`` z x ``c_x``).
+    """
+    dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_a, pos_b)
+    if c_l[c] >= 0:
+        ox, oy = _contact_displacement(c, c_l[c], c_j, c_v, pos_a, pos_b)
+        return dx - ox, dy - oy
+    return dx + dphi * c_x[c, 1], dy - dphi * c_x[c, 0]
+
+
+@njit(cache=True, inline='always')
 def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
-                  c_w: np.ndarray, c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
+                  c_w: np.ndarray, c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
+                  c_x: np.ndarray, c_f: np.ndarray, pos_prev: np.ndarray,
                   dphi: float) -> tuple[float, float]:
-    """Return the strips' work at the contacts and the contacts' loss over the step."""
+    """Return the strips' work at the contacts and the contacts' loss over the step.
+
+    The work the strips deliver to the rotor (at a strip-strip contact, what each delivers
+    to the other: their sum is the contact's loss).
+    """
     work = 0.0
     loss = 0.0
     for c in range(m):
@@ -442,10 +519,14 @@ def _contact_work(pos: np.ndarray, m: int, c_k: np.ndarray, c_i: np.ndarray,
         fy = c_f[c, 1]
         if fx == 0.0 and fy == 0.0:
             continue
-        dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, pos)
-        work -= fx * dx + fy * dy
-        # relative displacement, strip point less tooth point (dphi z x x)
-        loss -= fx * (dx + dphi * c_x[c, 1]) + fy * (dy - dphi * c_x[c, 0])
+        rx, ry = _relative_displacement(c, c_k, c_i, c_w, c_l, c_j, c_v, c_x, pos_prev, pos,
+                                        dphi)
+        if c_l[c] >= 0:
+            work -= fx * rx + fy * ry
+        else:
+            dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, pos_prev, pos)
+            work -= fx * dx + fy * dy
+        loss -= fx * rx + fy * ry
     return work, loss
 
 
@@ -573,10 +654,14 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     k0w = model.kappa0_weight
     W_shift = wk.shift
     W_shifted = wk.shifted
-    W_jshift = wk.jshift
     W_jdone = wk.jdone
     D_fmod_last = data.fmod_last
     D_ahead_c_k = data.ahead.c_k
+    D_ahead_c_l = data.ahead.c_l
+    D_ahead_sag = data.ahead.sag
+    D_c_l = data.contacts.c_l
+    D_c_j = data.contacts.c_j
+    D_c_v = data.contacts.c_v
     W_q_free = wk.q_free
     W_q_prev = wk.q_prev
     W_s0 = wk.s0
@@ -637,6 +722,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             W_jdone[k] = False
         for c in range(m):                  # a strip with contact candidates ...
             W_shifted[D_ahead_c_k[c]] = True
+            if D_ahead_c_l[c] >= 0:
+                W_shifted[D_ahead_c_l[c]] = True
         for k in range(n_act):
             if F_stuck[k]:                  # where it is, as it is
                 W_shifted[k] = False
@@ -667,14 +754,6 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                         nu_f, tau_f, W_vals, W_ang)
             strip_jacobian(k, M_shape, M_e_dir, M_n_dir, W_ang, W_dl.jac, W_dl.ab)
             W_jdone[k] = True
-            for i in range(n_st):
-                jx = 0.0
-                jy = 0.0
-                for mm in range(q_free.shape[1]):
-                    jx += W_dl.jac[k, i, mm, 0] * W_shift[k, mm]
-                    jy += W_dl.jac[k, i, mm, 1] * W_shift[k, mm]
-                W_jshift[k, i, 0] = jx
-                W_jshift[k, i, 1] = jy
         # ... and the rotor (implicit viscous + regularised Coulomb, load)
         omega = st.omega_radps
         b_eff = model.viscous_friction_nms + model.coulomb_friction_nm / max(
@@ -689,6 +768,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # so that every normal is well defined), their gaps and slips carried to the end of the
         # step by the free motion of the strip point less that of the tooth point
         c_k, c_i, c_w, c_n, c_x = D_c_k, D_c_i, D_c_w, D_c_n, D_c_x
+        c_l, c_j, c_v = D_c_l, D_c_j, D_c_v
         _copy_contacts(D_ahead, D_contacts, m)
         D_n_contacts[0] = m
         mu = model.friction_coefficient
@@ -696,12 +776,20 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         s0 = W_s0[:m]
         closing = False                     # none closing: no force, no solve
         for c in range(m):
-            dx, dy = _contact_displacement(c, c_k[c], c_i, c_w, D_pos, pos_f)
-            for a in range(2):              # (the free motion: less the linearised shift)
-                dx -= c_w[c, a] * W_jshift[c_k[c], c_i[c, a], 0]
-                dy -= c_w[c, a] * W_jshift[c_k[c], c_i[c, a], 1]
-            dx += dphi_free * c_x[c, 1]     # less the tooth point's free motion, dphi (z x x)
-            dy -= dphi_free * c_x[c, 0]
+            # the strip point's free motion less the other body's (the tooth point's, dphi
+            # z x x, or the other strip's point's), each strip's less its linearised shift
+            dx, dy = _relative_displacement(c, c_k, c_i, c_w, c_l, c_j, c_v, c_x, D_pos, pos_f,
+                                            dphi_free)
+            for body in range(2):
+                kb = c_k[c] if body == 0 else c_l[c]
+                if kb < 0 or not W_shifted[kb]:
+                    continue
+                for a in range(2):
+                    i = c_i[c, a] if body == 0 else c_j[c, a]
+                    wa = c_w[c, a] if body == 0 else -c_v[c, a]
+                    for mm in range(W_shift.shape[1]):
+                        dx -= wa * W_dl.jac[kb, i, mm, 0] * W_shift[kb, mm]
+                        dy -= wa * W_dl.jac[kb, i, mm, 1] * W_shift[kb, mm]
             g0[c] = D_c_g[c] + dx * c_n[c, 0] + dy * c_n[c, 1]
             s0[c] = -dx * c_n[c, 1] + dy * c_n[c, 0]
             if g0[c] < 0.0:
@@ -714,7 +802,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         status[:] = OPEN
         if closing:
             _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w,
-                      c_n, c_x, kappa, W_ang, tau_f, beta, F_stuck, W_jdone)
+                      c_n, c_x, c_l, c_j, c_v, kappa, W_ang, tau_f, beta, F_stuck, W_jdone)
             w = W_w[:2 * m, :2 * m]
             # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
             n_warm = D_n_warm[0]
@@ -753,7 +841,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             W_fy_sum[k] = 0.0
             W_has_force[k] = False
         torque = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force, m, 2, ln, lt, c_k,
-                        c_i, c_w, tau_f, D_c_f)
+                        c_i, c_w, c_l, c_j, c_v, tau_f, D_c_f)
         _copy(D_pos, W_pos_prev)
         _copy(D_q, W_q_prev)
         _copy(D_qd, W_qd_prev)
@@ -770,6 +858,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # gaps of a large correction), a frictionless push-out at the committed configuration
         # (the deepest penetration over every station and segment of every strip)
         p = W_proj
+        segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
         pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
         n_proj = 0
         if pen > PROJECTION_TOLERANCE_M:
@@ -780,15 +869,16 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                 for k in range(n_act):      # (the jacobians at the committed configuration)
                     W_jdone[k] = False
                 _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, n_proj, 1, p.c_k,
-                          p.c_i, p.c_w, p.c_n, p.c_x, kappa, W_ang, D_tau, beta, F_stuck,
-                          W_jdone)
+                          p.c_i, p.c_w, p.c_n, p.c_x, p.c_l, p.c_j, p.c_v, kappa, W_ang, D_tau,
+                          beta, F_stuck, W_jdone)
                 z, ok = lemke(W_w[:n_proj, :n_proj].copy(), p.c_g[:n_proj].copy(), MAX_PIVOTS)
                 if ok:
                     _zero(W_fmod)
                     for k in range(n_act):
                         W_has_force[k] = False
                     torque2 = _apply(W_dl, D_axial, W_fmod, W_fx_sum, W_fy_sum, W_has_force,
-                                     n_proj, 1, z, z, p.c_k, p.c_i, p.c_w, D_tau, p.c_f)
+                                     n_proj, 1, z, z, p.c_k, p.c_i, p.c_w, p.c_l, p.c_j,
+                                     p.c_v, D_tau, p.c_f)
                     torque += torque2
                     omega_new += h / j_eff * torque2
                     phi_new = phi0 + h * omega_new
@@ -801,6 +891,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     for k in range(n_act):
                         for mm in range(W_fmod.shape[1]):
                             D_fmod_last[k, mm] += W_fmod[k, mm]
+                    segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
                 else:
                     n_proj = 0
@@ -813,11 +904,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         st.friction_loss_j += h * b_eff * omega_new * omega_new
         st.load_work_j += h * load * omega_new
         st.time_s += h
-        work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_x, D_c_f, W_pos_prev, dphi)
+        work, loss = _contact_work(D_pos, m, c_k, c_i, c_w, c_l, c_j, c_v, c_x, D_c_f,
+                                   W_pos_prev, dphi)
         if n_proj > 0:
             p = W_proj
-            work2, loss2 = _contact_work(D_pos, n_proj, p.c_k, p.c_i, p.c_w, p.c_x, p.c_f,
-                                         W_pos_prev, dphi)
+            work2, loss2 = _contact_work(D_pos, n_proj, p.c_k, p.c_i, p.c_w, p.c_l, p.c_j,
+                                         p.c_v, p.c_x, p.c_f, W_pos_prev, dphi)
             work += work2
             loss += loss2
         st.strip_work_j += work

@@ -112,8 +112,9 @@ def test_one_contact_sticks_below_and_slips_above_the_coulomb_bound():
 
 
 def test_station_compliance_is_the_fem_static_point_compliance(stepping):
+    # (the stations that can reach the rotor: the basis holds their static responses)
     sm = stepping.strip_model
-    stations = stepping.contact_stations_m
+    stations = mm.rotor_stations(stepping.config)
     rows = sm.midline_rows(stations)
     reduced = rows @ np.diag(1.0 / sm.modal_stiffness) @ rows.T
     cfg = stepping.config
@@ -374,16 +375,26 @@ def test_energy_ledger_closes_with_friction_and_load(stepping):
     assert e.load_work_j > 0 and e.contact_loss_j > 0
 
 
-def test_contact_stations_cover_what_can_reach_the_rotor(stepping):
+def test_contact_stations_cover_what_can_reach_the_rotor_or_another_strip(stepping):
     cfg = stepping.config
     s = stepping.contact_stations_m
-    assert s[-1] == cfg.actuator.geometry.length_m
-    assert np.all(np.diff(s) <= mm.STATION_SPACING_M * (1 + 1e-12))
-    # a strip point at arc length s is at least |clamp| - s from the centre: the stations
-    # start where that bound enters the rotor's reach
+    length = cfg.actuator.geometry.length_m
+    thick = cfg.actuator.geometry.thickness_m
+    assert s[-1] == length
+    rotor = mm.rotor_stations(cfg)
+    assert np.all(np.isin(rotor, s))
+    assert np.all(np.diff(rotor) <= mm.STATION_SPACING_M * (1 + 1e-12))
+    # an inextensible strip's point at arc length s is at least |clamp| - s from the
+    # centre: the rotor's stations start where that bound enters the rotor's reach
     reach = math.hypot(cfg.rotor.tooth_tip_radius_m, 0.5 * cfg.rotor.tooth_length_m) \
-        + 0.5 * cfg.actuator.geometry.thickness_m
-    assert cfg.stator.clamp_radius_m - s[0] > reach
+        + 0.5 * thick
+    assert cfg.stator.clamp_radius_m - rotor[0] > reach
+    # ... and two strips' points within s_k + s_l of each other's clamps: the stations
+    # start below the nearest clamps' distance less L
+    ang = np.asarray(cfg.stator.actuator_angles_rad)
+    clamps = cfg.stator.clamp_radius_m * np.column_stack([np.cos(ang), np.sin(ang)])
+    nearest = min(np.hypot(*(a - b)) for i, a in enumerate(clamps) for b in clamps[i + 1:])
+    assert s[0] < nearest - length - thick
     stepping.reset()
     stepping.run(dr.OpenLoopDrive.from_config(cfg).series(12500, DT))
     assert stepping.contact_stats['region_exits'] == 0
