@@ -4,7 +4,8 @@ Prints, from one run on this machine:
 * cost per simulated millisecond of the whole motor (4 actuators, FEM reduced strips,
   contact, rotor): compiled loop (``MotorSimulator.run``), the ROS node's pattern
   (``advance`` of 10 steps per 10 ms tick), and ``step`` called from Python every 1 ms;
-  the actuator-only compiled step in the same run; the real-time factor;
+  the actuator-only compiled step in the same run; the real-time factor; where the time
+  of a step goes (the exact kinematics, the jacobians, the contact search);
 * the largest viscous friction at which paper_stepping still makes 90 deg stages, the
   highest step rate (shortest Ts) without lost steps, the pull-out torque against the step
   rate, the windows of tilt, clamp radius and tooth height that still make 90 deg stages
@@ -92,6 +93,7 @@ def main() -> None:
     for name, t in (('MotorSimulator.run', t_run), ('the node pattern', t_adv)):
         print(f'goal <= 5 us per simulated ms (>= 200x real time), {name}: '
               f'{"met" if t * us <= 5 else "NOT met"} ({t * us:.1f} us)')
+    where_the_time_goes(sim, u, t_run * us)
     if args.quick:
         return
     b_max = friction_threshold(cfg, sim)
@@ -159,6 +161,69 @@ def main() -> None:
     print('deepest penetration, paper_stepping (last run): '
           f'{sim.deepest_penetration_m * 1e6:.3f} um, projections '
           f'{sim.contact_stats["projections"]}')
+
+
+def where_the_time_goes(sim, u, step_us):
+    """Print the cost of the step's parts, each in a compiled loop of its own, in this run.
+
+    On the state of the paper drive after 3 s (strips bent, in contact): placing the 4
+    strips (the exact kinematics at every piece and station), the jacobian of a strip, the
+    contact search (rotor and strip pairs), against the whole step.
+    """
+    from numba import njit
+
+    from ipmc_motor_ros.model.contact import find_contacts, segment_sagitta
+    from ipmc_motor_ros.model.kinematics import place_strip, strip_jacobian
+
+    @njit
+    def places(n, shape, q, kap, clamp, e, nn, pos, nu, tau, vals, ang):
+        for _ in range(n):
+            for k in range(q.shape[0]):
+                place_strip(kap[k], q, k, shape, clamp, e, nn, pos, nu, tau, vals, ang)
+
+    @njit
+    def jacobians(n, shape, e, nn, ang, jac, ab, need):
+        for _ in range(n):
+            for k in range(ang.shape[0]):
+                strip_jacobian(k, shape, e, nn, ang, jac, ab, need)
+
+    @njit
+    def searches(n, pos, phi, geo, out, e, nn, s, pend, ang, stuck):
+        deep = 0.0
+        for _ in range(n):
+            segment_sagitta(s, pend, ang, stuck, out.sag)
+            deep += find_contacts(pos, phi, geo, 48, out, e, nn)[1]
+        return deep
+
+    sim.reset()
+    sim.run(u[:3000])
+    b, d = sim._base, sim._data
+    shape = b.shape
+    q = d.q.copy()
+    kap = b.polarity * d.y
+    n_st, nr, n_act = shape.s.size, q.shape[1], q.shape[0]
+    pos, nu, tau = (np.zeros((n_act, n_st, 2)) for _ in range(3))
+    ang = np.zeros((n_act, 4, shape.pc.size))
+    vals = np.zeros(shape.lin_t.shape[1])
+    jac, ab = np.zeros((n_act, n_st, nr, 2)), np.zeros((2, nr))
+    stuck = np.zeros(n_act, dtype=np.bool_)
+    tips = np.zeros((n_act, n_st), dtype=np.bool_)
+    tips[:, -2:] = True                    # a contact at the tip: the last two stations
+    reps = 20000
+    cases = (('place 4 strips (exact kinematics)', places,
+              (shape, q, kap, b.clamp, b.e_dir, b.n_dir, pos, nu, tau, vals, ang)),
+             ('jacobians of 4 strips at their tips', jacobians,
+              (shape, b.e_dir, b.n_dir, ang, jac, ab, tips)),
+             ('contact search (rotor and strip pairs)', searches,
+              (d.pos, sim.state.rotor_angle_rad, b.geo, d.ahead, b.e_dir, b.n_dir, shape.s,
+               shape.pend, ang, stuck)))
+    print(f'where the time goes ({n_act} strips, {shape.pc.size} pieces, {n_st} stations, '
+          f'{nr} modal coordinates; the step places every strip once, those in contact '
+          'once more, and takes the jacobian of those with contact candidates):')
+    for name, fn, args in cases:
+        fn(10, *args)
+        t = timed(lambda fn=fn, args=args: fn(reps, *args), repeat=3) / reps * 1e6
+        print(f'  {name:<44} {t:6.2f} us ({t / step_us:.0%} of a step)')
 
 
 def started_clear(base, sim):

@@ -83,3 +83,52 @@ def _segment_distance_many(line: np.ndarray, c: np.ndarray) -> np.ndarray:
     d = line[1:] - a
     t = np.clip(np.einsum('ij,ij->i', c - a, d) / np.einsum('ij,ij->i', d, d), 0.0, 1.0)
     return np.hypot(*(c - (a + t[:, None] * d)).T)
+
+
+def _vertex_to_polyline(points: np.ndarray, line: np.ndarray) -> float:
+    """Least distance of any of ``points`` to the polyline ``line`` (both (n, 2))."""
+    from scipy.spatial import cKDTree
+
+    _, idx = cKDTree(line).query(points, k=2)
+    best = np.inf
+    for col in range(idx.shape[1]):
+        for shift in (-1, 0):                       # the segments either side of the vertex
+            i = np.clip(idx[:, col] + shift, 0, len(line) - 2)
+            a, d = line[i], line[i + 1] - line[i]
+            t = np.clip(np.einsum('ij,ij->i', points - a, d) / np.einsum('ij,ij->i', d, d),
+                        0.0, 1.0)
+            best = min(best, float(np.min(np.hypot(*(points - (a + t[:, None] * d)).T))))
+    return best
+
+
+def strip_clearance(sim, n_points: int = 1501) -> float:
+    """Least clearance (m) between any two strips; negative where they overlap.
+
+    The least distance of their mid-lines (polylines of ``n_points``; the least distance
+    of two polylines is at a vertex of one of them) less their thickness.
+    """
+    lines = sim.strip_centerlines(n_points)[:, :, :2]
+    thick = sim.config.actuator.geometry.thickness_m
+    least = np.inf
+    for k in range(len(lines)):
+        for j in range(k + 1, len(lines)):
+            lo = np.maximum(lines[k].min(axis=0), lines[j].min(axis=0)) - thick - 1e-3
+            hi = np.minimum(lines[k].max(axis=0), lines[j].max(axis=0)) + thick + 1e-3
+            if np.any(lo > hi):
+                continue                            # the bounding boxes are 1 mm apart
+            d = min(_vertex_to_polyline(lines[k], lines[j]),
+                    _vertex_to_polyline(lines[j], lines[k]))
+            least = min(least, d - thick)
+    return least
+
+
+def deepest_strip_overlap(sim, n_points: int = 1501) -> float:
+    """Deepest overlap (m, >= 0) of any two strips (:func:`strip_clearance`)."""
+    return max(0.0, -strip_clearance(sim, n_points))
+
+
+def largest_stretch(sim, n_points: int = 2001) -> float:
+    """Largest |polyline length - L| (m) of any strip's mid-line (``n_points`` points)."""
+    lines = sim.strip_centerlines(n_points)[:, :, :2]
+    arc = np.sum(np.hypot(*np.moveaxis(np.diff(lines, axis=1), -1, 0)), axis=1)
+    return float(np.max(np.abs(arc - sim.config.actuator.geometry.length_m)))

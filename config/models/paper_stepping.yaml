@@ -48,7 +48,7 @@ drive:
   phase_offsets_rad: [0.0, 3.141592653589793, 3.141592653589793, 0.0]
   # Output limit: the highest voltage the paper puts on a strip.
   max_voltage_v: 2.5
-  # Fastest speed asked of the closed loop: its top speed at 1 V is 0.495 rad/s
+  # Fastest speed asked of the closed loop: its top speed at 1 V is 0.492 rad/s
   # (benchmarks/bench_closed_loop.py); asked for more it slips.
   max_speed_radps: 0.5
   closed_loop:                  # encoder commutation (model/drive.py ClosedLoopDrive)

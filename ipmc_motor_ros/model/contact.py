@@ -83,8 +83,8 @@ class Contacts(NamedTuple):
     point on its surface (it takes ``-c_f``). Scratch: the tooth frames ``frames``
     (n_teeth, 2: cos, sin of the tooth angle), their top ``corners`` (n_teeth, 2, 2), the
     stations' ``near`` flags and the strips' chunk bounding ``boxes`` (N, n_chunks, 4);
-    input: ``sag`` (N, n_stations), how far each segment's mid-line (an arc or arcs)
-    departs at most from its chord (:func:`segment_sagitta`).
+    input: ``sag`` (N, n_stations, 2), how each segment's mid-line (an arc or arcs)
+    departs from its chord (:func:`segment_sagitta`).
     """
 
     c_k: np.ndarray
@@ -117,7 +117,7 @@ def new_contacts(capacity: int, n_teeth: int, n_stations: int, n_strips: int) ->
                     near=np.zeros(n_stations, dtype=np.bool_),
                     boxes=np.zeros((n_strips, max(1, -(-(n_stations - 1) // CHUNK_STATIONS)),
                                     4)),
-                    sag=np.zeros((n_strips, n_stations)))
+                    sag=np.zeros((n_strips, n_stations, 2)))
 
 
 @njit(cache=True, inline='always')
@@ -190,7 +190,7 @@ def bounding_radius(geo: RotorOutline) -> float:
 
 @njit(cache=True, inline='always')
 def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: int,
-                  out: Contacts) -> tuple[int, float]:
+                  out: Contacts, e_dir: np.ndarray, n_dir: np.ndarray) -> tuple[int, float]:
     """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
 
     ``pos`` is (N, n_stations, 2); the candidates go into ``out`` (:class:`Contacts`). The
@@ -323,8 +323,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                                  corner_key(k, j, a), c_k, c_i, c_w, c_n, c_x, c_g, c_key,
                                  -1, 0, 0, 0.0, 0.0, c_l, c_j, c_v)
     # strip against strip: the nearest points of each pair's polylines (their bounding
-    # boxes per chunk of stations first), one contact per pair; the gap is the chords'
-    # less each segment's sagitta (the stations there lie up to an element apart)
+    # boxes per chunk of stations first), one contact per pair; the gap is the arcs' there
+    # (the stations lie up to an element apart)
     n_ch = boxes.shape[1]
     for k in range(n_act):
         for b in range(n_ch):
@@ -375,11 +375,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
             if bi < 0:
                 continue
             dist = math.sqrt(best)
-            # (the chords less how far each mid-line may bulge from them: conservative)
-            gap = dist - 2.0 * hh - sag[k, bi] - sag[ll, bj]
-            if -gap > deepest:
-                deepest = -gap
-            if gap >= margin or dist == 0.0:
+            if dist == 0.0:
                 continue
             px = pos[k, bi, 0] + bt * (pos[k, bi + 1, 0] - pos[k, bi, 0])
             py = pos[k, bi, 1] + bt * (pos[k, bi + 1, 1] - pos[k, bi, 1])
@@ -387,6 +383,16 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
             qy = pos[ll, bj, 1] + bu * (pos[ll, bj + 1, 1] - pos[ll, bj, 1])
             nx = (px - qx) / dist
             ny = (py - qy) / dist
+            # the arcs, not the chords: each one's bulge there along the normal, or (a
+            # segment of several pieces) its bound either way
+            bkx, bky = _bulge(pos, k, bi, bt, sag, e_dir, n_dir)
+            blx, bly = _bulge(pos, ll, bj, bu, sag, e_dir, n_dir)
+            gap = (dist + (bkx - blx) * nx + (bky - bly) * ny - 2.0 * hh - sag[k, bi, 1]
+                   - sag[ll, bj, 1])
+            if -gap > deepest:
+                deepest = -gap
+            if gap >= margin:
+                continue
             count = _add(count, max_contacts, k, bi, bi + 1, 1.0 - bt, bt, nx, ny,
                          qx + hh * nx, qy + hh * ny, gap, strip_pair_key(k, ll),
                          c_k, c_i, c_w, c_n, c_x, c_g, c_key, ll, bj, bj + 1, 1.0 - bu, bu,
@@ -397,23 +403,48 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
 @njit(cache=True, inline='always')
 def segment_sagitta(s: np.ndarray, pend: np.ndarray, ang: np.ndarray, stuck: np.ndarray,
                     sag: np.ndarray) -> None:
-    """Fill ``sag[k, i]``, how far strip k's mid-line may depart from a segment's chord.
+    """Fill ``sag[k, i, :]``, how strip k's mid-line departs from the segment's chord.
 
     Between stations i and i + 1 the mid-line is arcs of the pieces' curvatures
-    ``ang[k, 2]`` (as :func:`.kinematics.place_strip` last placed it); their largest times
-    the segment's length squared over 8 bounds it. A stuck strip keeps its last.
+    ``ang[k, 2]`` (as :func:`.kinematics.place_strip` last placed it). One arc (the
+    segment is one piece): its signed sagitta ``theta' ds^2 / 8`` in ``sag[k, i, 0]`` (the
+    arc bulges from the chord by 4 t (1 - t) times it, against the strip's normal);
+    several: ``sag[k, i, 1]``, the largest curvature times ``ds^2 / 8``, a bound on the
+    departure either way. A stuck strip keeps its last.
     """
     n_st = s.size
     for k in range(sag.shape[0]):
         if stuck[k]:
             continue
         for i in range(n_st - 1):
-            top = 0.0
-            for j in range(pend[i] + 1, pend[i + 1] + 1):
-                top = max(top, abs(ang[k, 2, j]))
             ds = s[i + 1] - s[i]
-            sag[k, i] = 0.125 * top * ds * ds
-        sag[k, n_st - 1] = 0.0
+            j0 = pend[i] + 1
+            j1 = pend[i + 1]
+            if j0 == j1:
+                sag[k, i, 0] = 0.125 * ang[k, 2, j0] * ds * ds
+                sag[k, i, 1] = 0.0
+                continue
+            top = 0.0
+            for j in range(j0, j1 + 1):
+                top = max(top, abs(ang[k, 2, j]))
+            sag[k, i, 0] = 0.0
+            sag[k, i, 1] = 0.125 * top * ds * ds
+        sag[k, n_st - 1, 0] = 0.0
+        sag[k, n_st - 1, 1] = 0.0
+
+
+@njit(cache=True, inline='always')
+def _bulge(pos: np.ndarray, k: int, i: int, t: float, sag: np.ndarray, e_dir: np.ndarray,
+           n_dir: np.ndarray) -> tuple[float, float]:
+    """Strip k's arc less its chord at ``t`` of segment i (one piece; :func:`segment_sagitta`)."""
+    cx = pos[k, i + 1, 0] - pos[k, i, 0]
+    cy = pos[k, i + 1, 1] - pos[k, i, 1]
+    ln = math.hypot(cx, cy)
+    ca = (cx * e_dir[k, 0] + cy * e_dir[k, 1]) / ln     # the chord at angle a in (e, n)
+    sa = (cx * n_dir[k, 0] + cy * n_dir[k, 1]) / ln
+    b = -4.0 * sag[k, i, 0] * t * (1.0 - t)             # against the normal -sin a e + cos a n
+    return (b * (-sa * e_dir[k, 0] + ca * n_dir[k, 0]),
+            b * (-sa * e_dir[k, 1] + ca * n_dir[k, 1]))
 
 
 @njit(cache=True, inline='always')

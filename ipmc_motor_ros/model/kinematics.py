@@ -335,16 +335,23 @@ def _put(pos: np.ndarray, nu: np.ndarray, tau: np.ndarray, k: int, i: int, px: f
 
 @njit(cache=True, inline='always')
 def strip_jacobian(k: int, shape: StripShape, e_dir: np.ndarray, n_dir: np.ndarray,
-                   ang: np.ndarray, jac: np.ndarray, ab: np.ndarray) -> None:
+                   ang: np.ndarray, jac: np.ndarray, ab: np.ndarray, need: np.ndarray) -> None:
     """Fill ``jac[k]`` (n, nr, 2): dp(s_i)/dq_m of strip k in the motor frame, per station.
 
-    At the configuration :func:`place_strip` last placed strip k in (its ``ang`` row);
+    At the configuration :func:`place_strip` last placed strip k in (its ``ang`` row), at
+    the stations ``need[k]`` (N, n bool) asks for (the others are left as they were);
     ``ab`` scratch (2, nr). The derivative of the exact positions (module docstring).
     """
     pl, pend, lin = shape.pl, shape.pend, shape.lin
     n_p = pl.size
     nr = lin.shape[1]
     n_st = pend.size
+    last = -1
+    for i in range(n_st):
+        if need[k, i]:
+            last = i
+    if last < 0:
+        return
     e0 = e_dir[k, 0]
     e1 = e_dir[k, 1]
     n0 = n_dir[k, 0]
@@ -358,7 +365,7 @@ def strip_jacobian(k: int, shape: StripShape, e_dir: np.ndarray, n_dir: np.ndarr
             jac[k, i, m, 0] = 0.0
             jac[k, i, m, 1] = 0.0
         i += 1
-    for j in range(n_p):
+    for j in range(pend[last] + 1):
         c = ang[k, 0, j]
         sn = ang[k, 1, j]
         dth = ang[k, 2, j]
@@ -374,7 +381,8 @@ def strip_jacobian(k: int, shape: StripShape, e_dir: np.ndarray, n_dir: np.ndarr
             ab[0, m] += a0 * lin[j, m] + b0 * lin[n_p + j, m]
             ab[1, m] += a1 * lin[j, m] + b1 * lin[n_p + j, m]
         while i < n_st and pend[i] == j:
-            for m in range(nr):
-                jac[k, i, m, 0] = ab[0, m] * e0 + ab[1, m] * n0
-                jac[k, i, m, 1] = ab[0, m] * e1 + ab[1, m] * n1
+            if need[k, i]:
+                for m in range(nr):
+                    jac[k, i, m, 0] = ab[0, m] * e0 + ab[1, m] * n0
+                    jac[k, i, m, 1] = ab[0, m] * e1 + ab[1, m] * n1
             i += 1

@@ -286,7 +286,8 @@ class MotorSimulator:
         d.st[0]['load_torque_nm'] = self._load_torque
         d.pos[:], d.nu[:], d.tau[:] = self.midlines_at(self._base.shape)   # straight, at rest
         # (the first step's contact candidates with it)
-        pen = measure_contacts(d.pos, 0.0, self._base.geo, d.ahead, d.n_ahead)
+        pen = measure_contacts(d.pos, 0.0, self._base.geo, d.ahead, d.n_ahead,
+                               self._base.e_dir, self._base.n_dir)
         if pen > 0.0:
             raise StartInsideRotorError(
                 f'{self.config.name}: at rest the strips reach {pen * 1e6:.1f} um into the '

@@ -73,8 +73,8 @@ PENETRATION_LIMIT_M = 1.0e-6
 #: step's contact forces may move a point that was not a candidate.
 CONTACT_MARGIN_M = 2.0e-4
 MAX_CONTACTS = 48
-MAX_PIVOTS = 400
-PGS_SWEEPS = 500
+MAX_PIVOTS = 2000
+PGS_SWEEPS = 5000
 ACTIVE_SET_ITERATIONS = 12
 REGULARISATION = 1e-9
 #: A committed configuration that still penetrates deeper than this (m) gets a projection.
@@ -207,6 +207,7 @@ class Work(NamedTuple):
     shift: np.ndarray         # (N, nr) the prediction's shift from the free motion
     shifted: np.ndarray       # (N,) bool: strips predicted with last step's contact forces
     jdone: np.ndarray         # (N,) bool: strips whose jacobian is at their last placement
+    need: np.ndarray          # (N, n_st) bool: the stations the contacts need jacobians at
     proj: Contacts            # the projection's contacts
 
 
@@ -251,7 +252,7 @@ def new_work(n: int, n_st: int, nr: int, mc: int, n_lin: int, n_teeth: int) -> W
         q_base=np.zeros((n, nr)), vals=np.zeros(n_lin),
         ang=np.zeros((n, 4, n_lin // 2)), shift=np.zeros((n, nr)),
         shifted=np.zeros(n, dtype=np.bool_),
-        jdone=np.zeros(n, dtype=np.bool_),
+        jdone=np.zeros(n, dtype=np.bool_), need=np.zeros((n, n_st), dtype=np.bool_),
         proj=new_contacts(mc, n_teeth, n_st, n))
 
 
@@ -287,7 +288,7 @@ def _axial_stretch(c_ax: np.ndarray, axial: np.ndarray, k: int, tau: np.ndarray,
 
 @njit(cache=True, inline='always')
 def measure_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, ahead: Contacts,
-                     n_ahead: np.ndarray) -> float:
+                     n_ahead: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray) -> float:
     """Return the deepest penetration of a configuration; its candidates into ``ahead``.
 
     The next step starts from them (the configuration it starts from), so the contact
@@ -295,7 +296,7 @@ def measure_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, ahead: Cont
     uses: handing an inlined helper a whole bundle costs a reference count per array in it,
     about 1 us per call for :class:`MotorData`, measured.)
     """
-    m, deepest = find_contacts(pos, phi, geo, MAX_CONTACTS, ahead)
+    m, deepest = find_contacts(pos, phi, geo, MAX_CONTACTS, ahead, e_dir, n_dir)
     n_ahead[0] = m
     return deepest
 
@@ -327,7 +328,7 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
               c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
               kappa: np.ndarray, ang: np.ndarray, tau: np.ndarray, beta: float,
-              stuck: np.ndarray, jdone: np.ndarray) -> None:
+              stuck: np.ndarray, jdone: np.ndarray, need: np.ndarray) -> None:
     """Fill ``dl.dirs``, ``dl.arm``, ``dl.gen``, ``dl.axl`` and the Delassus matrix ``dl.w``.
 
     Rows 0..m-1 are the contact normals, rows m..2m-1 (``n_dirs = 2``) the tangents; ``gen``
@@ -359,9 +360,10 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
         has[c_k[c]] = True
         if c_l[c] >= 0:
             has[c_l[c]] = True
+    _mark_need(m, c_k, c_i, c_l, c_j, jdone, need)
     for k in range(n_act):
         if has[k] and not stuck[k] and not jdone[k]:
-            strip_jacobian(k, shape, e_dir, n_dir, ang, jac, ab)
+            strip_jacobian(k, shape, e_dir, n_dir, ang, jac, ab, need)
             jdone[k] = True
     gen[:nrow] = 0.0
     axl[:nrow] = 0.0
@@ -425,6 +427,22 @@ def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.
         dmax = max(dmax, w[r, r])
     for r in range(nrow):
         w[r, r] += REGULARISATION * dmax
+
+
+@njit(cache=True, inline='always')
+def _mark_need(m: int, c_k: np.ndarray, c_i: np.ndarray, c_l: np.ndarray, c_j: np.ndarray,
+               jdone: np.ndarray, need: np.ndarray) -> None:
+    """Mark the stations of the first ``m`` contacts in ``need`` (strips not ``jdone``)."""
+    for k in range(need.shape[0]):
+        if not jdone[k]:
+            for i in range(need.shape[1]):
+                need[k, i] = False
+    for c in range(m):
+        for a in range(2):
+            if not jdone[c_k[c]]:
+                need[c_k[c], c_i[c, a]] = True
+            if c_l[c] >= 0 and not jdone[c_l[c]]:
+                need[c_l[c], c_j[c, a]] = True
 
 
 @njit(cache=True, inline='always')
@@ -655,9 +673,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     W_shift = wk.shift
     W_shifted = wk.shifted
     W_jdone = wk.jdone
+    W_need = wk.need
     D_fmod_last = data.fmod_last
     D_ahead_c_k = data.ahead.c_k
     D_ahead_c_l = data.ahead.c_l
+    D_ahead_c_i = data.ahead.c_i
+    D_ahead_c_j = data.ahead.c_j
     D_ahead_sag = data.ahead.sag
     D_c_l = data.contacts.c_l
     D_c_j = data.contacts.c_j
@@ -724,6 +745,15 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
             W_shifted[D_ahead_c_k[c]] = True
             if D_ahead_c_l[c] >= 0:
                 W_shifted[D_ahead_c_l[c]] = True
+        _mark_need(m, D_ahead_c_k, D_ahead_c_i, D_ahead_c_l, D_ahead_c_j, W_jdone, W_need)
+        for k in range(n_act):              # ... that took contact forces last step
+            if W_shifted[k]:
+                pushed = False
+                for mm in range(D_fmod_last.shape[1]):
+                    if D_fmod_last[k, mm] != 0.0:
+                        pushed = True
+                        break
+                W_shifted[k] = pushed
         for k in range(n_act):
             if F_stuck[k]:                  # where it is, as it is
                 W_shifted[k] = False
@@ -752,7 +782,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                 W_q_base[k, mm] = q_free[k, mm] + W_shift[k, mm]
             place_strip(kappa[k], W_q_base, k, M_shape, M_clamp, M_e_dir, M_n_dir, pos_f,
                         nu_f, tau_f, W_vals, W_ang)
-            strip_jacobian(k, M_shape, M_e_dir, M_n_dir, W_ang, W_dl.jac, W_dl.ab)
+            strip_jacobian(k, M_shape, M_e_dir, M_n_dir, W_ang, W_dl.jac, W_dl.ab, W_need)
             W_jdone[k] = True
         # ... and the rotor (implicit viscous + regularised Coulomb, load)
         omega = st.omega_radps
@@ -802,7 +832,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         status[:] = OPEN
         if closing:
             _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, m, 2, c_k, c_i, c_w,
-                      c_n, c_x, c_l, c_j, c_v, kappa, W_ang, tau_f, beta, F_stuck, W_jdone)
+                      c_n, c_x, c_l, c_j, c_v, kappa, W_ang, tau_f, beta, F_stuck, W_jdone,
+                      W_need)
             w = W_w[:2 * m, :2 * m]
             # solve: the last step's contact states first, else Lemke, else Gauss-Seidel
             n_warm = D_n_warm[0]
@@ -859,7 +890,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # (the deepest penetration over every station and segment of every strip)
         p = W_proj
         segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
-        pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
+        pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir, M_n_dir)
         n_proj = 0
         if pen > PROJECTION_TOLERANCE_M:
             n_proj = D_n_ahead[0]
@@ -870,7 +901,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     W_jdone[k] = False
                 _assemble(M_c_ax, M_e_dir, M_n_dir, M_inv_s, M_shape, W_dl, n_proj, 1, p.c_k,
                           p.c_i, p.c_w, p.c_n, p.c_x, p.c_l, p.c_j, p.c_v, kappa, W_ang, D_tau,
-                          beta, F_stuck, W_jdone)
+                          beta, F_stuck, W_jdone, W_need)
                 z, ok = lemke(W_w[:n_proj, :n_proj].copy(), p.c_g[:n_proj].copy(), MAX_PIVOTS)
                 if ok:
                     _zero(W_fmod)
@@ -892,7 +923,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                         for mm in range(W_fmod.shape[1]):
                             D_fmod_last[k, mm] += W_fmod[k, mm]
                     segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
-                    pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead)
+                    pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir,
+                                           M_n_dir)
                 else:
                     n_proj = 0
         st.projection_contacts = n_proj

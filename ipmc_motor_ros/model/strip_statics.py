@@ -65,6 +65,7 @@ class StripStatics:
         self._ang = np.zeros((1, 4, self.shape.pc.size))
         self._jac = np.zeros((1, n, nr, 2))
         self._ab = np.zeros((2, nr))
+        self._all = np.ones((1, n), dtype=np.bool_)
 
     @property
     def n_dofs(self) -> int:
@@ -85,7 +86,8 @@ class StripStatics:
     def jacobian(self, kappa: float, q: np.ndarray) -> np.ndarray:
         """Return d position / dq at every station, (n, nr, 2), at ``q``."""
         self.place(kappa, q)
-        strip_jacobian(0, self.shape, self._e, self._n, self._ang, self._jac, self._ab)
+        strip_jacobian(0, self.shape, self._e, self._n, self._ang, self._jac, self._ab,
+                       self._all)
         return self._jac[0].copy()
 
     def generalised_force(self, kappa: float, q: np.ndarray, loads: StripLoads) -> np.ndarray:

@@ -12,12 +12,19 @@ import math
 
 import numpy as np
 import pytest
-from geometry_check import deepest_penetration, teeth_polygons
+from geometry_check import (
+    deepest_penetration,
+    deepest_strip_overlap,
+    largest_stretch,
+    strip_clearance,
+    teeth_polygons,
+)
 
 from ipmc_motor_ros.model import drive as dr
 from ipmc_motor_ros.model import fem, lcp
 from ipmc_motor_ros.model import motor as mm
 from ipmc_motor_ros.model.errors import ConfigError
+from ipmc_motor_ros.model.faults import ActuatorFault, Faults
 
 DT = 1e-3
 
@@ -404,9 +411,24 @@ def test_contact_stations_cover_what_can_reach_the_rotor_or_another_strip(steppi
 
 # (config, overrides): the paper's drive, the step-loss regimes of the old tip-only model
 # (loads up to stall, low and high voltage, short periods, heavy friction, other tilts),
-# frictionless and high-friction contact, and the Table 4 ring.
+# frictionless and high-friction contact, and the Table 4 ring; loads of +-1e-5 N m (200
+# times the pull-out torque), 0.5-2.5 V, Ts 4-25 s, the square wave at 2.5 V with the
+# pairs 90 deg apart (strips pressed on each other), a fault of every kind.
 REGIMES = [
     ('paper_stepping', {}),
+    ('paper_stepping', {'load': 1e-5}),
+    ('paper_stepping', {'load': -1e-5}),
+    ('paper_stepping', {'amplitude_v': 0.5}),
+    ('paper_stepping', {'period_s': 4.0}),
+    ('paper_stepping', {'period_s': 25.0}),
+    ('paper_stepping', {'square': True, 'amplitude_v': 2.5, 'pair': 0.5 * math.pi}),
+    ('paper_stepping', {'square': True, 'amplitude_v': 2.5, 'pair': -0.5 * math.pi}),
+    ('paper_stepping', {'faults': 'open'}),
+    ('paper_stepping', {'faults': 'short'}),
+    ('paper_stepping', {'faults': 'stuck'}),
+    ('paper_stepping', {'faults': 'weak'}),
+    ('paper_stepping', {'faults': 'drying'}),
+    ('paper_literal', {'amplitude_v': 2.5}),
     ('paper_stepping', {'square': True}),
     ('paper_stepping', {'square': True, 'load': 1e-7}),
     ('paper_stepping', {'load': 3e-8}),
@@ -463,48 +485,78 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     sim = mm.MotorSimulator(cfg, cache_dir=str(tmp_path), strip_model=shared)
     sim.load_torque_nm = over.get('load', 0.0)
     kw = {k: over[k] for k in ('amplitude_v', 'period_s', 'direction') if k in over}
+    if 'pair' in over:
+        kw['phase_offsets_rad'] = np.asarray(cfg.drive.phase_offsets_rad) \
+            + np.array([0.0, over['pair'], 0.0, over['pair']])
     drive = dr.OpenLoopDrive.from_config(cfg, **kw)
     n = int(round(2 * drive.period_s / DT))
     u = drive.series(n, DT)
     if over.get('square'):
-        u = cfg.drive.amplitude_v * np.sign(u)
-    worst = 0.0
+        u = drive.amplitude_v * np.sign(u)
+    if 'faults' in over:
+        sim.set_faults(FAULTS[over['faults']])
+    worst = overlap = stretch = 0.0
     for s in range(0, n, 100):                      # independent check every 0.1 s
         sim.run(u[s:s + 100])
         worst = max(worst, deepest_penetration(sim, 800))
-    assert worst < 1e-6
+        overlap = max(overlap, deepest_strip_overlap(sim))
+        stretch = max(stretch, largest_stretch(sim))
+    assert worst < 1e-6                             # strip into rotor
+    assert overlap < 1e-6                           # strip into strip
+    assert stretch < 1e-5                           # the length of each strip kept
     assert sim.deepest_penetration_m < 1e-6         # the model's own, every step
     assert sim.contact_stats['solver_failures'] == 0
     assert sim.contact_stats['region_exits'] == 0
     # and the linearised solve held it alone: the push-out safety net never acted, except
     # once in the slam of a 1e-4 N m load on the Table 4 ring
     stats = sim.contact_stats
-    violent = name == 'paper_literal' and over.get('load', 0.0) >= 1e-5
-    assert stats['projections'] <= (1e-3 * stats['steps'] if violent else 0)
+    # (at +-1e-5 N m, 200 times the pull-out torque, the rotor is driven through the strips
+    # at 7 rad/s and the push-out acts in 14 % of the steps; strips pressed on each other
+    # need it in 0.4 %: the arcs' bulge, which the gap between them takes, changes in the
+    # step, and the solve holds it as it was)
+    slam = abs(over.get('load', 0.0)) >= 1e-5
+    share = 0.2 if slam else 0.01 if 'pair' in over else 1e-3
+    violent = slam or 'pair' in over or (name == 'paper_literal' and 'load' in over)
+    assert stats['projections'] <= (share * stats['steps'] if violent else 0)
+
+
+FAULTS = {
+    'open': Faults(actuators=(ActuatorFault(open_circuit=True),)),
+    'short': Faults(actuators=(ActuatorFault(), ActuatorFault(short_circuit=True))),
+    'stuck': Faults(actuators=(ActuatorFault(), ActuatorFault(), ActuatorFault(stuck=True))),
+    'weak': Faults(actuators=(ActuatorFault(resistance_factor=50.0),) * 4),
+    'drying': Faults(actuators=(ActuatorFault(dehydration_rate_per_s=0.05),) * 4),
+}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('command,load', [('position', 1e-7), ('position', 3e-7),
-                                          ('position', 5e-7), ('velocity', 1e-7)])
-def test_no_penetration_in_closed_loop(stepping, command, load):
-    # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7)
+@pytest.mark.parametrize('command,load,volts', [
+    ('position', 1e-7, 1.0), ('position', 3e-7, 1.0), ('position', 5e-7, 1.0),
+    ('velocity', 1e-7, 1.0), ('position', 0.0, 2.5), ('velocity', 0.0, 2.5),
+    ('position', 3e-7, 2.5)])
+def test_no_penetration_in_closed_loop(stepping, command, load, volts):
+    # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7), and
+    # the loop at its voltage limit (2.5 V: there it crossed strips 1 and 4 before they met)
     sim = stepping
     sim.reset()
     sim.load_torque_nm = load
-    drive = dr.ClosedLoopDrive.from_config(sim.config, command)
+    drive = dr.ClosedLoopDrive.from_config(sim.config, command, amplitude_v=volts)
     if command == 'position':
         drive.set_position_target(math.radians(450.0))
     else:
         drive.set_velocity_target(0.5)
     enc = dr.Encoder(4096, velocity_filter_s=0.05)
-    worst = 0.0
+    worst = overlap = stretch = 0.0
     for i in range(3000):                           # 30 s
         pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
         sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel))
         if i % 10 == 0:
             worst = max(worst, deepest_penetration(sim, 800))
+            overlap = max(overlap, deepest_strip_overlap(sim))
+            stretch = max(stretch, largest_stretch(sim))
     sim.load_torque_nm = 0.0
     assert worst < 1e-6 and sim.deepest_penetration_m < 1e-6
+    assert overlap < 1e-6 and stretch < 1e-5
     assert sim.contact_stats['solver_failures'] == 0
 
 
@@ -536,3 +588,46 @@ def test_stepping_holds_up_to_a_friction_coefficient_of_0_6(stepping, mu, steps)
     per = int(round(6.25 / DT))
     inc = np.diff(np.concatenate([[0.0], np.degrees(tr['rotor_angle_rad'][per - 1::per])]))
     assert bool(np.all(np.abs(inc - 90.0) < 5.0)) == steps, inc
+
+
+# --------------------------------------------------------------------------- strip on strip
+
+
+def test_strips_pressed_on_each_other_touch_and_push_back(stepping):
+    # the square wave at 2.5 V with the pairs 90 deg apart drives neighbouring strips into
+    # each other: they touch (the tests' own distance of their mid-lines is the thickness,
+    # to 1 um), never overlap, and push each other apart (the force on one along the
+    # normal from the other into it, as the tests' own nearest points see it); the
+    # contacts' energy is lost, not made
+    cfg = stepping.config
+    stepping.reset()
+    kw = {'amplitude_v': 2.5, 'phase_offsets_rad': np.asarray(cfg.drive.phase_offsets_rad)
+          + np.array([0.0, 0.5 * math.pi, 0.0, 0.5 * math.pi])}
+    drive = dr.OpenLoopDrive.from_config(cfg, **kw)
+    u = 2.5 * np.sign(drive.series(25000, DT))
+    touching = 0
+    for s in range(0, 25000, 50):
+        stepping.run(u[s:s + 50])
+        pairs = [c for c in stepping.contacts() if c.kind == 'strip']
+        if not pairs:
+            continue
+        assert abs(strip_clearance(stepping)) < 1e-6            # touching, no overlap
+        d = stepping._data
+        for c in range(int(d.n_contacts[0])):
+            k, other = int(d.contacts.c_k[c]), int(d.contacts.c_l[c])
+            if other < 0 or not np.any(d.contacts.c_f[c]):
+                continue
+            f = d.contacts.c_f[c]
+            normal = d.contacts.c_n[c]
+            assert f @ normal > 0.0                           # a push, not a pull
+            # from strip k's points towards strip `other`'s: the normal points into k
+            lines = stepping.strip_centerlines(1501)[:, :, :2]
+            gap = lines[k][None, :, :] - lines[other][:, None, :]
+            near = np.unravel_index(np.argmin(np.hypot(gap[..., 0], gap[..., 1])),
+                                    gap.shape[:2])
+            assert gap[near] @ normal > 0.0
+            touching += 1
+    assert touching > 20
+    e = stepping.energy()
+    assert e.contact_loss_j > 0.0
+    assert e.strip_work_j == pytest.approx(e.contact_work_j + e.contact_loss_j, rel=1e-9)
