@@ -542,8 +542,9 @@ class SimNode(RefusalCounting, Node):
     def _held(self) -> bool:
         """Whether the start is still held for a recorder (wait_for_subscribers).
 
-        Held until one node subscribes to every state topic (and /clock when published):
-        robot_state_publisher on joint_states or a driver on encoder alone do not start it.
+        Held until one node subscribes to every state topic (and /clock when published) and
+        every writer has matched every reader the graph shows: robot_state_publisher on
+        joint_states or a driver on encoder alone do not start it.
         """
         if self._hold_until is None:
             return False
@@ -552,11 +553,15 @@ class SimNode(RefusalCounting, Node):
         if self._pub_clock is not None:
             pubs['/clock'] = self._pub_clock
         readers = None
+        matched = True
         for pub in pubs.values():
-            subs = {f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                    for i in self.get_subscriptions_info_by_topic(pub.topic_name)}
+            info = self.get_subscriptions_info_by_topic(pub.topic_name)
+            subs = {f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in info}
             readers = subs if readers is None else readers & subs
-        if readers:
+            # (every reader the graph shows also matched by the writer: a message published
+            # before the match would reach the recorder late or not at all)
+            matched = matched and pub.get_subscription_count() >= len(info)
+        if readers and matched:
             self.get_logger().info(f'{", ".join(sorted(readers))} subscribes to every state '
                                    'topic: starting')
         elif time.monotonic() >= self._hold_until:
