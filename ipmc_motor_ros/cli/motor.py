@@ -178,7 +178,7 @@ def run_motor(args: argparse.Namespace) -> int:
     print(f'peak |current|    {np.max(np.abs(tr["current_a"])) * 1e3:.2f} mA')
     print(f'peak contact      {np.max(tr["contact_force_n"]) * 1e3:.4f} mN')
     print(f'deepest penetration {sim.deepest_penetration_m * 1e6:.3f} um '
-          f'(strip into rotor, whole strip; goal < 1 um)')
+          f'(any two solids: a strip into the rotor or another strip; goal < 1 um)')
     ratio = sim.peak_compression_n / sim.euler_load_n
     print(f'peak compression  {sim.peak_compression_n * 1e3:.4f} mN of a strip '
           f'({ratio:.2f} x its Euler load {sim.euler_load_n * 1e3:.2f} mN'
