@@ -703,6 +703,8 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     tip = n_st - 1
     region_inner_m = bounding_radius(M_geo) - M_geo.margin_m   # the contact region's inner edge
     n_p = M_shape.pc.size
+    M_s = M_shape.s
+    M_pend = M_shape.pend
     hh = M_geo.half_thickness_m
     for s_i in range(n_steps):
         u_in = u_series[0 if held else s_i]
@@ -889,7 +891,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # gaps of a large correction), a frictionless push-out at the committed configuration
         # (the deepest penetration over every station and segment of every strip)
         p = W_proj
-        segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
+        segment_sagitta(M_s, M_pend, W_ang, F_stuck, D_ahead_sag)
         pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir, M_n_dir)
         n_proj = 0
         if pen > PROJECTION_TOLERANCE_M:
@@ -922,7 +924,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     for k in range(n_act):
                         for mm in range(W_fmod.shape[1]):
                             D_fmod_last[k, mm] += W_fmod[k, mm]
-                    segment_sagitta(M_shape.s, M_shape.pend, W_ang, F_stuck, D_ahead_sag)
+                    segment_sagitta(M_s, M_pend, W_ang, F_stuck, D_ahead_sag)
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir,
                                            M_n_dir)
                 else:
