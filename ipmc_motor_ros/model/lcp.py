@@ -398,3 +398,47 @@ def active_set(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: int,
         if not changed:
             break
     return np.zeros(m), np.zeros(m), False
+
+
+# the solve's paths (what :func:`solve_contacts` returns besides the forces)
+BY_ACTIVE_SET = 0        # from the warm start's states
+BY_LEMKE = 1             # Lemke's method on the friction LCP
+BY_SWEEPS = 2            # Gauss-Seidel sweeps, then exact from the states they point to
+BY_SWEEPS_ALONE = 3      # Gauss-Seidel sweeps converged to the tolerance
+UNSOLVED = -1            # none of them: the sweeps' last forces
+
+
+@njit(cache=True)
+def solve_contacts(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: int,
+                   status: np.ndarray, iterations: int, max_pivots: int, sweeps: int,
+                   max_sweeps: int, tol_g: float) -> tuple[np.ndarray, np.ndarray, int]:
+    """Solve the contact step's LCP; return ``(ln, lt, path)``, a path named above.
+
+    The active set from ``status`` (updated in place) first, as the last step's states
+    are nearly always right; else Lemke's method; else Gauss-Seidel sweeps in rounds of
+    ``sweeps`` up to ``max_sweeps``, after each round the exact active-set solve from the
+    states the sweeps point to. Lemke's method can end on a secondary ray on the friction
+    form, and the sweeps converge slowly where contacts along one strip are nearly
+    dependent (condition numbers of 1e8 seen in a 1e-5 N m slam); the sweeps find the
+    right states long before their forces converge, and the active set then gives the
+    exact forces.
+    """
+    ln, lt, ok = active_set(w, g0, s0, mu, m, status, 1e-12, iterations)
+    if ok:
+        return ln, lt, BY_ACTIVE_SET
+    ln, lt, ok = friction_lcp(w, g0, s0, mu, m, max_pivots)
+    if ok:
+        return ln, lt, BY_LEMKE
+    ln = np.zeros(m)
+    lt = np.zeros(m)
+    done = 0
+    while done < max_sweeps:
+        worst = projected_gauss_seidel(w, g0, s0, mu, m, ln, lt, sweeps)
+        done += sweeps
+        classify(w, g0, s0, mu, m, ln, lt, status)
+        ln2, lt2, ok = active_set(w, g0, s0, mu, m, status, 1e-12, iterations)
+        if ok:
+            return ln2, lt2, BY_SWEEPS
+        if worst <= tol_g:
+            return ln, lt, BY_SWEEPS_ALONE
+    return ln, lt, UNSOLVED

@@ -23,9 +23,11 @@ length h (:func:`motor_steps`, compiled, which takes many in one call):
    through its component on the deformed strip normal. The unilateral contact with Coulomb
    friction (stick and slip) is a linear complementarity problem (:mod:`.lcp`): first the
    previous step's contact states are tried and checked (an active set), else Lemke's
-   method solves it exactly (counted in ``lemke_solves``); if Lemke fails too (pivot
-   limit), projected Gauss-Seidel from zero, and a residual above 1e-9 is counted in
-   ``solver_failures`` (sim_node reports it as WARN).
+   method solves it exactly (counted in ``lemke_solves``); if Lemke fails too (a secondary
+   ray or the pivot limit), projected Gauss-Seidel sweeps, each round followed by the
+   exact active-set solve from the states they point to (:func:`.lcp.solve_contacts`);
+   a problem none of them solves is counted in ``solver_failures`` (sim_node reports it
+   as WARN).
 4. Commit: the rotor turns under the contact torque; the strips take the contact forces;
    the deepest penetration of the committed configuration is measured over every station
    and segment (it is reported, and the tests hold it below 1 um); where it exceeds
@@ -55,13 +57,13 @@ from .contact import (
 )
 from .kinematics import StripShape, place_strip, strip_jacobian
 from .lcp import (
+    BY_ACTIVE_SET,
     OPEN,
     STICK,
-    active_set,
+    UNSOLVED,
     classify,
-    friction_lcp,
     lemke,
-    projected_gauss_seidel,
+    solve_contacts,
 )
 from .motor_state import STATE_ARRAYS
 from .reduced import modal_commit, modal_predict
@@ -74,7 +76,8 @@ PENETRATION_LIMIT_M = 1.0e-6
 CONTACT_MARGIN_M = 2.0e-4
 MAX_CONTACTS = 48
 MAX_PIVOTS = 2000
-PGS_SWEEPS = 5000
+PGS_ROUND = 250          # Gauss-Seidel sweeps between exact solves from their states
+PGS_SWEEPS = 50000
 ACTIVE_SET_ITERATIONS = 12
 REGULARISATION = 1e-9
 #: A committed configuration that still penetrates deeper than this (m) gets a projection.
@@ -846,15 +849,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                         guess = D_warm_status[r]
                         break
                 status[c] = guess
-            sol_n, sol_t, ok = active_set(w, g0, s0, mu, m, status, 1e-12, ACTIVE_SET_ITERATIONS)
-            if not ok:
+            sol_n, sol_t, path = solve_contacts(w, g0, s0, mu, m, status, ACTIVE_SET_ITERATIONS,
+                                                MAX_PIVOTS, PGS_ROUND, PGS_SWEEPS, 1e-9)
+            if path != BY_ACTIVE_SET:
                 st.lemke_solves += 1
-                sol_n, sol_t, ok = friction_lcp(w, g0, s0, mu, m, MAX_PIVOTS)
-                if not ok:
-                    sol_n[:] = 0.0
-                    sol_t[:] = 0.0
-                    if projected_gauss_seidel(w, g0, s0, mu, m, sol_n, sol_t, PGS_SWEEPS) > 1e-9:
-                        st.solver_failures += 1
+            if path == UNSOLVED:
+                st.solver_failures += 1
             classify(w, g0, s0, mu, m, sol_n, sol_t, status)
             ln[:] = sol_n
             lt[:] = sol_t

@@ -9,6 +9,7 @@ against polygon geometry of ``geometry_check.py``.
 import dataclasses
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -94,6 +95,24 @@ def test_frictional_lcp_satisfies_coulomb_on_random_problems():
         if ok2:                                    # the active-set path finds a valid one too
             _coulomb_ok(w, g0, s0, 0.3, ln2, lt2)
 
+
+
+def test_a_problem_lemke_and_the_sweeps_alone_fail_is_solved_exactly():
+    # a contact problem captured from a 1e-5 N m slam (14 contacts at the tips of two
+    # strips, the Delassus matrix's condition number about 1e8): Lemke's method ends on a
+    # secondary ray and 5,000 Gauss-Seidel sweeps leave 2 nm; the solve's chain must
+    # still return forces that meet the Coulomb conditions, checked here on their own
+    d = np.load(Path(__file__).parent / 'data' / 'slam_contact_lcp.npz')
+    w, g0, s0, mu = d['w'], d['g'], d['s'], float(d['mu'])
+    m = g0.size
+    assert not lcp.friction_lcp(w, g0, s0, mu, m, 20000)[2]
+    ln, lt = np.zeros(m), np.zeros(m)
+    assert lcp.projected_gauss_seidel(w, g0, s0, mu, m, ln, lt, 5000) > 1e-9
+    status = np.zeros(m, dtype=np.int64)
+    ln, lt, path = lcp.solve_contacts(w, g0, s0, mu, m, status, 12, 2000, 250, 50000, 1e-9)
+    assert path == lcp.BY_SWEEPS
+    _coulomb_ok(w, g0, s0, mu, ln, lt, tol=1e-12)
+    assert ln.max() > 0.0 and (g0 < 0).any()
 
 def test_one_contact_sticks_below_and_slips_above_the_coulomb_bound():
     # one contact, decoupled normal and tangential compliance: closing a gap of -g0 takes
