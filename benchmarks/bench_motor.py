@@ -7,13 +7,15 @@ Prints, from one run on this machine:
   the actuator-only compiled step in the same run; the real-time factor; where the time
   of a step goes (the exact kinematics, the jacobians, the contact search);
 * the largest viscous friction at which paper_stepping still makes 90 deg stages, the
-  highest step rate (shortest Ts) without lost steps, the pull-out torque against the step
-  rate, the windows of tilt, clamp radius and tooth height that still make 90 deg stages
-  (the shipped values' margins), the stages against the strip-tooth friction coefficient,
-  and paper_literal's stall (every run checked for contact:
-  one that penetrates is an error, not a figure).
+  highest step rate (shortest Ts, scanned down to 0.01 s) with them, the pull-out torque
+  against the step rate, the windows of tilt, clamp radius and tooth height that make them
+  from every start angle tried (the shipped values' margins), the stages against the
+  strip-tooth friction coefficient, and paper_literal's stall. Each limit is judged by
+  steady stepping (:func:`characterize.steps_steadily`: every stage after the first two
+  of twelve), and every run is checked for contact: one that penetrates is an error, not a
+  figure.
 
-Usage: python benchmarks/bench_motor.py [--quick]
+Usage: python benchmarks/bench_motor.py [--quick | --limits]
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ def friction_threshold(cfg, sim, lo=1e-7, hi=1e-5, iterations=8):
         dyn = dataclasses.replace(cfg.rotor_dynamics, viscous_friction_nms=b)
         s = mm.MotorSimulator(dataclasses.replace(cfg, rotor_dynamics=dyn),
                               strip_model=sim.strip_model)
-        return ch.makes_full_steps(s, cfg.drive.period_s)
+        return ch.steps_steadily(s, cfg.drive.period_s)
     if not ok(lo):
         return 0.0
     for _ in range(iterations):
@@ -56,11 +58,21 @@ def friction_threshold(cfg, sim, lo=1e-7, hi=1e-5, iterations=8):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--quick', action='store_true', help='skip the limit searches')
+    ap.add_argument('--limits', action='store_true', help='the limit searches alone')
     args = ap.parse_args()
     t0 = time.perf_counter()
     cfg = mm.load_motor_config('paper_stepping')
     sim = mm.MotorSimulator(cfg)
     t_build = time.perf_counter() - t0
+    if not args.limits:
+        timings(cfg, sim, t_build)
+    if args.quick:
+        return
+    limits(cfg, sim)
+
+
+def timings(cfg, sim, t_build):
+    """Print the step's cost in its three call patterns and where its time goes."""
     dt = cfg.time_step_s
     n = 20000
     u = OpenLoopDrive.from_config(cfg).series(n, dt)
@@ -94,14 +106,19 @@ def main() -> None:
         print(f'goal <= 5 us per simulated ms (>= 200x real time), {name}: '
               f'{"met" if t * us <= 5 else "NOT met"} ({t * us:.1f} us)')
     where_the_time_goes(sim, u, t_run * us)
-    if args.quick:
-        return
+
+
+def limits(cfg, sim):
+    """Print the motor's limits and windows, each judged by steady stepping."""
     b_max = friction_threshold(cfg, sim)
     print(f'largest viscous friction with 90 deg stages: {b_max:.2e} N m s '
           f'(shipped {cfg.rotor_dynamics.viscous_friction_nms:.1e}, Table 4 8.0e-05)')
     paper_ts = cfg.drive.period_s
-    rate = ch.max_step_rate_hz(sim, 5.0, paper_ts)
-    print(f'highest step rate without lost steps: {rate:.3f} stages/s (Ts = {2 / rate:.2f} s)')
+    lim = ch.step_rate_limit(sim, paper_ts, 5.0)
+    again = ', '.join(f'{t:.2f}' for t in lim.also_full_s) or 'none'
+    print(f'highest step rate with steady steps: {lim.step_rate_hz:.3f} stages/s (Ts = '
+          f'{lim.period_s:.2f} s; Ts = {lim.period_s - lim.resolution_s:.2f} s loses steps; '
+          f'shorter Ts that step again, 0.5 s apart: {again})')
     tq = ch.pull_out_torque_nm(sim, paper_ts)
     print(f'pull-out torque at Ts = {paper_ts:g} s: {tq:.2e} N m')
     speeds = ch.speed_sweep(sim, [paper_ts, 16.0, 25.0])
@@ -112,44 +129,55 @@ def main() -> None:
     for ts in (10.5, paper_ts, 16.0, 25.0):
         print(f'  Ts {ts:5.1f} s ({2 / ts:.3f} stages/s): '
               f'{ch.pull_out_torque_nm(sim, ts):.2e} N m')
-    print('geometry windows (90 deg stages at the paper drive; each variant started at the '
-          'nearest angle where the straight strips are clear of the teeth):')
+    print('geometry windows (steady 90 deg stages at the paper drive, judged after the first '
+          f'{ch.SETTLE_STAGES} stages of {2 * ch.STEADY_PERIODS}, from each of the starts '
+          f'{", ".join(f"+{o:g}" for o in START_OFFSETS_DEG)} deg off the shipped angle, each '
+          'moved to the nearest angle where the straight strips are clear of the teeth):')
     rc0 = cfg.stator.clamp_radius_m
     h0 = cfg.rotor.tooth_height_m
     windows = (
         ('tilt [deg]', np.degrees(cfg.stator.tilt_rad[0]),
-         (3.0, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0, 8.0),
+         (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 6.5, 6.75, 7.0, 8.0),
          lambda c, x: dataclasses.replace(c, stator=dataclasses.replace(
              c.stator, tilt_rad=(np.radians(x),) * c.n_actuators))),
         ('clamp radius [mm]', rc0 * 1e3,
-         tuple(round(rc0 * 1e3 + d, 2) for d in (-0.6, -0.4, -0.2, -0.1, 0.0, 0.1, 0.2, 0.4)),
+         tuple(round(rc0 * 1e3 + d, 2) for d in (-1.0, -0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4,
+                                                  0.6)),
          lambda c, x: dataclasses.replace(c, stator=dataclasses.replace(
              c.stator, clamp_radius_m=x * 1e-3))),
         ('tooth height [mm]', h0 * 1e3,
-         tuple(round(h0 * 1e3 + d, 2) for d in (-0.6, -0.4, -0.2, -0.1, 0.0, 0.1, 0.2, 0.4)),
+         tuple(round(h0 * 1e3 + d, 2) for d in (-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6,
+                                                  0.8, 1.0, 1.2)),
          lambda c, x: dataclasses.replace(c, rotor=dataclasses.replace(
              c.rotor, tooth_height_m=x * 1e-3))),
     )
     for label, shipped, values, change in windows:
         good = []
         for x in values:
-            s = started_clear(change(cfg, x), sim)
-            ok = s is not None and ch.makes_full_steps(s, cfg.drive.period_s)
-            start = '-' if s is None else \
-                f'{np.degrees(s.config.rotor_dynamics.initial_angle_rad):.1f}'
-            print(f'  {label} {x:7.2f} (start {start} deg): {"full steps" if ok else "lost"}')
-            if ok:
+            verdicts = []
+            for off in START_OFFSETS_DEG:
+                s = started_clear(shifted(change(cfg, x), off), sim)
+                ok = s is not None and ch.steps_steadily(s, cfg.drive.period_s)
+                start = '-' if s is None else \
+                    f'{np.degrees(s.config.rotor_dynamics.initial_angle_rad):.0f}'
+                verdicts.append((ok, f'{start}: {"steps" if ok else "lost"}'))
+            every = all(ok for ok, _ in verdicts)
+            print(f'  {label} {x:7.2f}: {"steady" if every else "loses steps"} (start deg '
+                  + ', '.join(t for _, t in verdicts) + ')')
+            if every:
                 good.append(x)
         span = f'{min(good):.2f} to {max(good):.2f}' if good else 'none'
-        print(f'  -> {label}: full steps for {span} of those tried; shipped {shipped:.2f}')
-    print('strip-tooth friction coefficient (4 periods at the paper drive):')
+        print(f'  -> {label}: steady from every start for {span} of those tried; shipped '
+              f'{shipped:.2f}')
+    print(f'strip-tooth friction coefficient ({ch.STEADY_PERIODS} periods at the paper drive):')
     for mu in (0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8):
         c_mu = dataclasses.replace(cfg, contact=mm.ContactParams(friction_coefficient=mu))
         s = mm.MotorSimulator(c_mu, strip_model=sim.strip_model)
-        tr = ch.run_open_loop(s, cfg.drive.period_s, periods=4)
+        tr = ch.run_open_loop(s, cfg.drive.period_s, periods=ch.STEADY_PERIODS)
         inc = np.degrees(ch.stage_increments_rad(tr, cfg.drive.period_s, cfg.time_step_s))
-        ok = ch.makes_full_steps(s, cfg.drive.period_s, periods=4)
-        print(f'  mu {mu:.1f}: {"full steps" if ok else "lost"}; stages '
+        ok = bool(np.all(np.abs(np.radians(inc[ch.SETTLE_STAGES:]) - cfg.stage_angle_rad)
+                         < ch.STEP_TOLERANCE_RAD))
+        print(f'  mu {mu:.1f}: {"steady" if ok else "loses steps"}; stages '
               + ' '.join(f'{x:.0f}' for x in inc) + ' deg')
     lit = mm.MotorSimulator(mm.load_motor_config('paper_literal'))
     tr = ch.run_open_loop(lit, lit.config.drive.period_s, periods=4)
@@ -224,6 +252,16 @@ def where_the_time_goes(sim, u, step_us):
         fn(10, *args)
         t = timed(lambda fn=fn, args=args: fn(reps, *args), repeat=3) / reps * 1e6
         print(f'  {name:<44} {t:6.2f} us ({t / step_us:.0%} of a step)')
+
+
+START_OFFSETS_DEG = (0.0, 30.0, 60.0)   # 90 deg is the motor's symmetry: a stage later
+
+
+def shifted(base, offset_deg):
+    """Return ``base`` with its rotor started ``offset_deg`` further on."""
+    return dataclasses.replace(base, rotor_dynamics=dataclasses.replace(
+        base.rotor_dynamics, initial_angle_rad=base.rotor_dynamics.initial_angle_rad
+        + np.radians(offset_deg)))
 
 
 def started_clear(base, sim):

@@ -43,7 +43,7 @@ drive:
   amplitude_v: 1.0
   period_s: 12.5
   # Shortest period a velocity command may ask for: the open loop at 1 V loses steps
-  # below about Ts = 9.6 s; 11 s keeps a margin.
+  # below Ts = 9.55 s; 11 s keeps a margin.
   min_period_s: 11.0
   phase_offsets_rad: [0.0, 3.141592653589793, 3.141592653589793, 0.0]
   # Output limit: the highest voltage the paper puts on a strip.
@@ -63,8 +63,8 @@ deviations:
     Table 4's 80/84 mm ring with 0.75 mm teeth. A strip tip at 1.0 V swings about +-5.4 mm;
     on the 42.75 mm tooth circle that is +-7 deg, so no handoff between strips 90 deg apart
     is possible; at 4.5 mm the tip's path through the tooth annulus spans more than the
-    90 deg a stage needs. On whole-strip contact 90 deg stages are made for tooth heights of
-    2.1 to 3.1 mm (benchmarks/bench_motor.py).
+    90 deg a stage needs. On whole-strip contact steady 90 deg stages are made for tooth
+    heights of 2.1 to 3.9 mm (benchmarks/bench_motor.py).
   - >-
     Viscous friction 1.0e-6 N m s instead of Table 4's 0.8e-4. The work two strips can do in
     a stage (a contact force below 0.2 mN, the strip's 0.5 mN blocking force less what bends
@@ -76,8 +76,8 @@ deviations:
     apart in the order 2, 1, 4, 3 along the rotation, each tilted 6 deg from radial like a
     pawl; strips 3 and 4 mounted with reversed polarity so that the paper's phases (eq 7)
     make 1 and 3 push while 2 and 4 bend clear, and the reverse. Measured on whole-strip
-    contact: 90 deg stages for clamp radii of 38.85 to 39.45 mm and tilts of 4.0 to 6.5 deg
-    (benchmarks/bench_motor.py).
+    contact: steady 90 deg stages for clamp radii of 38.85 to 39.45 mm and tilts of 1.0 to
+    6.5 deg (benchmarks/bench_motor.py).
   - >-
     Tooth 1 starts at -38.9 deg from actuator 1: the handoff position of this geometry (the
     paper's section 3.3 puts it midway between actuators 2 and 1, -45 deg; the 6 deg tilt

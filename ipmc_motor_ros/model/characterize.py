@@ -13,6 +13,10 @@ from .errors import ConfigError, SimulationError, excerpt
 from .motor import PENETRATION_LIMIT_M, MotorSimulator
 
 STEP_TOLERANCE_RAD = math.radians(5.0)
+#: Steady stepping is judged on the stages after these (the start's transient).
+SETTLE_STAGES = 2
+#: Periods a steady-stepping judgement runs: 12 stages, 10 of them judged.
+STEADY_PERIODS = 6
 
 
 def run_open_loop(sim: MotorSimulator, period_s: float, periods: int = 3,
@@ -57,12 +61,69 @@ def stage_increments_rad(trace: dict[str, np.ndarray], period_s: float,
     return np.diff(np.concatenate([[0.0], ends]))
 
 
-def makes_full_steps(sim: MotorSimulator, period_s: float, load_torque_nm: float = 0.0,
-                     periods: int = 3) -> bool:
-    """Whether every stage after the first advances one stage angle (+-5 deg)."""
+def steps_steadily(sim: MotorSimulator, period_s: float, load_torque_nm: float = 0.0,
+                   periods: int = STEADY_PERIODS, settle_stages: int = SETTLE_STAGES) -> bool:
+    """Whether every stage after the first ``settle_stages`` advances one stage angle.
+
+    The judgement of the limits and windows: the first stages depend on where the rotor
+    starts against the drive's phase (a start far from the handoff position loses them
+    and then steps), the stages after them on the motor alone.
+    """
     tr = run_open_loop(sim, period_s, periods, load_torque_nm)
     inc = stage_increments_rad(tr, period_s, sim.config.time_step_s)
-    return bool(np.all(np.abs(inc[1:] - sim.config.stage_angle_rad) < STEP_TOLERANCE_RAD))
+    return bool(np.all(np.abs(inc[settle_stages:] - sim.config.stage_angle_rad)
+                       < STEP_TOLERANCE_RAD))
+
+
+@dataclass(frozen=True)
+class StepRateLimit:
+    """The shortest stage time with steady steps, found by a scan down from ``from_s``."""
+
+    period_s: float              # the shortest Ts of the scan at and above which all step
+    resolution_s: float          # the scan's finest spacing: the next shorter Ts tried loses
+    also_full_s: tuple[float, ...]   # shorter Ts tried that step again (none: monotone)
+
+    @property
+    def step_rate_hz(self) -> float:
+        """Stages per second at the limit (2 / Ts)."""
+        return 2.0 / self.period_s
+
+
+def step_rate_limit(sim: MotorSimulator, from_s: float, down_to_s: float,
+                    spacings_s: Sequence[float] = (0.5, 0.05, 0.01),
+                    load_torque_nm: float = 0.0) -> StepRateLimit:
+    """Scan Ts down from ``from_s`` (which must step) in each spacing in turn.
+
+    Each finer scan starts at the last Ts that stepped in the coarser one and stops at the
+    first that loses steps; the coarse scan goes on to ``down_to_s`` so that Ts shorter than
+    the first loss which step again are found and reported instead of hidden (a bisection
+    assumes the answer is monotone in Ts and would land anywhere in such a region).
+    """
+    def ok(ts: float) -> bool:
+        return steps_steadily(sim, ts, load_torque_nm)
+
+    if not ok(from_s):
+        raise SimulationError(f'{sim.config.name}: Ts = {from_s:g} s does not step; no '
+                              'step-rate limit below it')
+    limit, also = from_s, []
+    coarse = spacings_s[0]
+    ts, lost = from_s, False
+    for k in range(1, int(math.floor((from_s - down_to_s) / coarse + 1e-9)) + 1):
+        ts = round(from_s - k * coarse, 9)
+        if ok(ts):
+            if lost:
+                also.append(ts)
+            else:
+                limit = ts
+        else:
+            lost = True
+    for coarser, spacing in zip(spacings_s, spacings_s[1:]):
+        for _ in range(int(round(coarser / spacing)) - 1):
+            ts = round(limit - spacing, 9)
+            if ts < down_to_s or not ok(ts):
+                break
+            limit = ts
+    return StepRateLimit(limit, spacings_s[-1], tuple(also))
 
 
 @dataclass(frozen=True)
@@ -88,40 +149,21 @@ def speed_sweep(sim: MotorSimulator, periods_s: Sequence[float],
     return out
 
 
-def max_step_rate_hz(sim: MotorSimulator, lo_s: float, hi_s: float, iterations: int = 6,
-                     load_torque_nm: float = 0.0) -> float:
-    """Bisect the shortest Ts (in [lo_s, hi_s]) with full steps; return 2/Ts (stages/s).
-
-    ``hi_s`` must make full steps; returns 0 if it does not.
-    """
-    if not makes_full_steps(sim, hi_s, load_torque_nm):
-        return 0.0
-    if makes_full_steps(sim, lo_s, load_torque_nm):
-        return 2.0 / lo_s
-    for _ in range(iterations):
-        mid = 0.5 * (lo_s + hi_s)
-        if makes_full_steps(sim, mid, load_torque_nm):
-            hi_s = mid
-        else:
-            lo_s = mid
-    return 2.0 / hi_s
-
-
 def pull_out_torque_nm(sim: MotorSimulator, period_s: float, high_nm: float = 1e-6,
                        iterations: int = 12) -> float:
-    """Largest load torque (bisection in [0, high_nm]) at which no step is lost at Ts.
+    """Largest load torque (bisection in [0, high_nm]) that still steps steadily at Ts.
 
     Returns the lower end of the final bracket, ``high_nm / 2**iterations`` wide (2.4e-10
     N m by default).
     """
-    if not makes_full_steps(sim, period_s, 0.0):
+    if not steps_steadily(sim, period_s, 0.0):
         return 0.0
     lo, hi = 0.0, high_nm
-    if makes_full_steps(sim, period_s, hi):
+    if steps_steadily(sim, period_s, hi):
         return hi
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        if makes_full_steps(sim, period_s, mid):
+        if steps_steadily(sim, period_s, mid):
             lo = mid
         else:
             hi = mid

@@ -1,5 +1,6 @@
 """Whole-motor behaviour: stepping, stall, speed vs Ts, contact quality, energy, closed loop."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -154,6 +155,46 @@ def test_speed_scales_as_inverse_period_then_steps_are_lost(stepping):
     assert 0.16 <= max_step_rate < 0.4
     print(f'max step rate {max_step_rate:.3f} stages/s (Ts = {hi:.2f} s)')
 
+
+
+@pytest.mark.slow
+def test_the_step_rate_limit_is_where_steady_steps_end(stepping):
+    from ipmc_motor_ros.model import characterize as ch
+    lim = ch.step_rate_limit(stepping, 12.5, 9.0)
+    assert lim.resolution_s == 0.01 and lim.also_full_s == ()
+    assert 9.0 < lim.period_s < 12.5
+    # on the test's own stage angles over 16 stages: at the limit every stage after the
+    # start's two is 90 deg; 0.01 s shorter, stages are lost (not merely short)
+    inc = stage_increments_deg(open_loop(stepping, period_s=lim.period_s, periods=8),
+                               lim.period_s)
+    assert np.all(np.abs(inc[2:] - 90.0) < 5.0)
+    short = lim.period_s - lim.resolution_s
+    inc = stage_increments_deg(open_loop(stepping, period_s=short, periods=8), short)
+    assert np.any(np.abs(inc[2:] - 90.0) > 45.0)
+
+
+@pytest.mark.slow
+def test_steady_stepping_is_judged_after_the_start(stepping):
+    # a 2 deg tilt moves the handoff position away from the shipped start: its first two
+    # stages are lost to the start, and then it steps 90 deg in every stage; a 7 deg tilt
+    # loses stages all along
+    from ipmc_motor_ros.model import characterize as ch
+    cfg = stepping.config
+
+    def tilted(deg):
+        c = dataclasses.replace(cfg, stator=dataclasses.replace(
+            cfg.stator, tilt_rad=(math.radians(deg),) * cfg.n_actuators))
+        return mm.simulator_started_clear(c, strip_model=stepping.strip_model)
+
+    sim = tilted(2.0)
+    inc = stage_increments_deg(open_loop(sim, periods=6), 12.5)
+    assert np.all(np.abs(inc[:2] - 90.0) > 45.0)
+    assert np.all(np.abs(inc[2:] - 90.0) < 5.0)
+    assert ch.steps_steadily(sim, 12.5)
+    sim = tilted(7.0)
+    inc = stage_increments_deg(open_loop(sim, periods=6), 12.5)
+    assert np.sum(np.abs(inc[2:] - 90.0) > 45.0) >= 4
+    assert not ch.steps_steadily(sim, 12.5)
 
 def test_contact_is_unilateral_and_smooth_in_steady_pushing(stepping):
     tr = open_loop(stepping, periods=2)
