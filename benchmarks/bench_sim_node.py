@@ -1,7 +1,11 @@
 """sim_node performance (issue 5, section 6), bounded to about a minute.
 
 1. Free running (real_time_factor 0), every publisher on (visualization at its default
-   10 Hz): the real-time factor achieved, read from the sim's own /diagnostics.
+   10 Hz): the real-time factor achieved, read from the sim's own /diagnostics; first with
+   no reader of the state topics (the sim's own cost: the goal), then with this probe
+   reading joint_states and actuator_voltages (at 2,500 ticks/s that is 5,000 messages/s,
+   more than a single-threaded rclpy executor receives here: the reader then takes a
+   core of this 2-core machine and the publisher pays for the delivery).
 2. Real time (real_time_factor 1) with driver_node: CPU % of one core of the sim process
    (from /proc, user + system) and the p99 publish-period jitter at 100 Hz, measured as
    receive times of joint_states at a subscriber (an upper bound: it includes DDS delivery).
@@ -13,7 +17,8 @@
    distinct phase_voltages command and times its return in the sim's published state (the
    tick that applied it, published together with the encoder reading the driver uses).
 
-Run: ``python benchmarks/bench_sim_node.py [--seconds S]`` with the ROS environment set
+Run: ``python benchmarks/bench_sim_node.py [--seconds S] [--free-only]`` with the ROS
+environment set
 (AMENT_PREFIX_PATH, ROS_DOMAIN_ID; localhost discovery is forced).
 """
 
@@ -77,14 +82,24 @@ class Probe:
         self.want_js = False
         self.want_volts = False
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
-        self.node.create_subscription(JointState, 'joint_states', self._on_js, 100)
-        self.node.create_subscription(Float64MultiArray, 'actuator_voltages', self._on_v, 100)
         self.cmd = self.node.create_publisher(Float64MultiArray, 'phase_voltages', 10)
+        self._state_types = (JointState, Float64MultiArray)
+        self.listening = False
+
+    def listen_to_state(self) -> None:
+        """Subscribe joint_states and actuator_voltages (received and decoded here)."""
+        if not self.listening:
+            js, arr = self._state_types
+            self.node.create_subscription(js, 'joint_states', self._on_js, 100)
+            self.node.create_subscription(arr, 'actuator_voltages', self._on_v, 100)
+            self.listening = True
 
     def _on_diag(self, m):
         for st in m.status:
             if st.name.startswith('/sim_node:'):     # the fully qualified name
-                self.diag.append({kv.key: kv.value for kv in st.values})
+                values = {kv.key: kv.value for kv in st.values}
+                values['received_wall_s'] = time.monotonic()
+                self.diag.append(values)
 
     def _on_js(self, m):
         if self.want_js:
@@ -105,18 +120,29 @@ class Probe:
 
 
 def bench_free_running(probe, seconds: float) -> dict:
+    """Return the free-running factor: simulated over wall time between two diagnostics.
+
+    (Measured from the sim's ``sim_time_s`` at the probe's receive times, from the first
+    diagnostics after the sim ticks, not as a mean of its per-second windows.)
+    """
     sim = start('sim_node', '-p', 'real_time_factor:=0.0')
     try:
-        if not probe.spin_for(60.0, lambda: len(probe.diag) >= 2):
-            raise RuntimeError('no diagnostics from sim_node')
+        if not probe.spin_for(60.0, lambda: any(float(d['publish_rate_hz']) > 0
+                                                for d in probe.diag)):
+            raise RuntimeError('no diagnostics of a ticking sim_node')
         probe.diag.clear()
         probe.spin_for(seconds)
-        rtf = [float(d['real_time_factor_achieved']) for d in probe.diag]
-        phys = [float(d['physics_rate_hz']) for d in probe.diag]
-        pub = [float(d['publish_rate_hz']) for d in probe.diag]
-        return {'rtf_mean': float(np.mean(rtf)), 'rtf_min': float(np.min(rtf)),
-                'physics_steps_per_wall_s': float(np.mean(phys)),
-                'publish_ticks_per_wall_s': float(np.mean(pub))}
+        if len(probe.diag) < 2:
+            raise RuntimeError('fewer than two diagnostics while free running')
+        first, last = probe.diag[0], probe.diag[-1]
+        wall = last['received_wall_s'] - first['received_wall_s']
+        rtf = (float(last['sim_time_s']) - float(first['sim_time_s'])) / wall
+        windows = [float(d['real_time_factor_achieved']) for d in probe.diag[1:]]
+        return {'rtf': rtf, 'rtf_min': float(np.min(windows)),
+                'physics_steps_per_wall_s': float(np.mean(
+                    [float(d['physics_rate_hz']) for d in probe.diag[1:]])),
+                'publish_ticks_per_wall_s': float(np.mean(
+                    [float(d['publish_rate_hz']) for d in probe.diag[1:]]))}
     finally:
         stop([sim])
 
@@ -246,6 +272,7 @@ def main() -> int:
     ap.add_argument('--round-trips', type=int, default=200)
     ap.add_argument('--live-only', action='store_true',
                     help='only the live view off / on runs (no free running, no latency)')
+    ap.add_argument('--free-only', action='store_true', help='only the free running run')
     ap.add_argument('--live-rates', default='',
                     help='comma-separated live_rate values (Hz) to run the view at, each '
                     'after an off run (default: the node\'s own, twice)')
@@ -263,11 +290,21 @@ def main() -> int:
     try:
         probe = Probe(ctx)
         if not args.live_only:
-            free = bench_free_running(probe, args.seconds)
-            print(f'free running (real_time_factor 0, all publishers, markers 10 Hz): '
-                  f'{free["rtf_mean"]:.1f}x real time (min {free["rtf_min"]:.1f}x), '
-                  f'{free["physics_steps_per_wall_s"]:.0f} physics steps/s, '
-                  f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s  [goal >= 30x]')
+            for reader in (False, True):
+                if reader:
+                    probe.listen_to_state()
+                free = bench_free_running(probe, args.seconds)
+                who = ('this probe reading joint_states and actuator_voltages in Python'
+                       if reader else 'no reader of the state topics, /diagnostics read')
+                print(f'free running (real_time_factor 0, all publishers, markers 10 Hz; '
+                      f'{who}): {free["rtf"]:.1f}x real time (its 1 s windows from '
+                      f'{free["rtf_min"]:.1f}x), {free["physics_steps_per_wall_s"]:.0f} physics '
+                      'steps/s, '
+                      f'{free["publish_ticks_per_wall_s"]:.0f} publish ticks/s'
+                      + ('' if reader else '  [goal >= 30x]'))
+            if args.free_only:
+                return 0
+        probe.listen_to_state()
         view_rates = [float(r) for r in args.live_rates.split(',') if r] or [None, None]
         for live, rate in [(x, r) for r in view_rates for x in (False, True)]:  # (interleaved:
             rt = bench_real_time(probe, args.seconds, live=live,       # the load drifts)

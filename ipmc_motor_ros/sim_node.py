@@ -40,7 +40,7 @@ from .ros import fault_params as fp
 from .ros.fault_params import fault_check
 from .ros.health import sim_health
 from .ros.markers import MotorMarkers
-from .ros.pacing import STALE_EVENT_S, Pacer, RateCounter
+from .ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer, RateCounter
 from .ros.params import (
     ParamSpec,
     RefusalCounting,
@@ -293,7 +293,8 @@ class SimNode(RefusalCounting, Node):
         self._last_vis = -math.inf
         self._timer = None
         self._restart_timer()
-        self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
+        self._diag_last = -math.inf
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
         self._live = None
         if self._p['live']:
@@ -691,6 +692,9 @@ class SimNode(RefusalCounting, Node):
         if not self._active:
             return
         now = self._now()
+        if now - self._diag_last < 0.5 * DIAGNOSTICS_PERIOD_S:   # a queued duplicate
+            return
+        self._diag_last = now
         ticks_hz = self._rate_ticks.read(now)
         steps_hz = self._rate_steps.read(now)
         self._rate_sim.count = self._sim_total

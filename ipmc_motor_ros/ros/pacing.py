@@ -14,6 +14,11 @@ TICK_BUDGET_S = 0.02
 #: once, so that a backlog drains in microseconds and the other callbacks are served.
 STALE_EVENT_S = 0.0005
 
+#: The period of the diagnostics timer (s). Its callbacks closer together than half of
+#: it are duplicates: the events executor queued the timer's expiry again while a tick
+#: callback ran, and the rates read over the few microseconds since the last would be 0.
+DIAGNOSTICS_PERIOD_S = 1.0
+
 #: Bounds of the poll timer's period: at least 2 ms (a faster rclpy timer only adds jitter),
 #: at most 50 ms (a slow real-time factor polls a schedule rather than waiting a tick out,
 #: so every factor down to 1e-300 is a period a timer can express).
@@ -42,10 +47,16 @@ class Pacer:
 
     @property
     def timer_period_s(self) -> float:
-        """Return the wall period of the timer that polls this schedule."""
-        if self.rtf <= 0.0:
-            return 0.0
+        """Return the wall period of the timer that polls this schedule.
+
+        Free running too polls at the shortest period: each callback runs ticks for
+        ``TICK_BUDGET_S``, after which the timer is due again at once; a zero-period timer
+        kept the events executor's queue so full that the diagnostics timer's expiries came
+        in bursts, seconds late, each burst read as rates over microseconds.
+        """
         lo, hi = TIMER_PERIOD_RANGE_S
+        if self.rtf <= 0.0:
+            return lo
         return min(max(self.tick_s / self.rtf, lo), hi)
 
     def start(self, now_s: float) -> None:

@@ -107,6 +107,7 @@ class Observer:
         self.arrays: dict[str, list] = {'actuator_currents': [], 'actuator_curvatures': []}
         self.clock: list[float] = []
         self.diag: dict[str, tuple] = {}
+        self.diag_log: list[tuple[str, dict]] = []      # (node, values) of every status
         q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         n = self.node
         n.create_subscription(JointState, 'joint_states', self._on_js, q)
@@ -127,8 +128,10 @@ class Observer:
     def _on_diag(self, m):
         for st in m.status:
             # keyed by the node's fully qualified name, as the status is named
-            self.diag[st.name.split(':')[0]] = (conv.level_of(st), st.message,
-                                                {kv.key: kv.value for kv in st.values})
+            values = {kv.key: kv.value for kv in st.values}
+            self.diag[st.name.split(':')[0]] = (conv.level_of(st), st.message, values)
+            self.diag_log.append((st.name.split(':')[0], {**values,
+                                                          'received_wall_s': time.monotonic()}))
 
     def until(self, pred, timeout, what, procs=()):
         deadline = time.monotonic() + timeout
@@ -450,6 +453,18 @@ def test_clock_consistent_with_use_sim_time(nodes, observer):
         assert stamp <= now + 0.05 + 1e-9
         assert now - stamp < 30.0
     assert obs.node.get_clock().now().nanoseconds * 1e-9 < 1e6
+    # free running, the diagnostics come every second, each with the ticks of a second
+    # (a zero-period tick timer once delayed the 1 Hz timer's expiries into bursts, the
+    # later ones of a burst read over microseconds: a factor of 0 and seconds without one)
+    mark = len(obs.diag_log)
+    obs.until(lambda: sum(n == '/sim_node' for n, _ in obs.diag_log[mark:]) >= 5, 15.0,
+              'five diagnostics', [sim])
+    seen = [v for n, v in obs.diag_log[mark:] if n == '/sim_node']
+    assert all(float(v['real_time_factor_achieved']) > 1.0 for v in seen), seen
+    times = [float(v['sim_time_s']) for v in seen]
+    assert np.all(np.diff(times) > 0.5), times
+    wall = [float(v['received_wall_s']) for v in seen]
+    assert np.all(np.diff(wall) < 1.6), wall
 
 
 def test_launch_file_parses():

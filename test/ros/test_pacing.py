@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from ipmc_motor_ros.ros.pacing import Pacer
+from ipmc_motor_ros.ros.pacing import TIMER_PERIOD_RANGE_S, Pacer
 
 
 def test_pacer_catches_up_without_drift():
@@ -30,6 +30,8 @@ def test_pacer_overrun_reanchors_and_counts():
     p.ran(n)
     assert p.due(1.0) == 0
     assert Pacer(0.01, 0.0).due(5.0) == -1
+    # free running polls at the shortest period (a zero-period timer floods the queue)
+    assert Pacer(0.01, 0.0).timer_period_s == TIMER_PERIOD_RANGE_S[0]
 
 
 class FakeClock:
