@@ -252,6 +252,10 @@ def where_the_time_goes(sim, u, step_us):
         fn(10, *args)
         t = timed(lambda fn=fn, args=args: fn(reps, *args), repeat=3) / reps * 1e6
         print(f'  {name:<44} {t:6.2f} us ({t / step_us:.0%} of a step)')
+    rest = np.zeros_like(u)
+    t = timed(lambda: (sim.reset(), sim.run(rest))) / u.shape[0] * 1e6
+    print(f'  {"the whole step at 0 V (no contact, no solve)":<44} {t:6.2f} us '
+          f'({t / step_us:.0%} of a step: what every step costs; the rest is the contact)')
 
 
 START_OFFSETS_DEG = (0.0, 30.0, 60.0)   # 90 deg is the motor's symmetry: a stage later
