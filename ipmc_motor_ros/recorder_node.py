@@ -30,6 +30,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -130,10 +131,19 @@ class RecorderNode(Node):
         self.error: str | None = None
         self.stop_requested = False
         self._wake = GuardCondition(None, None, context=self.context)
-        # under use_sim_time the log time is the graph's time: the newest /clock, from the
-        # node clock or a /clock message recorded in this batch, whichever is later
+        # under use_sim_time the log time is the graph's time: the newest /clock received
+        # before the message. A /clock subscription of its own from the start (best effort:
+        # it matches any publisher; never recorded) so that the clock is known before the
+        # first data arrive, whenever discovery subscribes the recorded /clock
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
-        self._clock_ns = 0
+        self._clock_ns = -1             # the newest /clock taken so far (-1: none yet)
+        self._timing = None
+        if self._sim_time:
+            self._timing = self.create_subscription(
+                ClockMsg, '/clock', _ignore,
+                QoSProfile(depth=self.queue_depth, reliability=ReliabilityPolicy.BEST_EFFORT,
+                           durability=DurabilityPolicy.VOLATILE),
+                raw=True, callback_group=self._group)
         # discovery runs from run()'s loop on the monotonic clock: a timer on the node clock
         # would never fire with use_sim_time before /clock arrives
         self.get_logger().info(
@@ -213,15 +223,25 @@ class RecorderNode(Node):
         """Take and write every message waiting on every subscription; return the count.
 
         Under use_sim_time a message's log time is the newest /clock received before it
-        (by the DDS receive times): the /clock messages waiting are taken first, so a batch
-        of data that came in before them is not logged at a clock of the past, or after.
+        (by the DDS receive times): the /clock messages waiting are taken first (the
+        recorder's own timing subscription's and the recorded ones), so a batch of data that
+        came in before them is not logged at a clock of the past, or after. A message
+        received before any /clock at all takes the first of the batch (else the node's
+        clock). Never the node's clock when drained: a drain that comes late (a busy start)
+        would log every waiting message at the time of the drain.
         """
         write = self.writer.write
         taken = 0
         sim_time = self._sim_time
         clocks: list[tuple[int, int]] = []          # (received ns, clock ns) of this batch
-        if sim_time:
-            self._clock_ns = max(self._clock_ns, self.get_clock().now().nanoseconds)
+        if self._timing is not None:
+            handle = self._timing.handle
+            with handle:
+                while (got := handle.take_message(ClockMsg, True)) is not None:
+                    data, info = got
+                    stamp = deserialize_message(data, ClockMsg).clock
+                    clocks.append((info.get('received_timestamp') or time.time_ns(),
+                                   stamp.sec * 1_000_000_000 + stamp.nanosec))
         for sub, tid in self._subs:          # (/clock first: _subscribe puts it there)
             handle = sub.handle
             msg_type = sub.msg_type
@@ -239,14 +259,21 @@ class RecorderNode(Node):
                         log_time = clocks[-1][1]
                     elif sim_time:
                         k = bisect.bisect_right(clocks, (received, 1 << 63))
-                        log_time = max(self._clock_ns, clocks[k - 1][1]) if k else \
-                            self._clock_ns
+                        if k:
+                            log_time = max(self._clock_ns, clocks[k - 1][1])
+                        elif self._clock_ns >= 0:
+                            log_time = self._clock_ns
+                        else:                   # before any /clock: the first one after it
+                            log_time = clocks[0][1] if clocks else max(
+                                0, self.get_clock().now().nanoseconds)
                     else:
                         log_time = received
                     pub_time = info.get('source_timestamp') or log_time
                     seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
                     write(tid, data, log_time, pub_time, seq)
                     taken += 1
+            if is_clock:                    # (both clock streams, in the order received)
+                clocks.sort()
         if clocks:
             self._clock_ns = max(self._clock_ns, max(c for _, c in clocks))
         return taken
