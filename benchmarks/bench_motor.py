@@ -216,10 +216,10 @@ def where_the_time_goes(sim, u, step_us):
                 strip_jacobian(k, shape, e, nn, ang, jac, ab, need)
 
     @njit
-    def searches(n, pos, phi, geo, out, e, nn, s, pend, ang, stuck):
+    def searches(n, pos, phi, geo, out, e, nn, s, pend, pl, ang, stuck):
         deep = 0.0
         for _ in range(n):
-            segment_sagitta(s, pend, ang, stuck, out.sag)
+            segment_sagitta(s, pend, pl, ang, stuck, out.sag)
             deep += find_contacts(pos, phi, geo, 48, out, e, nn)[1]
         return deep
 
@@ -244,7 +244,7 @@ def where_the_time_goes(sim, u, step_us):
               (shape, b.e_dir, b.n_dir, ang, jac, ab, tips)),
              ('contact search (rotor and strip pairs)', searches,
               (d.pos, sim.state.rotor_angle_rad, b.geo, d.ahead, b.e_dir, b.n_dir, shape.s,
-               shape.pend, ang, stuck)))
+               shape.pend, shape.pl, ang, stuck)))
     print(f'where the time goes ({n_act} strips, {shape.pc.size} pieces, {n_st} stations, '
           f'{nr} modal coordinates; the step places every strip once, those in contact '
           'once more, and takes the jacobian of those with contact candidates):')

@@ -1,4 +1,4 @@
-"""Strip-rotor contact geometry: every strip station and segment against the whole rotor.
+"""Contact geometry: every strip station and segment against the whole rotor and each other.
 
 The rotor, in the motor plane, is the union of its hub (a disc of radius ``r_hub``) and
 ``n_teeth`` rectangular radial teeth; tooth j's frame turns with the rotor at
@@ -19,7 +19,9 @@ A strip is its mid-line polyline through the contact stations, with half its thi
   strip and corner, so a station beside the corner and the segment next to it are never
   the same constraint twice.
 
-The normal ``n`` points from the rotor into the strip; ``t = R(+90 deg) n``; the torque
+The deepest penetration is measured there, and reported on the arcs between the stations
+too (:func:`find_contacts`, ``arc_deepest``). The normal ``n`` points from the rotor into
+the strip; ``t = R(+90 deg) n``; the torque
 arms are ``a = (x - 0) x n`` and ``(x x t)`` about the rotor axis.
 """
 
@@ -82,9 +84,12 @@ class Contacts(NamedTuple):
     weights in ``c_j``, ``c_v``, the normal from it into strip ``c_k``, and in ``c_x`` the
     point on its surface (it takes ``-c_f``). Scratch: the tooth frames ``frames``
     (n_teeth, 2: cos, sin of the tooth angle), their top ``corners`` (n_teeth, 2, 2), the
-    stations' ``near`` flags and the strips' chunk bounding ``boxes`` (N, n_chunks, 4);
-    input: ``sag`` (N, n_stations, 2), how each segment's mid-line (an arc or arcs)
-    departs from its chord (:func:`segment_sagitta`).
+    stations' ``near`` flags (within the rotor's bounding circle) and ``close`` flags
+    (within reach of a face or the hub), the strips' chunk bounding ``boxes`` (N, n_chunks,
+    4);
+    input: ``sag`` (N, n_stations, 3), how each segment's mid-line (an arc or arcs)
+    departs from its chord (:func:`segment_sagitta`); output: ``arc_deepest`` (1,), the
+    deepest penetration of the arcs between the stations into the rotor.
     """
 
     c_k: np.ndarray
@@ -101,8 +106,10 @@ class Contacts(NamedTuple):
     frames: np.ndarray
     corners: np.ndarray
     near: np.ndarray
+    close: np.ndarray
     boxes: np.ndarray
     sag: np.ndarray
+    arc_deepest: np.ndarray
 
 
 def new_contacts(capacity: int, n_teeth: int, n_stations: int, n_strips: int) -> Contacts:
@@ -115,9 +122,10 @@ def new_contacts(capacity: int, n_teeth: int, n_stations: int, n_strips: int) ->
                     c_j=np.zeros((mc, 2), dtype=np.int64), c_v=np.zeros((mc, 2)),
                     frames=np.zeros((n_teeth, 2)), corners=np.zeros((n_teeth, 2, 2)),
                     near=np.zeros(n_stations, dtype=np.bool_),
+                    close=np.zeros(n_stations, dtype=np.bool_),
                     boxes=np.zeros((n_strips, max(1, -(-(n_stations - 1) // CHUNK_STATIONS)),
                                     4)),
-                    sag=np.zeros((n_strips, n_stations, 2)))
+                    sag=np.zeros((n_strips, n_stations, 3)), arc_deepest=np.zeros(1))
 
 
 @njit(cache=True, inline='always')
@@ -194,8 +202,13 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
 
     ``pos`` is (N, n_stations, 2); the candidates go into ``out`` (:class:`Contacts`). The
-    deepest penetration is ``max(0, -min gap)`` over every station and segment, candidates
-    or not. More than ``max_contacts`` candidates keep the ones with the smallest gaps;
+    deepest penetration returned is ``max(0, -min gap)``, candidates or not, over every
+    station against the faces and the hub, every tooth corner against the chords and
+    every pair of strips (on their arcs): what the contacts hold. Into ``out.arc_deepest``
+    the same measured on the arcs between the stations (the mid-line at a quarter, half
+    and three quarters of each segment beside a face or the hub, and at a corner's
+    nearest point, bulged off the chord by the mean curvature's sagitta ``out.sag[..., 2]``),
+    the figure reported. More than ``max_contacts`` candidates keep the smallest gaps;
     ``max_contacts = 0`` only measures the deepest penetration. (Inlined: a compiled call
     costs a reference count on every array it is passed.)
     """
@@ -207,6 +220,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     frames = out.frames
     corners = out.corners
     near = out.near
+    close = out.close
     nt = geo.n_teeth
     hh = geo.half_thickness_m
     margin = geo.margin_m
@@ -221,6 +235,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
     n_st = pos.shape[1]
     count = 0
     deepest = 0.0
+    arc_deepest = 0.0
     for j in range(nt):
         c, s = tooth_frame(phi, geo, j)
         frames[j, 0] = c
@@ -235,10 +250,12 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
             px = pos[k, i, 0]
             py = pos[k, i, 1]
             near[i] = px * px + py * py <= rb2
+            close[i] = False
             if not near[i]:
                 continue
             any_near = True
             if px * px + py * py <= hub2:
+                close[i] = True
                 dist, nx, ny = _hub_distance(px, py, r_hub)
                 gap = dist - hh
                 if -gap > deepest:
@@ -256,6 +273,7 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 tau = -px * s + py * c
                 if rho > r_tip + reach or abs(tau) > half + reach:
                     continue
+                close[i] = True
                 dist, nr, nq = box_distance(rho, tau, r_tip, half)
                 if rho > r_tip and abs(tau) > half:
                     continue          # nearest a top corner: the corner pass holds it
@@ -272,6 +290,30 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                                  c_l, c_j, c_v)
         if not any_near:
             continue
+        # the arcs between two stations of which one is within reach of a face or the hub
+        # (measured, not candidates: the contacts act at the stations; a segment with both
+        # ends farther is clear, its bulge being far below the margin)
+        for i in range(n_st - 1):
+            if not (close[i] or close[i + 1]):
+                continue
+            for q in range(1, 4):
+                t = 0.25 * q
+                bx, by = _bulge(pos, k, i, t, sag, e_dir, n_dir, 2)
+                px = pos[k, i, 0] + t * (pos[k, i + 1, 0] - pos[k, i, 0]) + bx
+                py = pos[k, i, 1] + t * (pos[k, i + 1, 1] - pos[k, i, 1]) + by
+                if px * px + py * py <= hub2:
+                    arc_deepest = max(arc_deepest, hh - _hub_distance(px, py, r_hub)[0])
+                for j in range(nt):
+                    c = frames[j, 0]
+                    s = frames[j, 1]
+                    rho = px * c + py * s
+                    tau = -px * s + py * c
+                    if rho > r_tip + reach or abs(tau) > half + reach:
+                        continue
+                    if rho > r_tip and abs(tau) > half:
+                        continue          # a corner region: the corner pass below
+                    arc_deepest = max(arc_deepest,
+                                      hh - box_distance(rho, tau, r_tip, half)[0])
         # each tooth top corner against the nearest point of the whole polyline (a station
         # or a point between two), when that point lies in the corner's region
         for j in range(nt):
@@ -317,6 +359,10 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 gap = dist - hh
                 if -gap > deepest:
                     deepest = -gap
+                # (on the arc there: the chord's point moved by its bulge)
+                bx, by = _bulge(pos, k, i, t, sag, e_dir, n_dir, 2)
+                arc_deepest = max(arc_deepest,
+                                  -gap - (bx * (qx - cx) + by * (qy - cy)) / dist)
                 if gap < margin:
                     count = _add(count, max_contacts, k, i, i + 1, 1.0 - t, t,
                                  (qx - cx) / dist, (qy - cy) / dist, cx, cy, gap,
@@ -385,8 +431,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
             ny = (py - qy) / dist
             # the arcs, not the chords: each one's bulge there along the normal, or (a
             # segment of several pieces) its bound either way
-            bkx, bky = _bulge(pos, k, bi, bt, sag, e_dir, n_dir)
-            blx, bly = _bulge(pos, ll, bj, bu, sag, e_dir, n_dir)
+            bkx, bky = _bulge(pos, k, bi, bt, sag, e_dir, n_dir, 0)
+            blx, bly = _bulge(pos, ll, bj, bu, sag, e_dir, n_dir, 0)
             gap = (dist + (bkx - blx) * nx + (bky - bly) * ny - 2.0 * hh - sag[k, bi, 1]
                    - sag[ll, bj, 1])
             if -gap > deepest:
@@ -397,20 +443,24 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                          qx + hh * nx, qy + hh * ny, gap, strip_pair_key(k, ll),
                          c_k, c_i, c_w, c_n, c_x, c_g, c_key, ll, bj, bj + 1, 1.0 - bu, bu,
                          c_l, c_j, c_v)
+    out.arc_deepest[0] = max(deepest, arc_deepest)
     return min(count, max_contacts), deepest
 
 
 @njit(cache=True, inline='always')
-def segment_sagitta(s: np.ndarray, pend: np.ndarray, ang: np.ndarray, stuck: np.ndarray,
-                    sag: np.ndarray) -> None:
+def segment_sagitta(s: np.ndarray, pend: np.ndarray, pl: np.ndarray, ang: np.ndarray,
+                    stuck: np.ndarray, sag: np.ndarray) -> None:
     """Fill ``sag[k, i, :]``, how strip k's mid-line departs from the segment's chord.
 
     Between stations i and i + 1 the mid-line is arcs of the pieces' curvatures
-    ``ang[k, 2]`` (as :func:`.kinematics.place_strip` last placed it). One arc (the
-    segment is one piece): its signed sagitta ``theta' ds^2 / 8`` in ``sag[k, i, 0]`` (the
-    arc bulges from the chord by 4 t (1 - t) times it, against the strip's normal);
-    several: ``sag[k, i, 1]``, the largest curvature times ``ds^2 / 8``, a bound on the
-    departure either way. A stuck strip keeps its last.
+    ``ang[k, 2]`` (as :func:`.kinematics.place_strip` last placed it; ``pl`` the pieces'
+    lengths). One arc (the segment is one piece): its signed sagitta ``theta' ds^2 / 8``
+    in ``sag[k, i, 0]`` (the arc bulges from the chord by 4 t (1 - t) times it, against
+    the strip's normal); several: ``sag[k, i, 1]``, the largest curvature times
+    ``ds^2 / 8``, a bound on the departure either way. In ``sag[k, i, 2]`` the signed
+    sagitta of the segment's mean curvature (of one piece: its own), the bulge of the
+    penetration measure (off by the pieces' differences in curvature times ``ds^2 / 8``,
+    a few nm here). A stuck strip keeps its last.
     """
     n_st = s.size
     for k in range(sag.shape[0]):
@@ -423,26 +473,35 @@ def segment_sagitta(s: np.ndarray, pend: np.ndarray, ang: np.ndarray, stuck: np.
             if j0 == j1:
                 sag[k, i, 0] = 0.125 * ang[k, 2, j0] * ds * ds
                 sag[k, i, 1] = 0.0
+                sag[k, i, 2] = sag[k, i, 0]
                 continue
             top = 0.0
+            turn = 0.0
             for j in range(j0, j1 + 1):
                 top = max(top, abs(ang[k, 2, j]))
+                turn += ang[k, 2, j] * pl[j]
             sag[k, i, 0] = 0.0
             sag[k, i, 1] = 0.125 * top * ds * ds
+            sag[k, i, 2] = 0.125 * turn * ds
         sag[k, n_st - 1, 0] = 0.0
         sag[k, n_st - 1, 1] = 0.0
+        sag[k, n_st - 1, 2] = 0.0
 
 
 @njit(cache=True, inline='always')
 def _bulge(pos: np.ndarray, k: int, i: int, t: float, sag: np.ndarray, e_dir: np.ndarray,
-           n_dir: np.ndarray) -> tuple[float, float]:
-    """Strip k's arc less its chord at ``t`` of segment i (one piece; :func:`segment_sagitta`)."""
+           n_dir: np.ndarray, which: int) -> tuple[float, float]:
+    """Strip k's arc less its chord at ``t`` of segment i, from ``sag[k, i, which]``.
+
+    ``which`` 0: a segment of one piece (else 0); 2: the mean curvature's arc of any
+    segment (:func:`segment_sagitta`).
+    """
     cx = pos[k, i + 1, 0] - pos[k, i, 0]
     cy = pos[k, i + 1, 1] - pos[k, i, 1]
     ln = math.hypot(cx, cy)
     ca = (cx * e_dir[k, 0] + cy * e_dir[k, 1]) / ln     # the chord at angle a in (e, n)
     sa = (cx * n_dir[k, 0] + cy * n_dir[k, 1]) / ln
-    b = -4.0 * sag[k, i, 0] * t * (1.0 - t)             # against the normal -sin a e + cos a n
+    b = -4.0 * sag[k, i, which] * t * (1.0 - t)         # against the normal -sin a e + cos a n
     return (b * (-sa * e_dir[k, 0] + ca * n_dir[k, 0]),
             b * (-sa * e_dir[k, 1] + ca * n_dir[k, 1]))
 

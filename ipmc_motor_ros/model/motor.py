@@ -29,7 +29,11 @@ from .errors import ConfigError, SimulationError, StartInsideRotorError
 from .faults import Faults, series_resistance_ohm
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
-from .limits import SURFACE_STRAIN_IDENTIFIED_AT_V, TIME_STEP_RANGE_S
+from .limits import (  # noqa: F401  (SELF_CONTACT_TURN_RAD re-exported)
+    SELF_CONTACT_TURN_RAD,
+    SURFACE_STRAIN_IDENTIFIED_AT_V,
+    TIME_STEP_RANGE_S,
+)
 from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
     ClosedLoopGains,
     ContactParams,
@@ -345,12 +349,15 @@ class MotorSimulator:
 
     @property
     def penetration_m(self) -> float:
-        """Return the deepest penetration of any strip into the rotor now (m)."""
+        """Return the deepest penetration of any two solids now (m).
+
+        A strip into the rotor or into another strip, on the arcs between the stations too.
+        """
         return float(self._data.st[0]['penetration_m'])
 
     @property
     def deepest_penetration_m(self) -> float:
-        """Return the deepest penetration of any strip into the rotor since reset (m)."""
+        """Return the deepest penetration of any two solids since reset (m); see above."""
         return float(self._data.st[0]['deepest_penetration_m'])
 
     @property
@@ -404,6 +411,16 @@ class MotorSimulator:
         the section: the mid-line itself is inextensible.
         """
         return float(self._data.st[0]['peak_stretch_m'])
+
+    @property
+    def peak_turn_rad(self) -> float:
+        """Return the largest range of any strip's tangent angle, clamp to tip, since reset.
+
+        The self-contact guard: a strip whose tangent turns less than pi cannot touch
+        itself (:func:`.kinematics.tangent_turn`); from :data:`SELF_CONTACT_TURN_RAD` on it
+        can, which the model does not hold (no strip-self contact is solved).
+        """
+        return float(self._data.st[0]['peak_turn_rad'])
 
     @property
     def contact_stats(self) -> dict[str, int]:

@@ -55,7 +55,7 @@ from .contact import (
     new_contacts,
     segment_sagitta,
 )
-from .kinematics import StripShape, place_strip, strip_jacobian
+from .kinematics import StripShape, place_strip, strip_jacobian, tangent_turn
 from .lcp import (
     BY_ACTIVE_SET,
     OPEN,
@@ -95,6 +95,7 @@ STATE_DTYPE = np.dtype([
     ('peak_compression_n', 'f8'),     # largest axial compression of a strip by its contacts
     ('peak_surface_strain', 'f8'),    # largest electrode surface strain, h |theta'|, of a strip
     ('peak_stretch_m', 'f8'),         # largest |axial stretch| of a strip's tip by its contacts
+    ('peak_turn_rad', 'f8'),          # largest range of a strip's tangent angle, end to end
     ('active_contacts', 'i8'), ('solver_failures', 'i8'), ('lemke_solves', 'i8'),
     ('region_exits', 'i8'), ('steps', 'i8'), ('projections', 'i8'),
     ('projection_contacts', 'i8')])
@@ -683,6 +684,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
     D_ahead_c_i = data.ahead.c_i
     D_ahead_c_j = data.ahead.c_j
     D_ahead_sag = data.ahead.sag
+    D_ahead_arc = data.ahead.arc_deepest
     D_c_l = data.contacts.c_l
     D_c_j = data.contacts.c_j
     D_c_v = data.contacts.c_v
@@ -891,7 +893,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         # gaps of a large correction), a frictionless push-out at the committed configuration
         # (the deepest penetration over every station and segment of every strip)
         p = W_proj
-        segment_sagitta(M_s, M_pend, W_ang, F_stuck, D_ahead_sag)
+        segment_sagitta(M_s, M_pend, M_shape.pl, W_ang, F_stuck, D_ahead_sag)
         pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir, M_n_dir)
         n_proj = 0
         if pen > PROJECTION_TOLERANCE_M:
@@ -924,7 +926,7 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                     for k in range(n_act):
                         for mm in range(W_fmod.shape[1]):
                             D_fmod_last[k, mm] += W_fmod[k, mm]
-                    segment_sagitta(M_s, M_pend, W_ang, F_stuck, D_ahead_sag)
+                    segment_sagitta(M_s, M_pend, M_shape.pl, W_ang, F_stuck, D_ahead_sag)
                     pen = measure_contacts(D_pos, phi_new, M_geo, D_ahead, D_n_ahead, M_e_dir,
                                            M_n_dir)
                 else:
@@ -958,9 +960,12 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
         for k in range(n_act):
             if D_pos[k, 0, 0] ** 2 + D_pos[k, 0, 1] ** 2 <= region_inner_m * region_inner_m:
                 st.region_exits += 1          # the strip left its contact region (see reset)
-        st.penetration_m = pen
-        if pen > st.deepest_penetration_m:
-            st.deepest_penetration_m = pen
+        # (reported: the arcs between the stations too; the push-out acts on what the
+        # contacts hold, the stations and chords)
+        shown = max(pen, D_ahead_arc[0])
+        st.penetration_m = shown
+        if shown > st.deepest_penetration_m:
+            st.deepest_penetration_m = shown
         for k in range(n_act):
             if W_has_force[k]:          # the contacts' loads along the strip, toward the clamp
                 comp = 0.0
@@ -981,6 +986,9 @@ def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_step
                 bend = max(bend, abs(W_ang[k, 2, j]))
             if bend * hh > st.peak_surface_strain:
                 st.peak_surface_strain = bend * hh
+            turn = tangent_turn(W_ang, k, M_shape.pl)
+            if turn > st.peak_turn_rad:
+                st.peak_turn_rad = turn
         st.steps += 1
         if record:
             rec_rotor[s_i, 0] = st.time_s
