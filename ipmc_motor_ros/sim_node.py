@@ -742,6 +742,7 @@ class SimNode(RefusalCounting, Node):
             'peak_stretch_m': self._sim.peak_stretch_m,
             'peak_surface_strain': self._sim.peak_surface_strain,
             'surface_strain_limit': self._sim.surface_strain_limit,
+            'peak_turn_rad': self._sim.peak_turn_rad,
             'contacts_in_force': contact['active_contacts'],
             'contact_solver_failures': contact['solver_failures'],
             'other_clock_publishers': ' '.join(self._other_clock_publishers()),

@@ -132,3 +132,20 @@ def largest_stretch(sim, n_points: int = 2001) -> float:
     lines = sim.strip_centerlines(n_points)[:, :, :2]
     arc = np.sum(np.hypot(*np.moveaxis(np.diff(lines, axis=1), -1, 0)), axis=1)
     return float(np.max(np.abs(arc - sim.config.actuator.geometry.length_m)))
+
+
+def self_clearance(sim, apart_m: float, n_points: int = 371) -> float:
+    """Return the least distance (m) of two points of one strip far apart along it.
+
+    Over every strip, the points of its mid-line polyline ``apart_m`` or more apart in
+    arc length. A strip touches itself where this falls to its thickness: its faces meet.
+    """
+    lines = sim.strip_centerlines(n_points)[:, :, :2]
+    least = np.inf
+    for line in lines:
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line, axis=0).T))])
+        far = np.abs(arc[:, None] - arc[None, :]) >= apart_m
+        if far.any():
+            d = np.hypot(*(line[:, None, :] - line[None, :, :]).transpose(2, 0, 1))
+            least = min(least, float(d[far].min()))
+    return least

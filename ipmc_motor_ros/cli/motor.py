@@ -180,9 +180,16 @@ def run_motor(args: argparse.Namespace) -> int:
     print(f'deepest penetration {sim.deepest_penetration_m * 1e6:.3f} um '
           f'(any two solids: a strip into the rotor or another strip; goal < 1 um)')
     ratio = sim.peak_compression_n / sim.euler_load_n
+    held = ': it buckles unless its tip is held (modelled, in its plane)'
     print(f'peak compression  {sim.peak_compression_n * 1e3:.4f} mN of a strip '
-          f'({ratio:.2f} x its Euler load {sim.euler_load_n * 1e3:.2f} mN'
-          f'{": it buckled (modelled, in its plane)" if ratio > 1.0 else ""})')
+          f'({ratio:.2f} x its clamped-free Euler load {sim.euler_load_n * 1e3:.2f} mN'
+          f'{held if ratio > 1.0 else ""})')
+    turn = sim.peak_turn_rad
+    print(f'largest turn      {math.degrees(turn):.2f} deg of a strip\'s tangent, clamp to tip '
+          f'(from {math.degrees(mm.SELF_CONTACT_TURN_RAD):.0f} deg it could touch itself)')
+    if turn >= mm.SELF_CONTACT_TURN_RAD:
+        print(f'warning: a strip turned {math.degrees(turn):.1f} deg end to end: it may touch '
+              'itself, which the model does not hold (no self-contact is solved)')
     print(f'largest stretch   {sim.peak_stretch_m * 1e6:.3f} um (axial, of the '
           f'inextensible mid-line; goal < 10 um)')
     strain, limit = sim.peak_surface_strain, sim.surface_strain_limit

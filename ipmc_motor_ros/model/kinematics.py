@@ -271,6 +271,26 @@ def place_strip(kappa: float, q: np.ndarray, k: int, shape: StripShape, clamp: n
             i += 1
 
 
+@njit(cache=True, inline='always')
+def tangent_turn(ang: np.ndarray, k: int, pl: np.ndarray) -> float:
+    """Return the range of strip ``k``'s tangent angle along it (rad), as last placed.
+
+    Over the ends of every piece (the angle is linear along a piece: its midpoint angle,
+    row 3 of ``ang``, plus or minus half its curvature, row 2, times its length). Below pi
+    a strip cannot touch itself: any two of its points ``l`` apart along it are at least
+    ``l cos(turn / 2)`` apart.
+    """
+    lo = np.inf
+    hi = -np.inf
+    for j in range(pl.size):
+        half = 0.5 * ang[k, 2, j] * pl[j]
+        a = ang[k, 3, j] - half
+        b = ang[k, 3, j] + half
+        lo = min(lo, a, b)
+        hi = max(hi, a, b)
+    return hi - lo
+
+
 @njit(cache=True)
 def _wild_pieces(kappa: float, ang: np.ndarray, k: int, vals: np.ndarray,
                  pl: np.ndarray) -> None:

@@ -45,6 +45,11 @@ HANDOFF_OVERLAP_RANGE_S = (0.0, 60.0)
 #: circuit model does not include.
 SURFACE_STRAIN_IDENTIFIED_AT_V = 2.5
 
+#: The turn of a strip's tangent, clamp to tip (rad), from which it can touch itself (a
+#: curl; below it any two points ``l`` apart along the strip are ``l cos(turn / 2)`` apart
+#: or more). No self-contact is solved: the model reports the largest turn and warns here.
+SELF_CONTACT_TURN_RAD = 3.141592653589793
+
 #: External load torque on the rotor (N m): far beyond what the strips carry (~1e-6 N m).
 LOAD_TORQUE_RANGE_NM = (-1.0, 1.0)
 #: Closed loop: how long the rotor may gain less than a quarter stage toward its target

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .errors import SimulationError
-from .kinematics import StripShape, build_shape, place_strip, strip_jacobian
+from .kinematics import StripShape, build_shape, place_strip, strip_jacobian, tangent_turn
 from .reduced import StripModel
 
 
@@ -82,6 +82,10 @@ class StripStatics:
         place_strip(float(kappa), qq, 0, self.shape, self._clamp, self._e, self._n,
                     self._pos, self._nu, self._tau, self._vals, self._ang)
         return self._pos[0].copy(), self._tau[0].copy(), self._nu[0].copy()
+
+    def turn_rad(self) -> float:
+        """Return the range of the tangent angle of the last :meth:`place` (rad)."""
+        return float(tangent_turn(self._ang, 0, self.shape.pl))
 
     def jacobian(self, kappa: float, q: np.ndarray) -> np.ndarray:
         """Return d position / dq at every station, (n, nr, 2), at ``q``."""

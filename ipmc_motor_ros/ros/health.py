@@ -6,8 +6,10 @@ without a node. Levels as ``diagnostic_msgs/DiagnosticStatus`` (``conversions.DI
 
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
+from ..model.limits import SELF_CONTACT_TURN_RAD
 from ..model.scales import BACK_DRIVE_WINDOW_S
 from .conversions import DIAG_ERROR as ERROR
 from .conversions import DIAG_OK as OK
@@ -20,8 +22,9 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
     WARN: the watchdog timed out or no command came yet; the applied voltages are
     saturated; the real-time factor is below 90 % of a positive target (not while paused,
     nor at a factor so small that a second of wall time holds fewer than 5 ticks);
-    a penetration at the limit or a failed contact solve; a strip beyond its Euler load
-    (buckled); the electrodes strained beyond the identified range;
+    a penetration at the limit or a failed contact solve; a strip beyond its clamped-free
+    Euler load (it buckles unless its tip is held); the electrodes strained beyond the
+    identified range; a strip's tangent turned so far that it could touch itself;
     another node publishing /clock beside this one; the load torque turning the rotor its
     way by a stage or more within ``BACK_DRIVE_WINDOW_S`` (it overpowers the drive);
     faults injected (``fault.*`` parameters, named).
@@ -56,7 +59,12 @@ def sim_health(values: Mapping[str, Any], *, penetration_limit_m: float) -> tupl
         warn(f'contact: penetration {deepest * 1e6:.2f} um, {failures} failed solves')
     ratio = values['peak_compression_euler_ratio']
     if ratio > 1.0:
-        warn(f'a strip carried {ratio:.1f} x its Euler load (buckled)')
+        warn(f'a strip carried {ratio:.1f} x its clamped-free Euler load (it buckles unless '
+             'its tip is held)')
+    turn = values.get('peak_turn_rad', 0.0)
+    if turn >= SELF_CONTACT_TURN_RAD:
+        warn(f'a strip turned {math.degrees(turn):.0f} deg end to end: it may touch itself '
+             '(no self-contact is modelled)')
     strain, limit = values['peak_surface_strain'], values['surface_strain_limit']
     if strain > limit:
         warn(f'electrode strain {strain * 100:.3g} % beyond the identified {limit * 100:.3g} %'

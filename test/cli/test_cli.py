@@ -191,15 +191,18 @@ def test_motor_run_csv_columns_and_plot(tmp_path, capsys):
 
 
 def test_motor_reports_buckling_stretch_and_strain(tmp_path, capsys):
-    # paper_literal's jam presses a tip end-on: the strip buckles (in its plane, modelled);
-    # the summary says so, and gives the largest stretch and the electrodes' strain
+    # paper_literal's jam presses a tip end-on beyond the clamped-free Euler load: the
+    # summary says so, and gives the largest stretch, the electrodes' strain and the
+    # largest turn of a strip's tangent (far below the 180 deg of a possible self-contact)
     rc = main(['motor', '--config', 'paper_literal', '--duration', '25',
                '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
     out = capsys.readouterr().out
     line = next(x for x in out.splitlines() if x.startswith('peak compression'))
     assert float(line.split('(')[1].split()[0]) > 1.0                    # x the Euler load
-    assert 'it buckled' in line
+    assert 'it buckles unless its tip is held' in line
+    turn = next(x for x in out.splitlines() if x.startswith('largest turn'))
+    assert 0.0 < float(turn.split()[2]) < 180.0 and 'may touch itself' not in out
     stretch = next(x for x in out.splitlines() if x.startswith('largest stretch'))
     assert 0.0 < float(stretch.split()[2]) < 10.0                        # um
     strain = next(x for x in out.splitlines() if x.startswith('surface strain'))

@@ -17,6 +17,7 @@ from geometry_check import (
     deepest_penetration,
     deepest_strip_overlap,
     largest_stretch,
+    self_clearance,
     strip_clearance,
     teeth_polygons,
 )
@@ -25,7 +26,13 @@ from ipmc_motor_ros.model import drive as dr
 from ipmc_motor_ros.model import fem, lcp
 from ipmc_motor_ros.model import motor as mm
 from ipmc_motor_ros.model.errors import ConfigError
-from ipmc_motor_ros.model.faults import ActuatorFault, Faults
+from ipmc_motor_ros.model.faults import (
+    ActuatorFault,
+    CommandDelay,
+    EncoderFault,
+    Faults,
+    FaultyEncoder,
+)
 
 DT = 1e-3
 
@@ -468,6 +475,14 @@ REGIMES = [
     ('paper_stepping', {'direction': -1}),
     ('paper_literal', {}),
     ('paper_literal', {'load': 1e-4}),
+    ('paper_stepping', {'load': -1e-6}),                    # assisting: a body between stations
+    ('paper_stepping', {'load': -2e-6}),                    # against a tooth top
+    ('paper_literal', {'load': 1e-5}),
+    ('paper_literal', {'load': -1e-5}),
+    ('paper_literal', {'amplitude_v': 0.5}),
+    ('paper_literal', {'period_s': 4.0}),
+    ('paper_literal', {'period_s': 25.0}),
+    ('paper_literal', {'amplitude_v': 2.5, 'faults': 'short'}),
 ]
 
 
@@ -515,15 +530,21 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     if 'faults' in over:
         sim.set_faults(FAULTS[over['faults']])
     worst = overlap = stretch = 0.0
+    self_gap = np.inf
+    thick = cfg.actuator.geometry.thickness_m
     for s in range(0, n, 100):                      # independent check every 0.1 s
         sim.run(u[s:s + 100])
         worst = max(worst, deepest_penetration(sim, 800))
         overlap = max(overlap, deepest_strip_overlap(sim))
         stretch = max(stretch, largest_stretch(sim))
+        self_gap = min(self_gap, self_clearance(sim, 4 * thick))
     assert worst < 1e-6                             # strip into rotor
     assert overlap < 1e-6                           # strip into strip
     assert stretch < 1e-5                           # the length of each strip kept
-    assert sim.deepest_penetration_m < 1e-6         # the model's own, every step
+    assert self_gap > thick                         # no strip touches itself
+    assert sim.peak_turn_rad < mm.SELF_CONTACT_TURN_RAD
+    assert sim.deepest_penetration_m < 1e-6         # the model's own, every step ...
+    assert worst <= sim.deepest_penetration_m + 1e-8   # ... and no less than the truth
     assert sim.contact_stats['solver_failures'] == 0
     assert sim.contact_stats['region_exits'] == 0
     # and the linearised solve held it alone: the push-out safety net never acted, except
@@ -535,7 +556,8 @@ def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     # step, and the solve holds it as it was)
     slam = abs(over.get('load', 0.0)) >= 1e-5
     share = 0.2 if slam else 0.01 if 'pair' in over else 1e-3
-    violent = slam or 'pair' in over or (name == 'paper_literal' and 'load' in over)
+    violent = slam or 'pair' in over or (name == 'paper_literal' and 'load' in over) \
+        or abs(over.get('load', 0.0)) >= 2e-6
     assert stats['projections'] <= (share * stats['steps'] if violent else 0)
 
 
@@ -549,13 +571,15 @@ FAULTS = {
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('command,load,volts', [
-    ('position', 1e-7, 1.0), ('position', 3e-7, 1.0), ('position', 5e-7, 1.0),
-    ('velocity', 1e-7, 1.0), ('position', 0.0, 2.5), ('velocity', 0.0, 2.5),
-    ('position', 3e-7, 2.5)])
-def test_no_penetration_in_closed_loop(stepping, command, load, volts):
-    # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7), and
-    # the loop at its voltage limit (2.5 V: there it crossed strips 1 and 4 before they met)
+@pytest.mark.parametrize('command,load,volts,fault', [
+    ('position', 1e-7, 1.0, None), ('position', 3e-7, 1.0, None), ('position', 5e-7, 1.0, None),
+    ('velocity', 1e-7, 1.0, None), ('position', 0.0, 2.5, None), ('velocity', 0.0, 2.5, None),
+    ('position', 3e-7, 2.5, None), ('position', 0.0, 2.5, 'frozen'),
+    ('velocity', 0.0, 2.5, 'noise'), ('position', 0.0, 2.5, 'delay')])
+def test_no_penetration_in_closed_loop(stepping, command, load, volts, fault):
+    # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7), the
+    # loop at its voltage limit (2.5 V: there it crossed strips 1 and 4 before they met),
+    # and there with a frozen encoder from 5 s, 20 counts of extra noise, a 3 s delay
     sim = stepping
     sim.reset()
     sim.load_torque_nm = load
@@ -564,11 +588,16 @@ def test_no_penetration_in_closed_loop(stepping, command, load, volts):
         drive.set_position_target(math.radians(450.0))
     else:
         drive.set_velocity_target(0.5)
-    enc = dr.Encoder(4096, velocity_filter_s=0.05)
+    enc = FaultyEncoder(dr.Encoder(4096, velocity_filter_s=0.05),
+                        EncoderFault(extra_noise_counts=20.0 if fault == 'noise' else 0.0))
+    path = CommandDelay(3.0 if fault == 'delay' else 0.0, np.zeros(sim.n_actuators))
     worst = overlap = stretch = 0.0
     for i in range(3000):                           # 30 s
+        if fault == 'frozen' and i == 500:
+            enc.set_fault(EncoderFault(frozen=True))
         pos, vel = enc.read(sim.state.rotor_angle_rad, sim.time_s)
-        sim.advance(DT, 10, drive.voltages(sim.time_s, pos, vel))
+        path.send(sim.time_s, drive.voltages(sim.time_s, pos, vel))
+        sim.advance(DT, 10, np.asarray(path.at(sim.time_s), dtype=float))
         if i % 10 == 0:
             worst = max(worst, deepest_penetration(sim, 800))
             overlap = max(overlap, deepest_strip_overlap(sim))

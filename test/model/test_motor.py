@@ -77,6 +77,25 @@ def test_paper_stepping_makes_90_degree_stages(stepping):
     assert speed * 60 / (2 * math.pi) == pytest.approx(2.4, rel=0.01)   # the tip-only model too
 
 
+#: The nominal run (paper drive, 4 periods) of the strip linear about its arc, which the
+#: geometrically exact strip replaced (commit 8da1571, this test's stage arithmetic): a
+#: reference of another model, kept as data, since that kernel is gone.
+LINEAR_STRIP_STAGES_DEG = (92.676, 89.034, 89.993, 90.0, 90.0, 90.0, 90.0, 90.0)
+LINEAR_STRIP_SPEED_RADPS = 0.250939          # mean speed after the first stage
+
+
+def test_the_exact_strip_keeps_the_small_deflection_results(stepping):
+    # deflections are small in the nominal run (3.9 % of L elastic): within 1 % of the
+    # linear strip's stage angles and speed
+    tr = open_loop(stepping, periods=4)
+    inc = stage_increments_deg(tr, 12.5)
+    np.testing.assert_allclose(inc, LINEAR_STRIP_STAGES_DEG, rtol=0.01)
+    per = int(round(12.5 / 2 / DT))
+    speed = (tr['rotor_angle_rad'][-1] - tr['rotor_angle_rad'][per - 1]) / (
+        tr['time_s'][-1] - tr['time_s'][per - 1])
+    assert speed == pytest.approx(LINEAR_STRIP_SPEED_RADPS, rel=0.01)
+
+
 def test_teeth_are_handed_over_1_to_4_and_3_to_2(stepping):
     # Paper section 3.2 (Fig 10): "pushing the rotor tooth through the actuator 1 and then
     # taking it over the actuator 4. In the same cycle the second tooth is pushed by the

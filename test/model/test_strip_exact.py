@@ -87,10 +87,11 @@ def test_tip_load_against_the_elastica(strip, kind, share):
     assert pos[-1][0] < length * (1.0 - 0.4 * share ** 2)
 
 
-@pytest.mark.parametrize('kappa', [0.5, 8.3, 27.0, 60.0])
+@pytest.mark.parametrize('kappa', [0.5, 8.3, 27.0, 60.0, 100.0])
 def test_uniform_eigen_curvature_gives_the_exact_arc(strip, kappa):
     # no load: the mid-line is the arc of curvature kappa at every point, to round-off;
-    # eq 8 ends at 27 1/m, 60 1/m bends the strip through 2.2 rad
+    # eq 8 ends at 27 1/m, 60 1/m bends the strip through 2.2 rad, 100 1/m through 3.7
+    # (more than pi: the tangent turn that the self-contact guard reports is kappa L)
     sim, _stat, length, _ei = strip
     s = np.linspace(0.0, length, 257)
     stat = StripStatics(sim.strip_model, s)
@@ -100,6 +101,31 @@ def test_uniform_eigen_curvature_gives_the_exact_arc(strip, kappa):
     np.testing.assert_allclose(tau, np.column_stack([np.cos(kappa * s), np.sin(kappa * s)]),
                                rtol=0, atol=1e-12)
     np.testing.assert_allclose(nu, np.column_stack([-tau[:, 1], tau[:, 0]]), atol=1e-15)
+    assert stat.turn_rad() == pytest.approx(kappa * length, rel=1e-9)
+
+
+def test_the_simulated_strip_settles_into_the_exact_arc_at_dc(strip):
+    # the motor itself, not the statics: -1 V held on strip 2 for 60 s (bending away from
+    # the rotor, no contact); its mid-line comes to rest on the circle of its electrical
+    # curvature (the circle through its ends and middle, the tests' own geometry)
+    sim, _stat, _length, _ei = strip
+    sim.reset()
+    u = np.zeros((60000, sim.n_actuators))
+    u[:, 1] = -1.0
+    tr = sim.run(u)
+    assert tr['contact_force_n'][:, 1].max() == 0.0
+    assert abs(tr['tip_velocity_mps'][-1, 1]) < 1e-9                  # at rest
+    line = sim.strip_centerlines(401)[1, :, :2]
+    (ax, ay), (bx, by), (cx, cy) = line[0], line[200], line[-1]
+    d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
+    ux = ((ax ** 2 + ay ** 2) * (by - cy) + (bx ** 2 + by ** 2) * (cy - ay)
+          + (cx ** 2 + cy ** 2) * (ay - by)) / d
+    uy = ((ax ** 2 + ay ** 2) * (cx - bx) + (bx ** 2 + by ** 2) * (ax - cx)
+          + (cx ** 2 + cy ** 2) * (bx - ax)) / d
+    radius = math.hypot(ax - ux, ay - uy)
+    assert np.abs(np.hypot(line[:, 0] - ux, line[:, 1] - uy) - radius).max() < 1e-9
+    assert 1.0 / radius == pytest.approx(abs(sim.state.curvature_1pm[1]), rel=1e-9)
+    assert abs(sim.state.curvature_1pm[1]) > 5.0                      # bent: R ~ 0.12 m
 
 
 def test_mid_line_keeps_its_length_under_large_loads(strip):
@@ -210,6 +236,25 @@ def test_reported_surface_strain_is_half_the_thickness_times_the_curvature(strip
     assert seen > 5e-4                                       # bent: 8 1/m and more
     assert sim.peak_surface_strain == pytest.approx(seen, rel=0.03)
     assert sim.peak_surface_strain < sim.surface_strain_limit
+
+
+def test_reported_turn_is_the_range_of_the_tangent(strip):
+    # the motor's largest tangent turn since reset against the tests' own: the range of
+    # the polyline's segment directions, sampled every 50 ms of the paper drive
+    from ipmc_motor_ros.model import drive as dr
+
+    sim, _stat, _length, _ei = strip
+    sim.reset()
+    u = dr.OpenLoopDrive.from_config(sim.config).series(8000, 1e-3)
+    seen = 0.0
+    for s in range(0, 8000, 50):
+        sim.run(u[s:s + 50])
+        d = np.diff(sim.strip_centerlines(2001)[:, :, :2], axis=1)
+        theta = np.unwrap(np.arctan2(d[..., 1], d[..., 0]), axis=1)
+        seen = max(seen, float(np.max(theta.max(axis=1) - theta.min(axis=1))))
+    assert seen > 0.1                                        # bent: several degrees
+    assert sim.peak_turn_rad == pytest.approx(seen, rel=0.01)
+    assert sim.peak_turn_rad < mm.SELF_CONTACT_TURN_RAD
 
 
 @pytest.mark.parametrize('scheme, drift', [('midpoint', 1e-4), ('backward_euler', None)])

@@ -10,6 +10,7 @@ HEALTHY = {'watchdog': 'ok', 'voltage_saturated': False, 'real_time_factor_targe
            'deepest_penetration_m': 1e-9, 'contact_solver_failures': 0,
            'peak_compression_euler_ratio': 0.05, 'commands_rejected': 0,
            'peak_surface_strain': 0.0007, 'surface_strain_limit': 0.00118,
+           'peak_turn_rad': 0.2,
            'other_clock_publishers': '', 'physics_stopped': ''}
 
 
@@ -28,7 +29,9 @@ def test_healthy_is_ok():
     ({'real_time_factor_achieved': 0.85}, 'real-time factor 0.85 < 1'),
     ({'deepest_penetration_m': 1e-6}, 'contact: penetration 1.00 um, 0 failed solves'),
     ({'contact_solver_failures': 2}, '2 failed solves'),
-    ({'peak_compression_euler_ratio': 8.2}, '8.2 x its Euler load (buckled)'),
+    ({'peak_compression_euler_ratio': 8.2},
+     '8.2 x its clamped-free Euler load (it buckles unless its tip is held)'),
+    ({'peak_turn_rad': 3.2}, 'a strip turned 183 deg end to end: it may touch itself'),
     ({'peak_surface_strain': 0.0015, 'surface_strain_limit': 0.00118},
      'electrode strain 0.15 % beyond the identified 0.118 %'),
     ({'back_driven': True, 'rotation_with_load_rad': 3.2},
