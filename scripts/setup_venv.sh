@@ -36,6 +36,18 @@ fi
 (cd / && "$venv/bin/python" -c 'import ipmc_motor_ros.model.config as c, sys
 assert "site-packages" in c.__file__, c.__file__
 c.config_dir()') || { echo "setup_venv: installing the package into $venv failed" >&2; exit 1; }
-# compile the motor's kernels into numba's cache now, not at the first node start
-(cd / && "$venv/bin/python" -m ipmc_motor_ros.model.warmup) \
-  || { echo "setup_venv: compiling the motor kernels failed" >&2; exit 1; }
+# compile the motor's kernels into numba's cache now, not at the first node start. For the
+# test setup the source tree's too, at the same time (two cores): the tests import the
+# source tree, and numba keys its cache by the source file, so the installed copy's cache
+# does not serve them (a fresh clone's fast lane spent minutes compiling without it)
+(cd / && "$venv/bin/python" -m ipmc_motor_ros.model.warmup) & installed=$!
+source_tree=
+case "$req" in
+  *test*) (cd "$root" && "$venv/bin/python" -m ipmc_motor_ros.model.warmup \
+             | sed 's/^ipmc_motor_ros:/ipmc_motor_ros (source tree):/') & source_tree=$! ;;
+esac
+wait "$installed" || { echo "setup_venv: compiling the motor kernels failed" >&2; exit 1; }
+if [ -n "$source_tree" ]; then
+  wait "$source_tree" \
+    || { echo "setup_venv: compiling the source tree's motor kernels failed" >&2; exit 1; }
+fi
