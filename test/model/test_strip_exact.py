@@ -257,25 +257,28 @@ def test_reported_turn_is_the_range_of_the_tangent(strip):
     assert sim.peak_turn_rad < mm.SELF_CONTACT_TURN_RAD
 
 
+@pytest.mark.parametrize('tip_m', [2e-3, 11e-3])
 @pytest.mark.parametrize('scheme, drift', [('midpoint', 1e-4), ('backward_euler', None)])
-def test_undamped_strip_keeps_its_energy(strip, tmp_path, scheme, drift):
-    # strip 1 released from a 2 mm tip deflection (the stator 5 mm out: no contact),
-    # undamped, 10 s at the motor's 1 ms: with the midpoint rule the FEM's energy (kinetic
-    # 1/2 |q'|^2 of the mass-normalised modes, strain 1/2 sum omega^2 q^2) stays within
-    # 1e-4 of its start; backward Euler loses most of it (its numerical damping, w dt / 2)
+def test_undamped_strip_keeps_its_energy(strip, tmp_path, scheme, drift, tip_m):
+    # strip 1 released from a 2 mm and an 11 mm (30 % of L) tip deflection (the stator 20
+    # mm out: no contact), undamped, 10 s at the motor's 1 ms: with the midpoint rule the
+    # FEM's energy (kinetic 1/2 |q'|^2 of the mass-normalised modes, strain 1/2 sum
+    # omega^2 q^2) stays within 1e-4 of its start; backward Euler loses most of it (its
+    # numerical damping, w dt / 2). (The exact mid-line maps the modal coordinates to
+    # positions; the strip's energy is the FEM's modal one at every amplitude.)
     import dataclasses
 
     sim, _stat, _length, _ei = strip
     cfg = sim.config
     mech = dataclasses.replace(cfg.mechanics, damping_ratio=0.0, time_scheme=scheme)
-    away = dataclasses.replace(cfg.stator, clamp_radius_m=cfg.stator.clamp_radius_m + 5e-3)
+    away = dataclasses.replace(cfg.stator, clamp_radius_m=cfg.stator.clamp_radius_m + 20e-3)
     free = mm.MotorSimulator(dataclasses.replace(cfg, mechanics=mech, stator=away),
                              cache_dir=str(tmp_path))
     w2 = free.strip_model.modal_stiffness
-    q0 = free.strip_model.static_state(tip_force_n=-1.8e-4)[0, :w2.size]
+    q0 = free.strip_model.static_state(tip_force_n=-1.8e-4 * tip_m / 2e-3)[0, :w2.size]
     free._data.q[0] = q0
     first = free.run(np.zeros((1, 4)))
-    assert first['tip_deflection_m'][0, 0] == pytest.approx(-2e-3, rel=0.05)
+    assert first['tip_deflection_m'][0, 0] == pytest.approx(-tip_m, rel=0.05)
     energy = [0.5 * float(w2 @ q0 ** 2)]
     for _ in range(100):
         tr = free.run(np.zeros((100, 4)))
