@@ -84,9 +84,9 @@ class Contacts(NamedTuple):
     weights in ``c_j``, ``c_v``, the normal from it into strip ``c_k``, and in ``c_x`` the
     point on its surface (it takes ``-c_f``). Scratch: the tooth frames ``frames``
     (n_teeth, 2: cos, sin of the tooth angle), their top ``corners`` (n_teeth, 2, 2), the
-    stations' ``near`` flags (within the rotor's bounding circle) and ``close`` flags
-    (within reach of a face or the hub), the strips' chunk bounding ``boxes`` (N, n_chunks,
-    4);
+    stations' ``near`` flags (within the rotor's bounding circle) and ``close``, each
+    station's least gap to a tooth within reach (-inf beside the hub), the strips' chunk
+    bounding ``boxes`` (N, n_chunks, 4);
     input: ``sag`` (N, n_stations, 3), how each segment's mid-line (an arc or arcs)
     departs from its chord (:func:`segment_sagitta`); output: ``arc_deepest`` (1,), the
     deepest penetration of the arcs between the stations into the rotor.
@@ -122,7 +122,7 @@ def new_contacts(capacity: int, n_teeth: int, n_stations: int, n_strips: int) ->
                     c_j=np.zeros((mc, 2), dtype=np.int64), c_v=np.zeros((mc, 2)),
                     frames=np.zeros((n_teeth, 2)), corners=np.zeros((n_teeth, 2, 2)),
                     near=np.zeros(n_stations, dtype=np.bool_),
-                    close=np.zeros(n_stations, dtype=np.bool_),
+                    close=np.zeros(n_stations),
                     boxes=np.zeros((n_strips, max(1, -(-(n_stations - 1) // CHUNK_STATIONS)),
                                     4)),
                     sag=np.zeros((n_strips, n_stations, 3)), arc_deepest=np.zeros(1))
@@ -250,12 +250,12 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
             px = pos[k, i, 0]
             py = pos[k, i, 1]
             near[i] = px * px + py * py <= rb2
-            close[i] = False
+            close[i] = np.inf
             if not near[i]:
                 continue
             any_near = True
             if px * px + py * py <= hub2:
-                close[i] = True
+                close[i] = -np.inf          # (a chord can pass nearer the hub than its ends)
                 dist, nx, ny = _hub_distance(px, py, r_hub)
                 gap = dist - hh
                 if -gap > deepest:
@@ -273,8 +273,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 tau = -px * s + py * c
                 if rho > r_tip + reach or abs(tau) > half + reach:
                     continue
-                close[i] = True
                 dist, nr, nq = box_distance(rho, tau, r_tip, half)
+                close[i] = min(close[i], dist - hh)
                 if rho > r_tip and abs(tau) > half:
                     continue          # nearest a top corner: the corner pass holds it
                 gap = dist - hh
@@ -290,11 +290,12 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                                  c_l, c_j, c_v)
         if not any_near:
             continue
-        # the arcs between two stations of which one is within reach of a face or the hub
-        # (measured, not candidates: the contacts act at the stations; a segment with both
-        # ends farther is clear, its bulge being far below the margin)
+        # the arcs between two stations (measured, not candidates: the contacts act at the
+        # stations). Over a face the chord's gap is linear between its ends, so an arc whose
+        # ends are farther from every tooth than its bulge is clear (a chord past a corner
+        # is the corner pass's); beside the hub every segment is measured
         for i in range(n_st - 1):
-            if not (close[i] or close[i + 1]):
+            if min(close[i], close[i + 1]) >= abs(sag[k, i, 2]):
                 continue
             for q in range(1, 4):
                 t = 0.25 * q
