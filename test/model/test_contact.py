@@ -641,6 +641,7 @@ def test_stepping_holds_up_to_a_friction_coefficient_of_0_6(stepping, mu, steps)
 # --------------------------------------------------------------------------- strip on strip
 
 
+@pytest.mark.slow
 def test_strips_pressed_on_each_other_touch_and_push_back(stepping):
     # the square wave at 2.5 V with the pairs 90 deg apart drives neighbouring strips into
     # each other: they touch (the tests' own distance of their mid-lines is the thickness,
