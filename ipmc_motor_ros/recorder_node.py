@@ -97,6 +97,13 @@ def default_output() -> str:
     return str(Path('runs') / datetime.now().strftime('%Y%m%d-%H%M%S'))
 
 
+
+def _clock_entry(data: bytes, info: dict) -> tuple[int, int]:
+    """Return ``(received ns, clock ns)`` of a raw /clock message and its message info."""
+    stamp = deserialize_message(data, ClockMsg).clock
+    return (info.get('received_timestamp') or time.time_ns(),
+            stamp.sec * 1_000_000_000 + stamp.nanosec)
+
 class RecorderNode(Node):
     """Record topics to a bag; call :meth:`run` to receive until shutdown."""
 
@@ -238,10 +245,7 @@ class RecorderNode(Node):
             handle = self._timing.handle
             with handle:
                 while (got := handle.take_message(ClockMsg, True)) is not None:
-                    data, info = got
-                    stamp = deserialize_message(data, ClockMsg).clock
-                    clocks.append((info.get('received_timestamp') or time.time_ns(),
-                                   stamp.sec * 1_000_000_000 + stamp.nanosec))
+                    clocks.append(_clock_entry(*got))
         for sub, tid in self._subs:          # (/clock first: _subscribe puts it there)
             handle = sub.handle
             msg_type = sub.msg_type
@@ -254,8 +258,7 @@ class RecorderNode(Node):
                     data, info = got
                     received = info.get('received_timestamp') or time.time_ns()
                     if is_clock:
-                        stamp = deserialize_message(data, ClockMsg).clock
-                        clocks.append((received, stamp.sec * 1_000_000_000 + stamp.nanosec))
+                        clocks.append(_clock_entry(data, info))
                         log_time = clocks[-1][1]
                     elif sim_time:
                         k = bisect.bisect_right(clocks, (received, 1 << 63))

@@ -293,7 +293,6 @@ class SimNode(RefusalCounting, Node):
         self._last_vis = -math.inf
         self._timer = None
         self._restart_timer()
-        self._diag_last = -math.inf
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
         self._live = None
@@ -692,9 +691,6 @@ class SimNode(RefusalCounting, Node):
         if not self._active:
             return
         now = self._now()
-        if now - self._diag_last < 0.5 * DIAGNOSTICS_PERIOD_S:   # a queued duplicate
-            return
-        self._diag_last = now
         ticks_hz = self._rate_ticks.read(now)
         steps_hz = self._rate_steps.read(now)
         self._rate_sim.count = self._sim_total

@@ -197,6 +197,21 @@ def bounding_radius(geo: RotorOutline) -> float:
 
 
 @njit(cache=True, inline='always')
+def _in_tooth_frame(frames: np.ndarray, j: int, px: float, py: float, r_tip: float,
+                    half: float, reach: float) -> tuple[float, float, float, float, bool]:
+    """Return tooth j's cos and sin, the point in its frame and whether it is in reach.
+
+    ``(c, s, rho, tau, within)``: ``within`` when the point lies within ``reach`` of the
+    tooth's box.
+    """
+    c = frames[j, 0]
+    s = frames[j, 1]
+    rho = px * c + py * s
+    tau = -px * s + py * c
+    return c, s, rho, tau, not (rho > r_tip + reach or abs(tau) > half + reach)
+
+
+@njit(cache=True, inline='always')
 def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: int,
                   out: Contacts, e_dir: np.ndarray, n_dir: np.ndarray) -> tuple[int, float]:
     """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
@@ -267,11 +282,8 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                                  c_k, c_i, c_w, c_n, c_x, c_g, c_key, -1, 0, 0, 0.0, 0.0,
                                  c_l, c_j, c_v)
             for j in range(nt):
-                c = frames[j, 0]
-                s = frames[j, 1]
-                rho = px * c + py * s
-                tau = -px * s + py * c
-                if rho > r_tip + reach or abs(tau) > half + reach:
+                c, s, rho, tau, within = _in_tooth_frame(frames, j, px, py, r_tip, half, reach)
+                if not within:
                     continue
                 dist, nr, nq = box_distance(rho, tau, r_tip, half)
                 close[i] = min(close[i], dist - hh)
@@ -305,11 +317,9 @@ def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: 
                 if px * px + py * py <= hub2:
                     arc_deepest = max(arc_deepest, hh - _hub_distance(px, py, r_hub)[0])
                 for j in range(nt):
-                    c = frames[j, 0]
-                    s = frames[j, 1]
-                    rho = px * c + py * s
-                    tau = -px * s + py * c
-                    if rho > r_tip + reach or abs(tau) > half + reach:
+                    _c, _s, rho, tau, within = _in_tooth_frame(frames, j, px, py, r_tip, half,
+                                                               reach)
+                    if not within:
                         continue
                     if rho > r_tip and abs(tau) > half:
                         continue          # a corner region: the corner pass below

@@ -14,9 +14,7 @@ TICK_BUDGET_S = 0.02
 #: once, so that a backlog drains in microseconds and the other callbacks are served.
 STALE_EVENT_S = 0.0005
 
-#: The period of the diagnostics timer (s). Its callbacks closer together than half of
-#: it are duplicates: the events executor queued the timer's expiry again while a tick
-#: callback ran, and the rates read over the few microseconds since the last would be 0.
+#: The period of sim_node's diagnostics timer (s).
 DIAGNOSTICS_PERIOD_S = 1.0
 
 #: Bounds of the poll timer's period: at least 2 ms (a faster rclpy timer only adds jitter),
