@@ -104,6 +104,10 @@ class Observer:
         self.js: list[tuple[float, float]] = []         # (stamp, angle)
         self.js_now: list[tuple[float, float]] = []     # (stamp, observer clock)
         self.volts: list[tuple[float, np.ndarray]] = []  # (wall, applied)
+        # (stamp of the last joint state before it, applied): the sim publishes both in one
+        # tick with one stamp, so this dates a voltage by the sim's clock, not by when a
+        # busy observer got round to it
+        self.volts_stamped: list[tuple[float, np.ndarray]] = []
         self.arrays: dict[str, list] = {'actuator_currents': [], 'actuator_curvatures': []}
         self.clock: list[float] = []
         self.diag: dict[str, tuple] = {}
@@ -111,8 +115,7 @@ class Observer:
         q = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         n = self.node
         n.create_subscription(JointState, 'joint_states', self._on_js, q)
-        n.create_subscription(Float64MultiArray, 'actuator_voltages', lambda m: self.volts.append(
-            (time.monotonic(), np.asarray(m.data))), q)
+        n.create_subscription(Float64MultiArray, 'actuator_voltages', self._on_volts, q)
         for topic, store in self.arrays.items():
             n.create_subscription(Float64MultiArray, topic,
                                   lambda m, s=store: s.append(np.asarray(m.data)), q)
@@ -124,6 +127,12 @@ class Observer:
         stamp = conv.time_to_s(m.header.stamp)
         self.js.append((stamp, float(m.position[0])))
         self.js_now.append((stamp, self.node.get_clock().now().nanoseconds * 1e-9))
+
+    def _on_volts(self, m):
+        applied = np.asarray(m.data)
+        self.volts.append((time.monotonic(), applied))
+        if self.js:
+            self.volts_stamped.append((self.js[-1][0], applied))
 
     def _on_diag(self, m):
         for st in m.status:
@@ -377,16 +386,16 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
               'the drive to reach the sim', [sim, drv])
     drv.send_signal(signal.SIGKILL)
     drv.wait(timeout=5)
-    t_kill = time.monotonic()
+    t_kill = time.time()              # the sim stamps with ROS time = the system clock (rtf 1)
     obs.until(lambda: not np.any(obs.volts[-1][1]), 10.0, 'the watchdog', [sim])
-    first_zero = next(t for t, v in obs.volts if t >= t_kill and not np.any(v))
-    # seen here: command_timeout after the kill (the last command came before it), plus a
-    # tick, the DDS hop and this observer's own lag: the sim keeps every state message for
-    # a slower reader (1000 deep), so a busy test process sees them late, not never. The
-    # precise figure is the sim's own account below; this bound only says "soon".
-    # (No lower bound on this side: a CPU-starved driver may have sent its last command
-    # well before the kill.)
-    assert first_zero - t_kill < 0.5 + 2.5
+    first_zero = next(t for t, v in obs.volts_stamped if t >= t_kill and not np.any(v))
+    # dated by the sim's own stamps, not by when this observer read them: the sim keeps every
+    # state message for a slower reader (1000 deep), so a busy test process sees them late
+    # (3.3 s after the kill in one CI run), not never. Expected: command_timeout after the
+    # last command (which came before the kill) plus a 10 ms tick; margin for a sim stalled
+    # under load. (No lower bound: a CPU-starved driver may have sent its last command well
+    # before the kill.)
+    assert first_zero - t_kill < 0.5 + 1.5
     obs.diag.pop('/sim_node', None)
     obs.until(lambda: '/sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['/sim_node']
