@@ -25,104 +25,24 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
 from .model import drive as dr
-from .model import limits as lim
 from .model.errors import ModelError
-from .model.motor import ClosedLoopGains, load_motor_config
+from .model.motor import load_motor_config
 from .model.trajectory import TrajectoryError
 from .model.trajectory import check as check_trajectory
 from .ros import conversions as conv
 from .ros.health import drive_health
-from .ros.params import ParamSpec, RefusalCounting, check_changes, declare_all, load_defaults
+from .ros.params import RefusalCounting, declare_all, settings_change
 from .ros.qos import RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
-from .spec import AMPLITUDE, PERIOD, amplitude_check
+from .settings.driver import DriverSettings
 
 NODE_NAME = 'driver_node'
 
 #: The furthest ahead a trajectory's header.stamp may start it (s): beyond is another clock.
 MAX_START_DELAY_S = 3600.0
 
-_VOLT, _PERIOD, _PHASE = lim.VOLTAGE_LIMIT_RANGE_V, lim.DRIVE_PERIOD_RANGE_S, \
-    lim.PHASE_OFFSET_RANGE_RAD
-
-#: The parameters. Those with ``model_default`` describe the motor: their defaults come
-#: from the motor YAML's ``drive:`` section (of ``model_config``), the others' from
-#: config/driver_node.yaml.
-SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('model_config', 'string', 'motor model the drive is for (shipped name or '
-              'YAML path; must match the sim); its drive: section gives the defaults of '
-              'the drive parameters'),
-    ParamSpec('mode', 'string', 'open_loop: eq (7) waveform; closed_loop: encoder '
-              'commutation (needs the encoder topic)', choices=dr.MODES),
-    ParamSpec('command', 'string', 'what velocity_command / position_command set',
-              choices=dr.COMMANDS),
-    AMPLITUDE,
-    PERIOD,
-    ParamSpec('min_period', 'double', 'shortest period a velocity command may ask for '
-              '(past the maximum step rate the motor loses steps)', 's', *_PERIOD,
-              model_default='drive.min_period_s'),
-    ParamSpec('phase_offsets', 'double_array', 'eq (7) phase offsets phi_k, one per '
-              'actuator', 'rad', elem_low=_PHASE[0], elem_high=_PHASE[1],
-              model_default='drive.phase_offsets_rad'),
-    ParamSpec('direction', 'integer', 'phase order: +1 or -1', '', -1, 1, step=2),
-    ParamSpec('ramp_time', 'double', 'amplitude ramp-in over the first seconds of the drive '
-              '(waveform time; a re-enable resumes at full amplitude)', 's',
-              *lim.RAMP_RANGE_S),
-    ParamSpec('max_voltage', 'double', 'output limit: every phase voltage is clamped to '
-              '+-max_voltage (counted as saturation)', 'V', *_VOLT,
-              model_default='drive.max_voltage_v'),
-    ParamSpec('control_rate', 'double', 'phase_voltages publish rate (ROS clock)', 'Hz',
-              1.0, 1000.0),
-    ParamSpec('max_speed', 'double', 'largest |velocity_command| accepted; the closed '
-              'loop also clamps its speed reference to it', 'rad/s',
-              *lim.SPEED_LIMIT_RANGE_RADPS, model_default='drive.max_speed_radps'),
-    ParamSpec('kp', 'double', 'closed loop: proportional gain of the last-stage servo',
-              'V/rad', *lim.SERVO_GAIN_RANGE, model_default='drive.closed_loop.kp_v_per_rad'),
-    ParamSpec('ki', 'double', 'closed loop: integral gain', 'V/(rad s)',
-              *lim.SERVO_GAIN_RANGE, model_default='drive.closed_loop.ki_v_per_rad_s'),
-    ParamSpec('kd', 'double', 'closed loop: derivative gain on the speed error', 'V s/rad',
-              *lim.SERVO_GAIN_RANGE, model_default='drive.closed_loop.kd_v_per_radps'),
-    ParamSpec('advance', 'double', 'closed loop: commutation advance angle', 'rad',
-              *lim.COMMUTATION_ADVANCE_RANGE_RAD, model_default='drive.closed_loop.advance_rad'),
-    ParamSpec('handoff_overlap', 'double', 'closed loop: previous pushers keep pushing this '
-              'long after a stage switch', 's', *lim.HANDOFF_OVERLAP_RANGE_S,
-              model_default='drive.closed_loop.handoff_overlap_s'),
-    ParamSpec('max_position', 'double', 'largest |position_command| accepted', 'rad',
-              0.0, 1.0e6),
-    ParamSpec('encoder_timeout', 'double', 'closed loop: no encoder reading for this long '
-              '-> 0 V and WARN (0 = off)', 's', 0.0, 3600.0),
-    ParamSpec('stall_timeout', 'double', 'closed loop: the rotor gains less than a quarter '
-              'stage toward its target for this long while pushing -> stalled: it holds '
-              'where it is (no pushing on) and reports ERROR on /diagnostics until a new '
-              'command, a parameter change or ~/enable (0 = off)',
-              's', *lim.STALL_TIMEOUT_RANGE_S),
-    ParamSpec('start_enabled', 'bool', 'publish the drive at start (false: 0 V until '
-              '~/enable true)', read_only=True),
-    ParamSpec('joint_prefix', 'string', 'prefix of the joint name the encoder, '
-              'joint_commands and joint_trajectory name: the sim\'s joint_prefix',
-              read_only=True),
-    ParamSpec('wait_for_encoder', 'bool', 'publish nothing and hold the drive\'s time at 0 '
-              'until the first encoder reading: the drive starts with the motor (a sim held '
-              'at t = 0 for a recorder, or paused)', read_only=True),
-)
-SPEC_BY_NAME = {s.name: s for s in SPECS}
-
-
-def drive_settings(p: dict[str, Any]) -> dr.DriveSettings:
-    """Return the drive settings of a driver_node parameter set (names to SI fields)."""
-    return dr.DriveSettings(
-        mode=p['mode'], command=p['command'], amplitude_v=float(p['amplitude']),
-        period_s=float(p['period']), min_period_s=float(p['min_period']),
-        phase_offsets_rad=tuple(float(x) for x in p['phase_offsets']),
-        direction=int(p['direction']), ramp_s=float(p['ramp_time']),
-        max_voltage_v=float(p['max_voltage']), max_speed_radps=float(p['max_speed']),
-        gains=ClosedLoopGains(kp_v_per_rad=float(p['kp']), ki_v_per_rad_s=float(p['ki']),
-                              kd_v_per_radps=float(p['kd']),
-                              advance_rad=float(p['advance']),
-                              handoff_overlap_s=float(p['handoff_overlap'])),
-        encoder_timeout_s=float(p['encoder_timeout']),
-        stall_timeout_s=float(p['stall_timeout']))
-
+#: The parameters: the fields of DriverSettings (settings/driver.py).
+SPECS = DriverSettings.specs()
 
 TOPICS = (
     ('pub', 'phase_voltages', 'std_msgs/Float64MultiArray, N values, V'),
@@ -142,12 +62,6 @@ SERVICES = (
 )
 
 
-def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
-    """Return why a combination of driver_node parameters is not allowed and which, or ''."""
-    why = amplitude_check(v['amplitude'], v['max_voltage'])
-    return (why, ('amplitude', 'max_voltage')) if why else ('', ())
-
-
 class DriverNode(RefusalCounting, Node):
     """A MotorDrive on the ROS graph: phase_voltages at control_rate, enable, 0 V on exit."""
 
@@ -163,19 +77,18 @@ class DriverNode(RefusalCounting, Node):
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._defaults = load_defaults(NODE_NAME, SPECS)
-        decl = declare_all(self, SPECS, self._defaults, cross_check,
+        decl = declare_all(self, DriverSettings, DriverSettings.shipped_defaults(),
                            load_model=lambda name: _pair(self._try_config(name)))
         self._refused_params = 0
         self._last_refusal = ''
-        self._p = decl.values
-        self._drive = dr.MotorDrive(decl.model, drive_settings(self._p))
-        self._drive.enabled = bool(self._p['start_enabled'])
+        self.settings: DriverSettings = decl.settings
+        self._drive = dr.MotorDrive(decl.model, self.settings.drive)
+        self._drive.enabled = self.settings.start_enabled
         self._n = self._drive.n_phases
         self._rejected: dict[str, int] = {}
         self._last_rejection = ''
         self._last_joint_command: tuple[str, float] | None = None
-        self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
+        self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._encoder_wall: float | None = None
         self._saturated = False
         self._saturated_ticks = 0
@@ -206,9 +119,9 @@ class DriverNode(RefusalCounting, Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
-            f'{self._p["mode"]} drive, command {self._p["command"]}, U '
-            f'{self._p["amplitude"]:g} V, Ts {self._p["period"]:g} s, '
-            f'{self._p["control_rate"]:g} Hz, model {self._drive.config.name!r}')
+            f'{self.settings.mode} drive, command {self.settings.command}, U '
+            f'{self.settings.amplitude_v:g} V, Ts {self.settings.period_s:g} s, '
+            f'{self.settings.control_rate_hz:g} Hz, model {self._drive.config.name!r}')
 
     @property
     def commands_rejected(self) -> int:
@@ -235,7 +148,7 @@ class DriverNode(RefusalCounting, Node):
     def _restart_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._timer = self.create_timer(1.0 / self._p['control_rate'], self._on_control)
+        self._timer = self.create_timer(1.0 / self.settings.control_rate_hz, self._on_control)
 
     def _warn(self, warning: str) -> None:
         if warning:
@@ -249,25 +162,25 @@ class DriverNode(RefusalCounting, Node):
                                f'{chk.reason}', throttle_duration_sec=1.0)
 
     def _on_velocity(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'velocity_command', -self._p['max_speed'],
-                                   self._p['max_speed'])
+        chk = conv.scalar_from_msg(msg, 'velocity_command', -self.settings.max_speed_radps,
+                                   self.settings.max_speed_radps)
         if not chk.ok:
             return self._reject(chk, 'velocity_command')
         self._warn(self._drive.set_velocity(chk.value))
 
     def _on_position(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'position_command', -self._p['max_position'],
-                                   self._p['max_position'])
+        chk = conv.scalar_from_msg(msg, 'position_command', -self.settings.max_position_rad,
+                                   self.settings.max_position_rad)
         if not chk.ok:
             return self._reject(chk, 'position_command')
         self._warn(self._drive.set_position(chk.value))
 
     def _on_joint_command(self, msg: Any) -> None:
-        command = self._p['command']
+        command = self.settings.command
         chk = conv.joint_command_from_msg(msg, command, self._joint)
         if chk.ok:
-            name, limit = (('position', self._p['max_position']) if command == 'position'
-                           else ('velocity', self._p['max_speed']))
+            name, limit = (('position', self.settings.max_position_rad) if command == 'position'
+                           else ('velocity', self.settings.max_speed_radps))
             chk = conv.scalar_from_msg(Float64(data=chk.value), f'joint_commands {name}',
                                        -limit, limit)
         if not chk.ok:
@@ -292,7 +205,7 @@ class DriverNode(RefusalCounting, Node):
             else:
                 try:
                     traj = check_trajectory(*chk.value, start_rad=self._drive.encoder[0],
-                                            max_speed_radps=self._p['max_speed'])
+                                            max_speed_radps=self.settings.max_speed_radps)
                     self._drive.follow(traj, self._drive_time() + self._start_delay(msg))
                 except TrajectoryError as exc:
                     chk = conv.Checked(reason=str(exc), kind='trajectory')
@@ -345,11 +258,11 @@ class DriverNode(RefusalCounting, Node):
             self.publish_zero()
         elif active and not self._active:
             self._drive.enabled = getattr(self, '_enabled_when_active',
-                                          bool(self._p['start_enabled']))
+                                          self.settings.start_enabled)
         self._active = bool(active)
 
     def _waiting_for_encoder(self) -> bool:
-        return bool(self._p['wait_for_encoder']) and self._drive.encoder is None
+        return self.settings.wait_for_encoder and self._drive.encoder is None
 
     def _on_control(self) -> None:
         if self._waiting_for_encoder():      # the drive's time starts with the motor
@@ -367,20 +280,19 @@ class DriverNode(RefusalCounting, Node):
             self.get_logger().error(f'drive law failed: {exc}', throttle_duration_sec=1.0)
             u, law_saturated = np.zeros(self._n), False
         if self._drive.state == 'encoder timed out' and before != 'encoder timed out':
-            self.get_logger().warn(f'no encoder reading for {self._p["encoder_timeout"]:g} '
+            self.get_logger().warn(f'no encoder reading for {self.settings.encoder_timeout_s:g} '
                                    's; applying 0 V')
         if self._drive.state == 'stalled' and before != 'stalled':
             self.get_logger().error(
                 f'stalled: the rotor gained less than a quarter stage toward its target in '
-                f'{self._p["stall_timeout"]:g} s (at {self._drive.encoder[0]:.4g} rad, target '
-                f'{self._drive.target_rad:.4g} rad); holding there, not pushing on, until a '
-                'new command, a parameter change or ~/enable')
+                f'{self.settings.stall_timeout_s:g} s (at {self._drive.encoder[0]:.4g} rad, '
+                f'target {self._drive.target_rad:.4g} rad); holding there, not pushing on, '
+                'until a new command, a parameter change or ~/enable')
         if u.shape != (self._n,) or not np.all(np.isfinite(u)):
             self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                     throttle_duration_sec=1.0)
             u = np.zeros(self._n)
-        u, cut = conv.clamp_voltages(u, self._p['max_voltage'])
-        self._saturated = cut or law_saturated
+        self._saturated = law_saturated      # (the drive law clips to max_voltage: one place)
         self._saturated_ticks += int(self._saturated)
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))
@@ -427,7 +339,7 @@ class DriverNode(RefusalCounting, Node):
         self._ticks_read = (self._ticks, now)
         d = self._drive
         values = {
-            'mode': self._p['mode'], 'command': self._p['command'],
+            'mode': self.settings.mode, 'command': self.settings.command,
             'enabled': d.enabled,
             'state': 'waiting for encoder' if self._waiting_for_encoder() else d.state,
             'control_rate_hz': rate,
@@ -436,7 +348,7 @@ class DriverNode(RefusalCounting, Node):
             'open_loop_angle_rad': d.open_loop_angle(),
             'trajectory': 'following' if d.trajectory is not None else 'none',
             'stalled': d.stalled,
-            'stall_timeout_s': self._p['stall_timeout'],
+            'stall_timeout_s': self.settings.stall_timeout_s,
             'tracking_error_rms_rad': d.tracking.rms_rad,
             'tracking_error_max_rad': d.tracking.max_abs_rad,
             'encoder_age_s': (now - self._encoder_wall) if self._encoder_wall else -1.0,
@@ -462,19 +374,19 @@ class DriverNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, params: list[Any]) -> Any:
-        merged, reason = check_changes(SPEC_BY_NAME, self._p, params, cross_check)
+        new, reason = settings_change(self.settings, params)
         self._pending_cfg = None
-        if not reason and merged['model_config'] != self._p['model_config']:
-            cfg = self._try_config(merged['model_config'])
+        if new is not None and new.model_config != self.settings.model_config:
+            cfg = self._try_config(new.model_config)
             if isinstance(cfg, str):
                 reason = cfg
             elif cfg.n_actuators != self._n:
-                reason = (f'model_config {merged["model_config"]!r} has '
-                          f'{cfg.n_actuators} actuators, the node drives {self._n}')
+                reason = (f'model_config {new.model_config!r} has {cfg.n_actuators} '
+                          f'actuators, the node drives {self._n}')
             else:
                 self._pending_cfg = cfg
-        if not reason and len(merged['phase_offsets']) != self._n:
-            reason = (f'phase_offsets: {len(merged["phase_offsets"])} values, expected '
+        if not reason and new is not None and len(new.phase_offsets_rad) != self._n:
+            reason = (f'phase_offsets: {len(new.phase_offsets_rad)} values, expected '
                       f'{self._n}')
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
         return SetParametersResult(successful=not reason, reason=reason)
@@ -485,10 +397,11 @@ class DriverNode(RefusalCounting, Node):
                                throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
-        merged, _ = check_changes(SPEC_BY_NAME, self._p, params)
-        rate_changed = merged['control_rate'] != self._p['control_rate']
-        self._p = merged
-        self._warn(self._drive.configure(drive_settings(merged), self._pending_cfg))
+        new, _ = settings_change(self.settings, params)
+        assert new is not None          # (checked by _on_set_parameters before rclpy set it)
+        rate_changed = new.control_rate_hz != self.settings.control_rate_hz
+        self.settings = new
+        self._warn(self._drive.configure(new.drive, self._pending_cfg))
         self._pending_cfg = None
         if rate_changed:
             self._restart_timer()

@@ -37,38 +37,19 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from . import signals
 from .bag.errors import BagError
-from .bag.writer import COMPRESSIONS, BagWriter
+from .bag.writer import BagWriter
 from .ros.bag_qos import (
     import_message,
     qos_to_dict,
     subscription_qos,
 )
-from .ros.params import ParamSpec, declare_read_only_specs, params_help
+from .ros.params import StartupError, declare_read_only, params_help
+from .settings.recorder import RecorderSettings
 
 NODE_NAME = 'recorder_node'
 
 #: The parameters (all read-only; defaults in config/recorder_node.yaml).
-SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('output', 'string', 'bag directory to create (empty: runs/<timestamp>)'),
-    ParamSpec('topics', 'string_array',
-              'topics to record (relative names resolve in this namespace)'),
-    ParamSpec('all_topics', 'bool', 'record every topic that has a publisher (except '
-              'rosout, parameter_events and hidden topics: a name part starting with _)'),
-    ParamSpec('chunk_size', 'integer', 'uncompressed MCAP chunk size (SIGKILL loses at most '
-              'one)', 'bytes', 4096, 64 << 20),
-    ParamSpec('chunk_interval', 'double', 'close a chunk after this long too (0: by size '
-              'only)', 's', 0.0, 3600.0),
-    ParamSpec('max_file_size', 'integer', 'start a new _<n>.mcap file after this many bytes '
-              '(0: never)', 'bytes', 0, 1 << 40),
-    ParamSpec('compression', 'string', 'chunk compression', choices=COMPRESSIONS),
-    ParamSpec('discovery_period', 'double', 'time between looks for new topics and '
-              'publishers', 's', 0.01, 60.0),
-    ParamSpec('queue_depth', 'integer', 'subscription history depth', '', 1, 100000),
-    ParamSpec('max_duration', 'double', 'stop after this much wall time (0: never)', 's',
-              0.0, 1e9),
-    ParamSpec('status_period', 'double', 'time between progress log lines (0: none)', 's',
-              0.0, 86400.0),
-)
+SPECS = RecorderSettings.specs()
 
 # Every topic the sim and the driver publish (relative: in the recorder's namespace).
 # Never recorded by all_topics.
@@ -110,15 +91,13 @@ class RecorderNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        p = declare_read_only_specs(self, NODE_NAME, SPECS)
-        output, topics, chunk_size = p['output'], p['topics'], p['chunk_size']
-        chunk_interval, max_file_size = p['chunk_interval'], p['max_file_size']
-        compression = p['compression']
-        self.all_topics = p['all_topics']
-        self.discovery_period = p['discovery_period']
-        self.queue_depth = p['queue_depth']
-        self.max_duration = p['max_duration']
-        self.status_period = p['status_period']
+        s = self.settings = declare_read_only(self, RecorderSettings)
+        output, topics = s.output, s.topics
+        self.all_topics = s.all_topics
+        self.discovery_period = s.discovery_period_s
+        self.queue_depth = s.queue_depth
+        self.max_duration = s.max_duration_s
+        self.status_period = s.status_period_s
 
         self.wanted = []
         for name in topics:
@@ -127,9 +106,9 @@ class RecorderNode(Node):
             except Exception as exc:  # noqa: BLE001 (rclpy raises several validation errors)
                 raise BagError(f'invalid topic name {name!r}: {exc}') from None
         self.output = Path(output or default_output())
-        self.writer = BagWriter(self.output, chunk_size=chunk_size,
-                                chunk_interval=chunk_interval, max_file_size=max_file_size,
-                                compression=compression)
+        self.writer = BagWriter(self.output, chunk_size=s.chunk_size_bytes,
+                                chunk_interval=s.chunk_interval_s,
+                                max_file_size=s.max_file_size_bytes, compression=s.compression)
         self._group = _NotByExecutor()
         self._subs: list[tuple[object, int]] = []  # (subscription, topic id)
         self._subscribed: set[str] = set()
@@ -379,7 +358,7 @@ def main(args: list[str] | None = None) -> int:
         pass
     except ExternalShutdownException:
         pass
-    except (BagError, ParameterException) as exc:
+    except (BagError, StartupError, ParameterException) as exc:
         print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
         status = 2
     finally:

@@ -30,27 +30,13 @@ from .ros.bag_qos import (
     dict_to_qos,
     import_message,
 )
-from .ros.params import ParamSpec, declare_read_only_specs, params_help
+from .ros.params import StartupError, declare_read_only, params_help
+from .settings.replay import ReplaySettings
 
 NODE_NAME = 'replay_node'
 
 #: The parameters (all read-only; defaults in config/replay_node.yaml).
-SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('bag', 'string', 'bag directory or .mcap file to replay (required)'),
-    ParamSpec('rate', 'double', 'playback speed factor', '', 1e-3, 1e3),
-    ParamSpec('loop', 'bool', 'start over at the end'),
-    ParamSpec('start_offset', 'double', 'skip this much of the bag', 's', 0.0, 1e9),
-    ParamSpec('topics', 'string_array', "recorded topics to replay ('' entries ignored; "
-              'none: all)', blank_entries=True),
-    ParamSpec('remap', 'string_array', "from:=to renames of recorded topics ('' entries "
-              'ignored)', blank_entries=True),
-    ParamSpec('publish_clock', 'bool', 'publish /clock (bag time) when the bag has no /clock'),
-    ParamSpec('clock_rate', 'double', 'generated /clock rate', 'Hz', 1e-3, 1e3),
-    ParamSpec('delay', 'double', 'wait this long after creating the publishers', 's',
-              0.0, 60.0),
-    ParamSpec('wait_for_matched', 'double', 'wait up to this long until every publisher has '
-              'a subscriber (0: no wait)', 's', 0.0, 3600.0),
-)
+SPECS = ReplaySettings.specs()
 CLOCK_TOPIC = '/clock'
 
 
@@ -73,11 +59,11 @@ class ReplayNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__(NODE_NAME, **kwargs)
 
-        p = declare_read_only_specs(self, NODE_NAME, SPECS)
-        bag, topics, remaps = p['bag'], p['topics'], p['remap']
-        self.rate, self.loop, self.start_offset = p['rate'], p['loop'], p['start_offset']
-        self.publish_clock, self.clock_rate = p['publish_clock'], p['clock_rate']
-        self.delay, self.wait_for_matched = p['delay'], p['wait_for_matched']
+        s = self.settings = declare_read_only(self, ReplaySettings)
+        bag, topics, remaps = s.bag, list(s.topics), list(s.remap)
+        self.rate, self.loop, self.start_offset = s.rate, s.loop, s.start_offset_s
+        self.publish_clock, self.clock_rate = s.publish_clock, s.clock_rate_hz
+        self.delay, self.wait_for_matched = s.delay_s, s.wait_for_matched_s
 
         if not bag:
             raise BagError('parameter bag is required (-p bag:=PATH)')
@@ -226,7 +212,7 @@ def replay(bag: str, args: list[str] | None = None, **params: Any) -> int:
     """Replay ``bag`` in this process (``ipmc-motor replay``); return the messages published.
 
     ``params`` are replay_node parameters (the others keep their shipped defaults); a bad
-    one raises rclpy's ParameterException or BagError naming it.
+    one raises rclpy's ParameterException or StartupError naming it.
     """
     from rclpy.parameter import Parameter
 
@@ -272,7 +258,7 @@ def main(args: list[str] | None = None) -> int:
         print(f'[{NODE_NAME}] published {count} messages', file=sys.stderr)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (BagError, ParameterException) as exc:
+    except (BagError, StartupError, ParameterException) as exc:
         print(f'[{NODE_NAME}] error: {exc}', file=sys.stderr)
         status = 2
     finally:

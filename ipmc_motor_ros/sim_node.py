@@ -14,7 +14,7 @@ import math
 import sys
 import threading
 import time
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -28,11 +28,9 @@ from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
 from . import signals
-from .model import limits as lim
 from .model.drive import Encoder
 from .model.errors import ModelError, SimulationError
 from .model.faults import HEALTHY, CommandDelay, FaultyEncoder
-from .model.limits import VOLTAGE_LIMIT_RANGE_V
 from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
 from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from .ros import conversions as conv
@@ -47,13 +45,13 @@ from .ros.params import (
     StartupError,
     check_changes,
     declare_all,
-    load_defaults,
+    settings_change,
 )
 from .ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
 from .ros.runtime import node_usage, run_main
 from .ros.urdf import robot_description
 from .ros.watchdog import CommandWatchdog
-from .spec import LOAD_TORQUE, load_torque_check
+from .settings.sim import SimSettings, load_torque_check
 from .state_fields import default_actuator_names
 
 NODE_NAME = 'sim_node'
@@ -61,76 +59,9 @@ NODE_NAME = 'sim_node'
 #: A start that has not loaded the compiled kernels after this long is compiling them.
 COMPILE_NOTICE_S = 2.0
 
-SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec('model_config', 'string',
-              'motor model: a shipped name (paper_stepping, paper_literal) or a YAML path; '
-              'a change at run time reloads the model (back to the initial state)'),
-    ParamSpec('physics_rate', 'double', 'physics step rate (simulated time); the model\'s '
-              'time step range sets its range', 'Hz',
-              *lim.PHYSICS_RATE_RANGE_HZ,
-              model_default='physics_rate_hz'),
-    ParamSpec('publish_rate', 'double', 'state publish rate (simulated time); physics_rate '
-              'must be an integer multiple of it', 'Hz', 1.0, 1000.0),
-    ParamSpec('visualization_rate', 'double', 'MarkerArray rate (wall clock; 0 = off)', 'Hz',
-              0.0, 60.0),
-    ParamSpec('visualization_full_mesh', 'bool',
-              'markers with every surface triangle (3D view, ~25 ms per message) instead '
-              'of the rotor top faces and the strips\' FEM mid-lines (~1 ms)'),
-    ParamSpec('real_time_factor', 'double', 'simulated s per wall s: 1 = wall clock, '
-              '> 1 faster, 0 = as fast as possible (not 1: /clock is published)', '',
-              0.0, 1000.0),
-    ParamSpec('command_timeout', 'double', 'watchdog: no valid phase_voltages for this long '
-              '(sim and wall time) -> 0 V and WARN; 0 = off', 's', 0.0, 3600.0),
-    ParamSpec('max_voltage', 'double', 'applied phase voltages are clamped to +-this '
-              '(counted as saturation)', 'V', *VOLTAGE_LIMIT_RANGE_V,
-              model_default='drive.max_voltage_v'),
-    ParamSpec('reject_voltage', 'double', 'a command with any |U| above this is refused '
-              'as out of range (>= max_voltage)', 'V', 0.0, 100.0),
-    LOAD_TORQUE,
-    ParamSpec('encoder_counts_per_rev', 'integer', 'simulated encoder resolution', 'counts',
-              *lim.ENCODER_COUNTS_RANGE),
-    ParamSpec('encoder_noise', 'double', 'encoder noise (standard deviation)', 'counts',
-              *lim.ENCODER_NOISE_RANGE_COUNTS),
-    ParamSpec('encoder_seed', 'integer', 'seed of the encoder noise', '', 0, 2**31 - 1),
-    ParamSpec('encoder_velocity_filter', 'double', 'time constant of the encoder velocity '
-              'estimate (0 = raw differences)', 's', *lim.ENCODER_FILTER_RANGE_S),
-    ParamSpec('actuator_names', 'string_array', 'actuator order of the per-actuator topics',
-              read_only=True),
-    ParamSpec('frame_id', 'string', 'frame of the visualization markers; \'\' = the URDF\'s '
-              'root link, <joint_prefix>motor (under the launch file: robot_state_publisher\'s '
-              'frame_prefix before it)', read_only=True),
-    ParamSpec('joint_prefix', 'string', 'prefix of the joint name in joint_states and '
-              'encoder (and of the links in robot_description): two motors in one robot '
-              'description, as ipmc-motor urdf --prefix)',
-              read_only=True),
-    ParamSpec('publish_robot_description', 'bool', 'publish the motor\'s URDF on '
-              'robot_description (latched) for RViz and other model users (the poses come '
-              'from robot_state_publisher\'s TF); off where that publishes it', read_only=True),
-    ParamSpec('start_paused', 'bool', 'start with the physics paused', read_only=True),
-    ParamSpec('wait_for_subscribers', 'double', 'hold the physics at t = 0 until one node '
-              'subscribes to every state topic (a recorder: the bag then holds the run from '
-              'its start), at most this long; 0 = off', 's', 0.0, 3600.0, read_only=True),
-    ParamSpec('live', 'bool', 'serve the live view: a Foxglove WebSocket server of the state '
-              'channels, the 3D scene and these parameters (docs/live.md); imports '
-              'foxglove only when true', read_only=True),
-    ParamSpec('live_host', 'string', 'live view: the address to listen on (0.0.0.0 for '
-              'every interface)', read_only=True),
-    ParamSpec('live_port', 'integer', 'live view: the WebSocket port (0 = any free one, '
-              'logged)', '', 0, 65535, read_only=True),
-    ParamSpec('live_driver', 'string', 'live view: the driver node whose amplitude, period '
-              'and enable it changes (a name relative to this node\'s namespace; \'\' = '
-              'none)', read_only=True),
-    ParamSpec('live_rate', 'double', 'live view: state messages per second at most (wall '
-              'clock; each burst costs CPU, and a plot of this motor needs no more than 20)',
-              'Hz', 1.0, 1000.0, read_only=True),
-    ParamSpec('live_scene_rate', 'double', 'live view: 3D scene updates per second at most '
-              '(wall clock; each with a state message, so at most live_rate)', 'Hz', 0.1,
-              60.0, read_only=True),
-) + fp.GLOBAL_SPECS
-SPEC_BY_NAME = {s.name: s for s in SPECS}
-#: The parameters that make the encoder (a change: a new encoder, with a new history).
-ENCODER_PARAMS = ('encoder_counts_per_rev', 'encoder_noise', 'encoder_seed',
-                  'encoder_velocity_filter')
+#: The parameters: the fields of SimSettings (settings/sim.py), then per actuator its
+#: faults (ros/fault_params.py), named by actuator_names.
+SPECS = SimSettings.specs()
 
 TOPICS = (
     ('pub', 'joint_states', 'sensor_msgs/JointState: rotor_joint rad, rad/s, N m'),
@@ -152,31 +83,19 @@ SERVICES = (
 )
 
 
-def model_check(v: dict[str, Any], config: Any) -> str:
-    """Return why sim_node parameters do not fit the motor model ``config``, or ''."""
-    return load_torque_check(v['load_torque'], config)
+def model_check(settings: SimSettings, config: Any) -> str:
+    """Return why sim_node settings do not fit the motor model ``config``, or ''."""
+    return load_torque_check(settings.load_torque_nm, config)
 
 
-def cross_check(v: dict[str, Any]) -> tuple[str, tuple[str, ...]]:
-    """Return why a combination of sim_node parameters is not allowed and which, or ''."""
-    ratio = v['physics_rate'] / v['publish_rate']
-    if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
-        return (f'physics_rate ({v["physics_rate"]} Hz) must be an integer multiple of '
-                f'publish_rate ({v["publish_rate"]} Hz)', ('physics_rate', 'publish_rate'))
-    if v['reject_voltage'] < v['max_voltage']:
-        return (f'reject_voltage ({v["reject_voltage"]} V) must be >= max_voltage '
-                f'({v["max_voltage"]} V)', ('reject_voltage', 'max_voltage'))
-    return fault_check(v)
-
-
-def resolve_names(values: dict[str, Any], defaults: dict[str, Any], sim: Any,
+def resolve_names(names: Sequence[str], defaults: dict[str, Any], sim: Any,
                   log: Any = None) -> list[str]:
     """Return the actuator names: ``actuator_names``, or the shipped pattern for ``sim``.
 
     StartupError when a user's actuator_names does not have one entry per actuator.
     """
     n = sim.n_actuators
-    names = list(values['actuator_names'])
+    names = list(names)
     if len(names) != n:
         if names != list(defaults['actuator_names']):
             raise StartupError(f'parameters refused: actuator_names has {len(names)} '
@@ -205,7 +124,7 @@ class SimNode(RefusalCounting, Node):
         self._encoder_params = None
         self._faults_text = None         # (None: no faults said yet)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._defaults = load_defaults(NODE_NAME, SPECS)
+        self._defaults = SimSettings.shipped_defaults()
         t_compile = time.monotonic()
         # the model's build and the kernels' compile (about a minute without a compiled
         # cache for this copy of the package): said while it runs, not only after; a
@@ -220,10 +139,10 @@ class SimNode(RefusalCounting, Node):
         self._building = True            # (_try_load: the model's build interruptible)
         try:
             decl = declare_all(
-                self, SPECS, self._defaults, cross_check, load_model=self._try_load,
+                self, SimSettings, self._defaults, fault_check, load_model=self._try_load,
                 model_check=model_check, more_prefix=fp.PREFIX,
                 more_specs=lambda values, sim: self._fault_specs(
-                    resolve_names(values, self._defaults, sim)))
+                    resolve_names(values['actuator_names'], self._defaults, sim)))
             sim = decl.model
             with signals.interruptible(cleanup=self.context.try_shutdown,
                                        what='the kernels\' compile'):
@@ -235,14 +154,18 @@ class SimNode(RefusalCounting, Node):
         took = time.monotonic() - t_compile
         if took > COMPILE_NOTICE_S:
             self.get_logger().warn(f'compiling the motor kernels took {took:.0f} s')
-        self._p = decl.values
+        self.settings: SimSettings = decl.settings
         self._refused_params = 0
         self._errors: list[str] = []
         n = sim.n_actuators
-        self._names = resolve_names(self._p, self._defaults, sim, self.get_logger())
+        self._names = resolve_names(self.settings.actuator_names, self._defaults, sim,
+                                    self.get_logger())
         self._spec_by_name = {s.name: s for s in decl.specs}
+        #: the per-actuator faults (fault.<actuator>.<leaf>), by parameter name
+        self._actuator_faults = {k: v for k, v in decl.values.items()
+                                 if k not in self.settings.params()}
         self._describe_load_range(sim.config)
-        self._joint = self._p['joint_prefix'] + conv.ROTOR_JOINT
+        self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._install_model(sim)
 
         # command state (hot path reads these attributes, never get_parameter)
@@ -254,8 +177,8 @@ class SimNode(RefusalCounting, Node):
         self._saturated_ticks = 0
         self._watchdog = CommandWatchdog(0.0)
         self._sim_errors = 0
-        self._paused = bool(self._p['start_paused'])
-        self._apply_params(self._p)
+        self._paused = self.settings.start_paused
+        self._apply_settings(self.settings)
 
         self._pub_js = self.create_publisher(JointState, 'joint_states', STATE)
         self._pub_arr = {t: self.create_publisher(Float64MultiArray, t, STATE)
@@ -266,7 +189,7 @@ class SimNode(RefusalCounting, Node):
         self._pub_vis = self.create_publisher(MarkerArray, 'visualization',
                                               MARKERS)
         self._pub_desc = (self.create_publisher(String, 'robot_description', LATCHED)
-                          if self._p['publish_robot_description'] else None)
+                          if self.settings.publish_robot_description else None)
         self._publish_description()
         self._tick_end = -math.inf      # when the last tick callback ended
         self._pub_clock = None          # advertised only while it is published
@@ -282,7 +205,7 @@ class SimNode(RefusalCounting, Node):
 
         # (a managed node's hold starts when it is activated: set_active)
         self._hold_until = None
-        self._hold_armed = self._p['wait_for_subscribers'] > 0
+        self._hold_armed = self.settings.wait_for_subscribers_s > 0
         if self._active:
             self._arm_hold()
         now = self._now()
@@ -296,13 +219,13 @@ class SimNode(RefusalCounting, Node):
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
         self._pending_sim = None
         self._live = None
-        if self._p['live']:
+        if self.settings.live:
             self._start_live()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
             f'model {self._sim.config.name!r}, {n} actuators, physics '
-            f'{self._p["physics_rate"]:g} Hz, publish {self._p["publish_rate"]:g} Hz, '
+            f'{self.settings.physics_rate_hz:g} Hz, publish {self.settings.publish_rate_hz:g} Hz, '
             f'real_time_factor {self._rtf:g}')
 
     # ------------------------------------------------------------------ setup
@@ -324,22 +247,23 @@ class SimNode(RefusalCounting, Node):
                 self.get_logger().error(f'live view: {text}', throttle_duration_sec=0.2)
 
         self._driver_link = None
-        if self._p['live_driver']:
+        if self.settings.live_driver:
             from .ros.live_drive import DriverLink
             self._driver_link = DriverLink(
-                self, self._p['live_driver'],
+                self, self.settings.live_driver,
                 report=lambda text: self._live and self._live.report(text),
                 changed=lambda: self._live and self._live.publish_values())
         try:
+            s = self.settings
             self._live = LiveServer(
-                live_controls(self, self._driver_link), host=self._p['live_host'],
-                port=self._p['live_port'], name=self.get_fully_qualified_name(),
-                frame_id=self._markers.frame_id, log=log, namespace=self.get_namespace(),
-                state_rate_hz=self._p['live_rate'], scene_rate_hz=self._p['live_scene_rate'])
+                live_controls(self, self._driver_link), host=s.live_host, port=s.live_port,
+                name=self.get_fully_qualified_name(), frame_id=self._markers.frame_id,
+                log=log, namespace=self.get_namespace(), state_rate_hz=s.live_rate_hz,
+                scene_rate_hz=s.live_scene_rate_hz)
         except LiveError as exc:
             raise StartupError(f'parameters refused: live: {exc}') from None
         self.create_timer(0.05, self._serve_live, clock=self._steady)
-        self.get_logger().info(f'live view on ws://{self._p["live_host"]}:{self._live.port} '
+        self.get_logger().info(f'live view on ws://{self.settings.live_host}:{self._live.port} '
                                '(Foxglove: Open connection, Foxglove WebSocket)')
 
     def _serve_live(self) -> None:
@@ -382,38 +306,34 @@ class SimNode(RefusalCounting, Node):
         self._t_model = 0.0
         self._stopped = ''               # why the physics stopped (an implausible state)
 
-    def _apply_params(self, p: dict[str, Any]) -> None:
-        self._p = dict(p)
-        self._rtf = float(p['real_time_factor'])
+    def _apply_settings(self, s: SimSettings) -> None:
+        self.settings = s
+        self._rtf = s.real_time_factor
         self._wall_driven = self._rtf == 1.0
-        self._substeps = int(round(p['physics_rate'] / p['publish_rate']))
-        self._tick_s = 1.0 / p['publish_rate']
+        self._substeps = s.substeps
+        self._tick_s = 1.0 / s.publish_rate_hz
         self._dt = self._tick_s / self._substeps
-        self._timeout = float(p['command_timeout'])
-        self._watchdog.set_timeout(self._timeout)
-        self._max_v = float(p['max_voltage'])
-        self._reject_v = float(p['reject_voltage'])
-        self._vis_period = (1.0 / p['visualization_rate'] if p['visualization_rate'] > 0
+        self._watchdog.set_timeout(s.command_timeout_s)
+        self._vis_period = (1.0 / s.visualization_rate_hz if s.visualization_rate_hz > 0
                             else math.inf)
-        full = bool(p['visualization_full_mesh'])
+        full = s.visualization_full_mesh
         if getattr(self, '_markers', None) is None or self._markers.full_mesh != full:
-            self._markers = MotorMarkers(full, p['frame_id'] or f"{p['joint_prefix']}motor")
-        self._sim.load_torque_nm = float(p['load_torque'])
-        self._limits = state_limits(self._sim.config, p['load_torque'], p['max_voltage'])
+            self._markers = MotorMarkers(full, s.frame_id or f'{s.joint_prefix}motor')
+        self._sim.load_torque_nm = s.load_torque_nm
+        self._limits = state_limits(self._sim.config, s.load_torque_nm, s.max_voltage_v)
         self._back_drive = BackDrive()   # a new load or a reset: a new history
-        enc = tuple(p[k] for k in ENCODER_PARAMS)
-        if self._encoder_params != enc:  # (a new encoder: a new history)
-            self._encoder_params = enc
+        if self._encoder_params != s.encoder:  # (a new encoder: a new history)
+            self._encoder_params = s.encoder
             self._encoder = FaultyEncoder(
-                Encoder(counts_per_rev=int(p['encoder_counts_per_rev']),
-                        noise_counts=float(p['encoder_noise']), seed=int(p['encoder_seed']),
-                        velocity_filter_s=float(p['encoder_velocity_filter'])),
-                seed=int(p['encoder_seed']) + 1)
-        self._apply_faults(p)
+                Encoder(counts_per_rev=s.encoder_counts_per_rev,
+                        noise_counts=s.encoder_noise_counts, seed=s.encoder_seed,
+                        velocity_filter_s=s.encoder_velocity_filter_s),
+                seed=s.encoder_seed + 1)
+        self._apply_faults()
 
-    def _apply_faults(self, p: dict[str, Any]) -> None:
+    def _apply_faults(self) -> None:
         """Inject the ``fault.*`` parameters' faults (the model's, the encoder's, the delay)."""
-        faults = fp.faults_from_params(p, self._names)
+        faults = self.settings.faults(fp.actuator_faults(self._actuator_faults, self._names))
         before = self._sim.faults
         self._sim.set_faults(faults)
         self._encoder.set_fault(faults.encoder)
@@ -433,7 +353,7 @@ class SimNode(RefusalCounting, Node):
         """Give load_torque the range of ``config``: +- its blocking torque."""
         from rcl_interfaces.msg import FloatingPointRange
         limit = load_torque_limit_nm(config)
-        d = SPEC_BY_NAME['load_torque'].descriptor()
+        d = SimSettings.field_of('load_torque').spec.descriptor()
         d.floating_point_range = [FloatingPointRange(from_value=-limit, to_value=limit,
                                                      step=0.0)]
         d.description += f' (+-{limit:.3g} N m: the blocking torque of {config.name!r})'
@@ -448,7 +368,7 @@ class SimNode(RefusalCounting, Node):
         """
         if self._pub_desc is not None:
             self._pub_desc.publish(String(data=robot_description(
-                self._sim.config, prefix=self._p['joint_prefix'])))
+                self._sim.config, prefix=self.settings.joint_prefix)))
 
     def _advertise_clock(self) -> None:
         """Have a /clock publisher exactly when the simulated time is not the wall clock.
@@ -504,14 +424,14 @@ class SimNode(RefusalCounting, Node):
 
     # ------------------------------------------------------------------ hot path
     def _on_voltages(self, msg: Any) -> None:
-        chk = conv.voltages_from_msg(msg, self._n, self._reject_v)
+        chk = conv.voltages_from_msg(msg, self._n, self.settings.reject_voltage_v)
         if not chk.ok:
             self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
             self._last_rejection = chk.reason
             self.get_logger().warn(f'command refused, keeping the last good one: '
                                    f'{chk.reason}', throttle_duration_sec=1.0)
             return
-        cmd, self._saturated_now = conv.clamp_voltages(chk.value, self._max_v)
+        cmd, self._saturated_now = conv.clamp_voltages(chk.value, self.settings.max_voltage_v)
         self._delay.send(self.sim_time_s, cmd)
         self._watchdog.command(self._now(), self.sim_time_s)
         self._n_cmd += 1
@@ -522,14 +442,14 @@ class SimNode(RefusalCounting, Node):
         if tripped:
             self.get_logger().warn(
                 f'watchdog: no valid phase_voltages for {self._watchdog.age_s(now):.3f} s '
-                f'(command_timeout {self._timeout:g} s); applying 0 V')
+                f'(command_timeout {self.settings.command_timeout_s:g} s); applying 0 V')
         return self._cmd if apply else np.zeros(self._n)
 
     def _arm_hold(self) -> None:
         """Start the wait_for_subscribers deadline (once: at start, or the first activate)."""
         if self._hold_armed:
             self._hold_armed = False
-            self._hold_until = time.monotonic() + self._p['wait_for_subscribers']
+            self._hold_until = time.monotonic() + self.settings.wait_for_subscribers_s
 
     def set_active(self, active: bool) -> None:
         """Run physics and publish (True), or neither (False: a managed node inactive)."""
@@ -567,7 +487,7 @@ class SimNode(RefusalCounting, Node):
         elif time.monotonic() >= self._hold_until:
             none = sorted(t for t, pub in pubs.items() if pub.get_subscription_count() == 0)
             self.get_logger().warn(f'starting after wait_for_subscribers '
-                                   f'{self._p["wait_for_subscribers"]:g} s with no node '
+                                   f'{self.settings.wait_for_subscribers_s:g} s with no node '
                                    'subscribed to every state topic'
                                    + (f' (none on {", ".join(none)})' if none else ''))
         else:
@@ -701,7 +621,7 @@ class SimNode(RefusalCounting, Node):
         compression = self._sim.peak_compression_n / self._sim.euler_load_n
         target = self._rtf
         with_load, back_driven = self._back_drive.driven(
-            self.sim_time_s, self._state.rotor_angle_rad, self._p['load_torque'],
+            self.sim_time_s, self._state.rotor_angle_rad, self.settings.load_torque_nm,
             self._sim.config.stage_angle_rad)
         values = {
             'model_config': self._sim.config.name,
@@ -721,7 +641,7 @@ class SimNode(RefusalCounting, Node):
             'watchdog': self._watchdog.state,
             'watchdog_trips': self._watchdog.trips,
             'watchdog_trip_age_s': self._watchdog.trip_age_s,
-            'command_timeout_s': self._timeout,
+            'command_timeout_s': self.settings.command_timeout_s,
             'voltage_saturated': bool(self._saturated_now and u is self._cmd),
             'saturated_ticks': self._saturated_ticks,
             'applied_voltages_v': ' '.join(f'{x:.4g}' for x in u),
@@ -729,7 +649,7 @@ class SimNode(RefusalCounting, Node):
             'last_rejection': self._last_rejection,
             'parameters_refused': self._refused_params,
             'simulation_errors': self._sim_errors,
-            'load_torque_nm': self._p['load_torque'],
+            'load_torque_nm': self.settings.load_torque_nm,
             'rotation_with_load_rad': with_load,
             'back_driven': back_driven,
             'penetration_m': self._sim.penetration_m,
@@ -765,7 +685,7 @@ class SimNode(RefusalCounting, Node):
         self._t_offset += before - self._t_model   # the node's clock never goes back
         self._state = self._sim.state
         self._stopped = ''
-        self._apply_params(self._p)
+        self._apply_settings(self.settings)
         self._encoder.reset()            # a fresh encoder (a frozen one reads anew)
         response.success = True
         response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
@@ -785,23 +705,31 @@ class SimNode(RefusalCounting, Node):
         return response
 
     # ------------------------------------------------------------------ parameters
+    def _changed(self, params: list[Any]) -> tuple[SimSettings | None, dict[str, Any], str]:
+        """Return the settings and per-actuator faults with ``params``, or why refused."""
+        new, reason = settings_change(self.settings, params)
+        faults = dict(self._actuator_faults)
+        if new is None:
+            return None, faults, reason
+        merged, reason = check_changes(self._spec_by_name, faults,
+                                       [p for p in params if p.name in faults], fault_check)
+        return (None if reason else new), {k: merged[k] for k in faults}, reason
+
     def _on_set_parameters(self, params: list[Any]) -> Any:
-        merged, reason = check_changes(self._spec_by_name, self._p, params, cross_check)
+        new, _, reason = self._changed(params)
         self._pending_sim = None
-        if not reason and merged['model_config'] != self._p['model_config']:
-            loaded = self._try_load(merged['model_config'])
+        if new is not None and new.model_config != self.settings.model_config:
+            loaded = self._try_load(new.model_config)
             sim = None if isinstance(loaded, str) else loaded[0]
             if sim is None:
                 reason = loaded
             elif sim.n_actuators != self._n:
-                reason = (f'model_config {merged["model_config"]!r} has '
-                          f'{sim.n_actuators} actuators, the node {self._n} '
-                          f'(actuator_names is read-only)')
+                reason = (f'model_config {new.model_config!r} has {sim.n_actuators} '
+                          f'actuators, the node {self._n} (actuator_names is read-only)')
             else:
                 self._pending_sim = sim
-        if not reason:
-            config = (self._pending_sim or self._sim).config
-            reason = model_check(merged, config)
+        if new is not None and not reason:
+            reason = model_check(new, (self._pending_sim or self._sim).config)
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
         return SetParametersResult(successful=not reason, reason=reason)
 
@@ -814,22 +742,29 @@ class SimNode(RefusalCounting, Node):
                                throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
-        merged, _ = check_changes(self._spec_by_name, self._p, params)
+        new, self._actuator_faults, _ = self._changed(params)
+        assert new is not None          # (checked by _on_set_parameters before rclpy set it)
         if self._pending_sim is not None:
             self._install_model(self._pending_sim)
             self._pending_sim = None
             self._publish_description()
             self._describe_load_range(self._sim.config)
             self.get_logger().info(f'model reloaded: {self._sim.config.name!r}')
-        timing = any(merged[k] != self._p[k] for k in
-                     ('physics_rate', 'publish_rate', 'real_time_factor'))
-        self._apply_params(merged)
+        old = self.settings
+        timing = (new.physics_rate_hz, new.publish_rate_hz, new.real_time_factor) != (
+            old.physics_rate_hz, old.publish_rate_hz, old.real_time_factor)
+        self._apply_settings(new)
         self._advertise_clock()
         if timing:
             self._restart_timer()
         self.get_logger().info('parameters set: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
 
+    def parameter_value(self, name: str) -> Any:
+        """Return the value in force of parameter ``name`` (a field or an actuator fault)."""
+        if name in self._actuator_faults:
+            return self._actuator_faults[name]
+        return self.settings.params()[name]
 
 
 #: The live view's pause switch (as ~/pause).
@@ -847,9 +782,8 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
     """
     from rclpy.parameter import Parameter
 
-    from .live.controls import ENABLED, Control, Controls, constant_controls
+    from .live.controls import AMPLITUDE, ENABLED, PERIOD, Control, Controls, constant_controls
     from .ros.live_drive import DRIVE_NAMES
-    from .spec import AMPLITUDE, PERIOD
 
     def batch(values: dict[str, Any]) -> list[str]:
         # all or none where it can be: a drive change with no driver up refuses the whole
@@ -873,9 +807,9 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
             node.set_paused(paused)
         return [why for k, v in drive.items() if (why := driver.set(k, v))]
 
-    table = [Control(spec, (lambda n=name: node._p[n]),
+    table = [Control(spec, (lambda n=name: node.parameter_value(n)),
                      None if spec.read_only else (lambda v: ''))
-             for name, spec in node._spec_by_name.items() if name in node._p]
+             for name, spec in node._spec_by_name.items()]
     table.append(Control(PAUSED, lambda: node._paused, lambda v: ''))
     table += constant_controls(lambda: node._sim.config)
     if driver is not None:

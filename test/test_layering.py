@@ -1,4 +1,4 @@
-"""The layers: model/, bag/, runs/, studies/, live/ stay ROS-free; foxglove loads only when on.
+"""The layers: model/, settings/, bag/, runs/, studies/, live/ stay ROS-free; foxglove when on.
 
 Only ros/ and the nodes import rclpy; only a live view that is on imports foxglove.
 
@@ -28,7 +28,7 @@ print(bad)
 '''
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies', 'live'])
+@pytest.mark.parametrize('package', ['model', 'settings', 'bag', 'runs', 'studies', 'live'])
 def test_ros_free_packages_import_no_ros(package):
     out = subprocess.run([sys.executable, '-c', CODE, f'ipmc_motor_ros.{package}'],
                          capture_output=True, text=True, check=True, timeout=120).stdout
@@ -37,7 +37,7 @@ def test_ros_free_packages_import_no_ros(package):
     assert bad == '[]', bad
 
 
-@pytest.mark.parametrize('package', ['model', 'bag', 'runs', 'studies', 'live'])
+@pytest.mark.parametrize('package', ['model', 'settings', 'bag', 'runs', 'studies', 'live'])
 def test_ros_free_packages_never_name_the_ros_layer(package):
     for path in (ROOT / package).rglob('*.py'):
         text = path.read_text()

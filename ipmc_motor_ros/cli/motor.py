@@ -238,7 +238,8 @@ def run_live(args: argparse.Namespace) -> int:
         raise CliError(missing)
     from ..live.controls import model_controls, open_loop_drive
     from ..live.server import LiveError, LiveServer
-    from ..spec import amplitude_check, load_torque_check
+    from ..settings.driver import amplitude_check
+    from ..settings.sim import load_torque_check
     from ..state_fields import default_actuator_names
 
     sim = _simulator(args.config, args.cache_dir)

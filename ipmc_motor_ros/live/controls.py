@@ -1,6 +1,6 @@
 """What a live-view client may change, checked as the ROS parameters are; pure.
 
-A :class:`Controls` is a table of named values: each with the :class:`..spec.ParamSpec` a
+A :class:`Controls` is a table of named values: each with the :class:`..settings.spec.ParamSpec` a
 node declares it with (type, range), a getter and, unless read-only, a setter that applies
 it and returns why it refused ('' = taken). :func:`model_controls` is the table of
 ``ipmc-motor motor --live``: the open-loop drive (amplitude, period, enabled) and the load,
@@ -17,14 +17,14 @@ from typing import Any, Callable, Mapping
 
 from ..model.drive import DriveSettings, MotorDrive
 from ..model.errors import excerpt
-from ..spec import (
-    AMPLITUDE,
-    LOAD_TORQUE,
-    PERIOD,
-    ParamSpec,
-    amplitude_check,
-    load_torque_check,
-)
+from ..settings.driver import DriverSettings, amplitude_check
+from ..settings.sim import SimSettings, load_torque_check
+from ..settings.spec import ParamSpec
+
+#: The drive's amplitude and period and the load, as driver_node and sim_node declare them.
+AMPLITUDE = DriverSettings.field_of('amplitude').spec
+PERIOD = DriverSettings.field_of('period').spec
+LOAD_TORQUE = SimSettings.field_of('load_torque').spec
 
 #: The drive on/off switch (driver_node's ~/enable service, as a parameter).
 ENABLED = ParamSpec('enabled', 'bool', 'true: drive; false: 0 V (the open-loop phase stops)')

@@ -1,9 +1,9 @@
 """sim_node's ``fault.*`` parameters and the :class:`.model.faults.Faults` they make.
 
 Per actuator, named by ``actuator_names`` (``fault.ipmc_2.open_circuit``, ...; defaults:
-a healthy strip, from :data:`.model.faults.HEALTHY`), and for the encoder and the
-command path (``fault.encoder_dropout``, ..., defaults in the shipped
-``config/sim_node.yaml``). Every one changes at run time (``ros2 param set``), so a
+a healthy strip, from :data:`.model.faults.HEALTHY`); those of the encoder and the
+command path (``fault.encoder_dropout``, ...) are fields of
+:class:`..settings.sim.SimSettings`. Every one changes at run time (``ros2 param set``), so a
 change is on ``/parameter_events`` and in a bag that records it.
 """
 
@@ -12,8 +12,8 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 from ..model import limits as lim
-from ..model.faults import HEALTHY, ActuatorFault, EncoderFault, Faults
-from .params import ParamSpec
+from ..model.faults import HEALTHY, ActuatorFault
+from ..settings.spec import ParamSpec
 
 PREFIX = 'fault.'
 
@@ -40,20 +40,6 @@ ACTUATOR_FAULTS = (
                                  'against a tooth)')),
 )
 
-#: The encoder's and the command path's faults (shipped defaults in config/sim_node.yaml).
-GLOBAL_SPECS = (
-    ParamSpec('fault.encoder_dropout', 'bool', 'fault: the encoder publishes nothing'),
-    ParamSpec('fault.encoder_frozen', 'bool', 'fault: the encoder repeats the count of the '
-              'moment it froze (its speed estimate decays to 0)'),
-    ParamSpec('fault.encoder_noise', 'double', 'fault: extra encoder noise (standard '
-              'deviation) on top of encoder_noise', 'counts',
-              *lim.ENCODER_NOISE_RANGE_COUNTS),
-    ParamSpec('fault.command_delay', 'double', 'fault: each phase_voltages command takes '
-              'effect this long after it arrives (simulated time)', 's',
-              *lim.COMMAND_DELAY_RANGE_S),
-)
-
-
 def actuator_param(name: str, leaf: str) -> str:
     """Return the parameter name of actuator ``name``'s fault ``leaf``."""
     return f'{PREFIX}{name}.{leaf}'
@@ -76,16 +62,10 @@ def actuator_fault_defaults(names: Sequence[str]) -> dict[str, Any]:
             for name in names for leaf, attr, _ in ACTUATOR_FAULTS}
 
 
-def faults_from_params(values: Mapping[str, Any], names: Sequence[str]) -> Faults:
-    """Return the :class:`Faults` the parameter ``values`` set (ConfigError if refused)."""
-    acts = []
-    for name in names:
-        acts.append(ActuatorFault(**{attr: values[actuator_param(name, leaf)]
-                                     for leaf, attr, _ in ACTUATOR_FAULTS}))
-    encoder = EncoderFault(dropout=values['fault.encoder_dropout'],
-                           frozen=values['fault.encoder_frozen'],
-                           extra_noise_counts=values['fault.encoder_noise'])
-    return Faults(tuple(acts), encoder, values['fault.command_delay'])
+def actuator_faults(values: Mapping[str, Any], names: Sequence[str]) -> tuple[ActuatorFault, ...]:
+    """Return the actuators' faults the parameter ``values`` set (ConfigError if refused)."""
+    return tuple(ActuatorFault(**{attr: values[actuator_param(name, leaf)]
+                                  for leaf, attr, _ in ACTUATOR_FAULTS}) for name in names)
 
 
 def named_actuators(values: Mapping[str, Any]) -> list[str]:
@@ -96,7 +76,7 @@ def named_actuators(values: Mapping[str, Any]) -> list[str]:
 
 
 def fault_check(values: Mapping[str, Any]) -> tuple[str, tuple[str, ...]]:
-    """Return why the fault parameters in ``values`` cannot hold together, and which."""
+    """Return why the per-actuator fault parameters in ``values`` cannot hold, and which."""
     from ..model.errors import ConfigError
     names = named_actuators(values)
     for name in names:
@@ -104,10 +84,8 @@ def fault_check(values: Mapping[str, Any]) -> tuple[str, tuple[str, ...]]:
         if values.get(pair[0]) and values.get(pair[1]):
             return (f'{pair[0]} and {pair[1]} both true: a strip is open or shorted, not '
                     'both'), pair
-    if 'fault.command_delay' not in values:
-        return '', ()
     try:
-        faults_from_params(values, names)
+        actuator_faults(values, names)
     except (ConfigError, KeyError) as exc:
         return str(exc), ()
     return '', ()

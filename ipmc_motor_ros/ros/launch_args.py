@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from .params import read_parameter_file
+from ..settings.files import read_parameter_file
 
 #: With ``record:=true`` the sim holds t = 0 until the recorder subscribed, at most this long.
 RECORDER_WAIT_S = 30.0

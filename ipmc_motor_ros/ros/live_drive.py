@@ -96,7 +96,7 @@ class DriverLink:
         Its amplitude limit, ``max_voltage``, as driver_node checks it (read once a second
         with the values).
         """
-        from ..spec import amplitude_check
+        from ..settings.driver import amplitude_check
         limit = self._limits['max_voltage']
         if name == 'amplitude' and limit is not None:
             return amplitude_check(float(value), float(limit))

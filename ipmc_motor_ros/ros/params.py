@@ -26,15 +26,15 @@ No rclpy import at module level beyond the message types, so ``--help`` stays fa
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence, TypeVar
 
-from ..bag.errors import BagError
-from ..model.config import config_dir, load_yaml
 from ..model.errors import ConfigError, excerpt
-from ..spec import ParamSpec
+from ..settings.files import load_defaults, shipped_params_path
+from ..settings.schema import Settings, SettingsError, model_defaults
+from ..settings.spec import ParamSpec
+
+S = TypeVar('S', bound=Settings)
 
 # A check of a whole value set: returns (reason, names of the parameters involved), or
 # ('', ()) when the combination is allowed.
@@ -51,25 +51,12 @@ RCLPY_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 
 @dataclass
 class Declared:
-    """What :func:`declare_all` declared: the values in force and the model it loaded."""
+    """What :func:`declare_all` declared: the settings, the values, the model it loaded."""
 
-    values: dict[str, Any] = field(default_factory=dict)
+    values: dict[str, Any] = field(default_factory=dict)    # every one, by parameter name
     model: Any = None
     specs: list[ParamSpec] = field(default_factory=list)    # every one declared
-
-
-def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
-    """Return the defaults the motor model ``config`` gives (specs with ``model_default``)."""
-    out: dict[str, Any] = {}
-    for s in specs:
-        if not s.model_default:
-            continue
-        v: Any = config
-        for part in s.model_default.split('.'):
-            v = getattr(v, part)
-        out[s.name] = [float(x) for x in v] if s.kind == 'double_array' else (
-            float(v) if s.kind == 'double' else v)
-    return out
+    settings: Any = None                                    # the settings class's instance
 
 
 def default_text(spec: ParamSpec, defaults: Mapping[str, Any]) -> str:
@@ -79,114 +66,27 @@ def default_text(spec: ParamSpec, defaults: Mapping[str, Any]) -> str:
     return repr(defaults.get(spec.name, '?'))
 
 
-def shipped_params_path(node_name: str) -> Path:
-    """Return the path of the package's shipped ``config/<node_name>.yaml``."""
-    return config_dir() / f'{node_name}.yaml'
-
-
-def section_matches(key: str, fully_qualified_name: str) -> bool:
-    """Whether a parameter file's node key applies to the node ``fully_qualified_name``.
-
-    As rcl reads the file: a key without a leading ``/`` is absolute (``sim_node`` is
-    ``/sim_node``), ``/**`` stands for any number of namespace levels, ``/*`` for one name.
-    """
-    key = key if key.startswith('/') else '/' + key
-    pattern = re.escape(key).replace(r'/\*\*', r'(?:/[^/]+)*').replace(r'/\*', r'/[^/]+')
-    return re.fullmatch(pattern, fully_qualified_name) is not None
-
-
-def read_parameter_file(node_name: str, path: str | Path | None = None,
-                        namespace: str = '') -> tuple[Path, dict[str, Any]]:
-    """Return ``(path, ros__parameters)`` of a node's parameter file (default: shipped).
-
-    The one reader of node parameter files: the ``ros__parameters`` of every section that
-    applies to ``<namespace>/<node_name>`` (``section_matches``), merged in file order as
-    rcl does. ConfigError naming the file when it is missing, not YAML, or has no such
-    section with a ``ros__parameters`` mapping.
-    """
-    p = Path(path) if path is not None else shipped_params_path(node_name)
-    data = load_yaml(p)
-    ns = namespace.strip('/')
-    fqn = f'/{ns}/{node_name}' if ns else f'/{node_name}'
-    sections = [v for k, v in data.items() if isinstance(k, str) and section_matches(k, fqn)]
-    if not sections or not all(isinstance(v, Mapping) and isinstance(
-            v.get('ros__parameters'), Mapping) for v in sections):
-        raise ConfigError(f'{p}: expected a "{node_name}:" (or "/**/{node_name}:") section '
-                          f'with a "ros__parameters:" mapping for {fqn}')
-    merged: dict[str, Any] = {}
-    for v in sections:
-        merged.update(flatten_parameters(v['ros__parameters']))
-    return p, merged
-
-
-def flatten_parameters(params: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Return ``ros__parameters`` with nested mappings as dotted names, as rcl reads them.
-
-    ``fault: {encoder_dropout: false}`` is the parameter ``fault.encoder_dropout``.
-    """
-    out: dict[str, Any] = {}
-    for k, v in params.items():
-        name = f'{prefix}{k}'
-        if isinstance(v, Mapping):
-            out.update(flatten_parameters(v, f'{name}.'))
-        else:
-            out[name] = v
-    return out
-
-
-def load_defaults(node_name: str, specs: Sequence[ParamSpec],
-                  path: str | Path | None = None) -> dict[str, Any]:
-    """Read the defaults of ``specs`` from a ROS parameter file (``<node>: ros__parameters``).
-
-    Every spec without a ``model_default`` must have a valid value there, and the file may
-    hold no other key: otherwise ConfigError naming the problem (the shipped files are
-    tested for this).
-    """
-    p, params = read_parameter_file(node_name, path)
-    names = {s.name for s in specs}
-    unknown = sorted(set(params) - names)
-    if unknown:
-        raise ConfigError(f'{p}: unknown parameter(s) {unknown}; known: {sorted(names)}')
-    out: dict[str, Any] = {}
-    for s in specs:
-        if s.model_default:
-            if s.name in params:
-                raise ConfigError(f'{p}: {s.name!r} takes its default from the motor model '
-                                  f'({s.model_default} in the model YAML); not here')
-            continue
-        if s.name not in params:
-            raise ConfigError(f'{p}: parameter {s.name!r} has no default')
-        v = params[s.name]
-        if s.kind == 'double' and isinstance(v, int) and not isinstance(v, bool):
-            v = float(v)
-        if s.kind == 'double_array' and isinstance(v, list):
-            v = [float(x) if isinstance(x, int) and not isinstance(x, bool) else x for x in v]
-        reason = s.check(v)
-        if reason:
-            raise ConfigError(f'{p}: {reason}')
-        out[s.name] = v
-    return out
-
-
-# A check of a value set against the loaded model: returns a reason, or '' when it fits.
-ModelCheck = Callable[[dict[str, Any], Any], str]
+# A check of the settings against the loaded model: returns a reason, or '' when it fits.
+ModelCheck = Callable[[Any, Any], str]
 # Specs that depend on the declared values and the model, with their defaults.
 MoreSpecs = Callable[[dict[str, Any], Any], tuple[Sequence['ParamSpec'], Mapping[str, Any]]]
 
 
-def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
+def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any],
                 cross_check: CrossCheck | None = None,
                 load_model: Callable[[str], Any] | None = None,
                 model_check: ModelCheck | None = None,
                 more_specs: MoreSpecs | None = None, more_prefix: str = '') -> Declared:
-    """Declare every spec on ``node`` with its default and descriptor; refuse a bad start.
+    """Declare every field of ``settings`` on ``node`` with its default and descriptor.
 
-    As an rcl node refuses a bad argument, the node does not start on a bad one:
-    StartupError naming the problem for a user override (``-p`` or ``--params-file``)
-    that breaks a spec, a combination ``cross_check`` refuses (it returns a reason or ''),
-    a ``model_config`` that does not load, or values the loaded model refuses
-    (``model_check(values, config)``). An override no spec declares is logged as a warning
-    naming it (rclpy would ignore it silently).
+    Returns them as an instance of ``settings`` (``Declared.settings``). As an rcl node
+    refuses a bad argument, the node does not start on a bad one: StartupError naming the
+    problem for a user override (``-p`` or ``--params-file``) that breaks a spec, a
+    combination the settings class refuses, a combination of the other parameters
+    ``cross_check`` refuses (it returns a reason or ''), a ``model_config`` that does not
+    load, or settings the loaded model refuses (``model_check(settings, config)``). An
+    override no spec declares is logged as a warning naming it (rclpy would ignore it
+    silently).
 
     ``load_model(name)`` returns ``(model, MotorConfig)`` or the reason it cannot load
     ``name``. Given it, ``model_config`` is declared first and loaded, and the specs with a
@@ -198,6 +98,7 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
     their names all start with ``more_prefix`` (an unknown override under it is warned
     about once they are known).
     """
+    specs = settings.specs()
     overrides = getattr(node, '_parameter_overrides', {})
     warn_unknown_overrides(node, specs, skip_prefix=more_prefix)
     result = Declared()
@@ -221,12 +122,16 @@ def declare_all(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, An
         result.specs += list(extra)
         if more_prefix:
             warn_unknown_overrides(node, result.specs, only_prefix=more_prefix)
+    try:
+        result.settings = settings.from_params(result.values)
+    except SettingsError as exc:
+        raise StartupError(f'parameters refused: {exc}') from None
     if cross_check is not None:
         reason, _ = cross_check(result.values)
         if reason:
             raise StartupError(f'parameters refused: {reason}')
     if model_check is not None and config is not None:
-        reason = model_check(result.values, config)
+        reason = model_check(result.settings, config)
         if reason:
             raise StartupError(f'parameters refused: {reason}')
     return result
@@ -287,6 +192,18 @@ def check_changes(specs: Mapping[str, ParamSpec], current: Mapping[str, Any],
         if reason:
             return merged, reason
     return merged, ''
+
+
+def settings_change(settings: Settings, changes: Sequence[Any]) -> tuple[Any, str]:
+    """Return ``(new settings, '')`` of run-time changes (rclpy ``Parameter`` objects).
+
+    Or ``(None, reason)`` when the settings refuse them. Parameters that are not fields of
+    ``settings`` (sim_node's per-actuator faults) are left to the caller.
+    """
+    try:
+        return settings.with_params({p.name: _plain(p.value) for p in changes}), ''
+    except SettingsError as exc:
+        return None, str(exc)
 
 
 def _plain(v: Any) -> Any:
@@ -407,27 +324,26 @@ def warn_unknown_overrides(node: Any, specs: Sequence[ParamSpec], skip_prefix: s
     return unknown
 
 
-def declare_read_only_specs(node: Any, node_name: str,
-                            specs: Sequence[ParamSpec]) -> dict[str, Any]:
-    """Declare every spec read-only with its shipped default; return the values.
+def declare_read_only(node: Any, settings: type[S]) -> S:
+    """Declare every field of ``settings`` read-only with its shipped default; return them.
 
     For the tools that exit on a bad parameter (recorder, replay): an unknown override is
     a warning naming it (as in ``declare_all``), an override rclpy refuses (type, range)
-    raises its ParameterException, one that breaks a spec's own check (choices, entries)
-    raises BagError naming it; an unusable shipped file too.
+    raises its ParameterException, one the settings refuse (choices, entries) raises
+    StartupError naming it; an unusable shipped file too.
     """
+    specs = settings.specs()
     try:
-        defaults = load_defaults(node_name, specs)
+        defaults = settings.shipped_defaults()
     except ConfigError as exc:
-        raise BagError(f'shipped parameter file is unusable: {exc}') from None
+        raise StartupError(f'shipped parameter file is unusable: {exc}') from None
     warn_unknown_overrides(node, specs)
     values: dict[str, Any] = {}
     for s in specs:
         desc = s.descriptor()
         desc.read_only = True
-        v = _plain(node.declare_parameter(s.name, defaults[s.name], desc).value)
-        reason = s.check(v)
-        if reason:
-            raise BagError(f'parameter {reason}')
-        values[s.name] = v
-    return values
+        values[s.name] = _plain(node.declare_parameter(s.name, defaults[s.name], desc).value)
+    try:
+        return settings.from_params(values)
+    except SettingsError as exc:
+        raise StartupError(f'parameter {exc}') from None

@@ -99,7 +99,7 @@ def warn_files_without_section(node: Any, argv: Sequence[str]) -> None:
     """Warn for each ``--params-file`` with no section for ``node`` (rcl ignores them)."""
     from ..model.config import load_yaml
     from ..model.errors import ConfigError
-    from .params import section_matches
+    from ..settings.files import section_matches
     fqn = node.get_fully_qualified_name()
     for path in params_files(argv):
         try:

@@ -153,7 +153,7 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
     sim0, ticks0, wall0 = s.sim.sim_time_s, s.sim.ticks_published, time.monotonic()
     s.until(lambda: len(s.js) > 25, 10.0, 'joint_states after a new configure')
-    assert s.sim._p['publish_rate'] == 50.0, s.sim._p['publish_rate']
+    assert s.sim.settings.publish_rate_hz == 50.0, s.sim.settings
     # 50 Hz, as set: each published tick advances the sim by 20 ms (in simulated time: the
     # wall stamps of a loaded host are late by a few ms, and catch-up ticks are stamped at once)
     # and at real_time_factor 1 no faster than the wall clock (a stall only slows it): 25
@@ -220,7 +220,7 @@ def test_another_model_set_while_unconfigured_gives_its_drive_defaults(tmp_path,
     assert s.drv.get_parameter('amplitude').value == 0.8          # the new model's
     assert s.drv.get_parameter('period').value == 15.0            # as the user set it
     assert s.drv.get_parameter('ramp_time').value == 3.0
-    assert s.drv._p['amplitude'] == 0.8 and s.drv._p['model_config'] == str(slow)
+    assert s.drv.settings.amplitude_v == 0.8 and s.drv.settings.model_config == str(slow)
     assert s.drv._drive.settings.period_s == 15.0
 
 

@@ -278,7 +278,7 @@ def test_diagnostics_are_named_by_the_fully_qualified_node(harness):
 def test_a_shipped_style_params_file_applies_under_a_namespace(rclpy_context, tmp_path):
     # the shipped files are keyed /**/sim_node: a copy given with --params-file reaches a
     # sim_node in any namespace (keyed sim_node: rcl ignored it under /motor1)
-    from ipmc_motor_ros.ros.params import shipped_params_path
+    from ipmc_motor_ros.settings.files import shipped_params_path
     text = shipped_params_path('sim_node').read_text()
     assert '\n/**/sim_node:\n' in text
     path = tmp_path / 'sim.yaml'

@@ -4,7 +4,7 @@ import pytest
 
 from ipmc_motor_ros.model.errors import ConfigError
 from ipmc_motor_ros.ros.launch_args import node_overrides
-from ipmc_motor_ros.ros.params import shipped_params_path
+from ipmc_motor_ros.settings.files import shipped_params_path
 
 
 def args(**given):
@@ -118,7 +118,7 @@ def test_the_motor_is_mounted_on_a_parent_frame_when_one_is_given():
 
 def test_managed_starts_the_lifecycle_nodes():
     from ipmc_motor_ros.ros.launch_args import executables
-    from ipmc_motor_ros.ros.params import shipped_params_path
+    from ipmc_motor_ros.settings.files import shipped_params_path
     assert executables('false') == {'sim_node': 'sim_node', 'driver_node': 'driver_node'}
     assert executables('true') == {'sim_node': 'sim_lifecycle_node',
                                    'driver_node': 'driver_lifecycle_node'}

@@ -6,7 +6,7 @@ reference for the keys the launch helper and ``load_defaults`` accept.
 
 import pytest
 
-from ipmc_motor_ros.ros.params import section_matches
+from ipmc_motor_ros.settings.files import section_matches
 
 pytestmark = pytest.mark.ros
 

@@ -8,21 +8,22 @@ import yaml
 from ipmc_motor_ros import driver_node, sim_node
 from ipmc_motor_ros.model.errors import ConfigError, SimulationError
 from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
-from ipmc_motor_ros.ros import params as ros_params
+from ipmc_motor_ros.settings import DriverSettings, SettingsError, SimSettings
+from ipmc_motor_ros.settings import files as ros_params
 
 
-@pytest.mark.parametrize('mod', [sim_node, driver_node])
-def test_every_default_has_one_home_and_passes_its_checks(mod):
+@pytest.mark.parametrize('cls', [SimSettings, DriverSettings])
+def test_every_default_has_one_home_and_passes_its_checks(cls):
     # the shipped YAML holds the node's own defaults, the default motor model the motor's
     # (drive, voltage limit); together every parameter, each valid, the set consistent
-    shipped = ros_params.load_defaults(mod.NODE_NAME, mod.SPECS)
-    from_model = ros_params.model_defaults(
-        mod.SPECS, load_motor_config(shipped['model_config']))
+    shipped = cls.shipped_defaults()
+    from_model = cls.model_defaults(load_motor_config(shipped['model_config']))
     assert not set(shipped) & set(from_model)
     defaults = {**shipped, **from_model}
-    assert set(defaults) == {s.name for s in mod.SPECS}
-    assert mod.cross_check(defaults) == ('', ())
-    for s in mod.SPECS:
+    assert set(defaults) == {s.name for s in cls.specs()}
+    settings = cls.from_params(defaults)            # (refused: SettingsError)
+    assert settings.params() == defaults
+    for s in cls.specs():
         assert s.check(defaults[s.name]) == '', s.name
 
 
@@ -65,9 +66,14 @@ def test_spec_checks_name_the_problem():
     assert "'fast' is not one of" in dspec['mode'].check('fast')
     assert 'steps of 2' in dspec['direction'].check(0)
     assert 'outside' in dspec['phase_offsets'].check([0.0, 7.0, 0.0, 0.0])
-    assert sim_node.cross_check({'physics_rate': 1000.0, 'publish_rate': 30.0,
-                                 'reject_voltage': 10.0, 'max_voltage': 2.5})[1] == (
-        'physics_rate', 'publish_rate')
+    shipped = SimSettings.from_params({**SimSettings.shipped_defaults(),
+                                       **SimSettings.model_defaults(
+                                           load_motor_config('paper_stepping'))})
+    with pytest.raises(SettingsError, match='must be an integer multiple of publish_rate'):
+        shipped.replace(publish_rate_hz=30.0)
+    assert shipped.replace(publish_rate_hz=30.0, physics_rate_hz=900.0).substeps == 30
+    with pytest.raises(SettingsError, match=r'reject_voltage \(2.0 V\) must be >= max'):
+        shipped.replace(reject_voltage_v=2.0)
 
 
 def test_load_defaults_errors(tmp_path):

@@ -67,9 +67,8 @@ def test_the_strips_stand_where_the_simulator_clamps_them(config):
 
 
 def test_sim_nodes_marker_frame_is_the_root_link(config):
-    from ipmc_motor_ros.ros.params import load_defaults
-    from ipmc_motor_ros.sim_node import NODE_NAME, SPECS
-    p = load_defaults(NODE_NAME, SPECS)
+    from ipmc_motor_ros.settings import SimSettings
+    p = SimSettings.shipped_defaults()
     assert p['frame_id'] == ''                  # '': the root link, <joint_prefix>motor
     assert f"{p['joint_prefix']}motor" == load(robot_description(config)).base_link
     assert load(robot_description(config, prefix='m1_')).base_link == 'm1_motor'

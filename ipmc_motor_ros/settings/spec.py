@@ -1,9 +1,9 @@
 """A parameter's spec: type, range or choices, unit, description; ROS-free.
 
-The nodes declare their parameters from these (``ros/params.py`` turns one into the
-ParameterDescriptor rclpy enforces); the live view (:mod:`ipmc_motor_ros.live`) checks a
-client's parameter change with the same objects, without a ROS install. The specs that
-both a node and the live view take are here, once.
+Made from a settings field (:mod:`.schema`): the nodes declare their parameters from
+these (``ros/params.py`` turns one into the ParameterDescriptor rclpy enforces), the live
+view (:mod:`ipmc_motor_ros.live`) checks a client's change with the same objects, without
+a ROS install.
 """
 
 from __future__ import annotations
@@ -12,9 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .model import limits as lim
-from .model.errors import excerpt
-from .model.scales import load_torque_limit_nm
+from ..model.errors import excerpt
 
 #: The kinds of parameter, by rcl_interfaces ParameterType constant name.
 KINDS = {
@@ -134,31 +132,3 @@ class ParamSpec:
             return (f'{self.name}: {v!r} out of range [{self.low}, {self.high}]'
                     + (f' {self.unit}' if self.unit else ''))
         return ''
-
-
-#: driver_node's ``amplitude`` and the live view's drive amplitude.
-AMPLITUDE = ParamSpec('amplitude', 'double', 'drive amplitude U', 'V', *lim.AMPLITUDE_RANGE_V,
-                      model_default='drive.amplitude_v')
-#: driver_node's ``period`` and the live view's drive period.
-PERIOD = ParamSpec('period', 'double', 'open-loop period Ts (two stages per period)', 's',
-                   *lim.DRIVE_PERIOD_RANGE_S, model_default='drive.period_s')
-#: sim_node's ``load_torque`` and the live view's load.
-LOAD_TORQUE = ParamSpec('load_torque', 'double', 'external load torque on the rotor '
-                        '(changeable while running)', 'N m', *lim.LOAD_TORQUE_RANGE_NM,
-                        model_default='rotor_dynamics.load_torque_nm')
-
-
-def amplitude_check(amplitude_v: float, max_voltage_v: float) -> str:
-    """Return why a drive amplitude does not fit under the output limit, or ''."""
-    if amplitude_v > max_voltage_v:
-        return f'amplitude ({amplitude_v} V) must be <= max_voltage ({max_voltage_v} V)'
-    return ''
-
-
-def load_torque_check(load_torque_nm: float, config: Any) -> str:
-    """Return why a load torque is beyond what the motor ``config`` holds, or ''."""
-    limit = load_torque_limit_nm(config)
-    if abs(load_torque_nm) > limit:
-        return (f'load_torque {load_torque_nm:.4g} N m is beyond the {limit:.3g} N m all '
-                f'strips of {config.name!r} together hold (its blocking torque)')
-    return ''

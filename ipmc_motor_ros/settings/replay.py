@@ -1,0 +1,38 @@
+"""replay_node's settings: which bag, how fast, what to publish; ROS-free.
+
+Every one read-only; defaults in ``config/replay_node.yaml``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .schema import Settings, setting
+
+
+@dataclass(frozen=True)
+class ReplaySettings(Settings):
+    """Every replay_node parameter."""
+
+    NODE = 'replay_node'
+
+    bag: str = setting('bag', 'bag directory or .mcap file to replay (required)',
+                       read_only=True)
+    rate: float = setting('rate', 'playback speed factor', '', 1e-3, 1e3, read_only=True)
+    loop: bool = setting('loop', 'start over at the end', read_only=True)
+    start_offset_s: float = setting('start_offset', 'skip this much of the bag', 's', 0.0,
+                                    1e9, read_only=True)
+    topics: tuple[str, ...] = setting(
+        'topics', "recorded topics to replay ('' entries ignored; none: all)",
+        read_only=True, blank_entries=True)
+    remap: tuple[str, ...] = setting('remap', "from:=to renames of recorded topics ('' "
+                                     'entries ignored)', read_only=True, blank_entries=True)
+    publish_clock: bool = setting('publish_clock', 'publish /clock (bag time) when the bag '
+                                  'has no /clock', read_only=True)
+    clock_rate_hz: float = setting('clock_rate', 'generated /clock rate', 'Hz', 1e-3, 1e3,
+                                   read_only=True)
+    delay_s: float = setting('delay', 'wait this long after creating the publishers', 's',
+                             0.0, 60.0, read_only=True)
+    wait_for_matched_s: float = setting(
+        'wait_for_matched', 'wait up to this long until every publisher has a subscriber '
+        '(0: no wait)', 's', 0.0, 3600.0, read_only=True)
