@@ -7,7 +7,7 @@ import csv
 import math
 import os
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -48,6 +48,31 @@ def int_in(low: int, high: int) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f'{text!r} is outside [{low}, {high}]')
         return x
     return parse
+
+
+def setting_flags(parser: argparse.ArgumentParser, settings: Any, fields: Sequence[str],
+                  notes: Mapping[str, str] | None = None) -> None:
+    """Add a ``--<parameter>`` flag for each named field of a settings class.
+
+    The node's parameter, as a flag: its name with dashes (``load_torque``:
+    ``--load-torque``), the field's range checked (:func:`float_in`, :func:`int_in`), its
+    doc and unit as the help (with ``notes[field]`` after it), the value in
+    ``args.<field>`` (SI-named: ``args.load_torque_nm``), default None (the caller's: the
+    motor config's, as the node's).
+    """
+    by_name = {f.name: f for f in settings.fields()}
+    for name in fields:
+        f = by_name[name]
+        spec = f.spec
+        kind: Callable[[str], Any] = (float_in(spec.low, spec.high) if f.kind == 'double'
+                                      else int_in(int(spec.low), int(spec.high)))
+        default = (f"the config's {spec.model_default}" if spec.model_default
+                   else f'{settings.NODE}\'s')
+        parser.add_argument(
+            f'--{spec.name.replace("_", "-")}', dest=name, type=kind, default=None,
+            metavar=spec.unit.replace(' ', '').upper() or 'X',
+            help=f'{spec.description} [{spec.unit}] (default: {default})'
+                 + (f'; {notes[name]}' if notes and name in notes else ''))
 
 
 positive_float = float_in(0.0, low_open=True)

@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from ..model import faults as fl
-from ..model import limits as lim
 from ..model import motor as mm
-from ..model.drive import Encoder, OpenLoopDrive
+from ..model.drive import Encoder, MotorDrive, OpenLoopDrive
 from ..model.errors import ModelError
+from ..settings.driver import DriverSettings
+from ..settings.sim import SimSettings
 from . import CliError
 from .common import (
     float_in,
@@ -22,6 +23,7 @@ from .common import (
     positive_float,
     pyplot,
     save_figure,
+    setting_flags,
     writable_path,
     write_csv,
 )
@@ -48,16 +50,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--duration', type=float_in(0.0, 1000.0, low_open=True), default=None,
                    metavar='S', help='simulated seconds, (0, 1000] (default 50; with --live: '
                                      'until Ctrl-C)')
-    p.add_argument('--amplitude', type=float_in(*lim.AMPLITUDE_RANGE_V), default=None,
-                   metavar='V', help='phase voltage amplitude (default: the config\'s '
-                                     'drive.amplitude_v)')
-    p.add_argument('--period', type=float_in(*lim.DRIVE_PERIOD_RANGE_S), default=None,
-                   metavar='S', help='period Ts of eq 7 (default: the config\'s drive.period_s)')
-    p.add_argument('--load-torque', type=float_in(*lim.LOAD_TORQUE_RANGE_NM), default=None,
-                   metavar='NM',
-                   help='load torque in N m, positive resists the rotation (default: the '
-                        'config\'s rotor.load_torque_nm; write a negative value with an '
-                        'exponent as --load-torque=-1e-7)')
+    # (driver_node's and sim_node's parameters of the same names, from their settings)
+    setting_flags(p, DriverSettings, ['amplitude_v', 'period_s'])
+    setting_flags(p, SimSettings, ['load_torque_nm'], notes={
+        'load_torque_nm': 'positive resists the rotation; write a negative value with an '
+                          'exponent as --load-torque=-1e-7'})
     p.add_argument('--fault', action='append', default=[], metavar='TARGET:WORD[=V][@T]',
                    help='inject a fault from simulated time T (default 0; repeatable): '
                         'K:resistance=F, K:open, K:short, K:dehydration=RATE, K:stuck for '
@@ -100,6 +97,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=run_characterize)
 
 
+def _drive_settings(args: argparse.Namespace, sim: mm.MotorSimulator) -> DriverSettings:
+    """Return driver_node's settings for ``sim``'s motor with the drive flags; set the load.
+
+    What driver_node would run with ``-p amplitude:=... -p period:=...``: the motor
+    config's drive, the shipped open loop; refused as the node refuses (CliError naming
+    the flag).
+    """
+    over = {k: v for k in ('amplitude_v', 'period_s') if (v := getattr(args, k)) is not None}
+    try:
+        settings = DriverSettings.for_model(sim.config, **over)
+        if args.load_torque_nm is not None:
+            sim.load_torque_nm = args.load_torque_nm
+    except ModelError as exc:
+        raise CliError(str(exc).replace('amplitude (', '--amplitude (', 1)
+                       .replace('load torque ', '--load-torque ', 1)) from None
+    return settings
+
+
 def _simulator(config: str, cache_dir: str | None) -> mm.MotorSimulator:
     try:
         return mm.MotorSimulator(mm.load_motor_config(config), cache_dir=cache_dir)
@@ -132,17 +147,7 @@ def run_motor(args: argparse.Namespace) -> int:
     plot_path = writable_path(args.plot, 'plot') if args.plot else None
     sim = _simulator(args.config, args.cache_dir)
     cfg = sim.config
-    over = {}
-    if args.amplitude is not None:
-        over['amplitude_v'] = args.amplitude
-    if args.period is not None:
-        over['period_s'] = args.period
-    try:
-        drive = OpenLoopDrive.from_config(cfg, **over)
-        if args.load_torque is not None:
-            sim.load_torque_nm = args.load_torque
-    except ModelError as exc:
-        raise CliError(str(exc)) from None
+    drive = OpenLoopDrive.from_settings(_drive_settings(args, sim).drive)
     dt = cfg.time_step_s
     n = int(round(args.duration / dt))
     if n < 1:
@@ -236,28 +241,13 @@ def run_live(args: argparse.Namespace) -> int:
     missing = sdk_missing()
     if missing:
         raise CliError(missing)
-    from ..live.controls import model_controls, open_loop_drive
+    from ..live.controls import model_controls
     from ..live.server import LiveError, LiveServer
-    from ..settings.driver import amplitude_check
-    from ..settings.sim import load_torque_check
     from ..state_fields import default_actuator_names
 
     sim = _simulator(args.config, args.cache_dir)
     cfg = sim.config
-    over = {k: v for k, v in (('amplitude_v', args.amplitude), ('period_s', args.period))
-            if v is not None}
-    try:
-        drive = open_loop_drive(cfg, **over)
-        # (the checks a client's change gets, at the start too)
-        why = amplitude_check(drive.settings.amplitude_v, drive.settings.max_voltage_v)
-        if args.load_torque is not None:
-            why = why or load_torque_check(args.load_torque, cfg)
-            sim.load_torque_nm = args.load_torque
-    except ModelError as exc:
-        raise CliError(str(exc)) from None
-    if why:
-        raise CliError(why.replace('amplitude (', '--amplitude (', 1)
-                       .replace('load_torque ', '--load-torque ', 1))
+    drive = MotorDrive(cfg, _drive_settings(args, sim).drive)
     dt = cfg.time_step_s
     substeps = max(1, int(round(1.0 / (LIVE_TICK_HZ * dt))))
     names = default_actuator_names(cfg.n_actuators)

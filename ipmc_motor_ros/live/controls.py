@@ -15,7 +15,7 @@ import numbers
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from ..model.drive import DriveSettings, MotorDrive
+from ..model.drive import MotorDrive
 from ..model.errors import excerpt
 from ..settings.driver import DriverSettings, amplitude_check
 from ..settings.sim import SimSettings, load_torque_check
@@ -214,16 +214,5 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
     ] + constant_controls(lambda: cfg))
 
 
-def open_loop_drive(config: Any, **overrides: Any) -> MotorDrive:
-    """Return the paper's open-loop drive of ``config`` (eq 7), with overrides.
-
-    ``overrides``: ``DriveSettings`` fields (amplitude_v, period_s).
-    """
-    settings = DriveSettings.from_config(config, mode='open_loop', command='velocity',
-                                         direction=1, ramp_s=0.0, encoder_timeout_s=0.0,
-                                         **overrides)
-    return MotorDrive(config, settings)
-
-
 __all__ = ['Control', 'Controls', 'ENABLED', 'constant_controls', 'model_constants',
-           'model_controls', 'open_loop_drive']
+           'model_controls']

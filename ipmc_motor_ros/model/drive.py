@@ -80,6 +80,14 @@ class OpenLoopDrive:
         kw.update(overrides)
         return cls(**kw)
 
+    @classmethod
+    def from_settings(cls, settings: DriveSettings, sign: int = 1) -> OpenLoopDrive:
+        """Return the open loop of drive ``settings`` (``sign`` -1: the phase order reversed)."""
+        s = settings
+        return cls(amplitude_v=s.amplitude_v, period_s=s.period_s,
+                   phase_offsets_rad=s.phase_offsets_rad, max_voltage_v=s.max_voltage_v,
+                   direction=sign * s.direction, ramp_s=s.ramp_s)
+
     @property
     def n_phases(self) -> int:
         """Return the number of phases."""
@@ -666,10 +674,7 @@ class MotorDrive:
         s = self.settings
         sign = -1 if (s.command == 'velocity' and self.speed_command is not None
                       and self.speed_command < 0) else 1
-        return OpenLoopDrive(amplitude_v=s.amplitude_v, period_s=s.period_s,
-                             phase_offsets_rad=s.phase_offsets_rad,
-                             max_voltage_v=s.max_voltage_v,
-                             direction=sign * s.direction, ramp_s=s.ramp_s)
+        return OpenLoopDrive.from_settings(s, sign)
 
     def _build_stall(self) -> StallDetector:
         # a quarter stage: a healthy push gains it in a fraction of a stage time

@@ -4,16 +4,17 @@ A settings class is a frozen dataclass of :class:`Settings` whose fields are mad
 :func:`setting`: the Python name carries the SI unit (``max_voltage_v``), the metadata the
 ROS parameter it is (``max_voltage``), its range (from ``model/limits.py``), read-only
 flag, one-line doc and where its default comes from: the motor model (``model=``, the
-dotted path of the motor YAML key, e.g. ``drive.max_voltage_v``) or the node's shipped
-``config/<node>.yaml``. The parameter kind follows from the field's type (float: double,
-int: integer, bool, str, tuple[float, ...]: double array, tuple[str, ...]: string array).
+dotted :class:`.model.motor_config.MotorConfig` attribute, mostly the motor YAML's own
+key, e.g. ``drive.max_voltage_v``) or the node's shipped ``config/<node>.yaml``. The
+parameter kind follows from the field's type (float: double, int: integer, bool, str,
+tuple[float, ...]: double array, tuple[str, ...]: string array).
 
 An instance is valid or it does not exist: construction checks every field against its
 spec and then the class's :meth:`Settings.cross_check` (a combination of fields), raising
 :class:`SettingsError` with the reason, in the words a ROS user gets back from
 ``ros2 param set`` (the parameter's own name). From the same fields come the ROS
 parameters (:meth:`Settings.specs` -> descriptors in ``ros/params.py``), the CLI flags
-(:func:`add_flags`) and the live view's controls (``live/controls.py``).
+(``cli/common.setting_flags``) and the live view's controls (``live/controls.py``).
 
 Why dataclasses and not pydantic: the checks are the ones rcl's descriptors make (ranges
 inclusive, a double written without a dot refused, exact array lengths), and their
@@ -25,7 +26,6 @@ metadata holds.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import operator
 import typing
@@ -59,7 +59,7 @@ class Meta:
     elem_low: float | None = None
     elem_high: float | None = None
     blank_entries: bool = False
-    model: str = ''               # dotted MotorConfig path (= motor YAML key) of the default
+    model: str = ''               # dotted MotorConfig attribute giving the default
 
 
 def setting(param: str, doc: str, unit: str = '', low: float | None = None,
@@ -182,8 +182,8 @@ class Settings:
 def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
     """Return the defaults the motor ``config`` gives the specs with a ``model_default``.
 
-    The one reader of those paths: ``drive.max_voltage_v`` is the motor YAML's key and the
-    :class:`.model.motor_config.MotorConfig` attribute alike.
+    The one reader of those paths (:class:`.model.motor_config.MotorConfig` attributes:
+    ``drive.max_voltage_v`` is the motor YAML's key too).
     """
     out: dict[str, Any] = {}
     for s in specs:
@@ -222,42 +222,3 @@ def _fields(cls: type) -> tuple[Field, ...]:
 @cache
 def _by_param(cls: type) -> dict[str, Field]:
     return {f.meta.param: f for f in _fields(cls)}
-
-
-# --------------------------------------------------------------------------- the CLI
-def add_flags(parser: argparse.ArgumentParser, cls: type[Settings],
-              fields: Sequence[str]) -> None:
-    """Add a ``--<param>`` flag (dashes for underscores) for each named field of ``cls``.
-
-    Its type checks the field's range; its help is the field's doc and unit; its default
-    None (the caller's own default: the model's or the shipped one).
-    """
-    by_name = {f.name: f for f in cls.fields()}
-    for name in fields:
-        f = by_name[name]
-        spec = f.spec
-        unit = f' [{spec.unit}]' if spec.unit else ''
-        parser.add_argument(f'--{spec.name.replace("_", "-")}', dest=f.name,
-                            type=_flag_type(spec), default=None, metavar=_METAVAR[f.kind],
-                            help=f'{spec.description}{unit}' + (
-                                f', in [{spec.low:g}, {spec.high:g}]'
-                                if spec.low is not None and spec.high is not None else ''))
-
-
-_METAVAR = {'double': 'X', 'integer': 'N', 'string': 'TEXT', 'bool': 'BOOL',
-            'double_array': 'X,...', 'string_array': 'TEXT,...'}
-
-
-def _flag_type(spec: ParamSpec) -> Any:
-    def parse(text: str) -> Any:
-        value: Any
-        try:
-            value = {'double': float, 'integer': int, 'string': str}[spec.kind](text)
-        except (KeyError, ValueError):
-            raise argparse.ArgumentTypeError(f'not a {spec.kind}: {text!r}') from None
-        reason = spec.check(value)
-        if reason:
-            raise argparse.ArgumentTypeError(reason)
-        return value
-    parse.__name__ = spec.kind
-    return parse

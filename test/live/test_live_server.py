@@ -16,12 +16,20 @@ import pytest
 from fox_client import FoxClient
 
 from ipmc_motor_ros.live.channels import CHANNELS, SCENE_TOPIC, SET_TOPIC
-from ipmc_motor_ros.live.controls import model_controls, open_loop_drive
+from ipmc_motor_ros.live.controls import model_controls
 from ipmc_motor_ros.live.server import LiveError, LiveServer
+from ipmc_motor_ros.model.drive import MotorDrive
 from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
 from ipmc_motor_ros.model.render import ARROW_M_PER_N, ARROW_MAX_M
+from ipmc_motor_ros.settings import DriverSettings
 
 TOPICS = sorted(CHANNELS) + [SCENE_TOPIC]
+
+
+def open_loop_drive(config):
+    """Return driver_node's open loop of ``config`` at U = 2 V, Ts = 4 s (as the CLI)."""
+    return MotorDrive(config, DriverSettings.for_model(config, amplitude_v=2.0,
+                                                       period_s=4.0).drive)
 
 
 class Run:
@@ -29,7 +37,7 @@ class Run:
 
     def __init__(self):
         self.sim = MotorSimulator(load_motor_config('paper_stepping'))
-        self.drive = open_loop_drive(self.sim.config, amplitude_v=2.0, period_s=4.0)
+        self.drive = open_loop_drive(self.sim.config)
         self.log: list[tuple[str, str]] = []
         self.server = LiveServer(model_controls(self.sim, self.drive), port=0,
                                  log=lambda level, text: self.log.append((level, text)))
@@ -377,7 +385,7 @@ def test_the_rates_are_kept_and_a_scene_goes_with_a_state_message(state_hz, scen
                                                                   n_state, n_scene):
     """2 s of 100 Hz ticks on a steady clock: the rates' counts, every scene in a burst."""
     sim = MotorSimulator(load_motor_config('paper_stepping'))
-    drive = open_loop_drive(sim.config, amplitude_v=2.0, period_s=4.0)
+    drive = open_loop_drive(sim.config)
     server = LiveServer(model_controls(sim, drive), port=0, state_rate_hz=state_hz,
                         scene_rate_hz=scene_hz)
     names = [f'ipmc_{k + 1}' for k in range(sim.n_actuators)]
