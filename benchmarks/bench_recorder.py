@@ -124,7 +124,7 @@ RECEIVER = r'''
 import signal, sys, rclpy
 from rclpy.signals import SignalHandlerOptions
 sys.path.insert(0, sys.argv[3])
-from ipmc_motor_ros.recorder_node import RecorderNode
+from ipmc_motor_ros.nodes.recorder_node import RecorderNode
 from rclpy.parameter import Parameter
 rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
 node = RecorderNode(parameter_overrides=[

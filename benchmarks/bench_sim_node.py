@@ -41,7 +41,7 @@ def start(name: str, *ros_args: str) -> subprocess.Popen:
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
-    return subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.{name}', '--ros-args',
+    return subprocess.Popen([sys.executable, '-m', f'ipmc_motor_ros.nodes.{name}', '--ros-args',
                              '--log-level', 'warn', *ros_args], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 

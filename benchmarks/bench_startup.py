@@ -25,7 +25,7 @@ from pathlib import Path
 
 def sim_command() -> list[str]:
     exe = Path(sys.prefix) / 'bin' / 'sim_node'
-    return [str(exe)] if exe.is_file() else [sys.executable, '-m', 'ipmc_motor_ros.sim_node']
+    return [str(exe)] if exe.is_file() else [sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node']
 
 
 def run_sim(env: dict[str, str], *ros_args: str, log: Path) -> subprocess.Popen:

@@ -23,7 +23,7 @@ TEST_DIR = Path(__file__).resolve().parent
 if str(TEST_DIR) not in sys.path:
     sys.path.insert(0, str(TEST_DIR))
 
-from ros_fixtures import next_domain  # noqa: E402  (the one domain pool of the tests)
+from ros_fixtures import base_env, next_domain  # noqa: E402  (the one domain pool)
 
 #: Markers by folder: what the folder's tests need (the fast lane is `-m "not slow and not
 #: ros"`, the ROS-free packages' tests).
@@ -46,23 +46,35 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(getattr(pytest.mark, name))
 
 @pytest.fixture
-def ros_env() -> dict[str, str]:
-    """Return an environment for ROS processes of this test: the pool's domain, localhost."""
-    env = dict(os.environ)
+def ros_env(monkeypatch) -> dict[str, str]:
+    """Return the environment of this test's ROS processes, applied to this one too.
+
+    The pool's next domain, localhost-only discovery, the venv as AMENT_PREFIX_PATH (the
+    PyPI ROS wheels need it), the source tree first on PYTHONPATH.
+    """
+    env = base_env()
     env['ROS_DOMAIN_ID'] = str(next_domain())
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
-    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)   # the PyPI ROS wheels need it
-    env['PYTHONUNBUFFERED'] = '1'
+    for key in ('AMENT_PREFIX_PATH', 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
+                'ROS_DOMAIN_ID'):
+        monkeypatch.setenv(key, env[key])
+    import ipmc_motor_ros.bag.msgdefs as msgdefs
+    monkeypatch.setattr(msgdefs, '_DEFAULT', None)
+    return env
+
+
+@pytest.fixture
+def ament_env(monkeypatch) -> dict[str, str]:
+    """Point AMENT_PREFIX_PATH at the venv (where the .msg files are) for in-process tests."""
+    env = base_env()
+    monkeypatch.setenv('AMENT_PREFIX_PATH', env['AMENT_PREFIX_PATH'])
+    import ipmc_motor_ros.bag.msgdefs as msgdefs
+    monkeypatch.setattr(msgdefs, '_DEFAULT', None)
     return env
 
 
 @pytest.fixture
 def rclpy_context(ros_env: dict[str, str]):
     """Yield an initialised rclpy Context on this test's domain; shut down afterwards."""
-    os.environ.setdefault('AMENT_PREFIX_PATH', ros_env['AMENT_PREFIX_PATH'])
-    os.environ.setdefault('RMW_IMPLEMENTATION', ros_env['RMW_IMPLEMENTATION'])
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     import rclpy
     from rclpy.context import Context
 

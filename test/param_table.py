@@ -52,7 +52,8 @@ def node_tables(ctx: Any, tmp: Path) -> dict[str, Any]:
     """Build every node with its shipped defaults; return ``{label: table}``."""
     from rclpy.lifecycle import State
 
-    from ipmc_motor_ros import (
+    from ipmc_motor_ros.bag.writer import BagWriter
+    from ipmc_motor_ros.nodes import (
         driver_lifecycle_node,
         driver_node,
         recorder_node,
@@ -60,7 +61,6 @@ def node_tables(ctx: Any, tmp: Path) -> dict[str, Any]:
         sim_lifecycle_node,
         sim_node,
     )
-    from ipmc_motor_ros.bag.writer import BagWriter
 
     bag = tmp / 'tiny'
     with BagWriter(bag) as w:                          # a bag for replay_node to open

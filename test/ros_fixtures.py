@@ -2,7 +2,7 @@
 
 The sample messages are serialized by rosbags (a CDR implementation independent of rclpy).
 
-Import the fixtures into a test module (``from ros_fixtures import ros_env, ros_context``).
+The fixtures (``ros_env``, ``ament_env``, ``rclpy_context``) are conftest.py's.
 Every DDS test runs on the next domain of the pool (``next_domain``; one domain,
 ``ROS_DOMAIN_ID`` or else 173, unless a span is given) with localhost-only discovery;
 subprocesses get the same environment through ``ros_env``.
@@ -59,41 +59,6 @@ def base_env() -> dict[str, str]:
     env['MPLBACKEND'] = 'Agg'
     env['PYTHONUNBUFFERED'] = '1'
     return env
-
-
-@pytest.fixture
-def ament_env(monkeypatch):
-    """Point AMENT_PREFIX_PATH at the venv (where the .msg files are) for in-process tests."""
-    env = base_env()
-    monkeypatch.setenv('AMENT_PREFIX_PATH', env['AMENT_PREFIX_PATH'])
-    import ipmc_motor_ros.bag.msgdefs as msgdefs
-    monkeypatch.setattr(msgdefs, '_DEFAULT', None)
-    return env
-
-
-@pytest.fixture
-def ros_env(monkeypatch):
-    """Environment (also applied to this process) for DDS tests: domain id, localhost only."""
-    env = base_env()
-    env['ROS_DOMAIN_ID'] = str(next_domain())
-    for key in ('AMENT_PREFIX_PATH', 'RMW_IMPLEMENTATION', 'ROS_AUTOMATIC_DISCOVERY_RANGE',
-                'ROS_DOMAIN_ID'):
-        monkeypatch.setenv(key, env[key])
-    import ipmc_motor_ros.bag.msgdefs as msgdefs
-    monkeypatch.setattr(msgdefs, '_DEFAULT', None)
-    return env
-
-
-@pytest.fixture
-def ros_context(ros_env):
-    """Yield a fresh rclpy Context for one test (init on the test's domain, shut down after)."""
-    import rclpy
-    from rclpy.context import Context
-
-    context = Context()
-    rclpy.init(context=context, domain_id=int(ros_env['ROS_DOMAIN_ID']))
-    yield context
-    rclpy.try_shutdown(context=context)
 
 
 def wait_until(predicate, timeout: float, spin=None, step: float = 0.02) -> bool:

@@ -48,7 +48,7 @@ def test_ros_free_packages_never_name_the_ros_layer(package):
 OFF = r'''
 import sys
 import numpy as np
-from ipmc_motor_ros import sim_node, driver_node, recorder_node
+from ipmc_motor_ros.nodes import sim_node, driver_node, recorder_node
 from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.live import channels, controls
 assert main(['motor', '--duration', '0.05']) == 0
@@ -84,3 +84,48 @@ def test_the_live_view_of_the_model_needs_no_ros():
                          check=True, timeout=300).stdout
     assert 'live run ended at t = 0.20 s' in out
     assert out.strip().splitlines()[-1] == '[]'
+
+
+#: Which package of ipmc_motor_ros may import which (read from the code's own imports): the
+#: physics at the bottom, then the settings, the bag format and the ROS-free tools, then the
+#: ROS layer, the nodes over all of these, the CLI on top.
+MAY_IMPORT = {
+    'model': set(),
+    'bag': {'model'},
+    'settings': {'model', 'bag'},
+    'studies': {'model'},
+    'runs': {'model', 'bag'},
+    'live': {'model', 'settings'},
+    'ros': {'model', 'settings', 'bag'},
+    'nodes': {'model', 'settings', 'bag', 'runs', 'live', 'ros'},
+    'cli': {'model', 'settings', 'bag', 'runs', 'live', 'ros', 'nodes', 'studies'},
+}
+
+
+def _package_imports():
+    import ast
+    out = {}
+    for path in ROOT.rglob('*.py'):
+        rel = path.relative_to(ROOT)
+        here = rel.parts[:-1]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level:
+                base = here[:len(here) - (node.level - 1)]
+                target = [*base, *(node.module or '').split('.')] if node.module else [
+                    *base, node.names[0].name]
+                out.setdefault(rel.parts[0] if here else rel.name, set()).add(
+                    (target[0], str(rel)))
+            elif isinstance(node, ast.ImportFrom) and (node.module or '').startswith(
+                    'ipmc_motor_ros.'):
+                out.setdefault(rel.parts[0], set()).add((node.module.split('.')[1], str(rel)))
+    return out
+
+
+def test_every_module_lives_in_a_layer_and_imports_only_below_it():
+    assert sorted(p.name for p in ROOT.glob('*.py')) == ['__init__.py']   # no loose modules
+    assert {p.name for p in ROOT.iterdir() if p.is_dir() and p.name != '__pycache__'} == set(
+        MAY_IMPORT)
+    for package, targets in _package_imports().items():
+        for target, module in targets:
+            assert target == package or target in MAY_IMPORT[package], \
+                f'{module} imports {target}'

@@ -30,9 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the demo; exit status 1 if anything failed."""
-    from ..demo import DemoError, report, run_demo
     from ..model.errors import ConfigError
     from ..model.motor import load_motor_config
+    from ..nodes.demo import DemoError, report, run_demo
 
     try:
         period = load_motor_config(args.model_config).drive.period_s

@@ -46,8 +46,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def load(paths: list[str], actuators: list[int] | None) -> list:
     """Return the measurements of CSV files and bags; CliError naming a bad one."""
-    from ..bag.series import actuator_measurements
     from ..model.identify import DataError, load_csv
+    from ..runs.series import actuator_measurements
     out = []
     for text in paths:
         p = Path(text)

@@ -243,7 +243,7 @@ def run_live(args: argparse.Namespace) -> int:
         raise CliError(missing)
     from ..live.controls import model_controls
     from ..live.server import LiveError, LiveServer
-    from ..state_fields import default_actuator_names
+    from ..model.state_fields import default_actuator_names
 
     sim = _simulator(args.config, args.cache_dir)
     cfg = sim.config

@@ -13,6 +13,8 @@ def _replay(args: argparse.Namespace) -> int:
 
     from ..bag.errors import BagError
     from ..bag.reader import BagReader
+    from ..model.errors import ModelError
+    from ..settings.replay import ReplaySettings
 
     # only what was given: replay_node's shipped defaults and ranges decide the rest
     given = {'rate': args.rate, 'start_offset': args.start, 'topics': args.topics,
@@ -26,11 +28,11 @@ def _replay(args: argparse.Namespace) -> int:
             if (args.start or 0.0) > duration:
                 raise CliError(f'--start {args.start} s is past the end of the bag '
                                f'({duration:.3f} s)')
-        from ..replay_node import parse_remaps, replay
-
-        parse_remaps(args.remap or [])
+        ReplaySettings.from_params({**ReplaySettings.shipped_defaults(), **params,
+                                    'bag': args.bag})      # (a bad remap: one line)
+        from ..nodes.replay_node import replay
         count = replay(args.bag, **params)
-    except (BagError, ParameterException) as exc:
+    except (BagError, ModelError, ParameterException) as exc:
         raise CliError(str(exc)) from None
     print(f'published {count} messages from {args.bag}')
     return 0

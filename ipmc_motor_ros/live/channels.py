@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..state_fields import (
+from ..model.state_fields import (
     ACTUATOR_DIM_LABEL,
     ACTUATOR_FIELDS,
     ARRAY_TOPICS,

@@ -23,7 +23,7 @@ from foxglove.channels import SceneUpdateChannel
 from foxglove.websocket import Capability, ServerListener, StatusLevel
 
 from ..model.errors import excerpt
-from ..state_fields import ROTOR_JOINT
+from ..model.state_fields import ROTOR_JOINT
 from .channels import CHANNELS, SCENE_TOPIC, SET_TOPIC, state_messages
 from .controls import Controls
 from .scene import SceneBuilder

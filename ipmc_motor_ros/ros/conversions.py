@@ -31,7 +31,7 @@ from ..model.render import (
     ROTOR_COLOR,
     STRIP_COLOR,
 )
-from ..state_fields import (
+from ..model.state_fields import (
     ACTUATOR_DIM_LABEL,
     ACTUATOR_FIELDS,
     ARRAY_TOPICS,

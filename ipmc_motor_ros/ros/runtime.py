@@ -281,8 +281,8 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    from .. import signals
     from ..model.errors import ModelError
+    from . import signals
 
     signals.install()                # (a console script installed it before its imports)
     stop = signals.STOP

@@ -1,4 +1,5 @@
-"""Recorded motor runs: their time series and summary (``analysis``) and plots (``plot``).
+"""Recorded motor runs: their summary (``analysis``), plots (``plot``) and the actuators'
+series an identification fits (``series``).
 
 Reads bags through :mod:`ipmc_motor_ros.bag` (ROS-free, as this package is).
 """

@@ -36,3 +36,25 @@ class ReplaySettings(Settings):
     wait_for_matched_s: float = setting(
         'wait_for_matched', 'wait up to this long until every publisher has a subscriber '
         '(0: no wait)', 's', 0.0, 3600.0, read_only=True)
+
+    def cross_check(self) -> tuple[str, tuple[str, ...]]:
+        """Return why a ``remap`` entry is not ``from:=to``, or ''."""
+        for item in self.remap:
+            if item and not _remap(item):
+                return f'bad remap {item!r}: expected from:=to', ('remap',)
+        return '', ()
+
+    @property
+    def remaps(self) -> dict[str, str]:
+        """Return ``{recorded: published}`` of ``remap`` (relative names get a ``/``)."""
+        return dict(pair for item in self.remap if item and (pair := _remap(item)))
+
+
+def _remap(item: str) -> tuple[str, str] | None:
+    """Return ``(recorded, published)`` of one ``from:=to``, or None if it is not one."""
+    if ':=' not in item:
+        return None
+    src, dst = (s.strip() for s in item.split(':=', 1))
+    if not src or not dst:
+        return None
+    return (src if src.startswith('/') else '/' + src), dst

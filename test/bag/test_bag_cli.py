@@ -7,7 +7,6 @@ from mcap.writer import Writer
 from ros_fixtures import (
     JS,
     T0,
-    ament_env,  # noqa: F401 (fixture)
     cdr,
     joint_state,
     run_cli,

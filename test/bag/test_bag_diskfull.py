@@ -6,7 +6,7 @@ import errno
 import os
 
 import pytest
-from ros_fixtures import JS, T0, ament_env, cdr, joint_state  # noqa: F401
+from ros_fixtures import JS, T0, cdr, joint_state
 
 from ipmc_motor_ros.bag import BagReader, BagWriteError, BagWriter
 from ipmc_motor_ros.bag import writer as writer_mod

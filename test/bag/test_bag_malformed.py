@@ -9,7 +9,7 @@ import sys
 import pytest
 import yaml
 from bag_helpers import write_positions
-from ros_fixtures import ament_env, base_env  # noqa: F401 (fixtures)
+from ros_fixtures import base_env
 
 from ipmc_motor_ros.bag.metadata import METADATA_FILE
 

@@ -14,7 +14,6 @@ from mcap.reader import make_reader
 from mcap.records import Chunk, Message
 from mcap.stream_reader import breakup_chunk
 from ros_fixtures import (
-    ament_env,  # noqa: F401 (fixture)
     base_env,
     complete_chunk_messages,
     doctor_errors,

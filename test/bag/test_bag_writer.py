@@ -13,7 +13,6 @@ from ros_fixtures import (
     JS,
     T0,
     TYPESTORE,
-    ament_env,  # noqa: F401
     cdr,
     clock,
     diagnostics,

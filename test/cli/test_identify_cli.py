@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from ros_fixtures import FA, T0, ament_env, cdr, multi_array  # noqa: F401 (fixture)
+from ros_fixtures import FA, T0, cdr, multi_array
 
 from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.model import actuator as act
@@ -80,7 +80,7 @@ def write_actuator_bag(path, params, seconds=20.0, rate=100.0, n=2, drop_current
 def test_a_bag_of_the_actuator_topics_fits_every_actuator(tmp_path, capsys):
     truth = idf._with(act.load_actuator_params(), {'resistance_ohm': 40.0})
     write_actuator_bag(tmp_path / 'bag', truth)
-    from ipmc_motor_ros.bag.series import actuator_measurements
+    from ipmc_motor_ros.runs.series import actuator_measurements
     series = actuator_measurements(tmp_path / 'bag')
     assert [m.name for m in series] == ['bag/motor[0]', 'bag/motor[1]']
     out = tmp_path / 'fitted.yaml'
@@ -101,7 +101,7 @@ def test_a_bag_with_lost_and_late_messages_pairs_samples_by_time(tmp_path):
     truth = idf._with(act.load_actuator_params(), {'resistance_ohm': 40.0})
     write_actuator_bag(tmp_path / 'bag', truth, n=1, drop_currents=(100, 101, 700),
                        current_lag_ns=3_000_000)
-    from ipmc_motor_ros.bag.series import actuator_measurements
+    from ipmc_motor_ros.runs.series import actuator_measurements
     (m,) = actuator_measurements(tmp_path / 'bag')
     assert m.time_s.size == 2000 - 3
     # the bag's own series (write_actuator_bag's run), sample by sample

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ipmc_motor_ros import driver_node, sim_node
+from ipmc_motor_ros.nodes import driver_node, sim_node
 from ipmc_motor_ros.ros import conversions as conv
 
 #: Examples per property: a few hundred in the suite; benchmarks/fuzz_wide.py sets more.

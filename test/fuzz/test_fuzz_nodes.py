@@ -20,7 +20,7 @@ pytestmark = pytest.mark.ros
 rclpy = pytest.importorskip('rclpy')
 from rclpy.parameter import Parameter  # noqa: E402
 
-from ipmc_motor_ros import driver_node, sim_node  # noqa: E402
+from ipmc_motor_ros.nodes import driver_node, sim_node  # noqa: E402
 
 EXAMPLES = max(10, int(os.environ.get('IPMC_FUZZ_EXAMPLES', '300')) // 5)
 NODE_FUZZ = settings(max_examples=EXAMPLES, deadline=None,

@@ -118,15 +118,15 @@ def test_the_drive_across_hosts(hosts, ros_env, tmp_path, discovery):
             procs.append(subprocess.Popen(
                 ['ip', 'netns', 'exec', hosts['a'], exe, '-i', '0', '-l', hosts['ip_a'],
                  '-p', '11811'], env=same, stdout=logs['server'], stderr=subprocess.STDOUT))
-        procs.append(_start(hosts['a'], same, ['-m', 'ipmc_motor_ros.sim_node', '--ros-args',
+        procs.append(_start(hosts['a'], same, ['-m', 'ipmc_motor_ros.nodes.sim_node', '--ros-args',
                                                '-p', 'real_time_factor:=4.0'], logs['sim']))
-        procs.append(_start(hosts['b'], same, ['-m', 'ipmc_motor_ros.driver_node',
+        procs.append(_start(hosts['b'], same, ['-m', 'ipmc_motor_ros.nodes.driver_node',
                                                '--ros-args', '-p', 'use_sim_time:=true'],
                             logs['driver']))
         # (the recorder finds its topics by discovery: with a discovery server it must be a
         # super client, as ros2 bag is; docs/nodes.md)
         rec_env = {**same, 'ROS_SUPER_CLIENT': 'TRUE'} if server else same
-        procs.append(_start(hosts['b'], rec_env, ['-m', 'ipmc_motor_ros.recorder_node',
+        procs.append(_start(hosts['b'], rec_env, ['-m', 'ipmc_motor_ros.nodes.recorder_node',
                                                   '--ros-args', '-p', f'output:={bag}',
                                                   '-p', 'use_sim_time:=true'], logs['rec']))
         # C (another domain) listens while B's probe waits for a stage and a half

@@ -51,7 +51,7 @@ def installed_executable(name: str) -> Path | None:
 
 def node_command(name: str) -> list[str]:
     exe = installed_executable(name)
-    return [str(exe)] if exe else [sys.executable, '-m', f'ipmc_motor_ros.{name}']
+    return [str(exe)] if exe else [sys.executable, '-m', f'ipmc_motor_ros.nodes.{name}']
 
 
 def test_nodes_start_from_installed_console_scripts():

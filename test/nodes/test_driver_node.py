@@ -17,7 +17,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Float64, Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool  # noqa: E402
 
-from ipmc_motor_ros import driver_node  # noqa: E402
+from ipmc_motor_ros.nodes import driver_node  # noqa: E402
 from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 
@@ -56,7 +56,7 @@ def harness(rclpy_context, request):
 
 
 def test_help_exits_zero_without_ros():
-    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.driver_node', '-h'],
+    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node', '-h'],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     for word in ('mode', 'open_loop', 'control_rate', 'velocity_command', '~/enable'):

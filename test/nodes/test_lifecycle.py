@@ -20,8 +20,8 @@ from node_harness import NodeHarness  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from ipmc_motor_ros.driver_lifecycle_node import ManagedDriverNode  # noqa: E402
-from ipmc_motor_ros.sim_lifecycle_node import ManagedSimNode  # noqa: E402
+from ipmc_motor_ros.nodes.driver_lifecycle_node import ManagedDriverNode  # noqa: E402
+from ipmc_motor_ros.nodes.sim_lifecycle_node import ManagedSimNode  # noqa: E402
 
 
 class Stack(NodeHarness):

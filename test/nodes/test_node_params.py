@@ -23,7 +23,7 @@ def shipped(node):
 
 
 def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_path):
-    from ipmc_motor_ros.recorder_node import RecorderNode
+    from ipmc_motor_ros.nodes.recorder_node import RecorderNode
 
     node = RecorderNode(context=rclpy_context,
                         cli_args=['--ros-args', '-p', f'output:={tmp_path / "bag"}'])
@@ -60,7 +60,8 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
 def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_path):
     if node == 'recorder_node' and '--params-file' not in args:
         args = args + ['-p', f'output:={tmp_path / "bag"}']
-    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args', *args],
+    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.nodes.{node}', '--ros-args',
+                           *args],
                           env=ros_env, capture_output=True, text=True, timeout=120,
                           cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr[-2000:]
@@ -80,7 +81,7 @@ def test_an_unusable_params_file_stops_the_start(node, bad, ros_env, tmp_path):
         path.write_text('driver_node:\n  amplitude: 2.0\n')
     elif bad == 'wrong type':                        # rcl takes it; the node cannot
         path.write_text('/**/sim_node:\n  ros__parameters:\n    publish_rate: fast\n')
-    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args',
+    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.nodes.{node}', '--ros-args',
                            '--params-file', str(path)], env=ros_env, cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2, proc.stderr[-2000:]
@@ -100,8 +101,8 @@ def test_unknown_overrides_and_files_for_other_nodes_are_named(rclpy_context, ro
     other = tmp_path / 'other.yaml'
     other.write_text('/motor2/sim_node:\n  ros__parameters:\n    publish_rate: 50.0\n')
     proc = subprocess.Popen(
-        [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args', '-p', 'publsh_rate:=5.0',
-         '--params-file', str(other), '-p', 'visualization_rate:=0.0'],
+        [sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node', '--ros-args', '-p',
+         'publsh_rate:=5.0', '--params-file', str(other), '-p', 'visualization_rate:=0.0'],
         env=ros_env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
     try:
@@ -128,7 +129,7 @@ def test_unknown_overrides_and_files_for_other_nodes_are_named(rclpy_context, ro
 ])
 def test_the_bag_tools_name_an_unknown_override_too(node, args, ros_env, tmp_path):
     # (then stop on the bad value beside it: the warning comes first)
-    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.{node}', '--ros-args']
+    proc = subprocess.run([sys.executable, '-m', f'ipmc_motor_ros.nodes.{node}', '--ros-args']
                           + args, env=ros_env, cwd=tmp_path, capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 2, proc.stderr[-2000:]
@@ -160,7 +161,7 @@ def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, t
                 probe.get_node_names_and_namespaces():
             time.sleep(0.05)                          # (polling the graph, with a deadline)
         assert first.poll() is None, first.stdout.read()
-        proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+        proc = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node'],
                               env=ros_env, cwd=tmp_path, capture_output=True, text=True,
                               timeout=120)
     finally:
@@ -180,7 +181,7 @@ def test_a_second_node_of_the_same_name_does_not_start(rclpy_context, ros_env, t
 def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
     # each marks its start in the graph: the younger stops, never both (before: 1 in 8)
     for trial in range(3):
-        procs = [subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+        procs = [subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node'],
                                   env=ros_env, cwd=tmp_path, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True) for _ in range(2)]
         try:
@@ -213,7 +214,7 @@ def test_a_running_node_warns_when_a_namesake_joins(rclpy_context, ros_env, tmp_
     probe = Node('namesake_probe', context=rclpy_context)
     log = tmp_path / 'first.log'
     with open(log, 'w') as out:
-        first = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+        first = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node'],
                                  env=ros_env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
     namesake = None
     try:
@@ -281,7 +282,7 @@ def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
     import re
 
     from ipmc_motor_ros.ros.params import StartupError
-    mod = importlib.import_module(f'ipmc_motor_ros.{node}')
+    mod = importlib.import_module(f'ipmc_motor_ros.nodes.{node}')
     cls = mod.SimNode if node == 'sim_node' else mod.DriverNode
     with pytest.raises(StartupError, match=re.escape(words)):
         cls(context=rclpy_context, cli_args=['--ros-args', *args])
@@ -290,7 +291,7 @@ def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
 def test_a_live_view_without_the_sdk_is_refused_naming_it(rclpy_context, monkeypatch):
     import importlib.util
 
-    from ipmc_motor_ros import sim_node
+    from ipmc_motor_ros.nodes import sim_node
     from ipmc_motor_ros.ros.params import StartupError
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, 'find_spec',

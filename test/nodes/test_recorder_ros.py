@@ -12,8 +12,6 @@ import pytest
 from ros_fixtures import (
     REPO,
     doctor_errors,
-    ros_context,  # noqa: F401 (fixture)
-    ros_env,  # noqa: F401 (fixture)
     run_cli,
     wait_until,
 )
@@ -25,7 +23,7 @@ SENT = TICKS + BURST
 
 
 def start_recorder(env, out, *params):
-    cmd = [sys.executable, '-m', 'ipmc_motor_ros.recorder_node', '--ros-args',
+    cmd = [sys.executable, '-m', 'ipmc_motor_ros.nodes.recorder_node', '--ros-args',
            '-p', f'output:={out}', '-p', 'discovery_period:=0.05', *params]
     return subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
@@ -152,9 +150,9 @@ def record_ticks(env, bag, pubs, topics, *params):
     return code, err
 
 
-def test_record_round_trip(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_record_round_trip(tmp_path, rclpy_context, ros_env):
     bag = tmp_path / 'rec'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     code, err = record_ticks(ros_env, bag, pubs,
                              ['joint_states', 'actuator_currents', '/clock', '/diagnostics'])
     assert code == 0, err
@@ -216,9 +214,9 @@ def test_record_round_trip(tmp_path, ros_context, ros_env):  # noqa: F811
     assert info.returncode == 0 and f'{TICKS} msgs' in info.stdout
 
 
-def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_sigkill_mid_run_then_recover(tmp_path, rclpy_context, ros_env):
     bag = tmp_path / 'killed'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     proc = start_recorder(ros_env, bag, '-p', 'topics:=[joint_states]',
                           '-p', 'chunk_size:=4096', '-p', 'chunk_interval:=0.1')
     mcap_file = bag / 'killed_0.mcap'
@@ -250,13 +248,13 @@ def test_sigkill_mid_run_then_recover(tmp_path, ros_context, ros_env):  # noqa: 
     assert doctor_errors(mcap_file) == []
 
 
-def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  # noqa: F811
-                                                         ros_env):  # noqa: F811
+def test_late_joining_and_dropped_topics_keep_recording(tmp_path, rclpy_context,
+                                                         ros_env):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64MultiArray
 
     bag = tmp_path / 'late'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     proc = start_recorder(ros_env, bag, '-p', 'topics:=[joint_states, actuator_efforts]')
     reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
     late = None
@@ -285,11 +283,11 @@ def test_late_joining_and_dropped_topics_keep_recording(tmp_path, ros_context,  
     assert topic_counts(bag) == {'/joint_states': 50, '/actuator_efforts': 40}
 
 
-def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, ros_context,  # noqa: F811
-                                                            ros_env):  # noqa: F811
+def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, rclpy_context,
+                                                            ros_env):
     from std_msgs.msg import Empty
     bag = tmp_path / 'all'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     hidden = pubs.node.create_publisher(Empty, '/_ipmc_started/t1_p1', 10)
     proc = start_recorder(ros_env, bag, '-p', 'all_topics:=true')
     try:
@@ -307,7 +305,7 @@ def test_all_topics_records_every_topic_but_the_hidden_ones(tmp_path, ros_contex
     assert not any('_ipmc_started' in t for t in topics), topics
 
 
-def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_sigterm_finishes_the_bag_cleanly(tmp_path, rclpy_context, ros_env):
     import yaml
     from mcap.reader import make_reader
     from mcap.records import Footer
@@ -318,7 +316,7 @@ def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # no
 
     bag = tmp_path / 'term'
     reliable = ('/joint_states', '/actuator_currents', '/diagnostics')
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     proc = start_recorder(ros_env, bag, '-p',
                           'topics:=[joint_states, actuator_currents, /diagnostics]')
     try:
@@ -381,11 +379,11 @@ def test_sigterm_finishes_the_bag_cleanly(tmp_path, ros_context, ros_env):  # no
     assert doctor_errors(mcap_file) == []
 
 
-def test_under_use_sim_time_the_log_time_is_the_graphs_time(  # noqa: F811
-        tmp_path, ros_context, ros_env):  # noqa: F811
+def test_under_use_sim_time_the_log_time_is_the_graphs_time(
+        tmp_path, rclpy_context, ros_env):
     from mcap.reader import make_reader
     bag = tmp_path / 'sim'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     # /clock: tick i is i x 10 ms
     code, err = record_ticks(ros_env, bag, pubs, ['joint_states', '/clock'],
                              '-p', 'use_sim_time:=true')
@@ -404,12 +402,12 @@ def test_under_use_sim_time_the_log_time_is_the_graphs_time(  # noqa: F811
     assert np.median(late) <= 0.011 and np.percentile(late, 95) < 0.1, late
 
 
-def test_without_ament_prefix_path_the_definitions_are_still_found(  # noqa: F811
-        tmp_path, ros_context, ros_env):  # noqa: F811
+def test_without_ament_prefix_path_the_definitions_are_still_found(
+        tmp_path, rclpy_context, ros_env):
     # the PyPI wheels set no AMENT_PREFIX_PATH: the installed message packages' own share
     env = {k: v for k, v in ros_env.items() if k != 'AMENT_PREFIX_PATH'}
     bag = tmp_path / 'rec'
-    pubs = Publishers(ros_context)
+    pubs = Publishers(rclpy_context)
     code, err = record_ticks(env, bag, pubs, ['joint_states', 'actuator_currents'])
     assert code == 0, err
     assert 'no message definition' not in err
@@ -419,13 +417,13 @@ def test_without_ament_prefix_path_the_definitions_are_still_found(  # noqa: F81
             '/joint_states': TICKS, '/actuator_currents': TICKS}
 
 
-def test_a_recorder_that_can_record_none_of_its_topics_fails(tmp_path, ros_env):  # noqa: F811
+def test_a_recorder_that_can_record_none_of_its_topics_fails(tmp_path, ros_env):
     # every definition lookup fails (an empty search path): exit 1 naming why, not 0
     env = dict(ros_env, AMENT_PREFIX_PATH='')
     code = (
         'import sys, ipmc_motor_ros.bag.msgdefs as m\n'
         'm.default_search_path = lambda: []\n'
-        'import ipmc_motor_ros.recorder_node as r\n'
+        'import ipmc_motor_ros.nodes.recorder_node as r\n'
         'sys.exit(r.main())\n')
     import rclpy
     from rclpy.node import Node  # noqa: F401 (the publisher below is this test's)
@@ -448,14 +446,14 @@ def test_a_recorder_that_can_record_none_of_its_topics_fails(tmp_path, ros_env):
     assert 'cannot record any of its topics' in proc.stderr
 
 
-def test_parameter_changes_are_recorded_by_default(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_parameter_changes_are_recorded_by_default(tmp_path, rclpy_context, ros_env):
     # a fault injected with ros2 param set is in the bag: /parameter_events by default
     import rclpy
     from rclpy.parameter import Parameter
     bag = tmp_path / 'params'
-    node = rclpy.create_node('sim_node', context=ros_context)
+    node = rclpy.create_node('sim_node', context=rclpy_context)
     node.declare_parameter('fault.ipmc_2.open_circuit', False)
-    ex = rclpy.executors.SingleThreadedExecutor(context=ros_context)
+    ex = rclpy.executors.SingleThreadedExecutor(context=rclpy_context)
     ex.add_node(node)
     proc = start_recorder(ros_env, bag)
     try:

@@ -20,8 +20,6 @@ from ros_fixtures import (
     clock,
     joint_state,
     multi_array,
-    ros_context,  # noqa: F401 (fixture)
-    ros_env,  # noqa: F401 (fixture)
 )
 
 from ipmc_motor_ros.bag import BagWriter
@@ -131,14 +129,14 @@ def replay_and_check(bag, context, env):
     assert T0 <= clock[0] and clock[-1] <= recorded_times()[-1] + 200_000_000
 
 
-def test_replay_own_bag(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_own_bag(tmp_path, rclpy_context, ros_env):
     write_ours(tmp_path / 'ours')
-    replay_and_check(tmp_path / 'ours', ros_context, ros_env)
+    replay_and_check(tmp_path / 'ours', rclpy_context, ros_env)
 
 
-def test_replay_bag_written_by_rosbags(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_bag_written_by_rosbags(tmp_path, rclpy_context, ros_env):
     write_rosbags(tmp_path / 'theirs')
-    replay_and_check(tmp_path / 'theirs', ros_context, ros_env)
+    replay_and_check(tmp_path / 'theirs', rclpy_context, ros_env)
 
 
 # -- the replay options: --rate, --loop, --start, --topics; QoS; a recorded /clock ------
@@ -272,9 +270,9 @@ def assert_spacing(got_s, want_s, on_time_s=0.003):
     assert np.any(kept & long_) and np.any(kept & ~long_), np.round(late - late.min(), 4)
 
 
-def test_replay_rate_divides_the_spacing(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_rate_divides_the_spacing(tmp_path, rclpy_context, ros_env):
     write_ours(tmp_path / 'bag')
-    probe = Probe(ros_context)
+    probe = Probe(rclpy_context)
     try:
         subscribe_ours(probe)
         out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--rate', '2.0',
@@ -292,9 +290,9 @@ def test_replay_rate_divides_the_spacing(tmp_path, ros_context, ros_env):  # noq
     assert 1.6 < slope < 2.4, slope
 
 
-def test_replay_loop_repeats_until_stopped(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_loop_repeats_until_stopped(tmp_path, rclpy_context, ros_env):
     write_ours(tmp_path / 'bag')
-    probe = Probe(ros_context)
+    probe = Probe(rclpy_context)
     proc = start_replay(tmp_path / 'bag', ros_env, '--loop', '--rate', '2',
                         '--wait-for-matched', '20')
     try:
@@ -326,13 +324,13 @@ def test_replay_loop_repeats_until_stopped(tmp_path, ros_context, ros_env):  # n
         assert_spacing(np.diff(t[k * N:(k + 1) * N]), np.diff(recorded_times()) / 2e9)
 
 
-def test_replay_start_skips_the_beginning(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_start_skips_the_beginning(tmp_path, rclpy_context, ros_env):
     write_ours(tmp_path / 'bag')
     start_s = 0.5          # not on a message time: the first kept one is 30 ms later
     start_ns = T0 + int(start_s * 1e9)
     kept = [i for i, t in enumerate(recorded_times()) if t >= start_ns]
     assert 5 < len(kept) < N - 5
-    probe = Probe(ros_context)
+    probe = Probe(rclpy_context)
     try:
         subscribe_ours(probe)
         out = replay_to_end(probe, tmp_path / 'bag', ros_env, '--start', str(start_s),
@@ -370,10 +368,10 @@ def replay_joint_states_only(writer, other, tmp_path, context, env):
     return probe
 
 
-def test_replay_topics_selects_what_is_published(tmp_path, ros_context,  # noqa: F811
-                                                 ros_env):  # noqa: F811
+def test_replay_topics_selects_what_is_published(tmp_path, rclpy_context,
+                                                 ros_env):
     probe = replay_joint_states_only(write_ours, '/actuator_currents', tmp_path,
-                                     ros_context, ros_env)
+                                     rclpy_context, ros_env)
     assert probe.values('/actuator_currents') == []
     # the deselected topic never had a publisher (the selected one was seen)
     assert probe.publishers['/joint_states'] == 1
@@ -402,7 +400,7 @@ def write_qos_bag(path):
                 w.write(volt, cdr(multi_array([i]), FA), t + 2000, t + 2000)
 
 
-def test_replay_offers_the_recorded_qos(tmp_path, ros_context, ros_env):  # noqa: F811
+def test_replay_offers_the_recorded_qos(tmp_path, rclpy_context, ros_env):
     from rclpy.duration import Duration
     from rclpy.qos import (
         DurabilityPolicy,
@@ -414,7 +412,7 @@ def test_replay_offers_the_recorded_qos(tmp_path, ros_context, ros_env):  # noqa
     from std_msgs.msg import Float64MultiArray
 
     write_qos_bag(tmp_path / 'bag')
-    probe = Probe(ros_context)
+    probe = Probe(rclpy_context)
     proc = start_replay(tmp_path / 'bag', ros_env)
     try:
         probe.subscribe('/joint_states', JointState, lambda m: m.position[0],
@@ -470,10 +468,10 @@ def write_with_clock(path):
 
 
 @pytest.mark.parametrize('options', [(), ('--no-clock',)], ids=['default', 'no-clock'])
-def test_replay_bag_with_clock_replays_it_as_recorded(tmp_path, ros_context,  # noqa: F811
-                                                      ros_env, options):  # noqa: F811
+def test_replay_bag_with_clock_replays_it_as_recorded(tmp_path, rclpy_context,
+                                                      ros_env, options):
     write_with_clock(tmp_path / 'bag')
-    probe = Probe(ros_context)
+    probe = Probe(rclpy_context)
     try:
         subscribe_ours(probe)
         probe.watch_graph('/clock')
@@ -490,9 +488,9 @@ def test_replay_bag_with_clock_replays_it_as_recorded(tmp_path, ros_context,  # 
     assert_spacing(np.diff(probe.times('/clock')), np.diff(recorded_times()) / 1e9)
 
 
-def test_replay_topics_without_the_recorded_clock_publish_no_clock(  # noqa: F811
-        tmp_path, ros_context, ros_env):  # noqa: F811
-    probe = replay_joint_states_only(write_with_clock, '/clock', tmp_path, ros_context,
+def test_replay_topics_without_the_recorded_clock_publish_no_clock(
+        tmp_path, rclpy_context, ros_env):
+    probe = replay_joint_states_only(write_with_clock, '/clock', tmp_path, rclpy_context,
                                      ros_env)
     # the bag has a /clock (sim time): none generated from the log time in its place
     assert probe.values('/clock') == []

@@ -38,7 +38,7 @@ def live_sim(ros_env, tmp_path):
     log_path = tmp_path / 'sim_node.log'
     with open(log_path, 'w') as log:
         proc = subprocess.Popen(
-            [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args',
+            [sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node', '--ros-args',
              '-p', 'live:=true', '-p', 'live_port:=0', '-p', 'visualization_rate:=0.0'],
             stdout=log, stderr=subprocess.STDOUT, env=ros_env, cwd=tmp_path)
     try:
@@ -102,7 +102,7 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
 def test_a_taken_live_port_is_one_line_and_exit_2(live_sim, ros_env, tmp_path):
     _, port, _ = live_sim
     out = subprocess.run(
-        [sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--ros-args',
+        [sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node', '--ros-args',
          '-p', 'live:=true', '-p', f'live_port:={port}'],
         capture_output=True, text=True, env=ros_env, cwd=tmp_path, timeout=180)
     assert out.returncode == 2
@@ -114,7 +114,7 @@ def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros
     proc, port, log_path = live_sim
     drv_log = tmp_path / 'driver_node.log'
     with open(drv_log, 'w') as log:
-        drv = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.driver_node'],
+        drv = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node'],
                                stdout=log, stderr=subprocess.STDOUT, env=ros_env,
                                cwd=tmp_path)
     try:

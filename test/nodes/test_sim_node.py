@@ -20,7 +20,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 from std_srvs.srv import SetBool, Trigger  # noqa: E402
 from visualization_msgs.msg import MarkerArray  # noqa: E402
 
-from ipmc_motor_ros import sim_node  # noqa: E402
+from ipmc_motor_ros.nodes import sim_node  # noqa: E402
 from ipmc_motor_ros.ros import conversions as conv  # noqa: E402
 
 
@@ -69,7 +69,7 @@ def harness(rclpy_context, request):
 
 
 def test_help_exits_zero_without_ros():
-    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.sim_node', '--help'],
+    out = subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node', '--help'],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     for word in ('real_time_factor', 'command_timeout', 'joint_states', 'phase_voltages',

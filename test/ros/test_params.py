@@ -5,9 +5,9 @@ import math
 import pytest
 import yaml
 
-from ipmc_motor_ros import driver_node, sim_node
 from ipmc_motor_ros.model.errors import ConfigError, SimulationError
 from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
+from ipmc_motor_ros.nodes import driver_node, sim_node
 from ipmc_motor_ros.settings import DriverSettings, SettingsError, SimSettings
 from ipmc_motor_ros.settings import files as ros_params
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from ros_fixtures import ament_env, motor_run, run_cli  # noqa: F401 (fixture)
+from ros_fixtures import motor_run, run_cli
 
 from ipmc_motor_ros.bag import BagWriter
 from ipmc_motor_ros.runs.analysis import load_run, summarize, summarize_bag

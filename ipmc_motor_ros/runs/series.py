@@ -17,8 +17,8 @@ from typing import Sequence
 import numpy as np
 
 from ..model.identify import DataError, Measurement, measurement
-from .errors import BagError
-from .reader import BagReader
+from ..bag.errors import BagError
+from ..bag.reader import BagReader
 
 TOPICS = ('actuator_voltages', 'actuator_currents', 'actuator_curvatures')
 

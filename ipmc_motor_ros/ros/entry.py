@@ -1,6 +1,6 @@
 """Console-script entry points of the nodes: the stop flag first, then the node.
 
-``sim_node`` = ``ipmc_motor_ros.entry:sim_node`` and so on: the signal handlers of
+``sim_node`` = ``ipmc_motor_ros.ros.entry:sim_node`` and so on: the signal handlers of
 ``signals.py`` are in place before the node's module (numpy, numba, rclpy) is imported.
 """
 
@@ -14,7 +14,7 @@ from . import signals
 
 def _run(module: str) -> int:
     signals.install()
-    mod = importlib.import_module(f'ipmc_motor_ros.{module}')
+    mod = importlib.import_module(f'ipmc_motor_ros.nodes.{module}')
     code = int(mod.main())
     signals.ignore()                 # a signal now, at the exit, changes nothing either
     return code

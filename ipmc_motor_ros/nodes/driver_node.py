@@ -24,17 +24,17 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import JointTrajectory
 
-from .model import drive as dr
-from .model.errors import ModelError
-from .model.motor import load_motor_config
-from .model.trajectory import TrajectoryError
-from .model.trajectory import check as check_trajectory
-from .ros import conversions as conv
-from .ros.health import drive_health
-from .ros.params import RefusalCounting, declare_all, settings_change
-from .ros.qos import RELIABLE_10, STATE
-from .ros.runtime import node_usage, run_main
-from .settings.driver import DriverSettings
+from ..model import drive as dr
+from ..model.errors import ModelError
+from ..model.motor import load_motor_config
+from ..model.trajectory import TrajectoryError
+from ..model.trajectory import check as check_trajectory
+from ..ros import conversions as conv
+from ..ros.health import drive_health
+from ..ros.params import RefusalCounting, declare_all, settings_change
+from ..ros.qos import RELIABLE_10, STATE
+from ..ros.runtime import node_usage, run_main
+from ..settings.driver import DriverSettings
 
 NODE_NAME = 'driver_node'
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import sys
 
-from .ros.lifecycle import managed
-from .ros.runtime import run_main
+from ..ros.lifecycle import managed
+from ..ros.runtime import run_main
 from .sim_node import SimNode
 from .sim_node import usage as plain_usage
 

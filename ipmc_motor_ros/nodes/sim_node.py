@@ -27,19 +27,20 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
-from . import signals
-from .model.drive import Encoder
-from .model.errors import ModelError, SimulationError
-from .model.faults import HEALTHY, CommandDelay, FaultyEncoder
-from .model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
-from .model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
-from .ros import conversions as conv
-from .ros import fault_params as fp
-from .ros.fault_params import fault_check
-from .ros.health import sim_health
-from .ros.markers import MotorMarkers
-from .ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer, RateCounter
-from .ros.params import (
+from ..model.drive import Encoder
+from ..model.errors import ModelError, SimulationError
+from ..model.faults import HEALTHY, CommandDelay, FaultyEncoder
+from ..model.motor import PENETRATION_LIMIT_M, MotorSimulator, load_motor_config
+from ..model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
+from ..model.state_fields import default_actuator_names
+from ..ros import conversions as conv
+from ..ros import fault_params as fp
+from ..ros import signals
+from ..ros.fault_params import fault_check
+from ..ros.health import sim_health
+from ..ros.markers import MotorMarkers
+from ..ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer, RateCounter
+from ..ros.params import (
     ParamSpec,
     RefusalCounting,
     StartupError,
@@ -47,12 +48,11 @@ from .ros.params import (
     declare_all,
     settings_change,
 )
-from .ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
-from .ros.runtime import node_usage, run_main
-from .ros.urdf import robot_description
-from .ros.watchdog import CommandWatchdog
-from .settings.sim import SimSettings, load_torque_check
-from .state_fields import default_actuator_names
+from ..ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
+from ..ros.runtime import node_usage, run_main
+from ..ros.urdf import robot_description
+from ..ros.watchdog import CommandWatchdog
+from ..settings.sim import SimSettings, load_torque_check
 
 NODE_NAME = 'sim_node'
 
@@ -231,11 +231,11 @@ class SimNode(RefusalCounting, Node):
     # ------------------------------------------------------------------ setup
     def _start_live(self) -> None:
         """Start the live view's server (StartupError when it cannot listen)."""
-        from .live import sdk_missing
+        from ..live import sdk_missing
         why = sdk_missing()
         if why:
             raise StartupError(f'parameters refused: live: {why}')
-        from .live.server import LiveError, LiveServer
+        from ..live.server import LiveError, LiveServer
 
         def log(level: str, text: str) -> None:
             # (one call site per severity: rclpy refuses two at one)
@@ -248,7 +248,7 @@ class SimNode(RefusalCounting, Node):
 
         self._driver_link = None
         if self.settings.live_driver:
-            from .ros.live_drive import DriverLink
+            from ..ros.live_drive import DriverLink
             self._driver_link = DriverLink(
                 self, self.settings.live_driver,
                 report=lambda text: self._live and self._live.report(text),
@@ -782,8 +782,8 @@ def live_controls(node: SimNode, driver: Any = None) -> Any:
     """
     from rclpy.parameter import Parameter
 
-    from .live.controls import AMPLITUDE, ENABLED, PERIOD, Control, Controls, constant_controls
-    from .ros.live_drive import DRIVE_NAMES
+    from ..live.controls import AMPLITUDE, ENABLED, PERIOD, Control, Controls, constant_controls
+    from ..ros.live_drive import DRIVE_NAMES
 
     def batch(values: dict[str, Any]) -> list[str]:
         # all or none where it can be: a drive change with no driver up refuses the whole

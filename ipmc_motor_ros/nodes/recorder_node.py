@@ -35,16 +35,16 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from . import signals
-from .bag.errors import BagError
-from .bag.writer import BagWriter
-from .ros.bag_qos import (
+from ..bag.errors import BagError
+from ..bag.writer import BagWriter
+from ..ros import signals
+from ..ros.bag_qos import (
     import_message,
     qos_to_dict,
     subscription_qos,
 )
-from .ros.params import StartupError, declare_read_only, params_help
-from .settings.recorder import RecorderSettings
+from ..ros.params import StartupError, declare_read_only, params_help
+from ..settings.recorder import RecorderSettings
 
 NODE_NAME = 'recorder_node'
 

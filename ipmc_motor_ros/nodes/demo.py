@@ -193,10 +193,10 @@ def run_demo(duration_s: float = 50.0, real_time_factor: float = 5.0,
 
 def report(bag_dir: Path, duration_s: float, period_s: float, out=print) -> int:
     """Plot the bag, print its summary and file locations; return the number of stages."""
-    from .bag.errors import BagError
-    from .bag.reader import BagReader
-    from .runs.analysis import load_run, summarize
-    from .runs.plot import plot_run
+    from ..bag.errors import BagError
+    from ..bag.reader import BagReader
+    from ..runs.analysis import load_run, summarize
+    from ..runs.plot import plot_run
 
     try:
         with BagReader(bag_dir) as reader:

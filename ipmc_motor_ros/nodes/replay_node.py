@@ -23,34 +23,21 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from . import signals
-from .bag.errors import BagError
-from .bag.reader import BagReader
-from .ros.bag_qos import (
+from ..bag.errors import BagError
+from ..bag.reader import BagReader
+from ..ros import signals
+from ..ros.bag_qos import (
     dict_to_qos,
     import_message,
 )
-from .ros.params import StartupError, declare_read_only, params_help
-from .settings.replay import ReplaySettings
+from ..ros.params import StartupError, declare_read_only, params_help
+from ..settings.replay import ReplaySettings
 
 NODE_NAME = 'replay_node'
 
 #: The parameters (all read-only; defaults in config/replay_node.yaml).
 SPECS = ReplaySettings.specs()
 CLOCK_TOPIC = '/clock'
-
-
-def parse_remaps(items: list[str]) -> dict[str, str]:
-    """Return ``{recorded: published}`` of ``from:=to`` strings (relative names get a ``/``)."""
-    remaps = {}
-    for item in items:
-        if ':=' not in item:
-            raise BagError(f'bad remap {item!r}: expected from:=to')
-        src, dst = (s.strip() for s in item.split(':=', 1))
-        if not src or not dst:
-            raise BagError(f'bad remap {item!r}: expected from:=to')
-        remaps[src if src.startswith('/') else '/' + src] = dst
-    return remaps
 
 
 class ReplayNode(Node):
@@ -60,7 +47,7 @@ class ReplayNode(Node):
         super().__init__(NODE_NAME, **kwargs)
 
         s = self.settings = declare_read_only(self, ReplaySettings)
-        bag, topics, remaps = s.bag, list(s.topics), list(s.remap)
+        bag, topics = s.bag, list(s.topics)
         self.rate, self.loop, self.start_offset = s.rate, s.loop, s.start_offset_s
         self.publish_clock, self.clock_rate = s.publish_clock, s.clock_rate_hz
         self.delay, self.wait_for_matched = s.delay_s, s.wait_for_matched_s
@@ -73,7 +60,7 @@ class ReplayNode(Node):
         if unknown:
             raise BagError(f'topics not in the bag: {", ".join(unknown)} '
                            f'(it has {", ".join(sorted(self.reader.topics))})')
-        self.remaps = parse_remaps([r for r in remaps if r])
+        self.remaps = s.remaps
         selected = wanted or sorted(self.reader.topics)
         self.publishers_by_topic = {}
         for topic in selected:

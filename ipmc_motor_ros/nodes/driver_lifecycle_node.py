@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import sys
 
+from ..ros.lifecycle import managed
+from ..ros.runtime import run_main
 from .driver_node import DriverNode
 from .driver_node import usage as plain_usage
-from .ros.lifecycle import managed
-from .ros.runtime import run_main
 
 #: DriverNode as a lifecycle node.
 ManagedDriverNode = managed(DriverNode)
