@@ -53,14 +53,7 @@ def node_tables(ctx: Any, tmp: Path) -> dict[str, Any]:
     from rclpy.lifecycle import State
 
     from ipmc_motor_ros.bag.writer import BagWriter
-    from ipmc_motor_ros.nodes import (
-        driver_lifecycle_node,
-        driver_node,
-        recorder_node,
-        replay_node,
-        sim_lifecycle_node,
-        sim_node,
-    )
+    from ipmc_motor_ros.nodes import driver_node, recorder_node, replay_node, sim_node
 
     bag = tmp / 'tiny'
     with BagWriter(bag) as w:                          # a bag for replay_node to open
@@ -84,9 +77,9 @@ def node_tables(ctx: Any, tmp: Path) -> dict[str, Any]:
             if label == 'recorder_node':
                 node.writer.close()
             node.destroy_node()
-    for label, cls in (('sim_lifecycle_node', sim_lifecycle_node.ManagedSimNode),
-                       ('driver_lifecycle_node', driver_lifecycle_node.ManagedDriverNode)):
-        node = cls(context=ctx)
+    for label, cls in (('sim_lifecycle_node', sim_node.SimNode),
+                       ('driver_lifecycle_node', driver_node.DriverNode)):
+        node = cls(context=ctx, autostart=False)
         try:
             assert node.on_configure(State(1, 'unconfigured')).name == 'SUCCESS'
             tables[label] = declared_table(node, label)

@@ -4,20 +4,17 @@ The same node, parameters and topics as ``driver_node``, under the node name ``d
 brought up by the standard lifecycle services (``lifecycle_msgs``): configure loads the
 model and parameters, activate starts it, deactivate stops it (0 V once, then nothing
 published), cleanup and shutdown release its topics, services and timers. See
-ros/lifecycle.py and docs/nodes.md.
+ros/lifecycle.py and docs/nodes.md. (``driver_node`` is the same class, configuring and
+activating itself.)
 """
 
 from __future__ import annotations
 
 import sys
 
-from ..ros.lifecycle import managed
 from ..ros.runtime import run_main
 from .driver_node import DriverNode
 from .driver_node import usage as plain_usage
-
-#: DriverNode as a lifecycle node.
-ManagedDriverNode = managed(DriverNode)
 
 
 def usage() -> str:
@@ -29,7 +26,7 @@ def usage() -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script entry: ``driver_lifecycle_node [--help] [--ros-args ...]``."""
-    return run_main(args, usage, ManagedDriverNode)
+    return run_main(args, usage, lambda: DriverNode(autostart=False))
 
 
 if __name__ == '__main__':

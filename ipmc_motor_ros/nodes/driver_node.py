@@ -18,7 +18,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool
@@ -31,6 +30,7 @@ from ..model.trajectory import TrajectoryError
 from ..model.trajectory import check as check_trajectory
 from ..ros import conversions as conv
 from ..ros.health import drive_health
+from ..ros.lifecycle import ManagedNode
 from ..ros.params import RefusalCounting, declare_all, settings_change
 from ..ros.qos import RELIABLE_10, STATE
 from ..ros.runtime import node_usage, run_main
@@ -62,17 +62,11 @@ SERVICES = (
 )
 
 
-class DriverNode(RefusalCounting, Node):
+class DriverNode(RefusalCounting, ManagedNode):
     """A MotorDrive on the ROS graph: phase_voltages at control_rate, enable, 0 V on exit."""
 
-    #: A managed (lifecycle) subclass builds in ``on_configure`` instead (ros/lifecycle.py).
-    MANAGED = False
-
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **kwargs)
-        self._active = True
-        if not self.MANAGED:
-            self._build()
+    def __init__(self, *, autostart: bool = True, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, autostart=autostart, **kwargs)
 
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
@@ -307,9 +301,11 @@ class DriverNode(RefusalCounting, Node):
                     f'{tr.max_abs_rad:.4g} rad, last {tr.last_rad:.4g} rad; holding '
                     f'{self._drive.position_command:.4g} rad')
 
-    def on_exit(self) -> None:
-        """At process exit (spin_node): 0 V once, before the node is destroyed."""
-        self.publish_zero()
+    def _teardown(self) -> None:
+        """Drop the drive (cleanup); the next configure starts as at first."""
+        self._drive = None
+        self._pending_cfg = None
+        self.__dict__.pop('_enabled_when_active', None)   # the next configure: start_enabled
 
     def publish_zero(self) -> None:
         """Publish 0 V once and wait (bounded) until the subscribers have it."""

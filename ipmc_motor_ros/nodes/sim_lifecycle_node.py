@@ -4,20 +4,17 @@ The same node, parameters and topics as ``sim_node``, under the node name ``sim_
 brought up by the standard lifecycle services (``lifecycle_msgs``): configure loads the
 model and parameters, activate starts it, deactivate stops it (no physics, nothing
 published), cleanup and shutdown release its topics, services and timers. See
-ros/lifecycle.py and docs/nodes.md.
+ros/lifecycle.py and docs/nodes.md. (``sim_node`` is the same class, configuring and
+activating itself.)
 """
 
 from __future__ import annotations
 
 import sys
 
-from ..ros.lifecycle import managed
 from ..ros.runtime import run_main
 from .sim_node import SimNode
 from .sim_node import usage as plain_usage
-
-#: SimNode as a lifecycle node.
-ManagedSimNode = managed(SimNode)
 
 
 def usage() -> str:
@@ -29,7 +26,7 @@ def usage() -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script entry: ``sim_lifecycle_node [--help] [--ros-args ...]``."""
-    return run_main(args, usage, ManagedSimNode)
+    return run_main(args, usage, lambda: SimNode(autostart=False), events_executor=True)
 
 
 if __name__ == '__main__':

@@ -20,7 +20,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -38,6 +37,7 @@ from ..ros import fault_params as fp
 from ..ros import signals
 from ..ros.fault_params import fault_check
 from ..ros.health import sim_health
+from ..ros.lifecycle import ManagedNode
 from ..ros.markers import MotorMarkers
 from ..ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer, RateCounter
 from ..ros.params import (
@@ -106,17 +106,15 @@ def resolve_names(names: Sequence[str], defaults: dict[str, Any], sim: Any,
     return names
 
 
-class SimNode(RefusalCounting, Node):
-    """The simulated motor: physics in substeps of the publish tick, state topics."""
+class SimNode(RefusalCounting, ManagedNode):
+    """The simulated motor: physics in substeps of the publish tick, state topics.
 
-    #: A managed (lifecycle) subclass builds in ``on_configure`` instead (ros/lifecycle.py).
-    MANAGED = False
+    ``autostart=True`` (sim_node): configured and active once constructed; False
+    (sim_lifecycle_node): a lifecycle node, unconfigured (ros/lifecycle.py).
+    """
 
-    def __init__(self, **kwargs: Any) -> None:
-        super().__init__(NODE_NAME, **kwargs)
-        self._active = True
-        if not self.MANAGED:
-            self._build()
+    def __init__(self, *, autostart: bool = True, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, autostart=autostart, **kwargs)
 
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
@@ -282,6 +280,11 @@ class SimNode(RefusalCounting, Node):
         """Stop the live view, then destroy the node."""
         self.stop_live()
         super().destroy_node()
+
+    def _teardown(self) -> None:
+        """Stop the live view and drop the model (cleanup)."""
+        self.stop_live()
+        self._sim = self._pending_sim = self._markers = None
 
     @staticmethod
     def _fault_specs(names: list[str]) -> tuple[list[ParamSpec], dict[str, Any]]:

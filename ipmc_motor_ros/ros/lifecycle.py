@@ -1,19 +1,27 @@
-"""Managed (lifecycle) variants of the nodes: the same node, built by its transitions.
+"""The nodes' lifecycle, written once: a node is built by its transitions.
 
-``managed(NodeClass)`` returns a class that is both the node and an rclpy
-``LifecycleNode`` (the standard ``lifecycle_msgs`` services: ``~/change_state``,
-``~/get_state``, ``~/get_available_transitions``, ...). Constructed, it is *unconfigured*:
-no parameters beyond rclpy's, no topics. The transitions:
+A :class:`ManagedNode` is an rclpy ``LifecycleNode`` whose subclass says what configure
+builds (``_build``), what activate and deactivate do (``set_active``) and what cleanup
+drops (``_teardown``). The two executables of a node are this one class:
 
-* configure: the node's ``_build()``: parameters declared and read, the model loaded, its
-  topics, services and timers created, inactive (a build that fails: FAILURE, logged);
-* activate / deactivate: the node's ``set_active(True / False)`` (the sim runs physics and
-  publishes, or neither; the driver drives, or publishes 0 V once and then nothing);
-* cleanup and shutdown: every topic, service and timer made since configure (by the build,
-  or at run time, as a timer for a new rate) is destroyed and the model dropped. The
-  parameters stay declared (they are the node's: set them while unconfigured and the next
-  configure reads them; one still at the default it was declared with takes the default
-  of the model configured next, as when another ``model_config`` was set).
+* the managed executable (``sim_lifecycle_node``) constructs it ``autostart=False``: it
+  starts *unconfigured*, with the standard ``lifecycle_msgs`` services (``~/change_state``,
+  ``~/get_state``, ...), and a lifecycle manager brings it up;
+* the plain executable (``sim_node``) constructs it ``autostart=True``: it configures and
+  activates itself in the constructor, without those services (its graph is a plain
+  node's), and a build that fails raises its StartupError (one line, exit 2).
+
+The transitions:
+
+* configure: ``_build()``: parameters declared and read, the model loaded, topics,
+  services and timers created, inactive (a build that fails: FAILURE, logged);
+* activate / deactivate: ``set_active(True / False)`` (the sim runs physics and publishes,
+  or neither; the driver drives, or publishes 0 V once and then nothing);
+* cleanup and shutdown: every publisher, subscription, service, client and timer the node
+  created since configure began (by the build, or at run time, as a timer for a new rate)
+  is destroyed, then ``_teardown()``. The parameters stay declared (they are the node's:
+  set them while unconfigured and the next configure reads them; one still at the default
+  it was declared with takes the default of the model configured next).
 
 Diagnostics follow the topics: 1 Hz while active, nothing while inactive or unconfigured.
 """
@@ -25,37 +33,63 @@ from typing import Any
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 
 
-def _entities(node: Any) -> set[tuple[str, int]]:
-    return {(kind, id(e)) for kind in ('publishers', 'subscriptions', 'services', 'timers',
-                                       'clients')
-            for e in getattr(node, kind)}
+class ManagedNode(LifecycleNode):
+    """A lifecycle node over ``_build`` / ``set_active`` / ``_teardown``.
 
+    What it creates while configured (``create_publisher`` and the rest) it records, in
+    order, and destroys at cleanup; what rclpy creates with the node (its parameter
+    services) is not the build's and stays.
+    """
 
-class ManagedMixin:
-    """The lifecycle callbacks over a node's ``_build`` / ``set_active``."""
+    def __init__(self, node_name: str, *, autostart: bool = True, **kwargs: Any) -> None:
+        self._owned: list[tuple[str, Any]] = []     # (kind, entity) made while configured
+        self._recording = False
+        self._made = False                          # configured (built)
+        self._active = False
+        self._build_error: BaseException | None = None
+        self._autostart = autostart
+        super().__init__(node_name, enable_communication_interface=not autostart, **kwargs)
+        if autostart:
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                raise self._build_error or RuntimeError(f'{node_name}: configure failed')
+            self.trigger_activate()
 
-    MANAGED = True
+    # ------------------------------------------------------------------ to override
+    def _build(self) -> None:
+        """Declare, load and create what the node needs; inactive."""
+        raise NotImplementedError
 
+    def set_active(self, active: bool) -> None:
+        """Start (True) or stop (False) what the node does."""
+        raise NotImplementedError
+
+    def _teardown(self) -> None:
+        """Drop what the build holds beyond its entities (the model, a server)."""
+
+    # ------------------------------------------------------------------ transitions
     def on_configure(self, state: State) -> TransitionCallbackReturn:
         """Build the node, inactive."""
-        before = _entities(self)
         self._active = False            # built inactive: nothing advertised to publish yet
+        self._recording = True
         try:
             self._build()
-        except Exception as exc:  # noqa: BLE001  (a build that fails is a FAILURE, logged)
-            self.get_logger().error(f'configure failed: {type(exc).__name__}: {exc}')
-            self._release(before)
+        except Exception as exc:  # noqa: BLE001  (a build that fails is a FAILURE)
+            self._build_error = exc
+            if not self._autostart:      # (self-started: the caller says it, in one line)
+                self.get_logger().error(f'configure failed: {type(exc).__name__}: {exc}')
+            self._release()
             return TransitionCallbackReturn.FAILURE
-        self._before = before           # all made since is the build's (also at run time)
         self._made = True
         self._active = False
-        self.get_logger().info('configured (inactive)')
+        if not self._autostart:
+            self.get_logger().info('configured (inactive)')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:
         """Start it."""
         self.set_active(True)
-        self.get_logger().info('activated')
+        if not self._autostart:
+            self.get_logger().info('activated')
         return super().on_activate(state)
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
@@ -72,49 +106,58 @@ class ManagedMixin:
 
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
         """Stop and release, from any state."""
-        if getattr(self, '_made', None) is not None:
+        if self._made:
             if self._active:
                 self.set_active(False)
             self._release()
         return TransitionCallbackReturn.SUCCESS
 
     def on_exit(self) -> None:
-        """At process exit (spin_node): deactivate what is active (the driver: 0 V)."""
-        if getattr(self, '_made', None) is not None and self._active:
+        """At process exit (``spin_node``): deactivate what is active (the driver: 0 V)."""
+        if self._made and self._active:
             self.set_active(False)
 
-    def _release(self, before: set[tuple[str, int]] | None = None) -> None:
-        """Destroy every topic, service and timer made since configure began; drop the model.
+    # ------------------------------------------------------------------ entities
+    def _own(self, kind: str, entity: Any) -> Any:
+        if self._recording:
+            self._owned.append((kind, entity))
+        return entity
 
-        The build's, and those made at run time (a new timer for a new rate).
-        """
-        stop_live = getattr(self, 'stop_live', None)
-        if stop_live is not None:
-            stop_live()                 # (sim_node's live view: its port freed)
-        made = _entities(self) - (self._before if before is None else before)
-        for kind, destroy in (('timers', self.destroy_timer),
-                              ('subscriptions', self.destroy_subscription),
-                              ('services', self.destroy_service),
-                              ('clients', self.destroy_client),
-                              ('publishers', self.destroy_publisher)):
-            for e in list(getattr(self, kind)):
-                if (kind, id(e)) in made:
-                    destroy(e)
+    def create_publisher(self, *args: Any, **kwargs: Any) -> Any:
+        """Create a publisher (destroyed at cleanup when made while configured)."""
+        return self._own('publisher', super().create_publisher(*args, **kwargs))
+
+    def create_subscription(self, *args: Any, **kwargs: Any) -> Any:
+        """Create a subscription (destroyed at cleanup when made while configured)."""
+        return self._own('subscription', super().create_subscription(*args, **kwargs))
+
+    def create_service(self, *args: Any, **kwargs: Any) -> Any:
+        """Create a service (destroyed at cleanup when made while configured)."""
+        return self._own('service', super().create_service(*args, **kwargs))
+
+    def create_client(self, *args: Any, **kwargs: Any) -> Any:
+        """Create a client (destroyed at cleanup when made while configured)."""
+        return self._own('client', super().create_client(*args, **kwargs))
+
+    def create_timer(self, *args: Any, **kwargs: Any) -> Any:
+        """Create a timer (destroyed at cleanup when made while configured)."""
+        return self._own('timer', super().create_timer(*args, **kwargs))
+
+    def _release(self) -> None:
+        """Destroy every entity made since configure began, newest first; drop the build."""
+        self._teardown()
+        destroy = {'timer': self.destroy_timer, 'subscription': self.destroy_subscription,
+                   'service': self.destroy_service, 'client': self.destroy_client,
+                   'publisher': self.destroy_publisher}
+        for kind, entity in reversed(self._owned):
+            destroy[kind](entity)           # (one destroyed already: rclpy ignores it)
+        self._owned.clear()
+        self._recording = False
         for remove, cb in ((self.remove_on_set_parameters_callback, '_on_set_parameters'),
                            (self.remove_post_set_parameters_callback, '_after_set_parameters')):
             try:
                 remove(getattr(self, cb))
-            except ValueError:          # not added: the build failed before it
+            except (ValueError, AttributeError):   # not added: the build failed before it
                 pass
-        for name in ('_sim', '_drive', '_pending_sim', '_pending_cfg', '_markers'):
-            if hasattr(self, name):
-                setattr(self, name, None)
-        self.__dict__.pop('_enabled_when_active', None)   # the next configure: start_enabled
-        self._made = None
+        self._made = False
         self._active = False
-
-
-def managed(node_class: type) -> type:
-    """Return the lifecycle variant of ``node_class`` (``<name>`` the same node name)."""
-    return type(f'Managed{node_class.__name__}', (ManagedMixin, node_class, LifecycleNode),
-                {'__doc__': f'{node_class.__name__} as a lifecycle node (ros/lifecycle.py).'})

@@ -20,8 +20,8 @@ from node_harness import NodeHarness  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray  # noqa: E402
 
-from ipmc_motor_ros.nodes.driver_lifecycle_node import ManagedDriverNode  # noqa: E402
-from ipmc_motor_ros.nodes.sim_lifecycle_node import ManagedSimNode  # noqa: E402
+from ipmc_motor_ros.nodes.driver_node import DriverNode  # noqa: E402
+from ipmc_motor_ros.nodes.sim_node import SimNode  # noqa: E402
 
 
 class Stack(NodeHarness):
@@ -29,10 +29,10 @@ class Stack(NodeHarness):
 
     def __init__(self, ctx):
         ns = '/lifecycle_test'          # apart from any other node of the domain
-        self.sim = ManagedSimNode(context=ctx, namespace=ns, cli_args=[
+        self.sim = SimNode(autostart=False, context=ctx, namespace=ns, cli_args=[
             '--ros-args', '-p', 'visualization_rate:=0.0', '-p', 'command_timeout:=0.0'])
         super().__init__(ctx, self.sim, namespace=ns)
-        self.drv = ManagedDriverNode(context=ctx, namespace=ns)
+        self.drv = DriverNode(autostart=False, context=ctx, namespace=ns)
         self.ex.add_node(self.drv)
         self.js, self.volts = [], []
         self.diag = {'sim_node': [], 'driver_node': []}     # their status levels, in order
@@ -190,7 +190,7 @@ def test_every_transition_and_what_each_state_publishes(stack):
 
 def test_a_configure_that_fails_leaves_it_unconfigured(rclpy_context):
     # a build that raises (as one whose shipped model cannot load): FAILURE, nothing left
-    node = ManagedSimNode(context=rclpy_context)
+    node = SimNode(autostart=False, context=rclpy_context)
     try:
         from rclpy.lifecycle import TransitionCallbackReturn
         before = len(list(node.publishers))
@@ -228,7 +228,7 @@ def test_clock_is_advertised_only_while_active(rclpy_context):
     # faster than the wall clock: /clock, but only while it is published (an inactive
     # sim's advertised /clock would leave use_sim_time nodes waiting on nothing)
     from rclpy.node import Node
-    sim = ManagedSimNode(context=rclpy_context, namespace='/clock_test', cli_args=[
+    sim = SimNode(autostart=False, context=rclpy_context, namespace='/clock_test', cli_args=[
         '--ros-args', '-p', 'real_time_factor:=2.0', '-p', 'visualization_rate:=0.0'])
     probe = Node('clock_probe', context=rclpy_context)
     try:
@@ -248,7 +248,7 @@ def test_clock_is_advertised_only_while_active(rclpy_context):
 
 def test_a_new_configure_starts_the_drive_as_start_enabled_says(rclpy_context):
     # disabled by ~/enable, deactivated, cleaned up: the next configure starts afresh
-    drv = ManagedDriverNode(context=rclpy_context, namespace='/enable_test')
+    drv = DriverNode(autostart=False, context=rclpy_context, namespace='/enable_test')
     try:
         from rclpy.lifecycle import TransitionCallbackReturn
         assert drv.on_configure(None) == TransitionCallbackReturn.SUCCESS
@@ -274,7 +274,7 @@ def test_cleanup_stops_the_live_view_and_a_new_configure_serves_again(rclpy_cont
     import socket
 
     from rclpy.lifecycle import TransitionCallbackReturn
-    sim = ManagedSimNode(context=rclpy_context, namespace='/live_test', cli_args=[
+    sim = SimNode(autostart=False, context=rclpy_context, namespace='/live_test', cli_args=[
         '--ros-args', '-p', 'live:=true', '-p', 'live_port:=0',
         '-p', 'visualization_rate:=0.0'])
 
