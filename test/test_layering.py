@@ -96,7 +96,7 @@ MAY_IMPORT = {
     'studies': {'model'},
     'runs': {'model', 'bag'},
     'live': {'model', 'settings'},
-    'ros': {'model', 'settings', 'bag'},
+    'ros': {'model', 'settings', 'bag', 'live'},
     'nodes': {'model', 'settings', 'bag', 'runs', 'live', 'ros'},
     'cli': {'model', 'settings', 'bag', 'runs', 'live', 'ros', 'nodes', 'studies'},
 }

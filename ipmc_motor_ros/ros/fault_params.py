@@ -89,3 +89,8 @@ def fault_check(values: Mapping[str, Any]) -> tuple[str, tuple[str, ...]]:
     except (ConfigError, KeyError) as exc:
         return str(exc), ()
     return '', ()
+
+
+def actuator_fault_table(names: Sequence[str]) -> tuple[list[ParamSpec], dict[str, Any]]:
+    """Return the fault parameters of the actuators ``names`` and their defaults."""
+    return actuator_fault_specs(names), actuator_fault_defaults(names)

@@ -236,11 +236,11 @@ def test_clock_is_advertised_only_while_active(rclpy_context):
         assert sim.on_configure(None) == TransitionCallbackReturn.SUCCESS
         assert not any(i.node_namespace == '/clock_test'
                        for i in probe.get_publishers_info_by_topic('/clock'))
-        assert sim._pub_clock is None
+        assert sim._sim_clock.publisher is None
         sim.on_activate(None)
-        assert sim._pub_clock is not None
+        assert sim._sim_clock.publisher is not None
         sim.on_deactivate(None)
-        assert sim._pub_clock is None
+        assert sim._sim_clock.publisher is None
     finally:
         probe.destroy_node()
         sim.destroy_node()
