@@ -1,6 +1,6 @@
 # driver_node parameters: the single source of its other defaults (the node reads this shipped
 # file for its declared defaults; a user file given with --ros-args --params-file overrides
-# any subset). Types and choices are in ipmc_motor_ros/driver_node.py (ParamSpec), the
+# any subset). Types and choices are in ipmc_motor_ros/settings/driver.py (DriverSettings), the
 # drive's ranges in ipmc_motor_ros/model/limits.py.
 # Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
 # The drive itself (amplitude, period, min_period, phase_offsets, max_voltage, max_speed

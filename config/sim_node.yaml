@@ -1,6 +1,6 @@
 # sim_node parameters: the single source of its node defaults (the node reads this shipped file
 # for its declared defaults; a user file given with --ros-args --params-file overrides any
-# subset). Types and read-only flags are in ipmc_motor_ros/sim_node.py (ParamSpec), the
+# subset). Types and read-only flags are in ipmc_motor_ros/settings/sim.py (SimSettings), the
 # model's ranges in ipmc_motor_ros/model/limits.py.
 # Write doubles with a dot (1.0, not 1): ROS refuses an integer for a double parameter.
 # (keyed /**/sim_node: the file applies to sim_node in any namespace)
