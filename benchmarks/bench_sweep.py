@@ -100,6 +100,19 @@ def default_cluster():
                         dashboard_address=None, silence_logs=logging.ERROR)
 
 
+def _plain_servers(sizes: list[int]) -> list:
+    """Start the plain loop's two processes: on core 1, and a second one on core 0."""
+    servers = []
+    for cpu in (1, 0):
+        conn, child = mp.get_context('spawn').Pipe()
+        proc = mp.get_context('spawn').Process(target=plain_loop, args=(child, sizes),
+                                               daemon=True)
+        proc.start()
+        os.sched_setaffinity(proc.pid, {cpu})
+        servers.append((conn, proc))
+    return servers
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--points', type=int, default=48)
@@ -111,14 +124,7 @@ def main() -> None:
     args = ap.parse_args()
     n = args.points - args.points % 4
     sizes = [n, 1, n // 2]
-    servers = []
-    for cpu in (1, 0):                  # the plain loop on core 1, a second one on core 0
-        conn, child = mp.get_context('spawn').Pipe()
-        proc = mp.get_context('spawn').Process(target=plain_loop, args=(child, sizes),
-                                               daemon=True)
-        proc.start()
-        os.sched_setaffinity(proc.pid, {cpu})
-        servers.append((conn, proc))
+    servers = _plain_servers(sizes)
 
     def plain(k: int, processes: int = 1) -> float:
         t0 = time.perf_counter()

@@ -211,8 +211,9 @@ def _in_tooth_frame(frames: np.ndarray, j: int, px: float, py: float, r_tip: flo
     return c, s, rho, tau, not (rho > r_tip + reach or abs(tau) > half + reach)
 
 
+# (one compiled loop nest: split, it would lose numba's inlining; C901 allowed)
 @njit(cache=True, inline='always')
-def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: int,
+def find_contacts(pos: np.ndarray, phi: float, geo: RotorOutline, max_contacts: int,  # noqa: C901
                   out: Contacts, e_dir: np.ndarray, n_dir: np.ndarray) -> tuple[int, float]:
     """Find the contact candidates of all strips; return ``(count, deepest penetration)``.
 

@@ -505,19 +505,10 @@ def _worst(problem: _Problem, x: np.ndarray, se: np.ndarray, corr: np.ndarray,
     return None
 
 
-def identify(data: Sequence[Measurement], start: ActuatorParams,
-             free: Iterable[str] | None = None,
-             fixed: Mapping[str, float] | None = None) -> FitResult:
-    """Fit ``start``'s parameters to ``data``; return the estimates and the report.
-
-    ``free``: the parameters to fit (default: every one of ``PARAMETERS`` the data can
-    identify); ``fixed``: parameters held at given values. A parameter in neither is held
-    at its start value. ConfigError for an unknown name, DataError for no data.
-    """
-    data = list(data)
-    if not data:
-        raise DataError('no measurements to fit')
-    fixed = dict(fixed or {})
+def _free_and_held(data: Sequence[Measurement], free: Iterable[str] | None,
+                   fixed: Mapping[str, float]) -> tuple[list[str], dict[str, str]]:
+    """Return the parameters to fit first and why each other one is held (ConfigError)."""
+    free = None if free is None else list(free)
     for n in list(fixed) + list(free or []):
         if n not in PARAMETERS:
             raise ConfigError(f'unknown parameter {excerpt(n)}; fittable: {list(PARAMETERS)}')
@@ -543,6 +534,23 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
                 held[n] = 'held by request'
     for n, v in fixed.items():
         held[n] = f'fixed by request at {v:g}'
+    return candidates, held
+
+
+def identify(data: Sequence[Measurement], start: ActuatorParams,
+             free: Iterable[str] | None = None,
+             fixed: Mapping[str, float] | None = None) -> FitResult:
+    """Fit ``start``'s parameters to ``data``; return the estimates and the report.
+
+    ``free``: the parameters to fit (default: every one of ``PARAMETERS`` the data can
+    identify); ``fixed``: parameters held at given values. A parameter in neither is held
+    at its start value. ConfigError for an unknown name, DataError for no data.
+    """
+    data = list(data)
+    if not data:
+        raise DataError('no measurements to fit')
+    fixed = dict(fixed or {})
+    candidates, held = _free_and_held(data, free, fixed)
     starts = {n: start_value(start, n) for n in PARAMETERS}
     values = {**starts, **fixed}
     evaluations = 0

@@ -26,8 +26,9 @@ import numpy as np
 from numba import njit
 
 
+# (one compiled loop nest: split, it would lose numba's inlining; C901 allowed)
 @njit(cache=True)
-def lemke(m: np.ndarray, q: np.ndarray, max_pivots: int) -> tuple[np.ndarray, bool]:
+def lemke(m: np.ndarray, q: np.ndarray, max_pivots: int) -> tuple[np.ndarray, bool]:  # noqa: C901
     """Solve the LCP (M, q) by Lemke's method with the covering vector of ones.
 
     Returns ``(z, ok)``; ``ok`` is False on a secondary ray or when ``max_pivots`` is hit.
@@ -217,8 +218,9 @@ def solve_dense(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, bool]:
 OPEN, STICK, SLIP_POS, SLIP_NEG = 0, 1, 2, 3
 
 
+# (one compiled loop nest: split, it would lose numba's inlining; C901 allowed)
 @njit(cache=True)
-def solve_with_guess(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: int,
+def solve_with_guess(w: np.ndarray, g0: np.ndarray, s0: np.ndarray, mu: float, m: int,  # noqa: C901
                      status: np.ndarray, tol_g: float) -> tuple[np.ndarray, np.ndarray, bool]:
     """Solve the contact problem assuming each contact's ``status``; check the result.
 

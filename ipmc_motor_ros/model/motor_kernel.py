@@ -326,8 +326,9 @@ def _copy_contacts(a: Contacts, b: Contacts, m: int) -> None:
             b_v[c, r] = a_v[c, r]
 
 
+# (one compiled loop nest: split, it would lose numba's inlining; C901 allowed)
 @njit(cache=True, inline='always')
-def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,
+def _assemble(c_ax: np.ndarray, e_dir: np.ndarray, n_dir: np.ndarray, inv_s: np.ndarray,  # noqa: C901
               shape: StripShape, dl: Delassus, m: int, n_dirs: int, c_k: np.ndarray,
               c_i: np.ndarray, c_w: np.ndarray, c_n: np.ndarray, c_x: np.ndarray,
               c_l: np.ndarray, c_j: np.ndarray, c_v: np.ndarray,
@@ -591,8 +592,9 @@ def _commit_strips(inv_s: np.ndarray, c_ax: np.ndarray, h: float, q_base: np.nda
                 tau[k, i, a] = tau_f[k, i, a]
 
 
+# (one compiled loop nest: split, it would lose numba's inlining; C901 allowed)
 @njit(cache=True)
-def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_steps: int,
+def motor_steps(model: MotorModel, data: MotorData, u_series: np.ndarray, n_steps: int,  # noqa: C901
                 rec_rotor: np.ndarray, rec_act: np.ndarray, rec_pen: np.ndarray) -> None:
     """Advance the whole motor ``n_steps`` steps (each as in the module docstring).
 

@@ -76,48 +76,64 @@ class ParamSpec:
 
     def check(self, value: Any) -> str:
         """Return '' when ``value`` is allowed, else the reason it is not."""
-        k = self.kind
-        if k == 'double':
-            if isinstance(value, bool) or not isinstance(value, float):
-                hint = ' (write it with a dot, e.g. 1.0)' if isinstance(value, int) else ''
-                return f'{self.name}: expected a double, got {excerpt(value)}{hint}'
-            if not math.isfinite(value):
-                return f'{self.name}: {excerpt(value)} is not finite'
-            return self._range(value)
-        if k == 'integer':
-            if isinstance(value, bool) or not isinstance(value, int):
-                return f'{self.name}: expected an integer, got {excerpt(value)}'
-            msg = self._range(value)
-            if not msg and self.step and self.low is not None and (value - self.low) % self.step:
-                msg = f'{self.name}: {value} not in steps of {self.step} from {self.low}'
-            return msg
-        if k == 'string':
-            if not isinstance(value, str):
-                return f'{self.name}: expected a string, got {excerpt(value)}'
-            if self.choices and value not in self.choices:
-                return f'{self.name}: {excerpt(value)} is not one of {list(self.choices)}'
-            return ''
-        if k == 'bool':
-            return '' if isinstance(value, bool) else f'{self.name}: expected true/false'
-        # arrays
+        return getattr(self, f'_check_{self.kind}')(value)  # type: ignore[no-any-return]
+
+    def _check_double(self, value: Any) -> str:
+        if isinstance(value, bool) or not isinstance(value, float):
+            hint = ' (write it with a dot, e.g. 1.0)' if isinstance(value, int) else ''
+            return f'{self.name}: expected a double, got {excerpt(value)}{hint}'
+        if not math.isfinite(value):
+            return f'{self.name}: {excerpt(value)} is not finite'
+        return self._range(value)
+
+    def _check_integer(self, value: Any) -> str:
+        if isinstance(value, bool) or not isinstance(value, int):
+            return f'{self.name}: expected an integer, got {excerpt(value)}'
+        msg = self._range(value)
+        if not msg and self.step and self.low is not None and (value - self.low) % self.step:
+            msg = f'{self.name}: {value} not in steps of {self.step} from {self.low}'
+        return msg
+
+    def _check_string(self, value: Any) -> str:
+        if not isinstance(value, str):
+            return f'{self.name}: expected a string, got {excerpt(value)}'
+        if self.choices and value not in self.choices:
+            return f'{self.name}: {excerpt(value)} is not one of {list(self.choices)}'
+        return ''
+
+    def _check_bool(self, value: Any) -> str:
+        return '' if isinstance(value, bool) else f'{self.name}: expected true/false'
+
+    def _items(self, value: Any) -> tuple[list[Any], str]:
+        """Return an array's entries, or why it is not an array of the allowed length."""
         try:
             items = list(value)
         except TypeError:
-            return f'{self.name}: expected a list, got {excerpt(value)}'
+            return [], f'{self.name}: expected a list, got {excerpt(value)}'
         if not items:
-            return f'{self.name}: the list is empty'
+            return [], f'{self.name}: the list is empty'
         if self.length and len(items) != self.length:
-            return f'{self.name}: {len(items)} values, expected {self.length}'
-        if k == 'string_array' and self.blank_entries:
+            return [], f'{self.name}: {len(items)} values, expected {self.length}'
+        return items, ''
+
+    def _check_string_array(self, value: Any) -> str:
+        items, why = self._items(value)
+        if why:
+            return why
+        if self.blank_entries:
             items = [s for s in items if s != '']
             if not all(isinstance(s, str) for s in items):
                 return f'{self.name}: every entry must be a string'
-        if k == 'string_array':
-            if not all(isinstance(s, str) and s for s in items):
-                return f'{self.name}: every entry must be a non-empty string'
-            if len(set(items)) != len(items):
-                return f'{self.name}: entries must be unique, got {excerpt(items)}'
-            return ''
+        if not all(isinstance(s, str) and s for s in items):
+            return f'{self.name}: every entry must be a non-empty string'
+        if len(set(items)) != len(items):
+            return f'{self.name}: entries must be unique, got {excerpt(items)}'
+        return ''
+
+    def _check_double_array(self, value: Any) -> str:
+        items, why = self._items(value)
+        if why:
+            return why
         for v in items:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 return f'{self.name}: every entry must be a finite number, got {excerpt(items)}'
