@@ -5,6 +5,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -56,3 +58,15 @@ def test_no_test_module_imports_another():
             words = line.split()
             assert not (words[:1] in (['from'], ['import']) and len(words) > 1
                         and words[1].startswith('test_')), f'{path}: {line.strip()}'
+
+
+@pytest.mark.slow          # (about 10 s cold: the full suite checks it, the fast lane not)
+def test_mypy_is_strict_on_the_model_and_the_settings(tmp_path):
+    # setup.cfg holds the configuration and the few per-module allowances (numba's and
+    # scikit-fem's untyped decorators and returns)
+    proc = subprocess.run([sys.executable, '-m', 'mypy', '--strict', '--cache-dir',
+                           str(tmp_path / 'mypy'), 'ipmc_motor_ros/model',
+                           'ipmc_motor_ros/settings'],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    assert 'Success: no issues found' in proc.stdout

@@ -105,7 +105,7 @@ def load_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
     return data
 
 
-def require_mapping(data: Mapping[str, Any], key: str, where: str) -> Mapping[str, Any]:
+def require_mapping(data: Mapping[Any, Any], key: Any, where: str) -> Mapping[Any, Any]:
     """Return ``data[key]`` which must be a mapping; ``where`` names the context in errors."""
     if key not in data:
         raise ConfigError(f'{where}: missing key {key!r}')

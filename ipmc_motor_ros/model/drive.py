@@ -100,7 +100,7 @@ class OpenLoopDrive:
         u = ramp * self.amplitude_v * np.sin(wt + self.phase_offsets_rad)
         lim = self.max_voltage_v
         self.saturated = bool(np.any(np.abs(u) > lim))
-        return np.clip(u, -lim, lim)
+        return np.asarray(np.clip(u, -lim, lim), dtype=float)
 
     def series(self, n_steps: int, dt_s: float) -> np.ndarray:
         """Return (n_steps, N) voltages sampled at the step midpoints (for batch runs)."""
@@ -109,7 +109,7 @@ class OpenLoopDrive:
         wt = 2.0 * np.pi * t / self.period_s * self.direction
         u = (ramp * self.amplitude_v)[:, None] * np.sin(wt[:, None]
                                                         + self.phase_offsets_rad[None, :])
-        return np.clip(u, -self.max_voltage_v, self.max_voltage_v)
+        return np.asarray(np.clip(u, -self.max_voltage_v, self.max_voltage_v), dtype=float)
 
 
 #: A rotor within this fraction of a stage past a boundary counts as at it (align).
@@ -545,7 +545,7 @@ class MotorDrive:
             # continue it from the rotor's stage, not from where it was left
             self._phase.align(self.encoder[0], self._build_open().direction)
         new_motor = config is not None and config is not self.config
-        if new_motor:
+        if config is not None and new_motor:
             self.config = config
             self._phase = OpenLoopPhase(settings.period_s, self.config.stage_angle_rad)
         elif old.period_s != settings.period_s:

@@ -45,11 +45,14 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from .errors import ConfigError, excerpt
+
+if TYPE_CHECKING:                 # (drive.py imports this module)
+    from .drive import Encoder
 from .limits import (
     COMMAND_DELAY_RANGE_S,
     DEHYDRATION_RATE_RANGE_PER_S,
@@ -200,7 +203,7 @@ def series_resistance_ohm(fault: ActuatorFault, electrode_ohm: float,
 class FaultyEncoder:
     """An :class:`.drive.Encoder` with its faults: ``read`` returns None in a dropout."""
 
-    def __init__(self, encoder: Any, fault: EncoderFault | None = None, seed: int = 0):
+    def __init__(self, encoder: Encoder, fault: EncoderFault | None = None, seed: int = 0):
         """Wrap ``encoder``; ``seed``: of the extra noise (not the encoder's own seed)."""
         self.encoder = encoder
         self.fault = fault or EncoderFault()

@@ -340,7 +340,7 @@ class StripFEM:
         def moment(v: Any, w: Any) -> Any:
             return -w.x[2] / jm * v[0]
 
-        return moment.assemble(self._tip_facet_basis())
+        return np.asarray(moment.assemble(self._tip_facet_basis()), dtype=float)
 
     def _tip_facet_basis(self) -> Any:
         from skfem import FacetBasis
@@ -355,8 +355,8 @@ class StripFEM:
         lu = self._factor()
         kff = self._kff_cached()
         b = np.asarray(load_free, dtype=float)
-        u = lu.solve(b)
-        return u + lu.solve(b - kff @ u)
+        u = np.asarray(lu.solve(b), dtype=float)
+        return np.asarray(u + lu.solve(b - kff @ u), dtype=float)
 
     def _kff_cached(self) -> Any:
         if self._kff is None:
@@ -676,8 +676,8 @@ def _hex_block(nr: int, nt: int, nz: int) -> np.ndarray:
     skfem's MeshHex reference cell with (i, j, k) read as (z, y, x) of that cell, which
     gives a positive Jacobian when (i, j, k) is a right-handed (r, theta, z) triple.
     """
-    i, j, k = np.meshgrid(np.arange(nr), np.arange(nt), np.arange(nz), indexing='ij')
-    i, j, k = i.ravel(), j.ravel(), k.ravel()
+    i, j, k = (g.ravel() for g in np.meshgrid(np.arange(nr), np.arange(nt), np.arange(nz),
+                                              indexing='ij'))
 
     def idx(di: int, dj: int, dk: int) -> np.ndarray:
         return (i + di) + (nr + 1) * ((j + dj) + (nt + 1) * (k + dk))

@@ -146,30 +146,30 @@ def measurement(name: str, columns: Mapping[str, Any]) -> Measurement:
         except (TypeError, ValueError):
             raise DataError(f'{name}: column {key} is not numbers') from None
         arrays[key] = arr
-    n = arrays['time_s'].size
-    for key, arr in arrays.items():
-        if arr is None:
+    t, u, cur = arrays['time_s'], arrays['input_voltage_v'], arrays['current_a']
+    if t is None or u is None or cur is None:
+        raise DataError(f'{name}: time_s, input_voltage_v and current_a must have values')
+    n = t.size
+    for key, column in arrays.items():
+        if column is None:
             continue
-        if arr.size != n:
-            raise DataError(f'{name}: column {key} has {arr.size} values, time_s {n}')
-        bad = np.flatnonzero(~np.isfinite(arr))
+        if column.size != n:
+            raise DataError(f'{name}: column {key} has {column.size} values, time_s {n}')
+        bad = np.flatnonzero(~np.isfinite(column))
         if bad.size:
             raise DataError(f'{name}: {key} is not a finite number in row {bad[0] + 1} '
                             f'({bad.size} such rows)')
     if n < MIN_SAMPLES:
         raise DataError(f'{name}: {n} samples; a fit needs at least {MIN_SAMPLES}')
-    t = arrays['time_s']
     steps = np.diff(t)
     if np.any(steps <= 0.0):
         k = int(np.flatnonzero(steps <= 0.0)[0])
         raise DataError(f'{name}: time_s does not increase at row {k + 2} '
                         f'({t[k]:.6g} s, then {t[k + 1]:.6g} s)')
-    if np.max(np.abs(arrays['input_voltage_v'])) > 10.0:
-        raise DataError(f'{name}: input_voltage_v reaches '
-                        f'{np.max(np.abs(arrays["input_voltage_v"])):.3g} V, beyond the '
-                        'model\'s 10 V')
-    return Measurement(name, t, arrays['input_voltage_v'], arrays['current_a'],
-                       arrays['curvature_1pm'], arrays['tip_deflection_m'])
+    if np.max(np.abs(u)) > 10.0:
+        raise DataError(f'{name}: input_voltage_v reaches {np.max(np.abs(u)):.3g} V, beyond '
+                        'the model\'s 10 V')
+    return Measurement(name, t, u, cur, arrays['curvature_1pm'], arrays['tip_deflection_m'])
 
 
 def load_csv(path: str | Path) -> Measurement:
@@ -555,7 +555,7 @@ def identify(data: Sequence[Measurement], start: ActuatorParams,
     values = {**starts, **fixed}
     evaluations = 0
 
-    def fit(free_now: list[str], vals: Mapping[str, float]) -> tuple:
+    def fit(free_now: list[str], vals: Mapping[str, float]) -> tuple[Any, ...]:
         nonlocal evaluations
         pr = _Problem(start, data, free_now, {n: vals[n] for n in PARAMETERS
                                               if n not in free_now})

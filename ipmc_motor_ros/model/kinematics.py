@@ -42,7 +42,7 @@ its turned pieces, and the strip buckles at the Euler load.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -125,7 +125,8 @@ class StripShape(NamedTuple):
     lin: np.ndarray           # lin_t transposed (2 n_p, nr), contiguous per piece
 
 
-def build_shape(stations_m: np.ndarray, rows_at: 'callable', element_edges_m: np.ndarray,
+def build_shape(stations_m: np.ndarray, rows_at: Callable[[np.ndarray, int], np.ndarray],
+                element_edges_m: np.ndarray,
                 static_curvature: np.ndarray) -> StripShape:
     """Build the :class:`StripShape` of sorted stations.
 

@@ -29,12 +29,12 @@ from .errors import ConfigError, SimulationError, StartInsideRotorError
 from .faults import Faults, series_resistance_ohm
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
-from .limits import (  # noqa: F401  (SELF_CONTACT_TURN_RAD re-exported)
+from .limits import (  # (SELF_CONTACT_TURN_RAD re-exported: __all__)
     SELF_CONTACT_TURN_RAD,
     SURFACE_STRAIN_IDENTIFIED_AT_V,
     TIME_STEP_RANGE_S,
 )
-from .motor_config import (  # noqa: F401  (re-exported: the motor's public names)
+from .motor_config import (  # (re-exported: the motor's public names, __all__)
     ClosedLoopGains,
     ContactParams,
     DriveDefaults,
@@ -46,7 +46,7 @@ from .motor_config import (  # noqa: F401  (re-exported: the motor's public name
     load_motor_config,
     models_dir,
 )
-from .motor_kernel import (  # noqa: F401  (re-exported)
+from .motor_kernel import (  # (re-exported: __all__)
     CONTACT_MARGIN_M,
     MAX_CONTACTS,
     OUTPUT_DTYPE,
@@ -64,6 +64,47 @@ from .motor_kernel import (  # noqa: F401  (re-exported)
 )
 from .motor_state import STATE_ARRAYS, EnergyLedger, MotorState, _new_state
 from .reduced import StripModel
+
+__all__ = [
+    'CONTACT_MARGIN_M',
+    'ClosedLoopGains',
+    'Contact',
+    'ContactParams',
+    'DriveDefaults',
+    'MAX_CONTACTS',
+    'MAX_STATIONS',
+    'MotorConfig',
+    'MotorData',
+    'MotorModel',
+    'MotorSimulator',
+    'OUTPUT_DTYPE',
+    'PENETRATION_LIMIT_M',
+    'REGION_MARGIN_M',
+    'RotorDynamics',
+    'SELF_CONTACT_TURN_RAD',
+    'SNAPSHOT_ROWS',
+    'STATE_DTYPE',
+    'STATION_SPACING_M',
+    'SURFACE_STRAIN_IDENTIFIED_AT_V',
+    'StatorGeometry',
+    'TIME_STEP_RANGE_S',
+    'TRACE_ACTUATOR_FIELDS',
+    'available_configs',
+    'config_from_mapping',
+    'contact_stations',
+    'fill_snapshot',
+    'load_motor_config',
+    'measure_contacts',
+    'models_dir',
+    'motor_hold',
+    'motor_run',
+    'new_faults',
+    'new_work',
+    'rotor_stations',
+    'simulator_started_clear',
+    'strip_mounts',
+]
+
 
 #: Largest spacing of the contact stations along the strip (m): the mid-line between two
 #: stations departs from their chord by at most kappa ds^2 / 8 (0.17 um at the 8.3 1/m of

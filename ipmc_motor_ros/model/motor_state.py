@@ -20,7 +20,7 @@ STATE_ARRAYS = ('input_voltage_v', 'current_a', 'polymer_voltage_v', 'curvature_
                  'tip_deflection_m', 'tip_velocity_mps', 'contact_force_n')
 
 
-class MotorState(tuple):
+class MotorState(tuple[Any, ...]):
     """A snapshot of the whole motor (SI units; arrays have one entry per actuator).
 
     Immutable (a tuple underneath); the arrays are views of the snapshot's own (7, N) copy,

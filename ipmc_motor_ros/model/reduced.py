@@ -299,7 +299,9 @@ class StripModel:
 
     def _load_or_build(self, use_cache: bool) -> dict[str, np.ndarray]:
         path = self.cache_path
-        if use_cache and path.exists():
+        if path is None:
+            use_cache = False
+        if use_cache and path is not None and path.exists():
             try:
                 data = self._read_cache(path)
                 self.loaded_from_cache = True
@@ -309,7 +311,7 @@ class StripModel:
                 LOG.warning(msg)
                 warnings.warn(msg, RuntimeWarning, stacklevel=3)
         data = self._build_reduced()
-        if use_cache:
+        if use_cache and path is not None:
             self._write_cache(path, data)
         return data
 
@@ -358,7 +360,8 @@ class StripModel:
             try:
                 with os.fdopen(fd, 'wb') as fh:
                     np.savez(fh, key=np.array(self.cache_key),
-                             format_version=np.array(FORMAT_VERSION), **data)
+                             format_version=np.array(FORMAT_VERSION),
+                             **data)  # type: ignore[arg-type]  # (numpy's stub: allow_pickle)
                 os.replace(tmp, path)
             finally:
                 if os.path.exists(tmp):

@@ -9,7 +9,7 @@ drawn strip is the one the contact sees.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -96,7 +96,7 @@ def rotor_triangles(config: 'MotorConfig') -> np.ndarray:
     z0, z1 = -0.5 * r.thickness_m, 0.5 * r.thickness_m
     tris = []
 
-    def quad(a, b, c, d):
+    def quad(a: Any, b: Any, c: Any, d: Any) -> None:
         tris.append((a, b, c))
         tris.append((a, c, d))
 

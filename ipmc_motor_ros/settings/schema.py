@@ -30,7 +30,6 @@ import dataclasses
 import operator
 import typing
 from dataclasses import dataclass
-from functools import cache
 from typing import Any, ClassVar, Mapping, Sequence, TypeVar
 
 from ..model.errors import ConfigError
@@ -204,8 +203,13 @@ def _plain(v: Any) -> Any:
         return v
 
 
-@cache
+_FIELDS: dict[type, tuple[Field, ...]] = {}
+_BY_PARAM: dict[type, dict[str, Field]] = {}
+
+
 def _fields(cls: type) -> tuple[Field, ...]:
+    if cls in _FIELDS:
+        return _FIELDS[cls]
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
@@ -216,9 +220,11 @@ def _fields(cls: type) -> tuple[Field, ...]:
         if kind is None:
             raise TypeError(f'{cls.__name__}.{f.name}: no parameter kind for {hints[f.name]}')
         out.append(Field(f.name, kind, meta))
-    return tuple(out)
+    _FIELDS[cls] = tuple(out)
+    return _FIELDS[cls]
 
 
-@cache
 def _by_param(cls: type) -> dict[str, Field]:
-    return {f.meta.param: f for f in _fields(cls)}
+    if cls not in _BY_PARAM:
+        _BY_PARAM[cls] = {f.meta.param: f for f in _fields(cls)}
+    return _BY_PARAM[cls]
