@@ -16,6 +16,7 @@
     command: velocity             # velocity | position (velocity_command / position_command)
     direction: 1                  # +1 or -1 (phase order)
     ramp_time: 0.0                # s of amplitude ramp-in at start
+    output_deadband: 0.0          # V: |U| below it is published as 0 V (0.0 = off)
     control_rate: 100.0           # Hz on the ROS clock (use_sim_time:=true follows /clock)
     model_config: paper_stepping  # the motor the closed loop commutates for (= the sim's)
     max_position: 10000.0         # rad, largest |position_command| accepted

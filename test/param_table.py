@@ -96,7 +96,7 @@ if __name__ == '__main__':
     import rclpy
     from rclpy.context import Context
 
-    sys.path.insert(0, str(Path(__file__).parent))
+    sys.path[:0] = [str(Path(__file__).parent), str(Path(__file__).parents[1])]  # (source)
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ.get('ROS_DOMAIN_ID', '177')))

@@ -287,6 +287,7 @@ class DriverNode(RefusalCounting, ManagedNode):
                                     throttle_duration_sec=1.0)
             u = np.zeros(self._n)
         self._saturated = law_saturated      # (the drive law clips to max_voltage: one place)
+        u = np.where(np.abs(u) < self.settings.output_deadband_v, 0.0, u)
         self._saturated_ticks += int(self._saturated)
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))

@@ -56,6 +56,10 @@ class DriverSettings(Settings):
         'max_voltage', 'output limit: every phase voltage is clamped to +-max_voltage '
         '(counted as saturation)', 'V', *lim.VOLTAGE_LIMIT_RANGE_V,
         model='drive.max_voltage_v')
+    output_deadband_v: float = setting(
+        'output_deadband', 'phase voltages with |U| below this are published as 0 V (a '
+        'driver stage that cannot put out small voltages; 0 = off)', 'V',
+        *lim.VOLTAGE_LIMIT_RANGE_V)
     control_rate_hz: float = setting('control_rate', 'phase_voltages publish rate (ROS '
                                      'clock)', 'Hz', 1.0, 1000.0)
     max_speed_radps: float = setting(

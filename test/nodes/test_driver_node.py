@@ -317,3 +317,15 @@ def test_a_rotor_that_does_not_advance_is_a_stall_on_diagnostics_and_0_v(harness
     h.pos.publish(Float64(data=math.pi + 0.1))           # a new command: it tries again
     h.until(lambda: h.drv.drive.state == 'running', 5.0, 'a new push')
     assert h.drv.drive.target_rad == math.pi + 0.1
+
+
+@drv_args('-p', 'output_deadband:=0.3', '-p', 'period:=1.0')
+def test_the_output_deadband_publishes_small_voltages_as_zero(harness):
+    # the paper's open loop at U = 1 V, Ts = 1 s: over a period, |sin| < 0.3 for about a
+    # fifth of the samples; every one of those is 0 V, every other the law's own value
+    h = harness
+    u = np.array(h.more(120))
+    assert np.all((u == 0.0) | (np.abs(u) >= 0.3)), u[(u != 0.0) & (np.abs(u) < 0.3)]
+    zero = np.mean(u[:, 0] == 0.0)
+    assert 0.1 < zero < 0.3, zero                 # 2 asin(0.3) / pi = 0.19 of a period
+    assert np.abs(u).max() <= 1.0 + 1e-12
