@@ -29,6 +29,12 @@ from ..model.motor import load_motor_config
 from ..model.trajectory import TrajectoryError
 from ..model.trajectory import check as check_trajectory
 from ..ros import conversions as conv
+from ..ros.drive_report import (
+    DriveCounters,
+    drive_values,
+    state_change,
+    trajectory_start_delay,
+)
 from ..ros.health import drive_health
 from ..ros.lifecycle import ManagedNode
 from ..ros.params import RefusalCounting, declare_all, settings_change
@@ -37,9 +43,6 @@ from ..ros.runtime import node_usage, run_main
 from ..settings.driver import DriverSettings
 
 NODE_NAME = 'driver_node'
-
-#: The furthest ahead a trajectory's header.stamp may start it (s): beyond is another clock.
-MAX_START_DELAY_S = 3600.0
 
 #: The parameters: the fields of DriverSettings (settings/driver.py).
 SPECS = DriverSettings.specs()
@@ -73,20 +76,14 @@ class DriverNode(RefusalCounting, ManagedNode):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         decl = declare_all(self, DriverSettings, DriverSettings.shipped_defaults(),
                            load_model=lambda name: _pair(self._try_config(name)))
-        self._refused_params = 0
-        self._last_refusal = ''
         self.settings: DriverSettings = decl.settings
+        self._count = DriveCounters(parameters_refused=getattr(self, '_refused_early', 0))
         self._drive = dr.MotorDrive(decl.model, self.settings.drive)
         self._drive.enabled = self.settings.start_enabled
         self._n = self._drive.n_phases
-        self._rejected: dict[str, int] = {}
-        self._last_rejection = ''
         self._last_joint_command: tuple[str, float] | None = None
         self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._encoder_wall: float | None = None
-        self._saturated = False
-        self._saturated_ticks = 0
-        self._ticks = 0
         self._ticks_read = (0, time.monotonic())
         self._t0: float | None = None
         self._last_u = np.zeros(self._n)
@@ -120,7 +117,7 @@ class DriverNode(RefusalCounting, ManagedNode):
     @property
     def commands_rejected(self) -> int:
         """Return how many commands and encoder readings were refused so far."""
-        return sum(self._rejected.values())
+        return sum(self._count.rejected.values())
 
     @property
     def drive(self) -> dr.MotorDrive:
@@ -135,10 +132,6 @@ class DriverNode(RefusalCounting, ManagedNode):
         except (ModelError, OSError, ValueError) as exc:
             return f'model_config {name!r}: {exc}'
 
-    def _refuse(self, reason: str) -> None:
-        self._refused_params = getattr(self, '_refused_params', 0) + 1
-        self._last_refusal = reason
-
     def _restart_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
@@ -150,8 +143,7 @@ class DriverNode(RefusalCounting, ManagedNode):
 
     # ------------------------------------------------------------------ inputs
     def _reject(self, chk: Any, topic: str) -> None:
-        self._rejected[chk.kind] = self._rejected.get(chk.kind, 0) + 1
-        self._last_rejection = chk.reason
+        self._count.reject(chk.kind, chk.reason)
         self.get_logger().warn(f'{topic} refused, keeping the last good command: '
                                f'{chk.reason}', throttle_duration_sec=1.0)
 
@@ -200,7 +192,12 @@ class DriverNode(RefusalCounting, ManagedNode):
                 try:
                     traj = check_trajectory(*chk.value, start_rad=self._drive.encoder[0],
                                             max_speed_radps=self.settings.max_speed_radps)
-                    self._drive.follow(traj, self._drive_time() + self._start_delay(msg))
+                    delay, note = trajectory_start_delay(
+                        conv.time_to_s(msg.header.stamp),
+                        self.get_clock().now().nanoseconds * 1e-9)
+                    if note:
+                        self.get_logger().info(note)
+                    self._drive.follow(traj, self._drive_time() + delay)
                 except TrajectoryError as exc:
                     chk = conv.Checked(reason=str(exc), kind='trajectory')
         if not chk.ok:
@@ -208,23 +205,6 @@ class DriverNode(RefusalCounting, ManagedNode):
         self._following = True
         self.get_logger().info(f'following a trajectory of {len(traj.times_s)} points, '
                                f'{traj.duration_s:g} s, to {traj.positions_rad[-1]:.4g} rad')
-
-    def _start_delay(self, msg: Any) -> float:
-        """Return how long from now a trajectory starts: its header.stamp (0: now).
-
-        As joint_trajectory_controller reads it; a stamp already past starts it now.
-        """
-        stamp = conv.time_to_s(msg.header.stamp)
-        if stamp == 0.0:
-            return 0.0
-        delay = stamp - self.get_clock().now().nanoseconds * 1e-9
-        if delay > MAX_START_DELAY_S:
-            raise TrajectoryError(f'header.stamp is {delay:.3g} s ahead of this node\'s clock '
-                                  f'(more than {MAX_START_DELAY_S:g} s: a stamp on another '
-                                  'clock? use_sim_time differs; 0 starts on arrival)')
-        if delay < 0.0:
-            self.get_logger().info(f'trajectory stamped {-delay:.3g} s ago: starting now')
-        return max(delay, 0.0)
 
     def _drive_time(self) -> float:
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -273,25 +253,22 @@ class DriverNode(RefusalCounting, ManagedNode):
         except ModelError as exc:
             self.get_logger().error(f'drive law failed: {exc}', throttle_duration_sec=1.0)
             u, law_saturated = np.zeros(self._n), False
-        if self._drive.state == 'encoder timed out' and before != 'encoder timed out':
-            self.get_logger().warn(f'no encoder reading for {self.settings.encoder_timeout_s:g} '
-                                   's; applying 0 V')
-        if self._drive.state == 'stalled' and before != 'stalled':
-            self.get_logger().error(
-                f'stalled: the rotor gained less than a quarter stage toward its target in '
-                f'{self.settings.stall_timeout_s:g} s (at {self._drive.encoder[0]:.4g} rad, '
-                f'target {self._drive.target_rad:.4g} rad); holding there, not pushing on, '
-                'until a new command, a parameter change or ~/enable')
+        level, line = state_change(before, self._drive, self.settings)
+        if level == 'warn':
+            self.get_logger().warn(line)
+        elif level == 'error':
+            self.get_logger().error(line)
         if u.shape != (self._n,) or not np.all(np.isfinite(u)):
             self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
                                     throttle_duration_sec=1.0)
             u = np.zeros(self._n)
-        self._saturated = law_saturated      # (the drive law clips to max_voltage: one place)
+        c = self._count
+        c.saturated = law_saturated          # (the drive law clips to max_voltage: one place)
         u = np.where(np.abs(u) < self.settings.output_deadband_v, 0.0, u)
-        self._saturated_ticks += int(self._saturated)
+        c.saturated_ticks += int(c.saturated)
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))
-        self._ticks += 1
+        c.ticks += 1
         if self._following:
             self._pub_err.publish(Float64(data=float(self._drive.tracking_error_rad)))
             if self._drive.trajectory is None:
@@ -332,39 +309,17 @@ class DriverNode(RefusalCounting, ManagedNode):
             return
         now = time.monotonic()
         n0, t0 = self._ticks_read
-        rate = (self._ticks - n0) / (now - t0) if now > t0 else 0.0
-        self._ticks_read = (self._ticks, now)
-        d = self._drive
-        values = {
-            'mode': self.settings.mode, 'command': self.settings.command,
-            'enabled': d.enabled,
-            'state': 'waiting for encoder' if self._waiting_for_encoder() else d.state,
-            'control_rate_hz': rate,
-            'velocity_command_radps': _or_none(d.speed_command),
-            'position_command_rad': _or_none(d.position_command),
-            'open_loop_angle_rad': d.open_loop_angle(),
-            'trajectory': 'following' if d.trajectory is not None else 'none',
-            'stalled': d.stalled,
-            'stall_timeout_s': self.settings.stall_timeout_s,
-            'tracking_error_rms_rad': d.tracking.rms_rad,
-            'tracking_error_max_rad': d.tracking.max_abs_rad,
-            'encoder_age_s': (now - self._encoder_wall) if self._encoder_wall else -1.0,
-            'voltage_saturated': self._saturated,
-            'saturated_ticks': self._saturated_ticks,
-            'phase_voltages_v': ' '.join(f'{x:.4g}' for x in self._last_u),
-            'commands_rejected': sum(self._rejected.values()),
-            'last_rejection': self._last_rejection,
-            'parameters_refused': self._refused_params,
-            'last_parameter_refusal': self._last_refusal,
-            'model_config': d.config.name,
-        }
-        for kind, cnt in sorted(self._rejected.items()):
-            values[f'rejected_{kind}'] = cnt
+        rate = (self._count.ticks - n0) / (now - t0) if now > t0 else 0.0
+        self._ticks_read = (self._count.ticks, now)
+        values = drive_values(
+            self._drive, self.settings, self._count,
+            state='waiting for encoder' if self._waiting_for_encoder() else self._drive.state,
+            rate_hz=rate, last_u=self._last_u,
+            encoder_age_s=(now - self._encoder_wall) if self._encoder_wall else -1.0)
         level, message = drive_health(values)
-        status = conv.diagnostic_status(f'{self.get_fully_qualified_name()}: motor drive',
-                                        level, message,
-                                        f'ipmc_motor_drive:{self.get_fully_qualified_name()}',
-                                        values)
+        name = self.get_fully_qualified_name()
+        status = conv.diagnostic_status(f'{name}: motor drive', level, message,
+                                        f'ipmc_motor_drive:{name}', values)
         arr = DiagnosticArray(status=[status])
         arr.header.stamp = self.get_clock().now().to_msg()
         self._pub_diag.publish(arr)
@@ -389,7 +344,11 @@ class DriverNode(RefusalCounting, ManagedNode):
         return SetParametersResult(successful=not reason, reason=reason)
 
     def _on_parameter_refused(self, reason: str) -> None:
-        self._refuse(reason)
+        if hasattr(self, '_count'):
+            self._count.parameters_refused += 1
+            self._count.last_parameter_refusal = reason
+        else:                           # (inside declare_all, before the counters exist)
+            self._refused_early = getattr(self, '_refused_early', 0) + 1
         self.get_logger().warn(f'parameter change refused: {reason}',
                                throttle_duration_sec=1.0)
 
@@ -409,10 +368,6 @@ class DriverNode(RefusalCounting, ManagedNode):
 def _pair(cfg: Any) -> Any:
     """Return ``(config, config)`` for declare_all's loader, or the refusal text."""
     return cfg if isinstance(cfg, str) else (cfg, cfg)
-
-
-def _or_none(x: float | None) -> Any:
-    return 'none' if x is None else x
 
 
 def usage() -> str:

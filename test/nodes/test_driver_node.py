@@ -289,8 +289,8 @@ def test_a_trajectory_starts_at_its_stamp_and_repeated_bridge_commands_keep_it(h
     # a stamp on another clock (the wall clock to a use_sim_time driver): refused
     msg.header.stamp = conv.time_msg(now + 1.0e6)
     traj.publish(msg)
-    h.until(lambda: h.drv._rejected.get('trajectory'), 5.0, 'the refusal')
-    assert 'ahead of this node' in h.drv._last_rejection and h.drv.drive.trajectory is None
+    h.until(lambda: h.drv._count.rejected.get('trajectory'), 5.0, 'the refusal')
+    assert 'ahead of this node' in h.drv._count.last_rejection and h.drv.drive.trajectory is None
 
 
 @drv_args('-p', 'mode:=closed_loop', '-p', 'command:=position', '-p', 'stall_timeout:=1.0',

@@ -264,8 +264,8 @@ def test_a_new_configure_starts_the_drive_as_start_enabled_says(rclpy_context):
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
         drv._on_trajectory(JointTrajectory(joint_names=['rotor_joint'], points=[
             JointTrajectoryPoint(positions=[1.0])]))
-        assert drv._rejected.get('trajectory') == 1
-        assert 'inactive' in drv._last_rejection
+        assert drv._count.rejected.get('trajectory') == 1
+        assert 'inactive' in drv._count.last_rejection
     finally:
         drv.destroy_node()
 
