@@ -16,7 +16,6 @@ executor between batches. SIGINT/SIGTERM finish the bag (summary, ``metadata.yam
 from __future__ import annotations
 
 import argparse
-import bisect
 import signal
 import sys
 import time
@@ -43,6 +42,7 @@ from ..ros.bag_qos import (
     qos_to_dict,
     subscription_qos,
 )
+from ..ros.log_time import LogTimes
 from ..ros.params import StartupError, declare_read_only, params_help
 from ..settings.recorder import RecorderSettings
 
@@ -122,7 +122,7 @@ class RecorderNode(Node):
         # it matches any publisher; never recorded) so that the clock is known before the
         # first data arrive, whenever discovery subscribes the recorded /clock
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
-        self._clock_ns = -1             # the newest /clock taken so far (-1: none yet)
+        self._log_times = LogTimes()
         self._timing = None
         if self._sim_time:
             self._timing = self.create_subscription(
@@ -205,26 +205,24 @@ class RecorderNode(Node):
                 return
             time.sleep(0.01)
 
+    def _node_clock_ns(self) -> int:
+        return int(self.get_clock().now().nanoseconds)
+
     def drain(self) -> int:
         """Take and write every message waiting on every subscription; return the count.
 
-        Under use_sim_time a message's log time is the newest /clock received before it
-        (by the DDS receive times): the /clock messages waiting are taken first (the
-        recorder's own timing subscription's and the recorded ones), so a batch of data that
-        came in before them is not logged at a clock of the past, or after. A message
-        received before any /clock at all takes the first of the batch (else the node's
-        clock). Never the node's clock when drained: a drain that comes late (a busy start)
-        would log every waiting message at the time of the drain.
+        Under use_sim_time a message's log time is the graph's time (ros/log_time.py).
         """
         write = self.writer.write
         taken = 0
         sim_time = self._sim_time
-        clocks: list[tuple[int, int]] = []          # (received ns, clock ns) of this batch
+        times = self._log_times
+        times.begin()
         if self._timing is not None:
             handle = self._timing.handle
             with handle:
                 while (got := handle.take_message(ClockMsg, True)) is not None:
-                    clocks.append(_clock_entry(*got))
+                    times.add_clock(*_clock_entry(*got))
         for sub, tid in self._subs:          # (/clock first: _subscribe puts it there)
             handle = sub.handle
             msg_type = sub.msg_type
@@ -237,17 +235,11 @@ class RecorderNode(Node):
                     data, info = got
                     received = info.get('received_timestamp') or time.time_ns()
                     if is_clock:
-                        clocks.append(_clock_entry(data, info))
-                        log_time = clocks[-1][1]
+                        entry = _clock_entry(data, info)
+                        times.add_clock(*entry)
+                        log_time = entry[1]
                     elif sim_time:
-                        k = bisect.bisect_right(clocks, (received, 1 << 63))
-                        if k:
-                            log_time = max(self._clock_ns, clocks[k - 1][1])
-                        elif self._clock_ns >= 0:
-                            log_time = self._clock_ns
-                        else:                   # before any /clock: the first one after it
-                            log_time = clocks[0][1] if clocks else max(
-                                0, self.get_clock().now().nanoseconds)
+                        log_time = times.of(received, self._node_clock_ns)
                     else:
                         log_time = received
                     pub_time = info.get('source_timestamp') or log_time
@@ -255,9 +247,8 @@ class RecorderNode(Node):
                     write(tid, data, log_time, pub_time, seq)
                     taken += 1
             if is_clock:                    # (both clock streams, in the order received)
-                clocks.sort()
-        if clocks:
-            self._clock_ns = max(self._clock_ns, max(c for _, c in clocks))
+                times.sort()
+        times.end()
         return taken
 
     def run(self, executor: SingleThreadedExecutor | None = None) -> None:
