@@ -24,9 +24,8 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
-from ..model.drive import Encoder
 from ..model.errors import ModelError, SimulationError
-from ..model.faults import HEALTHY, CommandDelay, FaultyEncoder
+from ..model.faults import HEALTHY
 from ..model.motor import PENETRATION_LIMIT_M, MotorSimulator
 from ..model.scales import BackDrive, implausible, load_torque_limit_nm, state_limits
 from ..ros import conversions as conv
@@ -40,6 +39,7 @@ from ..ros.qos import LATCHED, MARKERS, RELIABLE_10, STATE
 from ..ros.runtime import node_usage, run_main
 from ..ros.sim_clock import SimClock
 from ..ros.sim_diagnostics import Counters, sim_values
+from ..ros.sim_inputs import SimInputs
 from ..ros.sim_model import compile_kernels, model_check, resolve_names, try_load
 from ..ros.start_hold import StartHold
 from ..ros.urdf import robot_description
@@ -83,10 +83,7 @@ class SimNode(RefusalCounting, ManagedNode):
 
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
-        self._delay: Any = None           # (a managed node configured again: all anew)
-        self._encoder_made: Any = None
-        self._faults_text: str | None = None   # (None: no faults said yet)
-        self._markers: Any = None
+        self._markers: Any = None         # (a managed node configured again: all anew)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         shipped = SimSettings.shipped_defaults()
         decl = declare_all(
@@ -108,6 +105,7 @@ class SimNode(RefusalCounting, ManagedNode):
         self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._install_model(sim)
         self._cmd = np.zeros(sim.n_actuators)    # (the hot path reads attributes only)
+        self._inputs = SimInputs(sim.n_actuators)
         self._watchdog = CommandWatchdog(0.0)
         self._paused = self.settings.start_paused
         self._sim_clock = SimClock(self)
@@ -169,27 +167,11 @@ class SimNode(RefusalCounting, ManagedNode):
         self._sim.load_torque_nm = s.load_torque_nm
         self._limits = state_limits(self._sim.config, s.load_torque_nm, s.max_voltage_v)
         self._back_drive = BackDrive()   # a new load or a reset: a new history
-        if self._encoder_made != s.encoder:     # (a new encoder: a new history)
-            self._encoder_made = s.encoder
-            self._encoder = FaultyEncoder(
-                Encoder(counts_per_rev=s.encoder_counts_per_rev,
-                        noise_counts=s.encoder_noise_counts, seed=s.encoder_seed,
-                        velocity_filter_s=s.encoder_velocity_filter_s), seed=s.encoder_seed + 1)
-        faults = s.faults(fp.actuator_faults(self._actuator_faults, self._names))
-        before = self._sim.faults
-        self._sim.set_faults(faults)
-        self._encoder.set_fault(faults.encoder)
-        if self._delay is None:
-            self._delay = CommandDelay(faults.command_delay_s, self._cmd)
-        else:
-            self._delay.set_delay(faults.command_delay_s)
-        text = faults.describe(self._names)
-        if faults != before or self._faults_text is None:
-            if text:
-                self.get_logger().warn(f'faults injected: {text}')
-            elif self._faults_text:
-                self.get_logger().info('faults cleared: the motor is healthy')
-        self._faults_text = text
+        level, line = self._inputs.apply(s, self._sim, self._actuator_faults, self._names)
+        if level == 'warn':
+            self.get_logger().warn(line)
+        elif level == 'info':
+            self.get_logger().info(line)
 
     def _describe_load_range(self, config: Any) -> None:
         """Give load_torque the range of ``config``: +- its blocking torque."""
@@ -266,12 +248,12 @@ class SimNode(RefusalCounting, ManagedNode):
                                    f'{chk.reason}', throttle_duration_sec=1.0)
             return
         cmd, c.saturated_now = conv.clamp_voltages(chk.value, s.max_voltage_v)
-        self._delay.send(self.sim_time_s, cmd)
+        self._inputs.delay.send(self.sim_time_s, cmd)
         self._watchdog.command(time.monotonic(), self.sim_time_s)
         c.commands += 1
 
     def _applied_voltages(self, now: float) -> np.ndarray:
-        self._cmd = self._delay.at(self.sim_time_s)     # (fault.command_delay: a late one)
+        self._cmd = self._inputs.delay.at(self.sim_time_s)     # (fault.command_delay: a late one)
         apply, tripped = self._watchdog.check(now, self.sim_time_s)
         if tripped:
             self.get_logger().warn(
@@ -353,7 +335,7 @@ class SimNode(RefusalCounting, ManagedNode):
             js = conv.rotor_joint_state(st, stamp, self._joint)
             arrays = conv.state_arrays(st, self._n)
             act = conv.actuator_joint_state(st, self._names, stamp)
-            reading = self._encoder.read(st.rotor_angle_rad, self.sim_time_s)
+            reading = self._inputs.encoder.read(st.rotor_angle_rad, self.sim_time_s)
             enc = None if reading is None else conv.encoder_joint_state(
                 *reading, stamp, self._joint)           # (None: fault.encoder_dropout)
         except (ValueError, ModelError) as exc:
@@ -400,7 +382,7 @@ class SimNode(RefusalCounting, ManagedNode):
         self._state = self._sim.state
         self._stopped = ''
         self._apply_settings(self.settings)
-        self._encoder.reset()            # a fresh encoder (a frozen one reads anew)
+        self._inputs.encoder.reset()            # a fresh encoder (a frozen one reads anew)
         response.success = True
         response.message = f'motor reset to its initial state at t = {self.sim_time_s:.3f} s'
         self.get_logger().info(response.message)

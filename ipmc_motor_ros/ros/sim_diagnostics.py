@@ -74,8 +74,8 @@ def sim_values(node: Any, now: float, applied: np.ndarray) -> dict[str, Any]:
         **simulator_values(n._sim),
         'other_clock_publishers': ' '.join(n._sim_clock.rivals()),
         'physics_stopped': n._stopped,
-        'faults_injected': n._faults_text,
-        'commands_in_flight': n._delay.in_flight,
+        'faults_injected': n._inputs.faults_text,
+        'commands_in_flight': n._inputs.delay.in_flight,
     }
     for kind, cnt in sorted(c.rejected.items()):
         values[f'rejected_{kind}'] = cnt

@@ -484,7 +484,7 @@ def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
     # the simulated times at which the command arrived and at which a tick first applied it
     # (read inside the node: the probe's own delays on a loaded host do not enter)
     arrived, applied = [], []
-    send, apply = h.sim._delay.send, h.sim._applied_voltages
+    send, apply = h.sim._inputs.delay.send, h.sim._applied_voltages
 
     def on_send(t, cmd):
         arrived.append(t)
@@ -496,7 +496,7 @@ def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
             applied.append(h.sim.sim_time_s)
         return out
 
-    h.sim._delay.send, h.sim._applied_voltages = on_send, on_apply
+    h.sim._inputs.delay.send, h.sim._applied_voltages = on_send, on_apply
     h.send([0.5, 0.5, 0.5, 0.5])
     h.wait_applied([0.5, 0.5, 0.5, 0.5])
     # the first tick that applied it came 0.3 s (simulated) after it arrived: within a tick
