@@ -27,7 +27,8 @@ from ros_fixtures import base_env, next_domain  # noqa: E402  (the one domain po
 
 #: Markers by folder: what the folder's tests need (the fast lane is `-m "not slow and not
 #: ros"`, the ROS-free packages' tests).
-FOLDER_MARKERS = {'nodes': ('ros',), 'integration': ('ros', 'slow')}
+FOLDER_MARKERS = {'nodes': ('ros',), 'integration': ('ros', 'slow'),
+                  'fuzz': ('slow',)}   # (the fuzzers: 45 s of the fast lane's 100 s)
 
 # The fuzz properties draw the same examples on every run of the suite (a clean clone's CI
 # run is then the run seen here, not a new draw); benchmarks/fuzz_wide.py sets

@@ -151,6 +151,7 @@ def test_paper_literal_rocks_a_few_degrees_and_never_steps(literal):
     assert literal.deepest_penetration_m < 1e-6
 
 
+@pytest.mark.slow            # (10 s here: motor runs at three periods and below)
 def test_speed_scales_as_inverse_period_then_steps_are_lost(stepping):
     speeds = {}
     for ts in (12.5, 16.0, 25.0):
@@ -323,6 +324,7 @@ def test_closed_loop_position_is_reached_and_held(stepping, target_deg):
     assert np.ptp(a[-1000:]) < 0.5                # held over the last 10 s
 
 
+@pytest.mark.slow            # (10 s here: load searches, open and closed loop)
 def test_closed_loop_carries_what_the_best_open_loop_carries(stepping):
     # the baselines at the same U and Ts: eq (7)'s sine, the square wave of the same phases,
     # and the square wave with the second strip pair's phase moved by delta
