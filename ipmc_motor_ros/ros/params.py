@@ -31,7 +31,7 @@ from typing import Any, Callable, Mapping, Sequence, TypeVar
 
 from ..model.errors import ConfigError, excerpt
 from ..settings.files import load_defaults, shipped_params_path
-from ..settings.schema import Settings, SettingsError, model_defaults
+from ..settings.schema import Settings, SettingsError, model_defaults, plain_value
 from ..settings.spec import ParamSpec
 
 S = TypeVar('S', bound=Settings)
@@ -144,7 +144,7 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
     for s in specs:
         default = defaults[s.name]
         if node.has_parameter(s.name):     # a managed node configured again: its value now
-            value = _plain(node.get_parameter(s.name).value)
+            value = plain_value(node.get_parameter(s.name).value)
             if (not s.read_only and s.name in declared_with
                     and value == declared_with[s.name] and value != default):
                 # still at the default it was declared with, which changed (another
@@ -157,7 +157,7 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
             result.values[s.name] = value
             continue
         if s.name in overrides:
-            reason = s.check(_plain(overrides[s.name].value))
+            reason = s.check(plain_value(overrides[s.name].value))
             if reason:
                 raise StartupError(f'parameter override refused: {reason}')
         try:
@@ -166,7 +166,7 @@ def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],
             raise StartupError(f'parameter override refused: {s.name}: '
                                f'{excerpt(str(exc), 200)}') from None
         declared_with[s.name] = default
-        result.values[s.name] = _plain(p.value)
+        result.values[s.name] = plain_value(p.value)
 
 
 def check_changes(specs: Mapping[str, ParamSpec], current: Mapping[str, Any],
@@ -182,7 +182,7 @@ def check_changes(specs: Mapping[str, ParamSpec], current: Mapping[str, Any],
         spec = specs.get(p.name)
         if spec is None:
             continue
-        v = _plain(p.value)
+        v = plain_value(p.value)
         reason = spec.check(v)
         if reason:
             return merged, reason
@@ -201,19 +201,9 @@ def settings_change(settings: Settings, changes: Sequence[Any]) -> tuple[Any, st
     ``settings`` (sim_node's per-actuator faults) are left to the caller.
     """
     try:
-        return settings.with_params({p.name: _plain(p.value) for p in changes}), ''
+        return settings.with_params({p.name: plain_value(p.value) for p in changes}), ''
     except SettingsError as exc:
         return None, str(exc)
-
-
-def _plain(v: Any) -> Any:
-    """Turn rclpy's array values (array.array, tuple) into plain lists."""
-    if isinstance(v, (str, bytes, bool, int, float)) or v is None:
-        return v
-    try:
-        return list(v)
-    except TypeError:
-        return v
 
 
 def params_help(node_name: str, specs: Sequence[ParamSpec],
@@ -342,7 +332,7 @@ def declare_read_only(node: Any, settings: type[S]) -> S:
     for s in specs:
         desc = s.descriptor()
         desc.read_only = True
-        values[s.name] = _plain(node.declare_parameter(s.name, defaults[s.name], desc).value)
+        values[s.name] = plain_value(node.declare_parameter(s.name, defaults[s.name], desc).value)
     try:
         return settings.from_params(values)
     except SettingsError as exc:

@@ -149,7 +149,7 @@ class Settings:
         missing = [f.meta.param for f in cls.fields() if f.meta.param not in values]
         if missing:
             raise SettingsError(f'no value for {missing}')
-        return cls(**{f.name: _plain(values[f.meta.param]) for f in cls.fields()})
+        return cls(**{f.name: plain_value(values[f.meta.param]) for f in cls.fields()})
 
     def params(self) -> dict[str, Any]:
         """Return the parameter values (by parameter name; arrays as lists)."""
@@ -163,7 +163,7 @@ class Settings:
     def with_params(self: S, changes: Mapping[str, Any]) -> S:
         """Return these settings with parameter ``changes``; SettingsError if refused."""
         by = _by_param(type(self))
-        kw = {by[k].name: _plain(v) for k, v in changes.items() if k in by}
+        kw = {by[k].name: plain_value(v) for k, v in changes.items() if k in by}
         return self.replace(**kw)
 
     @classmethod
@@ -193,12 +193,15 @@ def model_defaults(specs: Sequence[ParamSpec], config: Any) -> dict[str, Any]:
     return out
 
 
-def _plain(v: Any) -> Any:
-    """Return rclpy's array values (array.array, list) as tuples, the rest as they are."""
+def plain_value(v: Any) -> Any:
+    """Return rclpy's array values (array.array, tuple) as lists, the rest as they are.
+
+    (A settings instance holds its arrays as tuples: ``Settings.__post_init__``.)
+    """
     if isinstance(v, (str, bytes, bool, int, float)) or v is None:
         return v
     try:
-        return tuple(v)
+        return list(v)
     except TypeError:
         return v
 
