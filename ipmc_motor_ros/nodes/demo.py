@@ -38,7 +38,7 @@ class Child:
 
 
 def _spawn(name: str, params: dict[str, str], log_dir: Path, env: dict[str, str]) -> Child:
-    args = [sys.executable, '-m', f'ipmc_motor_ros.{name}', '--ros-args']
+    args = [sys.executable, '-m', f'ipmc_motor_ros.nodes.{name}', '--ros-args']
     for key, value in params.items():
         args += ['-p', f'{key}:={value}']
     log = log_dir / f'{name}.log'
