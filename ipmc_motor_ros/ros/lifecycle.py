@@ -8,8 +8,9 @@ drops (``_teardown``). The two executables of a node are this one class:
   starts *unconfigured*, with the standard ``lifecycle_msgs`` services (``~/change_state``,
   ``~/get_state``, ...), and a lifecycle manager brings it up;
 * the plain executable (``sim_node``) constructs it ``autostart=True``: it configures and
-  activates itself in the constructor, without those services (its graph is a plain
-  node's), and a build that fails raises its StartupError (one line, exit 2).
+  activates itself in the constructor, without those services (rcl still creates its
+  ``~/transition_event`` topic), and a build that fails raises its StartupError (one
+  line, exit 2).
 
 The transitions:
 
