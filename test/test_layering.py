@@ -102,30 +102,72 @@ MAY_IMPORT = {
 }
 
 
-def _package_imports():
+#: Module-level rules the package map allows but the design does not: (where, what).
+FORBIDDEN = (
+    ('bag/', 'ipmc_motor_ros.model.identify'),    # a bag's series for a fit: runs/series.py
+    ('ros/params.py', 'ipmc_motor_ros.bag'),      # a parameter error is not a bag error
+    ('settings/', 'ipmc_motor_ros.ros'),          # (also by the map) the schema is ROS-free
+)
+
+
+def imports_of(root):
+    """Return ``[(module path, imported module)]`` of every import under ``root``.
+
+    ``root`` is a package directory named ipmc_motor_ros; relative imports are resolved,
+    ``import x`` and ``from x import y`` both count (``from . import y``: the module y).
+    """
     import ast
-    out = {}
-    for path in ROOT.rglob('*.py'):
-        rel = path.relative_to(ROOT)
-        here = rel.parts[:-1]
+    out = []
+    for path in sorted(root.rglob('*.py')):
+        rel = path.relative_to(root)
+        here = ['ipmc_motor_ros', *rel.parts[:-1]]
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.level:
-                base = here[:len(here) - (node.level - 1)]
-                target = [*base, *(node.module or '').split('.')] if node.module else [
-                    *base, node.names[0].name]
-                out.setdefault(rel.parts[0] if here else rel.name, set()).add(
-                    (target[0], str(rel)))
-            elif isinstance(node, ast.ImportFrom) and (node.module or '').startswith(
-                    'ipmc_motor_ros.'):
-                out.setdefault(rel.parts[0], set()).add((node.module.split('.')[1], str(rel)))
-    return out
+            if isinstance(node, ast.Import):
+                out += [(str(rel), a.name) for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = here[:len(here) - (node.level - 1)]
+                    mods = ([('.'.join([*base, node.module]))] if node.module else
+                            ['.'.join([*base, a.name]) for a in node.names])
+                else:
+                    mods = [node.module or '']
+                out += [(str(rel), m) for m in mods]
+    return [(where, m) for where, m in out if m.startswith('ipmc_motor_ros')]
+
+
+def layering_problems(root):
+    """Return what breaks the layers under ``root`` (the package map, then FORBIDDEN)."""
+    problems = []
+    for where, module in imports_of(root):
+        package = where.split('/')[0] if '/' in where else ''
+        parts = module.split('.')
+        target = parts[1] if len(parts) > 1 else ''
+        if package and target and target != package and target not in MAY_IMPORT[package]:
+            problems.append(f'{where} imports {module}')
+        for place, bad in FORBIDDEN:
+            if where.startswith(place) and (module == bad or module.startswith(bad + '.')):
+                problems.append(f'{where} imports {module} (FORBIDDEN)')
+    return problems
+
+
+def test_the_layering_check_finds_the_leaks_it_names(tmp_path):
+    # the three leaks issue 27 found, written into a tree of the check's own
+    root = tmp_path / 'ipmc_motor_ros'
+    for rel, text in {'bag/series.py': 'from ..model.identify import measurement\n',
+                      'ros/params.py': 'from ..bag.errors import BagError\n',
+                      'settings/x.py': 'import ipmc_motor_ros.ros.qos\n',
+                      'model/ok.py': 'from . import limits\n'}.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
+    found = layering_problems(root)
+    assert 'bag/series.py imports ipmc_motor_ros.model.identify (FORBIDDEN)' in found
+    assert 'ros/params.py imports ipmc_motor_ros.bag.errors (FORBIDDEN)' in found
+    assert 'settings/x.py imports ipmc_motor_ros.ros.qos' in found
+    assert not [p for p in found if p.startswith('model/')]
 
 
 def test_every_module_lives_in_a_layer_and_imports_only_below_it():
     assert sorted(p.name for p in ROOT.glob('*.py')) == ['__init__.py']   # no loose modules
     assert {p.name for p in ROOT.iterdir() if p.is_dir() and p.name != '__pycache__'} == set(
         MAY_IMPORT)
-    for package, targets in _package_imports().items():
-        for target, module in targets:
-            assert target == package or target in MAY_IMPORT[package], \
-                f'{module} imports {target}'
+    assert layering_problems(ROOT) == []
