@@ -264,7 +264,8 @@ class DriverNode(RefusalCounting, ManagedNode):
             u = np.zeros(self._n)
         c = self._count
         c.saturated = law_saturated          # (the drive law clips to max_voltage: one place)
-        u = np.where(np.abs(u) < self.settings.output_deadband_v, 0.0, u)
+        if self.settings.output_deadband_v > 0.0:
+            u = np.where(np.abs(u) < self.settings.output_deadband_v, 0.0, u)
         c.saturated_ticks += int(c.saturated)
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))

@@ -99,8 +99,8 @@ class SimNode(RefusalCounting, ManagedNode):
                                     sim, self.get_logger())
         self._spec_by_name = {s.name: s for s in decl.specs}
         #: the per-actuator faults (fault.<actuator>.<leaf>), by parameter name
-        self._actuator_faults = {k: v for k, v in decl.values.items()
-                                 if k not in self.settings.params()}
+        fields = self.settings.params()
+        self._actuator_faults = {k: v for k, v in decl.values.items() if k not in fields}
         self._describe_load_range(sim.config)
         self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._install_model(sim)

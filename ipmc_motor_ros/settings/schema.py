@@ -88,14 +88,12 @@ class Field:
     name: str
     kind: str
     meta: Meta
+    spec: ParamSpec                # (made once from kind and meta: _spec_of)
 
-    @property
-    def spec(self) -> ParamSpec:
-        """Return the field's parameter spec."""
-        m = self.meta
-        return ParamSpec(m.param, self.kind, m.doc, m.unit, m.low, m.high, m.step, m.choices,
-                         m.read_only, m.length, m.elem_low, m.elem_high, m.model,
-                         m.blank_entries)
+
+def _spec_of(kind: str, m: Meta) -> ParamSpec:
+    return ParamSpec(m.param, kind, m.doc, m.unit, m.low, m.high, m.step, m.choices,
+                     m.read_only, m.length, m.elem_low, m.elem_high, m.model, m.blank_entries)
 
 
 @dataclass(frozen=True)
@@ -222,7 +220,7 @@ def _fields(cls: type) -> tuple[Field, ...]:
         kind = _KINDS.get(hints[f.name])
         if kind is None:
             raise TypeError(f'{cls.__name__}.{f.name}: no parameter kind for {hints[f.name]}')
-        out.append(Field(f.name, kind, meta))
+        out.append(Field(f.name, kind, meta, _spec_of(kind, meta)))
     _FIELDS[cls] = tuple(out)
     return _FIELDS[cls]
 
