@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 DATA = Path(__file__).parent / 'nodes' / 'data' / 'declared_parameters.json'
+GRAPH = DATA.with_name('node_graphs.json')
 #: Parameters rclpy declares itself.
 RCLPY_OWN = {'use_sim_time', 'start_type_description_service'}
 #: Values that depend on the run, not on the code: kept out of the comparison.
@@ -48,62 +50,99 @@ def declared_table(node: Any, label: str) -> dict[str, Any]:
     return out
 
 
-def node_tables(ctx: Any, tmp: Path) -> dict[str, Any]:
-    """Build every node with its shipped defaults; return ``{label: table}``."""
-    from rclpy.lifecycle import State
+def graph_table(node: Any) -> dict[str, list[list[Any]]]:
+    """Return the node's own graph: its publishers, subscriptions, services and clients.
 
+    Read through the ROS graph (what ``ros2 node info`` shows), not from rclpy's lists,
+    so that what rcl creates by itself (a lifecycle node's ``~/transition_event``) is seen.
+    """
+    name, ns = node.get_name(), node.get_namespace()
+    rows = {
+        'publishers': node.get_publisher_names_and_types_by_node(name, ns),
+        'subscriptions': node.get_subscriber_names_and_types_by_node(name, ns),
+        'services': node.get_service_names_and_types_by_node(name, ns),
+        'clients': node.get_client_names_and_types_by_node(name, ns),
+    }
+    return {kind: sorted([n, sorted(t)] for n, t in found) for kind, found in rows.items()}
+
+
+def tiny_bag(tmp: Path) -> Path:
+    """Write a one-message bag for replay_node to open; return its path."""
     from ipmc_motor_ros.bag.writer import BagWriter
-    from ipmc_motor_ros.nodes import driver_node, recorder_node, replay_node, sim_node
+    from ros_fixtures import JS, cdr, joint_state
 
     bag = tmp / 'tiny'
-    with BagWriter(bag) as w:                          # a bag for replay_node to open
-        from ros_fixtures import JS, cdr, joint_state
+    with BagWriter(bag) as w:
         topic = w.add_topic('/joint_states', JS)
         w.write(topic, cdr(joint_state(1, ['rotor_joint'], [0.0], [0.0], [0.0]), JS), 1, 1)
-    tables = {}
-    made = [
-        ('sim_node', lambda: sim_node.SimNode(context=ctx)),
-        ('driver_node', lambda: driver_node.DriverNode(context=ctx)),
+    return bag
+
+
+def factories(ctx: Any, tmp: Path) -> list[tuple[str, Any, bool]]:
+    """``(label, make, managed)`` for every executable's node, as its ``main`` builds it."""
+    from ipmc_motor_ros.nodes import driver_node, recorder_node, replay_node, sim_node
+
+    bag = tiny_bag(tmp)
+    return [
+        ('sim_node', lambda: sim_node.SimNode(context=ctx), False),
+        ('driver_node', lambda: driver_node.DriverNode(context=ctx), False),
         ('recorder_node', lambda: recorder_node.RecorderNode(
-            context=ctx, cli_args=['--ros-args', '-p', f'output:={tmp / "rec"}'])),
+            context=ctx, cli_args=['--ros-args', '-p', f'output:={tmp / "rec"}']), False),
         ('replay_node', lambda: replay_node.ReplayNode(
-            context=ctx, cli_args=['--ros-args', '-p', f'bag:={bag}'])),
+            context=ctx, cli_args=['--ros-args', '-p', f'bag:={bag}']), False),
+        ('sim_lifecycle_node', lambda: sim_node.SimNode(context=ctx, autostart=False), True),
+        ('driver_lifecycle_node',
+         lambda: driver_node.DriverNode(context=ctx, autostart=False), True),
     ]
-    for label, make in made:
+
+
+def node_tables(ctx: Any, tmp: Path, made: list[tuple[str, Any, bool]] | None = None,
+                ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Build every node with its shipped defaults (the lifecycle variants configured).
+
+    Return ``({label: parameter table}, {label: graph table})``.
+    """
+    from rclpy.lifecycle import State
+
+    params, graphs = {}, {}
+    for label, make, managed in made if made is not None else factories(ctx, tmp):
         node = make()
         try:
-            tables[label] = declared_table(node, label)
+            if managed:
+                assert node.on_configure(State(1, 'unconfigured')).name == 'SUCCESS'
+            params[label] = declared_table(node, label)
+            graphs[label] = graph_table(node)
         finally:
-            if label == 'recorder_node':
-                node.writer.close()
+            writer = getattr(node, 'writer', None)
+            if writer is not None:
+                writer.close()
             node.destroy_node()
-    for label, cls in (('sim_lifecycle_node', sim_node.SimNode),
-                       ('driver_lifecycle_node', driver_node.DriverNode)):
-        node = cls(context=ctx, autostart=False)
-        try:
-            assert node.on_configure(State(1, 'unconfigured')).name == 'SUCCESS'
-            tables[label] = declared_table(node, label)
-        finally:
-            node.destroy_node()
-    return tables
+    return params, graphs
 
 
-if __name__ == '__main__':
+def write_records(made_by: Any = None) -> None:
+    """Build the nodes in a context of their own and rewrite both records."""
     import os
-    import sys
     import tempfile
 
     import rclpy
     from rclpy.context import Context
 
-    sys.path[:0] = [str(Path(__file__).parent), str(Path(__file__).parents[1])]  # (source)
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ.get('ROS_DOMAIN_ID', '177')))
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            tables = node_tables(ctx, Path(tmp))
+            made = None if made_by is None else made_by(ctx, Path(tmp))
+            params, graphs = node_tables(ctx, Path(tmp), made)
     finally:
         rclpy.try_shutdown(context=ctx)
-    DATA.write_text(json.dumps(tables, indent=1, sort_keys=True) + '\n')
-    print(f'{DATA}: {sum(len(t) for t in tables.values())} parameters of {len(tables)} nodes')
+    DATA.write_text(json.dumps(params, indent=1, sort_keys=True) + '\n')
+    GRAPH.write_text(json.dumps(graphs, indent=1, sort_keys=True) + '\n')
+    print(f'{DATA}: {sum(len(t) for t in params.values())} parameters of {len(params)} nodes')
+    print(f'{GRAPH}: the graphs of {len(graphs)} nodes')
+
+
+if __name__ == '__main__':
+    sys.path[:0] = [str(Path(__file__).parent), str(Path(__file__).parents[1])]  # (source)
+    write_records()

@@ -1,4 +1,4 @@
-"""Every node declares the parameters it declared before the settings schema (issue 27).
+"""Every node declares the parameters, and has the graph, it had before the settings schema.
 
 The record (``data/declared_parameters.json``) was written by ``test/param_table.py`` from
 the nodes as they were before the typed settings replaced their hand-written specs; it is
@@ -6,20 +6,29 @@ read through rclpy's own ``describe_parameters``, so it holds what a user sees w
 ``ros2 param describe``: the names, types, defaults, ranges, read-only flags, constraints
 and descriptions. A deliberate change of a parameter rewrites it (the script) in the same
 commit, where the diff shows it.
+
+The graph record (``data/node_graphs.json``) holds each node's publishers, subscriptions,
+services and clients with their types, read from the ROS graph (what ``ros2 node info``
+shows). It was first written from the nodes as they were before issue 27 (by running this
+writer against that commit's modules); its one change since is the ``~/transition_event``
+publisher that rcl gives the plain sim_node and driver_node now that they are managed nodes
+configuring and activating themselves (docs/architecture.md).
 """
 
 import json
 
 import pytest
-from param_table import DATA, node_tables
+from param_table import DATA, GRAPH, node_tables
 
 pytestmark = pytest.mark.ros
 
 
-def test_every_node_declares_the_recorded_parameters(rclpy_context, tmp_path):
+def test_every_node_declares_the_recorded_parameters_and_graph(rclpy_context, tmp_path):
     recorded = json.loads(DATA.read_text())
-    now = json.loads(json.dumps(node_tables(rclpy_context, tmp_path)))   # (as JSON holds it)
+    params, graphs = node_tables(rclpy_context, tmp_path)
+    now = json.loads(json.dumps(params))                                 # (as JSON holds it)
     assert sorted(now) == sorted(recorded)
+    assert json.loads(json.dumps(graphs)) == json.loads(GRAPH.read_text())
     for node, table in recorded.items():
         assert sorted(now[node]) == sorted(table), node
         for name, row in table.items():
