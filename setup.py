@@ -34,12 +34,12 @@ setup(
     entry_points={
         'console_scripts': [
             'ipmc-motor = ipmc_motor_ros.cli:main',
-            'sim_node = ipmc_motor_ros.ros.entry:sim_node',
-            'driver_node = ipmc_motor_ros.ros.entry:driver_node',
-            'sim_lifecycle_node = ipmc_motor_ros.ros.entry:sim_lifecycle_node',
-            'driver_lifecycle_node = ipmc_motor_ros.ros.entry:driver_lifecycle_node',
-            'recorder_node = ipmc_motor_ros.ros.entry:recorder_node',
-            'replay_node = ipmc_motor_ros.ros.entry:replay_node',
+            'sim_node = ipmc_motor_ros.nodes.entry:sim_node',
+            'driver_node = ipmc_motor_ros.nodes.entry:driver_node',
+            'sim_lifecycle_node = ipmc_motor_ros.nodes.entry:sim_lifecycle_node',
+            'driver_lifecycle_node = ipmc_motor_ros.nodes.entry:driver_lifecycle_node',
+            'recorder_node = ipmc_motor_ros.nodes.entry:recorder_node',
+            'replay_node = ipmc_motor_ros.nodes.entry:replay_node',
         ],
     },
 )

@@ -1,7 +1,7 @@
 """Recorder soak: zero dropped messages from the running motor suite, and the highest rate.
 
 Runs the main job's pipeline (sim_node + driver_node + recorder_node,
-``ipmc_motor_ros.nodes.demo``) at a real-time factor for a simulated duration, then counts
+``ipmc_motor_ros.cli.demo_run``) at a real-time factor for a simulated duration, then counts
 drops in the bag from the DDS publication sequence numbers the recorder stores with every
 message: on a topic with one publisher, a gap in the sequence is a message the recorder
 lost. /diagnostics has two publishers (sim and driver) and is checked by count only.
@@ -20,7 +20,7 @@ import time
 from collections import defaultdict
 
 from ipmc_motor_ros.bag.reader import BagReader
-from ipmc_motor_ros.nodes.demo import run_demo
+from ipmc_motor_ros.cli.demo_run import run_demo
 
 SINGLE_PUBLISHER = ('/joint_states', '/actuator_currents', '/actuator_curvatures',
                     '/actuator_voltages', '/actuator_states', '/encoder', '/clock',

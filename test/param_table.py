@@ -56,7 +56,14 @@ def graph_table(node: Any) -> dict[str, list[list[Any]]]:
     Read through the ROS graph (what ``ros2 node info`` shows), not from rclpy's lists,
     so that what rcl creates by itself (a lifecycle node's ``~/transition_event``) is seen.
     """
+    import time
+
     name, ns = node.get_name(), node.get_namespace()
+    own = {p.topic_name for p in node.publishers}          # rclpy's: wait until all are seen
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and not own <= {
+            n for n, _ in node.get_publisher_names_and_types_by_node(name, ns)}:
+        time.sleep(0.05)
     rows = {
         'publishers': node.get_publisher_names_and_types_by_node(name, ns),
         'subscriptions': node.get_subscriber_names_and_types_by_node(name, ns),
@@ -68,8 +75,9 @@ def graph_table(node: Any) -> dict[str, list[list[Any]]]:
 
 def tiny_bag(tmp: Path) -> Path:
     """Write a one-message bag for replay_node to open; return its path."""
-    from ipmc_motor_ros.bag.writer import BagWriter
     from ros_fixtures import JS, cdr, joint_state
+
+    from ipmc_motor_ros.bag.writer import BagWriter
 
     bag = tmp / 'tiny'
     with BagWriter(bag) as w:

@@ -98,7 +98,7 @@ MAY_IMPORT = {
     'live': {'model', 'settings'},
     'ros': {'model', 'settings', 'bag', 'live'},
     'nodes': {'model', 'settings', 'bag', 'runs', 'live', 'ros'},
-    'cli': {'model', 'settings', 'bag', 'runs', 'live', 'ros', 'nodes', 'studies'},
+    'cli': {'model', 'settings', 'bag', 'runs', 'live', 'ros', 'studies'},
 }
 
 
@@ -114,7 +114,9 @@ def imports_of(root):
     """Return ``[(module path, imported module)]`` of every import under ``root``.
 
     ``root`` is a package directory named ipmc_motor_ros; relative imports are resolved,
-    ``import x`` and ``from x import y`` both count (``from . import y``: the module y).
+    ``import x`` and ``from x import y`` both count (``from . import y``: the module y), and
+    so does ``importlib.import_module('ipmc_motor_ros.x...')`` (an f-string: its fixed
+    start).
     """
     import ast
     out = []
@@ -122,7 +124,14 @@ def imports_of(root):
         rel = path.relative_to(root)
         here = ['ipmc_motor_ros', *rel.parts[:-1]]
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Import):
+            if (isinstance(node, ast.Call) and getattr(node.func, 'attr', getattr(
+                    node.func, 'id', '')) == 'import_module' and node.args):
+                arg = node.args[0]
+                if isinstance(arg, ast.JoinedStr) and arg.values:
+                    arg = arg.values[0]
+                if isinstance(arg, ast.Constant) and isinstance(arg.value, str):
+                    out.append((str(rel), arg.value.rstrip('.')))
+            elif isinstance(node, ast.Import):
                 out += [(str(rel), a.name) for a in node.names]
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
@@ -155,6 +164,8 @@ def test_the_layering_check_finds_the_leaks_it_names(tmp_path):
     root = tmp_path / 'ipmc_motor_ros'
     for rel, text in {'bag/series.py': 'from ..model.identify import measurement\n',
                       'ros/params.py': 'from ..bag.errors import BagError\n',
+                      'cli/replay.py': 'from ..nodes.replay_node import ReplayNode\n',
+                      'ros/entry.py': "importlib.import_module(f'ipmc_motor_ros.nodes.{m}')\n",
                       'settings/x.py': 'import ipmc_motor_ros.ros.qos\n',
                       'model/ok.py': 'from . import limits\n'}.items():
         (root / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -163,6 +174,8 @@ def test_the_layering_check_finds_the_leaks_it_names(tmp_path):
     assert 'bag/series.py imports ipmc_motor_ros.model.identify (FORBIDDEN)' in found
     assert 'ros/params.py imports ipmc_motor_ros.bag.errors (FORBIDDEN)' in found
     assert 'settings/x.py imports ipmc_motor_ros.ros.qos' in found
+    assert 'cli/replay.py imports ipmc_motor_ros.nodes.replay_node' in found
+    assert 'ros/entry.py imports ipmc_motor_ros.nodes' in found
     assert not [p for p in found if p.startswith('model/')]
 
 

@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the demo; exit status 1 if anything failed."""
     from ..model.errors import ConfigError
     from ..model.motor import load_motor_config
-    from ..nodes.demo import DemoError, report, run_demo
+    from .demo_run import DemoError, report, run_demo
 
     try:
         period = load_motor_config(args.model_config).drive.period_s

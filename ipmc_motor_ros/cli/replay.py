@@ -3,14 +3,53 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
 
 from . import CliError
 from .common import float_in
 
+#: The executable the CLI runs: replay_node itself, as its own process (the CLI stays above
+#: the library and never imports a node).
+NODE_MODULE = 'ipmc_motor_ros.nodes.replay_node'
+
+
+def run_replay_node(params: dict[str, Any]) -> int:
+    """Run replay_node with ``params`` (a parameter file) to its end; return its status.
+
+    Its output is the node's own (``[replay_node] published N messages``). SIGINT and
+    SIGTERM sent to this process alone are passed on; a Ctrl-C reaches both (one process
+    group) and the node ends as it does under ``ros2 run``.
+    """
+    import yaml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / 'replay.yaml'
+        path.write_text(yaml.safe_dump({'/**': {'ros__parameters': params}}))
+        proc = subprocess.Popen([sys.executable, '-m', NODE_MODULE,
+                                 '--ros-args', '--params-file', str(path)],
+                                env={**os.environ})
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+        def forward(signum: int, frame: Any) -> None:
+            if proc.poll() is None:
+                proc.send_signal(signum)
+
+        for s in previous:
+            signal.signal(s, forward)
+        try:
+            return proc.wait()
+        finally:
+            for s, h in previous.items():
+                signal.signal(s, h)
+
 
 def _replay(args: argparse.Namespace) -> int:
-    from rclpy.exceptions import ParameterException
-
     from ..bag.errors import BagError
     from ..bag.reader import BagReader
     from ..model.errors import ModelError
@@ -29,13 +68,10 @@ def _replay(args: argparse.Namespace) -> int:
                 raise CliError(f'--start {args.start} s is past the end of the bag '
                                f'({duration:.3f} s)')
         ReplaySettings.from_params({**ReplaySettings.shipped_defaults(), **params,
-                                    'bag': args.bag})      # (a bad remap: one line)
-        from ..nodes.replay_node import replay
-        count = replay(args.bag, **params)
-    except (BagError, ModelError, ParameterException) as exc:
+                                    'bag': args.bag})      # (a bad value: one line)
+    except (BagError, ModelError) as exc:
         raise CliError(str(exc)) from None
-    print(f'published {count} messages from {args.bag}')
-    return 0
+    return run_replay_node({**params, 'bag': str(args.bag)})
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -195,31 +195,6 @@ def _signals_stop(get_node: Callable[[], 'ReplayNode | None']) -> Iterator[None]
             signal.signal(s, h)
 
 
-def replay(bag: str, args: list[str] | None = None, **params: Any) -> int:
-    """Replay ``bag`` in this process (``ipmc-motor replay``); return the messages published.
-
-    ``params`` are replay_node parameters (the others keep their shipped defaults); a bad
-    one raises rclpy's ParameterException or StartupError naming it.
-    """
-    from rclpy.parameter import Parameter
-
-    overrides = [Parameter('bag', value=str(bag))]
-    overrides += [Parameter(k, value=v) for k, v in params.items()]
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    try:
-        with _signals_stop(lambda: node):
-            node = ReplayNode(parameter_overrides=overrides)
-            node.stop_requested = signals.stopped()
-            return node.run()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return node.published if node else 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
 def main(args: list[str] | None = None) -> int:
     """Entry point of the ``replay_node`` console script."""
     argv = sys.argv if args is None else args

@@ -1,7 +1,7 @@
 """The stop flag of the long-running nodes: SIGINT and SIGTERM set it, nothing raises.
 
 Imports nothing heavy, so that a console script installs it on its first line
-(``entry.py``), before numpy, numba or rclpy load: a Ctrl-C to the process group (what a
+(``nodes/entry.py``), before numpy, numba or rclpy load: a Ctrl-C to the process group (what a
 terminal and ``ros2 launch`` send, often twice) during the imports, the kernel compile,
 the spin or the 0 V on exit then ends the node cleanly, never as a KeyboardInterrupt
 inside rclpy's C++ (which aborts the process) or a traceback.

@@ -112,7 +112,7 @@ def replay_and_check(bag, context, env):
     finally:
         listener.close()
     assert finished and proc.returncode == 0, err
-    assert f'published {2 * N} messages' in out
+    assert f'published {2 * N} messages' in err     # (replay_node's own line)
     # the same sequence, on the remapped name too
     assert [v for _, v in listener.js] == [float(i) for i in range(N)]
     assert listener.fa == [float(i) for i in range(N)]
@@ -229,7 +229,7 @@ def start_replay(bag, env, *options):
 
 
 def replay_to_end(probe, bag, env, *options, timeout=60.0):
-    """Run ``ipmc-motor replay BAG OPTIONS`` to its end while spinning; return its stdout."""
+    """Run ``ipmc-motor replay BAG OPTIONS`` to its end while spinning; return its output."""
     proc = start_replay(bag, env, *options)
     try:
         finished = probe.spin_until(lambda: proc.poll() is not None, timeout)
@@ -243,7 +243,7 @@ def replay_to_end(probe, bag, env, *options, timeout=60.0):
             proc.communicate()
     assert finished, f'replay did not finish within {timeout} s: {err}'
     assert proc.returncode == 0, err
-    return out
+    return out + err                 # (replay_node says what it published on stderr)
 
 
 def assert_spacing(got_s, want_s, on_time_s=0.003):
@@ -316,7 +316,7 @@ def test_replay_loop_repeats_until_stopped(tmp_path, rclpy_context, ros_env):
     assert got == ([float(i) for i in range(N)] * (len(got) // N + 1))[:len(got)]
     assert len(got) >= 2 * N + 5
     # SIGINT stops between two messages, so the printed count is exact
-    published = int(out.split('published ')[1].split()[0])
+    published = int(err.split('published ')[1].split()[0])
     assert published == len(got) + len(probe.got['/actuator_currents'])
     # each pass keeps the recorded spacing (divided by the rate)
     t = probe.times('/joint_states')

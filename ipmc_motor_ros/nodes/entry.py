@@ -1,6 +1,6 @@
 """Console-script entry points of the nodes: the stop flag first, then the node.
 
-``sim_node`` = ``ipmc_motor_ros.ros.entry:sim_node`` and so on: the signal handlers of
+``sim_node`` = ``ipmc_motor_ros.nodes.entry:sim_node`` and so on: the signal handlers of
 ``signals.py`` are in place before the node's module (numpy, numba, rclpy) is imported.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-from . import signals
+from ..ros import signals
 
 
 def _run(module: str) -> int:
