@@ -36,6 +36,7 @@ from ..ros.drive_report import (
     trajectory_start_delay,
 )
 from ..ros.health import drive_health
+from ..ros.interfaces import DRIVER_SERVICES, DRIVER_TOPICS
 from ..ros.lifecycle import ManagedNode
 from ..ros.params import RefusalCounting, declare_all, settings_change
 from ..ros.qos import RELIABLE_10, STATE
@@ -47,22 +48,6 @@ NODE_NAME = 'driver_node'
 #: The parameters: the fields of DriverSettings (settings/driver.py).
 SPECS = DriverSettings.specs()
 
-TOPICS = (
-    ('pub', 'phase_voltages', 'std_msgs/Float64MultiArray, N values, V'),
-    ('pub', '/diagnostics', 'diagnostic_msgs/DiagnosticArray, 1 Hz'),
-    ('sub', 'velocity_command', 'std_msgs/Float64, rad/s'),
-    ('sub', 'position_command', 'std_msgs/Float64, rad'),
-    ('sub', 'encoder', 'sensor_msgs/JointState (closed_loop)'),
-    ('sub', 'joint_commands', 'sensor_msgs/JointState: rotor_joint position (rad) or '
-     'velocity (rad/s), as command says (topic_based_ros2_control)'),
-    ('sub', 'joint_trajectory', 'trajectory_msgs/JointTrajectory for rotor_joint '
-     '(closed_loop, command position)'),
-    ('pub', '~/tracking_error', 'std_msgs/Float64: trajectory reference - encoder, rad, '
-     'every control tick while following'),
-)
-SERVICES = (
-    ('~/enable', 'std_srvs/SetBool', 'false: 0 V (the open-loop phase stops); true: drive'),
-)
 
 
 class DriverNode(RefusalCounting, ManagedNode):
@@ -373,7 +358,7 @@ def _pair(cfg: Any) -> Any:
 
 def usage() -> str:
     """Return the ``--help`` text."""
-    return node_usage(NODE_NAME, __doc__, SPECS, TOPICS, SERVICES)
+    return node_usage(NODE_NAME, __doc__, SPECS, DRIVER_TOPICS, DRIVER_SERVICES)
 
 
 def main(args: list[str] | None = None) -> int:

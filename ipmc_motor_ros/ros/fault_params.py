@@ -94,3 +94,13 @@ def fault_check(values: Mapping[str, Any]) -> tuple[str, tuple[str, ...]]:
 def actuator_fault_table(names: Sequence[str]) -> tuple[list[ParamSpec], dict[str, Any]]:
     """Return the fault parameters of the actuators ``names`` and their defaults."""
     return actuator_fault_specs(names), actuator_fault_defaults(names)
+
+
+def fault_help() -> str:
+    """Return the per-actuator fault parameters' part of sim_node's ``--help``."""
+    per_actuator = '\n'.join(
+        f'  fault.<actuator>.{leaf} ({kw["kind"]}, default {getattr(HEALTHY, attr)!r}): '
+        f'{kw["description"]}' for leaf, attr, kw in ACTUATOR_FAULTS)
+    return ('\nPer-actuator faults (<actuator>: an actuator_names entry, e.g. '
+            'fault.ipmc_2.open_circuit; changeable at run time; docs/faults.md):\n'
+            + per_actuator + '\n')

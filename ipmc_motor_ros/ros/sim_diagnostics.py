@@ -1,8 +1,9 @@
 """sim_node's /diagnostics: the simulator's account and the node's, as key-value pairs.
 
-:func:`simulator_values` reads a :class:`..model.motor.MotorSimulator` (pure: the
-physics' own validity figures); :func:`sim_values` adds the node's pacing, commands,
-watchdog and :class:`Counters`. ``ros/health.py`` judges the result (level and message).
+:func:`simulator_values` reads a :class:`..model.motor.MotorSimulator` (pure: the physics'
+own validity figures); :func:`sim_values` adds the run's time, rates and counts
+(``sim_run.SimRun``) and the node's pacing, commands and watchdog, each passed in.
+``ros/health.py`` judges the result (level and message).
 """
 
 from __future__ import annotations
@@ -30,56 +31,60 @@ def simulator_values(sim: Any) -> dict[str, Any]:
     }
 
 
-def sim_values(node: Any, now: float, applied: np.ndarray) -> dict[str, Any]:
-    """Return sim node ``node``'s diagnostic values at steady time ``now``.
+#: The order of sim_node's diagnostic values (as they were before the run had a class).
+ORDER = (
+    'model_config', 'sim_time_s', 'physics_rate_hz', 'publish_rate_hz',
+    'real_time_factor_target', 'real_time_factor_achieved', 'real_time_factor_measurable',
+    'late_ticks', 'overruns', 'paused', 'commands_received', 'command_age_s', 'watchdog',
+    'watchdog_trips', 'watchdog_trip_age_s', 'command_timeout_s', 'voltage_saturated',
+    'saturated_ticks', 'applied_voltages_v', 'commands_rejected', 'last_rejection',
+    'parameters_refused', 'simulation_errors', 'load_torque_nm', 'rotation_with_load_rad',
+    'back_driven', 'penetration_m', 'deepest_penetration_m',
+    'peak_compression_euler_ratio', 'peak_stretch_m', 'peak_surface_strain',
+    'surface_strain_limit', 'peak_turn_rad', 'contacts_in_force', 'contact_solver_failures',
+    'hydration', 'other_clock_publishers', 'physics_stopped', 'faults_injected',
+    'commands_in_flight',
+)
 
-    ``applied``: the voltages applied now (the command, or 0 V when the watchdog tripped).
+
+def sim_values(run: Any, s: Any, now: float, applied: np.ndarray, *, commanded: bool,
+               pacer: Any, paused: bool, watchdog: Any, rivals: list[str],
+               inputs: Any) -> dict[str, Any]:
+    """Return sim_node's diagnostic values at steady time ``now``.
+
+    ``run``: its :class:`..sim_run.SimRun`; ``s``: its settings; ``applied``: the voltages
+    applied now, ``commanded`` whether they are the command (False: 0 V, the watchdog
+    tripped); ``pacer``, ``watchdog``, ``inputs``: its pieces; ``rivals``: the other
+    /clock publishers.
     """
-    n = node
-    s = n.settings
-    c = n._count
-    with_load, back_driven = n._back_drive.driven(
-        n.sim_time_s, n._state.rotor_angle_rad, s.load_torque_nm,
-        n._sim.config.stage_angle_rad)
-    n._rate_sim.count = n._sim_total
+    c = run.count
     values = {
-        'model_config': n._sim.config.name,
-        'sim_time_s': n.sim_time_s,
-        'physics_rate_hz': n._rate_steps.read(now),
-        'publish_rate_hz': n._rate_ticks.read(now),
-        'real_time_factor_target': s.real_time_factor,
-        'real_time_factor_achieved': n._rate_sim.read(now),
-        # (judged only where a diagnostics second holds a few ticks: at 1e-6 a tick
-        # comes every few hours, and its absence from one second says nothing)
-        'real_time_factor_measurable': s.real_time_factor * s.publish_rate_hz >= 5.0,
-        'late_ticks': n._pacer.late_ticks,
-        'overruns': n._pacer.overruns,
-        'paused': n._paused,
+        **run.values(s, now),
+        'late_ticks': pacer.late_ticks,
+        'overruns': pacer.overruns,
+        'paused': paused,
         'commands_received': c.commands,
-        'command_age_s': n._watchdog.age_s(now),
-        'watchdog': n._watchdog.state,
-        'watchdog_trips': n._watchdog.trips,
-        'watchdog_trip_age_s': n._watchdog.trip_age_s,
+        'command_age_s': watchdog.age_s(now),
+        'watchdog': watchdog.state,
+        'watchdog_trips': watchdog.trips,
+        'watchdog_trip_age_s': watchdog.trip_age_s,
         'command_timeout_s': s.command_timeout_s,
-        'voltage_saturated': bool(c.saturated_now and applied is n._cmd),
+        'voltage_saturated': bool(c.saturated_now and commanded),
         'saturated_ticks': c.saturated_ticks,
         'applied_voltages_v': ' '.join(f'{x:.4g}' for x in applied),
         'commands_rejected': sum(c.rejected.values()),
         'last_rejection': c.last_rejection,
         'parameters_refused': c.parameters_refused,
         'simulation_errors': c.simulation_errors,
-        'load_torque_nm': s.load_torque_nm,
-        'rotation_with_load_rad': with_load,
-        'back_driven': back_driven,
-        **simulator_values(n._sim),
-        'other_clock_publishers': ' '.join(n._sim_clock.rivals()),
-        'physics_stopped': n._stopped,
-        'faults_injected': n._inputs.faults_text,
-        'commands_in_flight': n._inputs.delay.in_flight,
+        **simulator_values(run.sim),
+        'other_clock_publishers': ' '.join(rivals),
+        'faults_injected': inputs.faults_text,
+        'commands_in_flight': inputs.delay.in_flight,
     }
+    out = {k: values[k] for k in ORDER}
     for kind, cnt in sorted(c.rejected.items()):
-        values[f'rejected_{kind}'] = cnt
-    return values
+        out[f'rejected_{kind}'] = cnt
+    return out
 
 
 @dataclass

@@ -43,12 +43,12 @@ class SimLive:
         try:
             self.server: Any = LiveServer(
                 live_controls(node, self.driver), host=s.live_host, port=s.live_port,
-                name=node.get_fully_qualified_name(), frame_id=node._markers.frame_id,
+                name=node.get_fully_qualified_name(), frame_id=node.markers.frame_id,
                 log=self._say, namespace=node.get_namespace(), state_rate_hz=s.live_rate_hz,
                 scene_rate_hz=s.live_scene_rate_hz)
         except LiveError as exc:
             raise StartupError(f'parameters refused: live: {exc}') from None
-        node.create_timer(SERVE_PERIOD_S, self.serve, clock=node._steady)
+        node.create_timer(SERVE_PERIOD_S, self.serve, clock=node.steady_clock)
         self._log.info(f'live view on ws://{s.live_host}:{self.server.port} '
                        '(Foxglove: Open connection, Foxglove WebSocket)')
 
@@ -85,7 +85,8 @@ class SimLive:
         """Send the tick's state (throttled by the server to ``live_rate``)."""
         n = self._node
         try:
-            self.server.publish(now, state, n._sim, n._names, conv.time_to_s(stamp), n._joint)
+            self.server.publish(now, state, n.simulator, n.actuator_names, conv.time_to_s(stamp),
+                               n.joint_name)
         except Exception as exc:  # never let a viewer aid stop the physics
             self._log.error(f'live view not sent: {exc}', throttle_duration_sec=5.0)
 
@@ -134,9 +135,9 @@ def live_controls(node: Any, driver: Any = None) -> Any:
 
     table = [Control(spec, (lambda n=name: node.parameter_value(n)),
                      None if spec.read_only else (lambda v: ''))
-             for name, spec in node._spec_by_name.items()]
-    table.append(Control(PAUSED, lambda: node._paused, lambda v: ''))
-    table += constant_controls(lambda: node._sim.config)
+             for name, spec in node.parameter_specs.items()]
+    table.append(Control(PAUSED, lambda: node.paused, lambda v: ''))
+    table += constant_controls(lambda: node.simulator.config)
     if driver is not None:
         table += [Control(spec, (lambda n=spec.name: driver.values()[n]), lambda v: '')
                   for spec in (AMPLITUDE, PERIOD, ENABLED)]

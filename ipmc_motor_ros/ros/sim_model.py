@@ -1,25 +1,31 @@
-"""sim_node's model: loading it, compiling its kernels with a notice, naming its actuators.
+"""sim_node's model: load it, compile its kernels, name its actuators, judge a change.
 
-The model's build and the kernels' compile take about a minute without a compiled cache
-for this copy of the package: :func:`compile_kernels` says so while it runs, not only
-after. A Ctrl-C during either ends the process at once (``signals.interruptible``:
-numba's compiler must not be cut short by an exception).
+A run-time parameter change is judged whole (:func:`judge_change`: a new model_config loads
+the new model, which must keep the actuator count). The model's build and the kernels'
+compile take about a minute without a compiled cache for this copy of the package:
+:func:`compile_kernels` says so while it runs, not only after. A Ctrl-C during either ends
+the process at once (``signals.interruptible``: numba's compiler must not be cut short by
+an exception).
 """
 
 from __future__ import annotations
 
 import threading
 import time
-from typing import Any, Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from ..model.errors import ModelError
 from ..model.motor import MotorSimulator, load_motor_config
+from ..model.scales import load_torque_limit_nm
 from ..model.state_fields import default_actuator_names
 from ..settings.sim import SimSettings, load_torque_check
+from ..settings.spec import ParamSpec
+from . import fault_params as fp
 from . import signals
-from .params import StartupError
+from .params import StartupError, check_changes, settings_change
 
 #: A start that has not loaded the compiled kernels after this long is compiling them.
 COMPILE_NOTICE_S = 2.0
@@ -85,3 +91,48 @@ def resolve_names(names: Sequence[str], shipped: Sequence[str], sim: Any,
         if log is not None:
             log.info(f'actuators named {", ".join(names)}')
     return names
+
+
+def load_torque_range(config: Any) -> tuple[float, str]:
+    """Return load_torque's bound for ``config`` (+- its blocking torque) and its words."""
+    limit = load_torque_limit_nm(config)
+    return limit, f' (+-{limit:.3g} N m: the blocking torque of {config.name!r})'
+
+
+@dataclass(frozen=True)
+class Change:
+    """A run-time parameter change judged: what it makes, or why it is refused."""
+
+    settings: SimSettings | None                 # (None: refused)
+    faults: dict[str, Any] = field(default_factory=dict)    # per-actuator, by parameter
+    sim: Any = None                              # a new model to install, or None
+    reason: str = ''
+
+
+def judge_change(settings: SimSettings, faults: Mapping[str, Any],
+                 specs: Mapping[str, ParamSpec], params: Sequence[Any], sim: Any) -> Change:
+    """Judge rclpy ``params`` against sim_node's ``settings``, ``faults`` and model ``sim``.
+
+    A new ``model_config`` is loaded here (its actuator count must stay); the settings
+    must then fit the model they will run (:func:`model_check`).
+    """
+    new, reason = settings_change(settings, params)
+    if new is None:
+        return Change(None, dict(faults), reason=reason)
+    merged, reason = check_changes(specs, faults, [p for p in params if p.name in faults],
+                                   fp.fault_check)
+    if reason:
+        return Change(None, dict(faults), reason=reason)
+    faults = {k: merged[k] for k in faults}
+    loaded = None
+    if new.model_config != settings.model_config:
+        got = try_load(new.model_config)
+        if isinstance(got, str):
+            return Change(None, faults, reason=got)
+        if got[0].n_actuators != sim.n_actuators:
+            return Change(None, faults, reason=(
+                f'model_config {new.model_config!r} has {got[0].n_actuators} actuators, '
+                f'the node {sim.n_actuators} (actuator_names is read-only)'))
+        loaded = got[0]
+    reason = model_check(new, (loaded or sim).config)
+    return Change(None if reason else new, faults, loaded, reason)

@@ -102,9 +102,9 @@ def test_random_parameter_sets_answer_and_leave_the_node_running(mod, rclpy_cont
             assert all(r.successful for r in sim_ok), [r.reason for r in sim_ok]
             for _ in range(200):
                 ex.spin_once(timeout_sec=0.01)
-                if node.sim_time_s > t0 + 0.05 or node._stopped:
+                if node.sim_time_s > t0 + 0.05 or node._run.stopped:
                     break
-            assert node.sim_time_s > t0 or node._stopped, 'the physics froze'
+            assert node.sim_time_s > t0 or node._run.stopped, 'the physics froze'
             assert math.isfinite(node.sim_time_s)
     finally:
         ex.shutdown()

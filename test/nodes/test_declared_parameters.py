@@ -33,3 +33,37 @@ def test_every_node_declares_the_recorded_parameters_and_graph(rclpy_context, tm
         assert sorted(now[node]) == sorted(table), node
         for name, row in table.items():
             assert now[node][name] == row, (node, name)
+
+
+#: What a node's ``--help`` lists but its graph at the shipped defaults does not have.
+CONDITIONAL = {('sim_node', '/clock')}        # (only when real_time_factor != 1)
+
+
+def _resolved(node, name):
+    return f'/{node}/{name[2:]}' if name.startswith('~/') else '/' + name.lstrip('/')
+
+
+def _full_type(words):
+    package, _, name = words.split(':')[0].split(',')[0].split()[0].partition('/')
+    return f'{package}/msg/{name}'
+
+
+@pytest.mark.parametrize('node, topics, services', [
+    ('sim_node', 'SIM_TOPICS', 'SIM_SERVICES'),
+    ('driver_node', 'DRIVER_TOPICS', 'DRIVER_SERVICES')])
+def test_the_help_lists_what_the_graph_has(node, topics, services):
+    # every topic and service of --help (ros/interfaces.py) is in the recorded graph,
+    # with the type it names, in the direction it names
+    from ipmc_motor_ros.ros import interfaces
+    graph = json.loads(GRAPH.read_text())[node]
+    kinds = {'pub': 'publishers', 'sub': 'subscriptions'}
+    for direction, name, words in getattr(interfaces, topics):
+        if (node, _resolved(node, name)) in CONDITIONAL:
+            continue
+        have = dict((n, t) for n, t in graph[kinds[direction]])
+        assert _resolved(node, name) in have, (direction, name)
+        assert have[_resolved(node, name)] == [_full_type(words)], (name, words)
+    have = dict((n, t) for n, t in graph['services'])
+    for name, kind, _ in getattr(interfaces, services):
+        package, _, short = kind.partition('/')
+        assert have[_resolved(node, name)] == [f'{package}/srv/{short}'], name

@@ -397,9 +397,9 @@ def test_an_implausible_state_stops_the_physics_until_reset(harness):
     h = harness
     h.until(lambda: len(h.got['joint_states']) > 5, 10.0, 'joint_states')
     h.send([1.0, -1.0, -1.0, 1.0])
-    h.sim._limits = StateLimits(max_speed_radps=1e-12, max_tip_deflection_m=1.0)
-    h.until(lambda: h.sim._stopped, 10.0, 'the stop')
-    assert h.sim._stopped.startswith('rotor speed')
+    h.sim._run.limits = StateLimits(max_speed_radps=1e-12, max_tip_deflection_m=1.0)
+    h.until(lambda: h.sim._run.stopped, 10.0, 'the stop')
+    assert h.sim._run.stopped.startswith('rotor speed')
     h.until(lambda: h.got['/diagnostics'] and conv.level_of(
         h.got['/diagnostics'][-1].status[0]) == conv.DIAG_ERROR, 5.0, 'ERROR diagnostics')
     st = h.got['/diagnostics'][-1].status[0]
@@ -412,7 +412,7 @@ def test_an_implausible_state_stops_the_physics_until_reset(harness):
     assert reset.wait_for_service(timeout_sec=5.0)
     fut = reset.call_async(Trigger.Request())
     h.until(fut.done, 5.0, 'reset')
-    assert fut.result().success and h.sim._stopped == ''
+    assert fut.result().success and h.sim._run.stopped == ''
     h.until(lambda: len(h.got['joint_states']) > n + 5, 5.0, 'joint_states again')
 
 
@@ -484,19 +484,20 @@ def test_a_command_delay_holds_the_last_command_for_the_delay(harness):
     # the simulated times at which the command arrived and at which a tick first applied it
     # (read inside the node: the probe's own delays on a loaded host do not enter)
     arrived, applied = [], []
-    send, apply = h.sim._inputs.delay.send, h.sim._applied_voltages
+    commands = h.sim._commands
+    send, apply = commands.inputs.delay.send, commands.applied
 
     def on_send(t, cmd):
         arrived.append(t)
         send(t, cmd)
 
-    def on_apply(now):
-        out = apply(now)
-        if not applied and np.allclose(h.sim._cmd, 0.5):
+    def on_apply(*args):
+        out = apply(*args)
+        if not applied and np.allclose(commands.last, 0.5):
             applied.append(h.sim.sim_time_s)
         return out
 
-    h.sim._inputs.delay.send, h.sim._applied_voltages = on_send, on_apply
+    commands.inputs.delay.send, commands.applied = on_send, on_apply
     h.send([0.5, 0.5, 0.5, 0.5])
     h.wait_applied([0.5, 0.5, 0.5, 0.5])
     # the first tick that applied it came 0.3 s (simulated) after it arrived: within a tick
