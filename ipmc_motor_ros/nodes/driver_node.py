@@ -25,20 +25,13 @@ from trajectory_msgs.msg import JointTrajectory
 
 from ..model import drive as dr
 from ..model.errors import ModelError
-from ..model.motor import load_motor_config
-from ..model.trajectory import TrajectoryError
-from ..model.trajectory import check as check_trajectory
 from ..ros import conversions as conv
-from ..ros.drive_report import (
-    DriveCounters,
-    drive_values,
-    state_change,
-    trajectory_start_delay,
-)
+from ..ros import drive_inputs as di
+from ..ros.drive_report import DriveCounters, drive_values, state_change
 from ..ros.health import drive_health
 from ..ros.interfaces import DRIVER_SERVICES, DRIVER_TOPICS
 from ..ros.lifecycle import ManagedNode
-from ..ros.params import RefusalCounting, declare_all, settings_change
+from ..ros.params import RefusalCounting, declare_all
 from ..ros.qos import RELIABLE_10, STATE
 from ..ros.runtime import node_usage, run_main
 from ..settings.driver import DriverSettings
@@ -60,15 +53,14 @@ class DriverNode(RefusalCounting, ManagedNode):
         """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         decl = declare_all(self, DriverSettings, DriverSettings.shipped_defaults(),
-                           load_model=lambda name: _pair(self._try_config(name)))
+                           load_model=lambda name: _pair(di.try_config(name)))
         self.settings: DriverSettings = decl.settings
         self._count = DriveCounters(parameters_refused=getattr(self, '_refused_early', 0))
         self._drive = dr.MotorDrive(decl.model, self.settings.drive)
         self._drive.enabled = self.settings.start_enabled
         self._n = self._drive.n_phases
-        self._last_joint_command: tuple[str, float] | None = None
-        self._joint = self.settings.joint_prefix + conv.ROTOR_JOINT
-        self._encoder_wall: float | None = None
+        self._inputs = di.DriveInputs(self._drive, self._count,
+                                      self.settings.joint_prefix + conv.ROTOR_JOINT)
         self._ticks_read = (0, time.monotonic())
         self._t0: float | None = None
         self._last_u = np.zeros(self._n)
@@ -91,7 +83,7 @@ class DriverNode(RefusalCounting, ManagedNode):
         self._timer = None
         self._restart_timer()
         self.create_timer(1.0, self._publish_diagnostics, clock=self._steady)
-        self._pending_cfg = None
+        self._change: tuple[Any, Any, str] = (None, None, '')
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self.get_logger().info(
@@ -110,99 +102,47 @@ class DriverNode(RefusalCounting, ManagedNode):
         return self._drive
 
     # ------------------------------------------------------------------ setup
-    def _try_config(self, name: str) -> Any:
-        """Return the MotorConfig of model ``name``, or why it cannot be loaded."""
-        try:
-            return load_motor_config(name)
-        except (ModelError, OSError, ValueError) as exc:
-            return f'model_config {name!r}: {exc}'
-
     def _restart_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
         self._timer = self.create_timer(1.0 / self.settings.control_rate_hz, self._on_control)
 
-    def _warn(self, warning: str) -> None:
-        if warning:
-            self.get_logger().warn(warning, throttle_duration_sec=5.0)
+    def _say(self, *said: tuple[str, str]) -> None:
+        for level, line in said:
+            if level == 'refused':
+                self.get_logger().warn(line, throttle_duration_sec=1.0)
+            elif level == 'warn':
+                self.get_logger().warn(line, throttle_duration_sec=5.0)
+            elif level == 'info':
+                self.get_logger().info(line)
+            elif level == 'error':
+                self.get_logger().error(line, throttle_duration_sec=1.0)
 
     # ------------------------------------------------------------------ inputs
-    def _reject(self, chk: Any, topic: str) -> None:
-        self._count.reject(chk.kind, chk.reason)
-        self.get_logger().warn(f'{topic} refused, keeping the last good command: '
-                               f'{chk.reason}', throttle_duration_sec=1.0)
-
     def _on_velocity(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'velocity_command', -self.settings.max_speed_radps,
-                                   self.settings.max_speed_radps)
-        if not chk.ok:
-            return self._reject(chk, 'velocity_command')
-        self._warn(self._drive.set_velocity(chk.value))
+        self._say(self._inputs.velocity(msg, self.settings))
 
     def _on_position(self, msg: Any) -> None:
-        chk = conv.scalar_from_msg(msg, 'position_command', -self.settings.max_position_rad,
-                                   self.settings.max_position_rad)
-        if not chk.ok:
-            return self._reject(chk, 'position_command')
-        self._warn(self._drive.set_position(chk.value))
+        self._say(self._inputs.position(msg, self.settings))
 
     def _on_joint_command(self, msg: Any) -> None:
-        command = self.settings.command
-        chk = conv.joint_command_from_msg(msg, command, self._joint)
-        if chk.ok:
-            name, limit = (('position', self.settings.max_position_rad) if command == 'position'
-                           else ('velocity', self.settings.max_speed_radps))
-            chk = conv.scalar_from_msg(Float64(data=chk.value), f'joint_commands {name}',
-                                       -limit, limit)
-        if not chk.ok:
-            return self._reject(chk, 'joint_commands')
-        # a bridge repeats its command every control cycle: only a new value is a new
-        # command (so that an idle bridge does not cancel a trajectory sent meanwhile)
-        if self._last_joint_command == (command, chk.value):
-            return
-        self._last_joint_command = (command, chk.value)
-        self._warn(self._drive.set_position(chk.value) if command == 'position'
-                   else self._drive.set_velocity(chk.value))
+        self._say(self._inputs.joint_command(msg, self.settings))
 
     def _on_trajectory(self, msg: Any) -> None:
-        chk = conv.trajectory_from_msg(msg, self._joint)
-        if chk.ok and not self._active:
-            chk = conv.Checked(reason='the driver is inactive (a managed node: activate it '
-                               'first)', kind='trajectory')
-        if chk.ok:
-            if self._drive.encoder is None:
-                chk = conv.Checked(reason='no encoder reading yet (the trajectory starts '
-                                   'where the rotor is)', kind='trajectory')
-            else:
-                try:
-                    traj = check_trajectory(*chk.value, start_rad=self._drive.encoder[0],
-                                            max_speed_radps=self.settings.max_speed_radps)
-                    delay, note = trajectory_start_delay(
-                        conv.time_to_s(msg.header.stamp),
-                        self.get_clock().now().nanoseconds * 1e-9)
-                    if note:
-                        self.get_logger().info(note)
-                    self._drive.follow(traj, self._drive_time() + delay)
-                except TrajectoryError as exc:
-                    chk = conv.Checked(reason=str(exc), kind='trajectory')
-        if not chk.ok:
-            return self._reject(chk, 'joint_trajectory')
-        self._following = True
-        self.get_logger().info(f'following a trajectory of {len(traj.times_s)} points, '
-                               f'{traj.duration_s:g} s, to {traj.positions_rad[-1]:.4g} rad')
+        said = self._inputs.trajectory(
+            msg, self.settings, active=self._active, drive_time_s=self._drive_time(),
+            now_s=self.get_clock().now().nanoseconds * 1e-9)
+        self._following = self._following or said[-1][0] == 'info'
+        self._say(*said)
+
+    def _on_encoder(self, msg: Any) -> None:
+        self._say(self._inputs.encoder(msg, time.monotonic()))
 
     def _drive_time(self) -> float:
         now = self.get_clock().now().nanoseconds * 1e-9
         if self._t0 is None:
             self._t0 = now
         return now - self._t0
-
-    def _on_encoder(self, msg: Any) -> None:
-        chk = conv.encoder_from_msg(msg, self._joint)
-        if not chk.ok:
-            return self._reject(chk, 'encoder')
-        self._drive.encoder = chk.value
-        self._encoder_wall = time.monotonic()
 
     # ------------------------------------------------------------------ output
     def set_active(self, active: bool) -> None:
@@ -230,7 +170,8 @@ class DriverNode(RefusalCounting, ManagedNode):
         if not self._active:                 # inactive: the phase held, nothing published
             self._drive.voltages(t)
             return
-        age = None if self._encoder_wall is None else time.monotonic() - self._encoder_wall
+        wall = self._inputs.encoder_wall_s
+        age = None if wall is None else time.monotonic() - wall
         before = self._drive.state
         try:
             u = self._drive.voltages(t, age)
@@ -243,18 +184,11 @@ class DriverNode(RefusalCounting, ManagedNode):
             self.get_logger().warn(line)
         elif level == 'error':
             self.get_logger().error(line)
-        if u.shape != (self._n,) or not np.all(np.isfinite(u)):
-            self.get_logger().error(f'drive law gave {u!r}; publishing 0 V',
-                                    throttle_duration_sec=1.0)
-            u = np.zeros(self._n)
-        c = self._count
-        c.saturated = law_saturated          # (the drive law clips to max_voltage: one place)
-        if self.settings.output_deadband_v > 0.0:
-            u = np.where(np.abs(u) < self.settings.output_deadband_v, 0.0, u)
-        c.saturated_ticks += int(c.saturated)
+        u, bad = di.shape_output(u, self._n, self.settings, self._count, law_saturated)
+        if bad:
+            self.get_logger().error(bad, throttle_duration_sec=1.0)
         self._last_u = u
         self._pub.publish(conv.actuator_array(u, self._n, name='phase_voltages'))
-        c.ticks += 1
         if self._following:
             self._pub_err.publish(Float64(data=float(self._drive.tracking_error_rad)))
             if self._drive.trajectory is None:
@@ -268,7 +202,6 @@ class DriverNode(RefusalCounting, ManagedNode):
     def _teardown(self) -> None:
         """Drop the drive (cleanup); the next configure starts as at first."""
         self._drive = None
-        self._pending_cfg = None
         self.__dict__.pop('_enabled_when_active', None)   # the next configure: start_enabled
 
     def publish_zero(self) -> None:
@@ -301,7 +234,8 @@ class DriverNode(RefusalCounting, ManagedNode):
             self._drive, self.settings, self._count,
             state='waiting for encoder' if self._waiting_for_encoder() else self._drive.state,
             rate_hz=rate, last_u=self._last_u,
-            encoder_age_s=(now - self._encoder_wall) if self._encoder_wall else -1.0)
+            encoder_age_s=(now - self._inputs.encoder_wall_s) if self._inputs.encoder_wall_s
+            else -1.0)
         level, message = drive_health(values)
         name = self.get_fully_qualified_name()
         status = conv.diagnostic_status(f'{name}: motor drive', level, message,
@@ -312,22 +246,9 @@ class DriverNode(RefusalCounting, ManagedNode):
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, params: list[Any]) -> Any:
-        new, reason = settings_change(self.settings, params)
-        self._pending_cfg = None
-        if new is not None and new.model_config != self.settings.model_config:
-            cfg = self._try_config(new.model_config)
-            if isinstance(cfg, str):
-                reason = cfg
-            elif cfg.n_actuators != self._n:
-                reason = (f'model_config {new.model_config!r} has {cfg.n_actuators} '
-                          f'actuators, the node drives {self._n}')
-            else:
-                self._pending_cfg = cfg
-        if not reason and new is not None and len(new.phase_offsets_rad) != self._n:
-            reason = (f'phase_offsets: {len(new.phase_offsets_rad)} values, expected '
-                      f'{self._n}')
+        self._change = di.judge_change(self.settings, params, self._n)
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
-        return SetParametersResult(successful=not reason, reason=reason)
+        return SetParametersResult(successful=not self._change[2], reason=self._change[2])
 
     def _on_parameter_refused(self, reason: str) -> None:
         if hasattr(self, '_count'):
@@ -339,12 +260,11 @@ class DriverNode(RefusalCounting, ManagedNode):
                                throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
-        new, _ = settings_change(self.settings, params)
-        assert new is not None          # (checked by _on_set_parameters before rclpy set it)
+        (new, cfg, _), self._change = self._change, (None, None, '')
+        assert new is not None          # (judged by _on_set_parameters just before)
         rate_changed = new.control_rate_hz != self.settings.control_rate_hz
         self.settings = new
-        self._warn(self._drive.configure(new.drive, self._pending_cfg))
-        self._pending_cfg = None
+        self._say(self._inputs.warned(self._drive.configure(new.drive, cfg)))
         if rate_changed:
             self._restart_timer()
         self.get_logger().info('parameters set: ' + ', '.join(
