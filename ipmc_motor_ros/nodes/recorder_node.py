@@ -23,25 +23,20 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
-from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.guard_condition import GuardCondition
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from ..bag.errors import BagError
 from ..bag.writer import BagWriter
 from ..ros import signals
-from ..ros.bag_qos import (
-    import_message,
-    qos_to_dict,
-    subscription_qos,
-)
+from ..ros.bag_qos import import_message, qos_to_dict, subscription_qos
+from ..ros.bag_receive import NotByExecutor, candidates, drain, ignore
 from ..ros.log_time import LogTimes
 from ..ros.params import StartupError, declare_read_only, params_help
 from ..settings.recorder import RecorderSettings
@@ -51,39 +46,11 @@ NODE_NAME = 'recorder_node'
 #: The parameters (all read-only; defaults in config/recorder_node.yaml).
 SPECS = RecorderSettings.specs()
 
-# Every topic the sim and the driver publish (relative: in the recorder's namespace).
-# Never recorded by all_topics.
-_SKIP_ALWAYS = ('/rosout', '/parameter_events')
-
-
-class _NotByExecutor(CallbackGroup):
-    """A callback group no executor runs: the recorder drains these subscriptions itself."""
-
-    def can_execute(self, entity) -> bool:
-        return False
-
-    def beginning_execution(self, entity) -> bool:
-        return False
-
-    def ending_execution(self, entity) -> None:
-        pass
-
-
-def _ignore(msg, info) -> None:  # two arguments: rclpy then hands over the message info
-    """Never called (the subscriptions are drained directly)."""
-
-
 def default_output() -> str:
     """Return ``runs/<timestamp>`` (local time, seconds resolution)."""
     return str(Path('runs') / datetime.now().strftime('%Y%m%d-%H%M%S'))
 
 
-
-def _clock_entry(data: bytes, info: dict) -> tuple[int, int]:
-    """Return ``(received ns, clock ns)`` of a raw /clock message and its message info."""
-    stamp = deserialize_message(data, ClockMsg).clock
-    return (info.get('received_timestamp') or time.time_ns(),
-            stamp.sec * 1_000_000_000 + stamp.nanosec)
 
 class RecorderNode(Node):
     """Record topics to a bag; call :meth:`run` to receive until shutdown."""
@@ -109,7 +76,7 @@ class RecorderNode(Node):
         self.writer = BagWriter(self.output, chunk_size=s.chunk_size_bytes,
                                 chunk_interval=s.chunk_interval_s,
                                 max_file_size=s.max_file_size_bytes, compression=s.compression)
-        self._group = _NotByExecutor()
+        self._group = NotByExecutor()
         self._subs: list[tuple[object, int]] = []  # (subscription, topic id)
         self._subscribed: set[str] = set()
         self._failed: set[str] = set()
@@ -126,7 +93,7 @@ class RecorderNode(Node):
         self._timing = None
         if self._sim_time:
             self._timing = self.create_subscription(
-                ClockMsg, '/clock', _ignore,
+                ClockMsg, '/clock', ignore,
                 QoSProfile(depth=self.queue_depth, reliability=ReliabilityPolicy.BEST_EFFORT,
                            durability=DurabilityPolicy.VOLATILE),
                 raw=True, callback_group=self._group)
@@ -140,14 +107,8 @@ class RecorderNode(Node):
     def discover(self) -> None:
         """Subscribe to every wanted topic that has a publisher and is not yet recorded."""
         names_types = dict(self.get_topic_names_and_types())
-        if self.all_topics:
-            candidates = [t for t in names_types if t not in _SKIP_ALWAYS
-                          and not any(part.startswith('_') for part in t.split('/'))]
-        else:
-            candidates = [t for t in self.wanted if t in names_types]
-        for topic in candidates:
-            if topic in self._subscribed or topic in self._failed:
-                continue
+        for topic in candidates(names_types, self.wanted if not self.all_topics else None,
+                                self._subscribed | self._failed):
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
                 continue
@@ -175,7 +136,7 @@ class RecorderNode(Node):
                 self.request_stop()
             return
         qos = subscription_qos(offered, self.queue_depth)
-        sub = self.create_subscription(cls, topic, _ignore, qos, raw=True,
+        sub = self.create_subscription(cls, topic, ignore, qos, raw=True,
                                        callback_group=self._group)
         # /clock first: drain() takes the waiting clock messages before the data
         self._subs.insert(0 if topic == '/clock' else len(self._subs), (sub, tid))
@@ -213,43 +174,8 @@ class RecorderNode(Node):
 
         Under use_sim_time a message's log time is the graph's time (ros/log_time.py).
         """
-        write = self.writer.write
-        taken = 0
-        sim_time = self._sim_time
-        times = self._log_times
-        times.begin()
-        if self._timing is not None:
-            handle = self._timing.handle
-            with handle:
-                while (got := handle.take_message(ClockMsg, True)) is not None:
-                    times.add_clock(*_clock_entry(*got))
-        for sub, tid in self._subs:          # (/clock first: _subscribe puts it there)
-            handle = sub.handle
-            msg_type = sub.msg_type
-            is_clock = sim_time and sub.topic_name == '/clock'
-            with handle:
-                while True:
-                    got = handle.take_message(msg_type, True)
-                    if got is None:
-                        break
-                    data, info = got
-                    received = info.get('received_timestamp') or time.time_ns()
-                    if is_clock:
-                        entry = _clock_entry(data, info)
-                        times.add_clock(*entry)
-                        log_time = entry[1]
-                    elif sim_time:
-                        log_time = times.of(received, self._node_clock_ns)
-                    else:
-                        log_time = received
-                    pub_time = info.get('source_timestamp') or log_time
-                    seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
-                    write(tid, data, log_time, pub_time, seq)
-                    taken += 1
-            if is_clock:                    # (both clock streams, in the order received)
-                times.sort()
-        times.end()
-        return taken
+        return drain(self._subs, self._timing, self._sim_time, self._log_times,
+                     self.writer.write, self._node_clock_ns)
 
     def run(self, executor: SingleThreadedExecutor | None = None) -> None:
         """Receive and write until shutdown, ``max_duration`` or a write error."""
