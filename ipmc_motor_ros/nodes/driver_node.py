@@ -55,7 +55,7 @@ class DriverNode(RefusalCounting, ManagedNode):
         decl = declare_all(self, DriverSettings, DriverSettings.shipped_defaults(),
                            load_model=lambda name: _pair(di.try_config(name)))
         self.settings: DriverSettings = decl.settings
-        self._count = DriveCounters(parameters_refused=getattr(self, '_refused_early', 0))
+        self._count = self.refusals = DriveCounters(parameters_refused=self.refused_early)
         self._drive = dr.MotorDrive(decl.model, self.settings.drive)
         self._drive.enabled = self.settings.start_enabled
         self._n = self._drive.n_phases
@@ -201,7 +201,7 @@ class DriverNode(RefusalCounting, ManagedNode):
 
     def _teardown(self) -> None:
         """Drop the drive (cleanup); the next configure starts as at first."""
-        self._drive = None
+        self._drive = self.refusals = None
         self.__dict__.pop('_enabled_when_active', None)   # the next configure: start_enabled
 
     def publish_zero(self) -> None:
@@ -237,27 +237,15 @@ class DriverNode(RefusalCounting, ManagedNode):
             encoder_age_s=(now - self._inputs.encoder_wall_s) if self._inputs.encoder_wall_s
             else -1.0)
         level, message = drive_health(values)
-        name = self.get_fully_qualified_name()
-        status = conv.diagnostic_status(f'{name}: motor drive', level, message,
-                                        f'ipmc_motor_drive:{name}', values)
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self.get_clock().now().to_msg()
-        self._pub_diag.publish(arr)
+        self._pub_diag.publish(conv.diagnostic_array(
+            self.get_fully_qualified_name(), 'motor drive', 'ipmc_motor_drive', level,
+            message, values, self.get_clock().now().to_msg()))
 
     # ------------------------------------------------------------------ parameters
     def _on_set_parameters(self, params: list[Any]) -> Any:
         self._change = di.judge_change(self.settings, params, self._n)
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
         return SetParametersResult(successful=not self._change[2], reason=self._change[2])
-
-    def _on_parameter_refused(self, reason: str) -> None:
-        if hasattr(self, '_count'):
-            self._count.parameters_refused += 1
-            self._count.last_parameter_refusal = reason
-        else:                           # (inside declare_all, before the counters exist)
-            self._refused_early = getattr(self, '_refused_early', 0) + 1
-        self.get_logger().warn(f'parameter change refused: {reason}',
-                               throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
         (new, cfg, _), self._change = self._change, (None, None, '')

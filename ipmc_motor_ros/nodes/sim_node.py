@@ -32,7 +32,7 @@ from ..ros.interfaces import SIM_SERVICES, SIM_TOPICS
 from ..ros.lifecycle import ManagedNode
 from ..ros.markers import MotorMarkers
 from ..ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer
-from ..ros.params import RefusalCounting, declare_all
+from ..ros.params import RefusalCounting, declare_all, narrow_range
 from ..ros.qos import LATCHED, MARKERS, RELIABLE_10
 from ..ros.runtime import node_usage, run_main
 from ..ros.sim_clock import SimClock
@@ -75,7 +75,8 @@ class SimNode(RefusalCounting, ManagedNode):
                 sm.resolve_names(values['actuator_names'], shipped['actuator_names'], sim)))
         sm.compile_kernels(decl.model, self.get_logger(), self.context.try_shutdown)
         self.settings: SimSettings = decl.settings
-        self._run = SimRun(decl.model, time.monotonic(), getattr(self, '_refused_early', 0))
+        self._run = SimRun(decl.model, time.monotonic(), self.refused_early)
+        self.refusals = self._run.count
         self.actuator_names = sm.resolve_names(self.settings.actuator_names,
                                             shipped['actuator_names'], decl.model,
                                             self.get_logger())
@@ -142,12 +143,8 @@ class SimNode(RefusalCounting, ManagedNode):
 
     def _describe_load_range(self, config: Any) -> None:
         """Give load_torque the range of ``config``: +- its blocking torque."""
-        from rcl_interfaces.msg import FloatingPointRange
         limit, words = sm.load_torque_range(config)
-        d = SimSettings.field_of('load_torque').spec.descriptor()
-        d.floating_point_range = [FloatingPointRange(from_value=-limit, to_value=limit)]
-        d.description += words
-        self.set_descriptor('load_torque', d)
+        narrow_range(self, SimSettings.field_of('load_torque').spec, -limit, limit, words)
 
     def _publish_description(self) -> None:
         """Publish the model's URDF (joint_prefix on its names; its joint: rotor_joint)."""
@@ -166,7 +163,7 @@ class SimNode(RefusalCounting, ManagedNode):
     def _teardown(self) -> None:
         """Stop the live view and drop the model (cleanup)."""
         self.stop_live()
-        self._run = self._change = self.markers = None
+        self._run = self._change = self.markers = self.refusals = None
 
     def stop_live(self) -> None:
         """Stop the live view's server, if it runs (at shutdown and cleanup)."""
@@ -289,12 +286,9 @@ class SimNode(RefusalCounting, ManagedNode):
                             watchdog=self._commands.watchdog,
                             rivals=self._sim_clock.rivals(), inputs=self._inputs)
         level, message = sim_health(values, penetration_limit_m=PENETRATION_LIMIT_M)
-        name = self.get_fully_qualified_name()
-        status = conv.diagnostic_status(f'{name}: motor simulation', level, message,
-                                        f'ipmc_motor_sim:{name}', values)
-        arr = DiagnosticArray(status=[status])
-        arr.header.stamp = self._sim_clock.stamp(self.sim_time_s)
-        self._pub_diag.publish(arr)
+        self._pub_diag.publish(conv.diagnostic_array(
+            self.get_fully_qualified_name(), 'motor simulation', 'ipmc_motor_sim', level,
+            message, values, self._sim_clock.stamp(self.sim_time_s)))
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request: Any, response: Any) -> Any:
@@ -324,15 +318,6 @@ class SimNode(RefusalCounting, ManagedNode):
         # (a refusal is counted and logged by RefusalCounting, with rclpy's own)
         return SetParametersResult(successful=not self._change.reason,
                                    reason=self._change.reason)
-
-    def _on_parameter_refused(self, reason: str) -> None:
-        if hasattr(self, '_run') and self._run is not None:
-            self._run.count.parameters_refused += 1
-            self._run.count.error(reason)
-        else:                           # (inside declare_all, before the counters exist)
-            self._refused_early = getattr(self, '_refused_early', 0) + 1
-        self.get_logger().warn(f'parameter change refused: {reason}',
-                               throttle_duration_sec=1.0)
 
     def _after_set_parameters(self, params: list[Any]) -> None:
         change, self._change = self._change, None

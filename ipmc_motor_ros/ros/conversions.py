@@ -298,6 +298,16 @@ def diagnostic_status(name: str, level: int, message: str, hardware_id: str,
         values=[KeyValue(key=str(k), value=fmt(v)) for k, v in values.items()])
 
 
+def diagnostic_array(node_name: str, what: str, hardware: str, level: int, message: str,
+                     values: Mapping[str, Any], stamp: Any) -> Any:
+    """Return the /diagnostics message of node ``node_name``: one status of ``what``."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    arr = DiagnosticArray(status=[diagnostic_status(
+        f'{node_name}: {what}', level, message, f'{hardware}:{node_name}', values)])
+    arr.header.stamp = stamp
+    return arr
+
+
 def level_of(status: DiagnosticStatus) -> int:
     """Return a DiagnosticStatus level as an int."""
     lv = status.level

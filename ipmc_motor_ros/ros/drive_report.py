@@ -29,6 +29,11 @@ class DriveCounters:
     saturated_ticks: int = 0
     ticks: int = 0
 
+    def refused(self, reason: str) -> None:
+        """Count a refused parameter change."""
+        self.parameters_refused += 1
+        self.last_parameter_refusal = reason
+
     def reject(self, kind: str, reason: str) -> None:
         """Count a refused input of ``kind``."""
         self.rejected[kind] = self.rejected.get(kind, 0) + 1

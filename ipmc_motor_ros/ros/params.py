@@ -206,6 +206,15 @@ def settings_change(settings: Settings, changes: Sequence[Any]) -> tuple[Any, st
         return None, str(exc)
 
 
+def narrow_range(node: Any, spec: ParamSpec, low: float, high: float, words: str) -> None:
+    """Give the double parameter of ``spec`` the range [low, high], ``words`` on its text."""
+    from rcl_interfaces.msg import FloatingPointRange
+    d = spec.descriptor()
+    d.floating_point_range = [FloatingPointRange(from_value=low, to_value=high)]
+    d.description += words
+    node.set_descriptor(spec.name, d)
+
+
 def params_help(node_name: str, specs: Sequence[ParamSpec],
                 defaults: Mapping[str, Any] | None = None) -> str:
     """Return the parameter list of a ``--help``: name, type, unit, default, range, text."""
@@ -255,12 +264,22 @@ class RefusalCounting:
     before any on-set callback runs, so a node's own callback never sees those refusals.
     This mixin looks at the results of both public entry points instead (the parameter
     services call ``set_parameters_atomically``, in-process code ``set_parameters``) and
-    hands every refusal, whoever made it, to the node's ``_on_parameter_refused(reason)``.
+    hands every refusal, whoever made it, to ``_on_parameter_refused(reason)``: a warning
+    (throttled) and ``refusals.refused(reason)``, the node's counters once it has them
+    (the refusals while it declares its parameters are counted in ``refused_early``).
     Put it before ``Node`` in the bases.
     """
 
-    def _on_parameter_refused(self, reason: str) -> None:  # pragma: no cover - overridden
-        raise NotImplementedError
+    refusals: Any = None
+    refused_early = 0
+
+    def _on_parameter_refused(self, reason: str) -> None:
+        if self.refusals is not None:
+            self.refusals.refused(reason)
+        else:                           # (inside declare_all, before the counters exist)
+            self.refused_early += 1
+        self.get_logger().warn(f'parameter change refused: {reason}',  # type: ignore[attr-defined]
+                               throttle_duration_sec=1.0)
 
     def _note_refusal(self, result: Any) -> None:
         if not result.successful:

@@ -105,6 +105,11 @@ class Counters:
         self.rejected[kind] = self.rejected.get(kind, 0) + 1
         self.last_rejection = reason
 
+    def refused(self, reason: str) -> None:
+        """Count a refused parameter change."""
+        self.parameters_refused += 1
+        self.error(reason)
+
     def error(self, reason: str) -> None:
         """Keep a refusal or failure (the last 20)."""
         self.errors.append(reason)
