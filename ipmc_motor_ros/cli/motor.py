@@ -12,7 +12,7 @@ import numpy as np
 
 from ..model import faults as fl
 from ..model import motor as mm
-from ..model.drive import Encoder, MotorDrive, OpenLoopDrive
+from ..model.drive import MotorDrive, OpenLoopDrive
 from ..model.errors import ModelError
 from ..settings.driver import DriverSettings
 from ..settings.sim import SimSettings
@@ -122,19 +122,12 @@ def _simulator(config: str, cache_dir: str | None) -> mm.MotorSimulator:
         raise CliError(str(exc)) from None
 
 
-def _shipped_sim_params() -> dict:
-    """Return sim_node's shipped parameters (config/sim_node.yaml)."""
-    from ..model.config import config_dir, load_yaml
-    return load_yaml(config_dir() / 'sim_node.yaml')['/**/sim_node']['ros__parameters']
-
-
-def _shipped_encoder() -> Encoder:
-    """Return the encoder sim_node simulates by default (its shipped parameters)."""
-    params = _shipped_sim_params()
-    return Encoder(int(params['encoder_counts_per_rev']),
-                   velocity_filter_s=float(params['encoder_velocity_filter']),
-                   noise_counts=float(params['encoder_noise']),
-                   seed=int(params['encoder_seed']))
+def _shipped_sim(cfg: mm.MotorConfig) -> SimSettings:
+    """Return sim_node's settings for ``cfg`` as it starts with no overrides."""
+    try:
+        return SimSettings.for_model(cfg)
+    except ModelError as exc:
+        raise CliError(f'{cfg.name}: as sim_node would run it: {exc}') from None
 
 
 def run_motor(args: argparse.Namespace) -> int:
@@ -158,7 +151,8 @@ def run_motor(args: argparse.Namespace) -> int:
         raise CliError(str(exc)) from None
     t0 = time.perf_counter()
     if timed:
-        tr = fl.run_with_faults(sim, drive.series(n, dt), dt, timed, _shipped_encoder())
+        tr = fl.run_with_faults(sim, drive.series(n, dt), dt, timed,
+                                 _shipped_sim(cfg).encoder_model())
     else:
         tr = sim.run(drive.series(n, dt), dt)
     wall = time.perf_counter() - t0
@@ -251,7 +245,7 @@ def run_live(args: argparse.Namespace) -> int:
     dt = cfg.time_step_s
     substeps = max(1, int(round(1.0 / (LIVE_TICK_HZ * dt))))
     names = default_actuator_names(cfg.n_actuators)
-    shipped = _shipped_sim_params()
+    shipped = _shipped_sim(cfg)
 
     def log(level: str, text: str) -> None:
         print(f'[{level}] {text}', file=sys.stderr if level != 'info' else sys.stdout,
@@ -260,8 +254,8 @@ def run_live(args: argparse.Namespace) -> int:
     try:
         server = LiveServer(model_controls(sim, drive, on_change=lambda t: log('warn', t)),
                             host=args.host, port=args.port, name=f'ipmc_motor {cfg.name}',
-                            log=log, state_rate_hz=shipped['live_rate'],
-                            scene_rate_hz=shipped['live_scene_rate'])
+                            log=log, state_rate_hz=shipped.live_rate_hz,
+                            scene_rate_hz=shipped.live_scene_rate_hz)
     except LiveError as exc:
         raise CliError(str(exc)) from None
     print(f'live view of {cfg.name}: ws://{args.host}:{server.port} (Foxglove: Open '

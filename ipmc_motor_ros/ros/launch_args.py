@@ -28,7 +28,7 @@ def sim_real_time_factor(rtf_arg: str, sim_params_file: str, namespace: str = ''
             raise ValueError(f'real_time_factor:={rtf_arg}: not a number') from None
     _, params = read_parameter_file('sim_node', sim_params_file, namespace)
     if 'real_time_factor' in params:
-        return float(params['real_time_factor'])
+        return float(_checked('real_time_factor', params['real_time_factor']))
     return float(read_parameter_file('sim_node')[1]['real_time_factor'])   # shipped
 
 
@@ -38,7 +38,18 @@ def _sim_param(name: str, arg: str, sim_params_file: str, namespace: str,
     if arg:
         return arg
     _, params = read_parameter_file('sim_node', sim_params_file, namespace)
-    return str(params.get(name, fallback))
+    return str(_checked(name, params[name])) if name in params else fallback
+
+
+def _checked(name: str, value: Any) -> Any:
+    """Return sim parameter ``name``'s ``value`` from a file, or ValueError naming why not."""
+    from ..settings.schema import plain_value
+    from ..settings.sim import SimSettings
+    value = plain_value(value)
+    reason = SimSettings.field_of(name).spec.check(value)
+    if reason:
+        raise ValueError(reason)
+    return value
 
 
 def sim_model_config(model_arg: str, sim_params_file: str, namespace: str = '') -> str:

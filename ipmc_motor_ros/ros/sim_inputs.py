@@ -12,7 +12,6 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..model.drive import Encoder
 from ..model.faults import CommandDelay, FaultyEncoder
 from ..settings.sim import SimSettings
 from .fault_params import actuator_faults
@@ -32,11 +31,7 @@ class SimInputs:
         """Make the encoder, delay and faults of ``s``; return ``(level, line)`` to log."""
         if self._encoder_made != s.encoder:     # (a new encoder: a new history)
             self._encoder_made = s.encoder
-            self.encoder = FaultyEncoder(
-                Encoder(counts_per_rev=s.encoder_counts_per_rev,
-                        noise_counts=s.encoder_noise_counts, seed=s.encoder_seed,
-                        velocity_filter_s=s.encoder_velocity_filter_s),
-                seed=s.encoder_seed + 1)
+            self.encoder = FaultyEncoder(s.encoder_model(), seed=s.encoder_seed + 1)
         faults = s.faults(actuator_faults(faults_by_param, names))
         before = sim.faults
         sim.set_faults(faults)

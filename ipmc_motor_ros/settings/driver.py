@@ -8,7 +8,6 @@ The fields whose default comes from the motor model (``model=``: the motor YAML'
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 from ..model import drive as dr
 from ..model import limits as lim
@@ -126,14 +125,3 @@ class DriverSettings(Settings):
             ramp_s=self.ramp_s, max_voltage_v=self.max_voltage_v,
             max_speed_radps=self.max_speed_radps, gains=self.gains,
             encoder_timeout_s=self.encoder_timeout_s, stall_timeout_s=self.stall_timeout_s)
-
-    @classmethod
-    def for_model(cls, config: Any, **fields: Any) -> DriverSettings:
-        """Return the shipped driver settings for motor ``config`` (its drive defaults).
-
-        As driver_node starts with no overrides (``model_config`` named after ``config``),
-        with ``fields`` (Python names, e.g. ``amplitude_v=1.5``) changed.
-        """
-        values = {**cls.shipped_defaults(), **cls.model_defaults(config),
-                  'model_config': config.name}
-        return cls.from_params(values).replace(**fields)

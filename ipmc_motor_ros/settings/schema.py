@@ -170,6 +170,18 @@ class Settings:
         return model_defaults(cls.specs(), config)
 
     @classmethod
+    def for_model(cls: type[S], config: Any, **fields: Any) -> S:
+        """Return the node's settings for motor ``config`` as it starts with no overrides.
+
+        The shipped defaults, those of ``config`` (``model=`` fields) and ``model_config``
+        named after it, with ``fields`` (Python names, e.g. ``amplitude_v=1.5``) changed.
+        """
+        values = {**cls.shipped_defaults(), **cls.model_defaults(config)}
+        if 'model_config' in _by_param(cls):
+            values['model_config'] = config.name
+        return cls.from_params(values).replace(**fields)
+
+    @classmethod
     def shipped_defaults(cls, path: Any = None) -> dict[str, Any]:
         """Return the defaults of the node's shipped YAML (or ``path``): the other fields."""
         from .files import load_defaults

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 from ..model import limits as lim
+from ..model.drive import Encoder
 from ..model.faults import ActuatorFault, EncoderFault, Faults
 from ..model.scales import load_torque_limit_nm
 from .schema import Settings, setting
@@ -142,6 +143,12 @@ class SimSettings(Settings):
         """Return what makes the encoder (a change: a new encoder, with a new history)."""
         return (self.encoder_counts_per_rev, self.encoder_noise_counts, self.encoder_seed,
                 self.encoder_velocity_filter_s)
+
+    def encoder_model(self) -> Encoder:
+        """Return the encoder these settings simulate (without faults)."""
+        return Encoder(counts_per_rev=self.encoder_counts_per_rev,
+                       noise_counts=self.encoder_noise_counts, seed=self.encoder_seed,
+                       velocity_filter_s=self.encoder_velocity_filter_s)
 
     def faults(self, actuators: Sequence[ActuatorFault]) -> Faults:
         """Return the faults these settings and the per-actuator ``actuators`` inject."""

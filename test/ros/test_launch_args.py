@@ -92,6 +92,19 @@ def test_a_bad_real_time_factor_is_named():
         node_overrides(args(real_time_factor='abc'))
 
 
+def test_a_value_the_sim_would_refuse_in_its_file_is_named(tmp_path):
+    # the launch reads the sim's file to decide the clock and the model: the sim's own
+    # parameter ranges judge what it reads there
+    user = tmp_path / 'sim.yaml'
+    user.write_text('sim_node:\n  ros__parameters:\n    real_time_factor: -2.0\n')
+    with pytest.raises(ValueError, match=r'real_time_factor.*-2\.0'):
+        node_overrides(args(sim_params=str(user)))
+    user.write_text('sim_node:\n  ros__parameters:\n    model_config: 7\n')
+    from ipmc_motor_ros.ros.launch_args import state_publisher
+    with pytest.raises(ValueError, match=r'model_config: expected a string, got 7'):
+        state_publisher(args(sim_params=str(user)), '', installed=True)
+
+
 def test_a_sim_file_keyed_by_its_namespace_applies_there(tmp_path):
     # the keys rcl accepts for /motor1/sim_node: the launch helper reads the same ones
     user = tmp_path / 'sim.yaml'
