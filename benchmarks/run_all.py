@@ -43,6 +43,7 @@ SCRIPTS = (
     ('bench_sweep', [], None),
     ('fault_reactions', [], None),
     ('identify_coverage', [], None),
+    ('contact_sweep', [], None),
 )
 SOAK = ('bench_recorder_soak', [], None)
 

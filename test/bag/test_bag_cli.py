@@ -58,11 +58,8 @@ def test_bad_bags_give_one_clear_line(tmp_path, command, capsys):
     for name, (path, text) in bad_inputs(tmp_path).items():
         if command[0] != 'bag' and name not in ('missing', 'garbage', 'non-ros', 'truncated'):
             continue  # the same reader: keep the test short
-        if command[0] == 'replay':          # a real process (it would start ROS)
-            result = run_cli(*command, str(path), timeout=60)
-            rc, err = result.returncode, result.stderr
-        else:                               # in this process: the same main()
-            rc, err = main([*command, str(path)]), capsys.readouterr().err
+        # in this process: the same main() (replay judges the bag before it starts its node)
+        rc, err = main([*command, str(path)]), capsys.readouterr().err
         assert rc == 2, (name, err)
         assert 'Traceback' not in err, (name, err)
         lines = err.strip().splitlines()

@@ -16,7 +16,24 @@ from ipmc_motor_ros.bag.metadata import METADATA_FILE
 pytestmark = pytest.mark.usefixtures('ament_env')
 
 
-def cli(*args, timeout=120):
+def cli(*args):
+    """Run ``ipmc-motor ARGS`` in this process (the same main() as the console script).
+
+    Return what a CompletedProcess holds: returncode, stdout, stderr.
+    """
+    import contextlib
+    import io
+    from types import SimpleNamespace
+
+    from ipmc_motor_ros.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(list(args))
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
+def cli_process(*args, timeout=120):
+    """Run ``ipmc-motor ARGS`` as its own process (where a hang must end in a timeout)."""
     return subprocess.run([sys.executable, '-m', 'ipmc_motor_ros.cli', *args],
                           capture_output=True, text=True, timeout=timeout, env=base_env())
 
@@ -28,7 +45,6 @@ def edit_metadata(bag, change):
     path.write_text(yaml.safe_dump(doc))
 
 
-@pytest.mark.slow                       # (15 command runs)
 @pytest.mark.parametrize('field, value, words', [
     ('relative_file_paths', 5, 'relative_file_paths must be a list of file names, got 5'),
     ('relative_file_paths', None, 'relative_file_paths must be a list of file names'),
@@ -58,9 +74,12 @@ def test_a_fifo_in_place_of_the_file_is_refused_not_opened(tmp_path):
     mcap = next(bag.glob('*.mcap'))
     mcap.unlink()
     os.mkfifo(mcap)                      # opening it would block forever
-    for command in (['bag', 'info', str(bag)], ['bag', 'recover', str(bag)],
-                    ['plot', str(bag), '--out', str(tmp_path)], ['bag', 'info', str(mcap)]):
-        proc = cli(*command)
+    for k, command in enumerate((['bag', 'info', str(bag)], ['bag', 'recover', str(bag)],
+                                 ['plot', str(bag), '--out', str(tmp_path)],
+                                 ['bag', 'info', str(mcap)])):
+        # the first in a process of its own: a reader that opened the fifo would hang, and
+        # only a process ends in a timeout; then, that one refused, the rest in this one
+        proc = cli_process(*command, timeout=60) if k == 0 else cli(*command)
         assert proc.returncode == 2, (command, proc.stderr[-1500:])
         assert 'not a regular file' in proc.stderr and 'Traceback' not in proc.stderr
     assert not list(bag.glob('.recover-*'))
@@ -94,7 +113,6 @@ def test_bag_info_into_a_closed_pipe_is_quiet(tmp_path):
         'BrokenPipe' not in proc.stderr, proc.stderr
 
 
-@pytest.mark.slow                       # (command runs in subprocesses)
 def test_a_flipped_chunk_byte_is_named_by_info_and_plot_points_to_recover(tmp_path):
     from mcap.reader import make_reader
     bag = tmp_path / 'bag'
@@ -117,7 +135,6 @@ def test_a_flipped_chunk_byte_is_named_by_info_and_plot_points_to_recover(tmp_pa
     assert proc.returncode == 0 and 'every chunk reads and its CRC checks' in proc.stdout
 
 
-@pytest.mark.slow                       # (command runs in subprocesses)
 @pytest.mark.parametrize('listed', [['/dev/zero'], ['..'], ['bag_0.mcap', 'gone_1.mcap']])
 def test_recover_rebuilds_metadata_that_lists_odd_or_missing_files(tmp_path, listed):
     bag = tmp_path / 'bag'
@@ -167,7 +184,6 @@ def _chunk_index_offsets(path):
     return out
 
 
-@pytest.mark.slow                       # (command runs in subprocesses)
 def test_an_absurd_chunk_offset_in_the_summary_is_one_line_and_recovers(tmp_path):
     import struct
     bag = tmp_path / 'bag'
@@ -189,7 +205,6 @@ def test_an_absurd_chunk_offset_in_the_summary_is_one_line_and_recovers(tmp_path
     assert proc.returncode == 0 and 'Messages:   1000' in proc.stdout, proc.stderr
 
 
-@pytest.mark.slow                       # (command runs in subprocesses)
 @pytest.mark.parametrize('damage', ['byte 0', 'byte 3', 'bytes 0-8', 'a false chunk'])
 def test_a_damaged_magic_keeps_every_chunk(tmp_path, damage):
     # a damaged start sends recover to a scan for chunk opcodes: a stray one whose fields

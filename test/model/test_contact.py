@@ -9,6 +9,7 @@ against polygon geometry of ``geometry_check.py``.
 import dataclasses
 import itertools
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -486,6 +487,24 @@ REGIMES = [
 ]
 
 
+#: The suite runs one regime of each kind, the hardest of it (steady stepping, a slam of
+#: 200 times the pull-out torque, strips pressed on each other, a fault, the Table 4 ring
+#: slammed, the largest tilt, no friction, the fastest drive); the whole sweep (REGIMES)
+#: runs with IPMC_CONTACT_SWEEP=all: ``python benchmarks/contact_sweep.py``.
+SUITE_REGIMES = [
+    ('paper_stepping', {}),
+    ('paper_stepping', {'load': 1e-5}),
+    ('paper_stepping', {'square': True, 'amplitude_v': 2.5, 'pair': 0.5 * math.pi}),
+    ('paper_stepping', {'faults': 'short'}),
+    ('paper_literal', {'load': 1e-4}),
+    ('paper_stepping', {'tilt_deg': 6.5}),
+    ('paper_stepping', {'mu': 0.0}),
+    ('paper_stepping', {'period_s': 4.0}),
+]
+SWEEP = os.environ.get('IPMC_CONTACT_SWEEP') == 'all'
+SWEPT = REGIMES if SWEEP else SUITE_REGIMES
+
+
 def _variant(name, over, strip_model=None):
     cfg = mm.load_motor_config(name)
     if 'viscous' in over:
@@ -512,7 +531,7 @@ def _variant(name, over, strip_model=None):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize('name,over', REGIMES, ids=[f'{n}-{o}' for n, o in REGIMES])
+@pytest.mark.parametrize('name,over', SWEPT, ids=[f'{n}-{o}' for n, o in SWEPT])
 def test_no_penetration_in_any_regime(stepping, tmp_path, name, over):
     shared = stepping.strip_model if name == 'paper_stepping' else None
     cfg = _variant(name, over, shared)
@@ -572,10 +591,12 @@ FAULTS = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize('command,load,volts,fault', [
-    ('position', 1e-7, 1.0, None), ('position', 3e-7, 1.0, None), ('position', 5e-7, 1.0, None),
-    ('velocity', 1e-7, 1.0, None), ('position', 0.0, 2.5, None), ('velocity', 0.0, 2.5, None),
-    ('position', 3e-7, 2.5, None), ('position', 0.0, 2.5, 'frozen'),
-    ('velocity', 0.0, 2.5, 'noise'), ('position', 0.0, 2.5, 'delay')])
+    ('position', 3e-7, 1.0, None), ('position', 5e-7, 1.0, None),
+    ('position', 0.0, 2.5, 'frozen'), ('velocity', 0.0, 2.5, 'noise'),
+    ('position', 0.0, 2.5, 'delay'),
+    *([('position', 1e-7, 1.0, None), ('velocity', 1e-7, 1.0, None),
+       ('position', 0.0, 2.5, None), ('velocity', 0.0, 2.5, None),
+       ('position', 3e-7, 2.5, None)] if SWEEP else [])])
 def test_no_penetration_in_closed_loop(stepping, command, load, volts, fault):
     # loads up to and beyond the closed loop's stall (it turns 3e-7 N m, not 5e-7), the
     # loop at its voltage limit (2.5 V: there it crossed strips 1 and 4 before they met),

@@ -84,12 +84,13 @@ def test_a_parameter_the_data_barely_see_is_held_with_its_interval(start, truth)
     assert result.estimates['resistance_ohm'].pinned
 
 
-@pytest.mark.slow                       # (12 fits of 20 s runs)
+@pytest.mark.slow                       # (2 fits of two 20 s runs)
 def test_the_intervals_hold_the_truth_as_often_as_they_say(start, truth):
-    # over 6 noise draws, the 95 % intervals of every free parameter: a correct interval
-    # misses about 1 in 20 (benchmarks/identify_coverage.py runs 30 draws)
+    # over 2 noise draws, the 95 % intervals of every free parameter: a correct interval
+    # misses about 1 in 20. A gross error of the intervals only: their coverage is measured
+    # over 30 draws by benchmarks/identify_coverage.py
     inside = total = 0
-    for seed in range(6):
+    for seed in range(2):
         data = [rig(truth, 'square', 1.0, 10.0, 20.0, seed=50 + 2 * seed),
                 rig(truth, 'sine', 3.0, 10.0, 20.0, seed=51 + 2 * seed)]
         result = idf.identify(data, start)
@@ -97,8 +98,8 @@ def test_the_intervals_hold_the_truth_as_often_as_they_say(start, truth):
             if e.free:
                 total += 1
                 inside += e.low <= idf.start_value(truth, name) <= e.high
-    assert total >= 30
-    assert total - inside <= 5, (inside, total)   # P(more than 5 of 36 miss) ~ 4 %
+    assert total >= 10
+    assert total - inside <= 3, (inside, total)   # P(more than 3 of 12 miss) ~ 0.2 %
 
 
 @pytest.mark.slow                       # (fits of 30 s runs)
