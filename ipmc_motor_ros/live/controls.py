@@ -5,7 +5,7 @@ node declares it with (type, range), a getter and, unless read-only, a setter th
 it and returns why it refused ('' = taken). :func:`model_controls` is the table of
 ``ipmc-motor motor --live``: the open-loop drive (amplitude, period, enabled) and the load,
 with the model's values read-only beside them. sim_node builds its own over its ROS
-parameters (sim_node.py).
+parameters (``ros/sim_live.py``).
 """
 
 from __future__ import annotations

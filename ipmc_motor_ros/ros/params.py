@@ -17,9 +17,9 @@ Where the values come from, in order of precedence:
 What the code holds is what YAML cannot say: the type, the allowed range
 (``FloatingPointRange``/``IntegerRange`` in the ``ParameterDescriptor``, enforced by
 rclpy), the allowed choices of string parameters, whether the parameter is read-only,
-and a description. An override that fails these checks is refused at start with a log
-line naming the problem and the shipped default is used instead (the node keeps running);
-at run time ``ros2 param set`` gets the refusal and its reason back.
+and a description. An override that fails these checks is refused at start: one line
+naming the problem and exit status 2 (:class:`StartupError`, as rcl nodes do); at run
+time ``ros2 param set`` gets the refusal and its reason back and the node keeps running.
 
 No rclpy import at module level beyond the message types, so ``--help`` stays fast.
 """

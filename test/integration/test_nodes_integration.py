@@ -3,7 +3,7 @@
 Each test gets its own ROS_DOMAIN_ID (scripts/test.sh gives the run a base and a span;
 conftest ``ros_env``) with localhost discovery; every test stops its processes before the
 next starts. The nodes run from their installed console scripts when present
-(``lib/ipmc_motor_ros/`` or pip's ``bin/``), else as ``python -m ipmc_motor_ros.<node>``.
+(``lib/ipmc_motor_ros/`` or pip's ``bin/``), else as ``python -m ipmc_motor_ros.nodes.<node>``.
 The observer is an in-process node on the test's domain. Every wait has a deadline.
 """
 
