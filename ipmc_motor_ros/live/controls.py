@@ -26,7 +26,8 @@ AMPLITUDE = DriverSettings.field_of('amplitude').spec
 PERIOD = DriverSettings.field_of('period').spec
 LOAD_TORQUE = SimSettings.field_of('load_torque').spec
 
-#: The drive on/off switch (driver_node's ~/enable service, as a parameter).
+#: The drive on/off switch: driver_node's ~/enable service (a service, so no settings
+#: field), shown as a parameter.
 ENABLED = ParamSpec('enabled', 'bool', 'true: drive; false: 0 V (the open-loop phase stops)')
 
 
@@ -190,7 +191,12 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
         return ''
 
     def info(name: str, kind: str, text: str, unit: str = '') -> ParamSpec:
+        # (what the model is, not a parameter of any node)
         return ParamSpec(name, kind, text, unit, read_only=True)
+
+    def shown(settings: Any, param: str) -> ParamSpec:
+        # a node's parameter, shown as the model run has it (not changeable here)
+        return dataclasses.replace(settings.field_of(param).spec, read_only=True)
 
     s = drive.settings
     return Controls([
@@ -201,16 +207,14 @@ def model_controls(sim: Any, drive: MotorDrive, on_change: Callable[[str], None]
         Control(ENABLED, lambda: drive.enabled, enable),
         Control(LOAD_TORQUE, lambda: sim.load_torque_nm, load,
                 check=lambda v: load_torque_check(v, cfg)),
-        Control(info('model_config', 'string', 'the motor model'), lambda: cfg.name),
+        Control(shown(DriverSettings, 'model_config'), lambda: cfg.name),
         Control(info('n_actuators', 'integer', 'actuators (strips)'), lambda: sim.n_actuators),
         Control(info('stage_angle', 'double', 'rotor angle of one stage', 'rad'),
                 lambda: float(cfg.stage_angle_rad)),
-        Control(info('max_voltage', 'double', 'output limit of the drive', 'V'),
-                lambda: float(s.max_voltage_v)),
+        Control(shown(DriverSettings, 'max_voltage'), lambda: float(s.max_voltage_v)),
         Control(info('load_torque_limit', 'double', 'blocking torque: the largest load',
                      'N m'), lambda: float(sim.load_torque_limit_nm)),
-        Control(info('physics_rate', 'double', 'physics step rate', 'Hz'),
-                lambda: 1.0 / cfg.time_step_s),
+        Control(shown(SimSettings, 'physics_rate'), lambda: 1.0 / cfg.time_step_s),
     ] + constant_controls(lambda: cfg))
 
 
