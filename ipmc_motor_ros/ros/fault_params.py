@@ -9,36 +9,19 @@ change is on ``/parameter_events`` and in a bag that records it.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Mapping, Sequence
 
-from ..model import limits as lim
 from ..model.faults import HEALTHY, ActuatorFault
+from ..settings.sim import ActuatorFaultSettings
 from ..settings.spec import ParamSpec
 
 PREFIX = 'fault.'
 
-#: (parameter leaf, ActuatorFault field, ParamSpec keywords) of each actuator's faults.
-ACTUATOR_FAULTS = (
-    ('resistance_factor', 'resistance_factor', dict(
-        kind='double', unit='', low=lim.RESISTANCE_FACTOR_RANGE[0],
-        high=lim.RESISTANCE_FACTOR_RANGE[1],
-        description='factor on the strip\'s electrode resistance Ra (cracked electrodes); '
-                    '1 = as identified')),
-    ('open_circuit', 'open_circuit', dict(
-        kind='bool', description='no current reaches the strip (a broken lead); it keeps '
-                                 'its charge but for the leakage')),
-    ('short_circuit', 'short_circuit', dict(
-        kind='bool', description='the strip\'s electrodes bridged: it draws U / (factor Ra), '
-                                 'the polymer discharges through Rc, it bends nothing')),
-    ('dehydration_rate', 'dehydration_rate_per_s', dict(
-        kind='double', unit='1/s', low=lim.DEHYDRATION_RATE_RANGE_PER_S[0],
-        high=lim.DEHYDRATION_RATE_RANGE_PER_S[1],
-        description='the strip dries: its bending fades as exp(-rate t) (less water '
-                    'carried by the cations); 0 = stops drying (a reset wets it again)')),
-    ('stuck', 'stuck', dict(
-        kind='bool', description='the strip does not move: rigid where it is (caught '
-                                 'against a tooth)')),
-)
+#: (parameter leaf, ActuatorFault field, ParamSpec) of each actuator's faults: the fields
+#: of ActuatorFaultSettings.
+ACTUATOR_FAULTS = tuple((f.meta.param, f.name, f.spec) for f in ActuatorFaultSettings.fields())
+
 
 def actuator_param(name: str, leaf: str) -> str:
     """Return the parameter name of actuator ``name``'s fault ``leaf``."""
@@ -47,13 +30,9 @@ def actuator_param(name: str, leaf: str) -> str:
 
 def actuator_fault_specs(names: Sequence[str]) -> list[ParamSpec]:
     """Return the fault parameters of the actuators ``names``."""
-    out = []
-    for name in names:
-        for leaf, _, kw in ACTUATOR_FAULTS:
-            kw = dict(kw)
-            kw['description'] = f'fault of {name}: ' + kw['description']
-            out.append(ParamSpec(actuator_param(name, leaf), **kw))
-    return out
+    return [dataclasses.replace(spec, name=actuator_param(name, leaf),
+                                description=f'fault of {name}: {spec.description}')
+            for name in names for leaf, _, spec in ACTUATOR_FAULTS]
 
 
 def actuator_fault_defaults(names: Sequence[str]) -> dict[str, Any]:
@@ -99,8 +78,8 @@ def actuator_fault_table(names: Sequence[str]) -> tuple[list[ParamSpec], dict[st
 def fault_help() -> str:
     """Return the per-actuator fault parameters' part of sim_node's ``--help``."""
     per_actuator = '\n'.join(
-        f'  fault.<actuator>.{leaf} ({kw["kind"]}, default {getattr(HEALTHY, attr)!r}): '
-        f'{kw["description"]}' for leaf, attr, kw in ACTUATOR_FAULTS)
+        f'  fault.<actuator>.{leaf} ({spec.kind}, default {getattr(HEALTHY, attr)!r}): '
+        f'{spec.description}' for leaf, attr, spec in ACTUATOR_FAULTS)
     return ('\nPer-actuator faults (<actuator>: an actuator_names entry, e.g. '
             'fault.ipmc_2.open_circuit; changeable at run time; docs/faults.md):\n'
             + per_actuator + '\n')

@@ -28,6 +28,34 @@ def load_torque_check(load_torque_nm: float, config: Any) -> str:
 
 
 @dataclass(frozen=True)
+class ActuatorFaultSettings(Settings):
+    """One actuator's fault parameters, ``fault.<actuator>.<param>`` of sim_node.
+
+    Declared once per actuator (named by ``actuator_names``: ``ros/fault_params.py``
+    makes ``fault.ipmc_2.open_circuit`` of the field ``open_circuit``); the Python names
+    are those of :class:`..model.faults.ActuatorFault`, whose ``HEALTHY`` is the default.
+    """
+
+    NODE = 'sim_node'
+
+    resistance_factor: float = setting(
+        'resistance_factor', 'factor on the strip\'s electrode resistance Ra (cracked '
+        'electrodes); 1 = as identified', '', *lim.RESISTANCE_FACTOR_RANGE)
+    open_circuit: bool = setting(
+        'open_circuit', 'no current reaches the strip (a broken lead); it keeps its charge '
+        'but for the leakage')
+    short_circuit: bool = setting(
+        'short_circuit', 'the strip\'s electrodes bridged: it draws U / (factor Ra), the '
+        'polymer discharges through Rc, it bends nothing')
+    dehydration_rate_per_s: float = setting(
+        'dehydration_rate', 'the strip dries: its bending fades as exp(-rate t) (less water '
+        'carried by the cations); 0 = stops drying (a reset wets it again)', '1/s',
+        *lim.DEHYDRATION_RATE_RANGE_PER_S)
+    stuck: bool = setting(
+        'stuck', 'the strip does not move: rigid where it is (caught against a tooth)')
+
+
+@dataclass(frozen=True)
 class SimSettings(Settings):
     """Every sim_node parameter but the per-actuator faults."""
 
