@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from ..model import limits as lim
 from . import CliError
 from .common import float_in, positive_float
 
@@ -18,9 +19,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                     'summarised.')
     p.add_argument('--duration', type=positive_float, default=50.0, metavar='S',
                    help='simulated seconds (default %(default)s)')
-    p.add_argument('--real-time-factor', type=float_in(0.0, 1000.0, low_open=True),
+    top = lim.REAL_TIME_FACTOR_RANGE[1]   # sim_node's (its 0, as fast as it goes, no demo's)
+    p.add_argument('--real-time-factor', type=float_in(0.0, top, low_open=True),
                    default=5.0, metavar='X',
-                   help='simulation speed over wall time, (0, 1000] (default %(default)s; '
+                   help=f'simulation speed over wall time, (0, {top:g}] (default %(default)s; '
                         'the recorder drops nothing up to about 6 on 2 cores)')
     p.add_argument('--runs-dir', default='runs', metavar='DIR',
                    help='where the run directory is created (default %(default)s)')

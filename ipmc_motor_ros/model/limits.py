@@ -79,3 +79,55 @@ RESISTANCE_FACTOR_RANGE = (0.01, 1.0e4)
 DEHYDRATION_RATE_RANGE_PER_S = (0.0, 1.0)
 #: Delay of the phase-voltage commands (s).
 COMMAND_DELAY_RANGE_S = (0.0, 10.0)
+
+# ---------------------------------------------------------------------------------------
+# Where the nodes' and tools' own settings may lie (not physics: rates, timeouts, sizes).
+# Every numeric parameter range of ipmc_motor_ros/settings/ is one of these or one above
+# (test/settings/test_schema.py checks that no settings field writes a number of its own).
+
+# The nodes' rates and clocks.
+#: sim_node's state publish rate and driver_node's control rate (Hz, simulated or ROS
+#: time): above 1 kHz the single-threaded executor cannot keep up (docs/nodes.md).
+PUBLISH_RATE_RANGE_HZ = (1.0, 1000.0)
+CONTROL_RATE_RANGE_HZ = (1.0, 1000.0)
+#: Marker rate (Hz of wall time; 0 = off): a viewer aid, at most a screen's refresh.
+VIEW_RATE_RANGE_HZ = (0.0, 60.0)
+#: Simulated over wall time (0 = as fast as possible).
+REAL_TIME_FACTOR_RANGE = (0.0, 1000.0)
+#: A watchdog or a wait (s; 0 = off): an hour at most.
+TIMEOUT_RANGE_S = (0.0, 3600.0)
+#: sim_node refuses a phase voltage beyond this outright (V; >= max_voltage).
+REJECT_VOLTAGE_RANGE_V = (0.0, 100.0)
+#: A random seed (the positive range of a 32-bit integer).
+SEED_RANGE = (0, 2**31 - 1)
+#: driver_node's position commands, either sign (rad).
+POSITION_COMMAND_RANGE_RAD = (0.0, 1.0e6)
+#: The phase order (+1 or -1; step 2).
+PHASE_ORDER_RANGE = (-1, 1)
+
+# The live view (Foxglove WebSocket).
+#: A TCP port (0 = any free one).
+PORT_RANGE = (0, 65535)
+#: State messages per second at most (Hz of wall time).
+LIVE_RATE_RANGE_HZ = (1.0, 1000.0)
+#: 3D scene updates per second at most (Hz of wall time).
+LIVE_SCENE_RATE_RANGE_HZ = (0.1, 60.0)
+
+# The recorder and the replay.
+#: Uncompressed chunk size (bytes): 4 KiB to 64 MiB.
+CHUNK_SIZE_RANGE_BYTES = (4096, 64 << 20)
+#: Bytes of one .mcap before the bag splits (0 = never): up to 1 TiB.
+FILE_SIZE_RANGE_BYTES = (0, 1 << 40)
+#: Time between the recorder's looks for new topics (s).
+DISCOVERY_PERIOD_RANGE_S = (0.01, 60.0)
+#: Subscription history depth (messages).
+QUEUE_DEPTH_RANGE = (1, 100000)
+#: A run's length or an offset into one (s; 0 = no limit or none): about 30 years.
+RUN_LENGTH_RANGE_S = (0.0, 1.0e9)
+#: Time between progress lines (s; 0 = none): a day at most.
+STATUS_PERIOD_RANGE_S = (0.0, 86400.0)
+#: Replay speed factor and /clock rate.
+REPLAY_RATE_RANGE = (0.001, 1000.0)
+CLOCK_RATE_RANGE_HZ = (0.001, 1000.0)
+#: Wait before the replay starts (s).
+REPLAY_DELAY_RANGE_S = (0.0, 60.0)

@@ -47,7 +47,8 @@ class DriverSettings(Settings):
         'phase_offsets', 'eq (7) phase offsets phi_k, one per actuator', 'rad',
         elem_low=lim.PHASE_OFFSET_RANGE_RAD[0], elem_high=lim.PHASE_OFFSET_RANGE_RAD[1],
         model='drive.phase_offsets_rad')
-    direction: int = setting('direction', 'phase order: +1 or -1', '', -1, 1, step=2)
+    direction: int = setting('direction', 'phase order: +1 or -1', '',
+                             *lim.PHASE_ORDER_RANGE, step=2)
     ramp_s: float = setting('ramp_time', 'amplitude ramp-in over the first seconds of the '
                             'drive (waveform time; a re-enable resumes at full amplitude)',
                             's', *lim.RAMP_RANGE_S)
@@ -60,7 +61,7 @@ class DriverSettings(Settings):
         'driver stage that cannot put out small voltages; 0 = off)', 'V',
         *lim.VOLTAGE_LIMIT_RANGE_V)
     control_rate_hz: float = setting('control_rate', 'phase_voltages publish rate (ROS '
-                                     'clock)', 'Hz', 1.0, 1000.0)
+                                     'clock)', 'Hz', *lim.CONTROL_RATE_RANGE_HZ)
     max_speed_radps: float = setting(
         'max_speed', 'largest |velocity_command| accepted; the closed loop also clamps its '
         'speed reference to it', 'rad/s', *lim.SPEED_LIMIT_RANGE_RADPS,
@@ -82,10 +83,10 @@ class DriverSettings(Settings):
         'stage switch', 's', *lim.HANDOFF_OVERLAP_RANGE_S,
         model='drive.closed_loop.handoff_overlap_s')
     max_position_rad: float = setting('max_position', 'largest |position_command| accepted',
-                                      'rad', 0.0, 1.0e6)
+                                      'rad', *lim.POSITION_COMMAND_RANGE_RAD)
     encoder_timeout_s: float = setting('encoder_timeout', 'closed loop: no encoder reading '
                                        'for this long -> 0 V and WARN (0 = off)', 's',
-                                       0.0, 3600.0)
+                                       *lim.TIMEOUT_RANGE_S)
     stall_timeout_s: float = setting(
         'stall_timeout', 'closed loop: the rotor gains less than a quarter stage toward its '
         'target for this long while pushing -> stalled: it holds where it is (no pushing '

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..bag.writer import COMPRESSIONS
+from ..model import limits as lim
 from .schema import Settings, setting
 
 
@@ -27,21 +28,25 @@ class RecorderSettings(Settings):
         'all_topics', 'record every topic that has a publisher (except rosout, '
         'parameter_events and hidden topics: a name part starting with _)', read_only=True)
     chunk_size_bytes: int = setting('chunk_size', 'uncompressed MCAP chunk size (SIGKILL '
-                                    'loses at most one)', 'bytes', 4096, 64 << 20,
+                                    'loses at most one)', 'bytes', *lim.CHUNK_SIZE_RANGE_BYTES,
                                     read_only=True)
     chunk_interval_s: float = setting('chunk_interval', 'close a chunk after this long too '
-                                      '(0: by size only)', 's', 0.0, 3600.0, read_only=True)
+                                      '(0: by size only)', 's',
+                                      *lim.TIMEOUT_RANGE_S, read_only=True)
     max_file_size_bytes: int = setting('max_file_size', 'start a new _<n>.mcap file after '
-                                       'this many bytes (0: never)', 'bytes', 0, 1 << 40,
+                                       'this many bytes (0: never)', 'bytes',
+                                       *lim.FILE_SIZE_RANGE_BYTES,
                                        read_only=True)
     compression: str = setting('compression', 'chunk compression', choices=COMPRESSIONS,
                                read_only=True)
     discovery_period_s: float = setting('discovery_period', 'time between looks for new '
-                                        'topics and publishers', 's', 0.01, 60.0,
+                                        'topics and publishers', 's',
+                                        *lim.DISCOVERY_PERIOD_RANGE_S,
                                         read_only=True)
-    queue_depth: int = setting('queue_depth', 'subscription history depth', '', 1, 100000,
+    queue_depth: int = setting('queue_depth', 'subscription history depth', '',
+                               *lim.QUEUE_DEPTH_RANGE,
                                read_only=True)
     max_duration_s: float = setting('max_duration', 'stop after this much wall time (0: '
-                                    'never)', 's', 0.0, 1e9, read_only=True)
+                                    'never)', 's', *lim.RUN_LENGTH_RANGE_S, read_only=True)
     status_period_s: float = setting('status_period', 'time between progress log lines (0: '
-                                     'none)', 's', 0.0, 86400.0, read_only=True)
+                                     'none)', 's', *lim.STATUS_PERIOD_RANGE_S, read_only=True)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..model import limits as lim
 from .schema import Settings, setting
 
 
@@ -18,10 +19,11 @@ class ReplaySettings(Settings):
 
     bag: str = setting('bag', 'bag directory or .mcap file to replay (required)',
                        read_only=True)
-    rate: float = setting('rate', 'playback speed factor', '', 1e-3, 1e3, read_only=True)
+    rate: float = setting('rate', 'playback speed factor', '',
+                          *lim.REPLAY_RATE_RANGE, read_only=True)
     loop: bool = setting('loop', 'start over at the end', read_only=True)
-    start_offset_s: float = setting('start_offset', 'skip this much of the bag', 's', 0.0,
-                                    1e9, read_only=True)
+    start_offset_s: float = setting('start_offset', 'skip this much of the bag', 's',
+                                    *lim.RUN_LENGTH_RANGE_S, read_only=True)
     topics: tuple[str, ...] = setting(
         'topics', "recorded topics to replay ('' entries ignored; none: all)",
         read_only=True, blank_entries=True)
@@ -29,13 +31,14 @@ class ReplaySettings(Settings):
                                      'entries ignored)', read_only=True, blank_entries=True)
     publish_clock: bool = setting('publish_clock', 'publish /clock (bag time) when the bag '
                                   'has no /clock', read_only=True)
-    clock_rate_hz: float = setting('clock_rate', 'generated /clock rate', 'Hz', 1e-3, 1e3,
+    clock_rate_hz: float = setting('clock_rate', 'generated /clock rate', 'Hz',
+                                   *lim.CLOCK_RATE_RANGE_HZ,
                                    read_only=True)
     delay_s: float = setting('delay', 'wait this long after creating the publishers', 's',
-                             0.0, 60.0, read_only=True)
+                             *lim.REPLAY_DELAY_RANGE_S, read_only=True)
     wait_for_matched_s: float = setting(
         'wait_for_matched', 'wait up to this long until every publisher has a subscriber '
-        '(0: no wait)', 's', 0.0, 3600.0, read_only=True)
+        '(0: no wait)', 's', *lim.TIMEOUT_RANGE_S, read_only=True)
 
     def cross_check(self) -> tuple[str, tuple[str, ...]]:
         """Return why a ``remap`` entry is not ``from:=to``, or ''."""

@@ -69,24 +69,25 @@ class SimSettings(Settings):
         'sets its range', 'Hz', *lim.PHYSICS_RATE_RANGE_HZ, model='physics_rate_hz')
     publish_rate_hz: float = setting(
         'publish_rate', 'state publish rate (simulated time); physics_rate must be an '
-        'integer multiple of it', 'Hz', 1.0, 1000.0)
+        'integer multiple of it', 'Hz', *lim.PUBLISH_RATE_RANGE_HZ)
     visualization_rate_hz: float = setting(
-        'visualization_rate', 'MarkerArray rate (wall clock; 0 = off)', 'Hz', 0.0, 60.0)
+        'visualization_rate', 'MarkerArray rate (wall clock; 0 = off)', 'Hz',
+        *lim.VIEW_RATE_RANGE_HZ)
     visualization_full_mesh: bool = setting(
         'visualization_full_mesh', 'markers with every surface triangle (3D view, ~25 ms per '
         'message) instead of the rotor top faces and the strips\' FEM mid-lines (~1 ms)')
     real_time_factor: float = setting(
         'real_time_factor', 'simulated s per wall s: 1 = wall clock, > 1 faster, 0 = as '
-        'fast as possible (not 1: /clock is published)', '', 0.0, 1000.0)
+        'fast as possible (not 1: /clock is published)', '', *lim.REAL_TIME_FACTOR_RANGE)
     command_timeout_s: float = setting(
         'command_timeout', 'watchdog: no valid phase_voltages for this long (sim and wall '
-        'time) -> 0 V and WARN; 0 = off', 's', 0.0, 3600.0)
+        'time) -> 0 V and WARN; 0 = off', 's', *lim.TIMEOUT_RANGE_S)
     max_voltage_v: float = setting(
         'max_voltage', 'applied phase voltages are clamped to +-this (counted as '
         'saturation)', 'V', *lim.VOLTAGE_LIMIT_RANGE_V, model='drive.max_voltage_v')
     reject_voltage_v: float = setting(
         'reject_voltage', 'a command with any |U| above this is refused as out of range '
-        '(>= max_voltage)', 'V', 0.0, 100.0)
+        '(>= max_voltage)', 'V', *lim.REJECT_VOLTAGE_RANGE_V)
     load_torque_nm: float = setting(
         'load_torque', 'external load torque on the rotor (changeable while running)', 'N m',
         *lim.LOAD_TORQUE_RANGE_NM, model='rotor_dynamics.load_torque_nm')
@@ -95,7 +96,7 @@ class SimSettings(Settings):
     encoder_noise_counts: float = setting('encoder_noise', 'encoder noise (standard '
                                           'deviation)', 'counts',
                                           *lim.ENCODER_NOISE_RANGE_COUNTS)
-    encoder_seed: int = setting('encoder_seed', 'seed of the encoder noise', '', 0, 2**31 - 1)
+    encoder_seed: int = setting('encoder_seed', 'seed of the encoder noise', '', *lim.SEED_RANGE)
     encoder_velocity_filter_s: float = setting(
         'encoder_velocity_filter', 'time constant of the encoder velocity estimate (0 = raw '
         'differences)', 's', *lim.ENCODER_FILTER_RANGE_S)
@@ -118,7 +119,7 @@ class SimSettings(Settings):
     wait_for_subscribers_s: float = setting(
         'wait_for_subscribers', 'hold the physics at t = 0 until one node subscribes to '
         'every state topic (a recorder: the bag then holds the run from its start), at most '
-        'this long; 0 = off', 's', 0.0, 3600.0, read_only=True)
+        'this long; 0 = off', 's', *lim.TIMEOUT_RANGE_S, read_only=True)
     live: bool = setting(
         'live', 'serve the live view: a Foxglove WebSocket server of the state channels, '
         'the 3D scene and these parameters (docs/live.md); imports foxglove only when true',
@@ -126,17 +127,19 @@ class SimSettings(Settings):
     live_host: str = setting('live_host', 'live view: the address to listen on (0.0.0.0 for '
                              'every interface)', read_only=True)
     live_port: int = setting('live_port', 'live view: the WebSocket port (0 = any free one, '
-                             'logged)', '', 0, 65535, read_only=True)
+                             'logged)', '', *lim.PORT_RANGE, read_only=True)
     live_driver: str = setting(
         'live_driver', 'live view: the driver node whose amplitude, period and enable it '
         'changes (a name relative to this node\'s namespace; \'\' = none)', read_only=True)
     live_rate_hz: float = setting(
         'live_rate', 'live view: state messages per second at most (wall clock; each burst '
-        'costs CPU, and a plot of this motor needs no more than 20)', 'Hz', 1.0, 1000.0,
+        'costs CPU, and a plot of this motor needs no more than 20)', 'Hz',
+        *lim.LIVE_RATE_RANGE_HZ,
         read_only=True)
     live_scene_rate_hz: float = setting(
         'live_scene_rate', 'live view: 3D scene updates per second at most (wall clock; '
-        'each with a state message, so at most live_rate)', 'Hz', 0.1, 60.0, read_only=True)
+        'each with a state message, so at most live_rate)', 'Hz',
+        *lim.LIVE_SCENE_RATE_RANGE_HZ, read_only=True)
     fault_encoder_dropout: bool = setting('fault.encoder_dropout',
                                           'fault: the encoder publishes nothing')
     fault_encoder_frozen: bool = setting(

@@ -155,3 +155,27 @@ def test_sim_settings_combinations():
         s.replace(reject_voltage_v=1.0)
     f = s.replace(fault_command_delay_s=0.25, fault_encoder_frozen=True).faults(())
     assert f.command_delay_s == 0.25 and f.encoder.frozen and not f.encoder.dropout
+
+
+def test_every_range_of_a_field_is_a_named_limit():
+    # a number written in a settings field (a range, an element range) would be a second
+    # source of that limit: every one is a constant of model/limits.py
+    import ast
+    from pathlib import Path
+
+    def number(n):
+        if isinstance(n, ast.UnaryOp):
+            return number(n.operand)
+        if isinstance(n, ast.BinOp):
+            return number(n.left) or number(n.right)
+        return isinstance(n, ast.Constant) and type(n.value) in (int, float)
+
+    root = Path(__file__).resolve().parents[2] / 'ipmc_motor_ros' / 'settings'
+    written = []
+    for path in sorted(root.glob('*.py')):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and getattr(node.func, 'id', '') == 'setting':
+                values = [*node.args[2:], *(k.value for k in node.keywords
+                                            if k.arg not in ('step', 'length'))]
+                written += [f'{path.name}:{node.lineno}' for v in values if number(v)]
+    assert len(list(root.glob('*.py'))) >= 6 and written == []
