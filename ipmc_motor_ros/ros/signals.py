@@ -63,6 +63,10 @@ class interruptible:  # noqa: N801 (a context manager, named as one is used)
     def _exit(self, *_: Any) -> None:
         import os
         import sys
+        # a second signal now (a terminal's Ctrl-C and launch's SIGTERM come together) must
+        # not run this again inside the cleanup: rclpy's try_shutdown holds a lock, and the
+        # second run waiting on it hung the process until it was killed
+        ignore()
         try:
             if self.cleanup is not None:
                 self.cleanup()
