@@ -24,15 +24,17 @@ TAG = f'{os.getpid() % 100000}'
 HOSTS = ('a', 'b', 'c')
 
 PROBE = textwrap.dedent('''
-    import sys, time, rclpy
+    import signal, sys, time, rclpy
     from sensor_msgs.msg import JointState
+    stop = []
     rclpy.init()
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))   # (the test: B is done)
     node = rclpy.create_node('probe_' + sys.argv[1])
     seen = []
     node.create_subscription(JointState, 'joint_states',
                              lambda m: seen.append(m.position[0]), 10)
     want, deadline = float(sys.argv[2]), time.monotonic() + float(sys.argv[3])
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and not stop:
         rclpy.spin_once(node, timeout_sec=0.1)
         if want > 0 and seen and max(seen) - seen[0] >= want:
             break
@@ -129,7 +131,8 @@ def test_the_drive_across_hosts(hosts, ros_env, tmp_path, discovery):
         procs.append(_start(hosts['b'], rec_env, ['-m', 'ipmc_motor_ros.nodes.recorder_node',
                                                   '--ros-args', '-p', f'output:={bag}',
                                                   '-p', 'use_sim_time:=true'], logs['rec']))
-        # C (another domain) listens while B's probe waits for a stage and a half
+        # C (another domain) listens while B's probe waits for a stage and a half (until
+        # told to stop: then it has listened as long as B needed)
         watcher = None if server else subprocess.Popen(
             ['ip', 'netns', 'exec', hosts['c'], sys.executable, '-c', PROBE, 'c', '0', '25'],
             env=other, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -139,6 +142,8 @@ def test_the_drive_across_hosts(hosts, ros_env, tmp_path, discovery):
         probe = subprocess.run(
             ['ip', 'netns', 'exec', hosts['b'], sys.executable, '-c', PROBE, 'b', '2.4', '120'],
             env=probe_env, capture_output=True, text=True, timeout=180)
+        if watcher:         # C listened all the while B's probe saw the motor turn
+            watcher.send_signal(signal.SIGTERM)
         seen_c = watcher.communicate(timeout=60)[0] if watcher else ''
         for p in procs:
             assert p.poll() is None, (tmp_path / 'sim.log').read_text()[-2000:]

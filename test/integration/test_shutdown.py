@@ -131,13 +131,15 @@ def test_the_bag_tools_signalled_while_starting(node, delay_s, short_bag, ros_en
     assert_clean(finish({node: proc}, tmp_path))
 
 
-@pytest.mark.parametrize('node, later_s', [('sim_node', 0.0), ('sim_lifecycle_node', 0.0)])
+@pytest.mark.parametrize('node, later_s', [('sim_lifecycle_node', 0.0)])
 def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, later_s, ros_env, tmp_path):
     # an empty numba cache: the compile of a first run from a fresh install (~a minute);
     # the managed node compiles in its configure, asked for here. Signalled as the notice
     # comes: the process ends at once, never a traceback (an exception cut numba's compile
-    # short and broke it: a RuntimeError at exit). later_s > 0 signals in a later kernel's
-    # compile (4 s: the same guard, 40 s a case; by hand)
+    # short and broke it: a RuntimeError at exit). 45 s a case, so one in the suite: the
+    # managed node, whose compile runs in a service callback; sim_node runs the same
+    # compile_kernels in its constructor (node='sim_node' by hand), later_s > 0 signals in
+    # a later kernel's compile, and test/ros/test_signals.py the guard alone
     env = dict(ros_env, NUMBA_CACHE_DIR=str(tmp_path / 'empty_cache'))
     log_path = tmp_path / 'sim_node.log'
     with open(log_path, 'w') as log:

@@ -40,8 +40,10 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
         node.destroy_node()
 
 
-@pytest.mark.ros
-@pytest.mark.parametrize('node, args, words', [
+#: Bad parameters, each refused naming it. The process test runs one of each kind per node
+#: (a range, a choice, a missing file, rcl's own parse of a --params-file): the exit status
+#: and the one line are the process's; the in-process test runs them all, quickly.
+BAD = [
     ('recorder_node', ['-p', 'chunk_size:=100'], 'chunk_size out of range'),
     ('recorder_node', ['-p', 'max_duration:=1'], "expecting type 'DOUBLE'"),
     ('recorder_node', ['-p', 'discovery_period:=nan'], 'discovery_period out of range'),
@@ -56,7 +58,12 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
     ('sim_node', ['--params-file', '/nonexistent/p.yaml'], 'no such file'),
     ('driver_node', ['-p', 'kp:=-1.0'], 'kp: -1.0 out of range'),
     ('driver_node', ['-p', 'mode:=fast'], "mode: 'fast' is not one of"),
-])
+]
+IN_A_PROCESS = (0, 4, 7, 9, 11, 13)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('node, args, words', [BAD[k] for k in IN_A_PROCESS])
 def test_bad_parameters_are_one_line_and_exit_2(node, args, words, ros_env, tmp_path):
     if node == 'recorder_node' and '--params-file' not in args:
         args = args + ['-p', f'output:={tmp_path / "bag"}']
@@ -287,6 +294,28 @@ def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
     cls = mod.SimNode if node == 'sim_node' else mod.DriverNode
     with pytest.raises(StartupError, match=re.escape(words)):
         cls(context=rclpy_context, cli_args=['--ros-args', *args])
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('node, args, words', [
+    b for k, b in enumerate(BAD) if k not in IN_A_PROCESS])
+def test_every_bad_parameter_is_refused_in_the_nodes_words(rclpy_context, node, args, words,
+                                                          tmp_path):
+    # what main() prints as its one line: the exception the node's construction raises
+    import importlib
+
+    from rclpy.exceptions import ParameterException
+
+    from ipmc_motor_ros.bag.errors import BagError
+    from ipmc_motor_ros.ros.params import StartupError
+    mod = importlib.import_module(f'ipmc_motor_ros.nodes.{node}')
+    cls = {'sim_node': 'SimNode', 'driver_node': 'DriverNode', 'recorder_node': 'RecorderNode',
+           'replay_node': 'ReplayNode'}[node]
+    if node == 'recorder_node':
+        args = args + ['-p', f'output:={tmp_path / "bag"}']
+    with pytest.raises((StartupError, ParameterException, BagError)) as refused:
+        getattr(mod, cls)(context=rclpy_context, cli_args=['--ros-args', *args])
+    assert words in str(refused.value)
 
 
 def test_a_live_view_without_the_sdk_is_refused_naming_it(rclpy_context, monkeypatch):
