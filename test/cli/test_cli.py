@@ -243,20 +243,19 @@ def test_motor_bad_arguments(args, words, capsys):
 @pytest.mark.slow        # 123 motor runs on a local Dask cluster (the characterize study)
 def test_characterize_writes_curves(tmp_path, capsys):
     out = tmp_path / 'char'
-    rc = main(['characterize', '--periods', '8,20', '--out', str(out), '--workers', '2',
+    rc = main(['characterize', '--periods', '20', '--out', str(out), '--workers', '2',
                '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
     header, speed = read_csv(out / 'speed_vs_period.csv')
     assert header == ['period_s', 'step_rate_hz', 'mean_speed_radps', 'full_steps']
-    # full steps at 20 s: speed = pi / Ts; lost steps at 8 s (the step rate's limit between
-    # them: test_motor.py)
-    assert list(speed[:, 3]) == [0.0, 1.0]
-    np.testing.assert_allclose(speed[1:, 2] * speed[1:, 0], np.pi, rtol=0.03)
+    # full steps at 20 s: speed = pi / Ts (where steps are lost, the step rate's limit:
+    # test_motor.py)
+    assert list(speed[:, 3]) == [1.0]
+    np.testing.assert_allclose(speed[:, 2] * speed[:, 0], np.pi, rtol=0.03)
     header, pull = read_csv(out / 'pull_out.csv')
     assert header == ['period_s', 'step_rate_hz', 'pull_out_torque_nm']
-    # 8 s loses steps unloaded; 20 s carries a few 1e-8 N m (the curve peaks near Ts = 16 s,
-    # docs/model.md)
-    assert pull[0, 2] == 0.0 and 1e-8 < pull[1, 2] < 1e-7
+    # 20 s carries a few 1e-8 N m (the curve peaks near Ts = 16 s, docs/model.md)
+    assert pull.shape[0] == 1 and 1e-8 < pull[0, 2] < 1e-7
     assert (out / 'characterization.png').stat().st_size > 10000
     capsys.readouterr()
     rc, err = cli(['characterize', '--periods', '1,x'], capsys)

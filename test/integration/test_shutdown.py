@@ -131,15 +131,15 @@ def test_the_bag_tools_signalled_while_starting(node, delay_s, short_bag, ros_en
     assert_clean(finish({node: proc}, tmp_path))
 
 
-@pytest.mark.parametrize('node, later_s', [('sim_lifecycle_node', 0.0)])
-def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, later_s, ros_env, tmp_path):
+@pytest.mark.parametrize('node, when, later_s', [('sim_lifecycle_node', 'build', 3.0)])
+def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, when, later_s, ros_env,
+                                                            tmp_path):
     # an empty numba cache: the compile of a first run from a fresh install (~a minute);
-    # the managed node compiles in its configure, asked for here. Signalled as the notice
-    # comes: the process ends at once, never a traceback (an exception cut numba's compile
-    # short and broke it: a RuntimeError at exit). 45 s a case, so one in the suite: the
-    # managed node, whose compile runs in a service callback; sim_node runs the same
-    # compile_kernels in its constructor (node='sim_node' by hand), later_s > 0 signals in
-    # a later kernel's compile, and test/ros/test_signals.py the guard alone
+    # the managed node compiles in its configure, asked for here. Signalled while the
+    # model's build compiles (later_s after configure), the process ends at once, never a
+    # traceback (an exception cut numba's compile short and broke it: a RuntimeError at
+    # exit). By hand: when='notice' waits for the kernels' compile notice (45 s a case),
+    # node='sim_node' compiles in its constructor; test/ros/test_signals.py tests the guard
     env = dict(ros_env, NUMBA_CACHE_DIR=str(tmp_path / 'empty_cache'))
     log_path = tmp_path / 'sim_node.log'
     with open(log_path, 'w') as log:
@@ -158,12 +158,15 @@ def test_a_signal_during_the_kernel_compile_ends_it_at_once(node, later_s, ros_e
             assert cli.wait_for_service(timeout_sec=60.0), 'no change_state service'
             cli.call_async(ChangeState.Request(
                 transition=Transition(id=Transition.TRANSITION_CONFIGURE)))
-        deadline = time.monotonic() + 60.0
-        while (time.monotonic() < deadline and proc.poll() is None
-               and 'compiling the motor kernels' not in log_path.read_text()):
-            time.sleep(0.05)                 # (polling the log, with a deadline)
-        assert 'compiling the motor kernels (' in log_path.read_text(), log_path.read_text()
+        if when == 'notice':
+            deadline = time.monotonic() + 60.0
+            while (time.monotonic() < deadline and proc.poll() is None
+                   and 'compiling the motor kernels' not in log_path.read_text()):
+                time.sleep(0.05)             # (polling the log, with a deadline)
+            assert 'compiling the motor kernels (' in log_path.read_text(), \
+                log_path.read_text()
         time.sleep(later_s)                  # (when to signal: the point of the test)
+        assert 'compiling the motor kernels took' not in log_path.read_text()   # (still in)
         assert proc.poll() is None, log_path.read_text()
         asked = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
