@@ -691,7 +691,7 @@ def test_strips_pressed_on_each_other_touch_and_push_back(stepping):
             normal = d.contacts.c_n[c]
             assert f @ normal > 0.0                           # a push, not a pull
             # from strip k's points towards strip `other`'s: the normal points into k
-            lines = stepping.strip_centerlines(1501)[:, :, :2]
+            lines = stepping.strip_centerlines(501)[:, :, :2]    # (points 40 um apart)
             gap = lines[k][None, :, :] - lines[other][:, None, :]
             near = np.unravel_index(np.argmin(np.hypot(gap[..., 0], gap[..., 1])),
                                     gap.shape[:2])
