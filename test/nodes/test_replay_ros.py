@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -222,14 +223,41 @@ def subscribe_ours(probe):
     probe.subscribe('/clock', Clock, lambda m: m.clock.sec * 10**9 + m.clock.nanosec)
 
 
+#: ``ipmc-motor replay`` options as replay_node parameters: the tests below run the node
+#: itself (what the CLI runs; replay_and_check goes through the CLI, its flags included).
+OPTION_PARAMS = {'--rate': 'rate', '--start': 'start_offset', '--topics': 'topics',
+                 '--wait-for-matched': 'wait_for_matched'}
+
+
+def replay_params(bag, options):
+    """Return replay_node's parameters of ``ipmc-motor replay BAG OPTIONS``."""
+    params, key = {'bag': str(bag)}, None
+    for word in options:
+        if word == '--loop':
+            params['loop'], key = True, None
+        elif word == '--no-clock':
+            params['publish_clock'], key = False, None
+        elif word in OPTION_PARAMS:
+            key = OPTION_PARAMS[word]
+        elif key == 'topics':
+            params.setdefault('topics', []).append(word)
+        else:
+            params[key], key = float(word), None
+    return params
+
+
 def start_replay(bag, env, *options):
-    cmd = [sys.executable, '-m', 'ipmc_motor_ros.cli', 'replay', str(bag), *options]
+    import yaml
+    path = Path(bag).parent / 'replay_params.yaml'
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': replay_params(bag, options)}}))
+    cmd = [sys.executable, '-m', 'ipmc_motor_ros.nodes.replay_node', '--ros-args',
+           '--params-file', str(path)]
     return subprocess.Popen(cmd, env=env, cwd=REPO, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 
 
 def replay_to_end(probe, bag, env, *options, timeout=60.0):
-    """Run ``ipmc-motor replay BAG OPTIONS`` to its end while spinning; return its output."""
+    """Run replay_node (``options``: as the CLI's) to its end while spinning; its output."""
     proc = start_replay(bag, env, *options)
     try:
         finished = probe.spin_until(lambda: proc.poll() is not None, timeout)
