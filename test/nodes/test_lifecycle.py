@@ -53,8 +53,16 @@ class Stack(NodeHarness):
 
     def diagnostics_in(self, node, seconds=2.5):
         """Return the statuses ``node`` published in ``seconds`` (1 Hz when it publishes)."""
-        self.quiet(self.diag[node], seconds)
-        return list(self.diag[node])
+        return self.diagnostics_of([node], seconds)[node]
+
+    def diagnostics_of(self, nodes, seconds=2.5):
+        """Return ``{node: statuses}`` the ``nodes`` published in one window of ``seconds``."""
+        for period in (0.3, seconds):            # drain, then count
+            for node in nodes:
+                self.diag[node].clear()
+            end = time.monotonic() + period
+            self.until(lambda e=end: time.monotonic() >= e, period + 5.0, 'quiet period')
+        return {node: list(self.diag[node]) for node in nodes}
 
     def call(self, client, request):
         self.until(client.service_is_ready, 10.0, f'{client.srv_name}')
@@ -96,7 +104,7 @@ def test_every_transition_and_what_each_state_publishes(stack):
         assert s.state(node) == State.PRIMARY_STATE_UNCONFIGURED
     assert not s.sim.has_parameter('publish_rate')
     assert s.quiet(s.js) == 0 and s.probe.count_publishers('joint_states') == 0
-    assert s.diagnostics_in('sim_node') == [] and s.diagnostics_in('driver_node') == []
+    assert s.diagnostics_of(['sim_node', 'driver_node']) == {'sim_node': [], 'driver_node': []}
     # configure: model and parameters loaded, topics created, nothing published
     assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
     assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
@@ -104,17 +112,18 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.sim.get_parameter('publish_rate').value == 100.0
     assert s.probe.count_publishers('joint_states') == 1
     assert s.quiet(s.js) == 0 and s.quiet(s.volts) == 0
-    assert s.diagnostics_in('sim_node') == [] and s.diagnostics_in('driver_node') == []
+    assert s.diagnostics_of(['sim_node', 'driver_node']) == {'sim_node': [], 'driver_node': []}
     # activate: physics and the drive
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
     assert s.state('driver_node') == State.PRIMARY_STATE_ACTIVE
     s.until(lambda: len(s.js) > 20 and len(s.volts) > 20, 10.0, 'joint_states and volts')
     assert any(np.any(np.asarray(m.data) != 0.0) for m in s.volts)
+    active = s.diagnostics_of(['sim_node', 'driver_node'])
     for node in ('sim_node', 'driver_node'):        # active: 1 Hz, named by the full name
         # (the first second after activating may still be slow: the kernels warm up)
         # (the sim may also warn that a starved host kept it below real time, nothing else)
-        seen = s.diagnostics_in(node)
+        seen = active[node]
         last = seen[-1] if seen else None
         assert len(seen) >= 2 and (last.level == last.OK or node == 'sim_node' and (
             last.level == last.WARN
