@@ -42,11 +42,22 @@ def ignore(msg: Any, info: Any) -> None:  # two arguments: rclpy then hands over
     """Never called (the subscriptions are drained directly)."""
 
 
+def receive_time_ns(info: Mapping[str, Any]) -> int:
+    """Return when a message was received: its receive time, else its source time.
+
+    An rmw that gives no receive time (0) leaves the source time (the publisher's clock,
+    the same host's or one kept in step), not the time of the drain: a drain that comes
+    late would give every waiting message its own time, and under use_sim_time the clock
+    of the drain.
+    """
+    return int(info.get('received_timestamp') or info.get('source_timestamp')
+               or time.time_ns())
+
+
 def clock_entry(data: bytes, info: dict[str, Any]) -> tuple[int, int]:
     """Return ``(received ns, clock ns)`` of a raw /clock message and its message info."""
     stamp = deserialize_message(data, ClockMsg).clock
-    return (info.get('received_timestamp') or time.time_ns(),
-            stamp.sec * 1_000_000_000 + stamp.nanosec)
+    return receive_time_ns(info), stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
 def candidates(names_types: Mapping[str, Any], wanted: Sequence[str] | None,
@@ -88,7 +99,7 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
                 if got is None:
                     break
                 data, info = got
-                received = info.get('received_timestamp') or time.time_ns()
+                received = receive_time_ns(info)
                 if is_clock:
                     entry = clock_entry(data, info)
                     times.add_clock(*entry)

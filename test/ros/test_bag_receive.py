@@ -16,3 +16,53 @@ def test_named_topics_are_taken_once_they_have_a_type_on_the_graph():
     assert candidates(GRAPH, ['/encoder', '/joint_states'], set()) == ['/joint_states']
     assert candidates(GRAPH, ['/rosout'], set()) == ['/rosout']      # (asked for: recorded)
     assert candidates(GRAPH, ['/joint_states'], {'/joint_states'}) == []
+
+
+class _Handle:
+    def __init__(self, got):
+        self.got = list(got)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def take_message(self, msg_type, raw):
+        return self.got.pop(0) if self.got else None
+
+
+def _sub(topic, msg_type, got):
+    from types import SimpleNamespace
+    return SimpleNamespace(handle=_Handle(got), msg_type=msg_type, topic_name=topic)
+
+
+def test_a_drain_logs_under_sim_time_at_the_clock_received_before_each_message():
+    # a drain taken late: every message waited in its reader. Each is logged at the newest
+    # /clock received before it; one the rmw gave no receive time (0) by its source time,
+    # never by the time of the drain (which would log it at the drain's newest clock)
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from ipmc_motor_ros.ros.bag_receive import drain
+    from ipmc_motor_ros.ros.log_time import LogTimes
+
+    def clock(sim_s, received_ns):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(sim_s), int(round(sim_s % 1 * 1e9))
+        return serialize_message(msg), {'received_timestamp': received_ns,
+                                        'source_timestamp': received_ns - 1000}
+
+    ms = 1_000_000
+    clocks = _sub('/clock', Clock, [clock(0.0, 100 * ms), clock(5.0, 300 * ms),
+                                     clock(7.5, 400 * ms)])
+    states = _sub('/joint_states', JointState, [
+        (b'a', {'received_timestamp': 150 * ms, 'source_timestamp': 149 * ms}),
+        (b'b', {'received_timestamp': 0, 'source_timestamp': 310 * ms})])
+    written = []
+    n = drain([(clocks, 0), (states, 1)], None, True, LogTimes(),
+              lambda tid, data, log, pub, seq: written.append((tid, data, log)),
+              lambda: 10**12)
+    assert n == 5
+    assert [(d, log) for tid, d, log in written if tid == 1] == [(b'a', 0), (b'b', 5 * 10**9)]
