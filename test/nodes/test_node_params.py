@@ -42,7 +42,7 @@ def test_recorder_declares_exactly_the_shipped_parameters(rclpy_context, tmp_pat
 
 #: Bad parameters, each refused naming it. The process test runs one of each kind per node
 #: (a range, a choice, a missing file, rcl's own parse of a --params-file): the exit status
-#: and the one line are the process's; the in-process test runs them all, quickly.
+#: and the one line are the process's; the in-process test runs the other 8, quickly.
 BAD = [
     ('recorder_node', ['-p', 'chunk_size:=100'], 'chunk_size out of range'),
     ('recorder_node', ['-p', 'max_duration:=1'], "expecting type 'DOUBLE'"),
