@@ -260,7 +260,7 @@ class SimNode(RefusalCounting, ManagedNode):
         stamp = self._sim_clock.stamp(t)
         failed = self._topics.publish(st, stamp, self.joint_name, self.actuator_names,
                                       self._inputs.encoder.read(st.rotor_angle_rad, t),
-                                      first=lambda: self._sim_clock.tick(t))
+                                      self._sim_clock, t)
         if failed:
             self._run.count.simulation_errors += 1
             self.get_logger().error(failed, throttle_duration_sec=1.0)

@@ -45,30 +45,35 @@ class DriveInputs:
         """Return a drive's warning (or '') as what to log."""
         return ('warn', warning) if warning else NOTHING
 
+    def _target(self, command: str, s: Any) -> tuple[float, Any]:
+        """Return the range limit and the drive's setter of a ``command`` value."""
+        if command == 'position':
+            return s.max_position_rad, self.drive.set_position
+        return s.max_speed_radps, self.drive.set_velocity
+
+    def _scalar(self, msg: Any, s: Any, command: str) -> Said:
+        topic = f'{command}_command'
+        limit, set_target = self._target(command, s)
+        chk = conv.scalar_from_msg(msg, topic, -limit, limit)
+        if not chk.ok:
+            return self._refuse(chk, topic)
+        return self.warned(set_target(chk.value))
+
     def velocity(self, msg: Any, s: Any) -> Said:
         """Take a velocity_command (rad/s)."""
-        chk = conv.scalar_from_msg(msg, 'velocity_command', -s.max_speed_radps,
-                                   s.max_speed_radps)
-        if not chk.ok:
-            return self._refuse(chk, 'velocity_command')
-        return self.warned(self.drive.set_velocity(chk.value))
+        return self._scalar(msg, s, 'velocity')
 
     def position(self, msg: Any, s: Any) -> Said:
         """Take a position_command (rad)."""
-        chk = conv.scalar_from_msg(msg, 'position_command', -s.max_position_rad,
-                                   s.max_position_rad)
-        if not chk.ok:
-            return self._refuse(chk, 'position_command')
-        return self.warned(self.drive.set_position(chk.value))
+        return self._scalar(msg, s, 'position')
 
     def joint_command(self, msg: Any, s: Any) -> Said:
         """Take a joint_commands JointState: position or velocity, as ``command`` says."""
         command = s.command
         chk = conv.joint_command_from_msg(msg, command, self.joint)
+        limit, set_target = self._target(command, s)
         if chk.ok:
-            name, limit = (('position', s.max_position_rad) if command == 'position'
-                           else ('velocity', s.max_speed_radps))
-            chk = conv.scalar_from_msg(Float64(data=chk.value), f'joint_commands {name}',
+            chk = conv.scalar_from_msg(Float64(data=chk.value), f'joint_commands {command}',
                                        -limit, limit)
         if not chk.ok:
             return self._refuse(chk, 'joint_commands')
@@ -77,8 +82,7 @@ class DriveInputs:
         if self.last_joint_command == (command, chk.value):
             return NOTHING
         self.last_joint_command = (command, chk.value)
-        return self.warned(self.drive.set_position(chk.value) if command == 'position'
-                            else self.drive.set_velocity(chk.value))
+        return self.warned(set_target(chk.value))
 
     def trajectory(self, msg: Any, s: Any, *, active: bool, now_s: float,
                    drive_time_s: float) -> list[Said]:

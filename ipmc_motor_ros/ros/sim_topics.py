@@ -7,7 +7,7 @@ who reads them, for the start hold (``start_hold.py``).
 
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -30,10 +30,11 @@ class StateTopics:
         self.encoder = node.create_publisher(JointState, 'encoder', STATE)
 
     def publish(self, st: Any, stamp: Any, joint: str, names: Sequence[str],
-                reading: Any, first: Callable[[], Any]) -> str:
+                reading: Any, clock: Any, sim_time_s: float) -> str:
         """Publish state ``st`` stamped ``stamp``; ``reading``: the encoder's, or None.
 
-        ``first`` runs once the messages are made, before they go out (/clock's tick).
+        ``clock`` (a :class:`.sim_clock.SimClock`) ticks /clock to ``sim_time_s`` once the
+        messages are made, before they go out.
         Return '' or, when a message cannot be made of the state, why (nothing published).
         """
         try:
@@ -43,7 +44,7 @@ class StateTopics:
             enc = None if reading is None else conv.encoder_joint_state(*reading, stamp, joint)
         except (ValueError, ModelError) as exc:
             return f'state not published: {exc}'
-        first()
+        clock.tick(sim_time_s)
         self.joint_states.publish(js)
         for topic, msg in arrays.items():
             self.arrays[topic].publish(msg)
