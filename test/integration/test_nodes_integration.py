@@ -393,9 +393,11 @@ def test_watchdog_after_driver_sigkill(nodes, observer):
     # state message for a slower reader (1000 deep), so a busy test process sees them late
     # (3.3 s after the kill in one CI run), not never. Expected: command_timeout after the
     # last command (which came before the kill) plus a 10 ms tick; margin for a sim stalled
-    # under load. (No lower bound: a CPU-starved driver may have sent its last command well
-    # before the kill.)
-    assert first_zero - t_kill < 0.5 + 1.5
+    # under load: its executor may take queued commands late, and each is dated when taken
+    # (0.40-0.43 s with both cores held; 2.47 s once in a fresh-clone suite, 3.5 s once
+    # beside another suite). (No lower bound: a CPU-starved driver may have sent its last
+    # command well before the kill.)
+    assert first_zero - t_kill < 0.5 + 3.0
     obs.diag.pop('/sim_node', None)
     obs.until(lambda: '/sim_node' in obs.diag, 3.0, 'diagnostics', [sim])
     level, message, values = obs.diag['/sim_node']
