@@ -86,6 +86,27 @@ def test_the_live_view_of_the_model_needs_no_ros():
     assert out.strip().splitlines()[-1] == '[]'
 
 
+NO_KERNELS = r'''
+import importlib, sys
+for name in sys.argv[1:]:
+    importlib.import_module(name)
+print(sorted(n for n in sys.modules if n.split('.')[0] in ('numba', 'llvmlite', 'skfem')))
+'''
+
+
+def test_the_nodes_that_simulate_nothing_load_no_kernels():
+    """driver_node, recorder_node and replay_node read configurations, never step a model.
+
+    numba's import is about a second of a process's start (and the suite starts these nodes
+    dozens of times): their imports must not reach the compiled modules.
+    """
+    out = subprocess.run([sys.executable, '-c', NO_KERNELS]
+                         + [f'ipmc_motor_ros.nodes.{n}'
+                            for n in ('driver_node', 'recorder_node', 'replay_node')],
+                         capture_output=True, text=True, check=True, timeout=120).stdout
+    assert out.strip().splitlines()[-1] == '[]'
+
+
 #: Which package of ipmc_motor_ros may import which (read from the code's own imports): the
 #: physics at the bottom, then the settings, the bag format and the ROS-free tools, then the
 #: ROS layer, the nodes over all of these, the CLI on top.

@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Execute the demo; exit status 1 if anything failed."""
     from ..model.errors import ConfigError
-    from ..model.motor import load_motor_config
+    from ..model.motor_config import load_motor_config
     from .demo_run import DemoError, report, run_demo
 
     try:

@@ -40,7 +40,7 @@ from .limits import (
     STALL_TIMEOUT_RANGE_S,
     VOLTAGE_LIMIT_RANGE_V,
 )
-from .motor import ClosedLoopGains, MotorConfig
+from .motor_config import ClosedLoopGains, MotorConfig
 from .trajectory import TrackingStats, Trajectory, TrajectoryError
 
 

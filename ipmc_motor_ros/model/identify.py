@@ -39,7 +39,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .actuator import CONSTANT_RANGES, ActuatorParams, ActuatorSimulator
+from .actuator import ActuatorSimulator
+from .actuator_params import CONSTANT_RANGES, ActuatorParams
 from .errors import ConfigError, ModelError, excerpt
 from .fem import StripGeometry
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from . import actuator as act
-from .actuator import ActuatorParams
+from . import actuator_params as act
+from .actuator_params import ActuatorParams
 from .config import (
     config_dir,
     load_yaml,
@@ -38,7 +38,7 @@ from .limits import (
     TIME_STEP_RANGE_S,
     VOLTAGE_LIMIT_RANGE_V,
 )
-from .reduced import MechanicsParams, load_mechanics, mechanics_from_mapping
+from .mechanics import MechanicsParams, load_mechanics, mechanics_from_mapping
 
 # ---------------------------------------------------------------------------------------
 # Configuration

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .actuator import bending_moment_nm, steady_polymer_voltage_v
 from .motor_config import MotorConfig
 from .motor_state import MotorState
 
@@ -36,6 +35,10 @@ def blocking_torque_nm(config: MotorConfig, voltage_v: float | None = None) -> f
 
     ``voltage_v`` defaults to the drive's voltage limit.
     """
+    from .actuator import (  # (compiled: loaded on first use, not by a driver's import)
+        bending_moment_nm,
+        steady_polymer_voltage_v,
+    )
     u = config.drive.max_voltage_v if voltage_v is None else float(voltage_v)
     p = config.actuator
     moment = abs(float(bending_moment_nm(steady_polymer_voltage_v(u, p), p)))

@@ -16,7 +16,7 @@ import numpy as np
 from std_msgs.msg import Float64
 
 from ..model.errors import ModelError
-from ..model.motor import load_motor_config
+from ..model.motor_config import load_motor_config
 from ..model.trajectory import TrajectoryError
 from ..model.trajectory import check as check_trajectory
 from . import conversions as conv

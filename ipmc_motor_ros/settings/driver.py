@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from ..model import drive as dr
 from ..model import limits as lim
-from ..model.motor import ClosedLoopGains
+from ..model.motor_config import ClosedLoopGains
 from .schema import Settings, setting
 
 
