@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from ipmc_motor_ros.model.config import config_dir
-from ipmc_motor_ros.ros.runtime import DUPLICATE_WINDOW_S
+from ipmc_motor_ros.ros.runtime import DUPLICATE_WINDOW_S, MARK_WAIT_S
 
 
 def shipped(node):
@@ -198,7 +198,9 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
                 time.sleep(0.05)                  # (polling the processes, with a deadline)
             gone = [k for k, p in enumerate(procs) if p.poll() is not None]
             assert len(gone) == 1, f'trial {trial}: {len(gone)} of 2 stopped'
-            time.sleep(DUPLICATE_WINDOW_S)        # (past the survivor's window)
+            # past the longest the survivor awaits a namesake's mark (the refused one's
+            # node may leave the graph after its mark)
+            time.sleep(4 * MARK_WAIT_S + 1.0)
             assert sum(p.poll() is None for p in procs) == 1, f'trial {trial}'
         finally:
             for p in procs:
@@ -216,38 +218,55 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
 
 
 @pytest.mark.ros
-def test_a_running_node_warns_when_a_namesake_joins(rclpy_context, ros_env, tmp_path):
-    # one that stays (ours refuse to start beside a running one; another's may not)
+def test_a_running_node_warns_when_a_namesake_joins(rclpy_context):
+    # one that stays (ours refuse to start beside a running one; another's may not): the
+    # watch of a node past its window, on the real graph, with the node's logger recorded
+    # (the run loop's calls to the watch: test_a_second_node_of_the_same_name_does_not_start)
     from rclpy.node import Node
-    probe = Node('namesake_probe', context=rclpy_context)
-    log = tmp_path / 'first.log'
-    with open(log, 'w') as out:
-        first = subprocess.Popen([sys.executable, '-m', 'ipmc_motor_ros.nodes.driver_node'],
-                                 env=ros_env, cwd=tmp_path, stdout=out, stderr=subprocess.STDOUT)
+
+    from ipmc_motor_ros.ros.runtime import DuplicateWatch
+
+    class Logged(Node):
+        def __init__(self, name):
+            super().__init__(name, namespace='/namesake_test', context=rclpy_context)
+            self.warnings = []
+
+        def get_logger(self):
+            log = super().get_logger()
+            outer = self
+
+            class Recorder:
+                def warn(self, text):
+                    outer.warnings.append(text)
+                    log.warn(text)
+            return Recorder()
+
+    first = Logged('driver_node')
+    # started a window ago: an arriving namesake is a warning, not a refusal
+    watch = DuplicateWatch(first, time.monotonic() - DUPLICATE_WINDOW_S - 1.0)
+
+    def look():                             # (when due: time jumps to the next look)
+        watch.look(max(time.monotonic(), watch.next_s))
     namesake = None
     try:
-        deadline = time.monotonic() + 60.0
-        while time.monotonic() < deadline and ('driver_node', '/') not in \
-                probe.get_node_names_and_namespaces():
-            time.sleep(0.05)                          # (polling the graph, with a deadline)
-        # its window starts when it is built (its start line), which under load comes
-        # well after it shows in the graph
-        while time.monotonic() < deadline and 'open_loop drive' not in log.read_text():
-            time.sleep(0.05)
-        time.sleep(DUPLICATE_WINDOW_S + 0.5)   # (past the first one's window: the older)
-        namesake = Node('driver_node', context=rclpy_context)
+        for _ in range(3):                  # alone: nothing to say
+            look()
+        assert first.warnings == []
+        namesake = Node('driver_node', namespace='/namesake_test', context=rclpy_context)
         deadline = time.monotonic() + 15.0
-        while time.monotonic() < deadline and 'joined this ROS domain' not in log.read_text():
-            time.sleep(0.05)
-        assert first.poll() is None, log.read_text()[-2000:]      # the older one runs on
+        while time.monotonic() < deadline and not first.warnings:
+            look()                          # (no refusal: StartupError would end the test)
+            time.sleep(0.05)                # (the graph's discovery, with a deadline)
+        for _ in range(5):                  # once while it stays
+            look()
+        assert first.warnings == [
+            'another node named /namesake_test/driver_node joined this ROS domain: both now '
+            'take its topics, services and set_parameters calls (one of ours refuses to '
+            'start beside a running one; this one runs on)']
     finally:
-        first.send_signal(2)
-        first.wait(timeout=30)
         if namesake is not None:
             namesake.destroy_node()
-        probe.destroy_node()
-    assert 'another node named /driver_node joined this ROS domain' in log.read_text()
-    assert first.returncode == 0
+        first.destroy_node()
 
 
 @pytest.mark.ros

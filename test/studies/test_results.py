@@ -84,7 +84,7 @@ def test_a_point_builds_from_the_documents_alone(tmp_path, monkeypatch):
 
     def no_files(path):
         raise AssertionError(f'a worker read {path}')
-    for mod in ('actuator', 'reduced', 'motor_config'):
+    for mod in ('actuator_params', 'mechanics', 'motor_config'):
         monkeypatch.setattr(f'ipmc_motor_ros.model.{mod}.load_yaml', no_files)
     assert point_config(docs, study.points[0]) == replace(here, source=here.source)
 
