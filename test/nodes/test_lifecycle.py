@@ -51,18 +51,21 @@ class Stack(NodeHarness):
                 if st.name.startswith(f'/lifecycle_test/{node}:'):
                     seen.append(st)
 
-    def diagnostics_in(self, node, seconds=2.5):
-        """Return the statuses ``node`` published in ``seconds`` (1 Hz when it publishes)."""
-        return self.diagnostics_of([node], seconds)[node]
+    def observe(self, seconds, stores=(), nodes=()):
+        """Return what came in one window of ``seconds``, after what was in flight arrived.
 
-    def diagnostics_of(self, nodes, seconds=2.5):
-        """Return ``{node: statuses}`` the ``nodes`` published in one window of ``seconds``."""
+        ``[len(store) for store in stores]`` and ``{node: statuses}`` for ``nodes``. A
+        silent state is judged in 1.5 s (its 1 Hz diagnostics would show once), an active
+        one in 2.5 s (twice).
+        """
         for period in (0.3, seconds):            # drain, then count
+            for store in stores:
+                store.clear()
             for node in nodes:
                 self.diag[node].clear()
             end = time.monotonic() + period
             self.until(lambda e=end: time.monotonic() >= e, period + 5.0, 'quiet period')
-        return {node: list(self.diag[node]) for node in nodes}
+        return [len(store) for store in stores], {node: list(self.diag[node]) for node in nodes}
 
     def call(self, client, request):
         self.until(client.service_is_ready, 10.0, f'{client.srv_name}')
@@ -77,17 +80,12 @@ class Stack(NodeHarness):
     def state(self, node):
         return self.call(self.get[node], GetState.Request()).current_state.id
 
-    def quiet(self, store, seconds=0.5):
-        """Return how many messages came in ``seconds``, after those in flight arrived."""
-        for period in (0.3, seconds):            # drain, then count
-            store.clear()
-            end = time.monotonic() + period
-            self.until(lambda e=end: time.monotonic() >= e, period + 5.0, 'quiet period')
-        return len(store)
-
     def close(self):
         super().close()
         self.drv.destroy_node()
+
+
+BOTH = ('sim_node', 'driver_node')
 
 
 @pytest.fixture
@@ -103,23 +101,22 @@ def test_every_transition_and_what_each_state_publishes(stack):
     for node in ('sim_node', 'driver_node'):
         assert s.state(node) == State.PRIMARY_STATE_UNCONFIGURED
     assert not s.sim.has_parameter('publish_rate')
-    assert s.quiet(s.js) == 0 and s.probe.count_publishers('joint_states') == 0
-    assert s.diagnostics_of(['sim_node', 'driver_node']) == {'sim_node': [], 'driver_node': []}
+    assert s.probe.count_publishers('joint_states') == 0
+    assert s.observe(1.5, [s.js], BOTH) == ([0], {'sim_node': [], 'driver_node': []})
     # configure: model and parameters loaded, topics created, nothing published
     assert s.transition('sim_node', Transition.TRANSITION_CONFIGURE)
     assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
     assert s.state('sim_node') == State.PRIMARY_STATE_INACTIVE
     assert s.sim.get_parameter('publish_rate').value == 100.0
     assert s.probe.count_publishers('joint_states') == 1
-    assert s.quiet(s.js) == 0 and s.quiet(s.volts) == 0
-    assert s.diagnostics_of(['sim_node', 'driver_node']) == {'sim_node': [], 'driver_node': []}
+    assert s.observe(1.5, [s.js, s.volts], BOTH) == ([0, 0], {'sim_node': [], 'driver_node': []})
     # activate: physics and the drive
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
     assert s.state('driver_node') == State.PRIMARY_STATE_ACTIVE
     s.until(lambda: len(s.js) > 20 and len(s.volts) > 20, 10.0, 'joint_states and volts')
     assert any(np.any(np.asarray(m.data) != 0.0) for m in s.volts)
-    active = s.diagnostics_of(['sim_node', 'driver_node'])
+    _, active = s.observe(2.5, (), BOTH)
     for node in ('sim_node', 'driver_node'):        # active: 1 Hz, named by the full name
         # (the first second after activating may still be slow: the kernels warm up)
         # (the sim may also warn that a starved host kept it below real time, nothing else)
@@ -134,13 +131,12 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.transition('driver_node', Transition.TRANSITION_DEACTIVATE)
     s.until(lambda: s.volts and np.all(np.asarray(s.volts[-1].data) == 0.0), 5.0,
             'the 0 V message')
-    assert s.quiet(s.volts) == 0
-    assert s.diagnostics_in('driver_node') == []       # inactive: silent, as its topics
+    assert s.observe(1.5, [s.volts], ['driver_node']) == ([0], {'driver_node': []})
+    # (inactive: its diagnostics silent, as its topics)
     # deactivate the sim: no physics, nothing published; its clock does not jump after
     assert s.transition('sim_node', Transition.TRANSITION_DEACTIVATE)
     assert s.state('sim_node') == State.PRIMARY_STATE_INACTIVE
-    assert s.quiet(s.js) == 0
-    assert s.diagnostics_in('sim_node') == []
+    assert s.observe(1.5, [s.js], ['sim_node']) == ([0], {'sim_node': []})
     stopped = s.sim.sim_time_s
     s.js.clear()
     assert s.transition('sim_node', Transition.TRANSITION_ACTIVATE)
@@ -179,7 +175,7 @@ def test_every_transition_and_what_each_state_publishes(stack):
     assert s.state('driver_node') == State.PRIMARY_STATE_UNCONFIGURED
     assert s.transition('driver_node', Transition.TRANSITION_CONFIGURE)
     assert s.transition('driver_node', Transition.TRANSITION_ACTIVATE)
-    s.quiet(s.volts, 0.0)
+    s.observe(0.0, [s.volts])
     t0 = time.monotonic()
     s.until(lambda: time.monotonic() - t0 >= 2.0, 10.0, '2 s of phase_voltages')
     # 50 Hz: one timer, not also the old 100 Hz one (which would give ~300 in 2 s; a starved
