@@ -180,11 +180,12 @@ def test_speed_scales_as_inverse_period_then_steps_are_lost(stepping):
 @pytest.mark.slow
 def test_the_step_rate_limit_is_where_steady_steps_end(stepping):
     from ipmc_motor_ros.model import characterize as ch
-    lim = ch.step_rate_limit(stepping, 12.5, 9.0)
-    assert lim.resolution_s == 0.01 and lim.also_full_s == ()
+    # (the scan to 0.01 s and down to 5 s: benchmarks/bench_motor.py; here to 0.1 s)
+    lim = ch.step_rate_limit(stepping, 12.5, 9.0, spacings_s=(0.5, 0.1))
+    assert lim.resolution_s == 0.1 and lim.also_full_s == ()
     assert 9.0 < lim.period_s < 12.5
     # on the test's own stage angles over 16 stages: at the limit every stage after the
-    # start's two is 90 deg; 0.01 s shorter, stages are lost (not merely short)
+    # start's two is 90 deg; 0.1 s shorter, stages are lost (not merely short)
     inc = stage_increments_deg(open_loop(stepping, period_s=lim.period_s, periods=8),
                                lim.period_s)
     assert np.all(np.abs(inc[2:] - 90.0) < 5.0)
