@@ -89,6 +89,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument('--max-load', type=positive_float, default=None, metavar='NM',
                    help='top of the load grid (default: the study\'s); the grid keeps its '
                         'count of loads')
+    c.add_argument('--loads', type=int_in(2, 1000), default=None, metavar='N',
+                   help='how many load torques, 0 to the top evenly spaced (default: the '
+                        'study\'s): the pull-out torque\'s resolution is top / (N - 1)')
     c.add_argument('--workers', type=int, default=None, metavar='N',
                    help='local Dask workers (default: one per core)')
     c.add_argument('--scheduler', default=None, metavar='ADDRESS',
@@ -339,6 +342,8 @@ def run_characterize(args: argparse.Namespace) -> int:
         data['grid']['drive.period_s'] = {'values': periods}
     if args.max_load is not None:
         data['grid']['rotor.load_torque_nm']['stop'] = args.max_load
+    if args.loads is not None:
+        data['grid']['rotor.load_torque_nm']['count'] = args.loads
     out = Path(args.out)
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -243,8 +243,9 @@ def test_motor_bad_arguments(args, words, capsys):
 @pytest.mark.slow        # 123 motor runs on a local Dask cluster (the characterize study)
 def test_characterize_writes_curves(tmp_path, capsys):
     out = tmp_path / 'char'
-    rc = main(['characterize', '--periods', '20', '--out', str(out), '--workers', '2',
-               '--cache-dir', str(tmp_path / 'cache')])
+    # 11 loads to 1e-7 N m: a 1e-8 N m resolution (the shipped 41 to 2e-7: docs/studies.md)
+    rc = main(['characterize', '--periods', '20', '--loads', '11', '--max-load', '1e-7',
+               '--out', str(out), '--workers', '2', '--cache-dir', str(tmp_path / 'cache')])
     assert rc == 0
     header, speed = read_csv(out / 'speed_vs_period.csv')
     assert header == ['period_s', 'step_rate_hz', 'mean_speed_radps', 'full_steps']
@@ -254,8 +255,10 @@ def test_characterize_writes_curves(tmp_path, capsys):
     np.testing.assert_allclose(speed[:, 2] * speed[:, 0], np.pi, rtol=0.03)
     header, pull = read_csv(out / 'pull_out.csv')
     assert header == ['period_s', 'step_rate_hz', 'pull_out_torque_nm']
-    # 20 s carries a few 1e-8 N m (the curve peaks near Ts = 16 s, docs/model.md)
+    # 20 s carries a few 1e-8 N m (the curve peaks near Ts = 16 s, docs/model.md), on the
+    # grid asked for
     assert pull.shape[0] == 1 and 1e-8 < pull[0, 2] < 1e-7
+    assert pull[0, 2] / 1e-8 == pytest.approx(round(pull[0, 2] / 1e-8), abs=1e-6)
     assert (out / 'characterization.png').stat().st_size > 10000
     capsys.readouterr()
     rc, err = cli(['characterize', '--periods', '1,x'], capsys)
