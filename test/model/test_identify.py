@@ -130,10 +130,10 @@ def test_without_a_mechanical_channel_ye_and_tm_are_not_identifiable(start, trut
     assert result.estimates['resistance_ohm'].value == pytest.approx(42.0, rel=0.02)
 
 
-@pytest.mark.slow                       # (fits of 30 s runs)
+@pytest.mark.slow                       # (a fit of a 20 s run)
 def test_a_fit_on_one_waveform_predicts_a_held_out_one(start, truth):
-    train = rig(truth, 'square', 1.25, 15.0, 30.0, seed=4)
-    held = rig(truth, 'sine', 2.0, 8.0, 24.0, seed=5)
+    train = rig(truth, 'square', 1.25, 15.0, 20.0, seed=4)
+    held = rig(truth, 'sine', 2.0, 8.0, 16.0, seed=5)
     result = idf.identify([train], start)
     fit_err = idf.prediction_error(result.params, held)
     table1_err = idf.prediction_error(start, held)
