@@ -90,6 +90,8 @@ NO_KERNELS = r'''
 import importlib, sys
 for name in sys.argv[1:]:
     importlib.import_module(name)
+from ipmc_motor_ros.model.motor_config import load_motor_config
+load_motor_config('paper_stepping')            # (what driver_node reads at configure)
 print(sorted(n for n in sys.modules if n.split('.')[0] in ('numba', 'llvmlite', 'skfem')))
 '''
 

@@ -372,7 +372,9 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
         time_step_s=dt,
         stage_angle_rad=math.pi / rotor.n_teeth,
         deviations=tuple(devs), source=source)
-    from .scales import load_torque_limit_nm  # (scales reads a MotorConfig)
+    if dyn.load_torque_nm == 0.0:    # (within any limit: the blocking torque's steady
+        return config                # state needs the compiled kernels, which a driver
+    from .scales import load_torque_limit_nm  # reading this file does not load)
     limit = load_torque_limit_nm(config)
     if abs(dyn.load_torque_nm) > limit:
         raise ConfigError(f'{where}.rotor.load_torque_nm = {dyn.load_torque_nm!r} is beyond '
