@@ -36,7 +36,7 @@ from ..bag.errors import BagError
 from ..bag.writer import BagWriter
 from ..ros import signals
 from ..ros.bag_qos import import_message, qos_to_dict, subscription_qos
-from ..ros.bag_receive import NotByExecutor, candidates, drain, ignore
+from ..ros.bag_receive import NotByExecutor, candidates, caught_up, drain, ignore
 from ..ros.log_time import LogTimes
 from ..ros.params import StartupError, declare_read_only, params_help
 from ..settings.recorder import RecorderSettings
@@ -155,27 +155,42 @@ class RecorderNode(Node):
         except Exception:  # noqa: BLE001 (context already gone: the loop sees the flag)
             pass
 
-    def _final_drain(self, quiet: float = 0.2, limit: float = 2.0) -> None:
-        """Take what is still in flight, until nothing arrived for ``quiet`` s (``limit`` max)."""
-        end = time.monotonic() + limit
-        last = time.monotonic()
-        while self.context.ok() and time.monotonic() < end:
-            if self.drain():
-                last = time.monotonic()
-            elif time.monotonic() - last >= quiet:
+    def _final_drain(self, quiet: float = 0.2, limit: float = 2.0,
+                     least: float = 0.05) -> None:
+        """Take what was in flight at the stop: each topic until it is ``caught_up``.
+
+        At least ``least`` s (a moment for the transport), at most ``limit`` s; a topic
+        whose publisher goes on is caught up at its first message received after the stop,
+        so a stop beside running publishers takes a few tens of ms, not ``limit``.
+        """
+        stop_ns = time.time_ns()
+        start = time.monotonic()
+        newest: dict[int, int] = {}
+        heard: dict[int, float] = {}
+        while self.context.ok():
+            before = dict(newest)
+            self.drain(newest)
+            now = time.monotonic()
+            for tid, t_ns in newest.items():
+                if before.get(tid) != t_ns:
+                    heard[tid] = now
+            tids = [tid for _, tid in self._subs]
+            silent = {tid: now - heard.get(tid, start) for tid in tids}
+            if now - start >= limit or (now - start >= least
+                                        and caught_up(tids, stop_ns, newest, silent, quiet)):
                 return
             time.sleep(0.01)
 
     def _node_clock_ns(self) -> int:
         return int(self.get_clock().now().nanoseconds)
 
-    def drain(self) -> int:
+    def drain(self, newest: dict[int, int] | None = None) -> int:
         """Take and write every message waiting on every subscription; return the count.
 
         Under use_sim_time a message's log time is the graph's time (ros/log_time.py).
         """
         return drain(self._subs, self._timing, self._sim_time, self._log_times,
-                     self.writer.write, self._node_clock_ns)
+                     self.writer.write, self._node_clock_ns, newest)
 
     def run(self, executor: SingleThreadedExecutor | None = None) -> None:
         """Receive and write until shutdown, ``max_duration`` or a write error."""

@@ -76,11 +76,13 @@ def candidates(names_types: Mapping[str, Any], wanted: Sequence[str] | None,
 
 
 def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: LogTimes,
-          write: Callable[..., Any], node_clock_ns: Callable[[], int]) -> int:
+          write: Callable[..., Any], node_clock_ns: Callable[[], int],
+          newest: dict[int, int] | None = None) -> int:
     """Take and write every message waiting on ``subs``; return the count.
 
     ``subs``: ``(subscription, topic id)``, /clock first; ``timing``: the recorder's own
-    /clock subscription under use_sim_time (or None).
+    /clock subscription under use_sim_time (or None); ``newest``, when given: each topic
+    id's latest receive time taken (ns, the system clock), updated.
     """
     taken = 0
     times.begin()
@@ -100,6 +102,8 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
                     break
                 data, info = got
                 received = receive_time_ns(info)
+                if newest is not None and received > newest.get(tid, 0):
+                    newest[tid] = received
                 if is_clock:
                     entry = clock_entry(data, info)
                     times.add_clock(*entry)
@@ -116,3 +120,14 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
             times.sort()
     times.end()
     return taken
+
+
+def caught_up(tids: Iterable[int], stop_ns: int, newest: Mapping[int, int],
+              silent_s: Mapping[int, float], quiet_s: float) -> bool:
+    """Return whether every topic's messages sent before ``stop_ns`` are taken.
+
+    A reader delivers each writer's messages in order, so a topic from which a message
+    received at or after the stop (system clock, ns) was taken has given everything that
+    was in flight then; a topic silent for ``quiet_s`` has nothing in flight.
+    """
+    return all(newest.get(t, 0) >= stop_ns or silent_s.get(t, 0.0) >= quiet_s for t in tids)
