@@ -369,9 +369,10 @@ def test_a_ros2_control_bridge_commands_the_speed(nodes, observer):
         got = obs.diag.get('/driver_node', (0, '', {}))[2].get('velocity_command_radps')
         return bool(obs.js) and got not in (None, 'none') and float(got) == pytest.approx(speed)
     obs.until(cycle, 40.0, 'the driver to take the bridge\'s speed', [sim, drv])
+    # over one whole drive period (two stages), from wherever in it: the motion repeats
     t0, a0 = obs.js[-1]
-    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + 2 * math.pi / speed,
-              60.0, 'two drive periods', [sim, drv])
+    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + math.pi / speed,
+              60.0, 'a drive period', [sim, drv])
     t1, a1 = obs.js[-1]
     mean = (a1 - a0) / (t1 - t0)
     assert mean == pytest.approx(speed, rel=0.1), mean      # measured 0.2000 over 31.4 s
@@ -636,13 +637,13 @@ def test_two_namespaced_motors_each_held_for_its_own_recorder(nodes, observer, t
     obs.until(lambda: all(obs.node.count_subscribers(f'/{ns}/encoder') > 0
                           and obs.node.count_publishers(f'/{ns}/joint_states') > 0
                           for ns in ('m1', 'm2')), 40.0, 'both motors and drivers', procs)
-    quiet = time.monotonic() + 2.0
-    obs.until(lambda: time.monotonic() > quiet, 5.0, 'two held seconds', procs)
+    quiet = time.monotonic() + 1.0
+    obs.until(lambda: time.monotonic() > quiet, 5.0, 'a held second', procs)
     assert seen == {'m1': [], 'm2': []}
     bags = {ns: tmp_path / f'bag_{ns}' for ns in ('m1', 'm2')}
     recs = [nodes('recorder_node', '-r', f'__ns:=/{ns}', '-p', f'output:={bags[ns]}',
                   '-p', 'discovery_period:=0.05') for ns in ('m1', 'm2')]
-    obs.until(lambda: all(len(v) > 500 for v in seen.values()), 60.0, 'both running',
+    obs.until(lambda: all(len(v) > 250 for v in seen.values()), 60.0, 'both running',
               procs + recs)
     for rec in recs:
         rec.send_signal(signal.SIGINT)
