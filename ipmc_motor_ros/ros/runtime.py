@@ -162,6 +162,9 @@ class DuplicateWatch:
         self.mark = f'{self._mine}{self.key[0]}_p{self.key[1]}'
         self._mark_pub = node.create_publisher(Empty, self.mark, 1)
         self._unmarked_since: float | None = None
+        # younger namesakes' marks seen, and when each was last seen: one whose mark left
+        # the graph is leaving (its node may leave it a little later), not a foreign node
+        self._young_seen: dict[tuple[int, int], float] = {}
         self._other = ''                # (what is known of the namesake that stops this one)
 
     def refuse(self) -> None:
@@ -188,7 +191,8 @@ class DuplicateWatch:
         """Return whether a namesake in the graph is older than this node (or not ours).
 
         A namesake seen without a mark starts the ``MARK_WAIT_S`` clock, which a graph
-        query that misses it for a moment (under load) does not reset.
+        query that misses it for a moment (under load) does not reset. A younger one whose
+        mark was seen and is gone is leaving (the graph may drop its mark before its node).
         """
         others = duplicates_of(self.node)
         if others <= 0:
@@ -200,7 +204,12 @@ class DuplicateWatch:
             self._other = (f'process {pid} on its host, started '
                            f'{(self.key[0] - t_ns) * 1e-9:.1f} s before this one')
             return True
-        if len(marks) >= others:
+        for k in marks:
+            if k > self.key:
+                self._young_seen[k] = now_s
+        leaving = sum(1 for k, seen in self._young_seen.items()
+                      if k not in marks and now_s - seen < 4 * MARK_WAIT_S)
+        if len(marks) + leaving >= others:
             self._unmarked_since = None
             return False                  # every namesake is younger: they stop
         if self._unmarked_since is None:
