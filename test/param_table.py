@@ -59,17 +59,26 @@ def graph_table(node: Any) -> dict[str, list[list[Any]]]:
     import time
 
     name, ns = node.get_name(), node.get_namespace()
-    own = {p.topic_name for p in node.publishers}          # rclpy's: wait until all are seen
+
+    def read() -> dict[str, Any]:
+        return {
+            'publishers': node.get_publisher_names_and_types_by_node(name, ns),
+            'subscriptions': node.get_subscriber_names_and_types_by_node(name, ns),
+            'services': node.get_service_names_and_types_by_node(name, ns),
+            'clients': node.get_client_names_and_types_by_node(name, ns),
+        }
+    # rclpy's own lists: wait until the graph shows every one of them (under load each kind
+    # of entity is discovered in its own time)
+    own = {'publishers': {p.topic_name for p in node.publishers},
+           'subscriptions': {s.topic_name for s in node.subscriptions},
+           'services': {node.resolve_service_name(s.srv_name) for s in node.services},
+           'clients': {node.resolve_service_name(c.srv_name) for c in node.clients}}
     deadline = time.monotonic() + 10.0
-    while time.monotonic() < deadline and not own <= {
-            n for n, _ in node.get_publisher_names_and_types_by_node(name, ns)}:
+    rows = read()
+    while time.monotonic() < deadline and not all(
+            own[kind] <= {n for n, _ in rows[kind]} for kind in own):
         time.sleep(0.05)
-    rows = {
-        'publishers': node.get_publisher_names_and_types_by_node(name, ns),
-        'subscriptions': node.get_subscriber_names_and_types_by_node(name, ns),
-        'services': node.get_service_names_and_types_by_node(name, ns),
-        'clients': node.get_client_names_and_types_by_node(name, ns),
-    }
+        rows = read()
     return {kind: sorted([n, sorted(t)] for n, t in found) for kind, found in rows.items()}
 
 

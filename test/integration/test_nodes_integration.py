@@ -369,10 +369,11 @@ def test_a_ros2_control_bridge_commands_the_speed(nodes, observer):
         got = obs.diag.get('/driver_node', (0, '', {}))[2].get('velocity_command_radps')
         return bool(obs.js) and got not in (None, 'none') and float(got) == pytest.approx(speed)
     obs.until(cycle, 40.0, 'the driver to take the bridge\'s speed', [sim, drv])
-    # over one whole drive period (two stages), from wherever in it: the motion repeats
+    # over two drive periods (the first may lose a stage to where the rotor starts against
+    # the drive's phase: over one, 0.105 rad/s was measured once)
     t0, a0 = obs.js[-1]
-    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + math.pi / speed,
-              60.0, 'a drive period', [sim, drv])
+    obs.until(lambda: bridge.cycle() is not None and obs.sim_time() > t0 + 2 * math.pi / speed,
+              60.0, 'two drive periods', [sim, drv])
     t1, a1 = obs.js[-1]
     mean = (a1 - a0) / (t1 - t0)
     assert mean == pytest.approx(speed, rel=0.1), mean      # measured 0.2000 over 31.4 s
