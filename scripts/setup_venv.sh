@@ -44,7 +44,13 @@ c.config_dir()') || { echo "setup_venv: installing the package into $venv failed
 source_tree=
 case "$req" in
   *test*) (cd "$root" && "$venv/bin/python" -m ipmc_motor_ros.model.warmup \
-             | sed 's/^ipmc_motor_ros:/ipmc_motor_ros (source tree):/') & source_tree=$! ;;
+             | sed 's/^ipmc_motor_ros:/ipmc_motor_ros (source tree):/') & source_tree=$!
+          # and the source tree's bytecode, as pip compiles the installed copy's: the tests
+          # start a few hundred processes, each would otherwise compile the package anew
+          # where PYTHONDONTWRITEBYTECODE is set (this machine's: 17 % of a process-heavy
+          # test file's time)
+          (cd "$root" && "$venv/bin/python" -m compileall -q -j 0 ipmc_motor_ros test \
+             > /dev/null) || { echo "setup_venv: compiling the source tree failed" >&2; exit 1; } ;;
 esac
 wait "$installed" || { echo "setup_venv: compiling the motor kernels failed" >&2; exit 1; }
 if [ -n "$source_tree" ]; then
