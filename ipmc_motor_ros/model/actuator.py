@@ -330,15 +330,29 @@ def input_current_a(u: Any, v: Any, params: ActuatorParams) -> np.ndarray:
 
 
 def steady_polymer_voltage_v(u: float, params: ActuatorParams) -> float:
-    """Solve (U - V)/R = Y(V) for the DC steady state V_ss (Fig 4)."""
-    from scipy.optimize import brentq
+    """Solve (U - V)/R = Y(V) for the DC steady state V_ss (Fig 4).
 
+    With V = sign(U) x, x >= 0, eq (2)'s odd Y makes it the cubic
+    ``R y3 x^3 + R y2 x^2 + (1 + R y1) x - |U| = 0``, increasing in x (every y >= 0), so
+    its one real root in [0, |U|] is V_ss: ``numpy.roots``, then Newton steps to the last
+    bit. (Not scipy's brentq: importing scipy.optimize was a third of a second of each
+    sim_node start, which needs this for its load-torque range.)
+    """
     if u == 0.0:
         return 0.0
+    c = params.constants
     r = params.resistance_ohm
-    lo, hi = sorted((0.0, float(u)))
-    return float(brentq(lambda v: (u - v) / r - float(leakage_current_a(v, params)),
-                        lo, hi, xtol=1e-15, rtol=1e-14))
+    a = abs(float(u))
+    coef = (r * c.leakage_y3_a_per_v3, r * c.leakage_y2_a_per_v2,
+            1.0 + r * c.leakage_y1_a_per_v, -a)
+    roots = np.roots(coef)
+    real = roots.real[np.abs(roots.imag) <= 1e-9 * a]
+    x = float(np.clip(real[(real >= -1e-12 * a) & (real <= a * (1 + 1e-12))], 0.0, a).max())
+    for _ in range(3):
+        f = ((coef[0] * x + coef[1]) * x + coef[2]) * x + coef[3]
+        df = (3.0 * coef[0] * x + 2.0 * coef[1]) * x + coef[2]
+        x = min(max(x - f / df, 0.0), a)
+    return math.copysign(x, u)
 
 
 def stored_energy_j(v: Any, params: ActuatorParams) -> np.ndarray:

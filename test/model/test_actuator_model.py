@@ -337,3 +337,16 @@ def test_step_state_does_not_alias_the_simulator():
     for bad_dt in ([DT], 'x', math.nan, -DT):
         with pytest.raises(SimulationError, match='dt_s'):
             sim.step(bad_dt, np.zeros(2))
+
+
+@pytest.mark.parametrize('u', [1e-6, 0.3, -1.0, 2.5, -5.0])
+def test_the_dc_steady_state_balances_eq_1_and_without_leakage_is_the_input(u):
+    # (U - V)/R = Y(V): the residual against the current that flows, to rounding
+    v = act.steady_polymer_voltage_v(u, P)
+    i = (u - v) / P.resistance_ohm
+    assert abs(i - float(act.leakage_current_a(v, P))) <= 1e-12 * max(abs(i), 1e-9)
+    assert 0.0 < v / u <= 1.0
+    # no leakage: no DC current, so V = U (the cubic's leading terms vanish)
+    dry = replace(P, constants=replace(P.constants, leakage_y1_a_per_v=0.0,
+                                       leakage_y2_a_per_v2=0.0, leakage_y3_a_per_v3=0.0))
+    assert act.steady_polymer_voltage_v(u, dry) == u
