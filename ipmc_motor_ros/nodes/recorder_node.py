@@ -160,8 +160,8 @@ class RecorderNode(Node):
         """Take what was in flight at the stop: each topic until it is ``caught_up``.
 
         At least ``least`` s (a moment for the transport), at most ``limit`` s; a topic
-        whose publisher goes on is caught up at its first message received after the stop,
-        so a stop beside running publishers takes a few tens of ms, not ``limit``.
+        whose one publisher goes on is caught up at its first message sent after the stop,
+        so a stop beside running publishers takes a fraction of a second, not ``limit``.
         """
         stop_ns = time.time_ns()
         start = time.monotonic()
@@ -175,9 +175,10 @@ class RecorderNode(Node):
                 if before.get(tid) != t_ns:
                     heard[tid] = now
             tids = [tid for _, tid in self._subs]
+            single = [tid for sub, tid in self._subs if sub.get_publisher_count() == 1]
             silent = {tid: now - heard.get(tid, start) for tid in tids}
-            if now - start >= limit or (now - start >= least
-                                        and caught_up(tids, stop_ns, newest, silent, quiet)):
+            if now - start >= limit or (now - start >= least and caught_up(
+                    tids, stop_ns, newest, silent, quiet, single)):
                 return
             time.sleep(0.01)
 

@@ -82,7 +82,7 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
 
     ``subs``: ``(subscription, topic id)``, /clock first; ``timing``: the recorder's own
     /clock subscription under use_sim_time (or None); ``newest``, when given: each topic
-    id's latest receive time taken (ns, the system clock), updated.
+    id's latest source time taken (ns: when its publisher sent it), updated.
     """
     taken = 0
     times.begin()
@@ -102,8 +102,9 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
                     break
                 data, info = got
                 received = receive_time_ns(info)
-                if newest is not None and received > newest.get(tid, 0):
-                    newest[tid] = received
+                sent = int(info.get('source_timestamp') or 0)
+                if newest is not None and sent > newest.get(tid, 0):
+                    newest[tid] = sent
                 if is_clock:
                     entry = clock_entry(data, info)
                     times.add_clock(*entry)
@@ -123,11 +124,16 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
 
 
 def caught_up(tids: Iterable[int], stop_ns: int, newest: Mapping[int, int],
-              silent_s: Mapping[int, float], quiet_s: float) -> bool:
+              silent_s: Mapping[int, float], quiet_s: float,
+              single: Iterable[int] = ()) -> bool:
     """Return whether every topic's messages sent before ``stop_ns`` are taken.
 
-    A reader delivers each writer's messages in order, so a topic from which a message
-    received at or after the stop (system clock, ns) was taken has given everything that
-    was in flight then; a topic silent for ``quiet_s`` has nothing in flight.
+    A reader delivers each writer's messages in order, so from a topic of one writer
+    (``single``) a message *sent* at or after the stop (its source time, ns) comes after
+    everything it sent before; a topic silent for ``quiet_s`` has nothing in flight. A
+    topic of several writers is judged by its silence alone (rclpy does not say which
+    writer sent a message). Across hosts the boundary moves by the clocks' offset.
     """
-    return all(newest.get(t, 0) >= stop_ns or silent_s.get(t, 0.0) >= quiet_s for t in tids)
+    one = set(single)
+    return all(t in one and newest.get(t, 0) >= stop_ns or silent_s.get(t, 0.0) >= quiet_s
+               for t in tids)

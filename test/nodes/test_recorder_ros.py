@@ -248,6 +248,36 @@ def test_sigkill_mid_run_then_recover(tmp_path, rclpy_context, ros_env):
     assert doctor_errors(mcap_file) == []
 
 
+def test_a_stop_beside_a_running_publisher_keeps_all_it_sent_before(tmp_path,
+                                                                    rclpy_context, ros_env):
+    # the publisher goes on through the stop, as a sim does: the final drain ends at its
+    # first message sent after the stop, and every message sent before is in the bag
+    from ipmc_motor_ros.bag import BagReader
+
+    bag = tmp_path / 'through'
+    pubs = Publishers(rclpy_context)
+    proc = start_recorder(ros_env, bag, '-p', 'topics:=[joint_states]')
+    try:
+        assert wait_until(lambda: pubs.matched(['/joint_states']), 30.0, pubs.spin)
+        publish_ticks(pubs, 100, rate=200.0)
+        before = len(pubs.sent['/joint_states'])     # all sent before the signal
+        proc.send_signal(signal.SIGINT)
+        i, deadline = before, time.monotonic() + 20.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            pubs.publish_tick(i)                     # (on through the stop, at ~200 Hz)
+            pubs.spin(0.005)
+            i += 1
+        code, _, err = stop(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        pubs.close()
+    assert code == 0, err
+    with BagReader(bag) as r:
+        got = [round(m.position[0] / 0.01) for _, m in r.decoded(['/joint_states'])]
+    assert got[:before] == list(range(before)) and got == list(range(len(got))), got[-5:]
+
+
 def test_late_joining_and_dropped_topics_keep_recording(tmp_path, rclpy_context,
                                                          ros_env):
     from rclpy.qos import QoSProfile, ReliabilityPolicy

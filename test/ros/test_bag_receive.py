@@ -68,25 +68,31 @@ def test_a_drain_logs_under_sim_time_at_the_clock_received_before_each_message()
     assert [(d, log) for tid, d, log in written if tid == 1] == [(b'a', 0), (b'b', 5 * 10**9)]
 
 
-def test_a_drain_notes_each_topics_newest_receive_time():
+def test_a_drain_notes_each_topics_newest_source_time():
     from ipmc_motor_ros.ros.bag_receive import drain
     from ipmc_motor_ros.ros.log_time import LogTimes
 
-    a = _sub('/a', None, [(b'1', {'received_timestamp': 5}), (b'2', {'received_timestamp': 9})])
-    b = _sub('/b', None, [(b'3', {'received_timestamp': 0, 'source_timestamp': 7})])
+    a = _sub('/a', None, [(b'1', {'received_timestamp': 5, 'source_timestamp': 4}),
+                          (b'2', {'received_timestamp': 9, 'source_timestamp': 8})])
+    b = _sub('/b', None, [(b'3', {'received_timestamp': 7})])       # (no source time)
     newest = {1: 3}
     n = drain([(a, 1), (b, 2)], None, False, LogTimes(), lambda *m: None, lambda: 0, newest)
-    assert n == 3 and newest == {1: 9, 2: 7}      # (no receive time: the source time)
+    assert n == 3 and newest == {1: 8}
 
 
 def test_the_final_drain_ends_when_each_topic_is_past_the_stop_or_silent():
-    # a topic whose writer goes on is caught up at its first message received after the
-    # stop (in-order delivery: all sent before it came before it); a silent one after quiet
+    # a topic of one writer is caught up at its first message sent at or after the stop (in
+    # order: all it sent before came before it); one of several writers, or a silent one,
+    # after quiet
     from ipmc_motor_ros.ros.bag_receive import caught_up
 
     stop = 1_000
-    assert not caught_up([1, 2], stop, {1: 1_000, 2: 999}, {1: 0.0, 2: 0.0}, 0.2)
-    assert caught_up([1, 2], stop, {1: 1_000, 2: 999}, {1: 0.0, 2: 0.2}, 0.2)
-    assert caught_up([1, 2], stop, {1: 1_001, 2: 1_000}, {}, 0.2)
-    assert not caught_up([1, 2], stop, {1: 1_001}, {2: 0.1}, 0.2)    # 2: nothing yet
+    one = [1, 2]
+    assert not caught_up([1, 2], stop, {1: 1_000, 2: 999}, {1: 0.0, 2: 0.0}, 0.2, one)
+    assert caught_up([1, 2], stop, {1: 1_000, 2: 999}, {1: 0.0, 2: 0.2}, 0.2, one)
+    assert caught_up([1, 2], stop, {1: 1_001, 2: 1_000}, {}, 0.2, one)
+    assert not caught_up([1, 2], stop, {1: 1_001}, {2: 0.1}, 0.2, one)   # 2: nothing yet
+    # two writers on topic 2: one's message after the stop says nothing of the other's
+    assert not caught_up([1, 2], stop, {1: 1_001, 2: 1_001}, {2: 0.0}, 0.2, [1])
+    assert caught_up([1, 2], stop, {1: 1_001, 2: 1_001}, {2: 0.2}, 0.2, [1])
     assert caught_up([], stop, {}, {}, 0.2)
