@@ -165,6 +165,7 @@ class DuplicateWatch:
         # younger namesakes' marks seen, and when each was last seen: one whose mark left
         # the graph is leaving (its node may leave it a little later), not a foreign node
         self._young_seen: dict[tuple[int, int], float] = {}
+        self._leaving_until = 0.0       # (looked at often until then: one may stay)
         self._other = ''                # (what is known of the namesake that stops this one)
 
     def refuse(self) -> None:
@@ -209,6 +210,8 @@ class DuplicateWatch:
                 self._young_seen[k] = now_s
         leaving = sum(1 for k, seen in self._young_seen.items()
                       if k not in marks and now_s - seen < 4 * MARK_WAIT_S)
+        if leaving:
+            self._leaving_until = now_s + 4 * MARK_WAIT_S
         if len(marks) + leaving >= others:
             self._unmarked_since = None
             return False                  # every namesake is younger: they stop
@@ -237,8 +240,9 @@ class DuplicateWatch:
         if now_s < self.next_s:
             return
         young = now_s - self.started_s < DUPLICATE_WINDOW_S
-        pending = (self._unmarked_since is not None  # (seen in the window, mark awaited)
-                   and now_s - self._unmarked_since < 4 * MARK_WAIT_S)
+        pending = ((self._unmarked_since is not None  # (seen in the window, mark awaited)
+                    and now_s - self._unmarked_since < 4 * MARK_WAIT_S)
+                   or now_s < self._leaving_until)    # (one taken for leaving may stay)
         self.next_s = now_s + DUPLICATE_LOOK_S[0 if young or pending else 1]
         if young or pending:
             if self._younger(now_s):

@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from ipmc_motor_ros.model.config import config_dir
-from ipmc_motor_ros.ros.runtime import DUPLICATE_WINDOW_S, MARK_WAIT_S
+from ipmc_motor_ros.ros.runtime import DUPLICATE_WINDOW_S
 
 
 def shipped(node):
@@ -198,9 +198,7 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
                 time.sleep(0.05)                  # (polling the processes, with a deadline)
             gone = [k for k, p in enumerate(procs) if p.poll() is not None]
             assert len(gone) == 1, f'trial {trial}: {len(gone)} of 2 stopped'
-            # past the longest the survivor awaits a namesake's mark (the refused one's
-            # node may leave the graph after its mark)
-            time.sleep(4 * MARK_WAIT_S + 1.0)
+            time.sleep(DUPLICATE_WINDOW_S)        # (past the survivor's window)
             assert sum(p.poll() is None for p in procs) == 1, f'trial {trial}'
         finally:
             for p in procs:

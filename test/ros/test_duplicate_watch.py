@@ -3,7 +3,12 @@
 import pytest
 
 from ipmc_motor_ros.ros.params import StartupError
-from ipmc_motor_ros.ros.runtime import MARK_PREFIX, MARK_WAIT_S, DuplicateWatch
+from ipmc_motor_ros.ros.runtime import (
+    DUPLICATE_WINDOW_S,
+    MARK_PREFIX,
+    MARK_WAIT_S,
+    DuplicateWatch,
+)
 
 
 class Graph:
@@ -12,6 +17,7 @@ class Graph:
     def __init__(self):
         self.others = 0
         self.topics = []
+        self.warnings = []
 
     def get_fully_qualified_name(self):
         return '/driver_node'
@@ -31,6 +37,14 @@ class Graph:
     def get_node_names_and_namespaces(self):
         return [('driver_node', '/')] * (1 + self.others)
 
+    def get_logger(self):
+        outer = self
+
+        class Log:
+            def warn(self, text):
+                outer.warnings.append(text)
+        return Log()
+
 
 def mark(t_ns, pid):
     return f'{MARK_PREFIX}driver_node/t{t_ns}_p{pid}'
@@ -46,8 +60,22 @@ def test_a_younger_namesake_whose_mark_leaves_first_does_not_stop_the_older():
     g.topics = []                                # its mark goes, its node lingers
     for t in (0.2, 0.2 + MARK_WAIT_S, 0.2 + 3 * MARK_WAIT_S):
         assert not w._younger(t)
-    g.others = 0
-    assert not w._younger(0.3 + 3 * MARK_WAIT_S)
+    # one that stays 4 mark waits after its mark went is no longer taken for leaving: a
+    # node without a mark, refused after the mark wait, even past the start window
+    t = 0.2 + 4 * MARK_WAIT_S
+    assert not w._younger(t)
+    assert w._younger(t + 1.5 * MARK_WAIT_S)
+    # and one taken for leaving at the end of the start window is still judged after it
+    # (not merely warned of)
+    g2 = Graph()
+    w2 = DuplicateWatch(g2, 0.5 - DUPLICATE_WINDOW_S)   # (its window ends at t = 0.5)
+    g2.others, g2.topics = 1, [mark(w2.key[0] + 5, 4243)]
+    w2.look(0.0)
+    g2.topics = []
+    with pytest.raises(StartupError, match='without the start mark'):
+        for k in range(1, 60):
+            w2.look(0.25 * k)
+    assert g2.warnings == []
 
 
 def test_a_namesake_never_marked_is_foreign_after_the_mark_wait():
