@@ -49,8 +49,8 @@ case "$req" in
           # start a few hundred processes, each would otherwise compile the package anew
           # where PYTHONDONTWRITEBYTECODE is set (this machine's: 17 % of a process-heavy
           # test file's time)
-          (cd "$root" && "$venv/bin/python" -m compileall -q -j 0 ipmc_motor_ros test \
-             > /dev/null) || { echo "setup_venv: compiling the source tree failed" >&2; exit 1; } ;;
+          (cd "$root" && "$venv/bin/python" -m compileall -q -j 0 ipmc_motor_ros test) \
+            || { echo "setup_venv: compiling the source tree failed" >&2; exit 1; } ;;
 esac
 wait "$installed" || { echo "setup_venv: compiling the motor kernels failed" >&2; exit 1; }
 if [ -n "$source_tree" ]; then

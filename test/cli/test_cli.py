@@ -240,7 +240,7 @@ def test_motor_bad_arguments(args, words, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.slow        # 123 motor runs on a local Dask cluster (the characterize study)
+@pytest.mark.slow        # 11 motor runs on a local Dask cluster (the characterize study)
 def test_characterize_writes_curves(tmp_path, capsys):
     out = tmp_path / 'char'
     # 11 loads to 1e-7 N m: a 1e-8 N m resolution (the shipped 41 to 2e-7: docs/studies.md)
@@ -259,6 +259,9 @@ def test_characterize_writes_curves(tmp_path, capsys):
     # grid asked for
     assert pull.shape[0] == 1 and 1e-8 < pull[0, 2] < 1e-7
     assert pull[0, 2] / 1e-8 == pytest.approx(round(pull[0, 2] / 1e-8), abs=1e-6)
+    import pandas as pd
+    loads = pd.read_parquet(out / 'results.parquet')['rotor.load_torque_nm']
+    np.testing.assert_allclose(np.sort(loads.to_numpy()), np.linspace(0.0, 1e-7, 11))
     assert (out / 'characterization.png').stat().st_size > 10000
     capsys.readouterr()
     rc, err = cli(['characterize', '--periods', '1,x'], capsys)

@@ -194,6 +194,28 @@ def test_the_step_rate_limit_is_where_steady_steps_end(stepping):
     assert np.any(np.abs(inc[2:] - 90.0) > 45.0)
 
 
+def test_the_step_rate_scan_refines_in_each_spacing_and_reports_what_steps_again(
+        monkeypatch):
+    # the scan alone, on a stepping verdict the test writes: steps at Ts >= 10.37 s and
+    # again in 9.3-9.6 s (a region a bisection would land in or miss by chance)
+    from types import SimpleNamespace
+
+    from ipmc_motor_ros.model import characterize as ch
+    tried = []
+
+    def steps(sim, ts, load):
+        tried.append(ts)
+        return ts >= 10.37 - 1e-9 or 9.3 - 1e-9 <= ts <= 9.6 + 1e-9
+    monkeypatch.setattr(ch, 'steps_steadily', steps)
+    sim = SimpleNamespace(config=SimpleNamespace(name='stub'))
+    lim = ch.step_rate_limit(sim, 12.5, 9.0)
+    assert lim.period_s == pytest.approx(10.37) and lim.resolution_s == 0.01
+    assert lim.also_full_s == (9.5,)             # (on the 0.5 s grid, below the first loss)
+    assert 10.36 in [round(t, 2) for t in tried]           # the first loss at 0.01 s
+    with pytest.raises(ch.SimulationError, match='does not step'):
+        ch.step_rate_limit(sim, 9.8, 9.0)
+
+
 @pytest.mark.slow
 def test_steady_stepping_is_judged_after_the_start(stepping):
     # a 2 deg tilt moves the handoff position away from the shipped start: its first two
