@@ -165,16 +165,17 @@ class RecorderNode(Node):
         """
         stop_ns = time.time_ns()
         start = time.monotonic()
+        tids = [tid for _, tid in self._subs]
         newest: dict[int, int] = {}
-        heard: dict[int, float] = {}
+        counts: dict[int, int] = {}
+        heard: dict[int, float] = {}          # (when each topic last gave a message)
         while self.context.ok():
-            before = dict(newest)
-            self.drain(newest)
+            before = dict(counts)
+            self.drain(newest, counts)
             now = time.monotonic()
-            for tid, t_ns in newest.items():
-                if before.get(tid) != t_ns:
+            for tid, n in counts.items():
+                if before.get(tid) != n:
                     heard[tid] = now
-            tids = [tid for _, tid in self._subs]
             single = [tid for sub, tid in self._subs if sub.get_publisher_count() == 1]
             silent = {tid: now - heard.get(tid, start) for tid in tids}
             if now - start >= limit or (now - start >= least and caught_up(
@@ -185,13 +186,14 @@ class RecorderNode(Node):
     def _node_clock_ns(self) -> int:
         return int(self.get_clock().now().nanoseconds)
 
-    def drain(self, newest: dict[int, int] | None = None) -> int:
+    def drain(self, newest: dict[int, int] | None = None,
+              counts: dict[int, int] | None = None) -> int:
         """Take and write every message waiting on every subscription; return the count.
 
         Under use_sim_time a message's log time is the graph's time (ros/log_time.py).
         """
         return drain(self._subs, self._timing, self._sim_time, self._log_times,
-                     self.writer.write, self._node_clock_ns, newest)
+                     self.writer.write, self._node_clock_ns, newest, counts)
 
     def run(self, executor: SingleThreadedExecutor | None = None) -> None:
         """Receive and write until shutdown, ``max_duration`` or a write error."""

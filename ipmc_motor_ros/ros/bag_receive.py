@@ -77,12 +77,13 @@ def candidates(names_types: Mapping[str, Any], wanted: Sequence[str] | None,
 
 def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: LogTimes,
           write: Callable[..., Any], node_clock_ns: Callable[[], int],
-          newest: dict[int, int] | None = None) -> int:
+          newest: dict[int, int] | None = None, counts: dict[int, int] | None = None) -> int:
     """Take and write every message waiting on ``subs``; return the count.
 
     ``subs``: ``(subscription, topic id)``, /clock first; ``timing``: the recorder's own
     /clock subscription under use_sim_time (or None); ``newest``, when given: each topic
-    id's latest source time taken (ns: when its publisher sent it), updated.
+    id's latest source time taken (ns: when its publisher sent it), and ``counts``, how
+    many messages of each were taken, updated.
     """
     taken = 0
     times.begin()
@@ -102,9 +103,6 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
                     break
                 data, info = got
                 received = receive_time_ns(info)
-                sent = int(info.get('source_timestamp') or 0)
-                if newest is not None and sent > newest.get(tid, 0):
-                    newest[tid] = sent
                 if is_clock:
                     entry = clock_entry(data, info)
                     times.add_clock(*entry)
@@ -113,10 +111,14 @@ def drain(subs: Sequence[tuple[Any, int]], timing: Any, sim_time: bool, times: L
                     log_time = times.of(received, node_clock_ns)
                 else:
                     log_time = received
-                pub_time = info.get('source_timestamp') or log_time
+                sent = info.get('source_timestamp') or 0
                 seq = (info.get('publication_sequence_number') or 0) & 0xFFFFFFFF
-                write(tid, data, log_time, pub_time, seq)
+                write(tid, data, log_time, sent or log_time, seq)
                 taken += 1
+                if newest is not None and sent > newest.get(tid, 0):
+                    newest[tid] = sent
+                if counts is not None:
+                    counts[tid] = counts.get(tid, 0) + 1
         if is_clock:                    # (both clock streams, in the order received)
             times.sort()
     times.end()

@@ -75,9 +75,11 @@ def test_a_drain_notes_each_topics_newest_source_time():
     a = _sub('/a', None, [(b'1', {'received_timestamp': 5, 'source_timestamp': 4}),
                           (b'2', {'received_timestamp': 9, 'source_timestamp': 8})])
     b = _sub('/b', None, [(b'3', {'received_timestamp': 7})])       # (no source time)
-    newest = {1: 3}
-    n = drain([(a, 1), (b, 2)], None, False, LogTimes(), lambda *m: None, lambda: 0, newest)
+    newest, counts = {1: 3}, {}
+    n = drain([(a, 1), (b, 2)], None, False, LogTimes(), lambda *m: None, lambda: 0, newest,
+              counts)
     assert n == 3 and newest == {1: 8}
+    assert counts == {1: 2, 2: 1}        # (what was heard, with or without a source time)
 
 
 def test_the_final_drain_ends_when_each_topic_is_past_the_stop_or_silent():
