@@ -73,7 +73,7 @@ def graph_table(node: Any) -> dict[str, list[list[Any]]]:
            'subscriptions': {s.topic_name for s in node.subscriptions},
            'services': {node.resolve_service_name(s.srv_name) for s in node.services},
            'clients': {node.resolve_service_name(c.srv_name) for c in node.clients}}
-    deadline = time.monotonic() + 10.0
+    deadline = time.monotonic() + 30.0     # (a loaded host took over 10 s once)
     rows = read()
     while time.monotonic() < deadline and not all(
             own[kind] <= {n for n, _ in rows[kind]} for kind in own):
