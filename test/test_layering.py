@@ -96,15 +96,18 @@ print(sorted(n for n in sys.modules if n.split('.')[0] in ('numba', 'llvmlite', 
 '''
 
 
-def test_the_nodes_that_simulate_nothing_load_no_kernels():
+def test_no_node_loads_the_kernels_before_it_builds_a_model():
     """driver_node, recorder_node and replay_node read configurations, never step a model.
 
     numba's import is about a second of a process's start (and the suite starts these nodes
-    dozens of times): their imports must not reach the compiled modules.
+    dozens of times): their imports must not reach the compiled modules. Nor do sim_node's:
+    it loads them when it builds its model, after its parameters and file were accepted,
+    so that a start refused for one of them is over in half a second.
     """
     out = subprocess.run([sys.executable, '-c', NO_KERNELS]
                          + [f'ipmc_motor_ros.nodes.{n}'
-                            for n in ('driver_node', 'recorder_node', 'replay_node')],
+                            for n in ('driver_node', 'recorder_node', 'replay_node',
+                                      'sim_node', 'sim_lifecycle_node')],
                          capture_output=True, text=True, check=True, timeout=120).stdout
     assert out.strip().splitlines()[-1] == '[]'
 

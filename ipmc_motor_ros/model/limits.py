@@ -131,3 +131,7 @@ REPLAY_RATE_RANGE = (0.001, 1000.0)
 CLOCK_RATE_RANGE_HZ = (0.001, 1000.0)
 #: Wait before the replay starts (s).
 REPLAY_DELAY_RANGE_S = (0.0, 60.0)
+
+#: The invariant: no strip ever deeper than this into the rotor (m). The contact model
+#: holds it (tests, benchmarks); sim_node warns and characterisation refuses beyond it.
+PENETRATION_LIMIT_M = 1.0e-6

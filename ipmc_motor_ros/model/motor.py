@@ -29,7 +29,8 @@ from .errors import ConfigError, SimulationError, StartInsideRotorError
 from .faults import Faults, series_resistance_ohm
 from .fem import rotor_mass_properties
 from .kinematics import StripShape, build_shape, place_strip
-from .limits import (  # (SELF_CONTACT_TURN_RAD re-exported: __all__)
+from .limits import (  # (re-exported: __all__)
+    PENETRATION_LIMIT_M,
     SELF_CONTACT_TURN_RAD,
     SURFACE_STRAIN_IDENTIFIED_AT_V,
     TIME_STEP_RANGE_S,
@@ -45,12 +46,12 @@ from .motor_config import (  # (re-exported: the motor's public names, __all__)
     config_from_mapping,
     load_motor_config,
     models_dir,
+    strip_mounts,
 )
 from .motor_kernel import (  # (re-exported: __all__)
     CONTACT_MARGIN_M,
     MAX_CONTACTS,
     OUTPUT_DTYPE,
-    PENETRATION_LIMIT_M,
     SNAPSHOT_ROWS,
     STATE_DTYPE,
     MotorData,
@@ -195,18 +196,6 @@ class Contact(NamedTuple):
     point_m: np.ndarray
     force_n: np.ndarray
     normal: np.ndarray
-
-
-def strip_mounts(stator: StatorGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Return every strip's clamp point (m) and undeformed axis (unit) in the motor frame.
-
-    Strip k is clamped at ``clamp_radius`` on the ray at its actuator angle and points
-    inwards, turned by its tilt from radial (rows of two arrays of shape (n, 2)).
-    """
-    theta = np.asarray(stator.actuator_angles_rad, dtype=float)
-    ang = theta + math.pi + np.asarray(stator.tilt_rad, dtype=float)
-    clamp = stator.clamp_radius_m * np.column_stack([np.cos(theta), np.sin(theta)])
-    return clamp, np.column_stack([np.cos(ang), np.sin(ang)])
 
 
 class MotorSimulator:

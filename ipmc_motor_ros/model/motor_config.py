@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+import numpy as np
+
 from . import actuator_params as act
 from .actuator_params import ActuatorParams
 from .config import (
@@ -383,3 +385,13 @@ def config_from_mapping(data: Mapping[str, Any], base_dir: Path | None = None,
     return config
 
 
+def strip_mounts(stator: StatorGeometry) -> tuple[np.ndarray, np.ndarray]:
+    """Return every strip's clamp point (m) and undeformed axis (unit) in the motor frame.
+
+    Strip k is clamped at ``clamp_radius`` on the ray at its actuator angle and points
+    inwards, turned by its tilt from radial (rows of two arrays of shape (n, 2)).
+    """
+    theta = np.asarray(stator.actuator_angles_rad, dtype=float)
+    ang = theta + math.pi + np.asarray(stator.tilt_rad, dtype=float)
+    clamp = stator.clamp_radius_m * np.column_stack([np.cos(theta), np.sin(theta)])
+    return clamp, np.column_stack([np.cos(ang), np.sin(ang)])

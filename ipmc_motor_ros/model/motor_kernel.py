@@ -68,9 +68,6 @@ from .lcp import (
 from .motor_state import STATE_ARRAYS
 from .reduced import modal_commit, modal_predict
 
-#: The invariant: no strip ever deeper than this into the rotor (m). The contact model
-#: holds it (tests, benchmarks); sim_node warns and characterisation refuses beyond it.
-PENETRATION_LIMIT_M = 1.0e-6
 #: Contact candidates are kept within this distance of touching (m); it bounds how far a
 #: step's contact forces may move a point that was not a candidate.
 CONTACT_MARGIN_M = 2.0e-4

@@ -31,7 +31,7 @@ from ..ros.drive_report import DriveCounters, drive_values, state_change
 from ..ros.health import drive_health
 from ..ros.interfaces import DRIVER_SERVICES, DRIVER_TOPICS
 from ..ros.lifecycle import ManagedNode
-from ..ros.params import RefusalCounting, declare_all
+from ..ros.params import RefusalCounting, declare_all, try_config
 from ..ros.qos import RELIABLE_10, STATE
 from ..ros.runtime import node_usage, run_main
 from ..settings.driver import DriverSettings
@@ -53,10 +53,10 @@ class DriverNode(RefusalCounting, ManagedNode):
         """Declare the parameters, load the model, create the topics, services and timers."""
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         decl = declare_all(self, DriverSettings, DriverSettings.shipped_defaults(),
-                           load_model=lambda name: _pair(di.try_config(name)))
+                           load_config=try_config)
         self.settings: DriverSettings = decl.settings
         self._count = self.refusals = DriveCounters(parameters_refused=self.refused_early)
-        self._drive = dr.MotorDrive(decl.model, self.settings.drive)
+        self._drive = dr.MotorDrive(decl.config, self.settings.drive)
         self._drive.enabled = self.settings.start_enabled
         self._n = self._drive.n_phases
         self._inputs = di.DriveInputs(self._drive, self._count,
@@ -257,11 +257,6 @@ class DriverNode(RefusalCounting, ManagedNode):
             self._restart_timer()
         self.get_logger().info('parameters set: ' + ', '.join(
             f'{p.name}={p.value!r}' for p in params))
-
-
-def _pair(cfg: Any) -> Any:
-    """Return ``(config, config)`` for declare_all's loader, or the refusal text."""
-    return cfg if isinstance(cfg, str) else (cfg, cfg)
 
 
 def usage() -> str:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import sys
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -23,7 +23,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import SetBool, Trigger
 from visualization_msgs.msg import MarkerArray
 
-from ..model.motor import PENETRATION_LIMIT_M, MotorSimulator
+from ..model.limits import PENETRATION_LIMIT_M
 from ..ros import conversions as conv
 from ..ros import fault_params as fp
 from ..ros import sim_model as sm
@@ -32,7 +32,7 @@ from ..ros.interfaces import SIM_SERVICES, SIM_TOPICS
 from ..ros.lifecycle import ManagedNode
 from ..ros.markers import MotorMarkers
 from ..ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer
-from ..ros.params import RefusalCounting, declare_all, narrow_range
+from ..ros.params import RefusalCounting, StartupError, declare_all, narrow_range, try_config
 from ..ros.qos import LATCHED, MARKERS, RELIABLE_10
 from ..ros.runtime import node_usage, run_main
 from ..ros.sim_clock import SimClock
@@ -44,6 +44,9 @@ from ..ros.sim_topics import StateTopics
 from ..ros.start_hold import StartHold
 from ..ros.urdf import robot_description
 from ..settings.sim import SimSettings
+
+if TYPE_CHECKING:      # (the simulator's kernels load with the model, after the checks)
+    from ..model.motor import MotorSimulator
 
 NODE_NAME = 'sim_node'
 #: The parameters: the fields of SimSettings (settings/sim.py), then per actuator its
@@ -70,21 +73,25 @@ class SimNode(RefusalCounting, ManagedNode):
         shipped = SimSettings.shipped_defaults()
         decl = declare_all(
             self, SimSettings, shipped, fp.fault_check, model_check=sm.model_check,
-            load_model=lambda name: sm.try_load(name, True, self.context.try_shutdown),
-            more_prefix=fp.PREFIX, more_specs=lambda values, sim: fp.actuator_fault_table(
-                sm.resolve_names(values['actuator_names'], shipped['actuator_names'], sim)))
-        sm.compile_kernels(decl.model, self.get_logger(), self.context.try_shutdown)
+            load_config=try_config, more_prefix=fp.PREFIX,
+            more_specs=lambda values, config: fp.actuator_fault_table(sm.resolve_names(
+                values['actuator_names'], shipped['actuator_names'], config)))
         self.settings: SimSettings = decl.settings
-        self._run = SimRun(decl.model, time.monotonic(), self.refused_early)
+        sim = sm.build(self.settings.model_config, decl.config, True,
+                       self.context.try_shutdown)
+        if isinstance(sim, str):
+            raise StartupError(sim)
+        sm.compile_kernels(sim, self.get_logger(), self.context.try_shutdown)
+        self._run = SimRun(sim, time.monotonic(), self.refused_early)
         self.refusals = self._run.count
         self.actuator_names = sm.resolve_names(self.settings.actuator_names,
-                                            shipped['actuator_names'], decl.model,
+                                            shipped['actuator_names'], decl.config,
                                             self.get_logger())
         self.parameter_specs = {s.name: s for s in decl.specs}
         #: the per-actuator faults (fault.<actuator>.<leaf>), by parameter name
         fields = self.settings.params()
         self._actuator_faults = {k: v for k, v in decl.values.items() if k not in fields}
-        self._describe_load_range(decl.model.config)
+        self._describe_load_range(decl.config)
         self.joint_name = self.settings.joint_prefix + conv.ROTOR_JOINT
         self._inputs = SimInputs(self._run.n)
         self._commands = Commands(self._run.n, self._inputs, self._run.count)
@@ -116,7 +123,7 @@ class SimNode(RefusalCounting, ManagedNode):
         self.add_post_set_parameters_callback(self._after_set_parameters)
         s = self.settings
         self.get_logger().info(
-            f'model {decl.model.config.name!r}, {self._run.n} actuators, physics '
+            f'model {decl.config.name!r}, {self._run.n} actuators, physics '
             f'{s.physics_rate_hz:g} Hz, publish {s.publish_rate_hz:g} Hz, '
             f'real_time_factor {s.real_time_factor:g}')
 

@@ -15,13 +15,11 @@ from typing import Any, Sequence
 import numpy as np
 from std_msgs.msg import Float64
 
-from ..model.errors import ModelError
-from ..model.motor_config import load_motor_config
 from ..model.trajectory import TrajectoryError
 from ..model.trajectory import check as check_trajectory
 from . import conversions as conv
 from .drive_report import DriveCounters, trajectory_start_delay
-from .params import settings_change
+from .params import settings_change, try_config
 
 #: (level, line): what to log ('' : nothing; 'refused': an input refused).
 Said = tuple[str, str]
@@ -138,14 +136,6 @@ def shape_output(u: Any, n: int, s: Any, count: DriveCounters, law_saturated: bo
     count.saturated_ticks += int(count.saturated)
     count.ticks += 1
     return u, line
-
-
-def try_config(name: str) -> Any:
-    """Return the MotorConfig of model ``name``, or why it cannot be loaded."""
-    try:
-        return load_motor_config(name)
-    except (ModelError, OSError, ValueError) as exc:
-        return f'model_config {name!r}: {exc}'
 
 
 def judge_change(settings: Any, params: Sequence[Any], n: int) -> tuple[Any, Any, str]:

@@ -29,7 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence, TypeVar
 
-from ..model.errors import ConfigError, excerpt
+from ..model.errors import ConfigError, ModelError, excerpt
 from ..settings.files import load_defaults, shipped_params_path
 from ..settings.schema import Settings, SettingsError, model_defaults, plain_value
 from ..settings.spec import ParamSpec
@@ -51,10 +51,10 @@ RCLPY_PARAMETERS = frozenset({'use_sim_time', 'start_type_description_service'})
 
 @dataclass
 class Declared:
-    """What :func:`declare_all` declared: the settings, the values, the model it loaded."""
+    """What :func:`declare_all` declared: the settings, the values, the model config."""
 
     values: dict[str, Any] = field(default_factory=dict)    # every one, by parameter name
-    model: Any = None
+    config: Any = None                                      # the MotorConfig loaded
     specs: list[ParamSpec] = field(default_factory=list)    # every one declared
     settings: Any = None                                    # the settings class's instance
 
@@ -74,7 +74,7 @@ MoreSpecs = Callable[[dict[str, Any], Any], tuple[Sequence['ParamSpec'], Mapping
 
 def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any],
                 cross_check: CrossCheck | None = None,
-                load_model: Callable[[str], Any] | None = None,
+                load_config: Callable[[str], Any] | None = None,
                 model_check: ModelCheck | None = None,
                 more_specs: MoreSpecs | None = None, more_prefix: str = '') -> Declared:
     """Declare every field of ``settings`` on ``node`` with its default and descriptor.
@@ -88,11 +88,12 @@ def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any]
     override no spec declares is logged as a warning naming it (rclpy would ignore it
     silently).
 
-    ``load_model(name)`` returns ``(model, MotorConfig)`` or the reason it cannot load
-    ``name``. Given it, ``model_config`` is declared first and loaded, and the specs with a
-    ``model_default`` take their defaults from the loaded model.
+    ``load_config(name)`` returns the MotorConfig of ``name`` or the reason it cannot load
+    (:func:`try_config`). Given it, ``model_config`` is declared first and loaded, and the
+    specs with a ``model_default`` take their defaults from the loaded config. Nothing is
+    built from it here: a node builds its model once every check has passed.
 
-    ``more_specs(values, model)`` returns specs that depend on the others (sim_node's
+    ``more_specs(values, config)`` returns specs that depend on the others (sim_node's
     per-actuator faults, named by ``actuator_names``) and their defaults; they are
     declared last, checked by ``cross_check`` and ``model_check`` with the rest, and
     their names all start with ``more_prefix`` (an unknown override under it is warned
@@ -105,19 +106,19 @@ def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any]
     defaults = dict(defaults)
     rest = list(specs)
     config = None
-    if load_model is not None:
+    if load_config is not None:
         first = [s for s in specs if s.name == 'model_config']
         rest = [s for s in specs if s.name != 'model_config']
         _declare(node, first, defaults, overrides, result)
-        loaded = load_model(result.values['model_config'])
-        if isinstance(loaded, str):
-            raise StartupError(loaded)
-        result.model, config = loaded
+        config = load_config(result.values['model_config'])
+        if isinstance(config, str):
+            raise StartupError(config)
+        result.config = config
         defaults.update(model_defaults(specs, config))
     _declare(node, rest, defaults, overrides, result)
     result.specs = list(specs)
     if more_specs is not None:
-        extra, extra_defaults = more_specs(result.values, result.model)
+        extra, extra_defaults = more_specs(result.values, result.config)
         _declare(node, extra, extra_defaults, overrides, result)
         result.specs += list(extra)
         if more_prefix:
@@ -135,6 +136,16 @@ def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any]
         if reason:
             raise StartupError(f'parameters refused: {reason}')
     return result
+
+
+
+def try_config(name: str) -> Any:
+    """Return the MotorConfig of model ``name``, or why it cannot be loaded (one line)."""
+    from ..model.motor_config import load_motor_config
+    try:
+        return load_motor_config(name)
+    except (ModelError, OSError, ValueError) as exc:
+        return f'model_config {name!r}: {exc}'
 
 
 def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],

@@ -13,35 +13,39 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from ..model.errors import ModelError
-from ..model.motor import MotorSimulator, load_motor_config
 from ..model.scales import load_torque_limit_nm
 from ..model.state_fields import default_actuator_names
 from ..settings.sim import SimSettings, load_torque_check
 from ..settings.spec import ParamSpec
 from . import fault_params as fp
 from . import signals
-from .params import StartupError, check_changes, settings_change
+from .params import StartupError, check_changes, settings_change, try_config
+
+if TYPE_CHECKING:
+    from ..model.motor import MotorSimulator
 
 #: A start that has not loaded the compiled kernels after this long is compiling them.
 COMPILE_NOTICE_S = 2.0
 
 
-def try_load(name: str, interruptible: bool = False,
-             cleanup: Callable[[], Any] | None = None) -> Any:
-    """Return ``(MotorSimulator, MotorConfig)`` of model ``name``, or why it cannot be built.
+def build(name: str, config: Any, interruptible: bool = False,
+          cleanup: Callable[[], Any] | None = None) -> Any:
+    """Return the MotorSimulator of ``config`` (model_config ``name``), or why it cannot be.
 
-    ``interruptible``: at start only (a Ctrl-C ends the process), never in a callback.
+    ``interruptible``: at start only (a Ctrl-C ends the process), never in a callback. The
+    simulator's module (numba's start, about 1 s) is imported here, so that a start refused
+    for its parameters or its file never pays for it.
     """
     try:
         with signals.interruptible(enabled=interruptible, cleanup=cleanup,
                                    what='the model\'s build'):
-            sim = MotorSimulator(load_motor_config(name))
-        return sim, sim.config
+            from ..model.motor import MotorSimulator
+            return MotorSimulator(config)
     except (ModelError, OSError, ValueError) as exc:
         return f'model_config {name!r}: {exc}'
 
@@ -74,19 +78,19 @@ def model_check(settings: SimSettings, config: Any) -> str:
     return load_torque_check(settings.load_torque_nm, config)
 
 
-def resolve_names(names: Sequence[str], shipped: Sequence[str], sim: Any,
+def resolve_names(names: Sequence[str], shipped: Sequence[str], config: Any,
                   log: Any = None) -> list[str]:
-    """Return the actuator names: ``names``, or the shipped pattern for ``sim``'s count.
+    """Return the actuator names: ``names``, or the shipped pattern for ``config``'s count.
 
     StartupError when a user's ``actuator_names`` (not the ``shipped`` ones) does not have
     one entry per actuator.
     """
-    n = sim.n_actuators
+    n = config.n_actuators
     names = list(names)
     if len(names) != n:
         if names != list(shipped):
             raise StartupError(f'parameters refused: actuator_names has {len(names)} '
-                               f'entries, the model {sim.config.name!r} {n} actuators')
+                               f'entries, the model {config.name!r} {n} actuators')
         names = default_actuator_names(n)                # the shipped names' pattern
         if log is not None:
             log.info(f'actuators named {", ".join(names)}')
@@ -126,13 +130,15 @@ def judge_change(settings: SimSettings, faults: Mapping[str, Any],
     faults = {k: merged[k] for k in faults}
     loaded = None
     if new.model_config != settings.model_config:
-        got = try_load(new.model_config)
-        if isinstance(got, str):
-            return Change(None, faults, reason=got)
-        if got[0].n_actuators != sim.n_actuators:
+        config = try_config(new.model_config)
+        if isinstance(config, str):
+            return Change(None, faults, reason=config)
+        if config.n_actuators != sim.n_actuators:
             return Change(None, faults, reason=(
-                f'model_config {new.model_config!r} has {got[0].n_actuators} actuators, '
+                f'model_config {new.model_config!r} has {config.n_actuators} actuators, '
                 f'the node {sim.n_actuators} (actuator_names is read-only)'))
-        loaded = got[0]
+        loaded = build(new.model_config, config)
+        if isinstance(loaded, str):
+            return Change(None, faults, reason=loaded)
     reason = model_check(new, (loaded or sim).config)
     return Change(None if reason else new, faults, loaded, reason)

@@ -27,8 +27,7 @@ import math
 import xml.etree.ElementTree as ET
 
 from ..model.fem import rotor_mass_properties
-from ..model.motor import strip_mounts
-from ..model.motor_config import MotorConfig
+from ..model.motor_config import MotorConfig, strip_mounts
 from .conversions import ROTOR_JOINT
 
 #: topic_based_ros2_control's hardware plugin, and its successor in ros-controls'
