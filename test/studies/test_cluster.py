@@ -1,7 +1,8 @@
 """A study on a separately started Dask cluster: a scheduler and two workers as processes.
 
 The same results as the local run; a worker killed mid-study and the study still
-completing with every point.
+completing with every point. One cluster serves the module (its start is about 4 s); the
+test that kills a worker is the module's last.
 """
 
 import json
@@ -17,8 +18,8 @@ import yaml
 
 from ipmc_motor_ros.cli import main
 from ipmc_motor_ros.studies import results as rs
-from ipmc_motor_ros.studies.engine import run_study
-from ipmc_motor_ros.studies.point import METRICS
+from ipmc_motor_ros.studies.engine import prepare, run_study
+from ipmc_motor_ros.studies.point import METRICS, evaluate
 from ipmc_motor_ros.studies.spec import load_spec
 
 pytestmark = pytest.mark.slow
@@ -35,9 +36,10 @@ def _start(args, log):
                             start_new_session=True)
 
 
-@pytest.fixture
-def cluster(tmp_path):
+@pytest.fixture(scope='module')
+def cluster(tmp_path_factory):
     """Yield (address, worker processes) of a scheduler and two one-thread workers."""
+    tmp_path = tmp_path_factory.mktemp('dask')
     sched_file = tmp_path / 'scheduler.json'
     log = (tmp_path / 'dask.log').open('w')
     procs = [_start([sys.executable, '-m', 'distributed.cli.dask_scheduler', '--host',
@@ -100,7 +102,9 @@ def test_a_remote_cluster_gives_the_local_results(cluster, tmp_path, capsys):
 
 
 def test_a_worker_killed_mid_study(cluster, tmp_path):
+    # (the module's last test: it leaves the cluster one worker short)
     address, workers = cluster
+    assert all(w.poll() is None for w in workers)
     spec = spec_file(tmp_path, 20.0)
     seen = []
 
@@ -115,5 +119,6 @@ def test_a_worker_killed_mid_study(cluster, tmp_path):
     assert workers[0].poll() is not None                 # it really died
     assert [r['index'] for r in rows] == list(range(10))  # every point, once
     assert run.failed == 0 and not any(r['failed'] for r in rows)
-    same(rows, rs.read_rows(run_study(spec, tmp_path / 'ref.csv', workers=1,
-                                      progress=False).out))
+    # against each point evaluated here, in this process (no cluster, no kill)
+    study = prepare(spec)
+    same(rows, [evaluate(spec, study.docs, p) for p in study.points])

@@ -11,7 +11,7 @@ from ipmc_motor_ros.studies.engine import run_study
 from ipmc_motor_ros.studies.point import METRICS, evaluate
 from ipmc_motor_ros.studies.spec import StudyError, load_spec
 
-pytestmark = pytest.mark.slow      # local clusters of worker processes (about 10 s each)
+pytestmark = pytest.mark.slow      # local clusters of worker processes (a few s each)
 
 
 def equal(a, b):
@@ -26,6 +26,19 @@ SPEC = {'name': 'small', 'model_config': 'paper_stepping', 'duration_s': 7.0, 's
         'random': {'rotor.viscous_friction_nms': {'uniform': {'low': 5e-7, 'high': 2e-6}}}}
 
 
+@pytest.fixture(scope='module')
+def cluster():
+    """Yield the scheduler address of a local cluster of two worker processes (the module).
+
+    Its workers start once (a cluster and its workers' imports: about 3 s each time); the
+    tests that run on it judge the study, not the cluster's start. The start of a cluster
+    of ``workers`` processes by run_study itself: the first test and the killed sweep's CLI.
+    """
+    from ipmc_motor_ros.studies.engine import local_cluster
+    with local_cluster(2) as c:
+        yield c.scheduler_address
+
+
 @pytest.fixture
 def spec_path(tmp_path):
     path = tmp_path / 'small.yaml'
@@ -37,10 +50,10 @@ def metrics_of(rows):
     return [{k: r[k] for k in ('index', *METRICS)} for r in rows]
 
 
-def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path):
+def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path, cluster):
     spec = load_spec(spec_path)
     one = run_study(spec, tmp_path / 'one.parquet', workers=1, progress=False)
-    two = run_study(spec, tmp_path / 'two.csv', workers=2, progress=False)
+    two = run_study(spec, tmp_path / 'two.csv', scheduler=cluster, progress=False)
     assert (one.points, one.run, one.workers, two.workers) == (4, 4, 1, 2)
     a, b = rs.read_rows(one.out), rs.read_rows(two.out)
     assert [r['index'] for r in a] == [0, 1, 2, 3]
@@ -60,12 +73,12 @@ def test_the_same_results_on_one_and_on_two_workers(spec_path, tmp_path):
     assert row['deepest_penetration_m'] < 1e-6 and row['energy_per_stage_j'] > 0.0
 
 
-def test_a_failing_point_is_recorded_and_the_study_goes_on(tmp_path):
+def test_a_failing_point_is_recorded_and_the_study_goes_on(tmp_path, cluster):
     # tilt 3 deg: the strips reach into the rotor at rest, the simulator refuses the point
     body = {**SPEC, 'grid': {'stator.tilt_deg': {'values': [3.0, 6.0]}}, 'random': {}}
     path = tmp_path / 'fail.yaml'
     path.write_text(yaml.safe_dump(body))
-    run = run_study(load_spec(path), tmp_path / 'fail.csv', workers=1, progress=False)
+    run = run_study(load_spec(path), tmp_path / 'fail.csv', scheduler=cluster, progress=False)
     rows = rs.read_rows(run.out)
     assert run.failed == 1 and len(rows) == 2
     bad, good = rows
@@ -74,7 +87,8 @@ def test_a_failing_point_is_recorded_and_the_study_goes_on(tmp_path):
     assert not good['failed'] and good['stages_made'] >= 0
 
 
-def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path, capsys):
+def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path, capsys,
+                                                             cluster):
     out = tmp_path / 'study.parquet'
     spec = load_spec(spec_path)
     # an interrupted study: two rows in the journal, no Parquet file yet
@@ -87,8 +101,8 @@ def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path
     table._fh.close()                       # killed: never closed, the journal stays
     assert rs.journal_path(out).exists() and not out.exists()
     with pytest.raises(StudyError, match='--resume'):
-        run_study(spec, out, workers=1, progress=False)
-    run = run_study(spec, out, workers=1, progress=False, resume=True)
+        run_study(spec, out, scheduler=cluster, progress=False)
+    run = run_study(spec, out, scheduler=cluster, progress=False, resume=True)
     assert (run.skipped, run.run) == (2, 2)
     assert [r['index'] for r in rs.read_rows(out)] == [0, 1, 2, 3]
     # the same file for another study: refused
@@ -103,9 +117,9 @@ def test_resume_skips_what_is_done_and_refuses_another_study(spec_path, tmp_path
     assert rc == 2 and "is not this spec's" in capsys.readouterr().err
 
 
-def test_cli_runs_and_plots_a_study(spec_path, tmp_path, capsys):
+def test_cli_runs_and_plots_a_study(spec_path, tmp_path, capsys, cluster):
     out = tmp_path / 'r.parquet'
-    assert main(['sweep', str(spec_path), '--out', str(out), '--workers', '2',
+    assert main(['sweep', str(spec_path), '--out', str(out), '--scheduler', cluster,
                  '--no-progress']) == 0
     assert '4 points (4 run on 2 workers, 0 already done), 0 failed' in capsys.readouterr().out
     assert main(['sweep', 'plot', str(out), '--out', str(tmp_path / 'fig')]) == 0
@@ -114,12 +128,12 @@ def test_cli_runs_and_plots_a_study(spec_path, tmp_path, capsys):
                     'vs_rotor_viscous_friction_nms.png', 'vs_stator_tilt_deg.png']
 
 
-def test_start_clear_runs_what_starts_inside_the_rotor(tmp_path):
+def test_start_clear_runs_what_starts_inside_the_rotor(tmp_path, cluster):
     body = {**SPEC, 'start': 'clear', 'grid': {'stator.tilt_deg': {'values': [3.0]}},
             'random': {}}
     path = tmp_path / 'clear.yaml'
     path.write_text(yaml.safe_dump(body))
-    row, = rs.read_rows(run_study(load_spec(path), tmp_path / 'c.csv', workers=1,
+    row, = rs.read_rows(run_study(load_spec(path), tmp_path / 'c.csv', scheduler=cluster,
                                   progress=False).out)
     assert not row['failed'] and row['deepest_penetration_m'] < 1e-6
     from ipmc_motor_ros.model.motor import load_motor_config
@@ -159,7 +173,7 @@ def test_a_task_that_fails_is_split_and_only_its_bad_point_fails(tmp_path, monke
     assert all(r['stages_made'] >= 0 for r in rows if not r['failed'])
 
 
-def test_a_killed_sweep_resumes_from_its_journal(tmp_path):
+def test_a_killed_sweep_resumes_from_its_journal(tmp_path, cluster):
     """The CLI as a user runs it, SIGKILLed mid-study, then --resume: every point, once."""
     import os
     import signal
@@ -193,6 +207,6 @@ def test_a_killed_sweep_resumes_from_its_journal(tmp_path):
         proc.wait(30)
     done = journal.read_text().count('\n')
     assert 2 <= done < 12 and not out.exists()
-    run = run_study(load_spec(path), out, workers=1, progress=False, resume=True)
+    run = run_study(load_spec(path), out, scheduler=cluster, progress=False, resume=True)
     assert run.skipped == done and run.run == 12 - done and run.failed == 0
     assert [r['index'] for r in rs.read_rows(out)] == list(range(12))
