@@ -1,8 +1,8 @@
 """The suite's fuzz properties (test/fuzz) with many more examples: the slow, wide fuzz.
 
 Usage: ``python benchmarks/fuzz_wide.py [--examples N]`` (default 20,000 per property; the
-suite runs 300; the model-file properties take a third of N, the running-node parameter
-sets of test_fuzz_nodes.py a fifth), drawn at random (the suite's draw is fixed). Prints
+suite runs 150; the damaged-bag, model-file and running-node parameter-set properties
+take a third of N), drawn at random (the suite's draw is fixed). Prints
 each property's outcome and the time taken; exits 1 on a failure (hypothesis prints the
 smallest failing example).
 """

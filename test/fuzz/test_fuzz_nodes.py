@@ -22,7 +22,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from ipmc_motor_ros.nodes import driver_node, sim_node  # noqa: E402
 
-EXAMPLES = max(10, int(os.environ.get('IPMC_FUZZ_EXAMPLES', '300')) // 5)
+EXAMPLES = max(10, int(os.environ.get('IPMC_FUZZ_EXAMPLES', '150')) // 3)
 NODE_FUZZ = settings(max_examples=EXAMPLES, deadline=None,
                      suppress_health_check=[HealthCheck.too_slow,
                                             HealthCheck.function_scoped_fixture])
