@@ -19,9 +19,8 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
-from visualization_msgs.msg import MarkerArray
 
 from ..model.limits import PENETRATION_LIMIT_M
 from ..ros import conversions as conv
@@ -30,10 +29,9 @@ from ..ros import sim_model as sm
 from ..ros.health import sim_health
 from ..ros.interfaces import SIM_SERVICES, SIM_TOPICS
 from ..ros.lifecycle import ManagedNode
-from ..ros.markers import MotorMarkers
 from ..ros.pacing import DIAGNOSTICS_PERIOD_S, STALE_EVENT_S, Pacer
 from ..ros.params import RefusalCounting, StartupError, declare_all, narrow_range, try_config
-from ..ros.qos import LATCHED, MARKERS, RELIABLE_10
+from ..ros.qos import RELIABLE_10
 from ..ros.runtime import node_usage, run_main
 from ..ros.sim_clock import SimClock
 from ..ros.sim_commands import Commands
@@ -41,8 +39,8 @@ from ..ros.sim_diagnostics import sim_values
 from ..ros.sim_inputs import SimInputs
 from ..ros.sim_run import SimRun
 from ..ros.sim_topics import StateTopics
+from ..ros.sim_views import ModelViews
 from ..ros.start_hold import StartHold
-from ..ros.urdf import robot_description
 from ..settings.sim import SimSettings
 
 if TYPE_CHECKING:      # (the simulator's kernels load with the model, after the checks)
@@ -60,7 +58,7 @@ class SimNode(RefusalCounting, ManagedNode):
     ``autostart=True`` (sim_node): configured and active once constructed; False
     (sim_lifecycle_node): a lifecycle node, unconfigured (ros/lifecycle.py). Read by the
     live view (ros/sim_live.py): ``settings``, ``simulator``, ``actuator_names``,
-    ``joint_name``, ``markers``, ``steady_clock``, ``parameter_specs``, ``paused``.
+    ``joint_name``, ``views``, ``steady_clock``, ``parameter_specs``, ``paused``.
     """
 
     def __init__(self, *, autostart: bool = True, **kwargs: Any) -> None:
@@ -68,7 +66,6 @@ class SimNode(RefusalCounting, ManagedNode):
 
     def _build(self) -> None:
         """Declare the parameters, load the model, create the topics, services and timers."""
-        self.markers: Any = None          # (a managed node configured again: all anew)
         self.steady_clock = Clock(clock_type=ClockType.STEADY_TIME)
         shipped = SimSettings.shipped_defaults()
         decl = declare_all(
@@ -97,19 +94,17 @@ class SimNode(RefusalCounting, ManagedNode):
         self._commands = Commands(self._run.n, self._inputs, self._run.count)
         self.paused = self.settings.start_paused
         self._sim_clock = SimClock(self)
+        self.views = ModelViews(self, self.settings.publish_robot_description)
         self._apply_settings(self.settings)
         self._topics = StateTopics(self)
-        self._pub_vis = self.create_publisher(MarkerArray, 'visualization', MARKERS)
-        self._pub_desc = (self.create_publisher(String, 'robot_description', LATCHED)
-                          if self.settings.publish_robot_description else None)
-        self._publish_description()
+        self.views.describe(decl.config, self.settings.joint_prefix)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', RELIABLE_10)
         self.create_subscription(Float64MultiArray, 'phase_voltages', self._on_voltages,
                                  RELIABLE_10)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
         self._hold = StartHold(self.settings.wait_for_subscribers_s)   # (armed: set_active)
-        self._tick_end = self._last_vis = -math.inf
+        self._tick_end = -math.inf
         self._timer: Any = None
         self._restart_timer()
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics,
@@ -133,11 +128,7 @@ class SimNode(RefusalCounting, ManagedNode):
         self._tick_s = 1.0 / s.publish_rate_hz
         self._dt = self._tick_s / self._substeps
         self._commands.watchdog.set_timeout(s.command_timeout_s)
-        self._vis_period = (1.0 / s.visualization_rate_hz if s.visualization_rate_hz > 0
-                            else math.inf)
-        if self.markers is None or self.markers.full_mesh != s.visualization_full_mesh:
-            self.markers = MotorMarkers(s.visualization_full_mesh,
-                                        s.frame_id or f'{s.joint_prefix}motor')
+        self.views.apply(s)
         self._run.apply(s)
         self._log(*self._inputs.apply(s, self._run.sim, self._actuator_faults,
                                       self.actuator_names))
@@ -153,12 +144,6 @@ class SimNode(RefusalCounting, ManagedNode):
         limit, words = sm.load_torque_range(config)
         narrow_range(self, SimSettings.field_of('load_torque').spec, -limit, limit, words)
 
-    def _publish_description(self) -> None:
-        """Publish the model's URDF (joint_prefix on its names; its joint: rotor_joint)."""
-        if self._pub_desc is not None:
-            self._pub_desc.publish(String(data=robot_description(
-                self._run.sim.config, prefix=self.settings.joint_prefix)))
-
     def _restart_timer(self) -> None:
         if self._timer is not None:
             self.destroy_timer(self._timer)
@@ -170,7 +155,7 @@ class SimNode(RefusalCounting, ManagedNode):
     def _teardown(self) -> None:
         """Stop the live view and drop the model (cleanup)."""
         self.stop_live()
-        self._run = self._change = self.markers = self.refusals = None
+        self._run = self._change = self.views = self.refusals = None
 
     def stop_live(self) -> None:
         """Stop the live view's server, if it runs (at shutdown and cleanup)."""
@@ -272,13 +257,7 @@ class SimNode(RefusalCounting, ManagedNode):
             self._run.count.simulation_errors += 1
             self.get_logger().error(failed, throttle_duration_sec=1.0)
             return
-        if now - self._last_vis >= self._vis_period:
-            self._last_vis = now
-            try:
-                self._pub_vis.publish(self.markers.message(self._run.sim, stamp))
-            except Exception as exc:  # never let a viewer aid stop the physics
-                self.get_logger().error(f'markers not published: {exc}',
-                                        throttle_duration_sec=5.0)
+        self.views.publish(now, self._run.sim, stamp)
         if self._live is not None:
             self._live.publish(now, st, stamp)
 
@@ -332,7 +311,7 @@ class SimNode(RefusalCounting, ManagedNode):
         new, self._actuator_faults = change.settings, change.faults
         if change.sim is not None:
             self._run.install(change.sim)
-            self._publish_description()
+            self.views.describe(change.sim.config, self.settings.joint_prefix)
             self._describe_load_range(change.sim.config)
             self.get_logger().info(f'model reloaded: {change.sim.config.name!r}')
         old = self.settings

@@ -43,7 +43,7 @@ class SimLive:
         try:
             self.server: Any = LiveServer(
                 live_controls(node, self.driver), host=s.live_host, port=s.live_port,
-                name=node.get_fully_qualified_name(), frame_id=node.markers.frame_id,
+                name=node.get_fully_qualified_name(), frame_id=node.views.frame_id,
                 log=self._say, namespace=node.get_namespace(), state_rate_hz=s.live_rate_hz,
                 scene_rate_hz=s.live_scene_rate_hz)
         except LiveError as exc:
