@@ -55,21 +55,28 @@ def graph_table(node: Any) -> dict[str, list[list[Any]]]:
 
     Read through the ROS graph (what ``ros2 node info`` shows), not from rclpy's lists,
     so that what rcl creates by itself (a lifecycle node's ``~/transition_event``) is seen.
+    The start mark (``ros/runtime.MARK_PREFIX``: a hidden topic named by the run's start
+    time and process id, for the namesake watch) is left out: it is no part of the node's
+    interface, and was never in the record.
     """
     import time
+
+    from ipmc_motor_ros.ros.runtime import MARK_PREFIX
 
     name, ns = node.get_name(), node.get_namespace()
 
     def read() -> dict[str, Any]:
         return {
-            'publishers': node.get_publisher_names_and_types_by_node(name, ns),
+            'publishers': [row for row in node.get_publisher_names_and_types_by_node(name, ns)
+                           if not row[0].startswith(MARK_PREFIX)],
             'subscriptions': node.get_subscriber_names_and_types_by_node(name, ns),
             'services': node.get_service_names_and_types_by_node(name, ns),
             'clients': node.get_client_names_and_types_by_node(name, ns),
         }
     # rclpy's own lists: wait until the graph shows every one of them (under load each kind
     # of entity is discovered in its own time)
-    own = {'publishers': {p.topic_name for p in node.publishers},
+    own = {'publishers': {p.topic_name for p in node.publishers
+                          if not p.topic_name.startswith(MARK_PREFIX)},
            'subscriptions': {s.topic_name for s in node.subscriptions},
            'services': {node.resolve_service_name(s.srv_name) for s in node.services},
            'clients': {node.resolve_service_name(c.srv_name) for c in node.clients}}

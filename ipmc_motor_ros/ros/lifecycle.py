@@ -33,6 +33,8 @@ from typing import Any
 
 from rclpy.lifecycle import LifecycleNode, State, TransitionCallbackReturn
 
+from .runtime import watch_of
+
 
 class ManagedNode(LifecycleNode):
     """A lifecycle node over ``_build`` / ``set_active`` / ``_teardown``.
@@ -50,6 +52,7 @@ class ManagedNode(LifecycleNode):
         self._build_error: BaseException | None = None
         self._autostart = autostart
         super().__init__(node_name, enable_communication_interface=not autostart, **kwargs)
+        watch_of(self)                              # its start mark, before the build
         if autostart:
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 raise self._build_error or RuntimeError(f'{node_name}: configure failed')

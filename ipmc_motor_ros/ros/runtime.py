@@ -260,6 +260,20 @@ class DuplicateWatch:
         self.seen = others > 0
 
 
+def watch_of(node: Any) -> DuplicateWatch:
+    """Return ``node``'s DuplicateWatch, made (its start mark published) at the first call.
+
+    Each node calls it as soon as its rcl node exists, before its build: a namesake then
+    finds it marked while it builds (sim_node's build takes a second or more, longer than
+    ``MARK_WAIT_S``), not taken for a foreign node; spin_node gets the same watch.
+    """
+    watch = getattr(node, '_duplicate_watch', None)
+    if watch is None:
+        watch = DuplicateWatch(node, time.monotonic())
+        node._duplicate_watch = watch
+    return watch
+
+
 def duplicates_of(node: Any) -> int:
     """Return how many other nodes in the graph have ``node``'s fully qualified name."""
     me = (node.get_name(), node.get_namespace())
@@ -324,7 +338,7 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
                 executor = None
         if executor is None:
             executor = SingleThreadedExecutor()
-        watch = DuplicateWatch(node, time.monotonic())
+        watch = watch_of(node)          # (made by the node's constructor: its mark)
         watch.before_spin(stop)
         executor.add_node(node)
         while rclpy.ok() and not stop:

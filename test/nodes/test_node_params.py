@@ -216,6 +216,36 @@ def test_of_two_namesakes_started_together_the_older_runs(ros_env, tmp_path):
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize('autostart', [True, False], ids=['sim_node', 'sim_lifecycle_node'])
+def test_a_node_is_marked_in_the_graph_before_its_build(rclpy_context, monkeypatch,
+                                                       autostart):
+    # sim_node's build takes over a second (MARK_WAIT_S): a namesake that saw it unmarked
+    # all that time took it for a foreign node and stopped itself, the older of the two
+    from rclpy.lifecycle import State
+
+    from ipmc_motor_ros.nodes import sim_node
+    from ipmc_motor_ros.ros.runtime import MARK_PREFIX, watch_of
+    marks_at_build = []
+    build = sim_node.SimNode._build
+
+    def observed(self):
+        marks_at_build.append([p.topic_name for p in self.publishers
+                               if p.topic_name.startswith(MARK_PREFIX)])
+        build(self)
+    monkeypatch.setattr(sim_node.SimNode, '_build', observed)
+    node = sim_node.SimNode(context=rclpy_context, autostart=autostart)
+    try:
+        if not autostart:
+            assert marks_at_build == []                     # (built at configure)
+            assert node.on_configure(State(1, 'unconfigured')).name == 'SUCCESS'
+        mark = watch_of(node).mark                          # the one spin_node looks with
+        assert marks_at_build == [[mark]]
+        assert mark.startswith(f'{MARK_PREFIX}sim_node/t')
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.ros
 def test_a_running_node_warns_when_a_namesake_joins(rclpy_context):
     # one that stays (ours refuse to start beside a running one; another's may not): the
     # watch of a node past its window, on the real graph, with the node's logger recorded

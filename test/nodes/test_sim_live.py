@@ -100,14 +100,19 @@ def test_sim_node_serves_its_state_and_takes_changes_through_its_parameters(live
 
 
 def test_a_taken_live_port_is_one_line_and_exit_2(live_sim, ros_env, tmp_path):
-    _, port, _ = live_sim
+    proc, port, log_path = live_sim
     out = subprocess.run(
         [sys.executable, '-m', 'ipmc_motor_ros.nodes.sim_node', '--ros-args',
          '-p', 'live:=true', '-p', f'live_port:={port}'],
-        capture_output=True, text=True, env=ros_env, cwd=tmp_path, timeout=180)
+        capture_output=True, text=True, env=ros_env, cwd=tmp_path, timeout=60)
     assert out.returncode == 2
     assert f'cannot listen on 127.0.0.1:{port}' in out.stderr
     assert len(out.stderr.splitlines()) == 1 and 'Traceback' not in out.stderr + out.stdout
+    # the first one, a namesake, runs on: the second one's build (over a second, beyond
+    # MARK_WAIT_S) ran under its start mark, so the first never took it for a foreign node
+    # and stopped itself (it did, before the mark was made ahead of the build)
+    assert proc.poll() is None, log_path.read_text()[-2000:]
+    assert 'another node named' not in log_path.read_text()
 
 
 def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros_env, tmp_path):
