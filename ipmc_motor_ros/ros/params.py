@@ -138,6 +138,10 @@ def declare_all(node: Any, settings: type[Settings], defaults: Mapping[str, Any]
     return result
 
 
+def model_refusal(name: str, exc: BaseException) -> str:
+    """Return the one line that says why model_config ``name`` is refused (``exc``)."""
+    return f'model_config {name!r}: {exc}'
+
 
 def try_config(name: str) -> Any:
     """Return the MotorConfig of model ``name``, or why it cannot be loaded (one line)."""
@@ -145,7 +149,7 @@ def try_config(name: str) -> Any:
     try:
         return load_motor_config(name)
     except (ModelError, OSError, ValueError) as exc:
-        return f'model_config {name!r}: {exc}'
+        return model_refusal(name, exc)
 
 
 def _declare(node: Any, specs: Sequence[ParamSpec], defaults: Mapping[str, Any],

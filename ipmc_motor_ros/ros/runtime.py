@@ -168,6 +168,10 @@ class DuplicateWatch:
         self._leaving_until = 0.0       # (looked at often until then: one may stay)
         self._other = ''                # (what is known of the namesake that stops this one)
 
+    def arm(self, now_s: float) -> None:
+        """Start the window now (the first spin): the build before it does not use it up."""
+        self.started_s = self.next_s = now_s
+
     def refuse(self) -> None:
         """Raise the younger node's StartupError, naming the other one as far as known."""
         from .params import StartupError
@@ -263,9 +267,10 @@ class DuplicateWatch:
 def watch_of(node: Any) -> DuplicateWatch:
     """Return ``node``'s DuplicateWatch, made (its start mark published) at the first call.
 
-    Each node calls it as soon as its rcl node exists, before its build: a namesake then
-    finds it marked while it builds (sim_node's build takes a second or more, longer than
-    ``MARK_WAIT_S``), not taken for a foreign node; spin_node gets the same watch.
+    A ManagedNode (sim_node, driver_node) calls it as soon as its rcl node exists, before
+    its build: a namesake then finds it marked while it builds (sim_node's build takes a
+    second or more, longer than ``MARK_WAIT_S``), not taken for a foreign node. spin_node
+    gets the same watch (or makes one) and starts its window at the first spin.
     """
     watch = getattr(node, '_duplicate_watch', None)
     if watch is None:
@@ -338,7 +343,8 @@ def spin_node(make_node: Callable[[], Any], args: list[str] | None,
                 executor = None
         if executor is None:
             executor = SingleThreadedExecutor()
-        watch = watch_of(node)          # (made by the node's constructor: its mark)
+        watch = watch_of(node)          # (a ManagedNode's: made before its build)
+        watch.arm(time.monotonic())      # (the window from the spin, as before)
         watch.before_spin(stop)
         executor.add_node(node)
         while rclpy.ok() and not stop:

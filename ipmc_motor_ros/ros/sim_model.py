@@ -24,7 +24,7 @@ from ..settings.sim import SimSettings, load_torque_check
 from ..settings.spec import ParamSpec
 from . import fault_params as fp
 from . import signals
-from .params import StartupError, check_changes, settings_change, try_config
+from .params import StartupError, check_changes, model_refusal, settings_change, try_config
 
 if TYPE_CHECKING:
     from ..model.motor import MotorSimulator
@@ -47,7 +47,7 @@ def build(name: str, config: Any, interruptible: bool = False,
             from ..model.motor import MotorSimulator
             return MotorSimulator(config)
     except (ModelError, OSError, ValueError) as exc:
-        return f'model_config {name!r}: {exc}'
+        return model_refusal(name, exc)
 
 
 def compile_kernels(sim: MotorSimulator, log: Any, cleanup: Callable[[], Any]) -> None:

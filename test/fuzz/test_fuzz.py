@@ -9,19 +9,16 @@ wide fuzz runs in benchmarks/; these are bounded to a few seconds each.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 import pytest
+from fuzz_examples import EXAMPLES
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ipmc_motor_ros.nodes import driver_node, sim_node
 from ipmc_motor_ros.ros import conversions as conv
 
-#: Examples per property: 150 in the suite, the same ones each run (conftest.py), every
-#: property kept; the wide, random search of the same properties is benchmarks/fuzz_wide.py.
-EXAMPLES = int(os.environ.get('IPMC_FUZZ_EXAMPLES', '150'))
 FAST = settings(max_examples=EXAMPLES, deadline=None,
                 suppress_health_check=[HealthCheck.too_slow])
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)

@@ -9,9 +9,9 @@ wide version runs in benchmarks/fuzz_wide.py (IPMC_FUZZ_EXAMPLES).
 from __future__ import annotations
 
 import math
-import os
 
 import pytest
+from fuzz_examples import EXAMPLES as FUZZ_EXAMPLES
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -22,7 +22,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from ipmc_motor_ros.nodes import driver_node, sim_node  # noqa: E402
 
-EXAMPLES = max(10, int(os.environ.get('IPMC_FUZZ_EXAMPLES', '150')) // 3)
+EXAMPLES = max(10, FUZZ_EXAMPLES // 3)
 NODE_FUZZ = settings(max_examples=EXAMPLES, deadline=None,
                      suppress_health_check=[HealthCheck.too_slow,
                                             HealthCheck.function_scoped_fixture])

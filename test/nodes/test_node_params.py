@@ -344,6 +344,21 @@ def test_a_bad_start_is_refused_naming_it(rclpy_context, node, args, words):
 
 
 @pytest.mark.ros
+def test_a_model_that_loads_but_cannot_start_is_refused_naming_it(rclpy_context, tmp_path):
+    # a 3 deg tilt: the file is valid, but at rest its strips reach into the rotor; the
+    # node refuses it once its parameters are judged, when it builds the model
+    from motor_yaml import motor_yaml
+
+    from ipmc_motor_ros.nodes.sim_node import SimNode
+    from ipmc_motor_ros.ros.params import StartupError
+    path = motor_yaml(tmp_path / 'tilted.yaml',
+                      lambda d: d['stator'].__setitem__('tilt_deg', 3.0))
+    with pytest.raises(StartupError, match=rf"^model_config '{path}': paper_stepping: at "
+                                           r'rest the strips reach [\d.]+ um into the rotor'):
+        SimNode(context=rclpy_context, cli_args=['--ros-args', '-p', f'model_config:={path}'])
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize('node, args, words', [
     b for k, b in enumerate(BAD) if k not in IN_A_PROCESS])
 def test_every_bad_parameter_is_refused_in_the_nodes_words(rclpy_context, node, args, words,

@@ -112,7 +112,7 @@ def test_a_taken_live_port_is_one_line_and_exit_2(live_sim, ros_env, tmp_path):
     # MARK_WAIT_S) ran under its start mark, so the first never took it for a foreign node
     # and stopped itself (it did, before the mark was made ahead of the build)
     assert proc.poll() is None, log_path.read_text()[-2000:]
-    assert 'another node named' not in log_path.read_text()
+    assert 'runs in this ROS domain' not in log_path.read_text()
 
 
 def test_the_drive_changes_reach_driver_node_and_the_motor_follows(live_sim, ros_env, tmp_path):

@@ -4,6 +4,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from motor_yaml import motor_yaml
 
 from ipmc_motor_ros.model.motor import MotorSimulator, load_motor_config
 from ipmc_motor_ros.model.scales import StateLimits, load_torque_limit_nm
@@ -117,9 +118,16 @@ def test_a_change_is_judged_whole(judged):
     assert fault.reason == '' and fault.faults['fault.ipmc_2.open_circuit'] is True
 
 
-def test_a_new_model_config_is_loaded_or_refused_with_the_reason(judged):
+def test_a_new_model_config_is_loaded_or_refused_with_the_reason(judged, tmp_path):
     judge, _ = judged
     reload = judge(model_config='paper_literal')
     assert reload.reason == '' and reload.sim.config.name == 'paper_literal'
     missing = judge(model_config='no_such_motor')
     assert missing.settings is None and "model_config 'no_such_motor'" in missing.reason
+    # a file that loads, with strips that start inside the rotor: refused at the build
+    path = motor_yaml(tmp_path / 'tilted.yaml',
+                      lambda d: d['stator'].__setitem__('tilt_deg', 3.0))
+    tilted = judge(model_config=str(path))
+    assert tilted.settings is None and tilted.sim is None
+    assert tilted.reason.startswith(f"model_config '{path}': ") and 'into the rotor' in \
+        tilted.reason
