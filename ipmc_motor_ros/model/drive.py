@@ -523,6 +523,8 @@ class MotorDrive:
         self.stall = self._build_stall()
         # stalled: no progress found; it holds until a command, new settings or an enable
         self.stalled = False
+        #: the target it was pushing toward when it stalled (it now holds where it is)
+        self.stalled_target_rad: float | None = None
         self._apply_command()
 
     @property
@@ -604,6 +606,7 @@ class MotorDrive:
     def clear_stall(self) -> None:
         """Drive again after a stall (a new command, a re-enable, new settings do it too)."""
         self.stalled = False
+        self.stalled_target_rad = None
         self.stall.reset()
 
     def open_loop_angle(self) -> float:
@@ -658,6 +661,7 @@ class MotorDrive:
             # no pushing on against what holds the rotor: hold where it is (a release
             # would let a load turn it back)
             self.stalled = True
+            self.stalled_target_rad = self._closed.target_rad
             self.trajectory = None
             self.state = 'stalled'
             self._closed.hold_at(self.encoder[0])

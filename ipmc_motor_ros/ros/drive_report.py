@@ -88,8 +88,8 @@ def state_change(before: str, drive: Any, settings: Any) -> tuple[str, str]:
         return 'error', (
             f'stalled: the rotor gained less than a quarter stage toward its target in '
             f'{settings.stall_timeout_s:g} s (at {drive.encoder[0]:.4g} rad, target '
-            f'{drive.target_rad:.4g} rad); holding there, not pushing on, until a new '
-            'command, a parameter change or ~/enable')
+            f'{drive.stalled_target_rad:.4g} rad); holding there, not pushing on, until a '
+            'new command, a parameter change or ~/enable')
     return '', ''
 
 

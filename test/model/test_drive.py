@@ -140,6 +140,8 @@ def test_a_stalled_closed_loop_holds_where_it_is_until_a_new_command(cfg):
     run(d, 5.0, 6.0)
     assert d.state == 'stalled' and d.stalled
     assert d.target_rad == 0.0                         # holding where it stalled
+    assert d.stalled_target_rad == target              # what it could not reach (the
+    #                                                    error line says it, not the hold)
     push = run(d, 6.0, 7.0)[:, dr.push_groups(cfg) == d._closed.stage % 2]
     assert np.max(np.abs(push)) < 1e-9                 # no push: the rotor is at the hold
     for _ in range(3):
@@ -147,6 +149,7 @@ def test_a_stalled_closed_loop_holds_where_it_is_until_a_new_command(cfg):
         d.voltages(7.0, 0.0)
     assert d.stalled
     d.set_position(target + 0.1)                       # a new command: it tries again
+    assert d.stalled_target_rad is None
     assert np.max(np.abs(d.voltages(7.1, 0.0))) == cfg.drive.amplitude_v
     assert d.state == 'running' and d.target_rad == target + 0.1
     run(d, 7.11, 12.2)

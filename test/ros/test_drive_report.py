@@ -24,7 +24,8 @@ def test_a_trajectory_starts_at_its_stamp_as_joint_trajectory_controller_reads_i
 
 def test_a_state_is_said_once_when_entered():
     settings = SimpleNamespace(encoder_timeout_s=0.5, stall_timeout_s=10.0)
-    drive = SimpleNamespace(state='encoder timed out', encoder=(1.25, 0.0), target_rad=3.0)
+    drive = SimpleNamespace(state='encoder timed out', encoder=(1.25, 0.0),
+                            stalled_target_rad=3.0)
     assert state_change('running', drive, settings) == (
         'warn', 'no encoder reading for 0.5 s; applying 0 V')
     assert state_change('encoder timed out', drive, settings) == ('', '')
