@@ -149,6 +149,18 @@ def available_configs() -> list[str]:
                   if _is_motor_yaml(p))
 
 
+#: Where the motor YAML keeps what an attribute path of MotorConfig reads, where the two
+#: differ (elsewhere the path is the YAML key): the default source ``--help`` names.
+_YAML_KEYS = {'rotor_dynamics': 'rotor', 'physics_rate_hz': '1 / physics.time_step_s'}
+
+
+def yaml_key(attr_path: str) -> str:
+    """Return the motor YAML key (or expression) of MotorConfig attribute path ``attr_path``."""
+    head, _, rest = attr_path.partition('.')
+    key = _YAML_KEYS.get(head, head)
+    return f'{key}.{rest}' if rest else key
+
+
 def _is_motor_yaml(path: Path) -> bool:
     try:
         data = load_yaml(path)

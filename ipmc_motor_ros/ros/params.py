@@ -60,9 +60,10 @@ class Declared:
 
 
 def default_text(spec: ParamSpec, defaults: Mapping[str, Any]) -> str:
-    """Return how ``--help`` shows a default: the value, or where the model keeps it."""
+    """Return how ``--help`` shows a default: the value, or the motor YAML key it is read from."""
     if spec.model_default:
-        return f"model_config's {spec.model_default}"
+        from ..model.motor_config import yaml_key
+        return f"model_config's {yaml_key(spec.model_default)}"
     return repr(defaults.get(spec.name, '?'))
 
 

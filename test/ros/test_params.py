@@ -27,6 +27,29 @@ def test_every_default_has_one_home_and_passes_its_checks(cls):
         assert s.check(defaults[s.name]) == '', s.name
 
 
+@pytest.mark.parametrize('cls', [SimSettings, DriverSettings])
+def test_help_names_the_motor_yaml_key_each_model_default_is_read_from(cls):
+    # what --help shows as a default's source is a key of the motor YAML (read here as a
+    # plain file) that holds the value the node takes (a rate: 1 / the step it names)
+    from ipmc_motor_ros.model.config import config_dir
+    from ipmc_motor_ros.ros.params import default_text
+    name = cls.shipped_defaults()['model_config']
+    data = yaml.safe_load((config_dir() / 'models' / f'{name}.yaml').read_text())
+    taken = cls.model_defaults(load_motor_config(name))
+    for spec in cls.specs():
+        if not spec.model_default:
+            continue
+        source = default_text(spec, {})
+        assert source.startswith("model_config's "), source
+        key = source.removeprefix("model_config's ")
+        inverse = key.startswith('1 / ')
+        node = data
+        for part in key.removeprefix('1 / ').split('.'):
+            node = node[part]
+        value = 1.0 / node if inverse else node
+        assert value == pytest.approx(taken[spec.name], rel=1e-12), (spec.name, key)
+
+
 def test_a_model_value_in_the_node_yaml_is_refused(tmp_path):
     bad = tmp_path / 'driver_node.yaml'
     _, params = ros_params.read_parameter_file('driver_node')
