@@ -11,7 +11,6 @@ span). Discovery is always localhost-only.
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -30,13 +29,36 @@ from ros_fixtures import base_env, next_domain  # noqa: E402  (the one domain po
 FOLDER_MARKERS = {'nodes': ('ros',), 'integration': ('ros', 'slow'),
                   'fuzz': ('slow',)}   # (the fuzzers: 45 s of the fast lane's 100 s)
 
-# The fuzz properties draw the same examples on every run of the suite (a clean clone's CI
-# run is then the run seen here, not a new draw); benchmarks/fuzz_wide.py sets
-# IPMC_FUZZ_RANDOM=1 for its wide, random search.
-if os.environ.get('IPMC_FUZZ_RANDOM') != '1':
-    from hypothesis import settings as _settings
-    _settings.register_profile('suite', derandomize=True, database=None)
-    _settings.load_profile('suite')
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Do not collect a folder whose every test the ``-m`` expression deselects.
+
+    Its modules are then never imported: the fast lane (``-m "not slow and not ros"``)
+    skips test/nodes, test/integration and test/fuzz, and with them rclpy's nodes and
+    hypothesis, in each worker's collection. Judged with pytest's own ``-m`` parser for
+    the folder's markers plus any of the others a test may add.
+    """
+    expr = config.getoption('markexpr', '') or ''
+    path = Path(collection_path)
+    if not expr or not path.is_dir() or path.parent.resolve() != TEST_DIR:
+        return None
+    own = set(FOLDER_MARKERS.get(path.name, ()))
+    if not own:
+        return None
+    try:
+        from _pytest.mark.expression import Expression
+        compiled = Expression.compile(expr)
+    except Exception:  # noqa: BLE001  (another pytest: collect, and let -m decide)
+        return None
+    import itertools
+    others = sorted({'slow', 'ros'} - own)
+    for k in range(len(others) + 1):
+        for extra in itertools.combinations(others, k):
+            names = own | set(extra)
+            if compiled.evaluate(lambda name, /, names=names, **kw: name in names):
+                return None                  # some test there may be selected
+    return True
 
 
 def pytest_collection_modifyitems(config, items):
