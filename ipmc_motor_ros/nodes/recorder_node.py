@@ -166,6 +166,8 @@ class RecorderNode(Node):
         stop_ns = time.time_ns()
         start = time.monotonic()
         tids = [tid for _, tid in self._subs]
+        # (the topics of one writer, judged once at the stop: not a graph query per pass)
+        single = [tid for sub, tid in self._subs if sub.get_publisher_count() == 1]
         newest: dict[int, int] = {}
         counts: dict[int, int] = {}
         heard: dict[int, float] = {}          # (when each topic last gave a message)
@@ -176,7 +178,6 @@ class RecorderNode(Node):
             for tid, n in counts.items():
                 if before.get(tid) != n:
                     heard[tid] = now
-            single = [tid for sub, tid in self._subs if sub.get_publisher_count() == 1]
             silent = {tid: now - heard.get(tid, start) for tid in tids}
             if now - start >= limit or (now - start >= least and caught_up(
                     tids, stop_ns, newest, silent, quiet, single)):
